@@ -1,0 +1,144 @@
+#include "cli.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdlib>
+#include <cstdio>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include "error.h"
+#include "format_common.h"
+#include "metadata.h"
+#include "signals.h"
+
+namespace vp {
+
+namespace {
+std::string g_tool = "vpgmm";
+bool g_quiet = false;
+
+// Help in the samtools style: usage, description, options with [defaults].
+class Formatter : public CLI::Formatter {
+public:
+    Formatter() { column_width(34); }
+};
+}  // namespace
+
+const std::string &tool_name() { return g_tool; }
+void set_tool_name(const std::string &name) { g_tool = name; }
+void set_quiet(bool q) { g_quiet = q; }
+bool quiet() { return g_quiet; }
+
+void info(const char *fmt, ...) {
+    if (g_quiet) return;
+    va_list ap;
+    va_start(ap, fmt);
+    std::string s = vstrprintf(fmt, ap);
+    va_end(ap);
+    std::fprintf(stderr, "%s: %s\n", g_tool.c_str(), s.c_str());
+}
+
+void warn(const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    std::string s = vstrprintf(fmt, ap);
+    va_end(ap);
+    std::fprintf(stderr, "%s: warning: %s\n", g_tool.c_str(), s.c_str());
+}
+
+Cli::Cli(const std::string &tool, const std::string &description) : app_(description, tool) {
+    set_tool_name(tool);
+    app_.formatter(std::make_shared<Formatter>());
+    app_.option_defaults()->always_capture_default();
+    app_.set_version_flag("--version", std::string(tool) + " " + kVersion + " (formats: photons " +
+                                           std::to_string(kMajor) + "." + std::to_string(kMinor) +
+                                           ", gmm " + std::to_string(kMajor) + "." +
+                                           std::to_string(kMinor) + ", gmm-tree " +
+                                           std::to_string(kMajor) + "." + std::to_string(kMinor) + ")");
+    app_.add_flag("-q,--quiet", common.quiet, "No progress or informational messages on stderr");
+}
+
+Cli::~Cli() = default;
+
+void Cli::add_threads() {
+    app_.add_option("-t,--threads", common.threads, "Worker threads (0: all cores)")
+        ->check(CLI::Range(0, 4096));
+}
+
+void Cli::add_seed(uint64_t default_seed) {
+    common.seed = default_seed;
+    app_.add_option("--seed", common.seed, "Random seed");
+}
+
+void Cli::add_force() {
+    app_.add_flag("-f,--force", common.force, "Write binary output even to a terminal");
+}
+
+void Cli::parse(int argc, char **argv) {
+    try {
+        app_.parse(argc, argv);
+    } catch (const CLI::CallForHelp &e) {
+        std::fputs(app_.help().c_str(), stdout);
+        std::exit(0);
+    } catch (const CLI::CallForVersion &e) {
+        std::printf("%s\n", e.what());
+        std::exit(0);
+    } catch (const CLI::ParseError &e) {
+        std::fprintf(stderr, "%s: %s\nTry '%s --help' for more information.\n", g_tool.c_str(),
+                     e.what(), g_tool.c_str());
+        std::exit(2);
+    }
+    set_quiet(common.quiet);
+    if (common.threads > 0)
+        limit_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                       size_t(common.threads));
+}
+
+int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body) {
+    (void)argc;
+    (void)argv;
+    set_tool_name(tool);
+    install_signal_handlers();
+    // Line-buffer stdout so text output survives an abnormal exit (LSan exits via _exit).
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
+    int rc;
+    try {
+        rc = body();
+    } catch (const PipeClosed &) {
+        return 0;  // the reader stopped listening: that ends a stream, it is not a failure
+    } catch (const Error &e) {
+        std::fflush(stdout);
+        std::fprintf(stderr, "%s: %s\n", tool, e.what());
+        return 1;
+    } catch (const std::bad_alloc &) {
+        std::fprintf(stderr, "%s: out of memory\n", tool);
+        return 1;
+    }
+    if (std::fflush(stdout) != 0 && errno != EPIPE) {
+        std::fprintf(stderr, "%s: writing standard output failed\n", tool);
+        return 1;
+    }
+    return rc;
+}
+
+std::vector<double> parse_number_list(const std::string &s, size_t expected, const char *what) {
+    std::vector<double> v;
+    size_t pos = 0;
+    while (pos <= s.size()) {
+        size_t comma = s.find(',', pos);
+        std::string w = s.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+        char *end = nullptr;
+        double d = std::strtod(w.c_str(), &end);
+        if (w.empty() || *end != '\0' || !std::isfinite(d))
+            fail("%s: '%s' is not a list of %zu numbers", what, s.c_str(), expected);
+        v.push_back(d);
+        if (comma == std::string::npos) break;
+        pos = comma + 1;
+    }
+    if (v.size() != expected) fail("%s: expected %zu comma-separated numbers, got %zu", what, expected, v.size());
+    return v;
+}
+
+}  // namespace vp

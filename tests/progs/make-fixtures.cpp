@@ -1,0 +1,100 @@
+// Writes small, deterministic files of every format for the CLI tests and the independent
+// Python reader: make-fixtures DIR.
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "cli.h"
+#include "gmm_file.h"
+#include "gmm_tree_file.h"
+#include "photon_file.h"
+
+using namespace vp;
+
+namespace {
+Gaussian random_gaussian(std::mt19937_64 &rng) {
+    std::uniform_real_distribution<double> u(-1, 1), pos(0.01, 1);
+    Gaussian g;
+    g.mean = {u(rng), u(rng), u(rng)};
+    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    g.cov = Sym3::from_mat(a * glm::transpose(a)) + Sym3::identity(0.05);
+    g.power = {pos(rng), pos(rng), pos(rng)};
+    g.weight = pos(rng);
+    return g;
+}
+
+Gaussian merge(const Gaussian &a, const Gaussian &b) {
+    Gaussian m;
+    m.weight = a.weight + b.weight;
+    m.power = a.power + b.power;
+    m.mean = (a.mean * a.weight + b.mean * b.weight) / m.weight;
+    dvec3 d = a.mean - b.mean;
+    m.cov = (a.cov * a.weight + b.cov * b.weight) * (1 / m.weight) +
+            Sym3::outer(d) * (a.weight * b.weight / (m.weight * m.weight));
+    return m;
+}
+}  // namespace
+
+int main(int argc, char **argv) {
+    return run_tool("make-fixtures", argc, argv, [&]() {
+        if (argc != 2) fail("usage: make-fixtures DIR");
+        std::string dir = argv[1];
+        std::mt19937_64 rng(42);
+        std::uniform_real_distribution<double> u(-1, 1), pos(0, 2);
+        Metadata meta;
+        meta.set("scene", "fixture.json");
+        meta.set("seed", "42");
+        meta.set("units", "m");
+        meta.add_provenance("make-fixtures", argc, argv);
+        // Two batches, the second one empty of photons but with paths: both are legal.
+        for (int f = 0; f < 2; ++f) {
+            OutputFile out(dir + (f ? "/photons-b.photons" : "/photons-a.photons"));
+            PhotonWriter w(out, meta);
+            for (int b = 0; b < 3; ++b) {
+                std::vector<Photon> ph(size_t(b == 1 ? 0 : 50 + 10 * b + f));
+                for (auto &p : ph) {
+                    p.pos = {float(u(rng)), float(u(rng)), float(u(rng))};
+                    p.power = {float(pos(rng)), float(pos(rng)), float(pos(rng))};
+                    dvec3 d(u(rng), u(rng), u(rng));
+                    p.dir = glm::vec3(glm::normalize(d + dvec3(0, 0, 1e-3)));
+                    p.depth = uint16_t(rng() % 5);
+                    p.flags = uint16_t(rng() % 4);
+                }
+                w.write_batch(ph, 100 + uint64_t(b) + 7 * uint64_t(f));
+            }
+            out.commit();
+        }
+        Gmm gmm;
+        gmm.meta = meta;
+        gmm.meta.set("photons_fitted", "1234");
+        for (int i = 0; i < 37; ++i) gmm.components.push_back(random_gaussian(rng));
+        write_gmm(dir + "/model.gmm", gmm);
+        // A tree over the first 5 components: ((0,1),(2,(3,4))).
+        GmmTree t;
+        t.meta = meta;
+        t.leaf_count = 5;
+        for (int i = 0; i < 5; ++i) {
+            TreeNode n;
+            n.g = gmm.components[size_t(i)];
+            dvec3 r = glm::sqrt(dvec3(n.g.cov.xx, n.g.cov.yy, n.g.cov.zz)) * 3.0;
+            n.box_min = glm::vec3(n.g.mean - r);
+            n.box_max = glm::vec3(n.g.mean + r);
+            t.nodes.push_back(n);
+        }
+        auto join = [&](uint32_t a, uint32_t b) {
+            TreeNode n;
+            n.g = merge(t.nodes[a].g, t.nodes[b].g);
+            n.left = a;
+            n.right = b;
+            n.box_min = glm::min(t.nodes[a].box_min, t.nodes[b].box_min);
+            n.box_max = glm::max(t.nodes[a].box_max, t.nodes[b].box_max);
+            t.nodes[a].parent = t.nodes[b].parent = uint32_t(t.nodes.size());
+            t.nodes.push_back(n);
+            return uint32_t(t.nodes.size() - 1);
+        };
+        uint32_t a = join(0, 1), b = join(3, 4), c = join(2, b);
+        join(a, c);
+        write_gmm_tree(dir + "/tree.gtree", t);
+        return 0;
+    });
+}

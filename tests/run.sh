@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# The test runner behind `make test`: unit tests (GoogleTest, lib/*_test.cpp), CLI tests
+# (tests/cli/*.sh), the independent Python reader (tests/python/test_*.py) and a brief
+# fuzz run of every reader. Ends with "N passed, N failed"; zero tests is a failure.
+#
+# Environment: BIN (tools), BUILD (build dir), SANITIZE, FUZZ_SECONDS (default 8),
+# TEST_FILTER (regexp on test names).
+set -u
+cd "$(dirname "$0")/.."
+BIN=${BIN:-bin}; BUILD=${BUILD:-build/release}; SANITIZE=${SANITIZE:-0}
+FUZZ_SECONDS=${FUZZ_SECONDS:-8}
+FILTER=${TEST_FILTER:-.}
+export BIN BUILD SANITIZE
+export BIN_ABS=$(cd "$BIN" && pwd) BUILD_ABS=$(cd "$BUILD" && pwd)
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+PY=/usr/bin/python3
+passed=0; failed=0; failures=()
+logdir=$(mktemp -d /tmp/vpgmm-test.XXXXXX)
+
+record() {  # name rc log
+    if [ "$2" = 0 ]; then passed=$((passed+1)); printf 'PASS %s\n' "$1"
+    else failed=$((failed+1)); failures+=("$1"); printf 'FAIL %s (exit %s)\n' "$1" "$2"; sed 's/^/    /' "$3" | tail -40; fi
+}
+
+# Unit tests: each GoogleTest case counts as one test.
+if [ -x "$BUILD/vpgmm_test" ]; then
+    log=$logdir/unit.log
+    timeout 600 "$BUILD/vpgmm_test" --gtest_filter="*" --gtest_brief=0 >"$log" 2>&1; rc=$?
+    while read -r name; do passed=$((passed+1)); printf 'PASS unit %s\n' "$name"; done < <(grep -E '^\[       OK \]' "$log" | sed -E 's/^\[       OK \] ([^ ]+).*/\1/' | grep -E "$FILTER")
+    while read -r name; do failed=$((failed+1)); failures+=("unit $name"); printf 'FAIL unit %s\n' "$name"; done < <(grep -E '^\[  FAILED  \] [A-Za-z0-9_]+\.[A-Za-z0-9_/]+( |$)' "$log" | sed -E 's/^\[  FAILED  \] ([^ ]+).*/\1/' | sort -u)
+    if [ $rc != 0 ] && ! grep -q '^\[  FAILED  \]' "$log"; then
+        failed=$((failed+1)); failures+=("unit (crashed)"); echo "FAIL unit binary exited $rc"; tail -40 "$log"
+    fi
+    grep -B30 -E '^\[  FAILED  \] [A-Za-z0-9_]+\.' "$log" | grep -vE '^\[ (RUN|      OK) ' | head -80
+else
+    failed=$((failed+1)); failures+=("unit binary missing"); echo "FAIL unit: $BUILD/vpgmm_test not built"
+fi
+
+# CLI tests: one script, one test, in a fresh scratch folder.
+for t in tests/cli/*.sh; do
+    [ -e "$t" ] || continue
+    name=cli/$(basename "$t" .sh)
+    [[ $name =~ $FILTER ]] || continue
+    log=$logdir/$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-cli.XXXXXX)
+    (cd "$scratch" && timeout 600 bash "$OLDPWD/$t") >"$log" 2>&1
+    record "$name" $? "$log"; rm -rf "$scratch"
+done
+
+# The independent reader: Python + numpy, written from formats/ alone.
+for t in tests/python/test_*.py; do
+    [ -e "$t" ] || continue
+    name=python/$(basename "$t" .py)
+    [[ $name =~ $FILTER ]] || continue
+    log=$logdir/$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-py.XXXXXX)
+    (cd "$scratch" && timeout 600 $PY "$OLDPWD/$t") >"$log" 2>&1
+    record "$name" $? "$log"; rm -rf "$scratch"
+done
+
+# Brief fuzzing of every reader (longer: make fuzz).
+if [ "$FUZZ_SECONDS" != 0 ] && command -v clang++ >/dev/null; then
+    if make --no-print-directory -s fuzz-build >"$logdir/fuzz-build.log" 2>&1; then
+        for f in build/fuzz/fuzz_*; do
+            [ -x "$f" ] || continue
+            name=fuzz/$(basename "$f")
+            [[ $name =~ $FILTER ]] || continue
+            seeds=tests/fuzz/seeds/$(basename "$f" | sed 's/^fuzz_//')
+            corpus=$(mktemp -d /tmp/vpgmm-fuzz.XXXXXX)
+            log=$logdir/$(basename "$f").log
+            ASAN_OPTIONS=detect_leaks=1 timeout $((FUZZ_SECONDS + 60)) "$f" -max_total_time="$FUZZ_SECONDS" \
+                -rss_limit_mb=2048 -timeout=10 "$corpus" $( [ -d "$seeds" ] && echo "$seeds" ) >"$log" 2>&1
+            record "$name" $? "$log"; rm -rf "$corpus"
+        done
+    else
+        record "fuzz/build" 1 "$logdir/fuzz-build.log"
+    fi
+fi
+
+rm -rf "$logdir"
+total=$((passed + failed))
+if [ $failed -gt 0 ]; then printf 'failed: %s\n' "${failures[@]}"; fi
+if [ $total = 0 ]; then echo "no tests were run"; echo "0 passed, 1 failed"; exit 1; fi
+echo "$passed passed, $failed failed"
+[ $failed = 0 ]
