@@ -1,0 +1,68 @@
+// Volume estimators over Gaussians (algorithm.md §12.1, §12.5): brute force over a plain
+// GMM, and hierarchical traversal of a GMM tree that stops at a node whose box the ray
+// misses (the node is skipped), or that looks smaller than a pixel, or that lies behind
+// strong attenuation (the node's own Gaussian replaces its subtree).
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "gmm_file.h"
+#include "gmm_tree_file.h"
+#include "integrals.h"
+#include "volume_estimator.h"
+
+namespace vp {
+
+struct LodOptions {
+    bool enabled = true;        // false: every leaf, no box test (brute force over the tree)
+    bool use_boxes = true;      // criterion 1
+    double kappa = 0.25;        // criterion 2: node solid angle < kappa * pixel solid angle
+    double tau_t = 0.02;        // criterion 3: throughput to the box entry < tau_t
+    double pixel_solid_angle = 0;  // from the camera (0 disables criterion 2)
+};
+
+// Power-weighted Gaussian prepared for integration.
+struct PreparedGaussian {
+    RayGaussian rg;
+    dvec3 power{0.0};
+};
+// Throws Error naming the component if a covariance is not positive definite.
+PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index);
+
+// f * c_s * I_s over a segment for one Gaussian (isotropic phase f = 1/4pi).
+dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s);
+
+class BruteForceGmm : public VolumeEstimator {
+public:
+    explicit BruteForceGmm(const std::vector<Gaussian> &components);
+    dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    std::string name() const override { return "gmm-brute-force"; }
+
+private:
+    std::vector<PreparedGaussian> g_;
+};
+
+class LodTree : public VolumeEstimator {
+public:
+    LodTree(const GmmTree &tree, const LodOptions &opt);
+    dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    std::string name() const override { return opt_.enabled ? "gmm-tree-lod" : "gmm-tree-brute-force"; }
+    const LodOptions &options() const { return opt_; }
+
+private:
+    struct Node {
+        PreparedGaussian g;
+        glm::dvec3 lo, hi;   // conservative box
+        double radius2 = 0;  // squared bounding radius for the solid-angle test
+        uint32_t left = kNoNode, right = kNoNode;
+    };
+    std::vector<Node> nodes_;
+    uint32_t leaves_ = 0, depth_ = 0;
+    LodOptions opt_;
+};
+
+// Ray/box slab test restricted to [t0, t1]; false if they do not overlap.
+bool intersect_box(const dvec3 &lo, const dvec3 &hi, const dvec3 &o, const dvec3 &d, double t0,
+                   double t1, double &tn, double &tf);
+
+}  // namespace vp
