@@ -1,0 +1,57 @@
+#include "estimator_input.h"
+
+#include "error.h"
+#include "gmm_file.h"
+#include "gmm_tree_file.h"
+#include "photon_file.h"
+#include "progress.h"
+
+namespace vp {
+
+LoadedEstimator load_estimator(const std::string &path, const EstimatorConfig &cfg,
+                               const std::function<void(uint64_t, uint64_t)> &progress) {
+    LoadedEstimator r;
+    double t0 = now_seconds();
+    InputStream in(path);
+    r.kind = detect_kind(in);
+    try {
+        switch (r.kind) {
+        case FileKind::GmmTree: {
+            GmmTree t = read_gmm_tree(in);
+            r.load_seconds = now_seconds() - t0;
+            if (t.nodes.empty()) fail("the tree has no nodes");
+            r.meta = t.meta;
+            r.count = t.leaf_count;
+            r.estimator = std::make_unique<LodTree>(t, cfg.lod);
+            break;
+        }
+        case FileKind::Gmm: {
+            Gmm g = read_gmm(in);
+            r.load_seconds = now_seconds() - t0;
+            r.meta = g.meta;
+            r.count = g.components.size();
+            r.estimator = std::make_unique<BruteForceGmm>(g.components);
+            break;
+        }
+        case FileKind::Photons: {
+            PhotonSet s = read_photons(in);
+            r.load_seconds = now_seconds() - t0;
+            r.meta = s.meta;
+            auto bre = std::make_unique<BeamRadianceEstimate>(s, cfg.bre, progress);
+            r.count = bre->photon_count();
+            r.estimator = std::move(bre);
+            break;
+        }
+        default:
+            fail("not a vpgmm photons, GMM or GMM-tree file");
+        }
+    } catch (const FormatError &) {
+        throw;  // the readers name the file already
+    } catch (const Error &e) {
+        fail("%s: %s", in.name().c_str(), e.what());
+    }
+    r.prepare_seconds = now_seconds() - t0 - r.load_seconds;
+    return r;
+}
+
+}  // namespace vp

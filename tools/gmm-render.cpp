@@ -1,0 +1,172 @@
+// gmm-render: render a scene's participating media from a GMM tree (level of detail), a
+// plain GMM (brute force) or photons (beam radiance estimate) into a linear EXR.
+#include <cstdio>
+#include <unistd.h>
+
+#include "accel.h"
+#include "cli.h"
+#include "error.h"
+#include "estimator_input.h"
+#include "progress.h"
+#include "render.h"
+#include "scene.h"
+
+namespace {
+std::string join_meta(const vp::Metadata &m, const std::string &key) {
+    std::string s;
+    for (const auto &v : m.get_all(key)) s += (s.empty() ? "" : "\n") + v;
+    return s;
+}
+}  // namespace
+
+int main(int argc, char **argv) {
+    return vp::run_tool("gmm-render", argc, argv, [&]() {
+        vp::Cli cli("gmm-render",
+                    "Render SCENE (JSON) with the in-scattered radiance of its media estimated from INPUT,\n"
+                    "whose kind (magic bytes) chooses the estimator: a GMM tree renders with level of\n"
+                    "detail, a plain GMM by brute force, a photon file with the beam radiance estimate.\n"
+                    "Everything else is shared: eye rays through mirror and glass chains, diffuse surfaces\n"
+                    "with direct light (and caustics from --surface-photons). Writes a linear float EXR\n"
+                    "('-': stdout) with the estimator, inputs and timings in its header.");
+        std::string scene_path, input, output = "-", png, time_map, crop, lod = "on", bre_radius = "mitsuba";
+        std::string surface_path, resolution;
+        vp::RenderOptions ro;
+        vp::EstimatorConfig ec;
+        vp::SurfacePhotonOptions so;
+        double frame = 0, exposure = 0;
+        bool no_boxes = false;
+        auto &app = cli.app();
+        app.add_option("scene", scene_path, "Scene file (JSON)")->required();
+        app.add_option("input", input, "GMM tree, GMM or photon file ('-': stdin)")->required();
+        app.add_option("-o,--output", output, "Output EXR ('-': stdout)");
+        app.add_option("--png", png, "Also write a tone-mapped PNG preview (auto exposure)");
+        app.add_option("--exposure", exposure, "PNG exposure in stops, on top of the auto exposure");
+        app.add_option("--time-map", time_map, "Write the render time of every pixel [s] (.exr or .png)");
+        app.add_option("--crop", crop, "Render only pixels x0 <= x < x1, y0 <= y < y1 (x0,y0,x1,y1); the "
+                                       "rest stays 0, so crops of one image add up to the whole");
+        app.add_option("--resolution", resolution, "Override the camera's resolution (W,H; same field of view)");
+        app.add_option("-s,--spp", ro.spp, "Samples per pixel (1: pixel centres; n^2: stratified)")
+            ->check(CLI::Range(1, 1 << 16));
+        app.add_option("--max-depth", ro.max_depth, "Specular bounces per eye path")->check(CLI::Range(0, 1000));
+        app.add_option("--light-samples", ro.light_samples, "Samples per shading point for area lights")
+            ->check(CLI::Range(1, 1 << 16));
+        app.add_option("--frame", frame, "Animation frame of the scene");
+        app.add_option("--lod", lod, "GMM tree: on (level of detail) or off (every leaf, no culling)")
+            ->check(CLI::IsMember({"on", "off"}));
+        app.add_option("--kappa", ec.lod.kappa, "LOD: use a node's Gaussian when its solid angle is below "
+                                                "kappa times a pixel's (0: never)")
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--tau", ec.lod.tau_t, "LOD: use a node's Gaussian when the throughput to its box "
+                                              "is below tau (0: never)")
+            ->check(CLI::Range(0.0, 1.0));
+        app.add_flag("--no-boxes", no_boxes, "LOD: do not skip nodes whose box the ray misses");
+        app.add_option("--bre-lookup", ec.bre.lookup, "BRE: photons per radius estimate (Mitsuba's volumeLookupSize)")
+            ->check(CLI::Range(1, 100000));
+        app.add_option("--bre-radius", bre_radius, "BRE: radius extrapolation from the sqrt(k)-th neighbour: "
+                                                   "mitsuba (r^2 ~ k) or volume (r^3 ~ k)")
+            ->check(CLI::IsMember({"mitsuba", "volume"}));
+        app.add_option("--surface-photons", surface_path, "Photon file whose surface photons give caustics "
+                                                          "on diffuse surfaces");
+        app.add_option("--surface-k", so.k, "Surface photons per caustic estimate")->check(CLI::Range(1, 100000));
+        app.add_option("--surface-max-radius", so.max_radius, "Largest caustic lookup radius (0: none)")
+            ->check(CLI::NonNegativeNumber);
+        cli.add_threads();
+        cli.add_seed();
+        cli.add_force();
+        cli.parse(argc, argv);
+        if (output == "-" && isatty(STDOUT_FILENO) && !cli.common.force)
+            vp::fail("refusing to write an EXR image to a terminal (use -o FILE or --force)");
+        ro.seed = cli.common.seed;
+        ro.time_map = !time_map.empty();
+        if (!crop.empty()) {
+            auto c = vp::parse_number_list(crop, 4, "--crop");
+            ro.x0 = int(c[0]), ro.y0 = int(c[1]), ro.x1 = int(c[2]), ro.y1 = int(c[3]);
+        }
+        ec.lod.enabled = lod == "on";
+        ec.lod.use_boxes = !no_boxes;
+        ec.bre.radius = bre_radius == "mitsuba" ? vp::BreRadius::Mitsuba : vp::BreRadius::Volume;
+
+        double t0 = vp::now_seconds();
+        vp::Scene scene = vp::load_scene(scene_path, frame);
+        vp::Camera cam = scene.require_camera();
+        if (!resolution.empty()) {
+            auto r = vp::parse_number_list(resolution, 2, "--resolution");
+            cam = vp::Camera(cam.position, cam.position + cam.forward, cam.up, cam.vfov_degrees, int(r[0]), int(r[1]));
+            scene.camera = cam;
+        }
+        ec.lod.pixel_solid_angle = cam.pixel_solid_angle();
+        vp::Accel accel(scene);
+        double t_scene = vp::now_seconds() - t0;
+
+        vp::LoadedEstimator est;
+        {
+            vp::Progress bar("bre radii", 0, "photons");
+            est = vp::load_estimator(input, ec, [&](uint64_t d, uint64_t) { bar.set(d); });
+            if (est.kind == vp::FileKind::Photons) bar.done();
+        }
+        if (est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
+        std::unique_ptr<vp::SurfacePhotonMap> surface;
+        double t_surface = 0;
+        if (!surface_path.empty()) {
+            double ts = vp::now_seconds();
+            surface = std::make_unique<vp::SurfacePhotonMap>(vp::read_photons(surface_path), so);
+            t_surface = vp::now_seconds() - ts;
+            if (surface->size() == 0) vp::warn("%s: has no surface photons", surface_path.c_str());
+        }
+        vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
+                 vp::kind_name(est.kind), est.count,
+                 est.kind == vp::FileKind::Photons ? "volume photons" : "Gaussians",
+                 est.estimator->name().c_str());
+
+        vp::Renderer renderer(scene, accel, est.estimator.get(), surface.get(), ro);
+        vp::RenderResult res;
+        {
+            vp::Progress bar("render", uint64_t(cam.width) * uint64_t(cam.height), "px");
+            res = renderer.render([&](uint64_t d, uint64_t total) {
+                if (d == total || d % 4096 < 256) bar.set(d);
+            });
+            bar.done();
+        }
+        vp::ImageMetadata meta;
+        meta["vpgmm_version"] = vp::kVersion;
+        meta["estimator"] = est.estimator->name();
+        meta["input"] = input;
+        meta["input_kind"] = vp::kind_name(est.kind);
+        meta["input_count"] = std::to_string(est.count);
+        meta["scene"] = scene_path;
+        meta["frame"] = vp::strprintf("%g", frame);
+        if (!surface_path.empty()) meta["surface_photons"] = surface_path;
+        meta["spp"] = std::to_string(ro.spp);
+        meta["seed"] = std::to_string(ro.seed);
+        meta["max_depth"] = std::to_string(ro.max_depth);
+        if (!crop.empty()) meta["crop"] = crop;
+        if (est.kind == vp::FileKind::GmmTree)
+            meta["lod"] = ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,
+                                                         ec.lod.tau_t, no_boxes ? "no" : "yes")
+                                         : "off";
+        if (est.kind == vp::FileKind::Photons)
+            meta["bre"] = vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, bre_radius.c_str());
+        meta["time_scene_s"] = vp::strprintf("%.3f", t_scene);
+        meta["time_load_s"] = vp::strprintf("%.3f", est.load_seconds + t_surface);
+        meta["time_prepare_s"] = vp::strprintf("%.3f", est.prepare_seconds);
+        meta["time_render_s"] = vp::strprintf("%.3f", res.seconds);
+        meta["threads"] = std::to_string(cli.common.threads);
+        double samples = double(std::max<uint64_t>(1, res.samples));
+        meta["integrals_per_sample"] = vp::strprintf("%.2f", double(res.stats.integrals) / samples);
+        meta["nodes_per_sample"] = vp::strprintf("%.2f", double(res.stats.nodes) / samples);
+        std::string chain = join_meta(est.meta, "pg");
+        if (!chain.empty()) meta["input_provenance"] = chain;
+        meta["command"] = vp::quote_command_line(argc, argv);
+        vp::write_exr(output, res.image, meta);
+        if (!png.empty()) vp::write_png(png, res.image, exposure + std::log2(vp::auto_exposure(res.image)));
+        if (!time_map.empty()) {
+            vp::ImageMetadata tm = meta;
+            tm["content"] = "render time per pixel [s]";
+            vp::write_image(time_map, res.time_map, tm);
+        }
+        vp::info("%dx%d, %d spp: prepare %.2f s, render %.2f s; %.1f integrals and %.1f nodes a sample",
+                 cam.width, cam.height, ro.spp, est.prepare_seconds, res.seconds,
+                 double(res.stats.integrals) / samples, double(res.stats.nodes) / samples);
+        return 0;
+    });
+}
