@@ -84,6 +84,7 @@ dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats &sta
     const glm::vec3 o(s.o), d(s.d);
     const glm::vec3 inv(1.f / d.x, 1.f / d.y, 1.f / d.z);
     const float tmax = float(std::min(s.length, 3e38));
+    const bool grey = s.sigma_t.x == s.sigma_t.y && s.sigma_t.y == s.sigma_t.z;
     uint32_t stack[128];
     int sp = 0;
     stack[sp++] = 0;
@@ -118,7 +119,12 @@ dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats &sta
             ++stats.integrals;
             double w = biweight_2d(double(d2) / double(r2)) / double(r2);
             double phase = henyey_greenstein(-double(glm::dot(dir_[i], d)), s.g);
-            dvec3 tr = glm::exp(-s.sigma_t * double(tp));
+            dvec3 tr;
+            if (grey) {
+                tr = dvec3(std::exp(-s.sigma_t.x * double(tp)));
+            } else {
+                tr = glm::exp(-s.sigma_t * double(tp));
+            }
             l += tr * dvec3(power_[i]) * (phase * w);
         }
     }

@@ -50,13 +50,14 @@ public:
     const LodOptions &options() const { return opt_; }
 
 private:
+    // What the traversal touches, kept compact for the cache; the Gaussians live apart.
     struct Node {
-        PreparedGaussian g;
-        glm::dvec3 lo, hi;   // conservative box
-        double radius2 = 0;  // squared bounding radius for the solid-angle test
+        float lo[3], hi[3];  // conservative box
+        float radius2 = 0;   // squared size of the node's detail, for the solid-angle test
         uint32_t left = kNoNode, right = kNoNode;
     };
     std::vector<Node> nodes_;
+    std::vector<PreparedGaussian> gauss_;
     uint32_t leaves_ = 0, depth_ = 0;
     LodOptions opt_;
 };
