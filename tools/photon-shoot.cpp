@@ -1,0 +1,102 @@
+// photon-shoot: trace light paths through a scene and store volume photons (formats/photons.md).
+#include <cstdio>
+#include <memory>
+
+#include "accel.h"
+#include "cli.h"
+#include "crc32.h"
+#include "error.h"
+#include "photon_file.h"
+#include "photon_shoot.h"
+#include "progress.h"
+#include "scene.h"
+#include "stream.h"
+
+int main(int argc, char **argv) {
+    return vp::run_tool("photon-shoot", argc, argv, [&]() {
+        vp::Cli cli("photon-shoot",
+                    "Trace light paths through a JSON scene (formats/scene.md) and write the photons stored\n"
+                    "at every scattering event in a medium (formats/photons.md). Output is identical for a\n"
+                    "given scene, frame and seed whatever the thread count.");
+        std::string scene_path, out = "-", surface_out;
+        uint64_t photons = 1000000, paths = 0;
+        bool stream = false;
+        double frame = 0;
+        int max_depth = 10000;
+        auto &app = cli.app();
+        app.add_option("scene", scene_path, "Scene file (JSON)")->required();
+        auto *n_opt = app.add_option("-n,--photons", photons, "Stop after this many stored medium photons");
+        auto *p_opt = app.add_option("--paths", paths, "Stop after this many emitted light paths instead");
+        auto *s_opt = app.add_flag("--stream", stream,
+                                   "Write batches until the reader closes the pipe (then exit 0)");
+        n_opt->excludes(p_opt)->excludes(s_opt);
+        p_opt->excludes(s_opt);
+        app.add_option("-o,--output", out, "Photon file ('-': standard output)");
+        app.add_option("--frame", frame, "Animation frame at which to evaluate the scene");
+        app.add_option("--surface-photons", surface_out,
+                       "Also write caustic photons on diffuse surfaces (after a specular bounce) to this file");
+        app.add_option("--max-depth", max_depth, "Interactions per path before it is cut")
+            ->check(CLI::Range(1, 65535));
+        cli.add_threads();
+        cli.add_seed(1);
+        cli.add_force();
+        cli.parse(argc, argv);
+        if (stream && out != "-") vp::fail("--stream writes to standard output: use -o - and a pipe");
+        if (stream && !surface_out.empty()) vp::fail("--stream cannot be combined with --surface-photons");
+        if (!surface_out.empty() && surface_out == out) vp::fail("--surface-photons must name another file than -o");
+
+        vp::Scene scene = vp::load_scene(scene_path, frame);
+        std::string text = vp::read_text_file(scene_path);
+        vp::Accel accel(scene);
+        vp::TraceOptions topt;
+        topt.seed = cli.common.seed;
+        topt.max_depth = max_depth;
+        topt.surface_photons = !surface_out.empty();
+        vp::PhotonTracer tracer(scene, accel, topt);
+
+        vp::ShootOptions sopt;
+        if (stream) sopt.stop = vp::ShootStop::Stream;
+        else if (p_opt->count() > 0) sopt.stop = vp::ShootStop::Paths, sopt.count = paths;
+        else sopt.count = photons;
+        sopt.progress = !vp::quiet();
+
+        vp::Metadata meta;
+        meta.set("scene", scene_path);
+        meta.set("scene_crc32", vp::strprintf("%08x", vp::crc32(text.data(), text.size())));
+        meta.set("frame", vp::strprintf("%.17g", frame));
+        meta.set("seed", std::to_string(cli.common.seed));
+        meta.set("units", scene.units);
+        meta.set("max_depth", std::to_string(max_depth));
+        meta.set("chunk_paths", std::to_string(sopt.chunk_paths));
+        vp::Rgb power(0.0);
+        for (const auto &l : scene.lights) power += l.power;
+        meta.set("light_power", vp::strprintf("%.9g %.9g %.9g", power.x, power.y, power.z));
+        vp::Metadata surface_meta = meta;
+        meta.set("photons", "medium");
+        surface_meta.set("photons", "surface-caustic");
+        meta.add_provenance("photon-shoot", argc, argv);
+        surface_meta.add_provenance("photon-shoot", argc, argv);
+
+        vp::OutputFile file(out, cli.common.force);
+        vp::PhotonWriter writer(file, meta);
+        std::unique_ptr<vp::OutputFile> sfile;
+        std::unique_ptr<vp::PhotonWriter> swriter;
+        if (!surface_out.empty()) {
+            sfile = std::make_unique<vp::OutputFile>(surface_out, cli.common.force);
+            swriter = std::make_unique<vp::PhotonWriter>(*sfile, surface_meta);
+        }
+        vp::ShootStats st = vp::shoot_photons(
+            tracer, sopt, [&](const std::vector<vp::Photon> &m, const std::vector<vp::Photon> &s, uint64_t np) {
+                writer.write_batch(m, np);
+                if (swriter) swriter->write_batch(s, np);
+                if (file.is_stdout()) file.flush();  // a streaming reader sees each batch at once
+            });
+        file.commit();
+        if (sfile) sfile->commit();
+        if (st.seconds > 0)
+            vp::info("%llu photons (%llu surface) from %llu paths in %.2f s: %.3g photons/s",
+                     (unsigned long long)st.photons, (unsigned long long)st.surface_photons,
+                     (unsigned long long)st.paths, st.seconds, double(st.photons) / st.seconds);
+        return 0;
+    });
+}
