@@ -97,12 +97,13 @@ bench: deps
 # ---- fuzzing (clang + libFuzzer) ------------------------------------------------------
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD   := build/fuzz
-FUZZ_LIBSRC  := lib/crc32.cpp lib/metadata.cpp lib/error.cpp lib/stream.cpp lib/format_common.cpp \
+FUZZ_LIBSRC  := lib/crc32.cpp lib/metadata.cpp lib/error.cpp lib/stream.cpp lib/signals.cpp lib/format_common.cpp \
                 lib/photon_file.cpp lib/gmm_file.cpp lib/gmm_tree_file.cpp lib/linalg.cpp
 FUZZ_SRC     := $(wildcard tests/fuzz/fuzz_*.cpp)
 FUZZ_BINS    := $(FUZZ_SRC:tests/fuzz/%.cpp=$(FUZZ_BUILD)/%)
-FUZZ_FLAGS   := -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -Ilib -isystem /usr/include/glm
-$(FUZZ_BUILD)/%: tests/fuzz/%.cpp $(FUZZ_LIBSRC) $(wildcard lib/*.h)
+FUZZ_FLAGS   := -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION \
+                -Ilib -isystem /usr/include/glm
+$(FUZZ_BUILD)/%: tests/fuzz/%.cpp $(FUZZ_LIBSRC) $(wildcard lib/*.h) tests/fuzz/fuzz_common.h
 	@mkdir -p $(FUZZ_BUILD)
 	clang++ $(FUZZ_FLAGS) $< $(FUZZ_LIBSRC) -o $@
 fuzz-build: $(FUZZ_BINS)

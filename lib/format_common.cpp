@@ -18,6 +18,14 @@ const unsigned char kMagic[3][8] = {
 };
 
 std::string hex32(uint32_t v) { return strprintf("0x%08x", v); }
+
+// Fuzzing builds accept wrong CRCs so the fuzzer gets past them to the value and structure
+// checks; never set in a build that users run.
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+constexpr bool kSkipChecksums = true;
+#else
+constexpr bool kSkipChecksums = false;
+#endif
 }  // namespace
 
 const unsigned char kTrailerTag[4] = {'V', 'E', 'N', 'D'};
@@ -159,7 +167,7 @@ UnitHeader read_unit_header(InputStream &in, FileKind expected, uint32_t min_rec
         throw FormatError(Fault::Truncated, what + ": file ends inside the header");
     uint32_t stored = le::get_u32(&hdr[h.header_bytes - 4]);
     uint32_t computed = crc32(hdr.data(), h.header_bytes - 4);
-    if (stored != computed)
+    if (stored != computed && !kSkipChecksums)
         throw FormatError(Fault::Header, what + ": header checksum mismatch (stored " + hex32(stored) +
                                              ", computed " + hex32(computed) + ")");
     std::string text(reinterpret_cast<const char *>(&hdr[h.meta_offset]), h.meta_bytes);
@@ -194,7 +202,7 @@ void read_unit_trailer(InputStream &in, const UnitHeader &h, const std::string &
     if (std::memcmp(t + 4, kTrailerTag, 4) != 0)
         throw FormatError(Fault::Checksum, what + ": end-of-unit trailer damaged (no VEND tag)");
     uint32_t stored = le::get_u32(t);
-    if (stored != crc)
+    if (stored != crc && !kSkipChecksums)
         throw FormatError(Fault::Checksum, what + ": record checksum mismatch (stored " + hex32(stored) +
                                                ", computed " + hex32(crc) + ")");
 }

@@ -90,7 +90,8 @@ void read_unit_trailer(InputStream &in, const UnitHeader &h, const std::string &
 template <class Decode>
 void read_unit_records(InputStream &in, const UnitHeader &h, const std::string &what,
                        Decode &&decode) {
-    constexpr uint64_t kChunk = 1u << 16;
+    // Chunks of at most 4 MiB: memory follows the bytes present, not the count claimed.
+    const uint64_t kChunk = std::max<uint64_t>(1, (4u << 20) / h.record_bytes);
     std::vector<unsigned char> buf;
     uint32_t crc = 0;
     // A corrupted record is reported as a checksum fault: decoding errors are held back

@@ -31,6 +31,17 @@ InputStream::InputStream(const std::string &path) {
     }
 }
 
+InputStream::InputStream(const void *data, size_t n, const std::string &name, bool known_size)
+    : name_(name) {
+    // fmemopen rejects a zero-length buffer; a one-byte buffer read with limit 0 is the same.
+    static const char empty = 0;
+    f_ = fmemopen(const_cast<void *>(n ? data : &empty), n ? n : 1, "rb");
+    if (!f_) fail("%s: cannot open memory buffer", name.c_str());
+    if (n == 0) std::fgetc(f_);
+    owned_ = true;
+    if (known_size) size_ = n;
+}
+
 InputStream::~InputStream() {
     if (owned_ && f_) std::fclose(f_);
 }
@@ -51,7 +62,7 @@ size_t InputStream::fill(size_t want) {
 
 size_t InputStream::peek(void *buf, size_t n) {
     size_t got = fill(n);
-    std::memcpy(buf, pushback_.data(), got);
+    if (got) std::memcpy(buf, pushback_.data(), got);
     return got;
 }
 

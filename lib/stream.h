@@ -19,6 +19,9 @@ class InputStream {
 public:
     // Throws Error("PATH: No such file or directory") and the like.
     explicit InputStream(const std::string &path);
+    // Reads a memory buffer (fuzzers, tests); known_size: whether remaining() tells the length,
+    // as for a regular file, or not, as for a pipe.
+    InputStream(const void *data, size_t n, const std::string &name, bool known_size);
     ~InputStream();
     InputStream(const InputStream &) = delete;
     InputStream &operator=(const InputStream &) = delete;

@@ -33,12 +33,52 @@ Gaussian merge(const Gaussian &a, const Gaussian &b) {
             Sym3::outer(d) * (a.weight * b.weight / (m.weight * m.weight));
     return m;
 }
+// The one-record files whose hex dumps are the worked examples in formats/*.md.
+void write_tiny(const std::string &dir) {
+    Metadata meta;
+    meta.set("units", "m");
+    {
+        OutputFile out(dir + "/tiny.photons");
+        PhotonWriter w(out, meta);
+        Photon p;
+        p.pos = {1.0f, 2.0f, -0.5f};
+        p.power = {0.25f, 0.5f, 1.0f};
+        p.dir = {0.f, -1.f, 0.f};
+        p.depth = 2;
+        p.flags = kPhotonCaustic;
+        w.write_batch(&p, 1, 3);
+        out.commit();
+    }
+    Gaussian g;
+    g.power = {0.5, 0.25, 0.125};
+    g.mean = {1, 2, 3};
+    g.cov = {0.25, 0, 0, 1, 0.5, 1};
+    g.weight = 1;
+    Gmm gmm;
+    gmm.meta = meta;
+    gmm.components.push_back(g);
+    write_gmm(dir + "/tiny.gmm", gmm);
+    GmmTree t;
+    t.meta = meta;
+    t.leaf_count = 1;
+    TreeNode n;
+    n.g = g;
+    n.box_min = {-1, -2, -1};
+    n.box_max = {3, 6, 7};
+    t.nodes.push_back(n);
+    write_gmm_tree(dir + "/tiny.gtree", t);
+}
 }  // namespace
 
 int main(int argc, char **argv) {
     return run_tool("make-fixtures", argc, argv, [&]() {
-        if (argc != 2) fail("usage: make-fixtures DIR");
+        if (argc != 2 && !(argc == 3 && std::string(argv[2]) == "--tiny"))
+            fail("usage: make-fixtures DIR [--tiny]");
         std::string dir = argv[1];
+        if (argc == 3) {
+            write_tiny(dir);
+            return 0;
+        }
         std::mt19937_64 rng(42);
         std::uniform_real_distribution<double> u(-1, 1), pos(0, 2);
         Metadata meta;
