@@ -67,16 +67,16 @@ double symmetric_kl(const Gaussian &g0, const Gaussian &g1) {
                         inverse_or_fail(g1.cov, "component", 1));
 }
 
-double merge_weight(const Gaussian &g) {
-    double w = channel_mean(g.power);
-    return w > 0 ? w : std::max(g.weight, 0.0);
-}
+double merge_weight(const Gaussian &g) { return std::max(g.weight, 0.0); }
 
 Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b) {
+    // EM weights (formats/gmm-tree.md); a fitted GMM has them proportional to the mean RGB
+    // power. Zero weights on both sides fall back to the power, then to equal weights.
     double wa = merge_weight(a), wb = merge_weight(b);
-    // Mixed zero/non-zero power: a black component must not drag the merge.
-    if (channel_mean(a.power) > 0 && !(channel_mean(b.power) > 0)) wb = 0;
-    if (channel_mean(b.power) > 0 && !(channel_mean(a.power) > 0)) wa = 0;
+    if (!(wa + wb > 0)) {
+        wa = std::max(channel_mean(a.power), 0.0);
+        wb = std::max(channel_mean(b.power), 0.0);
+    }
     if (!(wa + wb > 0)) wa = wb = 1;
     double w = wa + wb, fa = wa / w, fb = wb / w;
     Gaussian m;

@@ -15,16 +15,15 @@ namespace vp {
 double kl_divergence(const Gaussian &g0, const Gaussian &g1);
 double symmetric_kl(const Gaussian &g0, const Gaussian &g1);
 
-// The scalar weight a merge matches moments with: the channel mean of the RGB power, which
-// is what the renderer integrates. Components of zero power fall back to their EM weight.
+// The scalar weight a merge matches moments with: the EM weight (formats/gmm-tree.md).
 double merge_weight(const Gaussian &g);
 
 // Moment-matched merge (Goldberger-Roweis refit of two components): the result has the
 // summed power and EM weight and the mean and covariance of the two-component mixture
-// weighted by merge_weight.
+// weighted by the EM weights (by the mean RGB power if both weights are zero).
 Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b);
 
-enum class PairCost { SymmetricKl, WeightedKl };
+enum class PairCost { SymmetricKl, WeightedKl };  // weighted: times w1 w2 / (w1 + w2), EM weights
 
 struct HierarchyOptions {
     uint32_t neighbours = 12;  // Euclidean near-neighbour candidates per node and round

@@ -57,7 +57,7 @@ TEST(Hierarchy, MergePreservesPowerAndTwoMoments) {
     std::mt19937_64 rng(6);
     Gaussian a = random_gaussian(rng), b = random_gaussian(rng);
     Gaussian m = merge_gaussians(a, b);
-    double wa = (a.power.x + a.power.y + a.power.z) / 3, wb = (b.power.x + b.power.y + b.power.z) / 3;
+    double wa = a.weight, wb = b.weight;
     EXPECT_NEAR(m.power.x, a.power.x + b.power.x, 1e-15);
     EXPECT_NEAR(m.weight, a.weight + b.weight, 1e-15);
     dvec3 mean = (wa * a.mean + wb * b.mean) / (wa + wb);
@@ -82,7 +82,7 @@ TEST(Hierarchy, EveryNodePreservesPowerAndMomentsOfItsLeaves) {
         const TreeNode &n = t.nodes[i];
         if (n.is_leaf()) {
             const Gaussian &g = n.g;
-            double w = (g.power.x + g.power.y + g.power.z) / 3;
+            double w = g.weight;
             acc[i] = {g.power, w, g.weight, w * g.mean, (g.cov + Sym3::outer(g.mean)) * w};
         } else {
             const Acc &l = acc[n.left], &r = acc[n.right];
@@ -185,6 +185,16 @@ TEST(Hierarchy, DeterministicAcrossThreadCountsAndFileRoundTrip) {
     GmmTree r = read_gmm_tree(path);
     EXPECT_EQ(r.nodes.size(), a.nodes.size());
     std::remove(path.c_str());
+}
+
+TEST(Hierarchy, ZeroEmWeightsFallBackToPower) {
+    std::mt19937_64 rng(14);
+    Gaussian a = random_gaussian(rng), b = random_gaussian(rng);
+    a.weight = b.weight = 0;
+    Gaussian m = merge_gaussians(a, b);
+    double wa = (a.power.x + a.power.y + a.power.z) / 3, wb = (b.power.x + b.power.y + b.power.z) / 3;
+    EXPECT_NEAR(glm::length(m.mean - (wa * a.mean + wb * b.mean) / (wa + wb)), 0.0, 1e-14);
+    EXPECT_EQ(m.weight, 0.0);
 }
 
 TEST(Hierarchy, SingleComponentAndErrors) {

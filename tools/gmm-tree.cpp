@@ -24,7 +24,7 @@ int main(int argc, char **argv) {
                        "Candidate partners per node and round: its nearest means")
             ->check(CLI::Range(1, 256));
         app.add_option("--cost", cost, "Pairing cost: kl (symmetric KL divergence) or weighted-kl "
-                                       "(times w1 w2 / (w1 + w2), w = mean RGB power)")
+                                       "(times w1 w2 / (w1 + w2), w = EM weight)")
             ->check(CLI::IsMember({"kl", "weighted-kl"}));
         app.add_option("--eps-radiance", opt.eps_radiance,
                        "Radiance threshold of the boxes [W m^-2 sr^-1]; 0: --eps-relative times the "
@@ -62,8 +62,8 @@ int main(int argc, char **argv) {
         bar.done(vp::strprintf("%u rounds, depth %u", st.rounds, st.depth));
         tree.meta.set("tree_pairing", cost == "kl" ? "symmetric-kl" : "weighted-symmetric-kl");
         tree.meta.set("tree_neighbours", std::to_string(opt.neighbours));
-        tree.meta.set("tree_merge_weight", "mean-rgb-power");
-        tree.meta.set("tree_eps_radiance", vp::strprintf("%.9g", st.eps_radiance));
+        tree.meta.set("tree_merge_weight", "em-weight");
+        tree.meta.set("eps_l", vp::strprintf("%.9g", st.eps_radiance));
         tree.meta.set("tree_box_sigmas", vp::strprintf("%g..%g", opt.min_sigmas, opt.max_sigmas));
         tree.meta.set("tree_rounds", std::to_string(st.rounds));
         tree.meta.set("tree_depth", std::to_string(st.depth));

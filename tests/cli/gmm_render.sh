@@ -16,14 +16,14 @@ cat > scene.json <<'JSON'
   "lights": [{"type": "spot", "position": [0, 2.8, 0], "look_at": [0, 0, 0], "cone_angle": 35, "power": 40}]
 }
 JSON
-gmm-tree model.gmm -o model.gmmt 2>/dev/null
+gmm-tree model.gmm -o model.gtree 2>/dev/null
 
 gmm-render scene.json model.gmm -o brute.exr 2>err.txt
 expect_grep 'estimator gmm-brute-force' err.txt
-gmm-render scene.json model.gmmt -o lod.exr --png lod.png --time-map time.exr 2>err.txt
+gmm-render scene.json model.gtree -o lod.exr --png lod.png --time-map time.exr 2>err.txt
 expect_grep 'estimator gmm-tree-lod' err.txt
-gmm-render scene.json model.gmmt --lod off -o off.exr 2>/dev/null
-cat model.gmmt | gmm-render scene.json - -o stdin.exr 2>/dev/null
+gmm-render scene.json model.gtree --lod off -o off.exr 2>/dev/null
+cat model.gtree | gmm-render scene.json - -o stdin.exr 2>/dev/null
 
 # --lod off over the tree's leaves is the brute force over the GMM, bit for bit.
 [ "$("$EXR" relmse off.exr brute.exr)" = 0 ] || fail "--lod off differs from brute force"
@@ -31,7 +31,7 @@ cat model.gmmt | gmm-render scene.json - -o stdin.exr 2>/dev/null
 # Level of detail stays within 1e-3 relative MSE of brute force on this scene.
 awk -v e="$("$EXR" relmse lod.exr brute.exr)" 'BEGIN { exit !(e < 1e-3) }' || fail "LOD too far from brute force"
 [ "$("$EXR" meta lod.exr estimator)" = gmm-tree-lod ] || fail "estimator metadata"
-[ "$("$EXR" meta lod.exr input)" = model.gmmt ] || fail "input metadata"
+[ "$("$EXR" meta lod.exr input)" = model.gtree ] || fail "input metadata"
 "$EXR" meta lod.exr time_render_s >/dev/null
 "$EXR" meta lod.exr input_provenance | grep -q make-fixtures || fail "provenance of the input missing"
 head -c 8 lod.png | od -An -c | grep -q 'P   N   G' || fail "no PNG preview"
@@ -44,9 +44,9 @@ expect_grep 'estimator bre' err.txt
 [ "$("$EXR" meta bre.exr bre)" = "lookup=120 radius=mitsuba" ] || fail "BRE metadata"
 
 # Crops of one image add up to the whole (4 samples a pixel: jitter streams are per pixel).
-gmm-render -s 4 scene.json model.gmmt -o full.exr 2>/dev/null
-gmm-render -s 4 scene.json model.gmmt --crop 0,0,20,36 -o c1.exr 2>/dev/null
-gmm-render -s 4 -t 1 scene.json model.gmmt --crop 20,0,48,36 -o c2.exr 2>/dev/null
+gmm-render -s 4 scene.json model.gtree -o full.exr 2>/dev/null
+gmm-render -s 4 scene.json model.gtree --crop 0,0,20,36 -o c1.exr 2>/dev/null
+gmm-render -s 4 -t 1 scene.json model.gtree --crop 20,0,48,36 -o c2.exr 2>/dev/null
 "$EXR" add sum.exr c1.exr c2.exr
 [ "$("$EXR" relmse sum.exr full.exr)" = 0 ] || fail "crops do not add up to the whole image"
 [ "$("$EXR" meta c1.exr crop)" = 0,0,20,36 ] || fail "crop metadata"

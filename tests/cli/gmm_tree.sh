@@ -3,10 +3,10 @@
 source "$(dirname "$0")/common.bash"
 "$FIXTURES" .
 
-gmm-tree model.gmm -o t.gmmt 2>err.txt
-gmm-info --validate t.gmmt >out.txt
+gmm-tree model.gmm -o t.gtree 2>err.txt
+gmm-info --validate t.gtree >out.txt
 expect_grep 'gmm-tree' out.txt
-gmm-info t.gmmt >info.txt
+gmm-info t.gtree >info.txt
 expect_grep '^nodes: 73$' info.txt            # 2 * 37 - 1
 expect_grep '^leaves: 37$' info.txt
 expect_grep 'tree_pairing=symmetric-kl' info.txt
@@ -14,26 +14,26 @@ expect_grep 'pg=gmm-tree' info.txt
 expect_grep 'pg=make-fixtures' info.txt        # the input's provenance chain is kept
 
 # stdin to stdout, and any thread count: the same records.
-cat model.gmm | gmm-tree -t 1 > t1.gmmt
-gmm-tree -t 2 model.gmm -o t2.gmmt
-gmm-info --dump csv t1.gmmt > a.csv
-gmm-info --dump csv t2.gmmt > b.csv
-gmm-info --dump csv t.gmmt > c.csv
+cat model.gmm | gmm-tree -t 1 > t1.gtree
+gmm-tree -t 2 model.gmm -o t2.gtree
+gmm-info --dump csv t1.gtree > a.csv
+gmm-info --dump csv t2.gtree > b.csv
+gmm-info --dump csv t.gtree > c.csv
 cmp a.csv b.csv
 cmp a.csv c.csv
 
 # Options reach the file.
-gmm-tree --cost weighted-kl --eps-radiance 0.5 -k 4 model.gmm -o w.gmmt
-gmm-info w.gmmt > w.txt
+gmm-tree --cost weighted-kl --eps-radiance 0.5 -k 4 model.gmm -o w.gtree
+gmm-info w.gtree > w.txt
 expect_grep 'tree_pairing=weighted-symmetric-kl' w.txt
-expect_grep 'tree_eps_radiance=0.5$' w.txt
+expect_grep 'eps_l=0.5$' w.txt
 expect_grep 'tree_neighbours=4' w.txt
 
 # Errors.
-expect_exit 1 gmm-tree photons-a.photons -o bad.gmmt
+expect_exit 1 gmm-tree photons-a.photons -o bad.gtree
 expect_grep '^gmm-tree: .*photons-a.photons: is a photons file, expected gmm' err.txt
-[ ! -e bad.gmmt ] || fail "an output was left behind after an error"
-expect_exit 1 gmm-tree no-such.gmm -o bad.gmmt
+[ ! -e bad.gtree ] || fail "an output was left behind after an error"
+expect_exit 1 gmm-tree no-such.gmm -o bad.gtree
 expect_grep 'no-such.gmm: No such file or directory' err.txt
 expect_exit 2 gmm-tree --neighbours 0 model.gmm
 expect_exit 2 gmm-tree --cost nearest model.gmm
