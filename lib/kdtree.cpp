@@ -18,56 +18,61 @@ uint32_t subtree_nodes(uint32_t n, uint32_t leaf) {
 
 PointKdTree::PointKdTree(const std::vector<glm::vec3> &points, uint32_t leaf_size)
     : leaf_size_(std::max<uint32_t>(1, leaf_size)) {
-    uint32_t n = uint32_t(points.size());
-    order_.resize(n);
-    std::iota(order_.begin(), order_.end(), 0u);
+    const uint32_t n = uint32_t(points.size());
     if (n == 0) return;
-    sorted_ = points;  // original order while building; permuted at the end
+    // Points travel with their indices so the partitioning reads contiguous memory.
+    struct Item {
+        glm::vec3 p;
+        uint32_t i;
+    };
+    std::vector<Item> items(n);
+    for (uint32_t i = 0; i < n; ++i) items[i] = {points[i], i};
     nodes_.resize(subtree_nodes(n, leaf_size_));
     struct Builder {
         PointKdTree &t;
-        void run(uint32_t slot, uint32_t begin, uint32_t end, uint32_t depth) {
+        std::vector<Item> &items;
+        void run(uint32_t slot, uint32_t begin, uint32_t end) {
             Node &nd = t.nodes_[slot];
             nd.begin = begin;
             nd.end = end;
-            uint32_t n = end - begin;
+            const uint32_t n = end - begin;
             if (n <= t.leaf_size_) return;
             glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-lo);
             for (uint32_t i = begin; i < end; ++i) {
-                lo = glm::min(lo, t.sorted_[t.order_[i]]);
-                hi = glm::max(hi, t.sorted_[t.order_[i]]);
+                lo = glm::min(lo, items[i].p);
+                hi = glm::max(hi, items[i].p);
             }
             glm::vec3 ext = hi - lo;
-            int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
-            uint32_t mid = begin + n / 2;
-            const auto &pts = t.sorted_;
+            const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+            const uint32_t mid = begin + n / 2;
             // Ties broken by index: the tree does not depend on the nth_element internals.
-            std::nth_element(t.order_.begin() + begin, t.order_.begin() + mid, t.order_.begin() + end,
-                             [&](uint32_t a, uint32_t b) {
-                                 return pts[a][axis] < pts[b][axis] ||
-                                        (pts[a][axis] == pts[b][axis] && a < b);
+            std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
+                             [axis](const Item &a, const Item &b) {
+                                 return a.p[axis] < b.p[axis] || (a.p[axis] == b.p[axis] && a.i < b.i);
                              });
             nd.axis = uint8_t(axis);
-            nd.split = pts[t.order_[mid]][axis];
-            uint32_t left = slot + 1;
-            uint32_t right = left + subtree_nodes(n / 2, t.leaf_size_);
+            nd.split = items[mid].p[axis];
+            const uint32_t left = slot + 1, right = left + subtree_nodes(n / 2, t.leaf_size_);
             nd.left = left;
             nd.right = right;
             if (n > 50000) {
                 tbb::task_group g;
-                g.run([&] { run(left, begin, mid, depth + 1); });
-                run(right, mid, end, depth + 1);
+                g.run([&] { run(left, begin, mid); });
+                run(right, mid, end);
                 g.wait();
             } else {
-                run(left, begin, mid, depth + 1);
-                run(right, mid, end, depth + 1);
+                run(left, begin, mid);
+                run(right, mid, end);
             }
         }
     };
-    Builder{*this}.run(0, 0, n, 0);
-    std::vector<glm::vec3> perm(n);
-    for (uint32_t i = 0; i < n; ++i) perm[i] = points[order_[i]];
-    sorted_.swap(perm);
+    Builder{*this, items}.run(0, 0, n);
+    order_.resize(n);
+    sorted_.resize(n);
+    for (uint32_t i = 0; i < n; ++i) {
+        order_[i] = items[i].i;
+        sorted_[i] = items[i].p;
+    }
     // Depth bounds the traversal stacks of callers.
     struct D {
         const std::vector<Node> &nodes;
@@ -82,7 +87,7 @@ void PointKdTree::knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &ou
                       float max_dist2) const {
     out.clear();
     if (k == 0 || nodes_.empty()) return;
-    // Max-heap on (dist2, index) holding the best k so far.
+    // The best k so far, sorted by (dist2, index).
     float worst = max_dist2;
     struct Item {
         uint32_t node;
@@ -106,19 +111,18 @@ void PointKdTree::knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &ou
         for (uint32_t i = nd->begin; i < nd->end; ++i) {
             glm::vec3 d = sorted_[i] - q;
             Neighbour nb{glm::dot(d, d), order_[i]};
+            // `out` stays sorted; k is small, so insertion beats a heap.
             if (out.size() == k) {
-                if (!(nb < out.front())) continue;
-                std::pop_heap(out.begin(), out.end());
-                out.back() = nb;
-            } else {
-                if (!(nb.dist2 < max_dist2)) continue;
-                out.push_back(nb);
+                if (!(nb < out.back())) continue;
+                out.pop_back();
+            } else if (!(nb.dist2 < max_dist2)) {
+                continue;
             }
-            std::push_heap(out.begin(), out.end());
-            if (out.size() == k) worst = out.front().dist2;
+            auto pos = std::upper_bound(out.begin(), out.end(), nb);
+            out.insert(pos, nb);
+            if (out.size() == k) worst = out.back().dist2;
         }
     }
-    std::sort_heap(out.begin(), out.end());
 }
 
 }  // namespace vp
