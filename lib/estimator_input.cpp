@@ -19,7 +19,6 @@ LoadedEstimator load_estimator(const std::string &path, const EstimatorConfig &c
         case FileKind::GmmTree: {
             GmmTree t = read_gmm_tree(in);
             r.load_seconds = now_seconds() - t0;
-            if (t.nodes.empty()) fail("the tree has no nodes");
             r.meta = t.meta;
             r.count = t.leaf_count;
             r.estimator = std::make_unique<LodTree>(t, cfg.lod);

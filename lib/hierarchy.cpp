@@ -135,10 +135,13 @@ GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchySt
                         const std::function<void(uint64_t, uint64_t)> &progress) {
     double t_start = now_seconds();
     const size_t k = gmm.components.size();
-    if (k == 0) fail("the GMM has no components");
     if (k > 0x7FFFFFFFu) fail("too many components for a tree (%zu)", k);
     GmmTree tree;
     tree.meta = gmm.meta;
+    if (k == 0) {  // an empty model has an empty tree (formats/gmm-tree.md)
+        if (stats) *stats = HierarchyStats();
+        return tree;
+    }
     tree.leaf_count = uint32_t(k);
     tree.nodes.reserve(2 * k - 1);
     std::vector<Sym3> precision;  // per node

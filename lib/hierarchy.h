@@ -43,8 +43,8 @@ struct HierarchyStats {
     double build_seconds = 0;
 };
 
-// Builds the tree. Leaves keep the input order (node i = component i). A component whose
-// covariance is not positive definite is an error. progress(done, total) reports merges.
+// Builds the tree. Leaves keep the input order (node i = component i); no components give
+// an empty tree. A component whose covariance is not positive definite is an error. progress(done, total) reports merges.
 GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchyStats *stats = nullptr,
                         const std::function<void(uint64_t, uint64_t)> &progress = {});
 

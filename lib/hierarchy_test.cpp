@@ -202,7 +202,7 @@ TEST(Hierarchy, SingleComponentAndErrors) {
     GmmTree t = build_hierarchy(one, HierarchyOptions());
     EXPECT_EQ(t.nodes.size(), 1u);
     check_tree_structure(t, "one");
-    EXPECT_THROW(build_hierarchy(Gmm(), HierarchyOptions()), Error);
+    EXPECT_TRUE(build_hierarchy(Gmm(), HierarchyOptions()).nodes.empty());
     Gmm bad = random_gmm(3, 13);
     bad.components[1].cov = Sym3{1, 2, 0, 1, 0, 1};
     EXPECT_THROW(build_hierarchy(bad, HierarchyOptions()), Error);

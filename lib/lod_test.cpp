@@ -198,3 +198,15 @@ TEST(Lod, SingleGaussianRendersToItsAnalyticImage) {
     }
     EXPECT_GT(peak, 10 * 1e-3 * reference_radiance(gmm));
 }
+
+TEST(Lod, EmptyModelsGiveNoRadiance) {
+    GmmTree empty;
+    LodTree lod(empty, LodOptions());
+    BruteForceGmm brute({});
+    MediumSegment s;
+    s.length = 10;
+    s.sigma_t = dvec3(0.1);
+    EstimatorStats st;
+    EXPECT_EQ(lod.radiance(s, st), dvec3(0.0));
+    EXPECT_EQ(brute.radiance(s, st), dvec3(0.0));
+}

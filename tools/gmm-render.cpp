@@ -1,5 +1,6 @@
 // gmm-render: render a scene's participating media from a GMM tree (level of detail), a
 // plain GMM (brute force) or photons (beam radiance estimate) into a linear EXR.
+#include <cmath>
 #include <cstdio>
 #include <unistd.h>
 
@@ -122,9 +123,7 @@ int main(int argc, char **argv) {
         vp::RenderResult res;
         {
             vp::Progress bar("render", uint64_t(cam.width) * uint64_t(cam.height), "px");
-            res = renderer.render([&](uint64_t d, uint64_t total) {
-                if (d == total || d % 4096 < 256) bar.set(d);
-            });
+            res = renderer.render([&](uint64_t d, uint64_t) { bar.set(d); });
             bar.done();
         }
         vp::ImageMetadata meta;
