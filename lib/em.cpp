@@ -1,0 +1,481 @@
+#include "em.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+namespace vp {
+
+namespace {
+constexpr double kLog2Pi = 1.8378770664093453;
+// Cells per work chunk. Fixed (not derived from the thread count), and chunk results are
+// combined in chunk order, so every sum is the same whatever the number of threads.
+constexpr size_t kChunkCells = 256;
+
+struct Acc {
+    double R = 0;
+    dvec3 S1{0.0};
+    Sym3 S2;
+    dvec3 phi{0.0};
+};
+
+struct ChunkOut {
+    std::vector<std::pair<uint32_t, Acc>> acc;
+    double F = 0;
+    size_t pairs = 0, isolated = 0, evaluated = 0;
+};
+
+// Candidate lists for the cut cells of one chunk, visited in node order. The chunk's cells all
+// lie under their lowest common ancestor: one BVH query gives the Gaussians whose influence
+// boxes overlap that ancestor's photon bounds, and each node on the way down keeps the part of
+// its parent's list that overlaps its own bounds (bounds nest), so a list along a path is
+// shared by every cell below it. A cell's list is exactly what a BVH query with its own bounds
+// would return; cells that no box reaches ("isolated") see every live Gaussian.
+class CandidateWalker {
+public:
+    void begin(const CellTree &tree, const Mixture &mix, const EmOptions &opt, int32_t first, int32_t last) {
+        tree_ = &tree;
+        mix_ = &mix;
+        cull_ = opt.cull;
+        top_ = 0;
+        if (!cull_) {
+            if (all_.empty() || all_stamp_ != &mix) {
+                all_.clear();
+                for (uint32_t s = 0; s < mix.c.size(); ++s)
+                    if (mix.c[s].alive) all_.push_back(s);
+                all_stamp_ = &mix;
+            }
+            return;
+        }
+        all_.clear();
+        all_stamp_ = nullptr;
+        int32_t a = first, b = last;
+        while (a != b) {
+            if (tree.node(a).depth >= tree.node(b).depth) a = tree.node(a).parent;
+            else b = tree.node(b).parent;
+        }
+        Level &l = level(0);
+        l.node = a;
+        l.list.clear();
+        const CellNode &n = tree.node(a);
+        mix.bvh.query(Box{n.lo, n.hi}, [&](uint32_t s) { l.list.push_back(s); });
+        top_ = 1;
+    }
+
+    // The candidates of cut cell c; *isolated tells whether no influence box reached it.
+    const std::vector<uint32_t> &get(int32_t c, bool *isolated) {
+        *isolated = false;
+        if (!cull_) return all_;
+        const CellTree &t = *tree_;
+        int dc = t.node(c).depth;
+        // Pop to the deepest stacked node on c's path (the chunk ancestor always is).
+        while (top_ > 1) {
+            int32_t n = stack_[top_ - 1].node;
+            int dn = t.node(n).depth;
+            int32_t x = c;
+            for (int d = dc; d > dn; --d) x = t.node(x).parent;
+            if (x == n) break;
+            --top_;
+        }
+        path_.clear();
+        for (int32_t x = c; x != stack_[top_ - 1].node; x = t.node(x).parent) path_.push_back(x);
+        if (stack_.size() < top_ + path_.size() + 1) stack_.resize(top_ + path_.size() + 1);
+        for (size_t k = path_.size(); k-- > 0;) {
+            const CellNode &n = t.node(path_[k]);
+            const std::vector<uint32_t> &parent = stack_[top_ - 1].list;
+            Level &l = level(top_);
+            l.node = path_[k];
+            l.list.clear();
+            filter(parent, Box{n.lo, n.hi}, l.list);
+            ++top_;
+        }
+        const std::vector<uint32_t> &mine = stack_[top_ - 1].list;
+        if (!mine.empty()) return mine;
+        *isolated = true;
+        if (all_.empty())
+            for (uint32_t s = 0; s < mix_->c.size(); ++s)
+                if (mix_->c[s].alive) all_.push_back(s);
+        return all_;
+    }
+
+private:
+    // Branch-free: the overlap test is a coin flip for the branch predictor.
+    void filter(const std::vector<uint32_t> &in, const Box &b, std::vector<uint32_t> &out) const {
+        out.resize(in.size());
+        const Box *boxes = mix_->boxes.data();
+        size_t n = 0;
+        for (uint32_t s : in) {
+            const Box &g = boxes[s];
+            out[n] = s;
+            n += (g.lo.x <= b.hi.x) & (b.lo.x <= g.hi.x) & (g.lo.y <= b.hi.y) & (b.lo.y <= g.hi.y) &
+                 (g.lo.z <= b.hi.z) & (b.lo.z <= g.hi.z);
+        }
+        out.resize(n);
+    }
+    struct Level {
+        int32_t node = -1;
+        std::vector<uint32_t> list;
+    };
+    Level &level(size_t i) {
+        if (stack_.size() <= i) stack_.resize(i + 1);
+        return stack_[i];
+    }
+    const CellTree *tree_ = nullptr;
+    const Mixture *mix_ = nullptr;
+    const void *all_stamp_ = nullptr;
+    bool cull_ = true;
+    std::vector<Level> stack_;
+    size_t top_ = 0;
+    std::vector<int32_t> path_;
+    std::vector<uint32_t> all_;
+};
+
+struct Scratch {
+    std::vector<Acc> dense;
+    std::vector<uint8_t> mark;
+    std::vector<uint32_t> touched;
+    std::vector<double> ell;
+    CandidateWalker walker;
+    void reset(size_t k) {
+        if (dense.size() != k) {
+            dense.assign(k, Acc());
+            mark.assign(k, 0);
+        }
+        touched.clear();
+    }
+};
+
+// ℓ_As for the candidates, then log-sum-exp; ell holds the responsibilities on return
+// (0 for pairs below the culling window) and the result is LSE_s ℓ_As.
+double cell_responsibilities(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand,
+                             double window, std::vector<double> &ell) {
+    Sym3 V = st.cov();
+    ell.resize(cand.size());
+    double best = -std::numeric_limits<double>::infinity();
+    for (size_t j = 0; j < cand.size(); ++j) {
+        ell[j] = cell_log_term(mix.eval[cand[j]], st.m, V);
+        best = std::max(best, ell[j]);
+    }
+    if (!std::isfinite(best)) return best;
+    double lo = best - window, sum = 0;
+    for (size_t j = 0; j < cand.size(); ++j) {
+        ell[j] = ell[j] >= lo ? std::exp(ell[j] - best) : 0.0;
+        sum += ell[j];
+    }
+    double inv = 1.0 / sum;
+    for (size_t j = 0; j < cand.size(); ++j) ell[j] *= inv;
+    return best + std::log(sum);
+}
+
+double lse_only(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand) {
+    Sym3 V = st.cov();
+    double best = -std::numeric_limits<double>::infinity();
+    double buf[64];
+    std::vector<double> big;
+    double *ell = buf;
+    if (cand.size() > 64) {
+        big.resize(cand.size());
+        ell = big.data();
+    }
+    for (size_t j = 0; j < cand.size(); ++j) {
+        ell[j] = cell_log_term(mix.eval[cand[j]], st.m, V);
+        best = std::max(best, ell[j]);
+    }
+    if (!std::isfinite(best)) return best;
+    double sum = 0;
+    for (size_t j = 0; j < cand.size(); ++j) sum += std::exp(ell[j] - best);
+    return best + std::log(sum);
+}
+
+size_t chunk_count(size_t cells) { return (cells + kChunkCells - 1) / kChunkCells; }
+
+void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationStats &st,
+            const EmOptions &opt) {
+    // Max-heap of live components by R·tr(Σ): heavy and spread out first.
+    using Item = std::pair<double, uint32_t>;
+    auto score = [&](uint32_t s) { return mix.c[s].weight * W_tot * mix.c[s].cov.trace(); };
+    std::priority_queue<Item> heap;
+    for (uint32_t s = 0; s < mix.c.size(); ++s)
+        if (mix.c[s].alive) heap.push({score(s), s});
+    for (uint32_t d : dead) {
+        if (heap.empty()) break;
+        uint32_t s = heap.top().second;
+        heap.pop();
+        EmComponent &a = mix.c[s], &b = mix.c[d];
+        Eigen3 e(a.cov);
+        double l1 = e.values[2];
+        dvec3 axis = e.vectors[2];
+        dvec3 off = axis * (0.5 * std::sqrt(std::max(l1, 0.0)));
+        // The two halves keep the parent's first two moments: each loses ¼λ₁ along the axis.
+        Sym3 cov = regularise_covariance(a.cov - Sym3::outer(axis) * (0.25 * l1), opt.cov_floor,
+                                         opt.max_condition);
+        dvec3 power = (a.power + b.power) * 0.5;
+        b = a;
+        a.mean += off;
+        b.mean -= off;
+        a.cov = b.cov = cov;
+        a.weight = b.weight = a.weight * 0.5;
+        a.power = b.power = power;
+        b.alive = true;
+        heap.push({score(s), s});
+        heap.push({score(d), d});
+        ++st.reseeded;
+    }
+}
+}  // namespace
+
+Mixture Mixture::from_gaussians(const std::vector<Gaussian> &g) {
+    Mixture m;
+    m.c.resize(g.size());
+    double total = 0;
+    for (const auto &x : g) total += x.weight;
+    for (size_t i = 0; i < g.size(); ++i) {
+        m.c[i].mean = g[i].mean;
+        m.c[i].cov = g[i].cov;
+        m.c[i].weight = total > 0 ? g[i].weight / total : 1.0 / double(g.size());
+        m.c[i].power = g[i].power;
+    }
+    return m;
+}
+
+std::vector<Gaussian> Mixture::to_gaussians() const {
+    std::vector<Gaussian> out(c.size());
+    for (size_t i = 0; i < c.size(); ++i) {
+        out[i].mean = c[i].mean;
+        out[i].cov = writable_covariance(c[i].cov);
+        out[i].weight = c[i].alive ? c[i].weight : 0.0;
+        out[i].power = glm::max(c[i].power, dvec3(0.0));
+    }
+    return out;
+}
+
+void Mixture::prepare(const EmOptions &opt) {
+    std::vector<Box> boxes(c.size());
+    for (size_t s = 0; s < c.size(); ++s) {
+        EmComponent &g = c[s];
+        Cholesky ch(g.cov);
+        if (!ch.ok || !(g.weight > 0) || !std::isfinite(g.weight)) g.alive = false;
+        Box &b = boxes[s];
+        if (!g.alive) {
+            b.lo = glm::vec3(1.f);
+            b.hi = glm::vec3(-1.f);  // empty: not in the BVH
+            g.log_norm = -std::numeric_limits<double>::infinity();
+            continue;
+        }
+        g.prec = ch.inverse();
+        g.log_norm = std::log(g.weight) - 0.5 * (3 * kLog2Pi + ch.log_det());
+        dvec3 r = glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz)) * opt.cull_sigma;
+        b.lo = glm::vec3(g.mean - r);
+        b.hi = glm::vec3(g.mean + r);
+    }
+    bvh.build(boxes);
+    this->boxes = std::move(boxes);
+    eval.resize(c.size());
+    for (size_t s = 0; s < c.size(); ++s) eval[s] = {c[s].mean, c[s].prec, c[s].log_norm};
+}
+
+size_t Mixture::live() const {
+    size_t n = 0;
+    for (const auto &g : c) n += g.alive;
+    return n;
+}
+
+double Mixture::log_density(const dvec3 &x) const {
+    double best = -std::numeric_limits<double>::infinity();
+    std::vector<double> l(c.size(), best);
+    for (size_t s = 0; s < c.size(); ++s) {
+        if (!c[s].alive) continue;
+        l[s] = c[s].log_norm - 0.5 * c[s].prec.quad(x - c[s].mean);
+        best = std::max(best, l[s]);
+    }
+    if (!std::isfinite(best)) return best;
+    double sum = 0;
+    for (double v : l) sum += std::exp(v - best);
+    return best + std::log(sum);
+}
+
+Sym3 regularise_covariance(const Sym3 &cov, double floor, double max_condition) {
+    double tr = cov.trace();
+    double need = std::max(floor, tr / max_condition);
+    // Cheap test first: Σ − need·I positive definite means every eigenvalue is above need
+    // (and tr ≥ λ_max, so the condition bound holds too).
+    if (std::isfinite(tr) && Cholesky(cov - Sym3::identity(need)).ok) return cov;
+    Eigen3 e(cov);
+    double lmax = std::isfinite(e.values[2]) ? std::max(e.values[2], 0.0) : 0.0;
+    double lo = std::max(floor, lmax / max_condition);
+    if (!(lo > 0)) lo = std::numeric_limits<double>::min() * 1e10;
+    dmat3 V = e.vectors;
+    Sym3 r;
+    for (int i = 0; i < 3; ++i) {
+        double l = std::isfinite(e.values[i]) ? std::max(e.values[i], lo) : lo;
+        r += Sym3::outer(V[i]) * l;
+    }
+    return r;
+}
+
+Sym3 writable_covariance(const Sym3 &cov) {
+    Sym3 c = cov;
+    for (int tries = 0; tries < 60; ++tries) {
+        Sym3 f{float(c.xx), float(c.xy), float(c.xz), float(c.yy), float(c.yz), float(c.zz)};
+        if (is_positive_definite(f) && std::isfinite(f.xx + f.yy + f.zz)) return f;
+        double bump = std::max(1e-6 * c.trace(), 1e-30) * double(1ull << std::min(tries, 40));
+        c = cov + Sym3::identity(bump);
+    }
+    return Sym3::identity(1e-12);
+}
+
+IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
+                            double inv_paths, const EmOptions &opt) {
+    const size_t K = mix.c.size(), nchunks = chunk_count(cut.size());
+    std::vector<ChunkOut> out(nchunks);
+    tbb::enumerable_thread_specific<Scratch> scratch;
+    const double window = opt.cull ? opt.cull_nats : std::numeric_limits<double>::infinity();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nchunks, 1), [&](const tbb::blocked_range<size_t> &r) {
+        Scratch &sc = scratch.local();
+        for (size_t ch = r.begin(); ch != r.end(); ++ch) {
+            sc.reset(K);
+            ChunkOut &o = out[ch];
+            size_t begin = ch * kChunkCells, end = std::min(cut.size(), begin + kChunkCells);
+            sc.walker.begin(tree, mix, opt, cut[begin], cut[end - 1]);
+            for (size_t i = begin; i < end; ++i) {
+                const CellStats &st = tree.node(cut[i]).s;
+                if (!(st.W > 0)) continue;
+                bool isolated;
+                const std::vector<uint32_t> &cand = sc.walker.get(cut[i], &isolated);
+                o.isolated += isolated;
+                if (cand.empty()) continue;
+                o.evaluated += cand.size();
+                double lse = cell_responsibilities(st, mix, cand, window, sc.ell);
+                o.F += st.W * lse;
+                for (size_t j = 0; j < cand.size(); ++j) {
+                    double q = sc.ell[j];
+                    if (q <= 0) continue;
+                    uint32_t s = cand[j];
+                    if (!sc.mark[s]) {
+                        sc.mark[s] = 1;
+                        sc.touched.push_back(s);
+                    }
+                    Acc &a = sc.dense[s];
+                    double rw = st.W * q;
+                    dvec3 d = st.m - mix.eval[s].mean;  // about the old mean (§11)
+                    a.R += rw;
+                    a.S1 += d * rw;
+                    a.S2 += st.M2 * q + Sym3::outer(d) * rw;
+                    a.phi += st.phi * q;
+                    ++o.pairs;
+                }
+            }
+            std::sort(sc.touched.begin(), sc.touched.end());
+            o.acc.reserve(sc.touched.size());
+            for (uint32_t s : sc.touched) {
+                o.acc.push_back({s, sc.dense[s]});
+                sc.dense[s] = Acc();
+                sc.mark[s] = 0;
+            }
+        }
+    });
+    IterationStats st;
+    std::vector<Acc> acc(K);
+    for (const ChunkOut &o : out) {
+        st.F += o.F;
+        st.pairs += o.pairs;
+        st.isolated += o.isolated;
+        st.evaluated += o.evaluated;
+        for (const auto &e : o.acc) {
+            Acc &a = acc[e.first];
+            a.R += e.second.R;
+            a.S1 += e.second.S1;
+            a.S2 += e.second.S2;
+            a.phi += e.second.phi;
+        }
+    }
+    double W_tot = 0;
+    for (int32_t i : cut) W_tot += std::max(tree.node(i).s.W, 0.0);
+    std::vector<uint32_t> dead;
+    for (uint32_t s = 0; s < K; ++s) {
+        EmComponent &g = mix.c[s];
+        const Acc &a = acc[s];
+        if (!(a.R > opt.dead_fraction * W_tot)) {
+            // No support: keep the parameters, drop the weight; its power (if any) is kept
+            // for whoever it is merged into by re-seeding.
+            g.alive = false;
+            g.weight = 0;
+            g.power = a.phi * inv_paths;
+            dead.push_back(s);
+            continue;
+        }
+        dvec3 delta = a.S1 / a.R;
+        g.mean += delta;
+        g.cov = regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor,
+                                      opt.max_condition);
+        g.weight = a.R / W_tot;
+        g.power = a.phi * inv_paths;
+        g.alive = true;
+    }
+    st.dead = dead.size();
+    if (opt.reseed && !dead.empty()) reseed(mix, W_tot, dead, st, opt);
+    mix.prepare(opt);
+    return st;
+}
+
+double cut_bound(const CellTree &tree, const std::vector<int32_t> &cut, const Mixture &mix,
+                 const EmOptions &opt) {
+    const size_t nchunks = chunk_count(cut.size());
+    std::vector<double> F(nchunks, 0.0);
+    tbb::enumerable_thread_specific<Scratch> scratch;
+    const double window = opt.cull ? opt.cull_nats : std::numeric_limits<double>::infinity();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nchunks, 1), [&](const tbb::blocked_range<size_t> &r) {
+        Scratch &sc = scratch.local();
+        for (size_t ch = r.begin(); ch != r.end(); ++ch) {
+            size_t begin = ch * kChunkCells, end = std::min(cut.size(), begin + kChunkCells);
+            sc.walker.begin(tree, mix, opt, cut[begin], cut[end - 1]);
+            for (size_t i = begin; i < end; ++i) {
+                const CellNode &cell = tree.node(cut[i]);
+                if (!(cell.s.W > 0)) continue;
+                bool isolated;
+                const std::vector<uint32_t> &cand = sc.walker.get(cut[i], &isolated);
+                if (cand.empty()) continue;
+                F[ch] += cell.s.W * cell_responsibilities(cell.s, mix, cand, window, sc.ell);
+            }
+        }
+    });
+    double total = 0;
+    for (double f : F) total += f;
+    return total;
+}
+
+std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int32_t> &cut,
+                                     const Mixture &mix, const EmOptions &opt) {
+    std::vector<double> gain(cut.size(), -1.0);
+    tbb::enumerable_thread_specific<Scratch> scratch;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, chunk_count(cut.size()), 1),
+                      [&](const tbb::blocked_range<size_t> &r) {
+        Scratch &sc = scratch.local();
+        for (size_t ch = r.begin(); ch != r.end(); ++ch) {
+            size_t begin = ch * kChunkCells, end = std::min(cut.size(), begin + kChunkCells);
+            sc.walker.begin(tree, mix, opt, cut[begin], cut[end - 1]);
+            for (size_t i = begin; i < end; ++i) {
+                int32_t a = cut[i];
+                const CellNode &cell = tree.node(a);
+                if (cell.leaf() || !(cell.s.W > 0)) continue;
+                bool isolated;
+                const std::vector<uint32_t> &cand = sc.walker.get(a, &isolated);
+                if (cand.empty()) continue;
+                // The children's bounds lie inside the parent's: its list covers theirs.
+                const CellStats &l = tree.node(cell.left(a)).s, &rr = tree.node(cell.right).s;
+                double fa = cell.s.W * lse_only(cell.s, mix, cand);
+                double fl = l.W > 0 ? l.W * lse_only(l, mix, cand) : 0.0;
+                double fr = rr.W > 0 ? rr.W * lse_only(rr, mix, cand) : 0.0;
+                gain[i] = std::isfinite(fa + fl + fr) ? std::max(0.0, fl + fr - fa) : 0.0;
+            }
+        }
+    });
+    return gain;
+}
+
+}  // namespace vp

@@ -1,0 +1,119 @@
+// gmm-fit: progressive accelerated EM of a Gaussian mixture to photons.
+#include <cstdio>
+#include <cstdlib>
+
+#include "cli.h"
+#include "fit.h"
+#include "progress.h"
+#include "signals.h"
+
+int main(int argc, char **argv) {
+    return vp::run_tool("gmm-fit", argc, argv, [&]() {
+        vp::Cli cli("gmm-fit",
+                    "Fit a Gaussian mixture to photons by progressive accelerated EM. The photons are binned\n"
+                    "into a kd-tree of cells and EM runs on a cut of cells, refined where that raises the\n"
+                    "bound on the log-likelihood; when the refinements wanted lack photons, further batches\n"
+                    "are read from the input (a file or a pipe such as 'photon-shoot --stream'). EM weight:\n"
+                    "the mean of the RGB photon power; each Gaussian's RGB flux follows from the\n"
+                    "responsibilities, so the power of every channel is conserved. Prints one line per\n"
+                    "iteration on stderr. Ctrl-C writes the best model so far and exits with 130.");
+        std::string input, init_path, output = "-";
+        uint64_t max_photons = 0, initial = 1u << 20;
+        double time_limit = 0;
+        vp::FitOptions fo;
+        uint32_t leaf = 4;
+        bool reuse_cut = true;
+        auto &app = cli.app();
+        app.add_option("photons", input, "Photon file or stream ('-': stdin)")->required();
+        app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")->required();
+        app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
+        app.add_option("--max-photons", max_photons, "Read at most this many photons, in whole batches (0: no limit)");
+        app.add_option("--initial-photons", initial,
+                       "Photons the kd-tree is built from before EM starts; more are read only when needed "
+                       "(0: all of the input)");
+        app.add_option("--time", time_limit, "Stop after this many seconds and write the model (0: no limit)")
+            ->check(CLI::Range(0.0, 1e9));
+        app.add_option("--max-iterations", fo.max_iterations, "EM iterations at most")->check(CLI::Range(1, 1 << 30));
+        app.add_option("--min-cell-photons", fo.min_cell_photons,
+                       "Split a cell only if both halves hold this many effective photons")
+            ->check(CLI::Range(1.0, 1e9));
+        app.add_option("--beta", fo.beta, "The first EM cut has beta*K cells")->check(CLI::Range(1.0, 1e6));
+        app.add_option("--refine-fraction", fo.refine_fraction, "Split at most this fraction of the cut per round")
+            ->check(CLI::Range(0.0, 1.0));
+        app.add_option("--refine-gain-share", fo.refine_gain_share,
+                       "Split the cells of largest gain that together carry this share of the total gain")
+            ->check(CLI::Range(0.0, 1.0));
+        app.add_option("--eps", fo.eps_em, "EM on a cut has converged when the bound per unit weight rises less "
+                                           "than this [nats]");
+        app.add_option("--eps-refine", fo.eps_refine, "Refine, or read photons, only for a total gain above "
+                                                      "this [nats per unit weight]");
+        app.add_option("--eps-photons", fo.eps_photons,
+                       "After convergence, read more photons while the last read moved the bound per unit "
+                       "weight more than this [nats] (0: read to the end or --max-photons)");
+        app.add_option("--max-iterations-per-cut", fo.max_iterations_per_cut,
+                       "EM iterations on one cut before refining it (the final cut runs to convergence)")
+            ->check(CLI::Range(1, 1 << 30));
+        app.add_option("--cull-sigma", fo.em.cull_sigma, "Influence box half-extent in standard deviations")
+            ->check(CLI::Range(1.0, 100.0));
+        app.add_option("--cull-nats", fo.em.cull_nats, "Drop cell-Gaussian pairs this far below a cell's best")
+            ->check(CLI::Range(1.0, 1000.0));
+        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
+        app.add_flag("!--no-reuse-cut", reuse_cut,
+                     "Do not start from the init model's final cut size (metadata cut_cells)");
+        cli.add_threads();
+        cli.add_force();
+        cli.parse(argc, argv);
+        fo.start = vp::now_seconds();
+        fo.time_limit = time_limit;
+        vp::request_interrupt_flag();
+
+        vp::Gmm init = vp::read_gmm(init_path);
+        if (init.components.empty()) vp::fail("%s: the model has no components", init_path.c_str());
+        vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
+        vp::CellTree tree = vp::build_cells(feed, initial, vp::CellTreeOptions{leaf});
+        if (vp::interrupted()) {
+            std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
+            return 128 + vp::interrupt_signal();
+        }
+        if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());
+        if (tree.empty()) vp::fail("%s: no photon carries any power", feed.name().c_str());
+        vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
+                 (unsigned long long)feed.photons(), tree.leaves(), tree.max_depth(),
+                 init.components.size(), vp::now_seconds() - fo.start);
+        fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
+        if (reuse_cut)
+            if (auto c = init.meta.get("cut_cells")) fo.start_cut = std::strtoull(c->c_str(), nullptr, 10);
+
+        size_t K = init.components.size();
+        vp::FitResult r = vp::fit_progressive(
+            tree, &feed, 0.0, vp::Mixture::from_gaussians(init.components), fo, [&](const vp::FitProgress &p) {
+                vp::info("iter %4d  cells %8zu  bound %+.6f  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
+                         p.cut_cells, p.bound_per_weight, p.live, K, (unsigned long long)p.photons, p.elapsed,
+                         p.note.empty() ? "" : "  ", p.note.c_str());
+                if (std::getenv("VP_FIT_DEBUG"))
+                    vp::info("   pairs %zu evaluated %zu isolated %zu", p.pairs, p.evaluated, p.isolated);
+            });
+        if (r.iterations == 0) {
+            std::fprintf(stderr, "gmm-fit: %s before the first iteration; nothing written\n", vp::fit_stop_name(r.stop));
+            return r.stop == vp::FitStop::Interrupted ? 128 + vp::interrupt_signal() : 1;
+        }
+        vp::Gmm out;
+        out.components = r.mix.to_gaussians();
+        out.meta = vp::output_metadata(feed.meta(), &init.meta, "gmm-fit", argc, argv);
+        out.meta.set("photons_fitted", std::to_string(r.photons));
+        out.meta.set("paths_fitted", std::to_string(r.paths));
+        out.meta.set("bound_per_weight", vp::strprintf("%.9g", r.bound_per_weight));
+        out.meta.set("iterations", std::to_string(r.iterations));
+        out.meta.set("cut_cells", std::to_string(r.cut_cells));
+        out.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
+        out.meta.set("em_weight", "rgb-mean");
+        out.meta.set("fit_status", vp::fit_stop_name(r.stop));
+        vp::write_gmm(output, out, cli.common.force);
+        vp::info("%s after %d iterations, %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
+                 "%zu cells, %llu photons, %.2f s",
+                 vp::fit_stop_name(r.stop), r.iterations, r.refinements, r.photon_rounds, r.bound_per_weight,
+                 r.cut_cells, (unsigned long long)r.photons, vp::now_seconds() - fo.start);
+        if (r.stop == vp::FitStop::Interrupted) return 128 + vp::interrupt_signal();
+        return 0;
+    });
+}

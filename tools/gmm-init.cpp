@@ -1,0 +1,54 @@
+// gmm-init: the initial guess for gmm-fit, k Gaussians moment-matched to a k-cell cut of a
+// kd-tree over the photons.
+#include <cstdio>
+
+#include "cli.h"
+#include "fit.h"
+#include "progress.h"
+#include "signals.h"
+
+int main(int argc, char **argv) {
+    return vp::run_tool("gmm-init", argc, argv, [&]() {
+        vp::Cli cli("gmm-init",
+                    "Initial guess of exactly K Gaussians for gmm-fit: a kd-tree over the photons is cut\n"
+                    "into the K cells of largest weight (EM weight = mean of the RGB power) and each cell\n"
+                    "becomes the Gaussian with its weight, mean, covariance and RGB flux.");
+        std::string input, output = "-";
+        size_t k = 0;
+        uint64_t max_photons = 1u << 20, initial = 1u << 20;
+        uint32_t leaf = 8;
+        auto &app = cli.app();
+        app.add_option("photons", input, "Photon file ('-': stdin)")->required();
+        app.add_option("-k,--components", k, "Number of Gaussians")->required()->check(CLI::Range(size_t(1), size_t(1) << 26));
+        app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
+        app.add_option("--max-photons", max_photons,
+                       "Read at most this many photons, in whole batches (0: all)");
+        app.add_option("--initial-photons", initial,
+                       "Photons the kd-tree is built from; later ones are binned into it (0: all)");
+        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
+        cli.add_threads();
+        cli.add_force();
+        cli.parse(argc, argv);
+        double t0 = vp::now_seconds();
+        vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
+        vp::CellTree tree = vp::build_cells(feed, initial, vp::CellTreeOptions{leaf});
+        feed.insert(UINT64_MAX, tree);
+        if (vp::interrupted()) return 128 + vp::interrupt_signal();
+        if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());
+        if (tree.empty()) vp::fail("%s: no photon carries any power", feed.name().c_str());
+        vp::Gmm gmm;
+        gmm.components = vp::initial_guess(tree, k, vp::default_cov_floor(feed.lo(), feed.hi()),
+                                           feed.inv_paths());
+        for (auto &g : gmm.components) g.cov = vp::writable_covariance(g.cov);
+        gmm.meta = vp::output_metadata(feed.meta(), nullptr, "gmm-init", argc, argv);
+        gmm.meta.set("photons_fitted", std::to_string(feed.photons()));
+        gmm.meta.set("paths_fitted", std::to_string(feed.paths()));
+        gmm.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
+        gmm.meta.set("em_weight", "rgb-mean");
+        gmm.meta.set("init", "weight-cut");
+        vp::write_gmm(output, gmm, cli.common.force);
+        vp::info("%zu Gaussians from %llu photons (%zu kd leaves) in %.2f s", k,
+                 (unsigned long long)feed.photons(), tree.leaves(), vp::now_seconds() - t0);
+        return 0;
+    });
+}
