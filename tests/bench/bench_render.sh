@@ -6,12 +6,13 @@
 #
 # Environment (defaults in brackets):
 #   BENCH_SCENE       [examples/sphere-caustic/scene.json]
-#   BENCH_RES         render resolution W,H [160,120]
+#   BENCH_RES         render resolution W,H [320,240]
 #   BENCH_NS          photon counts [300000 1000000 4000000]
 #   BENCH_KS          Gaussians for each N [1024 4096 16384]
 #   BENCH_REF_PHOTONS photons per reference render [20000000]
 #   BENCH_REF_SEEDS   independent reference renders averaged [4]  (4 x 20M = 20 x 4M)
 #   BENCH_LOD_K       the K whose tree gives the LOD-vs-brute-force row [16384]
+#   BENCH_LOD_RES     resolution of that row (brute force is slow) [160,120]
 #   BENCH_KEEP        keep the work folder (its path is printed) [0]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -20,7 +21,8 @@ BUILD_ABS=${BUILD_ABS:-$(pwd)/build/release}
 PATH="$BIN_ABS:$PATH"
 EXR="$BUILD_ABS/progs/exr-tool"
 SCENE=$(realpath "${BENCH_SCENE:-examples/sphere-caustic/scene.json}")
-RES=${BENCH_RES:-160,120}
+RES=${BENCH_RES:-320,240}
+LOD_RES=${BENCH_LOD_RES:-160,120}
 read -r -a NS <<< "${BENCH_NS:-300000 1000000 4000000}"
 read -r -a KS <<< "${BENCH_KS:-1024 4096 16384}"
 REF_PHOTONS=${BENCH_REF_PHOTONS:-20000000}
@@ -104,15 +106,20 @@ echo "relMSE = sum((img - ref)^2) / sum(ref^2) over all pixels and channels"
 
 # ---- LOD against brute force over the same leaves ------------------------------------
 if [ $have_fit = 1 ] && [ -e "$work/fit$LOD_K.gtree" ]; then
-    render "$work/fit$LOD_K.gtree" -o "$work/lod.exr"
-    render --lod off "$work/fit$LOD_K.gtree" -o "$work/brute.exr"
+    # At LOD_RES: LOD against brute force over the same leaves (and both against the
+    # reference when LOD_RES is the table's resolution).
+    gmm-render -q --resolution "$LOD_RES" "$SCENE" "$work/fit$LOD_K.gtree" -o "$work/lod.exr"
+    gmm-render -q --resolution "$LOD_RES" --lod off "$SCENE" "$work/fit$LOD_K.gtree" -o "$work/brute.exr"
     t_lod=$(meta "$work/lod.exr" time_render_s)
     t_brute=$(meta "$work/brute.exr" time_render_s)
     printf '\nLOD vs brute force, %s Gaussians: render %s s vs %s s (%sx); relMSE(LOD vs brute) %s; ' \
         "$LOD_K" "$t_lod" "$t_brute" "$(ratio "$t_brute" "$t_lod")" "$("$EXR" relmse "$work/lod.exr" "$work/brute.exr")"
-    printf 'vs reference: LOD %s, brute %s; integrals a sample: LOD %s, brute %s\n' \
-        "$("$EXR" relmse "$work/lod.exr" "$work/ref.exr")" "$("$EXR" relmse "$work/brute.exr" "$work/ref.exr")" \
-        "$(meta "$work/lod.exr" integrals_per_sample)" "$(meta "$work/brute.exr" integrals_per_sample)"
+    if [ "$LOD_RES" = "$RES" ]; then
+        printf 'vs reference: LOD %s, brute %s; ' "$("$EXR" relmse "$work/lod.exr" "$work/ref.exr")" \
+            "$("$EXR" relmse "$work/brute.exr" "$work/ref.exr")"
+    fi
+    printf 'integrals a sample: LOD %s, brute %s (at %s)\n' \
+        "$(meta "$work/lod.exr" integrals_per_sample)" "$(meta "$work/brute.exr" integrals_per_sample)" "$LOD_RES"
 else
     echo "LOD vs brute force: not measured (no fitted tree with $LOD_K Gaussians)"
 fi
