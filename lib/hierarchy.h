@@ -29,7 +29,8 @@ struct HierarchyOptions {
     uint32_t neighbours = 12;  // Euclidean near-neighbour candidates per node and round
     PairCost cost = PairCost::SymmetricKl;
     // Radiance threshold for the boxes: eps_radiance if > 0, else eps_relative times the
-    // mean chord radiance 4 f P / S of the total power P spread over the means' box (area S).
+    // mean chord radiance 4 f P / S of the total power P spread over the box of the
+    // components' 2-sigma extents (surface S).
     double eps_radiance = 0;
     double eps_relative = 1e-3;
     double min_sigmas = 2;  // box half-extent at least this many standard deviations

@@ -28,10 +28,11 @@ int main(int argc, char **argv) {
             ->check(CLI::IsMember({"kl", "weighted-kl"}));
         app.add_option("--eps-radiance", opt.eps_radiance,
                        "Radiance threshold of the boxes [W m^-2 sr^-1]; 0: --eps-relative times the "
-                       "mixture's mean chord radiance");
+                       "mixture's mean chord radiance")
+            ->check(CLI::NonNegativeNumber);
         app.add_option("--eps-relative", opt.eps_relative,
                        "Threshold relative to the mean chord radiance 4 f P / S of the total power P "
-                       "spread over the box of the means (surface S)")
+                       "spread over the box of the components' 2-sigma extents (surface S)")
             ->check(CLI::PositiveNumber);
         app.add_option("--min-sigmas", opt.min_sigmas, "Smallest box half-extent, in standard deviations")
             ->check(CLI::PositiveNumber);

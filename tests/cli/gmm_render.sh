@@ -28,6 +28,9 @@ cat model.gtree | gmm-render scene.json - -o stdin.exr 2>/dev/null
 # --lod off over the tree's leaves is the brute force over the GMM, bit for bit.
 [ "$("$EXR" relmse off.exr brute.exr)" = 0 ] || fail "--lod off differs from brute force"
 [ "$("$EXR" relmse stdin.exr lod.exr)" = 0 ] || fail "stdin input renders differently"
+# Every LOD threshold off: brute force again, up to the order of summation.
+gmm-render scene.json model.gtree --kappa 0 --tau 0 --no-boxes -o zero.exr 2>/dev/null
+awk -v e="$("$EXR" relmse zero.exr brute.exr)" 'BEGIN { exit !(e < 1e-12) }' || fail "LOD with thresholds 0 differs from brute force"
 # Level of detail stays within 1e-3 relative MSE of brute force on this scene.
 awk -v e="$("$EXR" relmse lod.exr brute.exr)" 'BEGIN { exit !(e < 1e-3) }' || fail "LOD too far from brute force"
 [ "$("$EXR" meta lod.exr estimator)" = gmm-tree-lod ] || fail "estimator metadata"
