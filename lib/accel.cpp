@@ -1,12 +1,12 @@
 #include "accel.h"
 
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <xmmintrin.h>
-#include <pmmintrin.h>
 
 #if __has_include(<embree4/rtcore.h>)
 #include <embree4/rtcore.h>
@@ -107,6 +107,11 @@ void init_ray(RTCRay &r, const Ray &ray, double tmax) {
 
 }  // namespace
 
+void set_flush_denormals() {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
 glm::dvec3 SurfaceHit::spawn(const glm::dvec3 &dir) const {
     double scale = 1.0 + std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z)});
     double eps = 2e-5 * scale;
@@ -168,9 +173,6 @@ Accel::~Accel() {
 }
 
 bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
-    // Denormals flushed as Embree recommends; set per query so every thread agrees.
-    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
-    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
     RTCRayHit rh;
     init_ray(rh.ray, ray, tmax);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
@@ -223,8 +225,6 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
 }
 
 bool Accel::occluded(const Ray &ray, double tmax) const {
-    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
-    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
     RTCRay r;
     init_ray(r, ray, tmax);
 #if RTC_VERSION_MAJOR >= 4

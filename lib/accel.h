@@ -39,6 +39,11 @@ struct SurfaceHit {
     glm::dvec3 spawn(const glm::dvec3 &dir) const;
 };
 
+// Flush denormals to zero in the calling thread (FTZ/DAZ), as Embree recommends for speed.
+// Call it at the start of every task that traces, in every thread alike, so that results do
+// not depend on which thread ran a task.
+void set_flush_denormals();
+
 class Accel {
 public:
     explicit Accel(const Scene &scene);

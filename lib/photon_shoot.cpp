@@ -134,6 +134,7 @@ ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, co
                 tbb::make_filter<Chunk *, Chunk *>(tbb::filter_mode::parallel,
                                                    [&](Chunk *c) -> Chunk * {
                                                        if (done.load()) return c;  // will be dropped
+                                                       set_flush_denormals();
                                                        c->ends.reserve(c->count);
                                                        for (uint32_t i = 0; i < c->count; ++i) {
                                                            tracer.trace_path(c->first + i, c->photons);

@@ -127,8 +127,8 @@ struct Node {
             Node k = keys.at(i);
             if (!k.j->is_object()) k.error("expected an object {\"frame\": F, \"value\": V}");
             for (auto it = k.j->begin(); it != k.j->end(); ++it)
-                if (it.key() != "frame" && it.key() != "value")
-                    k.error("unknown key \"%s\" (known: frame, value)", it.key().c_str());
+                if (it.key() != "frame" && it.key() != "value" && it.key() != "comment")
+                    k.error("unknown key \"%s\" (known: frame, value, comment)", it.key().c_str());
             if (!k.j->contains("frame") || !k.j->contains("value")) k.error("a keyframe needs \"frame\" and \"value\"");
             Node f{ctx, &(*k.j)["frame"], k.ptr + "/frame"};
             double fr = f.plain_number();
@@ -354,6 +354,7 @@ void parse_media(Scene &scene, Obj &root) {
     Node n = root.get("media");
     if (!n.j->is_object()) n.error("expected an object mapping names to media");
     for (auto it = n.j->begin(); it != n.j->end(); ++it) {
+        if (it.key() == "comment") continue;
         Node mn{n.ctx, &it.value(), n.ptr + "/" + pointer_token(it.key())};
         if (it.key() == "vacuum" || it.key().empty()) mn.error("\"%s\" cannot name a medium", it.key().c_str());
         Obj o(mn, "a medium");
@@ -400,6 +401,7 @@ void parse_materials(Scene &scene, Obj &root) {
     Node n = root.get("materials");
     if (!n.j->is_object()) n.error("expected an object mapping names to materials");
     for (auto it = n.j->begin(); it != n.j->end(); ++it) {
+        if (it.key() == "comment") continue;
         Node mn{n.ctx, &it.value(), n.ptr + "/" + pointer_token(it.key())};
         if (it.key().empty()) mn.error("a material name cannot be empty");
         Obj o(mn, "a material");
