@@ -592,7 +592,15 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         p.time = o.number("time", 0.0);
         p.gravity = o.number_in("gravity", 9.81, 0, HUGE_VAL);
         parse_waves(o, p);
+        if (o.has("bottom")) {
+            Node b = o.get("bottom");
+            p.bottom = b.number();
+            p.closed = true;
+            if (!(p.bottom < heightfield_min(p)))
+                b.error("must lie below the lowest possible trough, y = %g", heightfield_min(p));
+        }
         s.mesh = make_heightfield(p);
+        s.closed = p.closed;
     } else {
         o.get("type").error("unknown shape type \"%s\" (known: sphere, rectangle, box, mesh, bumpy_sphere, heightfield)",
                             type.c_str());

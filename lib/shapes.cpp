@@ -238,6 +238,38 @@ void heightfield_eval(const HeightfieldParams &p, double x, double z, double &h,
 }
 }  // namespace
 
+// Walls under the border and a bottom fan, with their own (flat-normal) vertices; the wall
+// tops repeat the border positions exactly, so the welded mesh is closed.
+template <class Id>
+void close_heightfield(TriangleMesh &m, const HeightfieldParams &p, Id id) {
+    std::vector<uint32_t> ring;  // border vertices in order around the grid
+    for (int i = 0; i < p.nx; ++i) ring.push_back(id(i, 0));
+    for (int j = 0; j < p.nz; ++j) ring.push_back(id(p.nx, j));
+    for (int i = p.nx; i > 0; --i) ring.push_back(id(i, p.nz));
+    for (int j = p.nz; j > 0; --j) ring.push_back(id(0, j));
+    glm::dvec3 mid(p.center.x, p.bottom, p.center.z);
+    auto add_triangle = [&](glm::dvec3 a, glm::dvec3 b, glm::dvec3 c, const glm::dvec3 &out) {
+        glm::dvec3 n = glm::cross(b - a, c - a);
+        if (glm::dot(n, out) < 0) std::swap(b, c);
+        glm::vec3 fn(glm::normalize(out));
+        uint32_t base = uint32_t(m.positions.size());
+        for (const glm::dvec3 &q : {a, b, c}) {
+            m.positions.push_back(glm::vec3(q));
+            m.normals.push_back(fn);
+        }
+        m.triangles.push_back({base, base + 1, base + 2});
+    };
+    for (size_t k = 0; k < ring.size(); ++k) {
+        glm::dvec3 t0(m.positions[ring[k]]), t1(m.positions[ring[(k + 1) % ring.size()]]);
+        glm::dvec3 b0(t0.x, p.bottom, t0.z), b1(t1.x, p.bottom, t1.z);
+        glm::dvec3 e = t1 - t0, out = glm::normalize(glm::dvec3(e.z, 0, -e.x));
+        if (glm::dot(out, glm::dvec3(t0.x - p.center.x, 0, t0.z - p.center.z)) < 0) out = -out;
+        add_triangle(t0, t1, b0, out);
+        add_triangle(t1, b1, b0, out);
+        add_triangle(b0, b1, mid, glm::dvec3(0, -1, 0));
+    }
+}
+
 double heightfield_height(const HeightfieldParams &p, double x, double z) {
     double h, hx, hz;
     heightfield_eval(p, x, z, h, hx, hz);
@@ -265,7 +297,14 @@ TriangleMesh make_heightfield(const HeightfieldParams &p) {
             m.triangles.push_back({id(i, j), id(i, j + 1), id(i + 1, j)});
             m.triangles.push_back({id(i + 1, j), id(i, j + 1), id(i + 1, j + 1)});
         }
+    if (p.closed) close_heightfield(m, p, id);
     return m;
+}
+
+double heightfield_min(const HeightfieldParams &p) {
+    double s = 0;
+    for (const Wave &w : p.waves) s += std::fabs(w.amplitude);
+    return p.center.y - s;
 }
 
 std::vector<Wave> random_waves(int count, uint64_t seed, double lambda_min, double lambda_max,

@@ -87,8 +87,14 @@ struct HeightfieldParams {
     double time = 0;
     double gravity = 9.81;
     std::vector<Wave> waves;
+    // With a bottom (a y level below the lowest trough), the mesh is a closed water body:
+    // the surface, vertical walls under its border and a flat bottom, all facing out.
+    bool closed = false;
+    double bottom = 0;
 };
 TriangleMesh make_heightfield(const HeightfieldParams &p);
+// Lowest possible height: center.y - sum of the amplitudes.
+double heightfield_min(const HeightfieldParams &p);
 double heightfield_height(const HeightfieldParams &p, double x, double z);
 // A reproducible set of `count` waves with wavelengths spread log-uniformly over
 // [lambda_min, lambda_max], directions within `spread_degrees` of `wind`, amplitudes

@@ -77,6 +77,13 @@ TEST(Shapes, HeightfieldMatchesItsWaves) {
                                   glm::dvec3(m.positions[t[2]] - m.positions[t[0]]));
         ASSERT_GT(n.y, 0);  // wound to face up
     }
+    // Closed into a water body: watertight, outward, volume = area x (mean height - bottom).
+    p.closed = true;
+    p.bottom = -3;
+    TriangleMesh body = make_heightfield(p);
+    EXPECT_EQ(body.open_edges(), 0u);
+    EXPECT_EQ(body.normals.size(), body.positions.size());
+    EXPECT_NEAR(signed_volume(body), 4 * 2 * (1.0 + 0.0), 0.02);  // waves average out to ~0
     auto waves = random_waves(32, 7, 0.5, 4, {1, 0}, 30, 0.05);
     double s2 = 0;
     for (const Wave &wv : waves) {
