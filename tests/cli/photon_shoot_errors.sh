@@ -40,5 +40,4 @@ expect_exit 2 photon-shoot ok.json -n 10 --paths 10 -o out.vph
 expect_exit 2 photon-shoot ok.json --max-depth 0 -o out.vph
 expect_exit 1 photon-shoot ok.json --stream -o file.vph
 expect_grep 'stream writes to standard output' err.txt
-# Refuses to write binary to a terminal only when stdout is one; a closed reader is not an error.
 echo OK
