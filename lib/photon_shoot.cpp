@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <memory>
+#include <mutex>
 
 #include <tbb/parallel_pipeline.h>
 #include <tbb/info.h>
@@ -20,6 +21,33 @@ struct Chunk {
     uint32_t count = 0;
     std::vector<Photon> photons;   // in path order, medium and surface interleaved
     std::vector<uint32_t> ends;    // photons.size() after each path
+};
+
+// Owns every chunk, so that chunks in flight when a stage throws are freed; released chunks
+// are reused (their vectors keep their capacity).
+class ChunkPool {
+public:
+    Chunk *acquire() {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (free_.empty()) {
+            all_.push_back(std::make_unique<Chunk>());
+            return all_.back().get();
+        }
+        Chunk *c = free_.back();
+        free_.pop_back();
+        return c;
+    }
+    void release(Chunk *c) {
+        c->photons.clear();
+        c->ends.clear();
+        std::lock_guard<std::mutex> lock(mu_);
+        free_.push_back(c);
+    }
+
+private:
+    std::mutex mu_;
+    std::vector<std::unique_ptr<Chunk>> all_;
+    std::vector<Chunk *> free_;
 };
 
 // Consumes chunks in path order, cuts batches and applies the stop rule.
@@ -101,6 +129,7 @@ ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, co
         progress = std::make_unique<Progress>("tracing", total, opt.stop == ShootStop::Paths ? "paths" : "photons");
     Collector collector(opt, sink, progress.get());
     std::atomic<bool> done{false};
+    ChunkPool pool;
     uint64_t next_path = 0;
     bool finished_early = opt.stop == ShootStop::Photons && opt.count == 0;
 
@@ -125,7 +154,7 @@ ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, co
                                                     }
                                                     n = std::min<uint64_t>(n, opt.count - next_path);
                                                 }
-                                                Chunk *c = new Chunk;
+                                                Chunk *c = pool.acquire();
                                                 c->first = next_path;
                                                 c->count = uint32_t(n);
                                                 next_path += n;
@@ -143,14 +172,17 @@ ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, co
                                                        return c;
                                                    }) &
                 tbb::make_filter<Chunk *, void>(tbb::filter_mode::serial_in_order, [&](Chunk *c) {
-                    std::unique_ptr<Chunk> own(c);
-                    if (done.load()) return;
+                    if (done.load()) {
+                        pool.release(c);
+                        return;
+                    }
                     try {
                         if (collector.consume(*c)) done = true;
                     } catch (...) {
                         done = true;
-                        throw;
+                        throw;  // the pool frees this chunk and those still in flight
                     }
+                    pool.release(c);
                 }));
         collector.flush();
     }

@@ -12,7 +12,8 @@ N=${BENCH_PHOTONS:-2000000}
 scenes=${BENCH_SCENES:-$(ls examples/*/scene.json)}
 tmp=$(mktemp -d /tmp/vpgmm-bench.XXXXXX); trap 'rm -rf "$tmp"' EXIT
 cores=$(nproc)
-printf '%-16s %7s %10s %8s %8s %12s %12s %9s %9s\n' scene threads photons wall_s cpu_s photons/s rays/s ph/ray vs_1M/s
+echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg) on $cores cores (wall-clock rates are only meaningful on an idle machine; photons/cpu_s is the CPU cost)"
+printf '%-16s %7s %10s %8s %8s %12s %13s %12s %9s %9s\n' scene threads photons wall_s cpu_s photons/s photons/cpu_s rays/s ph/ray vs_1M/s
 target_ok=1
 for s in $scenes; do
     name=$(basename "$(dirname "$s")")
@@ -26,10 +27,11 @@ for s in $scenes; do
         done
         rays=$("$BUILD/progs/bench-rays" "$s" 2000000 "$t" | awk '/rays_per_second/{print $2}')
         rate=$(awk "BEGIN{printf \"%.4g\", $N/$best}")
-        printf '%-16s %7s %10s %8.2f %8.2f %12s %12.4g %9.3f %9.2f\n' "$name" "$t" "$N" "$best" "$cpu" "$rate" \
-            "$rays" "$(awk "BEGIN{print $rate/$rays}")" "$(awk "BEGIN{print $rate/1e6}")"
+        printf '%-16s %7s %10s %8.2f %8.2f %12s %13.4g %12.4g %9.3f %9.2f\n' "$name" "$t" "$N" "$best" "$cpu" "$rate" \
+            "$(awk "BEGIN{print $N/$cpu}")" "$rays" "$(awk "BEGIN{print $rate/$rays}")" "$(awk "BEGIN{print $rate/1e6}")"
         if [ "$name" = sphere-caustic ] && [ "$t" = "$cores" ] && awk "BEGIN{exit !($rate < 1e6)}"; then target_ok=0; fi
     done
 done
+echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
 [ $target_ok = 1 ] && echo "target met: sphere-caustic >= 1M stored photons/s on $cores cores" \
                    || echo "target MISSED: sphere-caustic < 1M stored photons/s on $cores cores"
