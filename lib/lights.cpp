@@ -104,6 +104,50 @@ Emission sample_light(const Light &l, Rng &rng) {
     return e;
 }
 
+LightIncidence sample_incidence(const Light &l, const glm::dvec3 &p, Rng &rng) {
+    LightIncidence li;
+    auto towards = [&](const glm::dvec3 &q) {
+        glm::dvec3 v = q - p;
+        li.dist = glm::length(v);
+        li.wi = li.dist > 0 ? v / li.dist : glm::dvec3(0, 1, 0);
+    };
+    switch (l.type) {
+    case LightType::Point:
+    case LightType::Spot:
+        towards(l.position);
+        if (li.dist > 0) li.irradiance = l.intensity(-li.wi) / (li.dist * li.dist);
+        break;
+    case LightType::Rectangle: {
+        double a = rng.uniform() - 0.5, b = rng.uniform() - 0.5;
+        towards(l.position + a * l.edge_u + b * l.edge_v);
+        glm::dvec3 n = glm::normalize(glm::cross(l.edge_u, l.edge_v));
+        double cos_l = -glm::dot(li.wi, n);
+        // Radiance P / (pi A) times the solid angle A cos / d^2 per unit pdf 1/A.
+        if (cos_l > 0 && li.dist > 0) li.irradiance = l.power * cos_l / (kPi * li.dist * li.dist);
+        break;
+    }
+    case LightType::Sphere: {
+        glm::dvec3 n = sample_sphere(rng.uniform(), rng.uniform());
+        towards(l.position + l.radius * n);
+        double cos_l = -glm::dot(li.wi, n);
+        // Radiance P / (pi 4 pi R^2), area 4 pi R^2: the far half of the samples adds 0.
+        if (cos_l > 0 && li.dist > 0) li.irradiance = l.power * cos_l / (kPi * li.dist * li.dist);
+        break;
+    }
+    case LightType::Directional: {
+        glm::dvec3 v = p - l.position;
+        double along = glm::dot(v, l.direction);
+        glm::dvec3 radial = v - along * l.direction;
+        li.wi = -l.direction;
+        li.dist = along;
+        if (along > 0 && glm::dot(radial, radial) <= l.radius * l.radius)
+            li.irradiance = l.power / (kPi * l.radius * l.radius);
+        break;
+    }
+    }
+    return li;
+}
+
 LightSampler::LightSampler(const std::vector<Light> &lights) : lights_(&lights) {
     double sum = 0;
     for (const Light &l : lights) {

@@ -70,4 +70,17 @@ private:
 // Emission sample of one light (power = the light's power, not divided by a selection pdf).
 Emission sample_light(const Light &light, Rng &rng);
 
+// Light arriving at a point, for next-event estimation in renderers: a direction wi towards
+// a sampled point of the light at distance dist, and `irradiance`, the irradiance [W/m^2]
+// that point delivers to a surface facing wi, divided by the sampling pdf (exact for point,
+// spot and directional lights). Multiply by transmittance and visibility along wi, then by
+// the phase function (media) or cos * albedo / pi (diffuse surfaces). irradiance is 0 when
+// the sample cannot light p (behind a one-sided light, outside a beam).
+struct LightIncidence {
+    glm::dvec3 wi{0.0};
+    double dist = 0;
+    Rgb irradiance{0.0};
+};
+LightIncidence sample_incidence(const Light &light, const glm::dvec3 &p, Rng &rng);
+
 }  // namespace vp

@@ -91,6 +91,54 @@ TEST(Lights, AreaAndBeamEmission) {
     EXPECT_NEAR(r2 / n, 0.125, 5 * 0.25 / std::sqrt(12.0 * n));  // uniform disc: E[r^2] = R^2/2
 }
 
+TEST(Lights, IncidenceMatchesAnalyticIrradiance) {
+    Rng rng(3, 3);
+    Light point;
+    point.position = {0, 2, 0};
+    point.power = Rgb(4 * kPi);  // intensity 1 W/sr
+    LightIncidence li = sample_incidence(point, {0, 0, 0}, rng);
+    EXPECT_NEAR(li.irradiance.x, 0.25, 1e-12);
+    EXPECT_NEAR(li.wi.y, 1.0, 1e-12);
+    EXPECT_NEAR(li.dist, 2.0, 1e-12);
+    // A square light of side 2 facing down, 1 above the point. On-axis irradiance under a
+    // Lambertian rectangle of radiance L, half sides a, b at height h (four corner view
+    // factors): E = 2 L [A/sqrt(1+A^2) atan(B/sqrt(1+A^2)) + B/sqrt(1+B^2) atan(A/sqrt(1+B^2))],
+    // A = a/h, B = b/h.
+    Light rect;
+    rect.type = LightType::Rectangle;
+    rect.position = {0, 1, 0};
+    rect.edge_u = {2, 0, 0};
+    rect.edge_v = {0, 0, 2};  // u x v = -y
+    rect.power = Rgb(kPi * 4);  // radiance 1
+    double e = 0;
+    const int n = 200000;
+    for (int i = 0; i < n; ++i) {
+        LightIncidence s = sample_incidence(rect, {0, 0, 0}, rng);
+        e += s.irradiance.x * s.wi.y;  // receiver faces up
+    }
+    double exact = 2 * 2 * (1 / std::sqrt(2.0)) * std::atan(1 / std::sqrt(2.0));
+    EXPECT_NEAR(e / n, exact, 0.01 * exact);
+    // A sphere light far away looks like a point of intensity P / (4 pi)... times 1 (a
+    // Lambertian sphere's intensity is P / (4 pi) in every direction).
+    Light sph;
+    sph.type = LightType::Sphere;
+    sph.position = {10, 0, 0};
+    sph.radius = 0.1;
+    sph.power = Rgb(4 * kPi);
+    e = 0;
+    for (int i = 0; i < n; ++i) e += sample_incidence(sph, {0, 0, 0}, rng).irradiance.x;
+    EXPECT_NEAR(e / n, 0.01, 0.0005);
+    Light beam;
+    beam.type = LightType::Directional;
+    beam.position = {0, 5, 0};
+    beam.direction = {0, -1, 0};
+    beam.radius = 1;
+    beam.power = Rgb(kPi);
+    EXPECT_NEAR(sample_incidence(beam, {0.5, 0, 0.5}, rng).irradiance.x, 1.0, 1e-12);
+    EXPECT_EQ(sample_incidence(beam, {1.5, 0, 0}, rng).irradiance.x, 0.0);
+    EXPECT_EQ(sample_incidence(beam, {0, 6, 0}, rng).irradiance.x, 0.0);
+}
+
 TEST(Lights, SamplerDividesBySelectionProbability) {
     std::vector<Light> ls(3);
     ls[0].power = Rgb(1);

@@ -70,6 +70,10 @@ bool TriangleMesh::bounds(glm::dvec3 &lo, glm::dvec3 &hi) const {
     return true;
 }
 
+TriangleMesh tessellate(const Shape &s, int sphere_subdivisions) {
+    return s.is_sphere() ? make_icosphere(s.center, s.radius, sphere_subdivisions) : s.mesh;
+}
+
 TriangleMesh make_rectangle(const glm::dvec3 &c, const glm::dvec3 &u, const glm::dvec3 &v) {
     TriangleMesh m;
     m.positions = {glm::vec3(c - 0.5 * u - 0.5 * v), glm::vec3(c + 0.5 * u - 0.5 * v),

@@ -48,6 +48,10 @@ struct Shape {
     bool is_sphere() const { return type == ShapeType::Sphere; }
 };
 
+// Triangles of any shape, for rasterisers: a sphere becomes an icosphere of
+// `sphere_subdivisions` levels, meshes are returned as they are.
+TriangleMesh tessellate(const Shape &s, int sphere_subdivisions = 5);
+
 // The parallelogram center +- edge_u/2 +- edge_v/2 (full edge vectors); one-sided normal
 // along edge_u x edge_v.
 TriangleMesh make_rectangle(const glm::dvec3 &center, const glm::dvec3 &edge_u,
