@@ -573,7 +573,7 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         p.frequency = o.number_in("frequency", 3.0, 0, 1e4, true);
         p.octaves = int(o.integer("octaves", 2, 1, 16));
         p.seed = uint64_t(o.integer("seed", 1, 0, (1ll << 53)));
-        p.subdivisions = int(o.integer("subdivisions", 6, 0, 9));
+        p.subdivisions = int(o.integer("subdivisions", 6, 0, 8));
         s.mesh = make_bumpy_sphere(p);
         s.closed = true;
     } else if (type == "heightfield") {
@@ -588,6 +588,7 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
             if (!r.j->is_array() || r.j->size() != 2) r.error("expected [nx, nz]");
             p.nx = int(r.at(0).integer(1, 8192));
             p.nz = int(r.at(1).integer(1, 8192));
+            if (double(p.nx) * p.nz > 4.2e6) r.error("at most 4.2 million cells (2048 x 2048)");
         }
         p.time = o.number("time", 0.0);
         p.gravity = o.number_in("gravity", 9.81, 0, HUGE_VAL);

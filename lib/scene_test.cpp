@@ -7,6 +7,7 @@
 
 #include "accel.h"
 #include "error.h"
+#include "rng.h"
 
 namespace vp {
 namespace {
@@ -120,6 +121,35 @@ TEST(Scene, ErrorsNameThePathAndTheProblem) {
     EXPECT_EQ(parse_error("{}"), "t.json: /: the scene has no lights");
     EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": {"keyframes": [{"frame": 1, "value": [0,0,0]}, {"frame": 1, "value": [1,1,1]}]}, "power": 1}]})"),
               "t.json: /lights/0/position/keyframes/1/frame: keyframes must have increasing frames");
+}
+
+TEST(Scene, DamagedInputsFailCleanly) {
+    // Random byte edits of a valid scene must give vp::Error (or a valid scene), never
+    // another exception, a crash or a hang; run under ASan/UBSan by `make test SANITIZE=1`.
+    Rng rng(11, 0);
+    const std::string base = kScene;
+    const char alphabet[] = "{}[],:\"0123456789.-eE tnfalsu/x";
+    int errors = 0;
+    for (int i = 0; i < 3000; ++i) {
+        std::string t = base;
+        int edits = 1 + int(rng.next_u32() % 3);
+        for (int k = 0; k < edits; ++k) {
+            size_t at = rng.next_u32() % t.size();
+            switch (rng.next_u32() % 3) {
+            case 0: t[at] = alphabet[rng.next_u32() % (sizeof alphabet - 1)]; break;
+            case 1: t.erase(at, 1 + rng.next_u32() % 8); break;
+            default: t.insert(at, 1, alphabet[rng.next_u32() % (sizeof alphabet - 1)]); break;
+            }
+            if (t.empty()) t = "{";
+        }
+        try {
+            Scene s = parse(t);
+            Accel accel(s);  // whatever parses must also build
+        } catch (const Error &) {
+            ++errors;
+        }
+    }
+    EXPECT_GT(errors, 2000);  // most edits break something, and say so
 }
 
 TEST(Scene, LoadsMeshFilesRelativeToTheScene) {

@@ -1,13 +1,16 @@
 #include "shapes.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <unistd.h>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
 #include "error.h"
 #include "mesh_io.h"
+#include "rng.h"
 
 namespace vp {
 namespace {
@@ -154,6 +157,30 @@ TEST(MeshIo, PlyAsciiAndBinaryAgree) {
     EXPECT_EQ(q.triangles.size(), 2u);
     ASSERT_EQ(q.normals.size(), 4u);
     EXPECT_EQ(q.normals[0], glm::vec3(0, 0, 1));
+    // Damaged copies of the three PLYs give vp::Error or a mesh, never a crash (ASan run).
+    Rng rng(2, 9);
+    int errors = 0;
+    for (int i = 0; i < 1500; ++i) {
+        std::string t = (i % 3 == 0) ? std::string("ply\nformat ascii 1.0\ncomment test\n") + header +
+                                           "0 0 0 255\n1 0 0 0\n0 1 0.5 7\n3 0 1 2\n"
+                                     : (i % 3 == 1 ? le : be);
+        for (int k = 0; k < 1 + int(rng.next_u32() % 3); ++k) {
+            size_t at = rng.next_u32() % t.size();
+            if (rng.next_u32() % 2) t[at] = char(rng.next_u32());
+            else t.erase(at, 1 + rng.next_u32() % 4);
+            if (t.empty()) t = "p";
+        }
+        std::string path = write_file("fuzz.ply", t);
+        try {
+            TriangleMesh m = load_mesh(path);
+            for (const auto &tri : m.triangles)
+                for (int c = 0; c < 3; ++c) ASSERT_LT(tri[c], m.positions.size());
+        } catch (const Error &) {
+            ++errors;
+        }
+        std::remove(path.c_str());
+    }
+    EXPECT_GT(errors, 500);
     for (const std::string &p : {a, l, b, bad, trunc, obj}) std::remove(p.c_str());
 }
 
