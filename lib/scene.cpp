@@ -40,6 +40,18 @@ bool Scene::bounds(glm::dvec3 &lo, glm::dvec3 &hi) const {
     return any;
 }
 
+bool Scene::has_scattering_medium() const {
+    auto scatters = [&](int m) {
+        if (m < 0) return false;
+        const Rgb &s = media[size_t(m)].sigma_s;
+        return s.x > 0 || s.y > 0 || s.z > 0;
+    };
+    if (scatters(default_medium)) return true;
+    for (const Shape &s : shapes)
+        if (s.transition && (scatters(s.interior) || scatters(s.exterior))) return true;
+    return false;
+}
+
 int Scene::find_medium(const std::string &name) const {
     for (size_t i = 0; i < media.size(); ++i)
         if (media[i].name == name) return int(i);

@@ -43,6 +43,9 @@ struct Scene {
     const Camera &require_camera() const;
     // Bounds of all finite geometry (shapes and the default region); false if none.
     bool bounds(glm::dvec3 &lo, glm::dvec3 &hi) const;
+    // Whether some medium with sigma_s > 0 in a channel fills a part of space (the default
+    // medium or a shape's interior or exterior).
+    bool has_scattering_medium() const;
     int find_medium(const std::string &name) const;    // -1 if absent
     int find_material(const std::string &name) const;  // -1 if absent
     // "name" of a medium index ("vacuum" for kVacuum).

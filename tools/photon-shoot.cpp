@@ -47,6 +47,9 @@ int main(int argc, char **argv) {
 
         vp::Scene scene = vp::load_scene(scene_path, frame);
         std::string text = vp::read_text_file(scene_path);
+        if (!stream && p_opt->count() == 0 && photons > 0 && !scene.has_scattering_medium())
+            vp::fail("%s: no medium scatters light (sigma_s = 0 everywhere): no photon would ever be stored",
+                     scene_path.c_str());
         vp::Accel accel(scene);
         vp::TraceOptions topt;
         topt.seed = cli.common.seed;

@@ -26,10 +26,11 @@ check_bad '^photon-shoot: bad.json: /lights/0/type: unknown light type "laser"' 
     '{"lights": [{"type": "laser", "position": [0, 0, 0], "power": 1}]}'
 check_bad "^photon-shoot: bad.json: /shapes/0: the mesh has 3 open edges and cannot bound a medium" \
     "$(printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' > tri.obj; echo "{\"media\": {\"m\": {\"sigma_s\": 1, \"sigma_a\": 0}}, \"shapes\": [{\"type\": \"mesh\", \"file\": \"tri.obj\", \"interior\": \"m\", \"material\": {\"type\": \"interface\"}}], $light}")"
-# A scene without a scattering medium stores nothing: the tool says so instead of running forever.
+# A scene without a scattering medium stores nothing: the tool says so instead of running forever
+# (with a medium that light never reaches, it gives up after 10 million paths).
 printf '%s\n' "{$light}" > empty.json
 expect_exit 1 photon-shoot empty.json -n 10 -q -o out.vph
-expect_grep 'no photon stored' err.txt
+expect_grep '^photon-shoot: empty.json: no medium scatters light' err.txt
 [ ! -e out.vph ] || fail "output written when nothing was stored"
 # Unreadable scene file.
 expect_exit 1 photon-shoot nosuch.json -q -o out.vph
