@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "error.h"
+
 using namespace vp;
 
 namespace {
