@@ -40,6 +40,18 @@ bool Scene::bounds(glm::dvec3 &lo, glm::dvec3 &hi) const {
     return any;
 }
 
+bool Scene::has_scattering_medium() const {
+    auto scatters = [&](int m) {
+        if (m < 0) return false;
+        const Rgb &s = media[size_t(m)].sigma_s;
+        return s.x > 0 || s.y > 0 || s.z > 0;
+    };
+    if (scatters(default_medium)) return true;
+    for (const Shape &s : shapes)
+        if (s.transition && (scatters(s.interior) || scatters(s.exterior))) return true;
+    return false;
+}
+
 int Scene::find_medium(const std::string &name) const {
     for (size_t i = 0; i < media.size(); ++i)
         if (media[i].name == name) return int(i);
@@ -127,8 +139,8 @@ struct Node {
             Node k = keys.at(i);
             if (!k.j->is_object()) k.error("expected an object {\"frame\": F, \"value\": V}");
             for (auto it = k.j->begin(); it != k.j->end(); ++it)
-                if (it.key() != "frame" && it.key() != "value")
-                    k.error("unknown key \"%s\" (known: frame, value)", it.key().c_str());
+                if (it.key() != "frame" && it.key() != "value" && it.key() != "comment")
+                    k.error("unknown key \"%s\" (known: frame, value, comment)", it.key().c_str());
             if (!k.j->contains("frame") || !k.j->contains("value")) k.error("a keyframe needs \"frame\" and \"value\"");
             Node f{ctx, &(*k.j)["frame"], k.ptr + "/frame"};
             double fr = f.plain_number();
@@ -354,6 +366,7 @@ void parse_media(Scene &scene, Obj &root) {
     Node n = root.get("media");
     if (!n.j->is_object()) n.error("expected an object mapping names to media");
     for (auto it = n.j->begin(); it != n.j->end(); ++it) {
+        if (it.key() == "comment") continue;
         Node mn{n.ctx, &it.value(), n.ptr + "/" + pointer_token(it.key())};
         if (it.key() == "vacuum" || it.key().empty()) mn.error("\"%s\" cannot name a medium", it.key().c_str());
         Obj o(mn, "a medium");
@@ -400,6 +413,7 @@ void parse_materials(Scene &scene, Obj &root) {
     Node n = root.get("materials");
     if (!n.j->is_object()) n.error("expected an object mapping names to materials");
     for (auto it = n.j->begin(); it != n.j->end(); ++it) {
+        if (it.key() == "comment") continue;
         Node mn{n.ctx, &it.value(), n.ptr + "/" + pointer_token(it.key())};
         if (it.key().empty()) mn.error("a material name cannot be empty");
         Obj o(mn, "a material");
@@ -571,7 +585,7 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         p.frequency = o.number_in("frequency", 3.0, 0, 1e4, true);
         p.octaves = int(o.integer("octaves", 2, 1, 16));
         p.seed = uint64_t(o.integer("seed", 1, 0, (1ll << 53)));
-        p.subdivisions = int(o.integer("subdivisions", 6, 0, 9));
+        p.subdivisions = int(o.integer("subdivisions", 6, 0, 8));
         s.mesh = make_bumpy_sphere(p);
         s.closed = true;
     } else if (type == "heightfield") {
@@ -586,11 +600,20 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
             if (!r.j->is_array() || r.j->size() != 2) r.error("expected [nx, nz]");
             p.nx = int(r.at(0).integer(1, 8192));
             p.nz = int(r.at(1).integer(1, 8192));
+            if (double(p.nx) * p.nz > 4.2e6) r.error("at most 4.2 million cells (2048 x 2048)");
         }
         p.time = o.number("time", 0.0);
         p.gravity = o.number_in("gravity", 9.81, 0, HUGE_VAL);
         parse_waves(o, p);
+        if (o.has("bottom")) {
+            Node b = o.get("bottom");
+            p.bottom = b.number();
+            p.closed = true;
+            if (!(p.bottom < heightfield_min(p)))
+                b.error("must lie below the lowest possible trough, y = %g", heightfield_min(p));
+        }
         s.mesh = make_heightfield(p);
+        s.closed = p.closed;
     } else {
         o.get("type").error("unknown shape type \"%s\" (known: sphere, rectangle, box, mesh, bumpy_sphere, heightfield)",
                             type.c_str());
