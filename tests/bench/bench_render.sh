@@ -23,7 +23,7 @@ cd "$(dirname "$0")/../.."
 BIN_ABS=${BIN_ABS:-$(pwd)/bin}
 BUILD_ABS=${BUILD_ABS:-$(pwd)/build/release}
 PATH="$BIN_ABS:$PATH"
-EXR="$BUILD_ABS/progs/exr-tool"
+EXR=exr-tool
 SCENE=$(realpath "${BENCH_SCENE:-examples/sphere-caustic/scene.json}")
 RES=${BENCH_RES:-320,240}
 LOD_RES=${BENCH_LOD_RES:-160,120}

@@ -2,7 +2,7 @@
 # up to the whole image; metadata, PNG preview and time map; errors exit 1 or 2.
 source "$(dirname "$0")/common.bash"
 "$FIXTURES" .
-EXR="$BUILD_ABS/progs/exr-tool"
+EXR=exr-tool
 cat > scene.json <<'JSON'
 {
   "camera": {"position": [0, 0.5, 6], "look_at": [0, 0, 0], "fov": 40, "resolution": [48, 36]},

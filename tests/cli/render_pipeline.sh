@@ -3,7 +3,7 @@
 # same photons. The two images must agree within 1% relative MSE (10% relative RMS; measured
 # 0.3%): fit error plus BRE noise and blur.
 source "$(dirname "$0")/common.bash"
-EXR="$BUILD_ABS/progs/exr-tool"
+EXR=exr-tool
 cat > scene.json <<'JSON'
 {
   "camera": {"position": [0, 1, 5], "look_at": [0, 1, 0], "fov": 45, "resolution": [48, 36]},
