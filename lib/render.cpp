@@ -6,6 +6,8 @@
 #include <cmath>
 #include <mutex>
 
+#include <time.h>
+
 #include <tbb/parallel_for.h>
 
 #include "error.h"
@@ -202,8 +204,14 @@ glm::dvec3 Renderer::radiance(const Ray &ray, Rng &rng, EstimatorStats &stats, u
     return out;
 }
 
+double process_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 RenderResult Renderer::render(const std::function<void(uint64_t, uint64_t)> &progress) const {
-    double t0 = now_seconds();
+    double t0 = now_seconds(), c0 = process_cpu_seconds();
     RenderResult res;
     res.image = Image(camera_.width, camera_.height);
     if (opt_.time_map) res.time_map = Image(camera_.width, camera_.height);
@@ -257,6 +265,7 @@ RenderResult Renderer::render(const std::function<void(uint64_t, uint64_t)> &pro
         res.samples += samples;
     });
     res.seconds = now_seconds() - t0;
+    res.cpu_seconds = process_cpu_seconds() - c0;
     return res;
 }
 

@@ -33,8 +33,12 @@ struct RenderResult {
     Image time_map;  // seconds per pixel (when asked for)
     EstimatorStats stats;
     uint64_t samples = 0, segments = 0;  // eye samples, medium segments queried
-    double seconds = 0;
+    double seconds = 0;      // wall clock
+    double cpu_seconds = 0;  // CPU time of the process over all threads (robust on a busy machine)
 };
+
+// CPU time the process has used so far, all threads together.
+double process_cpu_seconds();
 
 class Renderer {
 public:

@@ -100,11 +100,13 @@ int main(int argc, char **argv) {
         double t_scene = vp::now_seconds() - t0;
 
         vp::LoadedEstimator est;
+        double cpu_est = vp::process_cpu_seconds();
         {
             vp::Progress bar("bre radii", 0, "photons");
             est = vp::load_estimator(input, ec, [&](uint64_t d, uint64_t) { bar.set(d); });
             if (est.kind == vp::FileKind::Photons) bar.done();
         }
+        cpu_est = vp::process_cpu_seconds() - cpu_est;
         if (est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
         std::unique_ptr<vp::SurfacePhotonMap> surface;
         double t_surface = 0;
@@ -149,6 +151,8 @@ int main(int argc, char **argv) {
         meta["time_load_s"] = vp::strprintf("%.3f", est.load_seconds + t_surface);
         meta["time_prepare_s"] = vp::strprintf("%.3f", est.prepare_seconds);
         meta["time_render_s"] = vp::strprintf("%.3f", res.seconds);
+        meta["cpu_load_prepare_s"] = vp::strprintf("%.3f", cpu_est);
+        meta["cpu_render_s"] = vp::strprintf("%.3f", res.cpu_seconds);
         meta["threads"] = std::to_string(cli.common.threads);
         double samples = double(std::max<uint64_t>(1, res.samples));
         meta["integrals_per_sample"] = vp::strprintf("%.2f", double(res.stats.integrals) / samples);

@@ -39,15 +39,18 @@ if [ "${BENCH_KEEP:-0}" = 1 ]; then echo "work folder: $work"; else trap 'rm -rf
 have_fit=1
 for t in gmm-init gmm-fit; do command -v $t >/dev/null || have_fit=0; done
 
-now() { date +%s.%N; }
-# timed VAR cmd...: runs cmd (stdout, stderr to the log), adds its wall seconds to VAR.
+# timed VAR cmd...: runs cmd (output to the log) and adds its wall seconds to VAR and its
+# CPU seconds (user + sys, all threads) to VAR_cpu. On a machine shared with other jobs the
+# CPU time is the steadier measure; the table reports both.
 timed() {
-    local var=$1; shift
-    local t0 t1
-    t0=$(now)
-    "$@" >>"$work/log" 2>&1 || { echo "FAILED: $*"; tail -20 "$work/log"; exit 1; }
-    t1=$(now)
-    printf -v "$var" '%s' "$(awk -v a="${!var:-0}" -v b="$t0" -v c="$t1" 'BEGIN { printf "%.3f", a + c - b }')"
+    local var=$1 t w u sy; shift
+    if ! t=$( { TIMEFORMAT='%R %U %S'; time "$@" >>"$work/log" 2>&1; } 2>&1 ); then
+        echo "FAILED: $*"; tail -20 "$work/log"; exit 1
+    fi
+    read -r w u sy <<< "$t"
+    local cv=${var}_cpu
+    printf -v "$var" '%s' "$(awk -v a="${!var:-0}" -v b="$w" 'BEGIN { printf "%.3f", a + b }')"
+    printf -v "$cv" '%s' "$(awk -v a="${!cv:-0}" -v b="$u" -v c="$sy" 'BEGIN { printf "%.3f", a + b + c }')"
 }
 meta() { "$EXR" meta "$1" "$2"; }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", (b > 0 ? a / b : 0) }'; }
@@ -61,7 +64,7 @@ if [ -n "${BENCH_REF:-}" ]; then
     echo "reference: reused $BENCH_REF"
 else
     refs=()
-    t_ref=0
+    t_ref=0 t_ref_cpu=0
     for s in $(seq 1 "$REF_SEEDS"); do
         timed t_ref photon-shoot -q --seed $((1000 + s)) -n "$REF_PHOTONS" "$SCENE" -o "$work/ref.photons"
         timed t_ref render "$work/ref.photons" -o "$work/ref$s.exr"
@@ -77,48 +80,53 @@ else
         "$EXR" mean "$work/others.exr" "${others[@]}"
         ref_noise=$("$EXR" relmse "${refs[0]}" "$work/others.exr")
     fi
-    echo "reference: ${t_ref} s; one render vs the mean of the others: relMSE $ref_noise"
+    echo "reference: ${t_ref} s wall, ${t_ref_cpu} s CPU; one render vs the mean of the others: relMSE $ref_noise"
 fi
 
 # ---- the table ----------------------------------------------------------------------------
-printf '\n%-8s %-6s %-8s | %-7s %-8s %-8s %-9s | %-6s %-8s %-6s %-7s %-9s | %-6s %-6s | %-10s %-10s\n' \
-    N K fit shoot bre_prep bre_rend bre_total init fit tree render ours_tot e2e_x rend_x relMSE_bre relMSE_ours
+row() { printf '%-8s %-6s %-8s | %-7s %-8s %-8s %-9s | %-6s %-8s %-6s %-7s %-9s | %-6s %-6s %-6s | %-10s %-10s\n' "$@"; }
+add() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f", a + b }'; }
+sub() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f", a - b }'; }
+echo
+row N K fit shoot bre_prep bre_rend bre_total init fit tree render ours_tot e2e_x wall_x rend_x relMSE_bre relMSE_ours
 for i in "${!NS[@]}"; do
     n=${NS[$i]} k=${KS[$i]}
-    t_shoot=0 t_bre_wall=0
+    t_shoot=0 t_shoot_cpu=0 t_bre=0 t_bre_cpu=0
     timed t_shoot photon-shoot -q --seed 1 -n "$n" "$SCENE" -o "$work/p.photons"
-    timed t_bre_wall render "$work/p.photons" -o "$work/bre$n.exr"
-    bre_render=$(meta "$work/bre$n.exr" time_render_s)
-    bre_prep=$(awk -v w="$t_bre_wall" -v r="$bre_render" 'BEGIN { printf "%.3f", w - r }')
+    timed t_bre render "$work/p.photons" -o "$work/bre$n.exr"
+    bre_render=$(meta "$work/bre$n.exr" cpu_render_s)
+    bre_prep=$(sub "$t_bre_cpu" "$bre_render")
+    bre_total=$(add "$t_shoot_cpu" "$t_bre_cpu")
+    bre_wall=$(add "$t_shoot" "$t_bre")
     e_bre=$("$EXR" relmse "$work/bre$n.exr" "$work/ref.exr")
-    bre_total=$(awk -v a="$t_shoot" -v b="$t_bre_wall" 'BEGIN { printf "%.3f", a + b }')
     if [ $have_fit = 0 ]; then
-        printf '%-8s %-6s %-8s | %-7s %-8s %-8s %-9s | %s | %-10s %s\n' "$n" "$k" - "$t_shoot" "$bre_prep" \
-            "$bre_render" "$bre_total" "ours not measured: gmm-init/gmm-fit not built" "$e_bre" "-"
+        row "$n" "$k" - "$t_shoot_cpu" "$bre_prep" "$bre_render" "$bre_total" - - - - - - - - "$e_bre" "-"
         rm -f "$work/p.photons"
         continue
     fi
-    t_init=0
+    t_init=0 t_init_cpu=0
     timed t_init gmm-init -q "$work/p.photons" -k "$k" -o "$work/init$k.gmm"
     for f in "${FITS[@]}"; do
         name=${f%%:*} opts=${f#*:}
-        t_fit=0 t_tree=0 t_ours_wall=0
+        t_fit=0 t_fit_cpu=0 t_tree=0 t_tree_cpu=0 t_ours=0 t_ours_cpu=0
         # shellcheck disable=SC2086
         timed t_fit gmm-fit -q "$work/p.photons" --init "$work/init$k.gmm" $opts -o "$work/fit$k-$name.gmm"
         timed t_tree gmm-tree -q "$work/fit$k-$name.gmm" -o "$work/fit$k-$name.gtree"
-        timed t_ours_wall render "$work/fit$k-$name.gtree" -o "$work/ours$n-$name.exr"
-        ours_render=$(meta "$work/ours$n-$name.exr" time_render_s)
-        ours_total=$(awk -v a="$t_shoot" -v b="$t_init" -v c="$t_fit" -v d="$t_tree" -v e="$t_ours_wall" \
+        timed t_ours render "$work/fit$k-$name.gtree" -o "$work/ours$n-$name.exr"
+        ours_render=$(meta "$work/ours$n-$name.exr" cpu_render_s)
+        ours_total=$(awk -v a="$t_shoot_cpu" -v b="$t_init_cpu" -v c="$t_fit_cpu" -v d="$t_tree_cpu" -v e="$t_ours_cpu" \
+            'BEGIN { printf "%.3f", a + b + c + d + e }')
+        ours_wall=$(awk -v a="$t_shoot" -v b="$t_init" -v c="$t_fit" -v d="$t_tree" -v e="$t_ours" \
             'BEGIN { printf "%.3f", a + b + c + d + e }')
         e_ours=$("$EXR" relmse "$work/ours$n-$name.exr" "$work/ref.exr")
-        printf '%-8s %-6s %-8s | %-7s %-8s %-8s %-9s | %-6s %-8s %-6s %-7s %-9s | %-6s %-6s | %-10s %-10s\n' \
-            "$n" "$k" "$name" "$t_shoot" "$bre_prep" "$bre_render" "$bre_total" "$t_init" "$t_fit" "$t_tree" \
-            "$ours_render" "$ours_total" "$(ratio "$bre_total" "$ours_total")" \
-            "$(ratio "$bre_render" "$ours_render")" "$e_bre" "$e_ours"
+        row "$n" "$k" "$name" "$t_shoot_cpu" "$bre_prep" "$bre_render" "$bre_total" "$t_init_cpu" "$t_fit_cpu" \
+            "$t_tree_cpu" "$ours_render" "$ours_total" "$(ratio "$bre_total" "$ours_total")" \
+            "$(ratio "$bre_wall" "$ours_wall")" "$(ratio "$bre_render" "$ours_render")" "$e_bre" "$e_ours"
     done
     rm -f "$work/p.photons"
 done
-echo "times in seconds (wall); e2e_x = bre_total / ours_tot; rend_x = BRE render / our LOD render;"
+echo "times in CPU seconds (user + sys over all threads); e2e_x = bre_total / ours_tot (CPU), wall_x the"
+echo "same ratio of wall times; rend_x = BRE render / our LOD render (CPU, gmm-render's render phase);"
 echo "relMSE = sum((img - ref)^2) / sum(ref^2) over all pixels and channels"
 
 # ---- LOD against brute force over the same leaves ------------------------------------
@@ -128,9 +136,9 @@ if [ $have_fit = 1 ] && [ -e "$work/fit$LOD_K-$lod_fit.gtree" ]; then
     # reference when LOD_RES is the table's resolution).
     gmm-render -q --resolution "$LOD_RES" "$SCENE" "$work/fit$LOD_K-$lod_fit.gtree" -o "$work/lod.exr"
     gmm-render -q --resolution "$LOD_RES" --lod off "$SCENE" "$work/fit$LOD_K-$lod_fit.gtree" -o "$work/brute.exr"
-    t_lod=$(meta "$work/lod.exr" time_render_s)
-    t_brute=$(meta "$work/brute.exr" time_render_s)
-    printf '\nLOD vs brute force, %s Gaussians (%s fit): render %s s vs %s s (%sx); relMSE(LOD vs brute) %s; ' \
+    t_lod=$(meta "$work/lod.exr" cpu_render_s)
+    t_brute=$(meta "$work/brute.exr" cpu_render_s)
+    printf '\nLOD vs brute force, %s Gaussians (%s fit): render %s s vs %s s CPU (%sx); relMSE(LOD vs brute) %s; ' \
         "$LOD_K" "$lod_fit" "$t_lod" "$t_brute" "$(ratio "$t_brute" "$t_lod")" "$("$EXR" relmse "$work/lod.exr" "$work/brute.exr")"
     if [ "$LOD_RES" = "$RES" ]; then
         printf 'vs reference: LOD %s, brute %s; ' "$("$EXR" relmse "$work/lod.exr" "$work/ref.exr")" \
