@@ -52,8 +52,10 @@ double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigm
                (erfcx(-u1) - erfcx(-u0) * std::exp((u1 - u0) * (u1 + u0)));
     }
     // Peak inside: erf(u1) - erf(u0) = 2 - erfc(u1) - erfc(-u0), both terms in [0, 1].
+    // erfc(6) = 2e-17 is below half an ulp of 2: far tails cost no special function.
     double log_peak = -0.5 * q.m2 - sigma * ts - sigma * sigma / (2 * a);
-    return k * std::exp(log_peak) * (2.0 - std::erfc(u1) - std::erfc(-u0));
+    double tail1 = u1 > 6 ? 0.0 : std::erfc(u1), tail0 = u0 < -6 ? 0.0 : std::erfc(-u0);
+    return k * std::exp(log_peak) * (2.0 - tail1 - tail0);
 }
 
 dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const dvec3 &sigma_t,
