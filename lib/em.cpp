@@ -5,6 +5,10 @@
 #include <limits>
 #include <queue>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -104,17 +108,27 @@ public:
     }
 
 private:
-    // Branch-free: the overlap test is a coin flip for the branch predictor.
+    // Branch-free (the overlap test is a coin flip for the branch predictor), four lanes.
     void filter(const std::vector<uint32_t> &in, const Box &b, std::vector<uint32_t> &out) const {
         out.resize(in.size());
-        const Box *boxes = mix_->boxes.data();
+        const PaddedBox *boxes = mix_->padded.data();
         size_t n = 0;
+#if defined(__SSE2__)
+        __m128 qlo = _mm_setr_ps(b.lo.x, b.lo.y, b.lo.z, 0.f), qhi = _mm_setr_ps(b.hi.x, b.hi.y, b.hi.z, 0.f);
         for (uint32_t s : in) {
-            const Box &g = boxes[s];
+            const PaddedBox &g = boxes[s];
+            __m128 ok = _mm_and_ps(_mm_cmple_ps(_mm_load_ps(g.lo), qhi), _mm_cmple_ps(qlo, _mm_load_ps(g.hi)));
             out[n] = s;
-            n += (g.lo.x <= b.hi.x) & (b.lo.x <= g.hi.x) & (g.lo.y <= b.hi.y) & (b.lo.y <= g.hi.y) &
-                 (g.lo.z <= b.hi.z) & (b.lo.z <= g.hi.z);
+            n += _mm_movemask_ps(ok) == 0xF;
         }
+#else
+        for (uint32_t s : in) {
+            const PaddedBox &g = boxes[s];
+            out[n] = s;
+            n += (g.lo[0] <= b.hi.x) & (b.lo.x <= g.hi[0]) & (g.lo[1] <= b.hi.y) & (b.lo.y <= g.hi[1]) &
+                 (g.lo[2] <= b.hi.z) & (b.lo.z <= g.hi[2]);
+        }
+#endif
         out.resize(n);
     }
     struct Level {
@@ -150,10 +164,11 @@ struct Scratch {
     }
 };
 
-// ℓ_As for the candidates, then log-sum-exp; ell holds the responsibilities on return
-// (0 for pairs below the culling window) and the result is LSE_s ℓ_As.
+// ℓ_As for the candidates, then log-sum-exp. On return ell holds exp(ℓ_As − max) (0 for pairs
+// below the culling window), *inv_sum the factor that turns them into responsibilities, and
+// the result is LSE_s ℓ_As.
 double cell_responsibilities(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand,
-                             double window, std::vector<double> &ell) {
+                             double window, std::vector<double> &ell, double *inv_sum = nullptr) {
     Sym3 V = st.cov();
     ell.resize(cand.size());
     double best = -std::numeric_limits<double>::infinity();
@@ -162,13 +177,13 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
         best = std::max(best, ell[j]);
     }
     if (!std::isfinite(best)) return best;
-    double lo = best - window, sum = 0;
+    double lo = -window, sum = 0;
     for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = ell[j] >= lo ? std::exp(ell[j] - best) : 0.0;
+        double x = ell[j] - best;
+        ell[j] = x >= lo ? std::exp(x) : 0.0;
         sum += ell[j];
     }
-    double inv = 1.0 / sum;
-    for (size_t j = 0; j < cand.size(); ++j) ell[j] *= inv;
+    if (inv_sum) *inv_sum = 1.0 / sum;
     return best + std::log(sum);
 }
 
@@ -274,6 +289,11 @@ void Mixture::prepare(const EmOptions &opt) {
         b.hi = glm::vec3(g.mean + r);
     }
     bvh.build(boxes);
+    padded.resize(boxes.size());
+    for (size_t s = 0; s < boxes.size(); ++s) {
+        padded[s] = PaddedBox{{boxes[s].lo.x, boxes[s].lo.y, boxes[s].lo.z, 0.f},
+                              {boxes[s].hi.x, boxes[s].hi.y, boxes[s].hi.z, 0.f}};
+    }
     this->boxes = std::move(boxes);
     eval.resize(c.size());
     for (size_t s = 0; s < c.size(); ++s) eval[s] = {c[s].mean, c[s].prec, c[s].log_norm};
@@ -297,6 +317,30 @@ double Mixture::log_density(const dvec3 &x) const {
     double sum = 0;
     for (double v : l) sum += std::exp(v - best);
     return best + std::log(sum);
+}
+
+Mixture extrapolate(const Mixture &from, const Mixture &to, double eta, const EmOptions &opt) {
+    Mixture out;
+    out.c = to.c;
+    double total = 0;
+    for (size_t s = 0; s < out.c.size(); ++s) {
+        const EmComponent &a = from.c[s], &b = to.c[s];
+        EmComponent &g = out.c[s];
+        if (a.alive && b.alive) {
+            Sym3 cov = a.cov + (b.cov - a.cov) * eta;
+            double w = a.weight + eta * (b.weight - a.weight);
+            if (Cholesky(cov).ok && w > 0.1 * b.weight) {
+                g.mean = a.mean + (b.mean - a.mean) * eta;
+                g.cov = regularise_covariance(cov, opt.cov_floor, opt.max_condition);
+                g.weight = w;
+            }
+        }
+        if (g.alive) total += g.weight;
+    }
+    for (auto &g : out.c)
+        if (g.alive) g.weight /= total;
+    out.prepare(opt);
+    return out;
 }
 
 Sym3 regularise_covariance(const Sym3 &cov, double floor, double max_condition) {
@@ -350,11 +394,12 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
                 o.isolated += isolated;
                 if (cand.empty()) continue;
                 o.evaluated += cand.size();
-                double lse = cell_responsibilities(st, mix, cand, window, sc.ell);
+                double inv = 0;
+                double lse = cell_responsibilities(st, mix, cand, window, sc.ell, &inv);
                 o.F += st.W * lse;
                 for (size_t j = 0; j < cand.size(); ++j) {
-                    double q = sc.ell[j];
-                    if (q <= 0) continue;
+                    if (!(sc.ell[j] > 0)) continue;
+                    double q = sc.ell[j] * inv;
                     uint32_t s = cand[j];
                     if (!sc.mark[s]) {
                         sc.mark[s] = 1;

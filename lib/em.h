@@ -42,12 +42,18 @@ struct EvalTerm {
     double log_norm = 0;
 };
 
+// A box as two aligned 4-float rows, for the vectorised overlap test.
+struct alignas(16) PaddedBox {
+    float lo[4], hi[4];
+};
+
 class Mixture {
 public:
     std::vector<EmComponent> c;
     std::vector<EvalTerm> eval;  // per component, by prepare()
     BoxBvh bvh;              // over the influence boxes of the live components
     std::vector<Box> boxes;  // the influence box of each component (empty if dead)
+    std::vector<PaddedBox> padded;
 
     static Mixture from_gaussians(const std::vector<Gaussian> &g);
     std::vector<Gaussian> to_gaussians() const;
@@ -91,6 +97,11 @@ double cut_bound(const CellTree &tree, const std::vector<int32_t> &cut, const Mi
 // (≥ 0 up to round-off). Leaves get −1.
 std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int32_t> &cut,
                                      const Mixture &mix, const EmOptions &opt);
+
+// Over-relaxed step (Salakhutdinov & Roweis 2003): from + eta (to - from) for the means,
+// covariances and weights of components live in both; a component whose extrapolated
+// covariance or weight would be invalid keeps its plain EM update. Power comes from `to`.
+Mixture extrapolate(const Mixture &from, const Mixture &to, double eta, const EmOptions &opt);
 
 // Clamp the eigenvalues of a covariance to [max(floor, λ_max / max_condition), ∞): the
 // constrained maximum-likelihood covariance, so the M-step still never lowers the bound.

@@ -160,6 +160,18 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
     bool final_cut = false;  // nothing to refine here: EM runs to convergence, uncapped
     double fw_at_read = std::numeric_limits<double>::quiet_NaN();
     std::string event;
+    // Over-relaxation: the parameters before the last step, its plain EM result, the bound of
+    // the last accepted parameters and the step factor.
+    Mixture before, plain;
+    bool relaxed = false;
+    double eta = 1, F_accepted = -std::numeric_limits<double>::infinity();
+    auto new_problem = [&]() {  // the cut or the photons changed: bounds are not comparable
+        it_cut = 0;
+        F_old = F_accepted = -std::numeric_limits<double>::infinity();
+        eta = 1;
+        if (relaxed) mix = plain;
+        relaxed = false;
+    };
     auto photons = [&]() { return feed ? feed->photons() : tree.root().s.n; };
     while (true) {
         if (interrupted()) {
@@ -176,10 +188,29 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         }
         // With fewer cells than components, dead components have nowhere to live.
         em.reseed = opt.em.reseed && cut.size() >= 2 * K;
+        if (opt.relax_growth > 1) before = mix;
         IterationStats st = em_iteration(tree, cut, mix, inv_paths, em);
         ++res.iterations;
         ++it_cut;
         double fw = st.F / W;
+        if (relaxed && !(st.F >= F_accepted)) {
+            // The over-relaxed step lowered the bound: take the plain EM step instead.
+            mix = std::move(plain);
+            eta = 1;
+            relaxed = false;
+            ++res.rejected_steps;
+            continue;
+        }
+        F_accepted = st.F;
+        relaxed = false;
+        if (opt.relax_growth > 1 && it_cut >= 2 && st.reseeded == 0) {
+            eta = std::min(eta * opt.relax_growth, opt.relax_max);
+            plain = mix;
+            mix = extrapolate(before, plain, eta, em);
+            relaxed = true;
+        } else {
+            eta = 1;
+        }
         if (on_iteration) {
             FitProgress p;
             p.iteration = res.iterations;
@@ -200,6 +231,10 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         bool capped = !final_cut && it_cut >= opt.max_iterations_per_cut;
         F_old = fw;
         if (!converged && !capped) continue;
+        if (relaxed) {  // decide on verified parameters: the plain step's
+            mix = plain;
+            relaxed = false;
+        }
 
         std::vector<double> gains = refinement_gains(tree, cut, mix, em);
         RefineDecision d = decide_refinement(tree, cut, gains, opt);
@@ -212,9 +247,8 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
             inv_paths = feed->inv_paths();
             ++res.photon_rounds;
             event = strprintf("photons +%llu", (unsigned long long)got);
-            it_cut = 0;
             final_cut = false;
-            F_old = -std::numeric_limits<double>::infinity();
+            new_problem();
             return true;
         };
         // The refinements wanted lack photons: read more of them into the cells.
@@ -227,9 +261,8 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
             ++res.refinements;
             event = strprintf("refined %zu cells (gain %.2e, blocked %.2e)", d.chosen.size(),
                               d.eligible_gain / W, d.blocked_gain / W);
-            it_cut = 0;
             final_cut = false;
-            F_old = -std::numeric_limits<double>::infinity();
+            new_problem();
             continue;
         }
         if (!converged) {  // nothing left to refine: converge on this cut
@@ -244,6 +277,7 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         res.stop = FitStop::Converged;
         break;
     }
+    if (relaxed) mix = std::move(plain);  // the extrapolated step was never checked
     if (res.iterations == 0) res.stop = res.stop == FitStop::Converged ? FitStop::NoIteration : res.stop;
     res.bound_per_weight = cut_bound(tree, cut, mix, em) / W;
     res.weight = W;

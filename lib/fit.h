@@ -38,10 +38,12 @@ struct FitOptions {
     double refine_fraction = 1.0;   // refine at most this fraction of the cut in one round
     double refine_gain_share = 1.0; // the best cells carrying this share of the total gain
     double eps_em = 1e-4;           // EM on a cut stops when F/W rises less than this (nats)
-    double eps_refine = 1e-3;       // refine (or read photons) only for a total gain above this
+    double eps_refine = 1e-4;       // refine (or read photons) only for a total gain above this
     double eps_photons = 1e-3;      // read more photons while the last read moved F/W this much
     int max_iterations_per_cut = 10; // before trying to refine (the final cut is not capped)
     int max_iterations = 2000;
+    double relax_growth = 2;        // over-relaxed EM: step factor growth per accepted step (1: off)
+    double relax_max = 8;           // largest step factor
     double time_limit = 0;          // seconds since `start` (0: none)
     double start = 0;               // now_seconds() when the tool started
 };
@@ -70,6 +72,7 @@ struct FitResult {
     size_t cut_cells = 0;
     size_t refinements = 0;       // cut refinement rounds
     size_t photon_rounds = 0;     // times more photons were read
+    size_t rejected_steps = 0;    // over-relaxed steps that lowered the bound and were undone
     uint64_t photons = 0, paths = 0;
 };
 

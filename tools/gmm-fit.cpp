@@ -57,6 +57,10 @@ int main(int argc, char **argv) {
             ->check(CLI::Range(1.0, 100.0));
         app.add_option("--cull-nats", fo.em.cull_nats, "Drop cell-Gaussian pairs this far below a cell's best")
             ->check(CLI::Range(1.0, 1000.0));
+        app.add_option("--relax", fo.relax_growth,
+                       "Over-relaxed EM: growth of the step factor after each accepted step (1: plain EM steps)")
+            ->check(CLI::Range(1.0, 10.0));
+        app.add_option("--relax-max", fo.relax_max, "Largest over-relaxation step factor")->check(CLI::Range(1.0, 100.0));
         app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
         app.add_flag("!--no-reuse-cut", reuse_cut,
                      "Do not start from the init model's final cut size (metadata cut_cells)");
@@ -109,9 +113,9 @@ int main(int argc, char **argv) {
         out.meta.set("em_weight", "rgb-mean");
         out.meta.set("fit_status", vp::fit_stop_name(r.stop));
         vp::write_gmm(output, out, cli.common.force);
-        vp::info("%s after %d iterations, %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
+        vp::info("%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
                  "%zu cells, %llu photons, %.2f s",
-                 vp::fit_stop_name(r.stop), r.iterations, r.refinements, r.photon_rounds, r.bound_per_weight,
+                 vp::fit_stop_name(r.stop), r.iterations, r.rejected_steps, r.refinements, r.photon_rounds, r.bound_per_weight,
                  r.cut_cells, (unsigned long long)r.photons, vp::now_seconds() - fo.start);
         if (r.stop == vp::FitStop::Interrupted) return 128 + vp::interrupt_signal();
         return 0;
