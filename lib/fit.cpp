@@ -178,7 +178,8 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
             res.stop = FitStop::Interrupted;
             break;
         }
-        if (opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit) {
+        // At least one iteration, so that there is a model to write.
+        if (res.iterations > 0 && opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit) {
             res.stop = FitStop::TimeLimit;
             break;
         }

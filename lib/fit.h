@@ -44,7 +44,7 @@ struct FitOptions {
     int max_iterations = 2000;
     double relax_growth = 2;        // over-relaxed EM: step factor growth per accepted step (1: off)
     double relax_max = 8;           // largest step factor
-    double time_limit = 0;          // seconds since `start` (0: none)
+    double time_limit = 0;          // seconds since `start` (0: none); one iteration runs anyway
     double start = 0;               // now_seconds() when the tool started
 };
 

@@ -31,7 +31,7 @@ int main(int argc, char **argv) {
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from before EM starts; more are read only when needed "
                        "(0: all of the input)");
-        app.add_option("--time", time_limit, "Stop after this many seconds and write the model (0: no limit)")
+        app.add_option("--time", time_limit, "Stop after this many seconds (counted from the start, at least one iteration) and write the model (0: no limit)")
             ->check(CLI::Range(0.0, 1e9));
         app.add_option("--max-iterations", fo.max_iterations, "EM iterations at most")->check(CLI::Range(1, 1 << 30));
         app.add_option("--min-cell-photons", fo.min_cell_photons,

@@ -1,5 +1,6 @@
 // gmm-init: the initial guess for gmm-fit, k Gaussians moment-matched to a k-cell cut of a
 // kd-tree over the photons.
+#include <algorithm>
 #include <cstdio>
 
 #include "cli.h"
@@ -25,13 +26,18 @@ int main(int argc, char **argv) {
                        "Read at most this many photons, in whole batches (0: all)");
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from; later ones are binned into it (0: all)");
-        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
+        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf (fewer when the input has under 2*K*LEAF photons)")->check(CLI::Range(1u, 1u << 20));
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
         double t0 = vp::now_seconds();
         vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
-        vp::CellTree tree = vp::build_cells(feed, initial, vp::CellTreeOptions{leaf});
+        std::vector<vp::WeightedPoint> points;
+        feed.read_points(initial ? initial : UINT64_MAX, points);
+        // Small inputs: finer leaves, so that K cells exist whenever K distinct photons do.
+        uint32_t leaf_used = uint32_t(std::clamp<uint64_t>(points.size() / (2 * k), 1, leaf));
+        vp::CellTree tree;
+        tree.build(std::move(points), vp::CellTreeOptions{leaf_used});
         feed.insert(UINT64_MAX, tree);
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
         if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());

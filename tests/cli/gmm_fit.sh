@@ -1,0 +1,106 @@
+# gmm-init and gmm-fit end to end on synthetic caustic photons: outputs, metadata and
+# provenance, determinism across thread counts, pipes, Ctrl-C, time limit, errors.
+source "$(dirname "$0")/common.bash"
+SYNTH="$BUILD_ABS/progs/synth-photons"
+
+"$SYNTH" p.vph -n 40000 --seed 5
+gmm-init p.vph -k 64 -o init.gmm -q
+gmm-info --validate init.gmm >/dev/null
+gmm-info init.gmm > init.txt
+expect_grep '^components: 64$' init.txt
+expect_grep 'pg=synth-photons' init.txt
+expect_grep 'pg=gmm-init' init.txt
+expect_grep 'photons_fitted=40000' init.txt
+
+# Progress per iteration on stderr, then the summary; the model is valid and complete.
+gmm-fit p.vph --init init.gmm -o fit.gmm 2> fit.err
+expect_grep 'iter +1 +cells +[0-9]+ +bound [-+][0-9.]+ +live [0-9]+/64 +photons 40000 ' fit.err
+expect_grep 'converged after [0-9]+ iterations' fit.err
+gmm-info --validate fit.gmm >/dev/null
+gmm-info fit.gmm > fit.txt
+expect_grep '^components: 64$' fit.txt
+for key in photons_fitted=40000 paths_fitted=60000 'bound_per_weight=[-0-9]' 'iterations=[0-9]+' \
+           'cut_cells=[0-9]+' 'bounds=[-0-9.e]+(,[-0-9.e]+){5}$' em_weight=rgb-mean fit_status=converged \
+           scene=synthetic-caustic-cone; do
+    expect_grep "  $key" fit.txt
+done
+# Provenance reads oldest first: the photons, the initial guess, then the fit.
+grep -n '  pg=' fit.txt | cut -c1-40 > chain.txt
+[ "$(sed -n 1p chain.txt | grep -c synth-photons)" = 1 ] || fail "chain: $(cat chain.txt)"
+[ "$(sed -n 2p chain.txt | grep -c gmm-init)" = 1 ] || fail "chain: $(cat chain.txt)"
+[ "$(sed -n 3p chain.txt | grep -c gmm-fit)" = 1 ] || fail "chain: $(cat chain.txt)"
+# Power is conserved: the GMM carries the photons' total flux (power / paths) per channel.
+gmm-info p.vph | sed -n 's/^power (sum, RGB) \[W\]: //p' > p_power.txt
+gmm-info fit.gmm | sed -n 's/^power (sum, RGB) \[W\]: //p' > g_power.txt
+/usr/bin/python3 - p_power.txt g_power.txt <<'EOF' || fail "power not conserved"
+import sys
+p = [float(x) for x in open(sys.argv[1]).read().split()]
+g = [float(x) for x in open(sys.argv[2]).read().split()]
+paths = 60000
+for a, b in zip(p, g):
+    assert abs(a / paths - b) <= 1e-5 * b, (a / paths, b)
+EOF
+
+# The same bytes whatever the thread count; -q silences stderr.
+gmm-fit p.vph --init init.gmm -o t1.gmm --threads 1 -q 2> q.err
+gmm-fit p.vph --init init.gmm -o t2.gmm --threads 2 -q
+[ ! -s q.err ] || fail "-q printed: $(cat q.err)"
+gmm-info --dump csv t1.gmm > t1.csv
+gmm-info --dump csv t2.gmm > t2.csv
+gmm-info --dump csv fit.gmm > t0.csv
+cmp t1.csv t2.csv || fail "threads 1 and 2 differ"
+cmp t0.csv t1.csv || fail "default threads and 1 differ"
+gmm-init p.vph -k 64 -o init2.gmm --threads 1 -q
+cmp <(gmm-info --dump csv init.gmm) <(gmm-info --dump csv init2.gmm) || fail "gmm-init not deterministic"
+
+# A pipe gives the same model as the file; stdout works as output.
+cat p.vph | gmm-fit - --init init.gmm -q > piped.gmm
+gmm-info --dump csv piped.gmm > piped.csv
+cmp t0.csv piped.csv || fail "pipe and file differ"
+
+# The previous frame's fit as --init (temporal coherence) starts from its final cut.
+"$SYNTH" p2.vph -n 40000 --seed 6
+gmm-fit p2.vph --init fit.gmm -o frame2.gmm 2> frame2.err
+expect_grep "cells +$(sed -n 's/^  cut_cells=//p' fit.txt) " frame2.err
+gmm-info frame2.gmm | grep -c '  pg=gmm-fit' | grep -qx 2 || fail "frame 2 provenance"
+
+# --time: stops early, still writes a valid model, exit 0.
+"$SYNTH" big.vph -n 300000 --seed 7
+gmm-init big.vph -k 512 -o big_init.gmm -q
+gmm-fit big.vph --init big_init.gmm -o timed.gmm --time 0.3 --eps 0 2> timed.err
+expect_grep 'fit_status=time-limit' <(gmm-info timed.gmm)
+
+# Ctrl-C: the best model so far is written and the exit status is 130.
+set +e
+gmm-fit big.vph --init big_init.gmm -o int.gmm --eps 0 --max-iterations 100000 2> int.err &
+pid=$!
+for _ in $(seq 100); do grep -q 'iter +3 ' int.err 2>/dev/null && break; sleep 0.1; done
+kill -INT $pid
+wait $pid; rc=$?
+set -e
+[ $rc = 130 ] || { cat int.err; fail "Ctrl-C exit status $rc, expected 130"; }
+gmm-info --validate int.gmm >/dev/null
+expect_grep 'fit_status=interrupted' <(gmm-info int.gmm)
+
+# Errors: clear messages, non-zero exits, no partial output.
+expect_exit 2 gmm-fit p.vph
+expect_grep 'init' err.txt
+expect_exit 1 gmm-fit missing.vph --init init.gmm -o never.gmm
+expect_grep '^gmm-fit: missing.vph' err.txt
+[ ! -e never.gmm ] || fail "partial output"
+"$SYNTH" empty.vph -n 0
+expect_exit 1 gmm-fit empty.vph --init init.gmm -o never.gmm
+expect_grep 'no photons' err.txt
+expect_exit 1 gmm-init empty.vph -k 4 -o never.gmm
+expect_grep 'no photons' err.txt
+"$SYNTH" five.vph -n 5
+expect_exit 1 gmm-init five.vph -k 8 -o never.gmm
+expect_grep 'cannot seed 8 Gaussians' err.txt
+[ ! -e never.gmm ] || fail "partial output"
+gmm-init five.vph -k 5 -o five.gmm -q
+gmm-fit five.vph --init five.gmm -o five_fit.gmm -q
+gmm-info --validate five_fit.gmm >/dev/null
+expect_exit 1 gmm-fit p.vph --init p.vph -o never.gmm
+expect_exit 2 gmm-init p.vph
+expect_grep 'components' err.txt
+echo ok
