@@ -172,7 +172,7 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         if (relaxed) mix = plain;
         relaxed = false;
     };
-    auto photons = [&]() { return feed ? feed->photons() : tree.root().s.n; };
+    auto photons = [&]() { return feed ? feed->volume_photons() : tree.root().s.n; };
     while (true) {
         if (interrupted()) {
             res.stop = FitStop::Interrupted;
@@ -300,8 +300,8 @@ CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &
 Metadata output_metadata(const Metadata &photons, const Metadata *init, const char *tool, int argc,
                          char **argv) {
     Metadata m;
-    for (const char *key : {"scene", "units"})
-        if (auto v = photons.get(key)) m.set(key, *v);
+    for (const auto &e : photons.entries())  // the photons' description (scene, frame, seed...)
+        if (e.first != "pg") m.add(e.first, e.second);
     std::vector<std::string> chain;
     if (init) chain = init->get_all("pg");
     for (const auto &line : photons.get_all("pg"))
@@ -312,7 +312,7 @@ Metadata output_metadata(const Metadata &photons, const Metadata *init, const ch
 }
 
 std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi) {
-    return strprintf("%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
+    return strprintf("%.9g %.9g %.9g %.9g %.9g %.9g", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
 }
 
 }  // namespace vp

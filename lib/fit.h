@@ -87,7 +87,7 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
 // A kd-tree over the first `initial` photons of the feed (whole batches; 0: all of them).
 CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt);
 
-// Output metadata: the descriptive keys of the photons (scene, units), then the provenance
+// Output metadata: the photons' keys (scene, frame, seed, units...), then the provenance
 // chain: the init model's "pg" lines if any, the photons' lines not already there, and this
 // tool's own line.
 Metadata output_metadata(const Metadata &photons, const Metadata *init, const char *tool, int argc,

@@ -18,10 +18,17 @@ uint64_t PhotonFeed::pull(uint64_t n, Sink &&sink) {
         for (size_t i = 0; i < batch_.photons.size(); ++i) {
             const Photon &p = batch_.photons[i];
             points_[i] = weighted_point(p);
-            if (photons_ + i == 0) lo_ = hi_ = p.pos;
+            if (p.flags & kPhotonSurface) {  // not a scattering event in a medium
+                points_[i].w = 0;
+                points_[i].phi = glm::vec3(0.f);
+                ++surface_;
+                continue;
+            }
+            if (volume_ == 0) lo_ = hi_ = p.pos;
             lo_ = glm::min(lo_, p.pos);
             hi_ = glm::max(hi_, p.pos);
             power_ += dvec3(p.power);
+            ++volume_;
         }
         photons_ += batch_.photons.size();
         got += batch_.photons.size();

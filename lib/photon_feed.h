@@ -70,16 +70,20 @@ public:
     double inv_paths() const { return paths_ ? 1.0 / double(paths_) : 0.0; }
     const Metadata &meta() const { return meta_; }  // of the first batch
     std::string name() const { return src_->name(); }
-    // Bounds of every photon read so far (lo > hi before the first).
+    // Surface photons (kPhotonSurface) are read but not fitted: the model is of scattering
+    // events in media. The bounds and power below are of the volume photons.
+    uint64_t surface_photons() const { return surface_; }
+    uint64_t volume_photons() const { return volume_; }
+    // Bounds of every volume photon read so far (lo > hi before the first).
     glm::vec3 lo() const { return lo_; }
     glm::vec3 hi() const { return hi_; }
-    dvec3 power() const { return power_; }  // Σ stored RGB power of the photons read
+    dvec3 power() const { return power_; }  // Σ stored RGB power of the volume photons read
 
 private:
     template <class Sink>
     uint64_t pull(uint64_t n, Sink &&sink);
     std::unique_ptr<PhotonSource> src_;
-    uint64_t max_ = 0, photons_ = 0, paths_ = 0;
+    uint64_t max_ = 0, photons_ = 0, paths_ = 0, surface_ = 0, volume_ = 0;
     size_t batches_ = 0;
     bool done_ = false;
     Metadata meta_;

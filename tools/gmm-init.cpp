@@ -41,20 +41,24 @@ int main(int argc, char **argv) {
         feed.insert(UINT64_MAX, tree);
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
         if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());
+        if (feed.volume_photons() == 0) vp::fail("%s: only surface photons; the model is of scattering events in media", feed.name().c_str());
+        if (feed.surface_photons())
+            vp::warn("%s: %llu surface photons skipped (the model is of scattering events in media)",
+                     feed.name().c_str(), (unsigned long long)feed.surface_photons());
         if (tree.empty()) vp::fail("%s: no photon carries any power", feed.name().c_str());
         vp::Gmm gmm;
         gmm.components = vp::initial_guess(tree, k, vp::default_cov_floor(feed.lo(), feed.hi()),
                                            feed.inv_paths());
         for (auto &g : gmm.components) g.cov = vp::writable_covariance(g.cov);
         gmm.meta = vp::output_metadata(feed.meta(), nullptr, "gmm-init", argc, argv);
-        gmm.meta.set("photons_fitted", std::to_string(feed.photons()));
+        gmm.meta.set("photons_fitted", std::to_string(feed.volume_photons()));
         gmm.meta.set("paths_fitted", std::to_string(feed.paths()));
         gmm.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
         gmm.meta.set("em_weight", "rgb-mean");
         gmm.meta.set("init", "weight-cut");
         vp::write_gmm(output, gmm, cli.common.force);
         vp::info("%zu Gaussians from %llu photons (%zu kd leaves) in %.2f s", k,
-                 (unsigned long long)feed.photons(), tree.leaves(), vp::now_seconds() - t0);
+                 (unsigned long long)feed.volume_photons(), tree.leaves(), vp::now_seconds() - t0);
         return 0;
     });
 }

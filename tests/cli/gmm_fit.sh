@@ -20,7 +20,7 @@ gmm-info --validate fit.gmm >/dev/null
 gmm-info fit.gmm > fit.txt
 expect_grep '^components: 64$' fit.txt
 for key in photons_fitted=40000 paths_fitted=60000 'bound_per_weight=[-0-9]' 'iterations=[0-9]+' \
-           'cut_cells=[0-9]+' 'bounds=[-0-9.e]+(,[-0-9.e]+){5}$' em_weight=rgb-mean fit_status=converged \
+           'cut_cells=[0-9]+' 'bounds=[-0-9.e]+( [-0-9.e]+){5}$' em_weight=rgb-mean fit_status=converged \
            scene=synthetic-caustic-cone; do
     expect_grep "  $key" fit.txt
 done
@@ -67,12 +67,12 @@ gmm-info frame2.gmm | grep -c '  pg=gmm-fit' | grep -qx 2 || fail "frame 2 prove
 # --time: stops early, still writes a valid model, exit 0.
 "$SYNTH" big.vph -n 300000 --seed 7
 gmm-init big.vph -k 512 -o big_init.gmm -q
-gmm-fit big.vph --init big_init.gmm -o timed.gmm --time 0.3 --eps 0 2> timed.err
+gmm-fit big.vph --init big_init.gmm -o timed.gmm --time 0.3 --eps -1 2> timed.err
 expect_grep 'fit_status=time-limit' <(gmm-info timed.gmm)
 
 # Ctrl-C: the best model so far is written and the exit status is 130.
 set +e
-gmm-fit big.vph --init big_init.gmm -o int.gmm --eps 0 --max-iterations 100000 2> int.err &
+gmm-fit big.vph --init big_init.gmm -o int.gmm --eps -1 --max-iterations 100000 2> int.err &
 pid=$!
 for _ in $(seq 100); do grep -q 'iter +3 ' int.err 2>/dev/null && break; sleep 0.1; done
 kill -INT $pid
