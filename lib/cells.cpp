@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_invoke.h>
+
 namespace vp {
 
 void CellStats::add(const dvec3 &x, double w, const dvec3 &rgb) {
@@ -65,6 +67,89 @@ void bounds_of(const WeightedPoint *p, size_t n, glm::vec3 &lo, glm::vec3 &hi) {
 }
 }  // namespace
 
+namespace {
+// Splits p[0, n) at the median of the widest axis of its bounds: returns the size of the left
+// part (x[axis] < split), or 0 if the node must be a leaf.
+size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi, uint32_t leaf_photons,
+                    int &axis, float &split) {
+    glm::vec3 ext = hi - lo;
+    axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+    if (n <= leaf_photons || !(ext[axis] > 0)) return 0;
+    size_t mid = n / 2;
+    const int ax = axis;
+    std::nth_element(p, p + mid, p + n, [ax](const WeightedPoint &a, const WeightedPoint &b) {
+        return a.pos[ax] < b.pos[ax];
+    });
+    split = p[mid].pos[ax];
+    float s = split;
+    size_t nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
+    if (nl == 0) {  // the median is the minimum: put its ties on the left instead
+        split = s = std::nextafter(split, std::numeric_limits<float>::infinity());
+        nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
+    }
+    return nl == n ? 0 : nl;
+}
+
+// Appends the subtree over p[0, n) to `out` in preorder (indices local to `out`).
+// The two subtrees of the top kParallelDepth levels (if large) are built on two tasks and
+// spliced, which gives the same nodes in the same order as the serial build; deeper levels
+// are serial, as splicing copies every node below.
+constexpr size_t kParallelPhotons = size_t(1) << 16;
+constexpr uint16_t kParallelDepth = 2;
+
+int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth, uint32_t leaf_photons,
+                      std::vector<CellNode> &out) {
+    int32_t self = int32_t(out.size());
+    out.emplace_back();
+    CellNode c;
+    c.parent = parent;
+    c.depth = depth;
+    bounds_of(p, n, c.lo, c.hi);
+    int axis;
+    float split = 0;
+    size_t nl = split_points(p, n, c.lo, c.hi, leaf_photons, axis, split);
+    if (nl == 0) {
+        c.s = direct_stats(p, n);
+        out[size_t(self)] = c;
+        return self;
+    }
+    c.axis = uint8_t(axis);
+    c.split = split;
+    int32_t r;
+    if (n > kParallelPhotons && depth < kParallelDepth) {
+        std::vector<CellNode> L, R;
+        tbb::parallel_invoke(
+            [&] {
+                L.reserve(4 * nl / leaf_photons + 1);
+                build_subtree(p, nl, -1, uint16_t(depth + 1), leaf_photons, L);
+            },
+            [&] {
+                R.reserve(4 * (n - nl) / leaf_photons + 1);
+                build_subtree(p + nl, n - nl, -1, uint16_t(depth + 1), leaf_photons, R);
+            });
+        out.reserve(out.size() + L.size() + R.size());
+        auto splice = [&](std::vector<CellNode> &part) {
+            int32_t base = int32_t(out.size());
+            for (CellNode &x : part) {
+                x.parent = x.parent < 0 ? self : x.parent + base;
+                if (x.right >= 0) x.right += base;
+                out.push_back(x);
+            }
+            return base;
+        };
+        splice(L);
+        r = splice(R);
+    } else {
+        build_subtree(p, nl, self, uint16_t(depth + 1), leaf_photons, out);
+        r = build_subtree(p + nl, n - nl, self, uint16_t(depth + 1), leaf_photons, out);
+    }
+    c.right = r;
+    c.s = CellStats::merged(out[size_t(self + 1)].s, out[size_t(r)].s);
+    out[size_t(self)] = c;
+    return self;
+}
+}  // namespace
+
 void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions &opt) {
     opt_ = opt;
     if (opt_.leaf_photons < 1) opt_.leaf_photons = 1;
@@ -76,51 +161,13 @@ void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions 
     points.erase(end, points.end());
     if (!points.empty()) {
         nodes_.reserve(4 * (points.size() / opt_.leaf_photons + 1));
-        build_node(points.data(), points.size(), -1, 0);
+        build_subtree(points.data(), points.size(), -1, 0, opt_.leaf_photons, nodes_);
     }
-    nodes_.shrink_to_fit();
+    for (const CellNode &c : nodes_) {
+        leaves_ += c.leaf();
+        max_depth_ = std::max<uint32_t>(max_depth_, c.depth);
+    }
     std::vector<WeightedPoint>().swap(points);
-}
-
-int32_t CellTree::build_node(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth) {
-    int32_t self = int32_t(nodes_.size());
-    nodes_.emplace_back();
-    max_depth_ = std::max<uint32_t>(max_depth_, depth);
-    {
-        CellNode &c = nodes_.back();
-        c.parent = parent;
-        c.depth = depth;
-        bounds_of(p, n, c.lo, c.hi);
-    }
-    glm::vec3 ext = nodes_[size_t(self)].hi - nodes_[size_t(self)].lo;
-    int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
-    size_t nl = 0;
-    float split = 0;
-    if (n > opt_.leaf_photons && ext[axis] > 0) {
-        size_t mid = n / 2;
-        std::nth_element(p, p + mid, p + n, [axis](const WeightedPoint &a, const WeightedPoint &b) {
-            return a.pos[axis] < b.pos[axis];
-        });
-        split = p[mid].pos[axis];
-        nl = size_t(std::partition(p, p + n, [&](const WeightedPoint &a) { return a.pos[axis] < split; }) - p);
-        if (nl == 0) {  // the median is the minimum: put its ties on the left instead
-            split = std::nextafter(split, std::numeric_limits<float>::infinity());
-            nl = size_t(std::partition(p, p + n, [&](const WeightedPoint &a) { return a.pos[axis] < split; }) - p);
-        }
-    }
-    if (nl == 0 || nl == n) {
-        nodes_[size_t(self)].s = direct_stats(p, n);
-        ++leaves_;
-        return self;
-    }
-    build_node(p, nl, self, uint16_t(depth + 1));
-    int32_t r = build_node(p + nl, n - nl, self, uint16_t(depth + 1));
-    CellNode &c = nodes_[size_t(self)];
-    c.right = r;
-    c.axis = uint8_t(axis);
-    c.split = split;
-    c.s = CellStats::merged(nodes_[size_t(self + 1)].s, nodes_[size_t(r)].s);
-    return self;
 }
 
 int32_t CellTree::leaf_of(const glm::vec3 &x) const {

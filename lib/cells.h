@@ -83,10 +83,9 @@ public:
     size_t leaves() const { return leaves_; }
     uint32_t max_depth() const { return max_depth_; }
     // Memory held by the tree (bytes).
-    size_t bytes() const { return nodes_.capacity() * sizeof(CellNode); }
+    size_t bytes() const { return nodes_.size() * sizeof(CellNode); }
 
 private:
-    int32_t build_node(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth);
     std::vector<CellNode> nodes_;
     CellTreeOptions opt_;
     size_t leaves_ = 0;

@@ -4,6 +4,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 namespace vp {
 namespace {
@@ -131,6 +132,42 @@ TEST(CellTree, LeavesHoldAtMostLeafPhotonsAndPartitionThePoints) {
             EXPECT_EQ(t.node(t.node(i).right).parent, i);
             EXPECT_GT(t.node(i).right, i + 1);
         }
+}
+
+TEST(CellTree, ParallelBuildEqualsSerialBuild) {
+    auto p = random_points(300000, 8);  // above the size where subtrees go to parallel tasks
+    CellTree a, b;
+    {
+        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+        a.build(std::vector<WeightedPoint>(p), CellTreeOptions{4});
+    }
+    {
+        tbb::global_control many(tbb::global_control::max_allowed_parallelism, 4);
+        b.build(std::vector<WeightedPoint>(p), CellTreeOptions{4});
+    }
+    ASSERT_EQ(a.nodes().size(), b.nodes().size());
+    EXPECT_EQ(a.leaves(), b.leaves());
+    for (size_t i = 0; i < a.nodes().size(); ++i) {
+        const CellNode &x = a.nodes()[i], &y = b.nodes()[i];
+        ASSERT_EQ(x.right, y.right) << i;
+        ASSERT_EQ(x.parent, y.parent) << i;
+        ASSERT_EQ(x.split, y.split) << i;
+        ASSERT_EQ(x.s.W, y.s.W) << i;
+        ASSERT_EQ(x.s.M2.xy, y.s.M2.xy) << i;
+    }
+    // And the structure is right: parents and children agree, leaves hold every point.
+    uint64_t n = 0;
+    for (int32_t i = 0; i < int32_t(b.nodes().size()); ++i) {
+        const CellNode &c = b.node(i);
+        if (c.leaf()) {
+            n += c.s.n;
+            continue;
+        }
+        ASSERT_EQ(b.node(i + 1).parent, i);
+        ASSERT_EQ(b.node(c.right).parent, i);
+        ASSERT_EQ(c.s.n, b.node(i + 1).s.n + b.node(c.right).s.n);
+    }
+    EXPECT_EQ(n, 300000u);
 }
 
 TEST(CellTree, DegenerateInputs) {

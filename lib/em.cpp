@@ -169,11 +169,11 @@ struct Scratch {
 // the result is LSE_s ℓ_As.
 double cell_responsibilities(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand,
                              double window, std::vector<double> &ell, double *inv_sum = nullptr) {
-    Sym3 V = st.cov();
+    CellTerm t = cell_term(st, mix.origin);
     ell.resize(cand.size());
     double best = -std::numeric_limits<double>::infinity();
     for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = cell_log_term(mix.eval[cand[j]], st.m, V);
+        ell[j] = cell_log_term(mix.eval[cand[j]], t);
         best = std::max(best, ell[j]);
     }
     if (!std::isfinite(best)) return best;
@@ -188,7 +188,7 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
 }
 
 double lse_only(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand) {
-    Sym3 V = st.cov();
+    CellTerm t = cell_term(st, mix.origin);
     double best = -std::numeric_limits<double>::infinity();
     double buf[64];
     std::vector<double> big;
@@ -198,7 +198,7 @@ double lse_only(const CellStats &st, const Mixture &mix, const std::vector<uint3
         ell = big.data();
     }
     for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = cell_log_term(mix.eval[cand[j]], st.m, V);
+        ell[j] = cell_log_term(mix.eval[cand[j]], t);
         best = std::max(best, ell[j]);
     }
     if (!std::isfinite(best)) return best;
@@ -296,7 +296,23 @@ void Mixture::prepare(const EmOptions &opt) {
     }
     this->boxes = std::move(boxes);
     eval.resize(c.size());
-    for (size_t s = 0; s < c.size(); ++s) eval[s] = {c[s].mean, c[s].prec, c[s].log_norm};
+    for (size_t s = 0; s < c.size(); ++s) {
+        const EmComponent &g = c[s];
+        EvalTerm &e = eval[s];
+        e.mean = g.mean;
+        if (!g.alive) {
+            e = EvalTerm();
+            e.c = -std::numeric_limits<double>::infinity();
+            continue;
+        }
+        dvec3 mu = g.mean - origin;
+        e.b = g.prec.mul(mu);
+        e.c = g.log_norm - 0.5 * glm::dot(mu, e.b);
+        const Sym3 &P = g.prec;
+        double h[6] = {-0.5 * P.xx, -P.xy, -P.xz, -0.5 * P.yy, -P.yz, -0.5 * P.zz};
+        std::copy(h, h + 6, e.h);
+        e.mean = g.mean;
+    }
 }
 
 size_t Mixture::live() const {
@@ -322,6 +338,7 @@ double Mixture::log_density(const dvec3 &x) const {
 Mixture extrapolate(const Mixture &from, const Mixture &to, double eta, const EmOptions &opt) {
     Mixture out;
     out.c = to.c;
+    out.origin = to.origin;
     double total = 0;
     for (size_t s = 0; s < out.c.size(); ++s) {
         const EmComponent &a = from.c[s], &b = to.c[s];
@@ -408,9 +425,16 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
                     Acc &a = sc.dense[s];
                     double rw = st.W * q;
                     dvec3 d = st.m - mix.eval[s].mean;  // about the old mean (§11)
+                    dvec3 u = d * rw;
                     a.R += rw;
-                    a.S1 += d * rw;
-                    a.S2 += st.M2 * q + Sym3::outer(d) * rw;
+                    a.S1 += u;
+                    const Sym3 &M = st.M2;
+                    a.S2.xx += q * M.xx + u.x * d.x;
+                    a.S2.xy += q * M.xy + u.x * d.y;
+                    a.S2.xz += q * M.xz + u.x * d.z;
+                    a.S2.yy += q * M.yy + u.y * d.y;
+                    a.S2.yz += q * M.yz + u.y * d.z;
+                    a.S2.zz += q * M.zz + u.z * d.z;
                     a.phi += st.phi * q;
                     ++o.pairs;
                 }

@@ -17,7 +17,7 @@ namespace vp {
 struct EmOptions {
     bool cull = true;             // false: every cell sees every Gaussian (exact, O(M k))
     double cull_sigma = 3.5;      // influence box half-extent r_c, in standard deviations
-    double cull_nats = 10;         // drop a pair whose log term is this far below the cell's best
+    double cull_nats = 8;          // drop a pair whose log term is this far below the cell's best
     double cov_floor = 0;         // smallest covariance eigenvalue allowed (absolute, length²)
     double max_condition = 1e6;   // largest eigenvalue ratio allowed (float32 files stay SPD)
     double dead_fraction = 1e-9;  // R_s below this fraction of the total weight: dead
@@ -35,11 +35,23 @@ struct EmComponent {
     double log_norm = 0;  // log π_s − ½ (3 log 2π + log|Σ_s|)
 };
 
-// What the E-step reads of a component, packed (80 bytes) for the cache.
+// What the E-step reads of a component, packed for the cache. Coordinates are relative to
+// the mixture's origin (the scene centre): ⟨log π N⟩ over a cell is then
+//   c + b·m' + Σ h ⊙ S',  m' = m − origin, S' = V + m' m'ᵀ,
+// 9 multiplies a pair, with c = log π − ½(3 log 2π + log|Σ| + μ'ᵀPμ'), b = P μ', h = −½P
+// (off-diagonals doubled). The scene centre keeps |m'|²/σ² under about 1e8 (σ is floored at
+// 1e-4 of the scene diagonal), so the expansion loses no more than ~1e-8 nats.
 struct EvalTerm {
-    dvec3 mean{0.0};
-    Sym3 prec;
-    double log_norm = 0;
+    double c = 0;
+    dvec3 b{0.0};
+    double h[6] = {0, 0, 0, 0, 0, 0};
+    dvec3 mean{0.0};  // world coordinates, for the M-step
+};
+
+// A cell as the E-step sees it (relative to the mixture's origin).
+struct CellTerm {
+    dvec3 m{0.0};
+    double s[6] = {0, 0, 0, 0, 0, 0};
 };
 
 // A box as two aligned 4-float rows, for the vectorised overlap test.
@@ -51,6 +63,7 @@ class Mixture {
 public:
     std::vector<EmComponent> c;
     std::vector<EvalTerm> eval;  // per component, by prepare()
+    dvec3 origin{0.0};           // coordinates of eval terms are relative to this
     BoxBvh bvh;              // over the influence boxes of the live components
     std::vector<Box> boxes;  // the influence box of each component (empty if dead)
     std::vector<PaddedBox> padded;
@@ -65,13 +78,18 @@ public:
     double log_density(const dvec3 &x) const;
 };
 
+inline CellTerm cell_term(const CellStats &st, const dvec3 &origin) {
+    CellTerm t;
+    t.m = st.m - origin;
+    Sym3 S = st.cov() + Sym3::outer(t.m);
+    for (int i = 0; i < 6; ++i) t.s[i] = S.data()[i];
+    return t;
+}
+
 // ⟨log π_s N_s⟩ over a cell with mean m and covariance V (§4.1).
-inline double cell_log_term(const EvalTerm &g, const dvec3 &m, const Sym3 &V) {
-    dvec3 d = m - g.mean;
-    const Sym3 &P = g.prec;
-    double tr = P.xx * V.xx + P.yy * V.yy + P.zz * V.zz +
-                2.0 * (P.xy * V.xy + P.xz * V.xz + P.yz * V.yz);
-    return g.log_norm - 0.5 * (P.quad(d) + tr);
+inline double cell_log_term(const EvalTerm &g, const CellTerm &t) {
+    return g.c + g.b.x * t.m.x + g.b.y * t.m.y + g.b.z * t.m.z + g.h[0] * t.s[0] + g.h[1] * t.s[1] +
+           g.h[2] * t.s[2] + g.h[3] * t.s[3] + g.h[4] * t.s[4] + g.h[5] * t.s[5];
 }
 
 struct IterationStats {

@@ -106,11 +106,12 @@ TEST(Em, CellLogTermEqualsPhotonAverage) {
     g.weight = 0.25;
     Mixture m;
     m.c = {g};
+    m.origin = {5.0, -3.0, 1.0};  // any origin gives the same value
     m.prepare(EmOptions());
     double avg = 0;
     for (const auto &x : p) avg += x.w * (std::log(0.25) + log_gauss(dvec3(x.pos), g.mean, g.cov));
     avg /= s.W;
-    EXPECT_NEAR(cell_log_term(m.eval[0], s.m, s.cov()), avg, 1e-10 * std::fabs(avg));
+    EXPECT_NEAR(cell_log_term(m.eval[0], cell_term(s, m.origin)), avg, 1e-10 * std::fabs(avg));
 }
 
 // Plain weighted EM over photons, the reference.

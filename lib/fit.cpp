@@ -147,6 +147,7 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
     const size_t K = mix.c.size();
     if (K == 0) fail("the initial model has no components");
     EmOptions em = opt.em;
+    mix.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
     mix.prepare(em);
     if (mix.live() == 0) fail("the initial model has no component of positive weight");
     if (feed) inv_paths = feed->inv_paths();

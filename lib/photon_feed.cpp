@@ -38,6 +38,12 @@ uint64_t PhotonFeed::pull(uint64_t n, Sink &&sink) {
 }
 
 uint64_t PhotonFeed::read_points(uint64_t n, std::vector<WeightedPoint> &out) {
+    // Growing by doubling would touch every page twice: reserve what the request or, for a
+    // regular file, the bytes left can hold (40 bytes a photon record).
+    uint64_t want = n;
+    if (auto left = src_->bytes_left()) want = std::min<uint64_t>(want, *left / kPhotonRecordBytes);
+    if (max_) want = std::min<uint64_t>(want, max_ - std::min(max_, photons_));
+    if (want < (uint64_t(1) << 32)) out.reserve(out.size() + size_t(want) + kDefaultBatchPhotons);
     return pull(n, [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); });
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,8 @@ public:
     // false at the end of input.
     virtual bool next(PhotonBatch &batch) = 0;
     virtual std::string name() const = 0;
+    // Bytes left in the input, when known (regular files).
+    virtual std::optional<uint64_t> bytes_left() const { return std::nullopt; }
 };
 
 // A photon file or pipe ("-" is stdin).
@@ -27,6 +30,7 @@ public:
     explicit PhotonFileSource(const std::string &path) : in_(path), reader_(in_) {}
     bool next(PhotonBatch &batch) override { return reader_.next(batch); }
     std::string name() const override { return in_.name(); }
+    std::optional<uint64_t> bytes_left() const override { return in_.remaining(); }
 
 private:
     InputStream in_;

@@ -156,6 +156,7 @@ int main(int argc, char **argv) {
             EmOptions em;
             em.cov_floor = default_cov_floor(feed.lo(), feed.hi());
             Mixture mix = Mixture::from_gaussians(g.components);
+            mix.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
             mix.prepare(em);
             double W = tree.root().s.W, F_old = -1e300, F = 0;
             int it = 0;
