@@ -47,17 +47,12 @@ public:
         mix_ = &mix;
         cull_ = opt.cull;
         top_ = 0;
+        all_.clear();
         if (!cull_) {
-            if (all_.empty() || all_stamp_ != &mix) {
-                all_.clear();
-                for (uint32_t s = 0; s < mix.c.size(); ++s)
-                    if (mix.c[s].alive) all_.push_back(s);
-                all_stamp_ = &mix;
-            }
+            for (uint32_t s = 0; s < mix.c.size(); ++s)
+                if (mix.c[s].alive) all_.push_back(s);
             return;
         }
-        all_.clear();
-        all_stamp_ = nullptr;
         int32_t a = first, b = last;
         while (a != b) {
             if (tree.node(a).depth >= tree.node(b).depth) a = tree.node(a).parent;
@@ -141,7 +136,6 @@ private:
     }
     const CellTree *tree_ = nullptr;
     const Mixture *mix_ = nullptr;
-    const void *all_stamp_ = nullptr;
     bool cull_ = true;
     std::vector<Level> stack_;
     size_t top_ = 0;

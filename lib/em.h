@@ -16,7 +16,7 @@ namespace vp {
 
 struct EmOptions {
     bool cull = true;             // false: every cell sees every Gaussian (exact, O(M k))
-    double cull_sigma = 3.5;      // influence box half-extent r_c, in standard deviations
+    double cull_sigma = 3;        // influence box half-extent r_c, in standard deviations
     double cull_nats = 8;          // drop a pair whose log term is this far below the cell's best
     double cov_floor = 0;         // smallest covariance eigenvalue allowed (absolute, length²)
     double max_condition = 1e6;   // largest eigenvalue ratio allowed (float32 files stay SPD)

@@ -195,25 +195,8 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         ++res.iterations;
         ++it_cut;
         double fw = st.F / W;
-        if (relaxed && !(st.F >= F_accepted)) {
-            // The over-relaxed step lowered the bound: take the plain EM step instead.
-            mix = std::move(plain);
-            eta = 1;
-            relaxed = false;
-            ++res.rejected_steps;
-            continue;
-        }
-        F_accepted = st.F;
-        relaxed = false;
-        if (opt.relax_growth > 1 && it_cut >= 2 && st.reseeded == 0) {
-            eta = std::min(eta * opt.relax_growth, opt.relax_max);
-            plain = mix;
-            mix = extrapolate(before, plain, eta, em);
-            relaxed = true;
-        } else {
-            eta = 1;
-        }
-        if (on_iteration) {
+        auto report = [&](const char *extra) {
+            if (!on_iteration) return;
             FitProgress p;
             p.iteration = res.iterations;
             p.cut_cells = cut.size();
@@ -226,9 +209,30 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
             p.isolated = st.isolated;
             p.note = event;
             if (st.reseeded) p.note += (p.note.empty() ? "" : ", ") + strprintf("reseeded %zu", st.reseeded);
+            if (*extra) p.note += (p.note.empty() ? "" : ", ") + std::string(extra);
             on_iteration(p);
+            event.clear();
+        };
+        if (relaxed && !(st.F >= F_accepted)) {
+            // The over-relaxed step lowered the bound: take the plain EM step instead.
+            mix = std::move(plain);
+            eta = 1;
+            relaxed = false;
+            ++res.rejected_steps;
+            report("over-relaxed step undone");
+            continue;
         }
-        event.clear();
+        F_accepted = st.F;
+        relaxed = false;
+        if (opt.relax_growth > 1 && it_cut >= 2 && st.reseeded == 0) {
+            eta = std::min(eta * opt.relax_growth, opt.relax_max);
+            plain = mix;
+            mix = extrapolate(before, plain, eta, em);
+            relaxed = true;
+        } else {
+            eta = 1;
+        }
+        report("");
         bool converged = it_cut >= 2 && st.reseeded == 0 && fw - F_old < opt.eps_em;
         bool capped = !final_cut && it_cut >= opt.max_iterations_per_cut;
         F_old = fw;

@@ -55,9 +55,8 @@ struct FitProgress {
     size_t live = 0;
     uint64_t photons = 0;
     double elapsed = 0;
-    size_t pairs = 0, evaluated = 0, isolated = 0;
-    const char *event = "";  // "refined N", "photons +N", ...
-    std::string note;
+    size_t pairs = 0, evaluated = 0, isolated = 0;  // cell-Gaussian pairs kept, evaluated; lone cells
+    std::string note;  // what happened before this iteration ("refined N cells", "photons +N")
 };
 
 enum class FitStop { Converged, TimeLimit, IterationLimit, Interrupted, NoIteration };

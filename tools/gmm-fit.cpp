@@ -22,7 +22,7 @@ int main(int argc, char **argv) {
         double time_limit = 0;
         vp::FitOptions fo;
         uint32_t leaf = 4;
-        bool reuse_cut = true;
+        bool reuse_cut = true, verbose = false;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file or stream ('-': stdin)")->required();
         app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")->required();
@@ -64,6 +64,7 @@ int main(int argc, char **argv) {
         app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
         app.add_flag("!--no-reuse-cut", reuse_cut,
                      "Do not start from the init model's final cut size (metadata cut_cells)");
+        app.add_flag("-v,--verbose", verbose, "Also print the cell-Gaussian pairs of every iteration");
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
@@ -98,8 +99,9 @@ int main(int argc, char **argv) {
                 vp::info("iter %4d  cells %8zu  bound %+.6f  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
                          p.cut_cells, p.bound_per_weight, p.live, K, (unsigned long long)p.photons, p.elapsed,
                          p.note.empty() ? "" : "  ", p.note.c_str());
-                if (std::getenv("VP_FIT_DEBUG"))
-                    vp::info("   pairs %zu evaluated %zu isolated %zu", p.pairs, p.evaluated, p.isolated);
+                if (verbose)
+                    vp::info("           pairs kept %zu, evaluated %zu; isolated cells %zu", p.pairs, p.evaluated,
+                             p.isolated);
             });
         if (r.iterations == 0) {
             std::fprintf(stderr, "gmm-fit: %s before the first iteration; nothing written\n", vp::fit_stop_name(r.stop));
