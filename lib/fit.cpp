@@ -90,7 +90,7 @@ struct RefineDecision {
 };
 
 RefineDecision decide_refinement(const CellTree &tree, const std::vector<int32_t> &cut,
-                                 const std::vector<double> &gains, const FitOptions &opt) {
+                                 const std::vector<double> &gains, const FitOptions &opt, size_t budget) {
     RefineDecision d;
     std::vector<std::pair<double, size_t>> ok;
     for (size_t i = 0; i < cut.size(); ++i) {
@@ -110,6 +110,7 @@ RefineDecision decide_refinement(const CellTree &tree, const std::vector<int32_t
     });
     // The cells carrying the given share of the total gain, at most refine_fraction of the cut.
     size_t n = std::min(ok.size(), std::max<size_t>(1, size_t(std::ceil(opt.refine_fraction * double(cut.size())))));
+    if (budget > 0) n = std::min(n, budget > cut.size() ? budget - cut.size() : 0);
     double taken = 0;
     for (size_t j = 0; j < n && taken < opt.refine_gain_share * d.eligible_gain; ++j) {
         if (!(ok[j].first > 0)) break;
@@ -243,7 +244,10 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         }
 
         std::vector<double> gains = refinement_gains(tree, cut, mix, em);
-        RefineDecision d = decide_refinement(tree, cut, gains, opt);
+        size_t budget = opt.max_cells_per_component > 0
+                            ? size_t(std::ceil(opt.max_cells_per_component * double(K)))
+                            : 0;
+        RefineDecision d = decide_refinement(tree, cut, gains, opt, budget);
         bool can_read = feed && !feed->exhausted() &&
                         !(opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit);
         auto read_more = [&]() {

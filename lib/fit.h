@@ -37,6 +37,7 @@ struct FitOptions {
     double min_cell_photons = 2;    // n_min: a cell is split only if both children have this n_eff
     double refine_fraction = 1.0;   // refine at most this fraction of the cut in one round
     double refine_gain_share = 1.0; // the best cells carrying this share of the total gain
+    double max_cells_per_component = 0;  // cut at most this many cells per Gaussian (0: no limit)
     double eps_em = 1e-4;           // EM on a cut stops when F/W rises less than this (nats)
     double eps_refine = 1e-4;       // refine (or read photons) only for a total gain above this
     double eps_photons = 1e-3;      // read more photons while the last read moved F/W this much

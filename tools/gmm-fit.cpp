@@ -40,6 +40,10 @@ int main(int argc, char **argv) {
         app.add_option("--beta", fo.beta, "The first EM cut has beta*K cells")->check(CLI::Range(1.0, 1e6));
         app.add_option("--refine-fraction", fo.refine_fraction, "Split at most this fraction of the cut per round")
             ->check(CLI::Range(0.0, 1.0));
+        app.add_option("--max-cells-per-gaussian", fo.max_cells_per_component,
+                       "Refine the cut to at most this many cells per Gaussian, the cells of largest gain "
+                       "first (0: no limit)")
+            ->check(CLI::Range(0.0, 1e9));
         app.add_option("--refine-gain-share", fo.refine_gain_share,
                        "Split the cells of largest gain that together carry this share of the total gain")
             ->check(CLI::Range(0.0, 1.0));

@@ -78,7 +78,7 @@ printf 'held-out, gmm-fit minus plain EM: %+.4f at equal time, %+.4f against con
 "$BIN/photon-shoot" "$SCENE" -n "$NSK" --seed 3 -o b_train.vph -q
 "$BIN/photon-shoot" "$SCENE" -n $((NSK / 4)) --seed 4 -o b_held.vph -q
 "$BIN/gmm-init" b_train.vph -k "$KSK" -o b_init.gmm --threads $THREADS -q
-timed b_fit "$BIN/gmm-fit" b_train.vph --init b_init.gmm -o b_fit.gmm --threads $THREADS -q
+timed b_fit "$BIN/gmm-fit" b_train.vph --init b_init.gmm -o b_fit.gmm --threads $THREADS 2> b_fit.log
 "$PROGS/fit-bench" plain-em b_train.vph --init b_init.gmm -o b_plain.gmm --eps 1e-3 --threads $THREADS -q > b_plain.out
 "$PROGS/fit-bench" plain-em b_train.vph --init b_init.gmm -o b_plain_n.gmm --max-iterations "$SKIT" --eps -1 \
     --threads $THREADS -q > b_plain_n.out
@@ -87,6 +87,10 @@ for f in b_init b_fit b_plain b_plain_n; do "$PROGS/fit-bench" gmm-npy $f.gmm $f
 timed b_sk $PY "$SKPY" b_train.npy b_held.npy b_init "$SKIT" b_fit b_plain b_plain_n > b_sk.out
 it_b=$(meta b_fit.gmm iterations)
 per_fit=$(calc "'%.4f' % ($(wall b_fit) / $it_b)"); per_sk=$(kv b_sk.out sk_per_iter_s)
+# EM alone: from the end of the kd-tree build (first progress line) to the end of the fit.
+t_setup=$(sed -n 's/.* Gaussians, \([0-9.]*\) s$/\1/p' b_fit.log | head -1)
+t_end=$(sed -n 's/.* photons, \([0-9.]*\) s$/\1/p' b_fit.log | tail -1)
+per_em=$(calc "'%.4f' % (($t_end - $t_setup) / $it_b)")
 echo
 echo "(b) scikit-learn $($PY -c 'import sklearn; print(sklearn.__version__)') GaussianMixture(full): $NSK photons, K = $KSK; held-out: $((NSK / 4)) other photons (sklearn's score)"
 printf '%-44s %12s %6s %16s\n' model "s/iteration" iters "held-out nats"
@@ -96,12 +100,14 @@ printf '%-44s %12s %6s %16s\n' "our plain EM, same iterations" \
 printf '%-44s %12s %6s %16s\n' "our plain EM, sklearn's rule (tol 1e-3)" \
     "$(kv b_plain.out per_iteration_s)" "$(kv b_plain.out iterations)" "$(kv b_sk.out held_b_plain)"
 printf '%-44s %12s %6s %16s\n' "gmm-fit (wall incl. reading / iterations)" "$per_fit" "$it_b" "$(kv b_sk.out held_b_fit)"
+printf '%-44s %12s\n' "gmm-fit, EM alone (after the kd-tree build)" "$per_em"
 if [ "$(kv b_sk.out sk_converged)" = 1 ]; then ref=$(kv b_sk.out sk_held); refname="sklearn converged"
 else ref=$(kv b_sk.out held_b_plain); refname="plain EM to sklearn's rule (sklearn not run to convergence)"; fi
 ratio=$(calc "round($per_sk / $per_fit)")
 dll=$(calc "$(kv b_sk.out held_b_fit) - $ref")
-printf 'time per iteration: sklearn / gmm-fit = %sx (target >= 1000x: %s); sklearn RSS %s MB\n' "$ratio" \
-    "$(calc "'PASS' if $ratio >= 1000 else 'FAIL'")" "$(rss_mb b_sk)"
+printf 'time per iteration: sklearn / gmm-fit = %sx (target >= 1000x: %s; EM alone %sx); RSS sklearn %s MB, gmm-fit %s MB\n' \
+    "$ratio" "$(calc "'PASS' if $ratio >= 1000 else 'FAIL'")" "$(calc "round($per_sk / $per_em)")" "$(rss_mb b_sk)" \
+    "$(rss_mb b_fit)"
 printf 'held-out, gmm-fit minus %s: %+.4f (target >= -0.02: %s)\n' "$refname" "$dll" \
     "$(calc "'PASS' if $dll >= -0.02 else 'FAIL'")"
 printf 'same algorithm check: sklearn minus our plain EM after %s iterations: %+.5f\n' "$SKIT" \
