@@ -14,6 +14,7 @@
 #      converged value. FIT_BENCH_SK_ITERS=100 runs sklearn itself to convergence (hours).
 #  (c) memory: max RSS of gmm-fit reading `photon-shoot --stream` through a pipe for two stream
 #      lengths (target: no growth with the photons streamed).
+# Plain EM (fit-bench plain-em) culls only negligible pairs unless told otherwise.
 # Environment: FIT_BENCH_QUICK=1 (small sizes, a smoke run), FIT_BENCH_PHOTONS, FIT_BENCH_K,
 # FIT_BENCH_SK_PHOTONS, FIT_BENCH_SK_K, FIT_BENCH_SK_ITERS, FIT_BENCH_PLAIN_ITERS, FIT_BENCH_DIR.
 set -euo pipefail
@@ -54,8 +55,10 @@ calc() { $PY -c "print($1)"; }
 timed a_init "$BIN/gmm-init" a_train.vph -k "$K" -o a_init.gmm --threads $THREADS -q
 timed a_fit "$BIN/gmm-fit" a_train.vph --init a_init.gmm -o a_fit.gmm --threads $THREADS 2> a_fit.log
 tfit=$(wall a_fit)
+# At equal time plain EM gets gmm-fit's culling (3 sigma boxes, 8 nats); run to convergence it
+# culls only what is negligible (4.5 sigma, 18 nats), standing in for exact EM.
 timed a_plain_t "$PROGS/fit-bench" plain-em a_train.vph --init a_init.gmm -o a_plain_t.gmm --time "$tfit" \
-    --threads $THREADS -q > a_plain_t.out
+    --cull-sigma 3 --cull-nats 8 --threads $THREADS -q > a_plain_t.out
 timed a_plain "$PROGS/fit-bench" plain-em a_train.vph --init a_init.gmm -o a_plain.gmm --eps 1e-4 \
     --max-iterations "$PLAINIT" --threads $THREADS -q > a_plain.out
 ll_init=$(ll a_init.gmm a_held.vph); ll_fit=$(ll a_fit.gmm a_held.vph)

@@ -3,8 +3,9 @@
 //   fit-bench loglik MODEL PHOTONS            weighted mean log-likelihood per photon [nats],
 //                                             exact (every component, no culling)
 //   fit-bench plain-em PHOTONS --init INIT -o OUT [--time S] [--max-iterations N] [--eps E]
+//                      [--cull-sigma 4.5] [--cull-nats 18]
 //                                             plain EM: one cell per photon, the whole data set
-//                                             every iteration, no refinement
+//                                             every iteration, no refinement, near-exact culling
 //   fit-bench npy PHOTONS OUT.npy             positions as an N x 3 float64 .npy (for Python)
 //   fit-bench gmm-npy MODEL PREFIX            PREFIX.weights/means/covs.npy
 //   fit-bench from-npy MODEL.gmm PREFIX K     a GMM file from PREFIX.weights/means/covs.npy
@@ -134,6 +135,9 @@ int main(int argc, char **argv) {
             Cli cli("fit-bench plain-em", "Plain EM: one photon per cell");
             std::string input, init, output;
             double time_limit = 0, eps = 1e-4;
+            // Near-exact culling by default (responsibilities below e^-18 of a cell's best);
+            // gmm-fit's defaults (3, 8) can be asked for to compare like with like.
+            double cull_sigma = 4.5, cull_nats = 18;
             int max_it = 1000;
             auto &app = cli.app();
             app.add_option("photons", input)->required();
@@ -142,6 +146,8 @@ int main(int argc, char **argv) {
             app.add_option("--time", time_limit);
             app.add_option("--max-iterations", max_it);
             app.add_option("--eps", eps);
+            app.add_option("--cull-sigma", cull_sigma);
+            app.add_option("--cull-nats", cull_nats);
             cli.add_threads();
             cli.parse(argc - 1, argv + 1);
             double t0 = now_seconds();
@@ -155,6 +161,8 @@ int main(int argc, char **argv) {
                 if (tree.node(i).leaf()) cut.push_back(i);
             EmOptions em;
             em.cov_floor = default_cov_floor(feed.lo(), feed.hi());
+            em.cull_sigma = cull_sigma;
+            em.cull_nats = cull_nats;
             Mixture mix = Mixture::from_gaussians(g.components);
             mix.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
             mix.prepare(em);
