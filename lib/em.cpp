@@ -5,6 +5,10 @@
 #include <limits>
 #include <queue>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -43,17 +47,12 @@ public:
         mix_ = &mix;
         cull_ = opt.cull;
         top_ = 0;
+        all_.clear();
         if (!cull_) {
-            if (all_.empty() || all_stamp_ != &mix) {
-                all_.clear();
-                for (uint32_t s = 0; s < mix.c.size(); ++s)
-                    if (mix.c[s].alive) all_.push_back(s);
-                all_stamp_ = &mix;
-            }
+            for (uint32_t s = 0; s < mix.c.size(); ++s)
+                if (mix.c[s].alive) all_.push_back(s);
             return;
         }
-        all_.clear();
-        all_stamp_ = nullptr;
         int32_t a = first, b = last;
         while (a != b) {
             if (tree.node(a).depth >= tree.node(b).depth) a = tree.node(a).parent;
@@ -104,17 +103,27 @@ public:
     }
 
 private:
-    // Branch-free: the overlap test is a coin flip for the branch predictor.
+    // Branch-free (the overlap test is a coin flip for the branch predictor), four lanes.
     void filter(const std::vector<uint32_t> &in, const Box &b, std::vector<uint32_t> &out) const {
         out.resize(in.size());
-        const Box *boxes = mix_->boxes.data();
+        const PaddedBox *boxes = mix_->padded.data();
         size_t n = 0;
+#if defined(__SSE2__)
+        __m128 qlo = _mm_setr_ps(b.lo.x, b.lo.y, b.lo.z, 0.f), qhi = _mm_setr_ps(b.hi.x, b.hi.y, b.hi.z, 0.f);
         for (uint32_t s : in) {
-            const Box &g = boxes[s];
+            const PaddedBox &g = boxes[s];
+            __m128 ok = _mm_and_ps(_mm_cmple_ps(_mm_load_ps(g.lo), qhi), _mm_cmple_ps(qlo, _mm_load_ps(g.hi)));
             out[n] = s;
-            n += (g.lo.x <= b.hi.x) & (b.lo.x <= g.hi.x) & (g.lo.y <= b.hi.y) & (b.lo.y <= g.hi.y) &
-                 (g.lo.z <= b.hi.z) & (b.lo.z <= g.hi.z);
+            n += _mm_movemask_ps(ok) == 0xF;
         }
+#else
+        for (uint32_t s : in) {
+            const PaddedBox &g = boxes[s];
+            out[n] = s;
+            n += (g.lo[0] <= b.hi.x) & (b.lo.x <= g.hi[0]) & (g.lo[1] <= b.hi.y) & (b.lo.y <= g.hi[1]) &
+                 (g.lo[2] <= b.hi.z) & (b.lo.z <= g.hi[2]);
+        }
+#endif
         out.resize(n);
     }
     struct Level {
@@ -127,7 +136,6 @@ private:
     }
     const CellTree *tree_ = nullptr;
     const Mixture *mix_ = nullptr;
-    const void *all_stamp_ = nullptr;
     bool cull_ = true;
     std::vector<Level> stack_;
     size_t top_ = 0;
@@ -150,30 +158,31 @@ struct Scratch {
     }
 };
 
-// ℓ_As for the candidates, then log-sum-exp; ell holds the responsibilities on return
-// (0 for pairs below the culling window) and the result is LSE_s ℓ_As.
+// ℓ_As for the candidates, then log-sum-exp. On return ell holds exp(ℓ_As − max) (0 for pairs
+// below the culling window), *inv_sum the factor that turns them into responsibilities, and
+// the result is LSE_s ℓ_As.
 double cell_responsibilities(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand,
-                             double window, std::vector<double> &ell) {
-    Sym3 V = st.cov();
+                             double window, std::vector<double> &ell, double *inv_sum = nullptr) {
+    CellTerm t = cell_term(st, mix.origin);
     ell.resize(cand.size());
     double best = -std::numeric_limits<double>::infinity();
     for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = cell_log_term(mix.eval[cand[j]], st.m, V);
+        ell[j] = cell_log_term(mix.eval[cand[j]], t);
         best = std::max(best, ell[j]);
     }
     if (!std::isfinite(best)) return best;
-    double lo = best - window, sum = 0;
+    double lo = -window, sum = 0;
     for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = ell[j] >= lo ? std::exp(ell[j] - best) : 0.0;
+        double x = ell[j] - best;
+        ell[j] = x >= lo ? std::exp(x) : 0.0;
         sum += ell[j];
     }
-    double inv = 1.0 / sum;
-    for (size_t j = 0; j < cand.size(); ++j) ell[j] *= inv;
+    if (inv_sum) *inv_sum = 1.0 / sum;
     return best + std::log(sum);
 }
 
 double lse_only(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand) {
-    Sym3 V = st.cov();
+    CellTerm t = cell_term(st, mix.origin);
     double best = -std::numeric_limits<double>::infinity();
     double buf[64];
     std::vector<double> big;
@@ -183,7 +192,7 @@ double lse_only(const CellStats &st, const Mixture &mix, const std::vector<uint3
         ell = big.data();
     }
     for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = cell_log_term(mix.eval[cand[j]], st.m, V);
+        ell[j] = cell_log_term(mix.eval[cand[j]], t);
         best = std::max(best, ell[j]);
     }
     if (!std::isfinite(best)) return best;
@@ -274,9 +283,30 @@ void Mixture::prepare(const EmOptions &opt) {
         b.hi = glm::vec3(g.mean + r);
     }
     bvh.build(boxes);
+    padded.resize(boxes.size());
+    for (size_t s = 0; s < boxes.size(); ++s) {
+        padded[s] = PaddedBox{{boxes[s].lo.x, boxes[s].lo.y, boxes[s].lo.z, 0.f},
+                              {boxes[s].hi.x, boxes[s].hi.y, boxes[s].hi.z, 0.f}};
+    }
     this->boxes = std::move(boxes);
     eval.resize(c.size());
-    for (size_t s = 0; s < c.size(); ++s) eval[s] = {c[s].mean, c[s].prec, c[s].log_norm};
+    for (size_t s = 0; s < c.size(); ++s) {
+        const EmComponent &g = c[s];
+        EvalTerm &e = eval[s];
+        e.mean = g.mean;
+        if (!g.alive) {
+            e = EvalTerm();
+            e.c = -std::numeric_limits<double>::infinity();
+            continue;
+        }
+        dvec3 mu = g.mean - origin;
+        e.b = g.prec.mul(mu);
+        e.c = g.log_norm - 0.5 * glm::dot(mu, e.b);
+        const Sym3 &P = g.prec;
+        double h[6] = {-0.5 * P.xx, -P.xy, -P.xz, -0.5 * P.yy, -P.yz, -0.5 * P.zz};
+        std::copy(h, h + 6, e.h);
+        e.mean = g.mean;
+    }
 }
 
 size_t Mixture::live() const {
@@ -297,6 +327,31 @@ double Mixture::log_density(const dvec3 &x) const {
     double sum = 0;
     for (double v : l) sum += std::exp(v - best);
     return best + std::log(sum);
+}
+
+Mixture extrapolate(const Mixture &from, const Mixture &to, double eta, const EmOptions &opt) {
+    Mixture out;
+    out.c = to.c;
+    out.origin = to.origin;
+    double total = 0;
+    for (size_t s = 0; s < out.c.size(); ++s) {
+        const EmComponent &a = from.c[s], &b = to.c[s];
+        EmComponent &g = out.c[s];
+        if (a.alive && b.alive) {
+            Sym3 cov = a.cov + (b.cov - a.cov) * eta;
+            double w = a.weight + eta * (b.weight - a.weight);
+            if (Cholesky(cov).ok && w > 0.1 * b.weight) {
+                g.mean = a.mean + (b.mean - a.mean) * eta;
+                g.cov = regularise_covariance(cov, opt.cov_floor, opt.max_condition);
+                g.weight = w;
+            }
+        }
+        if (g.alive) total += g.weight;
+    }
+    for (auto &g : out.c)
+        if (g.alive) g.weight /= total;
+    out.prepare(opt);
+    return out;
 }
 
 Sym3 regularise_covariance(const Sym3 &cov, double floor, double max_condition) {
@@ -350,11 +405,12 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
                 o.isolated += isolated;
                 if (cand.empty()) continue;
                 o.evaluated += cand.size();
-                double lse = cell_responsibilities(st, mix, cand, window, sc.ell);
+                double inv = 0;
+                double lse = cell_responsibilities(st, mix, cand, window, sc.ell, &inv);
                 o.F += st.W * lse;
                 for (size_t j = 0; j < cand.size(); ++j) {
-                    double q = sc.ell[j];
-                    if (q <= 0) continue;
+                    if (!(sc.ell[j] > 0)) continue;
+                    double q = sc.ell[j] * inv;
                     uint32_t s = cand[j];
                     if (!sc.mark[s]) {
                         sc.mark[s] = 1;
@@ -363,9 +419,16 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
                     Acc &a = sc.dense[s];
                     double rw = st.W * q;
                     dvec3 d = st.m - mix.eval[s].mean;  // about the old mean (§11)
+                    dvec3 u = d * rw;
                     a.R += rw;
-                    a.S1 += d * rw;
-                    a.S2 += st.M2 * q + Sym3::outer(d) * rw;
+                    a.S1 += u;
+                    const Sym3 &M = st.M2;
+                    a.S2.xx += q * M.xx + u.x * d.x;
+                    a.S2.xy += q * M.xy + u.x * d.y;
+                    a.S2.xz += q * M.xz + u.x * d.z;
+                    a.S2.yy += q * M.yy + u.y * d.y;
+                    a.S2.yz += q * M.yz + u.y * d.z;
+                    a.S2.zz += q * M.zz + u.z * d.z;
                     a.phi += st.phi * q;
                     ++o.pairs;
                 }

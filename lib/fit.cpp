@@ -90,7 +90,7 @@ struct RefineDecision {
 };
 
 RefineDecision decide_refinement(const CellTree &tree, const std::vector<int32_t> &cut,
-                                 const std::vector<double> &gains, const FitOptions &opt) {
+                                 const std::vector<double> &gains, const FitOptions &opt, size_t budget) {
     RefineDecision d;
     std::vector<std::pair<double, size_t>> ok;
     for (size_t i = 0; i < cut.size(); ++i) {
@@ -110,6 +110,7 @@ RefineDecision decide_refinement(const CellTree &tree, const std::vector<int32_t
     });
     // The cells carrying the given share of the total gain, at most refine_fraction of the cut.
     size_t n = std::min(ok.size(), std::max<size_t>(1, size_t(std::ceil(opt.refine_fraction * double(cut.size())))));
+    if (budget > 0) n = std::min(n, budget > cut.size() ? budget - cut.size() : 0);
     double taken = 0;
     for (size_t j = 0; j < n && taken < opt.refine_gain_share * d.eligible_gain; ++j) {
         if (!(ok[j].first > 0)) break;
@@ -147,6 +148,7 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
     const size_t K = mix.c.size();
     if (K == 0) fail("the initial model has no components");
     EmOptions em = opt.em;
+    mix.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
     mix.prepare(em);
     if (mix.live() == 0) fail("the initial model has no component of positive weight");
     if (feed) inv_paths = feed->inv_paths();
@@ -160,13 +162,26 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
     bool final_cut = false;  // nothing to refine here: EM runs to convergence, uncapped
     double fw_at_read = std::numeric_limits<double>::quiet_NaN();
     std::string event;
-    auto photons = [&]() { return feed ? feed->photons() : tree.root().s.n; };
+    // Over-relaxation: the parameters before the last step, its plain EM result, the bound of
+    // the last accepted parameters and the step factor.
+    Mixture before, plain;
+    bool relaxed = false;
+    double eta = 1, F_accepted = -std::numeric_limits<double>::infinity();
+    auto new_problem = [&]() {  // the cut or the photons changed: bounds are not comparable
+        it_cut = 0;
+        F_old = F_accepted = -std::numeric_limits<double>::infinity();
+        eta = 1;
+        if (relaxed) mix = plain;
+        relaxed = false;
+    };
+    auto photons = [&]() { return feed ? feed->volume_photons() : tree.root().s.n; };
     while (true) {
         if (interrupted()) {
             res.stop = FitStop::Interrupted;
             break;
         }
-        if (opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit) {
+        // At least one iteration, so that there is a model to write.
+        if (res.iterations > 0 && opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit) {
             res.stop = FitStop::TimeLimit;
             break;
         }
@@ -176,11 +191,13 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         }
         // With fewer cells than components, dead components have nowhere to live.
         em.reseed = opt.em.reseed && cut.size() >= 2 * K;
+        if (opt.relax_growth > 1) before = mix;
         IterationStats st = em_iteration(tree, cut, mix, inv_paths, em);
         ++res.iterations;
         ++it_cut;
         double fw = st.F / W;
-        if (on_iteration) {
+        auto report = [&](const char *extra) {
+            if (!on_iteration) return;
             FitProgress p;
             p.iteration = res.iterations;
             p.cut_cells = cut.size();
@@ -193,16 +210,44 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
             p.isolated = st.isolated;
             p.note = event;
             if (st.reseeded) p.note += (p.note.empty() ? "" : ", ") + strprintf("reseeded %zu", st.reseeded);
+            if (*extra) p.note += (p.note.empty() ? "" : ", ") + std::string(extra);
             on_iteration(p);
+            event.clear();
+        };
+        if (relaxed && !(st.F >= F_accepted)) {
+            // The over-relaxed step lowered the bound: take the plain EM step instead.
+            mix = std::move(plain);
+            eta = 1;
+            relaxed = false;
+            ++res.rejected_steps;
+            report("over-relaxed step undone");
+            continue;
         }
-        event.clear();
+        F_accepted = st.F;
+        relaxed = false;
+        if (opt.relax_growth > 1 && it_cut >= 2 && st.reseeded == 0) {
+            eta = std::min(eta * opt.relax_growth, opt.relax_max);
+            plain = mix;
+            mix = extrapolate(before, plain, eta, em);
+            relaxed = true;
+        } else {
+            eta = 1;
+        }
+        report("");
         bool converged = it_cut >= 2 && st.reseeded == 0 && fw - F_old < opt.eps_em;
         bool capped = !final_cut && it_cut >= opt.max_iterations_per_cut;
         F_old = fw;
         if (!converged && !capped) continue;
+        if (relaxed) {  // decide on verified parameters: the plain step's
+            mix = plain;
+            relaxed = false;
+        }
 
         std::vector<double> gains = refinement_gains(tree, cut, mix, em);
-        RefineDecision d = decide_refinement(tree, cut, gains, opt);
+        size_t budget = opt.max_cells_per_component > 0
+                            ? size_t(std::ceil(opt.max_cells_per_component * double(K)))
+                            : 0;
+        RefineDecision d = decide_refinement(tree, cut, gains, opt, budget);
         bool can_read = feed && !feed->exhausted() &&
                         !(opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit);
         auto read_more = [&]() {
@@ -212,9 +257,8 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
             inv_paths = feed->inv_paths();
             ++res.photon_rounds;
             event = strprintf("photons +%llu", (unsigned long long)got);
-            it_cut = 0;
             final_cut = false;
-            F_old = -std::numeric_limits<double>::infinity();
+            new_problem();
             return true;
         };
         // The refinements wanted lack photons: read more of them into the cells.
@@ -227,9 +271,8 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
             ++res.refinements;
             event = strprintf("refined %zu cells (gain %.2e, blocked %.2e)", d.chosen.size(),
                               d.eligible_gain / W, d.blocked_gain / W);
-            it_cut = 0;
             final_cut = false;
-            F_old = -std::numeric_limits<double>::infinity();
+            new_problem();
             continue;
         }
         if (!converged) {  // nothing left to refine: converge on this cut
@@ -244,6 +287,7 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
         res.stop = FitStop::Converged;
         break;
     }
+    if (relaxed) mix = std::move(plain);  // the extrapolated step was never checked
     if (res.iterations == 0) res.stop = res.stop == FitStop::Converged ? FitStop::NoIteration : res.stop;
     res.bound_per_weight = cut_bound(tree, cut, mix, em) / W;
     res.weight = W;
@@ -265,8 +309,8 @@ CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &
 Metadata output_metadata(const Metadata &photons, const Metadata *init, const char *tool, int argc,
                          char **argv) {
     Metadata m;
-    for (const char *key : {"scene", "units"})
-        if (auto v = photons.get(key)) m.set(key, *v);
+    for (const auto &e : photons.entries())  // the photons' description (scene, frame, seed...)
+        if (e.first != "pg") m.add(e.first, e.second);
     std::vector<std::string> chain;
     if (init) chain = init->get_all("pg");
     for (const auto &line : photons.get_all("pg"))
@@ -277,7 +321,7 @@ Metadata output_metadata(const Metadata &photons, const Metadata *init, const ch
 }
 
 std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi) {
-    return strprintf("%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
+    return strprintf("%.9g %.9g %.9g %.9g %.9g %.9g", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
 }
 
 }  // namespace vp

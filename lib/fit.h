@@ -37,12 +37,15 @@ struct FitOptions {
     double min_cell_photons = 2;    // n_min: a cell is split only if both children have this n_eff
     double refine_fraction = 1.0;   // refine at most this fraction of the cut in one round
     double refine_gain_share = 1.0; // the best cells carrying this share of the total gain
+    double max_cells_per_component = 0;  // cut at most this many cells per Gaussian (0: no limit)
     double eps_em = 1e-4;           // EM on a cut stops when F/W rises less than this (nats)
-    double eps_refine = 1e-3;       // refine (or read photons) only for a total gain above this
+    double eps_refine = 1e-4;       // refine (or read photons) only for a total gain above this
     double eps_photons = 1e-3;      // read more photons while the last read moved F/W this much
     int max_iterations_per_cut = 10; // before trying to refine (the final cut is not capped)
     int max_iterations = 2000;
-    double time_limit = 0;          // seconds since `start` (0: none)
+    double relax_growth = 2;        // over-relaxed EM: step factor growth per accepted step (1: off)
+    double relax_max = 8;           // largest step factor
+    double time_limit = 0;          // seconds since `start` (0: none); one iteration runs anyway
     double start = 0;               // now_seconds() when the tool started
 };
 
@@ -53,9 +56,8 @@ struct FitProgress {
     size_t live = 0;
     uint64_t photons = 0;
     double elapsed = 0;
-    size_t pairs = 0, evaluated = 0, isolated = 0;
-    const char *event = "";  // "refined N", "photons +N", ...
-    std::string note;
+    size_t pairs = 0, evaluated = 0, isolated = 0;  // cell-Gaussian pairs kept, evaluated; lone cells
+    std::string note;  // what happened before this iteration ("refined N cells", "photons +N")
 };
 
 enum class FitStop { Converged, TimeLimit, IterationLimit, Interrupted, NoIteration };
@@ -70,6 +72,7 @@ struct FitResult {
     size_t cut_cells = 0;
     size_t refinements = 0;       // cut refinement rounds
     size_t photon_rounds = 0;     // times more photons were read
+    size_t rejected_steps = 0;    // over-relaxed steps that lowered the bound and were undone
     uint64_t photons = 0, paths = 0;
 };
 
@@ -84,7 +87,7 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
 // A kd-tree over the first `initial` photons of the feed (whole batches; 0: all of them).
 CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt);
 
-// Output metadata: the descriptive keys of the photons (scene, units), then the provenance
+// Output metadata: the photons' keys (scene, frame, seed, units...), then the provenance
 // chain: the init model's "pg" lines if any, the photons' lines not already there, and this
 // tool's own line.
 Metadata output_metadata(const Metadata &photons, const Metadata *init, const char *tool, int argc,

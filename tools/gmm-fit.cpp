@@ -22,7 +22,7 @@ int main(int argc, char **argv) {
         double time_limit = 0;
         vp::FitOptions fo;
         uint32_t leaf = 4;
-        bool reuse_cut = true;
+        bool reuse_cut = true, verbose = false;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file or stream ('-': stdin)")->required();
         app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")->required();
@@ -31,7 +31,7 @@ int main(int argc, char **argv) {
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from before EM starts; more are read only when needed "
                        "(0: all of the input)");
-        app.add_option("--time", time_limit, "Stop after this many seconds and write the model (0: no limit)")
+        app.add_option("--time", time_limit, "Stop after this many seconds (counted from the start, at least one iteration) and write the model (0: no limit)")
             ->check(CLI::Range(0.0, 1e9));
         app.add_option("--max-iterations", fo.max_iterations, "EM iterations at most")->check(CLI::Range(1, 1 << 30));
         app.add_option("--min-cell-photons", fo.min_cell_photons,
@@ -40,6 +40,10 @@ int main(int argc, char **argv) {
         app.add_option("--beta", fo.beta, "The first EM cut has beta*K cells")->check(CLI::Range(1.0, 1e6));
         app.add_option("--refine-fraction", fo.refine_fraction, "Split at most this fraction of the cut per round")
             ->check(CLI::Range(0.0, 1.0));
+        app.add_option("--max-cells-per-gaussian", fo.max_cells_per_component,
+                       "Refine the cut to at most this many cells per Gaussian, the cells of largest gain "
+                       "first (0: no limit)")
+            ->check(CLI::Range(0.0, 1e9));
         app.add_option("--refine-gain-share", fo.refine_gain_share,
                        "Split the cells of largest gain that together carry this share of the total gain")
             ->check(CLI::Range(0.0, 1.0));
@@ -57,9 +61,14 @@ int main(int argc, char **argv) {
             ->check(CLI::Range(1.0, 100.0));
         app.add_option("--cull-nats", fo.em.cull_nats, "Drop cell-Gaussian pairs this far below a cell's best")
             ->check(CLI::Range(1.0, 1000.0));
+        app.add_option("--relax", fo.relax_growth,
+                       "Over-relaxed EM: growth of the step factor after each accepted step (1: plain EM steps)")
+            ->check(CLI::Range(1.0, 10.0));
+        app.add_option("--relax-max", fo.relax_max, "Largest over-relaxation step factor")->check(CLI::Range(1.0, 100.0));
         app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
         app.add_flag("!--no-reuse-cut", reuse_cut,
                      "Do not start from the init model's final cut size (metadata cut_cells)");
+        app.add_flag("-v,--verbose", verbose, "Also print the cell-Gaussian pairs of every iteration");
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
@@ -76,9 +85,13 @@ int main(int argc, char **argv) {
             return 128 + vp::interrupt_signal();
         }
         if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());
+        if (feed.volume_photons() == 0) vp::fail("%s: only surface photons; the model is of scattering events in media", feed.name().c_str());
+        if (feed.surface_photons())
+            vp::warn("%s: %llu surface photons skipped (the model is of scattering events in media)",
+                     feed.name().c_str(), (unsigned long long)feed.surface_photons());
         if (tree.empty()) vp::fail("%s: no photon carries any power", feed.name().c_str());
         vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
-                 (unsigned long long)feed.photons(), tree.leaves(), tree.max_depth(),
+                 (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),
                  init.components.size(), vp::now_seconds() - fo.start);
         fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
         if (reuse_cut)
@@ -90,8 +103,9 @@ int main(int argc, char **argv) {
                 vp::info("iter %4d  cells %8zu  bound %+.6f  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
                          p.cut_cells, p.bound_per_weight, p.live, K, (unsigned long long)p.photons, p.elapsed,
                          p.note.empty() ? "" : "  ", p.note.c_str());
-                if (std::getenv("VP_FIT_DEBUG"))
-                    vp::info("   pairs %zu evaluated %zu isolated %zu", p.pairs, p.evaluated, p.isolated);
+                if (verbose)
+                    vp::info("           pairs kept %zu, evaluated %zu; isolated cells %zu", p.pairs, p.evaluated,
+                             p.isolated);
             });
         if (r.iterations == 0) {
             std::fprintf(stderr, "gmm-fit: %s before the first iteration; nothing written\n", vp::fit_stop_name(r.stop));
@@ -109,9 +123,9 @@ int main(int argc, char **argv) {
         out.meta.set("em_weight", "rgb-mean");
         out.meta.set("fit_status", vp::fit_stop_name(r.stop));
         vp::write_gmm(output, out, cli.common.force);
-        vp::info("%s after %d iterations, %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
+        vp::info("%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
                  "%zu cells, %llu photons, %.2f s",
-                 vp::fit_stop_name(r.stop), r.iterations, r.refinements, r.photon_rounds, r.bound_per_weight,
+                 vp::fit_stop_name(r.stop), r.iterations, r.rejected_steps, r.refinements, r.photon_rounds, r.bound_per_weight,
                  r.cut_cells, (unsigned long long)r.photons, vp::now_seconds() - fo.start);
         if (r.stop == vp::FitStop::Interrupted) return 128 + vp::interrupt_signal();
         return 0;

@@ -1,5 +1,6 @@
 // gmm-init: the initial guess for gmm-fit, k Gaussians moment-matched to a k-cell cut of a
 // kd-tree over the photons.
+#include <algorithm>
 #include <cstdio>
 
 #include "cli.h"
@@ -25,30 +26,39 @@ int main(int argc, char **argv) {
                        "Read at most this many photons, in whole batches (0: all)");
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from; later ones are binned into it (0: all)");
-        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
+        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf (fewer when the input has under 2*K*LEAF photons)")->check(CLI::Range(1u, 1u << 20));
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
         double t0 = vp::now_seconds();
         vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
-        vp::CellTree tree = vp::build_cells(feed, initial, vp::CellTreeOptions{leaf});
+        std::vector<vp::WeightedPoint> points;
+        feed.read_points(initial ? initial : UINT64_MAX, points);
+        // Small inputs: finer leaves, so that K cells exist whenever K distinct photons do.
+        uint32_t leaf_used = uint32_t(std::clamp<uint64_t>(points.size() / (2 * k), 1, leaf));
+        vp::CellTree tree;
+        tree.build(std::move(points), vp::CellTreeOptions{leaf_used});
         feed.insert(UINT64_MAX, tree);
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
         if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());
+        if (feed.volume_photons() == 0) vp::fail("%s: only surface photons; the model is of scattering events in media", feed.name().c_str());
+        if (feed.surface_photons())
+            vp::warn("%s: %llu surface photons skipped (the model is of scattering events in media)",
+                     feed.name().c_str(), (unsigned long long)feed.surface_photons());
         if (tree.empty()) vp::fail("%s: no photon carries any power", feed.name().c_str());
         vp::Gmm gmm;
         gmm.components = vp::initial_guess(tree, k, vp::default_cov_floor(feed.lo(), feed.hi()),
                                            feed.inv_paths());
         for (auto &g : gmm.components) g.cov = vp::writable_covariance(g.cov);
         gmm.meta = vp::output_metadata(feed.meta(), nullptr, "gmm-init", argc, argv);
-        gmm.meta.set("photons_fitted", std::to_string(feed.photons()));
+        gmm.meta.set("photons_fitted", std::to_string(feed.volume_photons()));
         gmm.meta.set("paths_fitted", std::to_string(feed.paths()));
         gmm.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
         gmm.meta.set("em_weight", "rgb-mean");
         gmm.meta.set("init", "weight-cut");
         vp::write_gmm(output, gmm, cli.common.force);
         vp::info("%zu Gaussians from %llu photons (%zu kd leaves) in %.2f s", k,
-                 (unsigned long long)feed.photons(), tree.leaves(), vp::now_seconds() - t0);
+                 (unsigned long long)feed.volume_photons(), tree.leaves(), vp::now_seconds() - t0);
         return 0;
     });
 }
