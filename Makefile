@@ -47,6 +47,8 @@ TESTPROG_SRC := $(wildcard tests/progs/*.cpp)
 TESTPROGS := $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/progs/%)
 
 .PHONY: all test bench fuzz demo deps clean help
+# Keep the object files of the test programs (they are intermediate to make).
+.SECONDARY:
 all: $(TOOLS) $(LIBA)
 
 $(BUILD)/%.o: %.cpp

@@ -27,12 +27,16 @@ RES_FLAG   = $(if $(RES),--resolution $(RES))
 SURF_SHOOT = $(if $(filter 1,$(SURFACE)),--surface-photons $(OUT)/surface.photons)
 SURF_FLAG  = $(if $(filter 1,$(SURFACE)),--surface-photons $(OUT)/surface.photons)
 RENDER     = $(BIN)/gmm-render $(SCENE) --frame $(FRAME) $(RES_FLAG) --spp $(SPP) $(SURF_FLAG) $(RENDER_FLAGS)
-# bash's time keyword: one line of stage timing per target, without a package for it.
+# Each stage's wall time goes to $(OUT)/times.txt (and the terminal) through bash's time
+# keyword; the tool's own stderr (progress) passes through untouched.
 SHELL      := /bin/bash
-TIME       = TIMEFORMAT='$(notdir $@): %R s'; time
+TIMED      = TIMEFORMAT='$(notdir $@): %R s'; { time $(1) 2>&3; } 3>&2 2>>$(OUT)/times.txt && tail -n1 $(OUT)/times.txt
 
 .PHONY: all clean times
 all: $(OUT)/side-by-side.png
+
+times:
+	@cat $(OUT)/times.txt
 
 $(OUT):
 	mkdir -p $@
@@ -40,22 +44,22 @@ $(OUT):
 # photon-shoot writes the medium photons and (SURFACE=1) the surface caustic photons in one
 # run: a grouped target.
 $(OUT)/photons.photons $(if $(filter 1,$(SURFACE)),$(OUT)/surface.photons) &: $(SCENE) $(BIN)/photon-shoot | $(OUT)
-	$(TIME) $(BIN)/photon-shoot $(SCENE) -n $(N) --seed $(SEED) --frame $(FRAME) $(SURF_SHOOT) $(SHOOT_FLAGS) -o $(OUT)/photons.photons
+	$(call TIMED,$(BIN)/photon-shoot $(SCENE) -n $(N) --seed $(SEED) --frame $(FRAME) $(SURF_SHOOT) $(SHOOT_FLAGS) -o $(OUT)/photons.photons)
 
 $(OUT)/init.gmm: $(OUT)/photons.photons $(BIN)/gmm-init
-	$(TIME) $(BIN)/gmm-init $< -k $(K) -o $@
+	$(call TIMED,$(BIN)/gmm-init $< -k $(K) -o $@)
 
 $(OUT)/fit.gmm: $(OUT)/photons.photons $(OUT)/init.gmm $(BIN)/gmm-fit
-	$(TIME) $(BIN)/gmm-fit $< --init $(OUT)/init.gmm $(FIT_FLAGS) -o $@
+	$(call TIMED,$(BIN)/gmm-fit $< --init $(OUT)/init.gmm $(FIT_FLAGS) -o $@)
 
 $(OUT)/fit.gtree: $(OUT)/fit.gmm $(BIN)/gmm-tree
-	$(TIME) $(BIN)/gmm-tree $< $(TREE_FLAGS) -o $@
+	$(call TIMED,$(BIN)/gmm-tree $< $(TREE_FLAGS) -o $@)
 
 $(OUT)/gmm.exr: $(SCENE) $(OUT)/fit.gtree $(BIN)/gmm-render $(if $(filter 1,$(SURFACE)),$(OUT)/surface.photons)
-	$(TIME) $(RENDER) $(OUT)/fit.gtree -o $@ --time-map $(OUT)/gmm-time.exr
+	$(call TIMED,$(RENDER) $(OUT)/fit.gtree -o $@ --time-map $(OUT)/gmm-time.exr)
 
 $(OUT)/bre.exr: $(SCENE) $(OUT)/photons.photons $(BIN)/gmm-render $(if $(filter 1,$(SURFACE)),$(OUT)/surface.photons)
-	$(TIME) $(RENDER) $(OUT)/photons.photons -o $@ --time-map $(OUT)/bre-time.exr
+	$(call TIMED,$(RENDER) $(OUT)/photons.photons -o $@ --time-map $(OUT)/bre-time.exr)
 
 $(OUT)/side-by-side.png: $(OUT)/gmm.exr $(OUT)/bre.exr $(BIN)/exr-tool
 	$(BIN)/exr-tool montage $@ $(OUT)/gmm.exr $(OUT)/bre.exr

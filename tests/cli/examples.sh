@@ -1,0 +1,26 @@
+# The example pipelines (examples/*/Makefile) at a tiny size: every stage runs, `make -j2` is
+# safe, and a second make has nothing to do.
+source "$(dirname "$0")/common.bash"
+EX="$BIN_ABS/../examples"
+[ -d "$EX" ] || EX="$(cd "$(dirname "$0")/../../examples" && pwd)"
+tiny="BIN=$BIN_ABS N=20000 K=32 RES=64,48"
+for name in sphere-caustic cars; do
+    make -s -j2 -C "$EX/$name" OUT="$PWD/$name" $tiny > "$name.log" 2>&1 || { cat "$name.log"; fail "$name pipeline"; }
+    for f in photons.photons init.gmm fit.gmm fit.gtree gmm.exr bre.exr side-by-side.png times.txt; do
+        [ -s "$name/$f" ] || fail "$name: $f missing"
+    done
+    gmm-info --validate "$name/photons.photons" "$name/fit.gmm" "$name/fit.gtree" > /dev/null || fail "$name: invalid outputs"
+    [ "$(make -s -C "$EX/$name" OUT="$PWD/$name" $tiny -q all; echo $?)" = 0 ] || fail "$name: a second make would rebuild"
+done
+# A new fit rebuilds the tree and the renders but does not re-shoot photons.
+touch sphere-caustic/fit.gmm
+make -s -C "$EX/sphere-caustic" OUT="$PWD/sphere-caustic" $tiny -n all > plan.txt
+grep -q photon-shoot plan.txt && fail "a new fit re-shoots photons"
+grep -q gmm-tree plan.txt || fail "a new fit does not rebuild the tree"
+# The 2D demo and the temporal-coherence table, tiny.
+make -s -C "$EX/image-2d" OUT="$PWD/img" BIN="$BIN_ABS" N=20000 KS="16 32" > img.log 2>&1 || { cat img.log; fail "image-2d"; }
+[ -s img/side-by-side.png ] || fail "image-2d montage missing"
+make -s -C "$EX/bumpy-sphere" OUT="$PWD/bumpy" BIN="$BIN_ABS" ANIM_FRAMES=3 ANIM_N=20000 ANIM_K=32 ANIM_RES=64,48 animation > anim.log 2>&1 || { cat anim.log; fail "animation"; }
+expect_grep '^coherent +[0-9.e-]+ +[0-9.]+$' anim.log
+expect_grep 'flicker BRE / coherent' anim.log
+echo ok
