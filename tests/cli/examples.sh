@@ -23,4 +23,10 @@ make -s -C "$EX/image-2d" OUT="$PWD/img" BIN="$BIN_ABS" N=20000 KS="16 32" > img
 make -s -C "$EX/bumpy-sphere" OUT="$PWD/bumpy" BIN="$BIN_ABS" ANIM_FRAMES=3 ANIM_N=20000 ANIM_K=32 ANIM_RES=64,48 animation > anim.log 2>&1 || { cat anim.log; fail "animation"; }
 expect_grep '^coherent +[0-9.e-]+ +[0-9.]+$' anim.log
 expect_grep 'flicker BRE / coherent' anim.log
+# Scale-out: photon shards merged by cat, crop tiles merged by oiiotool equal one render.
+make -s -j2 -C "$EX/scale-out" OUT="$PWD/so" BIN="$BIN_ABS" SHARDS=3 SHARD_N=10000 K=32 RES=64,48 TILES=3 check > so.log 2>&1 || { cat so.log; fail "scale-out"; }
+expect_grep '^photons: 30000 ' so.log
+paths=0; for i in 1 2 3; do paths=$((paths + $(gmm-info so/shard$i.photons | sed -n 's/^emitted paths: //p'))); done
+expect_grep "^emitted paths: $paths\$" so.log
+expect_grep 'relative MSE of merged tiles vs one render: 0$' so.log
 echo ok
