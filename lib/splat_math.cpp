@@ -1,0 +1,254 @@
+#include "splat_math.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <cerf.h>
+
+#include "error.h"
+
+namespace vp {
+
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586;
+
+Sym3 sym_of(const float *v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
+
+// log Phi(x), Phi the standard normal CDF, without underflow for very negative x.
+double log_normal_cdf(double x) {
+    if (x >= -3) return std::log(0.5 * std::erfc(-x / std::sqrt(2.0)));
+    double z = -x / std::sqrt(2.0);
+    return std::log(0.5 * erfcx(z)) - z * z;
+}
+
+// Roots c of (x - c z)² = k² (s_xx - 2 c s_xz + c² s_zz): the tangents through the camera of
+// the cutoff ellipsoid along one image axis. Requires z² > k² s_zz.
+void tangent_range(double x, double z, double sxx, double sxz, double szz, double k2,
+                   double &lo, double &hi) {
+    double a = z * z - k2 * szz, b = x * z - k2 * sxz, c = x * x - k2 * sxx;
+    double disc = std::sqrt(std::max(0.0, b * b - a * c));
+    lo = (b - disc) / a;
+    hi = (b + disc) / a;
+}
+
+}  // namespace
+
+bool SplatMedium::contains(const dvec3 &p) const {
+    if (!bounded) return true;
+    return glm::all(glm::greaterThanEqual(p, box_min)) && glm::all(glm::lessThanEqual(p, box_max));
+}
+
+dvec3 SplatMedium::optical_depth(const dvec3 &a, const dvec3 &b) const {
+    double len = glm::length(b - a);
+    if (!bounded || len == 0) return sigma_t * len;
+    // Slab clipping of the segment a + t (b - a), t in [0, 1].
+    double t0 = 0, t1 = 1;
+    dvec3 d = b - a;
+    for (int i = 0; i < 3; ++i) {
+        if (d[i] == 0) {
+            if (a[i] < box_min[i] || a[i] > box_max[i]) return dvec3(0.0);
+            continue;
+        }
+        double ta = (box_min[i] - a[i]) / d[i], tb = (box_max[i] - a[i]) / d[i];
+        t0 = std::max(t0, std::min(ta, tb));
+        t1 = std::min(t1, std::max(ta, tb));
+    }
+    return t1 > t0 ? sigma_t * ((t1 - t0) * len) : dvec3(0.0);
+}
+
+SplatInstance make_instance(const Gaussian &g) {
+    Cholesky ch(g.cov);
+    if (!ch.ok) fail("covariance is not positive definite");
+    Sym3 p = ch.inverse();
+    SplatInstance s{};
+    double norm = kInvFourPi / kTwoPi * std::exp(-0.5 * ch.log_det());
+    for (int i = 0; i < 3; ++i) {
+        s.mean[i] = float(g.mean[i]);
+        s.colour[i] = float(g.power[i] * norm);
+    }
+    for (int i = 0; i < 6; ++i) {
+        s.cov[i] = float(g.cov.data()[i]);
+        s.prec[i] = float(p.data()[i]);
+    }
+    return s;
+}
+
+std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs) {
+    std::vector<SplatInstance> out;
+    out.reserve(gs.size());
+    for (size_t i = 0; i < gs.size(); ++i) {
+        try {
+            out.push_back(make_instance(gs[i]));
+        } catch (const Error &e) {
+            fail("Gaussian %zu: %s", i, e.what());
+        }
+    }
+    return out;
+}
+
+SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
+                             const SplatInstance &g, const SplatSettings &s) {
+    SplatFootprint fp;
+    const dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
+    const Sym3 cov = sym_of(g.cov), prec = sym_of(g.prec);
+    const dvec3 delta = mu - cam.position;
+    const double x = glm::dot(delta, cam.right), y = glm::dot(delta, cam.up);
+    const double z = glm::dot(delta, cam.forward);
+    const double k2 = s.cutoff * s.cutoff;
+    const double s_ff = cov.quad(cam.forward);
+    const double z_ext = s.cutoff * std::sqrt(s_ff);
+    if (z + z_ext <= 0) return fp;  // the cutoff ellipsoid lies behind the camera
+
+    const double s0 = glm::length(delta);
+    fp.sigma = medium.contains(mu) ? medium.sigma_t : dvec3(0.0);
+    fp.tau0 = medium.optical_depth(cam.position, mu) - fp.sigma * s0;
+    const double pa = 1.0 / cam.focal_pixels();
+    const double W = cam.width, H = cam.height;
+
+    const bool near = prec.quad(delta) < s.exact_within * s.exact_within;
+    if (near || z - z_ext <= 0) {
+        fp.path = SplatPath::Exact;
+        fp.rect_min = {0, 0};
+        fp.rect_max = {W, H};
+        if (z - z_ext > 0) {
+            double lo, hi;
+            tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)),
+                          s_ff, k2, lo, hi);
+            fp.rect_min.x = std::max(0.0, 0.5 * W + lo / pa);
+            fp.rect_max.x = std::min(W, 0.5 * W + hi / pa);
+            tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff,
+                          k2, lo, hi);
+            fp.rect_min.y = std::max(0.0, 0.5 * H - hi / pa);
+            fp.rect_max.y = std::min(H, 0.5 * H - lo / pa);
+        }
+        if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y) fp.path = SplatPath::Culled;
+        return fp;
+    }
+
+    fp.path = SplatPath::Ewa;
+    const dvec3 d0 = delta / s0;
+    // Rows of the projection Jacobian (pixels per metre; v grows downwards).
+    const dvec3 j1 = (cam.right - (x / z) * cam.forward) / (z * pa);
+    const dvec3 j2 = -(cam.up - (y / z) * cam.forward) / (z * pa);
+    const dvec3 sj1 = cov.mul(j1), sj2 = cov.mul(j2), sd0 = cov.mul(d0);
+    double a = glm::dot(j1, sj1), b = glm::dot(j1, sj2), c = glm::dot(j2, sj2);
+    const glm::dvec2 k(glm::dot(j1, sd0), glm::dot(j2, sd0));  // cov(pixel offset, s)
+    const double v3 = 1.0 / prec.quad(d0);                     // var(s | pixel offset)
+    const double s_rr = glm::dot(d0, sd0);                      // var(s)
+    fp.centre = {0.5 * W + x / (z * pa), 0.5 * H - y / (z * pa)};
+
+    dvec3 log_amp;
+    for (int ch = 0; ch < 3; ++ch) {
+        double sg = fp.sigma[ch];
+        double arg = (s0 - sg * v3) / std::sqrt(v3);
+        log_amp[ch] = -fp.tau0[ch] - sg * s0 + 0.5 * sg * sg * s_rr + log_normal_cdf(arg);
+    }
+    const double det = a * c - b * b;
+    a += s.blur;
+    c += s.blur;
+    const double det_b = a * c - b * b;
+    const double theta = 0.5 * std::atan2(2 * b, a - c);
+    const glm::dvec2 e1(std::cos(theta), std::sin(theta)), e2(-e1.y, e1.x);
+    const double l1 = a * e1.x * e1.x + 2 * b * e1.x * e1.y + c * e1.y * e1.y;
+    const double l2 = a * e2.x * e2.x + 2 * b * e2.x * e2.y + c * e2.y * e2.y;
+    fp.axis_x = e1 * std::sqrt(l1);
+    fp.axis_y = e2 * std::sqrt(l2);
+    const double scale = std::sqrt(v3 * det / det_b);
+    for (int ch = 0; ch < 3; ++ch) {
+        glm::dvec2 shift = -fp.sigma[ch] * k;  // the peak moves towards the camera
+        fp.gx[ch] = glm::dot(e1, shift) / std::sqrt(l1);
+        fp.gy[ch] = glm::dot(e2, shift) / std::sqrt(l2);
+        fp.amp[ch] = g.colour[ch] * scale * std::exp(log_amp[ch]);
+    }
+    fp.quad_centre = {(fp.gx.x + fp.gx.y + fp.gx.z) / 3, (fp.gy.x + fp.gy.y + fp.gy.z) / 3};
+    return fp;
+}
+
+dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const dvec3 &tau0,
+                         const dvec3 &sigma) {
+    const Sym3 prec = sym_of(g.prec);
+    const dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
+    const double a = prec.quad(ray.d), b = glm::dot(ray.d, prec.mul(delta)), c = prec.quad(delta);
+    dvec3 out;
+    for (int ch = 0; ch < 3; ++ch) {
+        double beta = b - sigma[ch];
+        double u0 = -beta / std::sqrt(2 * a);
+        double v;
+        if (u0 >= 0)  // the peak lies behind the camera: no cancellation in erfcx
+            v = erfcx(u0) * std::exp(-0.5 * c - tau0[ch]);
+        else
+            v = 2 * std::exp(beta * beta / (2 * a) - 0.5 * c - tau0[ch]) -
+                erfcx(-u0) * std::exp(-0.5 * c - tau0[ch]);
+        out[ch] = g.colour[ch] * v / (2 * std::sqrt(a));
+    }
+    return out;
+}
+
+dvec3 eval_footprint(const Camera &cam, const SplatInstance &g, const SplatFootprint &fp,
+                     const SplatSettings &s, double x, double y) {
+    if (fp.path == SplatPath::Exact) {
+        if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
+            return dvec3(0.0);
+        return exact_ray_radiance(g, cam.ray(x, y), fp.tau0, fp.sigma);
+    }
+    if (fp.path != SplatPath::Ewa) return dvec3(0.0);
+    glm::dvec2 w = glm::dvec2(x, y) - fp.centre;
+    glm::dvec2 p(glm::dot(w, fp.axis_x) / glm::dot(fp.axis_x, fp.axis_x),
+                 glm::dot(w, fp.axis_y) / glm::dot(fp.axis_y, fp.axis_y));
+    glm::dvec2 q = p - fp.quad_centre;
+    if (std::fabs(q.x) > s.cutoff || std::fabs(q.y) > s.cutoff) return dvec3(0.0);
+    dvec3 out;
+    for (int ch = 0; ch < 3; ++ch) {
+        double dx = p.x - fp.gx[ch], dy = p.y - fp.gy[ch];
+        out[ch] = fp.amp[ch] * std::exp(-0.5 * (dx * dx + dy * dy));
+    }
+    return out;
+}
+
+Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
+                        const std::vector<SplatInstance> &gs, const SplatSettings &s) {
+    Image img(cam.width, cam.height);
+    for (const SplatInstance &g : gs) {
+        SplatFootprint fp = project_splat(cam, medium, g, s);
+        if (fp.path == SplatPath::Culled) continue;
+        glm::dvec2 lo = fp.rect_min, hi = fp.rect_max;
+        if (fp.path == SplatPath::Ewa) {
+            lo = glm::dvec2(1e300);
+            hi = glm::dvec2(-1e300);
+            for (int corner = 0; corner < 4; ++corner) {
+                glm::dvec2 p = fp.quad_centre + s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+                glm::dvec2 q = fp.centre + p.x * fp.axis_x + p.y * fp.axis_y;
+                lo = glm::min(lo, q);
+                hi = glm::max(hi, q);
+            }
+        }
+        int x0 = std::max(0, int(std::floor(lo.x))), x1 = std::min(cam.width - 1, int(std::ceil(hi.x)));
+        int y0 = std::max(0, int(std::floor(lo.y))), y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
+        for (int py = y0; py <= y1; ++py)
+            for (int px = x0; px <= x1; ++px) {
+                dvec3 v = eval_footprint(cam, g, fp, s, px + 0.5, py + 0.5);
+                float *o = img.at(px, py);
+                for (int ch = 0; ch < 3; ++ch) o[ch] += float(v[ch]);
+            }
+    }
+    return img;
+}
+
+Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov, int width, int height) {
+    dvec3 lo(1e300), hi(-1e300);
+    for (const Gaussian &g : gs) {
+        dvec3 r = 2.0 * glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
+        lo = glm::min(lo, g.mean - r);
+        hi = glm::max(hi, g.mean + r);
+    }
+    if (gs.empty()) lo = hi = dvec3(0.0);
+    dvec3 centre = 0.5 * (lo + hi);
+    double radius = std::max(0.5 * glm::length(hi - lo), 1e-6);
+    double half_v = vfov * 3.14159265358979323846 / 360.0;
+    double half_h = std::atan(std::tan(half_v) * width / height);
+    double dist = radius / std::sin(std::min(half_v, half_h));
+    return Camera(centre + dvec3(0, 0, dist), centre, dvec3(0, 1, 0), vfov, width, height);
+}
+
+}  // namespace vp

@@ -1,0 +1,101 @@
+// The maths of gmm-splat (algorithm.md §12.7), in double precision on the CPU. The GLSL in
+// splat_renderer.cpp mirrors project_splat() and the exact path line by line; the CPU versions
+// here are the reference the GL output is tested against, and the documentation of what the
+// shaders compute.
+//
+// What a pixel shows: the in-scattered radiance of the medium along its eye ray,
+//   L = sum_s f c_s ∫_0^∞ N(o + t d; mu_s, Sigma_s) T(t) dt,   f = 1/(4 pi),
+// c_s the Gaussian's RGB power, T the transmittance from the camera (algorithm.md §12.1–12.2).
+//
+// EWA path (far Gaussians). Parametrise space near mu by (u, v, s): pixel coordinates and the
+// distance along the pixel's ray, x = o + s d(u, v), and linearise about mu (Zwicker et al.
+// 2002). The first two rows of the inverse Jacobian are the projection Jacobian J (2x3, pixels
+// per metre), its third row is d0ᵀ (d0 = unit direction to mu, s0 = |mu - o|). Integrating
+// the Gaussian over s then gives a 2D Gaussian in pixels with covariance Sigma2 = J Sigma Jᵀ:
+//   I(q) = (2 pi)^-1 |Sigma|^-1/2 sqrt(v3) exp(-1/2 wᵀ Sigma2⁻¹ w),  w = q - q0,
+// with v3 = 1 / (d0ᵀ Sigma⁻¹ d0) the variance along the ray given w. Transmittance is modelled
+// to first order about mu as T(t) = exp(-tau0 - sigma t) (sigma = sigma_t where mu lies in the
+// medium, else 0); integrating it against the conditional Gaussian of s given w (mean
+// s0 + kᵀ Sigma2⁻¹ w, k = J Sigma d0) is exact in the linearised model: it attenuates by
+// T(s0) exp(sigma² v3 / 2), shifts the splat by -sigma k pixels, and the t >= 0 limit adds
+// Phi((s0 - sigma v3) / sqrt(v3)). So the splat is amp · exp(-1/2 |p - g|²) in local
+// coordinates p on Sigma2's eigen-axes, drawn on a quad of ±cutoff sigma around g.
+//
+// Exact path (near Gaussians: the camera within `exact_within` Mahalanobis units, or the
+// cutoff ellipsoid reaching behind the camera, where EWA's affine map fails): each pixel
+// evaluates the closed-form line integral of algorithm.md §12.2 with the same T model, on a
+// quad bounding the cutoff ellipsoid's silhouette (the whole image if it reaches the camera).
+#pragma once
+#include <vector>
+
+#include "camera.h"
+#include "gmm_file.h"
+#include "image.h"
+
+namespace vp {
+
+constexpr double kInvFourPi = 0.07957747154594767;  // the isotropic phase function f
+
+// The homogeneous medium the camera looks through: unbounded, or filling an axis-aligned box.
+struct SplatMedium {
+    dvec3 sigma_t{0.0};  // RGB extinction per unit length
+    bool bounded = false;
+    dvec3 box_min{0.0}, box_max{0.0};
+    bool contains(const dvec3 &p) const;
+    // Optical depth of the segment a->b (RGB).
+    dvec3 optical_depth(const dvec3 &a, const dvec3 &b) const;
+};
+
+struct SplatSettings {
+    double cutoff = 3;        // quad half-width in standard deviations (EWA), ellipsoid bound (exact)
+    double blur = 0;          // px² added to the screen covariance (1/12: a pixel box's variance)
+    double exact_within = 3;  // camera Mahalanobis distance below which the exact path draws
+};
+
+// One Gaussian as the GPU receives it (std430-free plain floats, 72 bytes).
+struct SplatInstance {
+    float mean[3];
+    float cov[6];     // Sigma:  xx xy xz yy yz zz
+    float prec[6];    // Sigma⁻¹ in the same order
+    float colour[3];  // f c (2 pi)^-1 |Sigma|^-1/2 (RGB)
+};
+static_assert(sizeof(SplatInstance) == 72, "SplatInstance must be tightly packed");
+
+// Throws Error if the covariance is not positive definite.
+SplatInstance make_instance(const Gaussian &g);
+std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs);
+
+enum class SplatPath { Culled, Ewa, Exact };
+
+// What the vertex shader computes for one Gaussian.
+struct SplatFootprint {
+    SplatPath path = SplatPath::Culled;
+    // EWA: pixel q = centre + p.x axis_x + p.y axis_y for local p in quad_centre ± cutoff;
+    // radiance amp_c exp(-1/2 |p|² + p.x gx_c + p.y gy_c).
+    glm::dvec2 centre{0.0}, axis_x{0.0}, axis_y{0.0}, quad_centre{0.0};
+    dvec3 amp{0.0}, gx{0.0}, gy{0.0};
+    // Exact: the pixel rectangle covered, and the medium model T(t) = exp(-tau0 - sigma t).
+    glm::dvec2 rect_min{0.0}, rect_max{0.0};
+    dvec3 tau0{0.0}, sigma{0.0};
+};
+
+SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
+                             const SplatInstance &g, const SplatSettings &s);
+
+// Radiance of one footprint at image point (x, y) (pixel units, centres at +0.5); 0 outside
+// its quad or rectangle. Exact footprints evaluate the closed form along the pixel's ray.
+dvec3 eval_footprint(const Camera &cam, const SplatInstance &g, const SplatFootprint &fp,
+                     const SplatSettings &s, double x, double y);
+
+// The exact-path integral f c ∫_0^∞ N(o + t d) exp(-tau0 - sigma t) dt in its stable erfcx form.
+dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const dvec3 &tau0,
+                         const dvec3 &sigma);
+
+// The CPU reference of the whole image (the GL renderer must match it).
+Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
+                        const std::vector<SplatInstance> &gs, const SplatSettings &s);
+
+// A camera that frames the Gaussians' 2-sigma boxes, looking along -z from +z, y up.
+Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov_degrees, int width, int height);
+
+}  // namespace vp

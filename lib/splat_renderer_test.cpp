@@ -1,0 +1,154 @@
+// The OpenGL splat renderer (headless EGL, llvmpipe here) against the CPU mirror of its maths
+// and against an independent per-pixel quadrature of the line integral.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "splat_context.h"
+#include "splat_renderer.h"
+#include "splat_test_util.h"
+
+using namespace vp;
+using vp::test::image_error;
+using vp::test::quadrature_image;
+
+namespace {
+
+// One context for the whole test binary, deliberately never destroyed: tearing Mesa down
+// (eglTerminate) is what leaves LeakSanitizer noise behind (stack.md §3.12).
+HeadlessGl &gl() {
+    static HeadlessGl *ctx = new HeadlessGl();
+    return *ctx;
+}
+
+Gaussian random_gaussian(std::mt19937 &rng, double spread, double size) {
+    std::uniform_real_distribution<double> u(-1, 1), pos(0.2, 1);
+    Gaussian g;
+    g.mean = spread * dvec3(u(rng), u(rng), u(rng));
+    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    g.cov = Sym3::from_mat(a * glm::transpose(a) * (size * size)) + Sym3::identity(0.05 * size * size);
+    g.power = {pos(rng), pos(rng), pos(rng)};
+    g.weight = 1;
+    return g;
+}
+
+Image render_gl(const Camera &cam, const SplatMedium &m, const std::vector<Gaussian> &gs,
+                const SplatSettings &s, SplatTarget target = SplatTarget::Float32) {
+    gl();
+    SplatRenderer r;
+    r.set_gaussians(make_instances(gs));
+    r.resize(cam.width, cam.height, target);
+    r.render(cam, m, s);
+    return r.read_image();
+}
+
+}  // namespace
+
+TEST(SplatGl, ContextIsCoreProfile) {
+    const GlInfo &i = gl().info();
+    EXPECT_NE(i.version.find("Core Profile"), std::string::npos) << i.summary();
+    EXPECT_GE(std::atof(i.version.c_str()), 3.3) << i.summary();
+}
+
+// The shaders are the float mirror of splat_math.cpp: same decisions (EWA, exact, culled),
+// same values (measured 4e-6 of the peak). Cutoff 5 keeps quad-edge pixels (where float and double may round a pixel
+// centre to different sides) below e^{-12.5} of a splat's peak; the bound below is float
+// rounding in the amplitude's exponent and in the exact path's erfcx.
+TEST(SplatGl, MatchesCpuMirrorOnBothPaths) {
+    std::mt19937 rng(11);
+    std::vector<Gaussian> gs;
+    for (int i = 0; i < 150; ++i) gs.push_back(random_gaussian(rng, 1.0, 0.12));
+    for (int i = 0; i < 4; ++i) gs.push_back(random_gaussian(rng, 0.3, 0.4));  // around the camera
+    Camera cam({0.2, 0.1, 0.3}, {0, 0, -2}, {0, 1, 0}, 70.0, 96, 64);
+    SplatMedium m;
+    m.sigma_t = {0.4, 0.8, 0.2};
+    m.bounded = true;
+    m.box_min = {-1.5, -1.5, -1.2};
+    m.box_max = {1.5, 1.5, 0.6};
+    SplatSettings s;
+    s.cutoff = 5;
+    s.exact_within = 3;
+    s.blur = 0.25;
+    int paths[3] = {0, 0, 0};
+    for (const auto &in : make_instances(gs)) paths[int(project_splat(cam, m, in, s).path)]++;
+    ASSERT_GT(paths[int(SplatPath::Ewa)], 20);
+    ASSERT_GT(paths[int(SplatPath::Exact)], 2);
+    ASSERT_GT(paths[int(SplatPath::Culled)], 5);
+    Image want = render_splats_cpu(cam, m, make_instances(gs), s);
+    Image got = render_gl(cam, m, gs, s);
+    auto e = image_error(got, want);
+    EXPECT_LT(e.max_rel_peak, 5e-5);
+    EXPECT_LT(e.rel_l1, 1e-4);
+}
+
+// The single-Gaussian test on the GPU path: EWA from 100 major standard deviations
+// (first-order error, < 1% of the peak; see SplatMath.EwaSingleGaussianFarMatchesAnalytic),
+// in a medium, against per-pixel quadrature of the exact line integral.
+TEST(SplatGl, SingleGaussianFarMatchesAnalytic) {
+    Gaussian g;
+    g.mean = {0.3, -0.2, 0.1};
+    g.cov = {0.008, 0.003, -0.001, 0.004, 0.0015, 0.002};
+    g.power = {2, 1, 0.5};
+    Eigen3 eig(g.cov);
+    double dist = 100 * std::sqrt(eig.values[2]);
+    Camera cam(g.mean + dist * glm::normalize(dvec3(0.3, 0.4, 1)), g.mean, {0, 1, 0}, 3.0, 64, 48);
+    SplatMedium m;
+    m.sigma_t = {0.05, 0.1, 0.0};
+    SplatSettings s;
+    s.cutoff = 4;
+    Image want = quadrature_image(cam, {g}, m.sigma_t);
+    auto e = image_error(render_gl(cam, m, {g}, s), want);
+    EXPECT_LT(e.max_rel_peak, 0.01);
+    EXPECT_LT(std::fabs(e.sum_ratio - 1), 0.002);
+}
+
+// With exact_within = infinity every Gaussian takes the per-pixel closed form: the image is
+// the exact line integral even with the camera inside the Gaussian.
+TEST(SplatGl, ExactModeMatchesAnalyticInside) {
+    Gaussian g;
+    g.mean = {0, 0, 0};
+    g.cov = {0.5, 0.1, 0.05, 0.3, -0.02, 0.2};
+    g.power = {1, 1, 1};
+    Camera cam({0.1, 0.05, 0.2}, {0, 0, -3}, {0, 1, 0}, 60.0, 48, 32);
+    SplatMedium m;
+    m.sigma_t = {0.5, 1.0, 2.0};
+    SplatSettings s;
+    s.cutoff = 4;
+    s.exact_within = INFINITY;
+    Image want = quadrature_image(cam, {g}, m.sigma_t);
+    auto e = image_error(render_gl(cam, m, {g}, s), want);
+    EXPECT_LT(e.max_rel_peak, 1e-5);
+}
+
+TEST(SplatGl, HalfFloatTargetAgreesWithinHalfPrecision) {
+    std::mt19937 rng(5);
+    std::vector<Gaussian> gs;
+    for (int i = 0; i < 60; ++i) gs.push_back(random_gaussian(rng, 1.0, 0.1));
+    Camera cam({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0, 64, 64);
+    SplatSettings s;
+    Image full = render_gl(cam, SplatMedium{}, gs, s, SplatTarget::Float32);
+    Image half = render_gl(cam, SplatMedium{}, gs, s, SplatTarget::Float16);
+    auto e = image_error(half, full);
+    EXPECT_GT(e.max_abs, 0);  // it really is a different format
+    EXPECT_LT(e.rel_l1, 2e-3);
+}
+
+TEST(SplatGl, RepeatedFramesAreIdentical) {
+    std::mt19937 rng(9);
+    std::vector<Gaussian> gs;
+    for (int i = 0; i < 40; ++i) gs.push_back(random_gaussian(rng, 1.0, 0.1));
+    Camera cam({0, 1, 5}, {0, 0, 0}, {0, 1, 0}, 40.0, 32, 32);
+    gl();
+    SplatRenderer r;
+    r.set_gaussians(make_instances(gs));
+    r.resize(32, 32);
+    r.render(cam, SplatMedium{}, SplatSettings{});
+    Image a = r.read_image();
+    r.render(cam, SplatMedium{}, SplatSettings{});
+    EXPECT_EQ(a.rgb, r.read_image().rgb);
+    // Alpha counts the fragments shaded: at least one per lit pixel.
+    size_t lit = 0;
+    for (size_t i = 0; i < a.rgb.size(); i += 3) lit += a.rgb[i] > 0;
+    EXPECT_GE(r.read_fragment_count(), double(lit));
+}
