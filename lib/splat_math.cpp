@@ -17,6 +17,7 @@ Sym3 sym_of(const float *v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
 
 // log Phi(x), Phi the standard normal CDF, without underflow for very negative x.
 double log_normal_cdf(double x) {
+    if (x > 8) return 0;  // 1 - Phi(8) = 6e-16
     if (x >= -3) return std::log(0.5 * std::erfc(-x / std::sqrt(2.0)));
     double z = -x / std::sqrt(2.0);
     return std::log(0.5 * erfcx(z)) - z * z;
@@ -235,14 +236,28 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
     return img;
 }
 
-Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov, int width, int height) {
-    dvec3 lo(1e300), hi(-1e300);
+namespace {
+void two_sigma_box(const std::vector<Gaussian> &gs, dvec3 &lo, dvec3 &hi) {
+    lo = dvec3(1e300);
+    hi = dvec3(-1e300);
     for (const Gaussian &g : gs) {
         dvec3 r = 2.0 * glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
         lo = glm::min(lo, g.mean - r);
         hi = glm::max(hi, g.mean + r);
     }
     if (gs.empty()) lo = hi = dvec3(0.0);
+}
+}  // namespace
+
+dvec3 gaussians_centre(const std::vector<Gaussian> &gs) {
+    dvec3 lo, hi;
+    two_sigma_box(gs, lo, hi);
+    return 0.5 * (lo + hi);
+}
+
+Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov, int width, int height) {
+    dvec3 lo, hi;
+    two_sigma_box(gs, lo, hi);
     dvec3 centre = 0.5 * (lo + hi);
     double radius = std::max(0.5 * glm::length(hi - lo), 1e-6);
     double half_v = vfov * 3.14159265358979323846 / 360.0;

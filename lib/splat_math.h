@@ -95,6 +95,8 @@ dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const dvec3 &ta
 Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
                         const std::vector<SplatInstance> &gs, const SplatSettings &s);
 
+// The centre of the Gaussians' 2-sigma bounding box.
+dvec3 gaussians_centre(const std::vector<Gaussian> &gs);
 // A camera that frames the Gaussians' 2-sigma boxes, looking along -z from +z, y up.
 Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov_degrees, int width, int height);
 

@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <string>
 
+#include <tbb/parallel_for.h>
+
 #include "error.h"
 
 namespace vp {
@@ -74,13 +76,24 @@ vec4 to_clip(vec2 q) { return vec4(2.0 * q.x / u_size.x - 1.0, 1.0 - 2.0 * q.y /
 const vec4 kCulled = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume
 )";
 
-const char *kInstanceInputs = R"(
-layout(location = 0) in vec3 a_mean;
-layout(location = 1) in vec3 a_cov0;   // Sigma xx xy xz
-layout(location = 2) in vec3 a_cov1;   // Sigma yy yz zz
-layout(location = 3) in vec3 a_prec0;  // Sigma^-1 xx xy xz
-layout(location = 4) in vec3 a_prec1;  // Sigma^-1 yy yz zz
-layout(location = 5) in vec3 a_colour; // f c (2 pi)^-1 |Sigma|^-1/2
+// GPU projection: the Gaussians themselves, five RGBA32F texels each (set_gaussians).
+const char *kGaussianInputs = R"(
+uniform samplerBuffer u_data;
+vec3 a_mean, a_colour;
+mat3 a_S, a_P;
+void fetch_gaussian() {
+    int base = (gl_VertexID >> 2) * 5;
+    vec4 t0 = texelFetch(u_data, base), t1 = texelFetch(u_data, base + 1);
+    vec4 t2 = texelFetch(u_data, base + 2), t3 = texelFetch(u_data, base + 3);
+    vec4 t4 = texelFetch(u_data, base + 4);
+    a_mean = t0.xyz;
+    a_S = sym(vec3(t0.w, t1.x, t1.y), vec3(t1.z, t1.w, t2.x));
+    a_P = sym(vec3(t2.y, t2.z, t2.w), vec3(t3.x, t3.y, t3.z));
+    a_colour = vec3(t3.w, t4.x, t4.y);
+}
+)";
+
+const char *kCorner = R"(
 vec2 corner() { return vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 2) != 0 ? 1.0 : -1.0); }
 )";
 
@@ -90,7 +103,8 @@ flat out vec3 v_amp, v_gx, v_gy;
 void main() {
     gl_Position = kCulled;
     v_p = vec2(0.0); v_amp = vec3(0.0); v_gx = vec3(0.0); v_gy = vec3(0.0);
-    mat3 S = sym(a_cov0, a_cov1), P = sym(a_prec0, a_prec1);
+    fetch_gaussian();
+    mat3 S = a_S, P = a_P;
     vec3 delta = a_mean - u_pos;
     if (splat_path(delta, S, P) != 1) return;
     float x = dot(delta, u_right), y = dot(delta, u_up), z = dot(delta, u_fwd);
@@ -139,8 +153,51 @@ in vec2 v_p;
 flat in vec3 v_amp, v_gx, v_gy;
 out vec4 o_colour;
 void main() {
+#ifdef GREY  // equal extinction in every channel: one shift, one exp
+    vec2 d = v_p - vec2(v_gx.x, v_gy.x);
+    o_colour = vec4(v_amp * exp(-0.5 * dot(d, d)), 1.0);
+#else
     vec3 dx = v_p.x - v_gx, dy = v_p.y - v_gy;
     o_colour = vec4(v_amp * exp(-0.5 * (dx * dx + dy * dy)), 1.0);
+#endif
+}
+)";
+
+// CPU projection: the records project_splat's footprints were packed into (render_cpu).
+const char *kEwaRecordVertex = R"(
+uniform samplerBuffer u_data;
+out vec2 v_p;
+flat out vec3 v_amp, v_gx, v_gy;
+void main() {
+    int base = (gl_VertexID >> 2) * 5;
+    vec4 t0 = texelFetch(u_data, base), t1 = texelFetch(u_data, base + 1);
+    vec4 t2 = texelFetch(u_data, base + 2), t3 = texelFetch(u_data, base + 3);
+    vec4 t4 = texelFetch(u_data, base + 4);
+    v_amp = t2.xyz;
+    v_gx = vec3(t2.w, t3.xy);
+    v_gy = vec3(t3.zw, t4.x);
+    v_p = t1.zw + u_cutoff * corner();
+    gl_Position = to_clip(t0.xy + v_p.x * t0.zw + v_p.y * t1.xy);
+}
+)";
+
+const char *kExactRecordVertex = R"(
+uniform samplerBuffer u_data;
+flat out vec3 v_delta, v_prec0, v_prec1, v_colour, v_tau0, v_sigma;
+flat out float v_c;
+void main() {
+    int base = (gl_VertexID >> 2) * 6;
+    vec4 t0 = texelFetch(u_data, base), t1 = texelFetch(u_data, base + 1);
+    vec4 t2 = texelFetch(u_data, base + 2), t3 = texelFetch(u_data, base + 3);
+    vec4 t4 = texelFetch(u_data, base + 4), t5 = texelFetch(u_data, base + 5);
+    v_delta = t1.xyz;
+    v_c = t1.w;
+    v_prec0 = t2.xyz;
+    v_prec1 = vec3(t2.w, t3.xy);
+    v_colour = vec3(t3.zw, t4.x);
+    v_tau0 = t4.yzw;
+    v_sigma = t5.xyz;
+    gl_Position = to_clip(mix(t0.xy, t0.zw, corner() * 0.5 + 0.5));
 }
 )";
 
@@ -155,9 +212,11 @@ vec2 tangent_range(float x, float z, float sxx, float sxz, float szz, float k2) 
 }
 void main() {
     gl_Position = kCulled;
-    v_delta = vec3(0.0); v_prec0 = a_prec0; v_prec1 = a_prec1; v_colour = a_colour;
+    fetch_gaussian();
+    mat3 S = a_S, P = a_P;
+    v_delta = vec3(0.0); v_prec0 = vec3(P[0][0], P[0][1], P[0][2]);
+    v_prec1 = vec3(P[1][1], P[1][2], P[2][2]); v_colour = a_colour;
     v_tau0 = vec3(0.0); v_sigma = vec3(0.0); v_c = 0.0;
-    mat3 S = sym(a_cov0, a_cov1), P = sym(a_prec0, a_prec1);
     vec3 delta = a_mean - u_pos;
     if (splat_path(delta, S, P) != 2) return;
     float x = dot(delta, u_right), y = dot(delta, u_up), z = dot(delta, u_fwd);
@@ -284,47 +343,147 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     f1("u_exact_within", std::min(s.exact_within, 1e15));
 }
 
+constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kExactTexels = 6;
+
+// project_splat's output as the record shaders read it (kEwaRecordVertex, kExactRecordVertex).
+void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
+    const double v[20] = {f.centre.x, f.centre.y, f.axis_x.x, f.axis_x.y, f.axis_y.x,
+                          f.axis_y.y, f.quad_centre.x, f.quad_centre.y, f.amp.x, f.amp.y,
+                          f.amp.z, f.gx.x, f.gx.y, f.gx.z, f.gy.x, f.gy.y, f.gy.z, 0, 0, 0};
+    for (double x : v) out.push_back(float(x));
+}
+
+void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
+                std::vector<float> &out) {
+    dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
+    double c = Sym3{g.prec[0], g.prec[1], g.prec[2], g.prec[3], g.prec[4], g.prec[5]}.quad(delta);
+    const double v[24] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y, delta.x,
+                          delta.y, delta.z, c, g.prec[0], g.prec[1], g.prec[2], g.prec[3],
+                          g.prec[4], g.prec[5], g.colour[0], g.colour[1], g.colour[2], f.tau0.x,
+                          f.tau0.y, f.tau0.z, f.sigma.x, f.sigma.y, f.sigma.z, 0};
+    for (double x : v) out.push_back(float(x));
+}
+
+bool on_screen(const SplatFootprint &f, const SplatSettings &s, int w, int h) {
+    glm::dvec2 lo(1e300), hi(-1e300);
+    for (int corner = 0; corner < 4; ++corner) {
+        glm::dvec2 p = f.quad_centre + s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+        glm::dvec2 q = f.centre + p.x * f.axis_x + p.y * f.axis_y;
+        lo = glm::min(lo, q);
+        hi = glm::max(hi, q);
+    }
+    return hi.x > 0 && hi.y > 0 && lo.x < w && lo.y < h;
+}
+
 }  // namespace
 
-SplatRenderer::SplatRenderer() {
-    std::string pre = kPrelude;
-    ewa_ = link(pre + kInstanceInputs + kEwaVertex, pre + kEwaFragment, "EWA splat");
-    exact_ = link(pre + kInstanceInputs + kExactVertex, pre + kExactFragment, "exact splat");
+SplatProjection parse_splat_projection(const std::string &name) {
+    if (name == "auto") return SplatProjection::Auto;
+    if (name == "gpu") return SplatProjection::Gpu;
+    if (name == "cpu") return SplatProjection::Cpu;
+    fail("unknown projection '%s' (auto, gpu, cpu)", name.c_str());
+}
+
+SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projection) {
+    if (projection_ == SplatProjection::Auto) {
+        const char *r = reinterpret_cast<const char *>(glGetString(GL_RENDERER));
+        std::string renderer = r ? r : "";
+        bool software = renderer.find("llvmpipe") != std::string::npos ||
+                        renderer.find("softpipe") != std::string::npos ||
+                        renderer.find("SWR") != std::string::npos;
+        projection_ = software ? SplatProjection::Cpu : SplatProjection::Gpu;
+    }
+    const std::string pre = kPrelude, grey = "#define GREY\n";
+    auto with = [](const std::string &prelude, const std::string &define, const char *body) {
+        // #define lines must follow #version, which opens the prelude.
+        size_t eol = prelude.find('\n') + 1;
+        return prelude.substr(0, eol) + define + prelude.substr(eol) + body;
+    };
+    const std::string gpu_ewa = pre + kGaussianInputs + kCorner + kEwaVertex;
+    const std::string gpu_exact = pre + kGaussianInputs + kCorner + kExactVertex;
+    const std::string cpu_ewa = pre + kCorner + kEwaRecordVertex;
+    const std::string cpu_exact = pre + kCorner + kExactRecordVertex;
+    const std::string vs[2][2] = {{gpu_ewa, gpu_exact}, {cpu_ewa, cpu_exact}};
+    for (int p = 0; p < 2; ++p) {
+        programs_[p][0] = link(vs[p][0], with(pre, "", kEwaFragment), "EWA splat");
+        programs_[p][1] = link(vs[p][0], with(pre, grey, kEwaFragment), "EWA splat (grey)");
+        programs_[p][2] = link(vs[p][1], with(pre, "", kExactFragment), "exact splat");
+    }
     show_ = link(kShowVertex, kShowFragment, "display");
+    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels_);
     glGenVertexArrays(1, &vao_);
     glGenVertexArrays(1, &empty_vao_);
-    glGenBuffers(1, &vbo_);
-    glBindVertexArray(vao_);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo_);
-    const size_t offsets[6] = {offsetof(SplatInstance, mean),     offsetof(SplatInstance, cov),
-                               offsetof(SplatInstance, cov) + 12, offsetof(SplatInstance, prec),
-                               offsetof(SplatInstance, prec) + 12, offsetof(SplatInstance, colour)};
-    for (GLuint i = 0; i < 6; ++i) {
-        glEnableVertexAttribArray(i);
-        glVertexAttribPointer(i, 3, GL_FLOAT, GL_FALSE, sizeof(SplatInstance),
-                              reinterpret_cast<const void *>(offsets[i]));
-        glVertexAttribDivisor(i, 1);
+    glGenBuffers(1, &ibo_);
+    for (Records *r : {&gaussian_records_, &ewa_records_, &exact_records_}) {
+        glGenBuffers(1, &r->buffer);
+        glGenTextures(1, &r->texture);
     }
+    glBindVertexArray(vao_);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);  // part of the VAO's state
     glBindVertexArray(0);
     if (GLenum e = glGetError()) fail("GL: setting up the splat renderer failed (error 0x%04x)", e);
 }
 
 SplatRenderer::~SplatRenderer() {
-    glDeleteProgram(ewa_);
-    glDeleteProgram(exact_);
+    for (auto &row : programs_)
+        for (unsigned p : row) glDeleteProgram(p);
     glDeleteProgram(show_);
-    glDeleteBuffers(1, &vbo_);
+    for (Records *r : {&gaussian_records_, &ewa_records_, &exact_records_}) {
+        glDeleteBuffers(1, &r->buffer);
+        glDeleteTextures(1, &r->texture);
+    }
+    glDeleteBuffers(1, &ibo_);
     glDeleteVertexArrays(1, &vao_);
     glDeleteVertexArrays(1, &empty_vao_);
     if (fbo_) glDeleteFramebuffers(1, &fbo_);
     if (tex_) glDeleteTextures(1, &tex_);
 }
 
+void SplatRenderer::upload(Records &r, const std::vector<float> &data) {
+    if (data.size() / 4 > size_t(max_texels_))
+        fail("GL: %zu texels exceed the driver's buffer-texture limit (%d)", data.size() / 4, max_texels_);
+    glBindBuffer(GL_TEXTURE_BUFFER, r.buffer);
+    // Reallocate only to grow: fresh storage every frame costs page faults on llvmpipe.
+    if (data.size() > r.capacity || r.capacity == 0) {
+        r.capacity = std::max<size_t>({data.size(), 2 * r.capacity, 4});
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(r.capacity * sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
+        glBindTexture(GL_TEXTURE_BUFFER, r.texture);
+        glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, r.buffer);
+    }
+    if (!data.empty())
+        glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(data.size() * sizeof(float)), data.data());
+}
+
+void SplatRenderer::ensure_indices(size_t quads) {
+    if (quads <= indexed_) return;
+    size_t n = std::max(quads, 2 * indexed_);
+    if (4 * n > 0xFFFFFFFFull) fail("GL: too many splats (%zu)", quads);
+    std::vector<uint32_t> idx(n * 6);
+    for (size_t i = 0; i < n; ++i) {  // two triangles over the quad's 4 vertices
+        const uint32_t b = uint32_t(4 * i), q[6] = {b, b + 1, b + 2, b + 2, b + 1, b + 3};
+        std::copy(q, q + 6, &idx[6 * i]);
+    }
+    glBindVertexArray(vao_);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(idx.size() * sizeof(uint32_t)), idx.data(), GL_STATIC_DRAW);
+    glBindVertexArray(0);
+    indexed_ = n;
+}
+
 void SplatRenderer::set_gaussians(const std::vector<SplatInstance> &gs) {
-    glBindBuffer(GL_ARRAY_BUFFER, vbo_);
-    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(gs.size() * sizeof(SplatInstance)), gs.data(),
-                 GL_STATIC_DRAW);
-    count_ = gs.size();
+    gaussians_ = gs;
+    if (projection_ == SplatProjection::Gpu) {
+        std::vector<float> packed(gs.size() * kGaussianTexels * 4, 0.f);
+        for (size_t i = 0; i < gs.size(); ++i) {
+            float *p = &packed[i * kGaussianTexels * 4];
+            const SplatInstance &g = gs[i];
+            std::copy(g.mean, g.mean + 3, p);
+            std::copy(g.cov, g.cov + 6, p + 3);
+            std::copy(g.prec, g.prec + 6, p + 9);
+            std::copy(g.colour, g.colour + 3, p + 15);
+        }
+        upload(gaussian_records_, packed);
+    }
+    ensure_indices(gs.size());
     if (GLenum e = glGetError()) fail("GL: uploading %zu Gaussians failed (error 0x%04x)", gs.size(), e);
 }
 
@@ -350,6 +509,61 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
     target_ = target;
 }
 
+void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, const Camera &cam,
+                         const SplatMedium &medium, const SplatSettings &s) {
+    if (quads == 0) return;
+    set_uniforms(program, cam, medium, s);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_BUFFER, r.texture);
+    glUniform1i(glGetUniformLocation(program, "u_data"), 0);
+    glDrawElements(GL_TRIANGLES, GLsizei(6 * quads), GL_UNSIGNED_INT, nullptr);
+}
+
+void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
+    const dvec3 &st = medium.sigma_t;
+    bool grey = st.x == st.y && st.y == st.z;
+    draw(programs_[0][grey ? 1 : 0], gaussian_records_, gaussians_.size(), cam, medium, s);
+    draw(programs_[0][2], gaussian_records_, gaussians_.size(), cam, medium, s);
+}
+
+void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
+    // Fixed chunks, concatenated in order: the draw order (and so the float sums of the
+    // blending) does not depend on the thread count.
+    constexpr size_t kChunk = 1024;
+    const size_t n = gaussians_.size(), chunks = (n + kChunk - 1) / kChunk;
+    ewa_parts_.resize(chunks);
+    exact_parts_.resize(chunks);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        std::vector<float> &ewa = ewa_parts_[c], &exact = exact_parts_[c];
+        ewa.clear();
+        exact.clear();
+        for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+            SplatFootprint f = project_splat(cam, medium, gaussians_[i], s);
+            if (f.path == SplatPath::Ewa && on_screen(f, s, cam.width, cam.height))
+                pack_ewa(f, ewa);
+            else if (f.path == SplatPath::Exact)
+                pack_exact(gaussians_[i], f, cam, exact);
+        }
+    });
+    auto concat = [chunks](std::vector<std::vector<float>> &parts, std::vector<float> &all) {
+        all.clear();
+        for (size_t c = 0; c < chunks; ++c) all.insert(all.end(), parts[c].begin(), parts[c].end());
+    };
+    std::vector<float> &e = ewa_all_, &x = exact_all_;
+    concat(ewa_parts_, e);
+    concat(exact_parts_, x);
+    last_ewa_ = e.size() / (kEwaTexels * 4);
+    last_exact_ = x.size() / (kExactTexels * 4);
+    upload(ewa_records_, e);
+    upload(exact_records_, x);
+    ensure_indices(std::max(last_ewa_, last_exact_));
+    const dvec3 &st = medium.sigma_t;
+    bool grey = st.x == st.y && st.y == st.z;
+    glBindVertexArray(vao_);
+    draw(programs_[1][grey ? 1 : 0], ewa_records_, last_ewa_, cam, medium, s);
+    draw(programs_[1][2], exact_records_, last_exact_, cam, medium, s);
+}
+
 void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     if (cam.width != width_ || cam.height != height_)
         fail("GL: camera %dx%d does not match the target %dx%d", cam.width, cam.height, width_, height_);
@@ -359,15 +573,16 @@ void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const S
     glDisable(GL_CULL_FACE);
     glClearColor(0, 0, 0, 0);
     glClear(GL_COLOR_BUFFER_BIT);
-    if (count_ == 0) return;
+    last_ewa_ = last_exact_ = 0;
+    if (gaussians_.empty()) return;
     glEnable(GL_BLEND);
     glBlendEquation(GL_FUNC_ADD);
     glBlendFunc(GL_ONE, GL_ONE);
     glBindVertexArray(vao_);
-    for (GLuint prog : {ewa_, exact_}) {
-        set_uniforms(prog, cam, medium, s);
-        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(count_));
-    }
+    if (projection_ == SplatProjection::Gpu)
+        render_gpu(cam, medium, s);
+    else
+        render_cpu(cam, medium, s);
     glBindVertexArray(0);
     glDisable(GL_BLEND);
     if (GLenum e = glGetError()) fail("GL: drawing failed (error 0x%04x)", e);
@@ -397,6 +612,8 @@ double SplatRenderer::read_fragment_count() const {
     for (size_t i = 3; i < rgba.size(); i += 4) n += rgba[i];
     return n;
 }
+
+void SplatRenderer::finish() const { glFinish(); }
 
 void SplatRenderer::display(double scale, int fb_width, int fb_height) {
     glBindFramebuffer(GL_FRAMEBUFFER, 0);

@@ -1,11 +1,16 @@
 // The OpenGL 3.3 core splat renderer (algorithm.md §12.7; the maths is documented, and
 // mirrored on the CPU, in splat_math.h). Needs a current context: HeadlessGl or a GLFW window.
 //
-// Each Gaussian is one instance of a 4-vertex triangle strip. Two passes draw all instances:
-// the EWA program turns far Gaussians into quads on the eigen-axes of their projected
-// covariance, the exact program draws near ones as silhouette rectangles that evaluate the
-// closed-form line integral per pixel; each vertex shader drops the other pass's Gaussians.
-// Both blend additively (GL_ONE, GL_ONE) into a float colour target; alpha counts overdraw.
+// Every splat is a quad (4 vertices, 2 triangles of one shared element buffer) that reads its
+// record from a buffer texture by gl_VertexID / 4. Two passes blend additively (GL_ONE,
+// GL_ONE) into a float colour target, whose alpha counts the fragments shaded: EWA splats
+// (far Gaussians: a quad on the eigen-axes of the projected covariance) and exact splats
+// (near Gaussians: a silhouette rectangle evaluating the closed-form line integral per pixel).
+//
+// The footprints are computed either in the vertex shader (GPU projection: the GLSL mirror of
+// project_splat, what a GPU does best), or on the CPU with TBB by project_splat itself (CPU
+// projection: for llvmpipe, whose vertex stage runs on one thread and would repeat the work
+// for each of a quad's 4 vertices). Auto picks CPU for software renderers.
 #pragma once
 #include <vector>
 
@@ -16,33 +21,61 @@
 namespace vp {
 
 enum class SplatTarget { Float32, Float16 };
+enum class SplatProjection { Auto, Gpu, Cpu };
+SplatProjection parse_splat_projection(const std::string &name);  // "auto", "gpu", "cpu"
 
 class SplatRenderer {
 public:
-    SplatRenderer();  // compiles the programs; throws Error with the driver's log on failure
+    // Compiles the programs; throws Error with the driver's log on failure.
+    explicit SplatRenderer(SplatProjection projection = SplatProjection::Auto);
     ~SplatRenderer();
     SplatRenderer(const SplatRenderer &) = delete;
     SplatRenderer &operator=(const SplatRenderer &) = delete;
 
+    SplatProjection projection() const { return projection_; }  // never Auto
     void set_gaussians(const std::vector<SplatInstance> &gs);
-    size_t count() const { return count_; }
+    size_t count() const { return gaussians_.size(); }
     // (Re)allocates the float target when the size or format changes.
     void resize(int width, int height, SplatTarget target = SplatTarget::Float32);
     // Clears the target and draws every Gaussian. cam's size must equal the target's.
     void render(const Camera &cam, const SplatMedium &medium, const SplatSettings &s);
+    // Splats drawn by the last render (CPU projection only: the GPU culls in its shaders).
+    size_t last_ewa() const { return last_ewa_; }
+    size_t last_exact() const { return last_exact_; }
     // The target as an RGB image, top row first; alpha (overdraw) dropped.
     Image read_image() const;
     // Total overdraw of the last frame (the sum of the alpha channel): fragments shaded.
     double read_fragment_count() const;
     // Tone-maps the target onto the default framebuffer (the window): scale, then sRGB.
     void display(double scale, int fb_width, int fb_height);
+    void finish() const;  // glFinish: wait for the frame (timing)
     int width() const { return width_; }
     int height() const { return height_; }
 
 private:
-    unsigned ewa_ = 0, exact_ = 0, show_ = 0;  // programs
-    unsigned vao_ = 0, vbo_ = 0, empty_vao_ = 0, fbo_ = 0, tex_ = 0;
-    size_t count_ = 0;
+    struct Records {  // a buffer object viewed as an RGBA32F buffer texture
+        unsigned buffer = 0, texture = 0;
+        size_t capacity = 0;  // floats allocated
+    };
+    void upload(Records &r, const std::vector<float> &data);
+    void draw(unsigned program, const Records &r, size_t quads, const Camera &cam,
+              const SplatMedium &medium, const SplatSettings &s);
+    void ensure_indices(size_t quads);
+    void render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s);
+    void render_cpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s);
+
+    SplatProjection projection_;
+    // Programs: [GPU projection, CPU projection] x [EWA colour, EWA grey, exact].
+    unsigned programs_[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    unsigned show_ = 0;
+    unsigned vao_ = 0, ibo_ = 0, empty_vao_ = 0, fbo_ = 0, tex_ = 0;
+    Records gaussian_records_, ewa_records_, exact_records_;
+    std::vector<SplatInstance> gaussians_;
+    // CPU projection's per-chunk records and their concatenation, kept between frames.
+    std::vector<std::vector<float>> ewa_parts_, exact_parts_;
+    std::vector<float> ewa_all_, exact_all_;
+    size_t indexed_ = 0, last_ewa_ = 0, last_exact_ = 0;
+    int max_texels_ = 0;
     int width_ = 0, height_ = 0;
     SplatTarget target_ = SplatTarget::Float32;
 };

@@ -34,9 +34,10 @@ Gaussian random_gaussian(std::mt19937 &rng, double spread, double size) {
 }
 
 Image render_gl(const Camera &cam, const SplatMedium &m, const std::vector<Gaussian> &gs,
-                const SplatSettings &s, SplatTarget target = SplatTarget::Float32) {
+                const SplatSettings &s, SplatTarget target = SplatTarget::Float32,
+                SplatProjection projection = SplatProjection::Auto) {
     gl();
-    SplatRenderer r;
+    SplatRenderer r(projection);
     r.set_gaussians(make_instances(gs));
     r.resize(cam.width, cam.height, target);
     r.render(cam, m, s);
@@ -76,10 +77,12 @@ TEST(SplatGl, MatchesCpuMirrorOnBothPaths) {
     ASSERT_GT(paths[int(SplatPath::Exact)], 2);
     ASSERT_GT(paths[int(SplatPath::Culled)], 5);
     Image want = render_splats_cpu(cam, m, make_instances(gs), s);
-    Image got = render_gl(cam, m, gs, s);
-    auto e = image_error(got, want);
-    EXPECT_LT(e.max_rel_peak, 5e-5);
-    EXPECT_LT(e.rel_l1, 1e-4);
+    for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
+        Image got = render_gl(cam, m, gs, s, SplatTarget::Float32, p);
+        auto e = image_error(got, want);
+        EXPECT_LT(e.max_rel_peak, 5e-5) << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
+        EXPECT_LT(e.rel_l1, 1e-4) << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
+    }
 }
 
 // The single-Gaussian test on the GPU path: EWA from 100 major standard deviations
@@ -98,9 +101,11 @@ TEST(SplatGl, SingleGaussianFarMatchesAnalytic) {
     SplatSettings s;
     s.cutoff = 4;
     Image want = quadrature_image(cam, {g}, m.sigma_t);
-    auto e = image_error(render_gl(cam, m, {g}, s), want);
-    EXPECT_LT(e.max_rel_peak, 0.01);
-    EXPECT_LT(std::fabs(e.sum_ratio - 1), 0.002);
+    for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
+        auto e = image_error(render_gl(cam, m, {g}, s, SplatTarget::Float32, p), want);
+        EXPECT_LT(e.max_rel_peak, 0.01);
+        EXPECT_LT(std::fabs(e.sum_ratio - 1), 0.002);
+    }
 }
 
 // With exact_within = infinity every Gaussian takes the per-pixel closed form: the image is
@@ -117,8 +122,10 @@ TEST(SplatGl, ExactModeMatchesAnalyticInside) {
     s.cutoff = 4;
     s.exact_within = INFINITY;
     Image want = quadrature_image(cam, {g}, m.sigma_t);
-    auto e = image_error(render_gl(cam, m, {g}, s), want);
-    EXPECT_LT(e.max_rel_peak, 1e-5);
+    for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
+        auto e = image_error(render_gl(cam, m, {g}, s, SplatTarget::Float32, p), want);
+        EXPECT_LT(e.max_rel_peak, 1e-5);
+    }
 }
 
 TEST(SplatGl, HalfFloatTargetAgreesWithinHalfPrecision) {

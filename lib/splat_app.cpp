@@ -1,0 +1,101 @@
+#include "splat_app.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "cli.h"
+#include "error.h"
+#include "metadata.h"
+#include "progress.h"
+#include "splat_controls.h"
+#include "splat_source.h"
+
+namespace vp {
+
+namespace {
+
+bool is_png(const std::string &path) {
+    return path.size() >= 4 && (path.compare(path.size() - 4, 4, ".png") == 0 ||
+                                path.compare(path.size() - 4, 4, ".PNG") == 0);
+}
+
+std::string rgb_string(const dvec3 &v) { return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z); }
+
+ImageMetadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
+                           const GlInfo &gl) {
+    ImageMetadata m;
+    m["software"] = std::string("gmm-splat ") + kVersion;
+    m["command"] = job.command_line;
+    m["estimator"] = "splat";
+    m["input"] = src.path();
+    m["gaussians"] = std::to_string(count);
+    if (src.is_tree())
+        m["level"] = std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level() : job.level);
+    m["camera"] = camera_options(job.camera, job.camera.position + job.camera.forward);
+    m["sigma_t"] = rgb_string(job.medium.sigma_t);
+    if (job.medium.bounded)
+        m["medium_box"] = rgb_string(job.medium.box_min) + "," + rgb_string(job.medium.box_max);
+    m["splat_cutoff"] = strprintf("%.9g", job.settings.cutoff);
+    m["splat_blur"] = strprintf("%.9g", job.settings.blur);
+    m["splat_exact_within"] = strprintf("%.9g", job.settings.exact_within);
+    m["gl"] = gl.summary();
+    if (auto u = src.meta().get("units")) m["units"] = *u;
+    return m;
+}
+
+// Renders `frames` timed frames (after two untimed ones) and prints the timing line.
+void bench(SplatRenderer &r, const SplatJob &job, int frames) {
+    for (int i = 0; i < 2; ++i) r.render(job.camera, job.medium, job.settings);
+    r.finish();
+    double fragments = r.read_fragment_count();
+    auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < frames; ++i) {
+        r.render(job.camera, job.medium, job.settings);
+        r.finish();
+    }
+    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / frames;
+    std::printf("gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f projection=%s\n",
+                r.count(), job.camera.width, job.camera.height, ms, 1000.0 / ms, fragments,
+                r.projection() == SplatProjection::Gpu ? "gpu" : "cpu");
+}
+
+}  // namespace
+
+int run_headless(const SplatJob &job) {
+    HeadlessGl gl(job.platform, job.device);
+    SplatRenderer r(job.projection);
+    info("%s | %s projection", gl.info().summary().c_str(),
+         r.projection() == SplatProjection::Gpu ? "GPU" : "CPU");
+    r.resize(job.camera.width, job.camera.height, job.target);
+    double scale = -1;  // PNG exposure scale, fixed by the first frame
+    std::unique_ptr<Progress> progress;
+    if (job.inputs.size() > 1 && job.bench_frames == 0)
+        progress = std::make_unique<Progress>("gmm-splat", job.inputs.size(), "frames");
+    for (size_t i = 0; i < job.inputs.size(); ++i) {
+        SplatSource src = SplatSource::load(job.inputs[i]);
+        std::vector<Gaussian> gs = src.gaussians(job.level);
+        try {
+            r.set_gaussians(make_instances(gs));
+        } catch (const Error &e) {
+            fail("%s: %s", job.inputs[i].c_str(), e.what());
+        }
+        if (job.bench_frames > 0) bench(r, job, job.bench_frames);
+        r.render(job.camera, job.medium, job.settings);
+        if (i < job.outputs.size()) {
+            Image img = r.read_image();
+            const std::string &out = job.outputs[i];
+            if (is_png(out)) {
+                if (scale < 0) scale = job.auto_exposure ? auto_exposure(img) : 1.0;
+                write_png(out, img, job.exposure + std::log2(scale));
+            } else {
+                write_exr(out, img, exr_metadata(job, src, gs.size(), gl.info()));
+            }
+        }
+        if (progress) progress->add(1);
+    }
+    if (progress) progress->done();
+    return 0;
+}
+
+}  // namespace vp

@@ -1,0 +1,156 @@
+// gmm-splat: real-time anisotropic Gaussian splatting of a GMM (or a GMM tree's depth cut)
+// with OpenGL, headless through EGL or in a window (GLFW).
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include "cli.h"
+#include "error.h"
+#include "metadata.h"
+#include "splat_app.h"
+#include "splat_source.h"
+
+namespace {
+
+glm::dvec3 vec3_option(const std::string &s, const char *what) {
+    auto v = vp::parse_number_list(s, 3, what);
+    return {v[0], v[1], v[2]};
+}
+
+void parse_size(const std::string &s, int &w, int &h) {
+    char x = 0, extra = 0;
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
+        w <= 0 || h <= 0 || w > 16384 || h > 16384)
+        vp::fail("--size: '%s' is not WIDTHxHEIGHT (1 to 16384 each)", s.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    return vp::run_tool("gmm-splat", argc, argv, [&]() {
+        vp::Cli cli("gmm-splat",
+                    "Draw a GMM (or a GMM tree cut at a depth) as anisotropic Gaussian splats with OpenGL:\n"
+                    "each Gaussian's in-scattered radiance f * power * (line integral along the view ray),\n"
+                    "attenuated by the medium, EWA-projected onto the image. Headless through EGL with -o,\n"
+                    "or interactive with --window. Same camera conventions as gmm-render (lib/camera.h).\n"
+                    "Several inputs (or one printf pattern such as frame%04d.gmm) make an animation: one\n"
+                    "output per frame, numbered like the inputs through an output pattern (out%04d.png).");
+        std::vector<std::string> inputs;
+        std::string output, frames, scene, size = "512x512", camera_pos, look_at, up = "0,1,0";
+        std::string sigma_t = "0", medium_box, egl = "auto", projection = "auto";
+        double fov = 40, exposure = 0;
+        bool no_auto = false, half = false, window = false;
+        int device = -1;
+        vp::SplatJob job;
+        vp::WindowOptions wopt;
+        auto &app = cli.app();
+        app.add_option("inputs", inputs, "GMM or GMM-tree files, one per frame, or one frame pattern")
+            ->required();
+        app.add_option("-o,--output", output,
+                       "Image to write: .png (tone-mapped) or .exr (linear float, '-' for stdout); a frame "
+                       "pattern for several frames. With --window: the last frame when --exit-after ends it");
+        app.add_option("--frames", frames, "FIRST:LAST frame numbers of an input pattern [the consecutive "
+                                           "existing files from the first of 0..4]");
+        app.add_option("--scene", scene, "Scene file for the camera and medium (photon-shoot's format)");
+        app.add_option("--camera-pos", camera_pos, "Camera position X,Y,Z [framing the first frame's Gaussians]");
+        app.add_option("--look-at", look_at, "Point the camera looks at [the centre of the Gaussians]");
+        app.add_option("--up", up, "Camera up direction");
+        app.add_option("--fov", fov, "Vertical field of view in degrees")->check(CLI::Range(0.001, 179.0));
+        app.add_option("--size", size, "Image size WIDTHxHEIGHT");
+        app.add_option("--sigma-t", sigma_t, "Medium extinction per unit length: S or R,G,B");
+        app.add_option("--medium-box", medium_box, "The medium fills only this box X0,Y0,Z0,X1,Y1,Z1 [everywhere]");
+        app.add_option("--level", job.level, "GMM tree: depth cut (0 = the root; -1 = the leaves)")
+            ->check(CLI::Range(-1, 1 << 20));
+        app.add_option("--cutoff", job.settings.cutoff, "Splat half-width in standard deviations")
+            ->check(CLI::Range(0.5, 10.0));
+        app.add_option("--blur", job.settings.blur, "Screen-space blur variance in pixels² (0.3 smooths "
+                                                    "sub-pixel Gaussians; it keeps each splat's integral)")
+            ->check(CLI::Range(0.0, 100.0));
+        app.add_option("--exact-within", job.settings.exact_within,
+                       "Camera Mahalanobis distance under which a Gaussian is drawn by the exact per-pixel "
+                       "integral instead of EWA ('inf': every Gaussian)")
+            ->check(CLI::Range(0.0, double(INFINITY)));
+        app.add_flag("--half", half, "Accumulate in RGBA16F (faster, 11-bit precision) instead of RGBA32F");
+        app.add_option("--exposure", exposure, "Exposure in stops for PNG and the window, added to auto exposure");
+        app.add_flag("--no-auto-exposure", no_auto, "Do not scale the 99th luminance percentile of the first frame to 1");
+        app.add_option("--projection", projection, "Where footprints are computed: gpu (vertex shader), cpu "
+                                                   "(TBB; faster on llvmpipe), auto (cpu for software renderers)")
+            ->check(CLI::IsMember({"auto", "gpu", "cpu"}));
+        app.add_option("--egl", egl, "Headless EGL platform: auto (device, then surfaceless), device, surfaceless")
+            ->check(CLI::IsMember({"auto", "device", "surfaceless"}));
+        app.add_option("--egl-device", device, "EGL device index [the first hardware device, else software]");
+        app.add_option("--bench", job.bench_frames, "Headless: time N frames per input, print fps on stdout")
+            ->check(CLI::Range(0, 100000));
+        app.add_flag("--window", window, "Open the interactive window (press H there for the controls)");
+        app.add_option("--play-fps", wopt.play_fps, "Window: animation playback rate")->check(CLI::Range(0.01, 1000.0));
+        app.add_flag("--continuous", wopt.continuous, "Window: redraw every frame without vsync (measures fps)");
+        app.add_option("--exit-after", wopt.exit_after, "Window: close after N frames (scripted runs)")
+            ->check(CLI::Range(0, 1 << 30));
+        app.add_option("--keys", wopt.keys, "Window: scripted events, one per frame: key names (Right, PageUp, "
+                                            "Space, ], a...), drag:DX,DY, pan:DX,DY, scroll:N, wait");
+        cli.parse(argc, argv);
+
+        // Inputs: a list, or one pattern with its frame numbers.
+        std::vector<long> numbers;
+        if (inputs.size() == 1 && vp::is_frame_pattern(inputs[0])) {
+            std::optional<vp::FrameRange> range;
+            if (!frames.empty()) range = vp::parse_frame_range(frames);
+            for (const auto &f : vp::expand_frames(inputs[0], range)) {
+                job.inputs.push_back(f.path);
+                numbers.push_back(f.number);
+            }
+        } else {
+            if (!frames.empty()) vp::fail("--frames needs a single input pattern such as frame%%04d.gmm");
+            job.inputs = inputs;
+            for (size_t i = 0; i < inputs.size(); ++i) numbers.push_back(long(i));
+        }
+        if (!output.empty()) {
+            if (window) {
+                job.outputs.push_back(output);
+            } else if (job.inputs.size() > 1 || vp::is_frame_pattern(output)) {
+                if (!vp::is_frame_pattern(output))
+                    vp::fail("%zu frames need an output pattern such as out%%04d.png (got '%s')",
+                             job.inputs.size(), output.c_str());
+                for (long n : numbers) job.outputs.push_back(vp::format_frame(output, n));
+            } else {
+                job.outputs.push_back(output);
+            }
+        }
+        if (!window && job.outputs.empty() && job.bench_frames == 0)
+            vp::fail("nothing to do: give -o OUT.png|OUT.exr, --window or --bench N");
+        if (window && job.bench_frames) vp::fail("--bench is for headless runs (the window shows fps in its title)");
+
+        if (!scene.empty())
+            vp::fail("%s: --scene needs photon-shoot's scene parser, which is not merged into gmm-splat yet; "
+                     "give the camera and medium with --camera-pos/--look-at/--fov/--size and --sigma-t",
+                     scene.c_str());
+        int w = 0, h = 0;
+        parse_size(size, w, h);
+        if (!look_at.empty() && camera_pos.empty()) vp::fail("--look-at needs --camera-pos");
+        auto first = vp::SplatSource::load(job.inputs[0]).gaussians(job.level);
+        if (camera_pos.empty()) {
+            job.camera = vp::frame_gaussians(first, fov, w, h);
+        } else {
+            glm::dvec3 target = look_at.empty() ? vp::gaussians_centre(first) : vec3_option(look_at, "--look-at");
+            job.camera = vp::Camera(vec3_option(camera_pos, "--camera-pos"), target, vec3_option(up, "--up"), fov, w, h);
+        }
+        auto st = vp::parse_number_list(sigma_t, sigma_t.find(',') == std::string::npos ? 1 : 3, "--sigma-t");
+        job.medium.sigma_t = st.size() == 1 ? glm::dvec3(st[0]) : glm::dvec3(st[0], st[1], st[2]);
+        if (glm::any(glm::lessThan(job.medium.sigma_t, glm::dvec3(0.0))))
+            vp::fail("--sigma-t: extinction must be >= 0 (got %s)", sigma_t.c_str());
+        if (!medium_box.empty()) {
+            auto b = vp::parse_number_list(medium_box, 6, "--medium-box");
+            job.medium.bounded = true;
+            job.medium.box_min = {std::min(b[0], b[3]), std::min(b[1], b[4]), std::min(b[2], b[5])};
+            job.medium.box_max = {std::max(b[0], b[3]), std::max(b[1], b[4]), std::max(b[2], b[5])};
+        }
+        job.target = half ? vp::SplatTarget::Float16 : vp::SplatTarget::Float32;
+        job.exposure = exposure;
+        job.auto_exposure = !no_auto;
+        job.projection = vp::parse_splat_projection(projection);
+        job.platform = vp::parse_egl_platform(egl);
+        job.device = device;
+        job.command_line = vp::quote_command_line(argc, argv);
+        return window ? vp::run_window(job, wopt) : vp::run_headless(job);
+    });
+}
