@@ -1,5 +1,6 @@
 #include "splat_app.h"
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,8 +17,10 @@ namespace vp {
 namespace {
 
 bool is_png(const std::string &path) {
-    return path.size() >= 4 && (path.compare(path.size() - 4, 4, ".png") == 0 ||
-                                path.compare(path.size() - 4, 4, ".PNG") == 0);
+    if (path.size() < 4) return false;
+    std::string ext = path.substr(path.size() - 4);
+    for (char &c : ext) c = char(std::tolower((unsigned char)c));
+    return ext == ".png";
 }
 
 std::string rgb_string(const dvec3 &v) { return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z); }

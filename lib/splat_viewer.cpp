@@ -334,7 +334,8 @@ int Viewer::run() {
             last_play_ = now;
             dirty_ = true;
         }
-        if (!(dirty_ || continuous_) || fb_w_ <= 0 || fb_h_ <= 0) continue;
+        // Scripted runs (--exit-after) draw every frame so that they end.
+        if (!(dirty_ || continuous_ || opt_.exit_after > 0) || fb_w_ <= 0 || fb_h_ <= 0) continue;
         dirty_ = false;
         draw_frame();
         bool last_frame = opt_.exit_after > 0 && frames_drawn_ >= opt_.exit_after;

@@ -1,6 +1,8 @@
 // gmm-splat: real-time anisotropic Gaussian splatting of a GMM (or a GMM tree's depth cut)
 // with OpenGL, headless through EGL or in a window (GLFW).
+#include <cctype>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <optional>
 
@@ -43,6 +45,7 @@ int main(int argc, char **argv) {
         int device = -1;
         vp::SplatJob job;
         vp::WindowOptions wopt;
+        cli.add_threads();
         auto &app = cli.app();
         app.add_option("inputs", inputs, "GMM or GMM-tree files, one per frame, or one frame pattern")
             ->required();
@@ -115,6 +118,16 @@ int main(int argc, char **argv) {
             } else {
                 job.outputs.push_back(output);
             }
+        }
+        for (const std::string &o : job.outputs) {
+            std::string lower = o;
+            for (char &c : lower) c = char(std::tolower((unsigned char)c));
+            auto ends = [&](const char *suf) {
+                size_t n = std::strlen(suf);
+                return lower.size() > n && lower.compare(lower.size() - n, n, suf) == 0;
+            };
+            if (o != "-" && !ends(".png") && !ends(".exr"))
+                vp::fail("%s: unknown image type (use .exr or .png, or '-' for EXR on stdout)", o.c_str());
         }
         if (!window && job.outputs.empty() && job.bench_frames == 0)
             vp::fail("nothing to do: give -o OUT.png|OUT.exr, --window or --bench N");
