@@ -15,12 +15,25 @@ constexpr double kTwoPi = 6.283185307179586;
 
 Sym3 sym_of(const float *v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
 
-// log Phi(x), Phi the standard normal CDF, without underflow for very negative x.
-double log_normal_cdf(double x) {
-    if (x > 8) return 0;  // 1 - Phi(8) = 6e-16
-    if (x >= -3) return std::log(0.5 * std::erfc(-x / std::sqrt(2.0)));
-    double z = -x / std::sqrt(2.0);
+// log Q(x), Q = 1 - Phi the standard normal upper tail, without underflow.
+double log_upper_tail(double x) {
+    if (x == INFINITY) return -INFINITY;
+    if (x < 0) return std::log(1 - 0.5 * std::erfc(-x / std::sqrt(2.0)));
+    double z = x / std::sqrt(2.0);
     return std::log(0.5 * erfcx(z)) - z * z;
+}
+
+// log(Phi(b) - Phi(a)) for a < b (b may be +infinity), stable in both tails.
+double log_normal_mass(double a, double b) {
+    if (a >= 0) {  // both in the upper tail: Q(a) - Q(b)
+        double la = log_upper_tail(a), lb = log_upper_tail(b);
+        return la + std::log1p(-std::exp(lb - la));
+    }
+    if (b <= 0) {  // both in the lower tail: Q(-b) - Q(-a)
+        double lb = log_upper_tail(-b), la = log_upper_tail(-a);
+        return lb + std::log1p(-std::exp(la - lb));
+    }
+    return std::log1p(-(std::exp(log_upper_tail(-a)) + std::exp(log_upper_tail(b))));
 }
 
 // Roots c of (x - c z)² = k² (s_xx - 2 c s_xz + c² s_zz): the tangents through the camera of
@@ -35,27 +48,20 @@ void tangent_range(double x, double z, double sxx, double sxz, double szz, doubl
 
 }  // namespace
 
-bool SplatMedium::contains(const dvec3 &p) const {
+bool SplatMedium::segment(const Ray &ray, double &t_in, double &t_out) const {
+    t_in = 0;
+    t_out = INFINITY;
     if (!bounded) return true;
-    return glm::all(glm::greaterThanEqual(p, box_min)) && glm::all(glm::lessThanEqual(p, box_max));
-}
-
-dvec3 SplatMedium::optical_depth(const dvec3 &a, const dvec3 &b) const {
-    double len = glm::length(b - a);
-    if (!bounded || len == 0) return sigma_t * len;
-    // Slab clipping of the segment a + t (b - a), t in [0, 1].
-    double t0 = 0, t1 = 1;
-    dvec3 d = b - a;
-    for (int i = 0; i < 3; ++i) {
-        if (d[i] == 0) {
-            if (a[i] < box_min[i] || a[i] > box_max[i]) return dvec3(0.0);
+    for (int i = 0; i < 3; ++i) {  // slabs
+        if (ray.d[i] == 0) {
+            if (ray.o[i] < box_min[i] || ray.o[i] > box_max[i]) return false;
             continue;
         }
-        double ta = (box_min[i] - a[i]) / d[i], tb = (box_max[i] - a[i]) / d[i];
-        t0 = std::max(t0, std::min(ta, tb));
-        t1 = std::min(t1, std::max(ta, tb));
+        double ta = (box_min[i] - ray.o[i]) / ray.d[i], tb = (box_max[i] - ray.o[i]) / ray.d[i];
+        t_in = std::max(t_in, std::min(ta, tb));
+        t_out = std::min(t_out, std::max(ta, tb));
     }
-    return t1 > t0 ? sigma_t * ((t1 - t0) * len) : dvec3(0.0);
+    return t_out > t_in;
 }
 
 SplatInstance make_instance(const Gaussian &g) {
@@ -88,28 +94,51 @@ std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs) {
     return out;
 }
 
+SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 &mu,
+                      const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
+                      double &t_out) {
+    t_in = 0;
+    t_out = INFINITY;
+    const dvec3 delta = mu - cam.position;
+    const double z = glm::dot(delta, cam.forward);
+    const double z_ext = s.cutoff * std::sqrt(cov.quad(cam.forward));
+    if (z + z_ext <= 0) return SplatPath::Culled;  // the cutoff ellipsoid lies behind the camera
+    if (prec.quad(delta) < s.exact_within * s.exact_within || z - z_ext <= 0) return SplatPath::Exact;
+    if (medium.bounded) {
+        dvec3 r = s.cutoff * glm::sqrt(dvec3(cov.xx, cov.yy, cov.zz));
+        if (glm::any(glm::lessThan(mu + r, medium.box_min)) || glm::any(glm::greaterThan(mu - r, medium.box_max)))
+            return SplatPath::Culled;  // no part of it lies in the medium
+        const double s0 = glm::length(delta);
+        const dvec3 d0 = delta / s0;
+        if (!medium.segment({cam.position, d0}, t_in, t_out)) return SplatPath::Exact;
+        // A box face cuts the Gaussian along the view: which part is cut varies over the
+        // splat, so let every pixel integrate its own segment.
+        const double reach = s.cutoff * std::sqrt(cov.quad(d0));
+        if (t_in > s0 - reach || t_out < s0 + reach) return SplatPath::Exact;
+    }
+    return SplatPath::Ewa;
+}
+
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
                              const SplatInstance &g, const SplatSettings &s) {
     SplatFootprint fp;
     const dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
     const Sym3 cov = sym_of(g.cov), prec = sym_of(g.prec);
+    double t_in, t_out;
+    fp.path = choose_path(cam, medium, mu, cov, prec, s, t_in, t_out);
+    if (fp.path == SplatPath::Culled) return fp;
     const dvec3 delta = mu - cam.position;
     const double x = glm::dot(delta, cam.right), y = glm::dot(delta, cam.up);
     const double z = glm::dot(delta, cam.forward);
     const double k2 = s.cutoff * s.cutoff;
     const double s_ff = cov.quad(cam.forward);
     const double z_ext = s.cutoff * std::sqrt(s_ff);
-    if (z + z_ext <= 0) return fp;  // the cutoff ellipsoid lies behind the camera
-
     const double s0 = glm::length(delta);
-    fp.sigma = medium.contains(mu) ? medium.sigma_t : dvec3(0.0);
-    fp.tau0 = medium.optical_depth(cam.position, mu) - fp.sigma * s0;
+    const dvec3 d0 = delta / s0;
     const double pa = 1.0 / cam.focal_pixels();
     const double W = cam.width, H = cam.height;
 
-    const bool near = prec.quad(delta) < s.exact_within * s.exact_within;
-    if (near || z - z_ext <= 0) {
-        fp.path = SplatPath::Exact;
+    if (fp.path == SplatPath::Exact) {
         fp.rect_min = {0, 0};
         fp.rect_max = {W, H};
         if (z - z_ext > 0) {
@@ -128,7 +157,6 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     }
 
     fp.path = SplatPath::Ewa;
-    const dvec3 d0 = delta / s0;
     // Rows of the projection Jacobian (pixels per metre; v grows downwards).
     const dvec3 j1 = (cam.right - (x / z) * cam.forward) / (z * pa);
     const dvec3 j2 = -(cam.up - (y / z) * cam.forward) / (z * pa);
@@ -141,9 +169,9 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
 
     dvec3 log_amp;
     for (int ch = 0; ch < 3; ++ch) {
-        double sg = fp.sigma[ch];
-        double arg = (s0 - sg * v3) / std::sqrt(v3);
-        log_amp[ch] = -fp.tau0[ch] - sg * s0 + 0.5 * sg * sg * s_rr + log_normal_cdf(arg);
+        double sg = medium.sigma_t[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
+        log_amp[ch] = -sg * (s0 - t_in) + 0.5 * sg * sg * s_rr +
+                      log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
     }
     const double det = a * c - b * b;
     a += s.blur;
@@ -157,7 +185,7 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     fp.axis_y = e2 * std::sqrt(l2);
     const double scale = std::sqrt(v3 * det / det_b);
     for (int ch = 0; ch < 3; ++ch) {
-        glm::dvec2 shift = -fp.sigma[ch] * k;  // the peak moves towards the camera
+        glm::dvec2 shift = -medium.sigma_t[ch] * k;  // the peak moves towards the camera
         fp.gx[ch] = glm::dot(e1, shift) / std::sqrt(l1);
         fp.gy[ch] = glm::dot(e2, shift) / std::sqrt(l2);
         fp.amp[ch] = g.colour[ch] * scale * std::exp(log_amp[ch]);
@@ -166,32 +194,46 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     return fp;
 }
 
-dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const dvec3 &tau0,
-                         const dvec3 &sigma) {
+dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium) {
+    double t0, t1;
+    if (!medium.segment(ray, t0, t1)) return dvec3(0.0);
     const Sym3 prec = sym_of(g.prec);
     const dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
-    const double a = prec.quad(ray.d), b = glm::dot(ray.d, prec.mul(delta)), c = prec.quad(delta);
+    const double a = prec.quad(ray.d), b = glm::dot(ray.d, prec.mul(delta));
+    const double tb = b / a;
+    // Mahalanobis distances measured from points near the Gaussian, never as differences of
+    // large quadratic forms (far Gaussians would cancel catastrophically in float).
+    const double m2 = prec.quad(delta - tb * ray.d);
+    const double q0 = prec.quad(delta - t0 * ray.d);
+    const double q1 = std::isinf(t1) ? INFINITY : prec.quad(delta - t1 * ray.d);
+    const double root = std::sqrt(0.5 * a);
     dvec3 out;
     for (int ch = 0; ch < 3; ++ch) {
-        double beta = b - sigma[ch];
-        double u0 = -beta / std::sqrt(2 * a);
+        const double sg = medium.sigma_t[ch], ts = tb - sg / a;  // the attenuated peak
+        const double u0 = root * (t0 - ts), u1 = std::isinf(t1) ? INFINITY : root * (t1 - ts);
+        // log of the integrand exp(-1/2 Mahalanobis² - sigma (t - t0)) at t0, t1 and the peak
+        const double g0 = -0.5 * q0, g1 = -0.5 * q1 - sg * (t1 - t0);
+        const double gp = -0.5 * m2 - sg * (tb - t0) + sg * sg / (2 * a);
+        auto tail = [](double lg, double u) { return std::isinf(u) ? 0.0 : std::exp(lg) * erfcx(u); };
         double v;
-        if (u0 >= 0)  // the peak lies behind the camera: no cancellation in erfcx
-            v = erfcx(u0) * std::exp(-0.5 * c - tau0[ch]);
-        else
-            v = 2 * std::exp(beta * beta / (2 * a) - 0.5 * c - tau0[ch]) -
-                erfcx(-u0) * std::exp(-0.5 * c - tau0[ch]);
+        if (u0 >= 0)  // the peak lies before the segment
+            v = tail(g0, u0) - (std::isinf(t1) ? 0.0 : tail(g1, u1));
+        else if (u1 <= 0)  // the peak lies beyond the segment
+            v = tail(g1, -u1) - tail(g0, -u0);
+        else  // inside: 2 - erfc(-u0) - erfc(u1)
+            v = std::exp(gp) * (2 - erfcx(-u0) * std::exp(-u0 * u0) -
+                                (std::isinf(u1) ? 0.0 : erfcx(u1) * std::exp(-u1 * u1)));
         out[ch] = g.colour[ch] * v / (2 * std::sqrt(a));
     }
     return out;
 }
 
-dvec3 eval_footprint(const Camera &cam, const SplatInstance &g, const SplatFootprint &fp,
-                     const SplatSettings &s, double x, double y) {
+dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+                     const SplatFootprint &fp, const SplatSettings &s, double x, double y) {
     if (fp.path == SplatPath::Exact) {
         if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
             return dvec3(0.0);
-        return exact_ray_radiance(g, cam.ray(x, y), fp.tau0, fp.sigma);
+        return exact_ray_radiance(g, cam.ray(x, y), medium);
     }
     if (fp.path != SplatPath::Ewa) return dvec3(0.0);
     glm::dvec2 w = glm::dvec2(x, y) - fp.centre;
@@ -228,7 +270,7 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
         int y0 = std::max(0, int(std::floor(lo.y))), y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
         for (int py = y0; py <= y1; ++py)
             for (int px = x0; px <= x1; ++px) {
-                dvec3 v = eval_footprint(cam, g, fp, s, px + 0.5, py + 0.5);
+                dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5);
                 float *o = img.at(px, py);
                 for (int ch = 0; ch < 3; ++ch) o[ch] += float(v[ch]);
             }

@@ -7,23 +7,31 @@
 //   L = sum_s f c_s ∫_0^∞ N(o + t d; mu_s, Sigma_s) T(t) dt,   f = 1/(4 pi),
 // c_s the Gaussian's RGB power, T the transmittance from the camera (algorithm.md §12.1–12.2).
 //
+// The medium: a homogeneous sigma_t everywhere, or inside a box only. A ray's medium segment
+// is [t_in, t_out] (t_in >= 0); light scatters only there (that is where the photons, and so
+// the Gaussians' power, live), attenuated by T(t) = exp(-sigma_t (t - t_in)). This is
+// gmm-render's model too, so both integrate each Gaussian over the same segment.
+//
 // EWA path (far Gaussians). Parametrise space near mu by (u, v, s): pixel coordinates and the
 // distance along the pixel's ray, x = o + s d(u, v), and linearise about mu (Zwicker et al.
 // 2002). The first two rows of the inverse Jacobian are the projection Jacobian J (2x3, pixels
 // per metre), its third row is d0ᵀ (d0 = unit direction to mu, s0 = |mu - o|). Integrating
 // the Gaussian over s then gives a 2D Gaussian in pixels with covariance Sigma2 = J Sigma Jᵀ:
 //   I(q) = (2 pi)^-1 |Sigma|^-1/2 sqrt(v3) exp(-1/2 wᵀ Sigma2⁻¹ w),  w = q - q0,
-// with v3 = 1 / (d0ᵀ Sigma⁻¹ d0) the variance along the ray given w. Transmittance is modelled
-// to first order about mu as T(t) = exp(-tau0 - sigma t) (sigma = sigma_t where mu lies in the
-// medium, else 0); integrating it against the conditional Gaussian of s given w (mean
-// s0 + kᵀ Sigma2⁻¹ w, k = J Sigma d0) is exact in the linearised model: it attenuates by
-// T(s0) exp(sigma² v3 / 2), shifts the splat by -sigma k pixels, and the t >= 0 limit adds
-// Phi((s0 - sigma v3) / sqrt(v3)). So the splat is amp · exp(-1/2 |p - g|²) in local
-// coordinates p on Sigma2's eigen-axes, drawn on a quad of ±cutoff sigma around g.
+// with v3 = 1 / (d0ᵀ Sigma⁻¹ d0) the variance along the ray given w. Integrating T against the
+// conditional Gaussian of s given w (mean s0 + kᵀ Sigma2⁻¹ w, k = J Sigma d0) is exact in the
+// linearised model: it attenuates by T(s0) exp(sigma² var(s) / 2), shifts the splat by
+// -sigma k pixels, and the segment limits (on the ray through mu; Gaussians a limit cuts go
+// to the exact path) multiply by
+// Phi((t_out - s0 + sigma v3) / sqrt v3) - Phi((t_in - s0 + sigma v3) / sqrt v3). So the splat is
+// amp · exp(-1/2 |p - g|²) in local coordinates p on Sigma2's eigen-axes, on a quad of ±cutoff
+// standard deviations. The linearisation ignores how pixel rays fan out over the Gaussian's
+// depth: the error is first order in extent / distance (about 1% of the peak at 1/50).
 //
 // Exact path (near Gaussians: the camera within `exact_within` Mahalanobis units, or the
-// cutoff ellipsoid reaching behind the camera, where EWA's affine map fails): each pixel
-// evaluates the closed-form line integral of algorithm.md §12.2 with the same T model, on a
+// cutoff ellipsoid reaching behind the camera, where EWA's affine map fails; and Gaussians a
+// box medium's face cuts along the view, where the cut varies over the splat): each pixel
+// evaluates the closed-form integral over its own medium segment (algorithm.md §12.2–12.3), on a
 // quad bounding the cutoff ellipsoid's silhouette (the whole image if it reaches the camera).
 #pragma once
 #include <vector>
@@ -41,9 +49,9 @@ struct SplatMedium {
     dvec3 sigma_t{0.0};  // RGB extinction per unit length
     bool bounded = false;
     dvec3 box_min{0.0}, box_max{0.0};
-    bool contains(const dvec3 &p) const;
-    // Optical depth of the segment a->b (RGB).
-    dvec3 optical_depth(const dvec3 &a, const dvec3 &b) const;
+    // The ray's medium segment [t_in, t_out], t_in >= 0 (t_out = infinity when unbounded);
+    // false if the ray misses the medium.
+    bool segment(const Ray &ray, double &t_in, double &t_out) const;
 };
 
 struct SplatSettings {
@@ -74,22 +82,27 @@ struct SplatFootprint {
     // radiance amp_c exp(-1/2 |p|² + p.x gx_c + p.y gy_c).
     glm::dvec2 centre{0.0}, axis_x{0.0}, axis_y{0.0}, quad_centre{0.0};
     dvec3 amp{0.0}, gx{0.0}, gy{0.0};
-    // Exact: the pixel rectangle covered, and the medium model T(t) = exp(-tau0 - sigma t).
+    // Exact: the pixel rectangle covered.
     glm::dvec2 rect_min{0.0}, rect_max{0.0};
-    dvec3 tau0{0.0}, sigma{0.0};
 };
 
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
                              const SplatInstance &g, const SplatSettings &s);
+// project_splat's choice: culled (behind the camera, or wholly outside a box medium), exact
+// (near the camera, reaching behind it, or cut by a box face along the view), else EWA. Sets
+// the medium segment of the ray through mu for EWA.
+SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 &mu,
+                      const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
+                      double &t_out);
 
 // Radiance of one footprint at image point (x, y) (pixel units, centres at +0.5); 0 outside
 // its quad or rectangle. Exact footprints evaluate the closed form along the pixel's ray.
-dvec3 eval_footprint(const Camera &cam, const SplatInstance &g, const SplatFootprint &fp,
-                     const SplatSettings &s, double x, double y);
+dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+                     const SplatFootprint &fp, const SplatSettings &s, double x, double y);
 
-// The exact-path integral f c ∫_0^∞ N(o + t d) exp(-tau0 - sigma t) dt in its stable erfcx form.
-dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const dvec3 &tau0,
-                         const dvec3 &sigma);
+// The exact-path integral f c ∫ N(o + t d) exp(-sigma (t - t_in)) dt over the ray's medium
+// segment, in its stable erfcx form.
+dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium);
 
 // The CPU reference of the whole image (the GL renderer must match it).
 Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,

@@ -35,18 +35,28 @@ dmat3 rotation(double ax, double ay, double az) {
 }  // namespace
 
 TEST(SplatMath, ExactRayMatchesQuadrature) {
-    // Peak in front of, around and behind the camera; with and without extinction.
+    // Peak in front of, around and behind the camera; with and without extinction; in an
+    // unbounded medium and in boxes the ray enters, leaves, or lies in.
     Gaussian g = make_gaussian({0.1, -0.2, -2}, rotation(0.3, 0.7, -0.4), {0.3, 0.1, 0.05}, {1, 2, 3});
     SplatInstance in = make_instance(g);
-    for (double oz : {0.0, -1.9, -2.2, -3.5})
-        for (double sig : {0.0, 0.7, 3.0}) {
-            Ray r{{0.05, -0.1, oz}, glm::normalize(dvec3(0.02, -0.05, -1))};
-            dvec3 want = quadrature_radiance(g, r, dvec3(sig, 0.5 * sig, 0));
-            dvec3 got = exact_ray_radiance(in, r, dvec3(0.0), dvec3(sig, 0.5 * sig, 0));
-            for (int c = 0; c < 3; ++c)
-                EXPECT_NEAR(got[c], want[c], 1e-5 * std::fabs(want[c]) + 1e-12)
-                    << "oz=" << oz << " sigma=" << sig << " channel " << c;
-        }
+    vp::test::TestBox boxes[3];
+    boxes[1] = {true, {-1, -1, -2.1}, {1, 1, -1.8}};  // a slab through the Gaussian
+    boxes[2] = {true, {-1, -1, -9}, {1, 1, -2.05}};   // the far part only
+    for (const auto &box : boxes)
+        for (double oz : {0.0, -1.9, -2.2, -3.5})
+            for (double sig : {0.0, 0.7, 3.0}) {
+                Ray r{{0.05, -0.1, oz}, glm::normalize(dvec3(0.02, -0.05, -1))};
+                SplatMedium m;
+                m.sigma_t = dvec3(sig, 0.5 * sig, 0);
+                m.bounded = box.on;
+                m.box_min = box.lo;
+                m.box_max = box.hi;
+                dvec3 want = quadrature_radiance(g, r, m.sigma_t, box);
+                dvec3 got = exact_ray_radiance(in, r, m);
+                for (int c = 0; c < 3; ++c)
+                    EXPECT_NEAR(got[c], want[c], 2e-5 * std::fabs(want[c]) + 1e-9)
+                        << "box " << &box - boxes << " oz=" << oz << " sigma=" << sig << " channel " << c;
+            }
 }
 
 // A single anisotropic Gaussian seen from 100 of its major standard deviations. EWA's affine
@@ -124,21 +134,54 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
     }
 }
 
-TEST(SplatMath, BoxMediumOpticalDepth) {
+TEST(SplatMath, MediumSegments) {
     SplatMedium m;
-    m.sigma_t = {1, 2, 3};
+    double a, b;
+    ASSERT_TRUE(m.segment({{0, 0, 0}, {1, 0, 0}}, a, b));
+    EXPECT_EQ(a, 0);
+    EXPECT_TRUE(std::isinf(b));
     m.bounded = true;
     m.box_min = {-1, -1, -1};
     m.box_max = {1, 1, 1};
-    dvec3 t = m.optical_depth({-3, 0, 0}, {3, 0, 0});
-    EXPECT_NEAR(t.x, 2, 1e-12);
-    EXPECT_NEAR(t.z, 6, 1e-12);
-    t = m.optical_depth({0, 0, 0}, {0, 5, 5});
-    EXPECT_NEAR(t.y, 2 * std::sqrt(2.0), 1e-12);
-    t = m.optical_depth({2, 2, 2}, {3, 3, 3});
-    EXPECT_EQ(t.x, 0);
-    EXPECT_TRUE(m.contains({0.5, 0.5, 0.5}));
-    EXPECT_FALSE(m.contains({1.5, 0.5, 0.5}));
+    ASSERT_TRUE(m.segment({{-3, 0, 0}, {1, 0, 0}}, a, b));
+    EXPECT_NEAR(a, 2, 1e-12);
+    EXPECT_NEAR(b, 4, 1e-12);
+    ASSERT_TRUE(m.segment({{0, 0, 0}, glm::normalize(dvec3(0, 1, 1))}, a, b));  // from inside
+    EXPECT_EQ(a, 0);
+    EXPECT_NEAR(b, std::sqrt(2.0), 1e-12);
+    EXPECT_FALSE(m.segment({{2, 2, 2}, glm::normalize(dvec3(1, 1, 1))}, a, b));  // leaving
+    EXPECT_FALSE(m.segment({{2, 0, 0}, {0, 1, 0}}, a, b));                       // beside
+}
+
+// A box medium the camera looks into, its front face cutting through the Gaussians: they take
+// the exact path even from afar (each pixel integrates its own segment), so both settings
+// agree with quadrature; one Gaussian well inside the box stays EWA.
+TEST(SplatMath, BoxMediumMatchesAnalytic) {
+    std::vector<Gaussian> gs = {
+        make_gaussian({0, 0, 0}, rotation(0.2, 0.4, 0.1), {0.05, 0.03, 0.02}, {1, 1, 1}),
+        make_gaussian({0.06, 0.02, 0.04}, rotation(0.9, 0.1, 0.4), {0.04, 0.02, 0.02}, {2, 1, 1}),
+        make_gaussian({-0.05, -0.03, -0.5}, rotation(0.3, 0.3, 0.3), {0.03, 0.02, 0.01}, {1, 2, 1})};
+    SplatMedium med;
+    med.sigma_t = {0.3, 0.6, 1.2};
+    med.bounded = true;
+    med.box_min = {-1, -1, -1};
+    med.box_max = {1, 1, 0.03};  // the front face cuts the Gaussians
+    vp::test::TestBox box{true, med.box_min, med.box_max};
+    SplatSettings s;
+    s.cutoff = 5;
+    Camera far({0.3, 0.4, 10}, {0.02, 0.01, 0}, {0, 1, 0}, 1.3, 40, 32);
+    s.exact_within = 0;
+    auto ins = make_instances(gs);
+    EXPECT_EQ(project_splat(far, med, ins[0], s).path, SplatPath::Exact);
+    EXPECT_EQ(project_splat(far, med, ins[1], s).path, SplatPath::Exact);
+    EXPECT_EQ(project_splat(far, med, ins[2], s).path, SplatPath::Ewa);
+    auto e = image_error(render_splats_cpu(far, med, ins, s), quadrature_image(far, gs, med.sigma_t, box));
+    EXPECT_LT(e.max_rel_peak, 0.003);  // EWA's first-order error on the third
+    EXPECT_LT(e.rel_l1, 0.003);
+    s.exact_within = INFINITY;
+    e = image_error(render_splats_cpu(far, med, make_instances(gs), s),
+                    quadrature_image(far, gs, med.sigma_t, box));
+    EXPECT_LT(e.max_rel_peak, 1e-4);
 }
 
 TEST(SplatMath, BlurPreservesTheSplatIntegral) {

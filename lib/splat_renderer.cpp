@@ -27,25 +27,23 @@ uniform float u_cutoff, u_blur, u_exact_within;
 
 mat3 sym(vec3 a, vec3 b) { return mat3(a.x, a.y, a.z, a.y, b.x, b.y, a.z, b.y, b.z); }
 
-bool in_medium(vec3 p) {
-    return u_bounded == 0 || (all(greaterThanEqual(p, u_box_min)) && all(lessThanEqual(p, u_box_max)));
-}
+const float kInf = 1e30;  // "infinity" that survives float arithmetic
 
-vec3 optical_depth(vec3 a, vec3 b) {
-    float len = length(b - a);
-    if (u_bounded == 0 || len == 0.0) return u_sigma_t * len;
-    vec3 d = b - a;
-    float t0 = 0.0, t1 = 1.0;
+// The ray's medium segment [t0, t1] (SplatMedium::segment); t1 = kInf when unbounded.
+bool medium_segment(vec3 o, vec3 d, out float t0, out float t1) {
+    t0 = 0.0;
+    t1 = kInf;
+    if (u_bounded == 0) return true;
     for (int i = 0; i < 3; ++i) {
         if (d[i] == 0.0) {
-            if (a[i] < u_box_min[i] || a[i] > u_box_max[i]) return vec3(0.0);
+            if (o[i] < u_box_min[i] || o[i] > u_box_max[i]) return false;
             continue;
         }
-        float ta = (u_box_min[i] - a[i]) / d[i], tb = (u_box_max[i] - a[i]) / d[i];
+        float ta = (u_box_min[i] - o[i]) / d[i], tb = (u_box_max[i] - o[i]) / d[i];
         t0 = max(t0, min(ta, tb));
         t1 = min(t1, max(ta, tb));
     }
-    return t1 > t0 ? u_sigma_t * ((t1 - t0) * len) : vec3(0.0);
+    return t1 > t0;
 }
 
 // erfcx(z) = exp(z²) erfc(z) for z >= 0: Numerical Recipes' erfcc without its exp(-z²)
@@ -57,18 +55,43 @@ float erfcx_pos(float z) {
            t * (-0.82215223 + t * 0.17087277)))))))));
 }
 
-float log_normal_cdf(float x) {  // log Phi(x) = log(erfc(-x / sqrt 2) / 2)
-    float z = -0.70710678 * x;
-    if (z <= 0.0) return log(1.0 - 0.5 * erfcx_pos(-z) * exp(-z * z));
+float log_upper_tail(float x) {  // log Q(x), Q = 1 - Phi
+    if (x >= 1e29) return -kInf;
+    if (x < 0.0) return log(1.0 - 0.5 * erfcx_pos(-0.70710678 * x) * exp(-0.5 * x * x));
+    float z = 0.70710678 * x;
     return log(0.5 * erfcx_pos(z)) - z * z;
 }
 
-// Which pass draws this Gaussian: 0 none, 1 EWA, 2 exact (project_splat's decision).
-int splat_path(vec3 delta, mat3 S, mat3 P) {
+float log_normal_mass(float a, float b) {  // log(Phi(b) - Phi(a)), a < b
+    if (a >= 0.0) {
+        float la = log_upper_tail(a), lb = log_upper_tail(b);
+        return la + log(1.0 - exp(lb - la));
+    }
+    if (b <= 0.0) {
+        float lb = log_upper_tail(-b), la = log_upper_tail(-a);
+        return lb + log(1.0 - exp(la - lb));
+    }
+    return log(1.0 - exp(log_upper_tail(-a)) - exp(log_upper_tail(b)));
+}
+
+// Which pass draws this Gaussian: 0 none, 1 EWA, 2 exact (choose_path's decision); the
+// medium segment of the ray through mu for EWA.
+int splat_path(vec3 mu, vec3 delta, mat3 S, mat3 P, out float t_in, out float t_out) {
+    t_in = 0.0;
+    t_out = kInf;
     float z = dot(delta, u_fwd);
     float z_ext = u_cutoff * sqrt(dot(u_fwd, S * u_fwd));
     if (z + z_ext <= 0.0) return 0;
     if (dot(delta, P * delta) < u_exact_within * u_exact_within || z - z_ext <= 0.0) return 2;
+    if (u_bounded != 0) {
+        vec3 r = u_cutoff * sqrt(vec3(S[0][0], S[1][1], S[2][2]));
+        if (any(lessThan(mu + r, u_box_min)) || any(greaterThan(mu - r, u_box_max))) return 0;
+        float s0 = length(delta);
+        vec3 d0 = delta / s0;
+        if (!medium_segment(u_pos, d0, t_in, t_out)) return 2;
+        float reach = u_cutoff * sqrt(dot(d0, S * d0));
+        if (t_in > s0 - reach || t_out < s0 + reach) return 2;
+    }
     return 1;
 }
 
@@ -106,11 +129,10 @@ void main() {
     fetch_gaussian();
     mat3 S = a_S, P = a_P;
     vec3 delta = a_mean - u_pos;
-    if (splat_path(delta, S, P) != 1) return;
+    float t_in, t_out;
+    if (splat_path(a_mean, delta, S, P, t_in, t_out) != 1) return;
     float x = dot(delta, u_right), y = dot(delta, u_up), z = dot(delta, u_fwd);
     float s0 = length(delta);
-    vec3 sigma = in_medium(a_mean) ? u_sigma_t : vec3(0.0);
-    vec3 tau0 = optical_depth(u_pos, a_mean) - sigma * s0;
     vec3 d0 = delta / s0;
     vec3 j1 = (u_right - (x / z) * u_fwd) / (z * u_pa);
     vec3 j2 = -(u_up - (y / z) * u_fwd) / (z * u_pa);
@@ -122,9 +144,9 @@ void main() {
     vec2 centre = vec2(0.5 * u_size.x + x / (z * u_pa), 0.5 * u_size.y - y / (z * u_pa));
     vec3 log_amp;
     for (int ch = 0; ch < 3; ++ch) {
-        float sg = sigma[ch];
-        log_amp[ch] = -tau0[ch] - sg * s0 + 0.5 * sg * sg * s_rr +
-                      log_normal_cdf((s0 - sg * v3) / sqrt(v3));
+        float sg = u_sigma_t[ch], m = s0 - sg * v3, sd = sqrt(v3);
+        log_amp[ch] = -sg * (s0 - t_in) + 0.5 * sg * sg * s_rr +
+                      log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
     }
     float det = a * c - b * b;
     a += u_blur;
@@ -137,7 +159,7 @@ void main() {
     float r1 = sqrt(l1), r2 = sqrt(l2);
     float scale = sqrt(v3 * det / det_b);
     for (int ch = 0; ch < 3; ++ch) {
-        vec2 shift = -sigma[ch] * k;
+        vec2 shift = -u_sigma_t[ch] * k;
         v_gx[ch] = dot(e1, shift) / r1;
         v_gy[ch] = dot(e2, shift) / r2;
     }
@@ -183,27 +205,21 @@ void main() {
 
 const char *kExactRecordVertex = R"(
 uniform samplerBuffer u_data;
-flat out vec3 v_delta, v_prec0, v_prec1, v_colour, v_tau0, v_sigma;
-flat out float v_c;
+flat out vec3 v_delta, v_prec0, v_prec1, v_colour;
 void main() {
-    int base = (gl_VertexID >> 2) * 6;
+    int base = (gl_VertexID >> 2) * 4;
     vec4 t0 = texelFetch(u_data, base), t1 = texelFetch(u_data, base + 1);
     vec4 t2 = texelFetch(u_data, base + 2), t3 = texelFetch(u_data, base + 3);
-    vec4 t4 = texelFetch(u_data, base + 4), t5 = texelFetch(u_data, base + 5);
     v_delta = t1.xyz;
-    v_c = t1.w;
-    v_prec0 = t2.xyz;
-    v_prec1 = vec3(t2.w, t3.xy);
-    v_colour = vec3(t3.zw, t4.x);
-    v_tau0 = t4.yzw;
-    v_sigma = t5.xyz;
+    v_prec0 = vec3(t1.w, t2.xy);
+    v_prec1 = vec3(t2.zw, t3.x);
+    v_colour = t3.yzw;
     gl_Position = to_clip(mix(t0.xy, t0.zw, corner() * 0.5 + 0.5));
 }
 )";
 
 const char *kExactVertex = R"(
-flat out vec3 v_delta, v_prec0, v_prec1, v_colour, v_tau0, v_sigma;
-flat out float v_c;
+flat out vec3 v_delta, v_prec0, v_prec1, v_colour;
 // Tangents through the camera of the cutoff ellipsoid along one image axis (tangent_range).
 vec2 tangent_range(float x, float z, float sxx, float sxz, float szz, float k2) {
     float a = z * z - k2 * szz, b = x * z - k2 * sxz, c = x * x - k2 * sxx;
@@ -216,9 +232,9 @@ void main() {
     mat3 S = a_S, P = a_P;
     v_delta = vec3(0.0); v_prec0 = vec3(P[0][0], P[0][1], P[0][2]);
     v_prec1 = vec3(P[1][1], P[1][2], P[2][2]); v_colour = a_colour;
-    v_tau0 = vec3(0.0); v_sigma = vec3(0.0); v_c = 0.0;
     vec3 delta = a_mean - u_pos;
-    if (splat_path(delta, S, P) != 2) return;
+    float t_in, t_out;
+    if (splat_path(a_mean, delta, S, P, t_in, t_out) != 2) return;
     float x = dot(delta, u_right), y = dot(delta, u_up), z = dot(delta, u_fwd);
     float s_ff = dot(u_fwd, S * u_fwd);
     float k2 = u_cutoff * u_cutoff;
@@ -230,38 +246,44 @@ void main() {
         hi = min(u_size, vec2(0.5 * u_size.x + rx.y / u_pa, 0.5 * u_size.y - ry.x / u_pa));
         if (lo.x >= hi.x || lo.y >= hi.y) return;
     }
-    float s0 = length(delta);
-    v_sigma = in_medium(a_mean) ? u_sigma_t : vec3(0.0);
-    v_tau0 = optical_depth(u_pos, a_mean) - v_sigma * s0;
     v_delta = delta;
-    v_c = dot(delta, P * delta);
     vec2 t = corner() * 0.5 + 0.5;
     gl_Position = to_clip(mix(lo, hi, t));
 }
 )";
 
 const char *kExactFragment = R"(
-flat in vec3 v_delta, v_prec0, v_prec1, v_colour, v_tau0, v_sigma;
-flat in float v_c;
+flat in vec3 v_delta, v_prec0, v_prec1, v_colour;
 out vec4 o_colour;
 void main() {
     // gl_FragCoord counts rows from the bottom; camera.h's image y grows downwards.
     vec2 s = (gl_FragCoord.xy - 0.5 * u_size) * u_pa;
     vec3 d = normalize(u_fwd + s.x * u_right + s.y * u_up);
-    vec3 pd = sym(v_prec0, v_prec1) * d;
-    float a = dot(d, pd), b = dot(pd, v_delta);
-    vec3 beta = b - v_sigma;
-    vec3 u0 = -beta * inversesqrt(2.0 * a);
-    vec3 r;
+    float t0, t1;
+    if (!medium_segment(u_pos, d, t0, t1)) discard;
+    bool open = t1 >= 1e29;
+    mat3 P = sym(v_prec0, v_prec1);
+    vec3 pd = P * d;
+    float a = dot(d, pd), tb = dot(pd, v_delta) / a;
+    // Mahalanobis distances from points near the Gaussian (exact_ray_radiance).
+    vec3 r = v_delta - tb * d, r0 = v_delta - t0 * d, r1 = v_delta - (open ? t0 : t1) * d;
+    float m2 = dot(r, P * r), q0 = dot(r0, P * r0), q1 = dot(r1, P * r1);
+    float root = sqrt(0.5 * a);
+    vec3 v;
     for (int ch = 0; ch < 3; ++ch) {
-        float e = exp(-0.5 * v_c - v_tau0[ch]);
-        if (u0[ch] >= 0.0)
-            r[ch] = erfcx_pos(u0[ch]) * e;
+        float sg = u_sigma_t[ch], ts = tb - sg / a;
+        float u0 = root * (t0 - ts), u1 = open ? kInf : root * (t1 - ts);
+        float g0 = -0.5 * q0, g1 = -0.5 * q1 - sg * (t1 - t0);
+        float gp = -0.5 * m2 - sg * (tb - t0) + sg * sg / (2.0 * a);
+        if (u0 >= 0.0)
+            v[ch] = exp(g0) * erfcx_pos(u0) - (open ? 0.0 : exp(g1) * erfcx_pos(u1));
+        else if (u1 <= 0.0)
+            v[ch] = exp(g1) * erfcx_pos(-u1) - exp(g0) * erfcx_pos(-u0);
         else
-            r[ch] = 2.0 * exp(beta[ch] * beta[ch] / (2.0 * a) - 0.5 * v_c - v_tau0[ch]) -
-                    erfcx_pos(-u0[ch]) * e;
+            v[ch] = exp(gp) * (2.0 - erfcx_pos(-u0) * exp(-u0 * u0) -
+                               (open ? 0.0 : erfcx_pos(u1) * exp(-u1 * u1)));
     }
-    o_colour = vec4(v_colour * r * (0.5 * inversesqrt(a)), 1.0);
+    o_colour = vec4(v_colour * v * (0.5 * inversesqrt(a)), 1.0);
 }
 )";
 
@@ -343,7 +365,7 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     f1("u_exact_within", std::min(s.exact_within, 1e15));
 }
 
-constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kExactTexels = 6;
+constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kExactTexels = 4;
 
 // project_splat's output as the record shaders read it (kEwaRecordVertex, kExactRecordVertex).
 void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
@@ -356,11 +378,9 @@ void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
 void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
                 std::vector<float> &out) {
     dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
-    double c = Sym3{g.prec[0], g.prec[1], g.prec[2], g.prec[3], g.prec[4], g.prec[5]}.quad(delta);
-    const double v[24] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y, delta.x,
-                          delta.y, delta.z, c, g.prec[0], g.prec[1], g.prec[2], g.prec[3],
-                          g.prec[4], g.prec[5], g.colour[0], g.colour[1], g.colour[2], f.tau0.x,
-                          f.tau0.y, f.tau0.z, f.sigma.x, f.sigma.y, f.sigma.z, 0};
+    const double v[16] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y, delta.x, delta.y,
+                          delta.z,      g.prec[0],    g.prec[1],    g.prec[2],    g.prec[3], g.prec[4],
+                          g.prec[5],    g.colour[0],  g.colour[1],  g.colour[2]};
     for (double x : v) out.push_back(float(x));
 }
 

@@ -10,6 +10,7 @@
 #include "error.h"
 #include "metadata.h"
 #include "splat_app.h"
+#include "splat_scene.h"
 #include "splat_source.h"
 
 namespace {
@@ -40,7 +41,7 @@ int main(int argc, char **argv) {
         std::vector<std::string> inputs;
         std::string output, frames, scene, size = "512x512", camera_pos, look_at, up = "0,1,0";
         std::string sigma_t = "0", medium_box, egl = "auto", projection = "auto";
-        double fov = 40, exposure = 0;
+        double fov = 40, exposure = 0, scene_frame = 0;
         bool no_auto = false, half = false, window = false;
         int device = -1;
         vp::SplatJob job;
@@ -54,14 +55,19 @@ int main(int argc, char **argv) {
                        "pattern for several frames. With --window: the last frame when --exit-after ends it");
         app.add_option("--frames", frames, "FIRST:LAST frame numbers of an input pattern [the consecutive "
                                            "existing files from the first of 0..4]");
-        app.add_option("--scene", scene, "Scene file for the camera and medium (photon-shoot's format)");
-        app.add_option("--camera-pos", camera_pos, "Camera position X,Y,Z [framing the first frame's Gaussians]");
+        app.add_option("--scene", scene, "Scene file (formats/scene.md): its camera and default medium; the "
+                                         "options below override them");
+        app.add_option("--frame", scene_frame, "Animation frame of the scene");
+        app.add_option("--camera-pos", camera_pos, "Camera position X,Y,Z [the scene's, else "
+                                                                 "framing the first frame's Gaussians]");
         app.add_option("--look-at", look_at, "Point the camera looks at [the centre of the Gaussians]");
-        app.add_option("--up", up, "Camera up direction");
-        app.add_option("--fov", fov, "Vertical field of view in degrees")->check(CLI::Range(0.001, 179.0));
-        app.add_option("--size", size, "Image size WIDTHxHEIGHT");
-        app.add_option("--sigma-t", sigma_t, "Medium extinction per unit length: S or R,G,B");
-        app.add_option("--medium-box", medium_box, "The medium fills only this box X0,Y0,Z0,X1,Y1,Z1 [everywhere]");
+        auto *o_up = app.add_option("--up", up, "Camera up direction");
+        auto *o_fov = app.add_option("--fov", fov, "Vertical field of view in degrees")->check(CLI::Range(0.001, 179.0));
+        auto *o_size = app.add_option("--size", size, "Image size WIDTHxHEIGHT [the scene camera's, else 512x512]");
+        auto *o_sigma = app.add_option("--sigma-t", sigma_t, "Medium extinction per unit length: S or R,G,B [the "
+                                                             "scene's default medium, else 0]");
+        app.add_option("--medium-box", medium_box, "The medium fills only this box X0,Y0,Z0,X1,Y1,Z1 [the "
+                                                   "scene's region, else everywhere]");
         app.add_option("--level", job.level, "GMM tree: depth cut (0 = the root; -1 = the leaves)")
             ->check(CLI::Range(-1, 1 << 20));
         app.add_option("--cutoff", job.settings.cutoff, "Splat half-width in standard deviations")
@@ -133,22 +139,37 @@ int main(int argc, char **argv) {
             vp::fail("nothing to do: give -o OUT.png|OUT.exr, --window or --bench N");
         if (window && job.bench_frames) vp::fail("--bench is for headless runs (the window shows fps in its title)");
 
-        if (!scene.empty())
-            vp::fail("%s: --scene needs photon-shoot's scene parser, which is not merged into gmm-splat yet; "
-                     "give the camera and medium with --camera-pos/--look-at/--fov/--size and --sigma-t",
-                     scene.c_str());
-        int w = 0, h = 0;
-        parse_size(size, w, h);
-        if (!look_at.empty() && camera_pos.empty()) vp::fail("--look-at needs --camera-pos");
-        auto first = vp::SplatSource::load(job.inputs[0]).gaussians(job.level);
-        if (camera_pos.empty()) {
-            job.camera = vp::frame_gaussians(first, fov, w, h);
-        } else {
-            glm::dvec3 target = look_at.empty() ? vp::gaussians_centre(first) : vec3_option(look_at, "--look-at");
-            job.camera = vp::Camera(vec3_option(camera_pos, "--camera-pos"), target, vec3_option(up, "--up"), fov, w, h);
+        std::optional<vp::Scene> sc;
+        if (!scene.empty()) {
+            sc = vp::load_scene(scene, scene_frame);
+            std::string caveat = vp::splat_scene_caveat(*sc);
+            if (!caveat.empty()) vp::info("%s", caveat.c_str());
         }
-        auto st = vp::parse_number_list(sigma_t, sigma_t.find(',') == std::string::npos ? 1 : 3, "--sigma-t");
-        job.medium.sigma_t = st.size() == 1 ? glm::dvec3(st[0]) : glm::dvec3(st[0], st[1], st[2]);
+        int w = 512, h = 512;
+        if (sc && sc->camera) {
+            w = sc->camera->width;
+            h = sc->camera->height;
+        }
+        if (o_size->count() || !(sc && sc->camera)) parse_size(size, w, h);
+        if (!look_at.empty() && camera_pos.empty()) vp::fail("--look-at needs --camera-pos");
+        if (sc && sc->camera && !o_fov->count()) fov = sc->camera->vfov_degrees;
+        if (!camera_pos.empty()) {
+            glm::dvec3 target = look_at.empty()
+                                    ? vp::gaussians_centre(vp::SplatSource::load(job.inputs[0]).gaussians(job.level))
+                                    : vec3_option(look_at, "--look-at");
+            job.camera = vp::Camera(vec3_option(camera_pos, "--camera-pos"), target, vec3_option(up, "--up"), fov, w, h);
+        } else if (sc && sc->camera) {
+            const vp::Camera &c = *sc->camera;
+            job.camera = vp::Camera(c.position, c.position + c.forward, o_up->count() ? vec3_option(up, "--up") : c.up,
+                                    fov, w, h);
+        } else {
+            job.camera = vp::frame_gaussians(vp::SplatSource::load(job.inputs[0]).gaussians(job.level), fov, w, h);
+        }
+        if (sc) job.medium = vp::splat_medium_of(*sc);
+        if (o_sigma->count() || !sc) {
+            auto st = vp::parse_number_list(sigma_t, sigma_t.find(',') == std::string::npos ? 1 : 3, "--sigma-t");
+            job.medium.sigma_t = st.size() == 1 ? glm::dvec3(st[0]) : glm::dvec3(st[0], st[1], st[2]);
+        }
         if (glm::any(glm::lessThan(job.medium.sigma_t, glm::dvec3(0.0))))
             vp::fail("--sigma-t: extinction must be >= 0 (got %s)", sigma_t.c_str());
         if (!medium_box.empty()) {
