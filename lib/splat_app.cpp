@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <sys/resource.h>
 
 #include "cli.h"
 #include "error.h"
@@ -47,19 +48,29 @@ ImageMetadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t c
     return m;
 }
 
+double process_cpu_ms() {
+    struct rusage u;
+    getrusage(RUSAGE_SELF, &u);
+    return 1e3 * double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-3 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 // Renders `frames` timed frames (after two untimed ones) and prints the timing line.
 void bench(SplatRenderer &r, const SplatJob &job, int frames) {
     for (int i = 0; i < 2; ++i) r.render(job.camera, job.medium, job.settings);
     r.finish();
     double fragments = r.read_fragment_count();
+    double cpu0 = process_cpu_ms();
     auto t0 = std::chrono::steady_clock::now();
     for (int i = 0; i < frames; ++i) {
         r.render(job.camera, job.medium, job.settings);
         r.finish();
     }
     double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / frames;
-    std::printf("gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f projection=%s\n",
-                r.count(), job.camera.width, job.camera.height, ms, 1000.0 / ms, fragments,
+    double cpu_ms = (process_cpu_ms() - cpu0) / frames;
+    // cpu_ms: CPU time of all threads a frame (llvmpipe renders on the CPU); with ms it shows
+    // how much of the wall time other processes took.
+    std::printf("gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f cpu_ms=%.3f projection=%s\n",
+                r.count(), job.camera.width, job.camera.height, ms, 1000.0 / ms, fragments, cpu_ms,
                 r.projection() == SplatProjection::Gpu ? "gpu" : "cpu");
 }
 

@@ -25,6 +25,7 @@ double log_upper_tail(double x) {
 
 // log(Phi(b) - Phi(a)) for a < b (b may be +infinity), stable in both tails.
 double log_normal_mass(double a, double b) {
+    if (a < -8 && b > 8) return 0;  // the usual case, a segment around the whole Gaussian: 1 - 1e-15
     if (a >= 0) {  // both in the upper tail: Q(a) - Q(b)
         double la = log_upper_tail(a), lb = log_upper_tail(b);
         return la + std::log1p(-std::exp(lb - la));
@@ -177,10 +178,12 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     a += s.blur;
     c += s.blur;
     const double det_b = a * c - b * b;
-    const double theta = 0.5 * std::atan2(2 * b, a - c);
-    const glm::dvec2 e1(std::cos(theta), std::sin(theta)), e2(-e1.y, e1.x);
-    const double l1 = a * e1.x * e1.x + 2 * b * e1.x * e1.y + c * e1.y * e1.y;
-    const double l2 = a * e2.x * e2.x + 2 * b * e2.x * e2.y + c * e2.y * e2.y;
+    // Eigen-axes of [[a, b], [b, c]]: e1 along the larger eigenvalue, e2 = e1 turned by +90°.
+    const double half_diff = 0.5 * (a - c), r = std::hypot(half_diff, b);
+    glm::dvec2 e1 = half_diff >= 0 ? glm::dvec2(half_diff + r, b) : glm::dvec2(b, r - half_diff);
+    e1 = r > 0 ? e1 / glm::length(e1) : glm::dvec2(1, 0);
+    const glm::dvec2 e2(-e1.y, e1.x);
+    const double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
     fp.axis_x = e1 * std::sqrt(l1);
     fp.axis_y = e2 * std::sqrt(l2);
     const double scale = std::sqrt(v3 * det / det_b);

@@ -152,10 +152,12 @@ void main() {
     a += u_blur;
     c += u_blur;
     float det_b = a * c - b * b;
-    float theta = 0.5 * atan(2.0 * b, a - c);
-    vec2 e1 = vec2(cos(theta), sin(theta)), e2 = vec2(-e1.y, e1.x);
-    float l1 = a * e1.x * e1.x + 2.0 * b * e1.x * e1.y + c * e1.y * e1.y;
-    float l2 = a * e2.x * e2.x + 2.0 * b * e2.x * e2.y + c * e2.y * e2.y;
+    // Eigen-axes of [[a, b], [b, c]] (project_splat): e1 along the larger eigenvalue.
+    float half_diff = 0.5 * (a - c), rr = length(vec2(half_diff, b));
+    vec2 e1 = half_diff >= 0.0 ? vec2(half_diff + rr, b) : vec2(b, rr - half_diff);
+    e1 = rr > 0.0 ? normalize(e1) : vec2(1.0, 0.0);
+    vec2 e2 = vec2(-e1.y, e1.x);
+    float l1 = 0.5 * (a + c) + rr, l2 = max(0.5 * (a + c) - rr, 0.5 * (a + c) * 1e-6);
     float r1 = sqrt(l1), r2 = sqrt(l2);
     float scale = sqrt(v3 * det / det_b);
     for (int ch = 0; ch < 3; ++ch) {

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# gmm-splat frame rate (issue 6): 4K, 16K and 64K Gaussians at 512x512 and 1920x1080 on the
+# headless GL device here (llvmpipe on the 2-core box). Target: 64K at >= 10 fps at 512x512.
+#
+# The mixtures (tests/progs/make-splat-gmm) look like a fitted volume caustic: 70% of the
+# components tile a 2x2x2 fog box (standard deviations ~ (8/k)^(1/3) / 2, up to 3:1
+# anisotropic), 30% a narrowing beam; seen whole through grey fog, 2-sigma box filling about
+# half the image height. Frame rate on llvmpipe is set by the fragments shaded (printed:
+# overdraw is ~130 per lit pixel at 64K, 512x512) plus a cost per Gaussian, so the table also
+# gives ns per fragment. Baselines measured in the same run: the GPU-projection path (vertex
+# shader, as a GPU would run it) and gmm-render's CPU ray integration with level of detail
+# of the same 4K mixture and camera.
+set -euo pipefail
+BIN=${BIN_ABS:-bin}
+PROGS=${BUILD_ABS:-build/release}/progs
+FRAMES=${SPLAT_BENCH_FRAMES:-5}
+export ASAN_OPTIONS=detect_leaks=0
+work=$(mktemp -d /tmp/vpgmm-bench-splat.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+
+cat > scene.json <<'JSON'
+{"units": "m",
+ "camera": {"position": [0, 0, 5.6], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 40, "resolution": [512, 512]},
+ "media": {"fog": {"sigma_s": 0.08, "sigma_a": 0.02}},
+ "default_medium": {"medium": "fog"},
+ "lights": [{"name": "unused", "type": "point", "position": [0, 50, 0], "power": 1e-9}]}
+JSON
+for k in 4096 16384 65536; do "$PROGS/make-splat-gmm" g$k.gmm -k $k --seed 1; done
+echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+
+field() { sed -E "s/.* $1=([^ ]+).*/\1/"; }
+printf '%-9s %-10s %9s %7s %15s %8s %10s %7s %s\n' gaussians size ms/frame fps fragments/frame ns/frag cpu-ms/fr fps/10 projection
+declare -A FPS
+for k in 4096 16384 65536; do
+    for size in 512x512 1920x1080; do
+        frames=$FRAMES
+        [ "$size" = 1920x1080 ] && frames=$(( (FRAMES + 1) / 2 ))
+        line=$("$BIN/gmm-splat" g$k.gmm --scene scene.json --size $size --bench $frames -q)
+        ms=$(echo "$line" | field ms); fps=$(echo "$line" | field fps)
+        frags=$(echo "$line" | field fragments); proj=$(echo "$line" | field projection)
+        cpu=$(echo "$line" | field cpu_ms)
+        FPS[$k.$size]=$fps
+        printf '%-9s %-10s %9.1f %7.2f %15.0f %8.2f %10.1f %7.2f %s\n' $k $size "$ms" "$fps" "$frags" \
+            "$(echo "$ms * 1000000 / $frags" | bc -l)" "$cpu" "$(echo "$fps / 10" | bc -l)" "$proj"
+    done
+done
+
+# Baselines, same run.
+gpu=$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q --projection gpu | field fps)
+half=$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q --half | field fps)
+printf 'baseline 64K 512x512: GPU projection (vertex shader) %.2f fps -> CPU projection is %.2fx faster here\n' \
+    "$gpu" "$(echo "${FPS[65536.512x512]} / $gpu" | bc -l)"
+printf 'variant  64K 512x512: RGBA16F target %.2f fps (%.2fx of RGBA32F)\n' \
+    "$half" "$(echo "$half / ${FPS[65536.512x512]}" | bc -l)"
+"$BIN/gmm-tree" g4096.gmm -o g4096.gtree -q
+t0=$(date +%s.%N)
+"$BIN/gmm-render" scene.json g4096.gtree -o lod.exr -q
+t1=$(date +%s.%N)
+render_s=$(echo "$t1 - $t0" | bc -l)
+printf 'baseline 4K 512x512: gmm-render LOD %.2f s a frame -> gmm-splat is %.0fx faster\n' \
+    "$render_s" "$(echo "$render_s * ${FPS[4096.512x512]}" | bc -l)"
+status=$(echo "${FPS[65536.512x512]} >= 10" | bc -l)
+echo "target 64K at 512x512 >= 10 fps: $([ "$status" = 1 ] && echo met || echo NOT met) (${FPS[65536.512x512]} fps)"
