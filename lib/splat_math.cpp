@@ -140,9 +140,17 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     const double W = cam.width, H = cam.height;
 
     if (fp.path == SplatPath::Exact) {
-        fp.rect_min = {0, 0};
-        fp.rect_max = {W, H};
-        if (z - z_ext > 0) {
+        if (z - z_ext <= 0) {
+            // The ellipsoid reaches behind the camera plane: bound the part in front of it by
+            // its camera-aligned box, each coordinate's tangent range over the box's depths.
+            const double ex = s.cutoff * std::sqrt(cov.quad(cam.right));
+            const double ey = s.cutoff * std::sqrt(cov.quad(cam.up));
+            const double z1 = z + z_ext, z0 = std::max(z - z_ext, 1e-6 * (std::fabs(z) + z_ext));
+            const double xl = std::min((x - ex) / z0, (x - ex) / z1), xh = std::max((x + ex) / z0, (x + ex) / z1);
+            const double yl = std::min((y - ey) / z0, (y - ey) / z1), yh = std::max((y + ey) / z0, (y + ey) / z1);
+            fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W), std::clamp(0.5 * H - yh / pa, 0.0, H)};
+            fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W), std::clamp(0.5 * H - yl / pa, 0.0, H)};
+        } else {
             double lo, hi;
             tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)),
                           s_ff, k2, lo, hi);

@@ -104,19 +104,29 @@ TEST(SplatMath, ExactPathMatchesAnalyticInside) {
 }
 
 // The cutoff ellipsoid's silhouette rectangle must contain every pixel the quadrature lights.
+// The cutoff ellipsoid's screen rectangle must contain every pixel the quadrature lights, both
+// for ellipsoids in front of the camera (tangent planes) and for ones reaching behind the
+// camera plane (camera-aligned box), where most are off to the side and must not cover the
+// whole image.
 TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-1, 1);
-    for (int trial = 0; trial < 8; ++trial) {
+    int straddling = 0, partial = 0;
+    for (int trial = 0; trial < 16; ++trial) {
         Gaussian g = make_gaussian({u(rng), u(rng), u(rng) - 1}, rotation(u(rng), u(rng), u(rng)),
                                    {0.3 + 0.2 * u(rng), 0.1, 0.05}, {1, 1, 1});
-        Camera cam({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50.0, 40, 30);
+        Camera cam = trial % 2 ? Camera({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50.0, 40, 30)
+                               : Camera({0.2 * u(rng), 0.2 * u(rng), -1}, {0, 0, -3}, {0, 1, 0}, 50.0, 40, 30);
         SplatSettings s;
         s.cutoff = 3;
         s.exact_within = 1e9;  // force the exact path
         SplatInstance in = make_instance(g);
         SplatFootprint fp = project_splat(cam, SplatMedium{}, in, s);
-        ASSERT_EQ(fp.path, SplatPath::Exact);
+        double z = glm::dot(g.mean - cam.position, cam.forward);
+        bool behind = z - s.cutoff * std::sqrt(g.cov.quad(cam.forward)) <= 0;
+        straddling += behind && z + s.cutoff * std::sqrt(g.cov.quad(cam.forward)) > 0;
+        partial += behind && fp.path == SplatPath::Exact &&
+                   (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
         Image want = quadrature_image(cam, {g}, dvec3(0.0));
         // §12.4: a ray that misses the cutoff ellipsoid integrates less than
         // e^{-k²/2} / (2 pi sqrt(lambda2 lambda3)) of the normalised Gaussian.
@@ -125,13 +135,15 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
                        (2 * M_PI * std::sqrt(eig.values[0] * eig.values[1])) * kInvFourPi;
         for (int y = 0; y < cam.height; ++y)
             for (int x = 0; x < cam.width; ++x) {
-                bool inside = x + 0.5 >= fp.rect_min.x && x + 0.5 <= fp.rect_max.x &&
-                              y + 0.5 >= fp.rect_min.y && y + 0.5 <= fp.rect_max.y;
+                bool inside = fp.path == SplatPath::Exact && x + 0.5 >= fp.rect_min.x &&
+                              x + 0.5 <= fp.rect_max.x && y + 0.5 >= fp.rect_min.y && y + 0.5 <= fp.rect_max.y;
                 if (!inside) {
-                    EXPECT_LT(want.at(x, y)[0], bound) << x << "," << y;
+                    EXPECT_LT(want.at(x, y)[0], bound) << "trial " << trial << " pixel " << x << "," << y;
                 }
             }
     }
+    EXPECT_GE(straddling, 3);  // the case the camera-aligned box is for
+    EXPECT_GE(partial, 1);     // ...and it does not always cover the whole image
 }
 
 TEST(SplatMath, MediumSegments) {

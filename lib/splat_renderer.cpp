@@ -240,14 +240,22 @@ void main() {
     float x = dot(delta, u_right), y = dot(delta, u_up), z = dot(delta, u_fwd);
     float s_ff = dot(u_fwd, S * u_fwd);
     float k2 = u_cutoff * u_cutoff;
-    vec2 lo = vec2(0.0), hi = u_size;
-    if (z - u_cutoff * sqrt(s_ff) > 0.0) {
+    vec2 lo, hi;
+    float z_ext = u_cutoff * sqrt(s_ff);
+    if (z - z_ext <= 0.0) {  // reaches behind the camera plane: its camera-aligned box
+        float ex = u_cutoff * sqrt(dot(u_right, S * u_right)), ey = u_cutoff * sqrt(dot(u_up, S * u_up));
+        float z1 = z + z_ext, z0 = max(z - z_ext, 1e-6 * (abs(z) + z_ext));
+        vec2 l = min((vec2(x, y) - vec2(ex, ey)) / z0, (vec2(x, y) - vec2(ex, ey)) / z1);
+        vec2 h = max((vec2(x, y) + vec2(ex, ey)) / z0, (vec2(x, y) + vec2(ex, ey)) / z1);
+        lo = clamp(vec2(0.5 * u_size.x + l.x / u_pa, 0.5 * u_size.y - h.y / u_pa), vec2(0.0), u_size);
+        hi = clamp(vec2(0.5 * u_size.x + h.x / u_pa, 0.5 * u_size.y - l.y / u_pa), vec2(0.0), u_size);
+    } else {
         vec2 rx = tangent_range(x, z, dot(u_right, S * u_right), dot(u_right, S * u_fwd), s_ff, k2);
         vec2 ry = tangent_range(y, z, dot(u_up, S * u_up), dot(u_up, S * u_fwd), s_ff, k2);
         lo = max(vec2(0.0), vec2(0.5 * u_size.x + rx.x / u_pa, 0.5 * u_size.y - ry.y / u_pa));
         hi = min(u_size, vec2(0.5 * u_size.x + rx.y / u_pa, 0.5 * u_size.y - ry.x / u_pa));
-        if (lo.x >= hi.x || lo.y >= hi.y) return;
     }
+    if (lo.x >= hi.x || lo.y >= hi.y) return;
     v_delta = delta;
     vec2 t = corner() * 0.5 + 0.5;
     gl_Position = to_clip(mix(lo, hi, t));
@@ -299,13 +307,16 @@ void main() {  // one triangle covering the viewport
 const char *kShowFragment = R"(#version 330 core
 uniform sampler2D u_image;
 uniform float u_scale;
+uniform vec2 u_view;  // the window's size in pixels
 out vec4 o_colour;
 float srgb(float v) {
     v = clamp(v, 0.0, 1.0);
     return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
 }
 void main() {
-    vec3 c = texelFetch(u_image, ivec2(gl_FragCoord.xy), 0).rgb * u_scale;
+    // Same size: exact texel centres. A smaller target (the window's preview while the view
+    // moves) is stretched with bilinear filtering.
+    vec3 c = texture(u_image, gl_FragCoord.xy / u_view).rgb * u_scale;
     o_colour = vec4(srgb(c.r), srgb(c.g), srgb(c.b), 1.0);
 }
 )";
@@ -520,8 +531,10 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
     glBindTexture(GL_TEXTURE_2D, tex_);
     glTexImage2D(GL_TEXTURE_2D, 0, target == SplatTarget::Float32 ? GL_RGBA32F : GL_RGBA16F, w, h,
                  0, GL_RGBA, GL_FLOAT, nullptr);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_, 0);
     GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
@@ -648,6 +661,7 @@ void SplatRenderer::display(double scale, int fb_width, int fb_height) {
     glBindTexture(GL_TEXTURE_2D, tex_);
     glUniform1i(glGetUniformLocation(show_, "u_image"), 0);
     glUniform1f(glGetUniformLocation(show_, "u_scale"), float(scale));
+    glUniform2f(glGetUniformLocation(show_, "u_view"), float(fb_width), float(fb_height));
     glBindVertexArray(empty_vao_);
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);

@@ -46,7 +46,8 @@ public:
     Image read_image() const;
     // Total overdraw of the last frame (the sum of the alpha channel): fragments shaded.
     double read_fragment_count() const;
-    // Tone-maps the target onto the default framebuffer (the window): scale, then sRGB.
+    // Tone-maps the target onto the default framebuffer (the window): scale, then sRGB; a
+    // target smaller than the window is stretched bilinearly.
     void display(double scale, int fb_width, int fb_height);
     void finish() const;  // glFinish: wait for the frame (timing)
     int width() const { return width_; }

@@ -35,6 +35,7 @@ const char *kHelp =
     "  B                  toggle the screen-space blur (anti-aliasing)\n"
     "  X                  toggle exact per-pixel integrals for every Gaussian\n"
     "  C                  toggle continuous redraw (frame rate measurement)\n"
+    "  V                  toggle the half-resolution preview while the view moves\n"
     "  K                  print this view as gmm-splat options on stdout\n"
     "  P                  save the frame: gmm-splat-NNN.exr and .png\n"
     "  R                  reset the camera;   H  this help;   Esc  quit\n";
@@ -75,6 +76,7 @@ private:
     int uploaded_level_ = -2;
     double exposure_, scale_ = -1;
     bool dirty_ = true, playing_ = false, continuous_;
+    bool preview_ = true, moving_ = false, last_was_preview_ = false;
     bool dragging_ = false, panning_ = false;
     double last_x_ = 0, last_y_ = 0;
     int fb_w_ = 0, fb_h_ = 0;
@@ -184,15 +186,21 @@ void Viewer::update_title() {
                    control_.mode() == CameraControl::Mode::Orbit ? "orbit" : "fly", exposure_,
                    avg_ms_, avg_ms_ > 0 ? 1000.0 / avg_ms_ : 0.0);
     if (settings_.exact_within > 1e14) t += " | exact";
+    if (last_was_preview_) t += " | preview 1/2";
     glfwSetWindowTitle(win_, t.c_str());
 }
 
 void Viewer::draw_frame() {
     upload();
-    control_.set_viewport(fb_w_, fb_h_);
+    // While the view moves, a half-resolution preview: a quarter of the fragments.
+    int div = preview_ && moving_ ? 2 : 1;
+    int w = (fb_w_ + div - 1) / div, h = (fb_h_ + div - 1) / div;
+    last_was_preview_ = div > 1;
+    control_.set_viewport(w, h);
     Camera cam = control_.camera();
+    control_.set_viewport(fb_w_, fb_h_);
     auto t0 = std::chrono::steady_clock::now();
-    renderer_->resize(fb_w_, fb_h_, job_.target);
+    renderer_->resize(w, h, job_.target);
     renderer_->render(cam, job_.medium, settings_);
     if (scale_ < 0) scale_ = job_.auto_exposure ? auto_exposure(renderer_->read_image()) : 1.0;
     renderer_->display(scale_ * std::pow(2.0, exposure_), fb_w_, fb_h_);
@@ -251,6 +259,7 @@ void Viewer::on_key(int key, int mods) {
         continuous_ = !continuous_;
         glfwSwapInterval(continuous_ ? 0 : 1);
         break;
+    case GLFW_KEY_V: preview_ = !preview_; break;
     case GLFW_KEY_K: std::printf("%s\n", control_.options().c_str()); std::fflush(stdout); break;
     case GLFW_KEY_P: save(strprintf("gmm-splat-%03d", shots_++)); break;
     case GLFW_KEY_R: control_.reset(); break;
@@ -288,7 +297,7 @@ void Viewer::fly(double dt) {
     double boost = held(GLFW_KEY_LEFT_SHIFT) + held(GLFW_KEY_RIGHT_SHIFT) > 0 ? 4.0 : 1.0;
     if (f == 0 && r == 0 && u == 0) return;
     control_.move(f, r, u, dt * boost);
-    dirty_ = true;
+    dirty_ = moving_ = true;
 }
 
 // One scripted event: a key name (as GLFW's key tokens: Right, PageUp, Space, a, ]...), or
@@ -327,7 +336,9 @@ int Viewer::run() {
         if (busy) glfwPollEvents(); else glfwWaitEventsTimeout(0.25);
         if (scripted) apply_script_token(script_[script_pos_++]);
         auto now = std::chrono::steady_clock::now();
+        moving_ = dragging_ || panning_;
         fly(std::chrono::duration<double>(now - last_fly_).count());
+        if (!moving_ && last_was_preview_) dirty_ = true;  // the view stopped: full resolution
         last_fly_ = now;
         if (playing_ && std::chrono::duration<double>(now - last_play_).count() >= 1.0 / opt_.play_fps) {
             frame_ = (frame_ + 1) % job_.inputs.size();
