@@ -194,7 +194,9 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     const double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
     fp.axis_x = e1 * std::sqrt(l1);
     fp.axis_y = e2 * std::sqrt(l2);
-    const double scale = std::sqrt(v3 * det / det_b);
+    // The quad keeps erf(cutoff / sqrt 2)² of the splat: scale it back to its whole integral.
+    const double kept = std::erf(s.cutoff / std::sqrt(2.0));
+    const double scale = std::sqrt(v3 * det / det_b) / (kept * kept);
     for (int ch = 0; ch < 3; ++ch) {
         glm::dvec2 shift = -medium.sigma_t[ch] * k;  // the peak moves towards the camera
         fp.gx[ch] = glm::dot(e1, shift) / std::sqrt(l1);

@@ -24,6 +24,7 @@ uniform vec3 u_sigma_t;
 uniform int u_bounded;
 uniform vec3 u_box_min, u_box_max;
 uniform float u_cutoff, u_blur, u_exact_within;
+uniform float u_quad_mass;  // erf(cutoff / sqrt 2)²: the part of a splat its quad keeps
 
 mat3 sym(vec3 a, vec3 b) { return mat3(a.x, a.y, a.z, a.y, b.x, b.y, a.z, b.y, b.z); }
 
@@ -159,7 +160,7 @@ void main() {
     vec2 e2 = vec2(-e1.y, e1.x);
     float l1 = 0.5 * (a + c) + rr, l2 = max(0.5 * (a + c) - rr, 0.5 * (a + c) * 1e-6);
     float r1 = sqrt(l1), r2 = sqrt(l2);
-    float scale = sqrt(v3 * det / det_b);
+    float scale = sqrt(v3 * det / det_b) / u_quad_mass;
     for (int ch = 0; ch < 3; ++ch) {
         vec2 shift = -u_sigma_t[ch] * k;
         v_gx[ch] = dot(e1, shift) / r1;
@@ -373,6 +374,7 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     v3("u_box_min", m.box_min);
     v3("u_box_max", m.box_max);
     f1("u_cutoff", s.cutoff);
+    f1("u_quad_mass", std::pow(std::erf(s.cutoff / std::sqrt(2.0)), 2));
     f1("u_blur", s.blur);
     // Squared in the shader: keep "infinity" finite in float.
     f1("u_exact_within", std::min(s.exact_within, 1e15));

@@ -62,7 +62,7 @@ int main(int argc, char **argv) {
                                                                  "framing the first frame's Gaussians]");
         app.add_option("--look-at", look_at, "Point the camera looks at [the centre of the Gaussians]");
         auto *o_up = app.add_option("--up", up, "Camera up direction");
-        auto *o_fov = app.add_option("--fov", fov, "Vertical field of view in degrees")->check(CLI::Range(0.001, 179.0));
+        auto *o_fov = app.add_option("--fov", fov, "Vertical field of view in degrees [the scene camera's, else 40]")->check(CLI::Range(0.001, 179.0));
         auto *o_size = app.add_option("--size", size, "Image size WIDTHxHEIGHT [the scene camera's, else 512x512]");
         auto *o_sigma = app.add_option("--sigma-t", sigma_t, "Medium extinction per unit length: S or R,G,B [the "
                                                              "scene's default medium, else 0]");
@@ -70,7 +70,8 @@ int main(int argc, char **argv) {
                                                    "scene's region, else everywhere]");
         app.add_option("--level", job.level, "GMM tree: depth cut (0 = the root; -1 = the leaves)")
             ->check(CLI::Range(-1, 1 << 20));
-        app.add_option("--cutoff", job.settings.cutoff, "Splat half-width in standard deviations")
+        app.add_option("--cutoff", job.settings.cutoff, "Splat half-width in standard deviations (EWA splats are rescaled to keep their integral; "
+                                                           "2 halves the fill for ~1% error; exact splats: the ellipsoid bound)")
             ->check(CLI::Range(0.5, 10.0));
         app.add_option("--blur", job.settings.blur, "Screen-space blur variance in pixels² (0.3 smooths "
                                                     "sub-pixel Gaussians; it keeps each splat's integral)")
@@ -79,7 +80,7 @@ int main(int argc, char **argv) {
                        "Camera Mahalanobis distance under which a Gaussian is drawn by the exact per-pixel "
                        "integral instead of EWA ('inf': every Gaussian)")
             ->check(CLI::Range(0.0, double(INFINITY)));
-        app.add_flag("--half", half, "Accumulate in RGBA16F (faster, 11-bit precision) instead of RGBA32F");
+        app.add_flag("--half", half, "Accumulate in RGBA16F (half the memory, 11-bit precision) instead of RGBA32F");
         app.add_option("--exposure", exposure, "Exposure in stops for PNG and the window, added to auto exposure");
         app.add_flag("--no-auto-exposure", no_auto, "Do not scale the 99th luminance percentile of the first frame to 1");
         app.add_option("--projection", projection, "Where footprints are computed: gpu (vertex shader), cpu "

@@ -46,6 +46,23 @@ for k in 4096 16384 65536; do
     done
 done
 
+# The cost a Gaussian pays before any fill: 64K splats cut to half a standard deviation.
+line=$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q --cutoff 0.5)
+printf 'floor    64K 512x512 at --cutoff 0.5 (%s fragments): %.2f fps, %.2f us a Gaussian\n' \
+    "$(echo "$line" | field fragments)" "$(echo "$line" | field fps)" "$(echo "$(echo "$line" | field ms) * 1000 / 65536" | bc -l)"
+
+# The fill lever: a smaller cutoff (each splat keeps its integral); its error against cutoff 5.
+"$BIN/gmm-splat" g65536.gmm --scene scene.json -o ref.exr -q --cutoff 5
+for k in 2.5 2; do
+    line=$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q --cutoff $k)
+    "$BIN/gmm-splat" g65536.gmm --scene scene.json -o k.exr -q --cutoff $k
+    err=$("$PROGS/image-compare" k.exr ref.exr)
+    printf 'variant  64K 512x512 --cutoff %s: %.2f fps, %s fragments; image vs cutoff 5: %s\n' $k \
+        "$(echo "$line" | field fps)" "$(echo "$line" | field fragments)" "$err"
+done
+"$BIN/gmm-splat" g65536.gmm --scene scene.json -o k.exr -q
+printf 'default  64K 512x512 --cutoff 3: image vs cutoff 5: %s\n' "$("$PROGS/image-compare" k.exr ref.exr)"
+
 # Baselines, same run.
 gpu=$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q --projection gpu | field fps)
 half=$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q --half | field fps)
