@@ -29,7 +29,8 @@ struct HierarchyOptions {
     uint32_t neighbours = 12;  // Euclidean near-neighbour candidates per node and round
     PairCost cost = PairCost::SymmetricKl;
     // Radiance threshold for the boxes: eps_radiance if > 0, else eps_relative times the
-    // mean chord radiance 4 f P / S of the total power P spread over the means' box (area S).
+    // mean chord radiance 4 f P / S of the total power P spread over the box of the
+    // components' 2-sigma extents (surface S).
     double eps_radiance = 0;
     double eps_relative = 1e-3;
     double min_sigmas = 2;  // box half-extent at least this many standard deviations
@@ -43,8 +44,8 @@ struct HierarchyStats {
     double build_seconds = 0;
 };
 
-// Builds the tree. Leaves keep the input order (node i = component i). A component whose
-// covariance is not positive definite is an error. progress(done, total) reports merges.
+// Builds the tree. Leaves keep the input order (node i = component i); no components give
+// an empty tree. A component whose covariance is not positive definite is an error. progress(done, total) reports merges.
 GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchyStats *stats = nullptr,
                         const std::function<void(uint64_t, uint64_t)> &progress = {});
 
