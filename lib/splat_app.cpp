@@ -69,9 +69,11 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
     double cpu_ms = (process_cpu_ms() - cpu0) / frames;
     // cpu_ms: CPU time of all threads a frame (llvmpipe renders on the CPU); with ms it shows
     // how much of the wall time other processes took.
-    std::printf("gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f cpu_ms=%.3f projection=%s\n",
+    std::printf("gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f cpu_ms=%.3f projection=%s",
                 r.count(), job.camera.width, job.camera.height, ms, 1000.0 / ms, fragments, cpu_ms,
                 r.projection() == SplatProjection::Gpu ? "gpu" : "cpu");
+    if (r.projection() == SplatProjection::Cpu) std::printf(" ewa=%zu exact=%zu", r.last_ewa(), r.last_exact());
+    std::printf("\n");
 }
 
 }  // namespace

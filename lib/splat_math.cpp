@@ -111,11 +111,11 @@ SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 
             return SplatPath::Culled;  // no part of it lies in the medium
         const double s0 = glm::length(delta);
         const dvec3 d0 = delta / s0;
-        if (!medium.segment({cam.position, d0}, t_in, t_out)) return SplatPath::Exact;
+        if (!medium.segment({cam.position, d0}, t_in, t_out)) return SplatPath::EwaCut;
         // A box face cuts the Gaussian along the view: which part is cut varies over the
-        // splat, so let every pixel integrate its own segment.
+        // splat, so every fragment integrates its own segment.
         const double reach = s.cutoff * std::sqrt(cov.quad(d0));
-        if (t_in > s0 - reach || t_out < s0 + reach) return SplatPath::Exact;
+        if (t_in > s0 - reach || t_out < s0 + reach) return SplatPath::EwaCut;
     }
     return SplatPath::Ewa;
 }
@@ -165,7 +165,6 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
         return fp;
     }
 
-    fp.path = SplatPath::Ewa;
     // Rows of the projection Jacobian (pixels per metre; v grows downwards).
     const dvec3 j1 = (cam.right - (x / z) * cam.forward) / (z * pa);
     const dvec3 j2 = -(cam.up - (y / z) * cam.forward) / (z * pa);
@@ -176,11 +175,12 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     const double s_rr = glm::dot(d0, sd0);                      // var(s)
     fp.centre = {0.5 * W + x / (z * pa), 0.5 * H - y / (z * pa)};
 
+    const bool cut = fp.path == SplatPath::EwaCut;
     dvec3 log_amp;
     for (int ch = 0; ch < 3; ++ch) {
         double sg = medium.sigma_t[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
-        log_amp[ch] = -sg * (s0 - t_in) + 0.5 * sg * sg * s_rr +
-                      log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
+        log_amp[ch] = 0.5 * sg * sg * s_rr;  // EwaCut: the fragments do the segment's part
+        if (!cut) log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
     }
     const double det = a * c - b * b;
     a += s.blur;
@@ -204,6 +204,10 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
         fp.amp[ch] = g.colour[ch] * scale * std::exp(log_amp[ch]);
     }
     fp.quad_centre = {(fp.gx.x + fp.gx.y + fp.gx.z) / 3, (fp.gy.x + fp.gy.y + fp.gy.z) / 3};
+    if (cut) {
+        fp.s0 = s0;
+        fp.sd = std::sqrt(v3);
+    }
     return fp;
 }
 
@@ -241,6 +245,14 @@ dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedi
     return out;
 }
 
+int splat_level(const SplatFootprint &fp, const SplatSettings &s) {
+    if ((fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) || !(s.multires > 0)) return 0;
+    const double minor = glm::length(fp.axis_y);  // axis_y is the smaller eigen-axis
+    int level = 0;
+    while (level < kMaxSplatLevel && minor >= s.multires * double(2 << level)) ++level;
+    return level;
+}
+
 dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
                      const SplatFootprint &fp, const SplatSettings &s, double x, double y) {
     if (fp.path == SplatPath::Exact) {
@@ -248,7 +260,7 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
             return dvec3(0.0);
         return exact_ray_radiance(g, cam.ray(x, y), medium);
     }
-    if (fp.path != SplatPath::Ewa) return dvec3(0.0);
+    if (fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) return dvec3(0.0);
     glm::dvec2 w = glm::dvec2(x, y) - fp.centre;
     glm::dvec2 p(glm::dot(w, fp.axis_x) / glm::dot(fp.axis_x, fp.axis_x),
                  glm::dot(w, fp.axis_y) / glm::dot(fp.axis_y, fp.axis_y));
@@ -258,6 +270,23 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
     for (int ch = 0; ch < 3; ++ch) {
         double dx = p.x - fp.gx[ch], dy = p.y - fp.gy[ch];
         out[ch] = fp.amp[ch] * std::exp(-0.5 * (dx * dx + dy * dy));
+    }
+    if (fp.path == SplatPath::EwaCut) {
+        // This pixel's ray: its medium segment, measured from its point nearest mu (in
+        // Mahalanobis distance) in units of sd. Segment and Gaussian fan out with the rays
+        // alike, so these differences are what the affine model gets right.
+        Ray ray = cam.ray(x, y);
+        double t0, t1;
+        if (!medium.segment(ray, t0, t1)) return dvec3(0.0);
+        const Sym3 prec = sym_of(g.prec);
+        const dvec3 pd = prec.mul(ray.d), delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
+        const double tc = glm::dot(pd, delta) / glm::dot(pd, ray.d);
+        const double z_in = (t0 - tc) / fp.sd, z_out = (t1 - tc) / fp.sd;
+        auto cdf = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+        for (int ch = 0; ch < 3; ++ch) {
+            double sg = medium.sigma_t[ch], shift = sg * fp.sd;
+            out[ch] *= std::exp(-sg * (fp.s0 - t0)) * (cdf(z_out + shift) - cdf(z_in + shift));
+        }
     }
     return out;
 }
@@ -269,7 +298,7 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
         SplatFootprint fp = project_splat(cam, medium, g, s);
         if (fp.path == SplatPath::Culled) continue;
         glm::dvec2 lo = fp.rect_min, hi = fp.rect_max;
-        if (fp.path == SplatPath::Ewa) {
+        if (fp.path == SplatPath::Ewa || fp.path == SplatPath::EwaCut) {
             lo = glm::dvec2(1e300);
             hi = glm::dvec2(-1e300);
             for (int corner = 0; corner < 4; ++corner) {

@@ -21,8 +21,8 @@
 // with v3 = 1 / (d0ᵀ Sigma⁻¹ d0) the variance along the ray given w. Integrating T against the
 // conditional Gaussian of s given w (mean s0 + kᵀ Sigma2⁻¹ w, k = J Sigma d0) is exact in the
 // linearised model: it attenuates by T(s0) exp(sigma² var(s) / 2), shifts the splat by
-// -sigma k pixels, and the segment limits (on the ray through mu; Gaussians a limit cuts go
-// to the exact path) multiply by
+// -sigma k pixels, and the segment limits (on the ray through mu; Gaussians a limit cuts are
+// EwaCut splats, below, which integrate per fragment) multiply by
 // Phi((t_out - s0 + sigma v3) / sqrt v3) - Phi((t_in - s0 + sigma v3) / sqrt v3). So the splat is
 // amp · exp(-1/2 |p - g|²) in local coordinates p on Sigma2's eigen-axes, on a quad of ±cutoff
 // standard deviations, scaled by 1 / erf(cutoff / sqrt 2)² so that it keeps its whole
@@ -31,8 +31,7 @@
 // depth: the error is first order in extent / distance (about 1% of the peak at 1/50).
 //
 // Exact path (near Gaussians: the camera within `exact_within` Mahalanobis units, or the
-// cutoff ellipsoid reaching behind the camera, where EWA's affine map fails; and Gaussians a
-// box medium's face cuts along the view, where the cut varies over the splat): each pixel
+// cutoff ellipsoid reaching behind the camera, where EWA's affine map fails): each pixel
 // evaluates the closed-form integral over its own medium segment (algorithm.md §12.2–12.3), on a
 // quad bounding the cutoff ellipsoid's silhouette (the whole image if it reaches the camera).
 #pragma once
@@ -61,7 +60,14 @@ struct SplatSettings {
                               // to keep its integral), ellipsoid bound (exact)
     double blur = 0;          // px² added to the screen covariance (1/12: a pixel box's variance)
     double exact_within = 3;  // camera Mahalanobis distance below which the exact path draws
+    // Multi-resolution splatting: an EWA splat whose minor standard deviation spans at least
+    // `multires` texels of a target 2^L times coarser (L <= kMaxSplatLevel) is drawn there
+    // and added back by bilinear upsampling: 4^L times fewer fragments, an interpolation
+    // error below 1/(4 multires²) of an isolated splat's peak (1% at 5; overlapping splats
+    // err far less). 0 draws everything at full size.
+    double multires = 5;
 };
+constexpr int kMaxSplatLevel = 3;
 
 // One Gaussian as the GPU receives it (std430-free plain floats, 72 bytes).
 struct SplatInstance {
@@ -76,7 +82,10 @@ static_assert(sizeof(SplatInstance) == 72, "SplatInstance must be tightly packed
 SplatInstance make_instance(const Gaussian &g);
 std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs);
 
-enum class SplatPath { Culled, Ewa, Exact };
+// EwaCut: an EWA splat a box medium's face cuts along the view. Which part of the Gaussian lies
+// in the medium then varies over the splat, so each fragment integrates the conditional
+// Gaussian of s over its own ray's segment.
+enum class SplatPath { Culled, Ewa, Exact, EwaCut };
 
 // What the vertex shader computes for one Gaussian.
 struct SplatFootprint {
@@ -85,6 +94,10 @@ struct SplatFootprint {
     // radiance amp_c exp(-1/2 |p|² + p.x gx_c + p.y gy_c).
     glm::dvec2 centre{0.0}, axis_x{0.0}, axis_y{0.0}, quad_centre{0.0};
     dvec3 amp{0.0}, gx{0.0}, gy{0.0};
+    // EwaCut: s0 = |mu - o| and sd = sqrt(v3). A fragment finds its ray's medium segment
+    // [t_in, t_out] and the ray's point t_c nearest mu (Mahalanobis), z = (t - t_c) / sd, and
+    // multiplies by exp(-sigma (s0 - t_in)) [Phi(z_out + sigma sd) - Phi(z_in + sigma sd)].
+    double s0 = 0, sd = 0;
     // Exact: the pixel rectangle covered.
     glm::dvec2 rect_min{0.0}, rect_max{0.0};
 };
@@ -92,11 +105,14 @@ struct SplatFootprint {
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
                              const SplatInstance &g, const SplatSettings &s);
 // project_splat's choice: culled (behind the camera, or wholly outside a box medium), exact
-// (near the camera, reaching behind it, or cut by a box face along the view), else EWA. Sets
-// the medium segment of the ray through mu for EWA.
+// (near the camera, or reaching behind it), EWA cut (a box face cuts it along the view), else
+// EWA. Sets the medium segment of the ray through mu for EWA.
 SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 &mu,
                       const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
                       double &t_out);
+
+// The resolution level an EWA footprint is drawn at (0: full resolution).
+int splat_level(const SplatFootprint &fp, const SplatSettings &s);
 
 // Radiance of one footprint at image point (x, y) (pixel units, centres at +0.5); 0 outside
 // its quad or rectangle. Exact footprints evaluate the closed form along the pixel's ray.
@@ -107,7 +123,8 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
 // segment, in its stable erfcx form.
 dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium);
 
-// The CPU reference of the whole image (the GL renderer must match it).
+// The CPU reference of the whole image at full resolution (the GL renderer must match it
+// with multires = 0).
 Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
                         const std::vector<SplatInstance> &gs, const SplatSettings &s);
 

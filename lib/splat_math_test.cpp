@@ -184,8 +184,8 @@ TEST(SplatMath, BoxMediumMatchesAnalytic) {
     Camera far({0.3, 0.4, 10}, {0.02, 0.01, 0}, {0, 1, 0}, 1.3, 40, 32);
     s.exact_within = 0;
     auto ins = make_instances(gs);
-    EXPECT_EQ(project_splat(far, med, ins[0], s).path, SplatPath::Exact);
-    EXPECT_EQ(project_splat(far, med, ins[1], s).path, SplatPath::Exact);
+    EXPECT_EQ(project_splat(far, med, ins[0], s).path, SplatPath::EwaCut);
+    EXPECT_EQ(project_splat(far, med, ins[1], s).path, SplatPath::EwaCut);
     EXPECT_EQ(project_splat(far, med, ins[2], s).path, SplatPath::Ewa);
     auto e = image_error(render_splats_cpu(far, med, ins, s), quadrature_image(far, gs, med.sigma_t, box));
     EXPECT_LT(e.max_rel_peak, 0.003);  // EWA's first-order error on the third

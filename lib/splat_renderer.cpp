@@ -25,6 +25,12 @@ uniform int u_bounded;
 uniform vec3 u_box_min, u_box_max;
 uniform float u_cutoff, u_blur, u_exact_within;
 uniform float u_quad_mass;  // erf(cutoff / sqrt 2)²: the part of a splat its quad keeps
+uniform float u_multires;   // SplatSettings::multires
+// The target drawn into: level u_level, whose texel c = q * u_level_scale + u_level_offset
+// for image point q (a one-texel margin around coarse levels), u_target texels in size.
+uniform int u_level;
+uniform float u_level_scale, u_level_offset;
+uniform vec2 u_target;
 
 mat3 sym(vec3 a, vec3 b) { return mat3(a.x, a.y, a.z, a.y, b.x, b.y, a.z, b.y, b.z); }
 
@@ -75,8 +81,20 @@ float log_normal_mass(float a, float b) {  // log(Phi(b) - Phi(a)), a < b
     return log(1.0 - exp(log_upper_tail(-a)) - exp(log_upper_tail(b)));
 }
 
-// Which pass draws this Gaussian: 0 none, 1 EWA, 2 exact (choose_path's decision); the
-// medium segment of the ray through mu for EWA.
+float normal_cdf(float x) {  // Phi(x)
+    float z = 0.70710678 * abs(x);
+    float tail = 0.5 * erfcx_pos(z) * exp(-z * z);
+    return x >= 0.0 ? 1.0 - tail : tail;
+}
+
+// The image point q's ray direction, unnormalised (affine in q, so it interpolates exactly).
+vec3 ray_direction(vec2 q) {
+    vec2 s = vec2(q.x - 0.5 * u_size.x, 0.5 * u_size.y - q.y) * u_pa;
+    return u_fwd + s.x * u_right + s.y * u_up;
+}
+
+// Which pass draws this Gaussian: 0 none, 1 EWA, 2 exact, 3 EWA cut by a box face
+// (choose_path's decision); the medium segment of the ray through mu for EWA.
 int splat_path(vec3 mu, vec3 delta, mat3 S, mat3 P, out float t_in, out float t_out) {
     t_in = 0.0;
     t_out = kInf;
@@ -89,14 +107,26 @@ int splat_path(vec3 mu, vec3 delta, mat3 S, mat3 P, out float t_in, out float t_
         if (any(lessThan(mu + r, u_box_min)) || any(greaterThan(mu - r, u_box_max))) return 0;
         float s0 = length(delta);
         vec3 d0 = delta / s0;
-        if (!medium_segment(u_pos, d0, t_in, t_out)) return 2;
+        if (!medium_segment(u_pos, d0, t_in, t_out)) return 3;
         float reach = u_cutoff * sqrt(dot(d0, S * d0));
-        if (t_in > s0 - reach || t_out < s0 + reach) return 2;
+        if (t_in > s0 - reach || t_out < s0 + reach) return 3;
     }
     return 1;
 }
 
-vec4 to_clip(vec2 q) { return vec4(2.0 * q.x / u_size.x - 1.0, 1.0 - 2.0 * q.y / u_size.y, 0.0, 1.0); }
+vec4 to_clip(vec2 q) {
+    vec2 c = q * u_level_scale + u_level_offset;
+    return vec4(2.0 * c.x / u_target.x - 1.0, 1.0 - 2.0 * c.y / u_target.y, 0.0, 1.0);
+}
+
+// splat_level: the coarsest level whose texels the minor standard deviation r2 still spans
+// u_multires times.
+int splat_level(float r2) {
+    int level = 0;
+    if (u_multires > 0.0)
+        while (level < 3 && r2 >= u_multires * float(2 << level)) ++level;
+    return level;
+}
 const vec4 kCulled = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume
 )";
 
@@ -124,6 +154,14 @@ vec2 corner() { return vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 
 const char *kEwaVertex = R"(
 out vec2 v_p;
 flat out vec3 v_amp, v_gx, v_gy;
+#ifdef CUT
+out vec3 v_dir;
+flat out vec3 v_delta, v_prec0, v_prec1;
+flat out float v_s0, v_sd;
+const int kPath = 3;
+#else
+const int kPath = 1;
+#endif
 void main() {
     gl_Position = kCulled;
     v_p = vec2(0.0); v_amp = vec3(0.0); v_gx = vec3(0.0); v_gy = vec3(0.0);
@@ -131,7 +169,7 @@ void main() {
     mat3 S = a_S, P = a_P;
     vec3 delta = a_mean - u_pos;
     float t_in, t_out;
-    if (splat_path(a_mean, delta, S, P, t_in, t_out) != 1) return;
+    if (splat_path(a_mean, delta, S, P, t_in, t_out) != kPath) return;
     float x = dot(delta, u_right), y = dot(delta, u_up), z = dot(delta, u_fwd);
     float s0 = length(delta);
     vec3 d0 = delta / s0;
@@ -146,8 +184,10 @@ void main() {
     vec3 log_amp;
     for (int ch = 0; ch < 3; ++ch) {
         float sg = u_sigma_t[ch], m = s0 - sg * v3, sd = sqrt(v3);
-        log_amp[ch] = -sg * (s0 - t_in) + 0.5 * sg * sg * s_rr +
-                      log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
+        log_amp[ch] = 0.5 * sg * sg * s_rr;  // EWA cut: the fragments do the segment's part
+#ifndef CUT
+        log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
+#endif
     }
     float det = a * c - b * b;
     a += u_blur;
@@ -160,6 +200,7 @@ void main() {
     vec2 e2 = vec2(-e1.y, e1.x);
     float l1 = 0.5 * (a + c) + rr, l2 = max(0.5 * (a + c) - rr, 0.5 * (a + c) * 1e-6);
     float r1 = sqrt(l1), r2 = sqrt(l2);
+    if (splat_level(r2) != u_level) return;
     float scale = sqrt(v3 * det / det_b) / u_quad_mass;
     for (int ch = 0; ch < 3; ++ch) {
         vec2 shift = -u_sigma_t[ch] * k;
@@ -169,22 +210,56 @@ void main() {
     v_amp = a_colour * scale * exp(log_amp);
     vec2 qc = vec2(v_gx.x + v_gx.y + v_gx.z, v_gy.x + v_gy.y + v_gy.z) / 3.0;
     v_p = qc + u_cutoff * corner();
-    gl_Position = to_clip(centre + v_p.x * r1 * e1 + v_p.y * r2 * e2);
+    vec2 q = centre + v_p.x * r1 * e1 + v_p.y * r2 * e2;
+    gl_Position = to_clip(q);
+#ifdef CUT
+    v_dir = ray_direction(q);
+    v_delta = delta;
+    v_prec0 = vec3(P[0][0], P[0][1], P[0][2]);
+    v_prec1 = vec3(P[1][1], P[1][2], P[2][2]);
+    v_s0 = s0;
+    v_sd = sqrt(v3);
+#endif
 }
 )";
 
 const char *kEwaFragment = R"(
 in vec2 v_p;
 flat in vec3 v_amp, v_gx, v_gy;
+#ifdef CUT
+in vec3 v_dir;
+flat in vec3 v_delta, v_prec0, v_prec1;
+flat in float v_s0, v_sd;
+#endif
 out vec4 o_colour;
 void main() {
 #ifdef GREY  // equal extinction in every channel: one shift, one exp
-    vec2 d = v_p - vec2(v_gx.x, v_gy.x);
-    o_colour = vec4(v_amp * exp(-0.5 * dot(d, d)), 1.0);
+    vec2 dp = v_p - vec2(v_gx.x, v_gy.x);
+    vec3 value = v_amp * exp(-0.5 * dot(dp, dp));
 #else
     vec3 dx = v_p.x - v_gx, dy = v_p.y - v_gy;
-    o_colour = vec4(v_amp * exp(-0.5 * (dx * dx + dy * dy)), 1.0);
+    vec3 value = v_amp * exp(-0.5 * (dx * dx + dy * dy));
 #endif
+#ifdef CUT
+    // This pixel's medium segment, from its ray's point nearest mu, in units of sd
+    // (eval_footprint): the part of the Gaussian inside the medium, attenuated from t_in.
+    vec3 d = normalize(v_dir);
+    float t0, t1;
+    if (!medium_segment(u_pos, d, t0, t1)) discard;
+    vec3 pd = sym(v_prec0, v_prec1) * d;
+    float tc = dot(pd, v_delta) / dot(pd, d);
+    float z_in = (t0 - tc) / v_sd, z_out = (t1 - tc) / v_sd;
+#ifdef GREY
+    float sh = u_sigma_t.x * v_sd;
+    value *= exp(-u_sigma_t.x * (v_s0 - t0)) * (normal_cdf(z_out + sh) - normal_cdf(z_in + sh));
+#else
+    for (int ch = 0; ch < 3; ++ch) {
+        float sh = u_sigma_t[ch] * v_sd;
+        value[ch] *= exp(-u_sigma_t[ch] * (v_s0 - t0)) * (normal_cdf(z_out + sh) - normal_cdf(z_in + sh));
+    }
+#endif
+#endif
+    o_colour = vec4(value, 1.0);
 }
 )";
 
@@ -193,8 +268,16 @@ const char *kEwaRecordVertex = R"(
 uniform samplerBuffer u_data;
 out vec2 v_p;
 flat out vec3 v_amp, v_gx, v_gy;
+#ifdef CUT
+out vec3 v_dir;
+flat out vec3 v_delta, v_prec0, v_prec1;
+flat out float v_s0, v_sd;
+const int kTexels = 8;
+#else
+const int kTexels = 5;
+#endif
 void main() {
-    int base = (gl_VertexID >> 2) * 5;
+    int base = (gl_VertexID >> 2) * kTexels;
     vec4 t0 = texelFetch(u_data, base), t1 = texelFetch(u_data, base + 1);
     vec4 t2 = texelFetch(u_data, base + 2), t3 = texelFetch(u_data, base + 3);
     vec4 t4 = texelFetch(u_data, base + 4);
@@ -202,7 +285,18 @@ void main() {
     v_gx = vec3(t2.w, t3.xy);
     v_gy = vec3(t3.zw, t4.x);
     v_p = t1.zw + u_cutoff * corner();
-    gl_Position = to_clip(t0.xy + v_p.x * t0.zw + v_p.y * t1.xy);
+    vec2 q = t0.xy + v_p.x * t0.zw + v_p.y * t1.xy;
+    gl_Position = to_clip(q);
+#ifdef CUT
+    vec4 t5 = texelFetch(u_data, base + 5), t6 = texelFetch(u_data, base + 6);
+    vec4 t7 = texelFetch(u_data, base + 7);
+    v_dir = ray_direction(q);
+    v_delta = t5.xyz;
+    v_s0 = t5.w;
+    v_prec0 = t6.xyz;
+    v_prec1 = vec3(t6.w, t7.xy);
+    v_sd = t7.z;
+#endif
 }
 )";
 
@@ -237,7 +331,7 @@ void main() {
     v_prec1 = vec3(P[1][1], P[1][2], P[2][2]); v_colour = a_colour;
     vec3 delta = a_mean - u_pos;
     float t_in, t_out;
-    if (splat_path(a_mean, delta, S, P, t_in, t_out) != 2) return;
+    if (u_level != 0 || splat_path(a_mean, delta, S, P, t_in, t_out) != 2) return;
     float x = dot(delta, u_right), y = dot(delta, u_up), z = dot(delta, u_fwd);
     float s_ff = dot(u_fwd, S * u_fwd);
     float k2 = u_cutoff * u_cutoff;
@@ -302,6 +396,20 @@ const char *kShowVertex = R"(#version 330 core
 void main() {  // one triangle covering the viewport
     vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);
     gl_Position = vec4(p, 0.0, 1.0);
+}
+)";
+
+// Adds a coarse level into the full-resolution target: bilinear upsampling.
+const char *kUpsampleFragment = R"(#version 330 core
+uniform sampler2D u_image;
+uniform float u_level_scale, u_level_offset;
+uniform vec2 u_size, u_target;
+out vec4 o_colour;
+void main() {
+    // Image point of this pixel (y down), its coarse texel coordinate, and GL's (y up).
+    vec2 q = vec2(gl_FragCoord.x, u_size.y - gl_FragCoord.y);
+    vec2 c = q * u_level_scale + u_level_offset;
+    o_colour = vec4(texture(u_image, vec2(c.x, u_target.y - c.y) / u_target).rgb, 0.0);
 }
 )";
 
@@ -378,15 +486,33 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     f1("u_blur", s.blur);
     // Squared in the shader: keep "infinity" finite in float.
     f1("u_exact_within", std::min(s.exact_within, 1e15));
+    f1("u_multires", s.multires);
 }
 
-constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kExactTexels = 4;
+void set_level_uniforms(GLuint prog, int level, int target_w, int target_h) {
+    glUseProgram(prog);
+    glUniform1i(glGetUniformLocation(prog, "u_level"), level);
+    glUniform1f(glGetUniformLocation(prog, "u_level_scale"), 1.0f / float(1 << level));
+    glUniform1f(glGetUniformLocation(prog, "u_level_offset"), level ? 1.0f : 0.0f);
+    glUniform2f(glGetUniformLocation(prog, "u_target"), float(target_w), float(target_h));
+}
+
+constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kCutTexels = 8, kExactTexels = 4;
 
 // project_splat's output as the record shaders read it (kEwaRecordVertex, kExactRecordVertex).
 void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
     const double v[20] = {f.centre.x, f.centre.y, f.axis_x.x, f.axis_x.y, f.axis_y.x,
                           f.axis_y.y, f.quad_centre.x, f.quad_centre.y, f.amp.x, f.amp.y,
                           f.amp.z, f.gx.x, f.gx.y, f.gx.z, f.gy.x, f.gy.y, f.gy.z, 0, 0, 0};
+    for (double x : v) out.push_back(float(x));
+}
+
+// An EWA-cut record: the EWA record, then what the fragments need for their own segments.
+void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, std::vector<float> &out) {
+    pack_ewa(f, out);
+    dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
+    const double v[12] = {delta.x,   delta.y,   delta.z,   f.s0,      g.prec[0], g.prec[1],
+                          g.prec[2], g.prec[3], g.prec[4], g.prec[5], f.sd,      0};
     for (double x : v) out.push_back(float(x));
 }
 
@@ -434,25 +560,33 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
         size_t eol = prelude.find('\n') + 1;
         return prelude.substr(0, eol) + define + prelude.substr(eol) + body;
     };
-    const std::string gpu_ewa = pre + kGaussianInputs + kCorner + kEwaVertex;
-    const std::string gpu_exact = pre + kGaussianInputs + kCorner + kExactVertex;
-    const std::string cpu_ewa = pre + kCorner + kEwaRecordVertex;
-    const std::string cpu_exact = pre + kCorner + kExactRecordVertex;
-    const std::string vs[2][2] = {{gpu_ewa, gpu_exact}, {cpu_ewa, cpu_exact}};
+    const std::string cut = "#define CUT\n";
+    const std::string ewa_vs[2] = {std::string(kGaussianInputs) + kCorner + kEwaVertex,
+                                   std::string(kCorner) + kEwaRecordVertex};
+    const std::string exact_vs[2] = {std::string(kGaussianInputs) + kCorner + kExactVertex,
+                                     std::string(kCorner) + kExactRecordVertex};
     for (int p = 0; p < 2; ++p) {
-        programs_[p][0] = link(vs[p][0], with(pre, "", kEwaFragment), "EWA splat");
-        programs_[p][1] = link(vs[p][0], with(pre, grey, kEwaFragment), "EWA splat (grey)");
-        programs_[p][2] = link(vs[p][1], with(pre, "", kExactFragment), "exact splat");
+        const char *e = ewa_vs[p].c_str();
+        programs_[p][kEwaColour] = link(with(pre, "", e), with(pre, "", kEwaFragment), "EWA splat");
+        programs_[p][kEwaGrey] = link(with(pre, "", e), with(pre, grey, kEwaFragment), "EWA splat (grey)");
+        programs_[p][kExact] = link(with(pre, "", exact_vs[p].c_str()), with(pre, "", kExactFragment), "exact splat");
+        programs_[p][kCutColour] = link(with(pre, cut, e), with(pre, cut, kEwaFragment), "EWA-cut splat");
+        programs_[p][kCutGrey] = link(with(pre, cut, e), with(pre, cut + grey, kEwaFragment), "EWA-cut splat (grey)");
     }
     show_ = link(kShowVertex, kShowFragment, "display");
+    upsample_ = link(kShowVertex, kUpsampleFragment, "upsampling");
     glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels_);
     glGenVertexArrays(1, &vao_);
     glGenVertexArrays(1, &empty_vao_);
     glGenBuffers(1, &ibo_);
-    for (Records *r : {&gaussian_records_, &ewa_records_, &exact_records_}) {
-        glGenBuffers(1, &r->buffer);
-        glGenTextures(1, &r->texture);
-    }
+    auto make = [](Records &r) {
+        glGenBuffers(1, &r.buffer);
+        glGenTextures(1, &r.texture);
+    };
+    make(gaussian_records_);
+    make(exact_records_);
+    for (Records &r : ewa_records_) make(r);
+    for (Records &r : cut_records_) make(r);
     glBindVertexArray(vao_);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);  // part of the VAO's state
     glBindVertexArray(0);
@@ -463,15 +597,22 @@ SplatRenderer::~SplatRenderer() {
     for (auto &row : programs_)
         for (unsigned p : row) glDeleteProgram(p);
     glDeleteProgram(show_);
-    for (Records *r : {&gaussian_records_, &ewa_records_, &exact_records_}) {
-        glDeleteBuffers(1, &r->buffer);
-        glDeleteTextures(1, &r->texture);
-    }
+    glDeleteProgram(upsample_);
+    auto drop = [](Records &r) {
+        glDeleteBuffers(1, &r.buffer);
+        glDeleteTextures(1, &r.texture);
+    };
+    drop(gaussian_records_);
+    drop(exact_records_);
+    for (Records &r : ewa_records_) drop(r);
+    for (Records &r : cut_records_) drop(r);
     glDeleteBuffers(1, &ibo_);
     glDeleteVertexArrays(1, &vao_);
     glDeleteVertexArrays(1, &empty_vao_);
-    if (fbo_) glDeleteFramebuffers(1, &fbo_);
-    if (tex_) glDeleteTextures(1, &tex_);
+    for (Target &t : levels_) {
+        if (t.fbo) glDeleteFramebuffers(1, &t.fbo);
+        if (t.texture) glDeleteTextures(1, &t.texture);
+    }
 }
 
 void SplatRenderer::upload(Records &r, const std::vector<float> &data) {
@@ -523,44 +664,84 @@ void SplatRenderer::set_gaussians(const std::vector<SplatInstance> &gs) {
 }
 
 void SplatRenderer::resize(int w, int h, SplatTarget target) {
-    if (w == width_ && h == height_ && target == target_ && fbo_) return;
+    if (w == width_ && h == height_ && target == target_ && levels_[0].fbo) return;
     if (w <= 0 || h <= 0) fail("GL: bad target size %dx%d", w, h);
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
     if (w > max_size || h > max_size) fail("GL: %dx%d exceeds the driver's limit %d", w, h, int(max_size));
-    if (!fbo_) glGenFramebuffers(1, &fbo_);
-    if (!tex_) glGenTextures(1, &tex_);
-    glBindTexture(GL_TEXTURE_2D, tex_);
-    glTexImage2D(GL_TEXTURE_2D, 0, target == SplatTarget::Float32 ? GL_RGBA32F : GL_RGBA16F, w, h,
-                 0, GL_RGBA, GL_FLOAT, nullptr);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, tex_, 0);
-    GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-    if (status != GL_FRAMEBUFFER_COMPLETE) fail("GL: float render target incomplete (0x%04x)", status);
+    for (int level = 0; level < kLevels; ++level) {
+        Target &t = levels_[level];
+        // Coarse levels cover the image plus one texel on each side, for the upsampling.
+        int f = 1 << level;
+        t.width = level ? (w + f - 1) / f + 2 : w;
+        t.height = level ? (h + f - 1) / f + 2 : h;
+        if (!t.fbo) glGenFramebuffers(1, &t.fbo);
+        if (!t.texture) glGenTextures(1, &t.texture);
+        glBindTexture(GL_TEXTURE_2D, t.texture);
+        glTexImage2D(GL_TEXTURE_2D, 0, target == SplatTarget::Float32 ? GL_RGBA32F : GL_RGBA16F,
+                     t.width, t.height, 0, GL_RGBA, GL_FLOAT, nullptr);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.texture, 0);
+        GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+        if (status != GL_FRAMEBUFFER_COMPLETE) fail("GL: float render target incomplete (0x%04x)", status);
+    }
     width_ = w;
     height_ = h;
     target_ = target;
 }
 
-void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, const Camera &cam,
-                         const SplatMedium &medium, const SplatSettings &s) {
+void SplatRenderer::bind_level(int level) {
+    glBindFramebuffer(GL_FRAMEBUFFER, levels_[level].fbo);
+    glViewport(0, 0, levels_[level].width, levels_[level].height);
+}
+
+void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, int level,
+                         const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     if (quads == 0) return;
+    bind_level(level);
     set_uniforms(program, cam, medium, s);
+    set_level_uniforms(program, level, levels_[level].width, levels_[level].height);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_BUFFER, r.texture);
     glUniform1i(glGetUniformLocation(program, "u_data"), 0);
     glDrawElements(GL_TRIANGLES, GLsizei(6 * quads), GL_UNSIGNED_INT, nullptr);
 }
 
+void SplatRenderer::upsample_levels(const bool used[]) {
+    bind_level(0);
+    glUseProgram(upsample_);
+    glBindVertexArray(empty_vao_);
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1i(glGetUniformLocation(upsample_, "u_image"), 0);
+    glUniform2f(glGetUniformLocation(upsample_, "u_size"), float(width_), float(height_));
+    for (int level = 1; level < kLevels; ++level) {
+        if (!used[level]) continue;
+        set_level_uniforms(upsample_, level, levels_[level].width, levels_[level].height);
+        glBindTexture(GL_TEXTURE_2D, levels_[level].texture);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glBindVertexArray(vao_);
+}
+
 void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     const dvec3 &st = medium.sigma_t;
     bool grey = st.x == st.y && st.y == st.z;
-    draw(programs_[0][grey ? 1 : 0], gaussian_records_, gaussians_.size(), cam, medium, s);
-    draw(programs_[0][2], gaussian_records_, gaussians_.size(), cam, medium, s);
+    // Each level's pass draws every Gaussian; the vertex shader keeps its own level's splats.
+    bool used[kLevels] = {true, false, false, false};
+    int levels = s.multires > 0 ? kLevels : 1;
+    for (int level = 0; level < levels; ++level) {
+        used[level] = true;
+        draw(programs_[0][grey ? kEwaGrey : kEwaColour], gaussian_records_, gaussians_.size(), level, cam, medium, s);
+        if (medium.bounded)
+            draw(programs_[0][grey ? kCutGrey : kCutColour], gaussian_records_, gaussians_.size(), level, cam,
+                 medium, s);
+    }
+    draw(programs_[0][kExact], gaussian_records_, gaussians_.size(), 0, cam, medium, s);
+    upsample_levels(used);
 }
 
 void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
@@ -568,16 +749,24 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, con
     // blending) does not depend on the thread count.
     constexpr size_t kChunk = 1024;
     const size_t n = gaussians_.size(), chunks = (n + kChunk - 1) / kChunk;
-    ewa_parts_.resize(chunks);
+    for (int level = 0; level < kLevels; ++level) {
+        ewa_parts_[level].resize(chunks);
+        cut_parts_[level].resize(chunks);
+    }
     exact_parts_.resize(chunks);
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-        std::vector<float> &ewa = ewa_parts_[c], &exact = exact_parts_[c];
-        ewa.clear();
+        for (int level = 0; level < kLevels; ++level) {
+            ewa_parts_[level][c].clear();
+            cut_parts_[level][c].clear();
+        }
+        std::vector<float> &exact = exact_parts_[c];
         exact.clear();
         for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
             SplatFootprint f = project_splat(cam, medium, gaussians_[i], s);
             if (f.path == SplatPath::Ewa && on_screen(f, s, cam.width, cam.height))
-                pack_ewa(f, ewa);
+                pack_ewa(f, ewa_parts_[splat_level(f, s)][c]);
+            else if (f.path == SplatPath::EwaCut && on_screen(f, s, cam.width, cam.height))
+                pack_cut(gaussians_[i], f, cam, cut_parts_[splat_level(f, s)][c]);
             else if (f.path == SplatPath::Exact)
                 pack_exact(gaussians_[i], f, cam, exact);
         }
@@ -586,30 +775,45 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, con
         all.clear();
         for (size_t c = 0; c < chunks; ++c) all.insert(all.end(), parts[c].begin(), parts[c].end());
     };
-    std::vector<float> &e = ewa_all_, &x = exact_all_;
-    concat(ewa_parts_, e);
-    concat(exact_parts_, x);
-    last_ewa_ = e.size() / (kEwaTexels * 4);
-    last_exact_ = x.size() / (kExactTexels * 4);
-    upload(ewa_records_, e);
-    upload(exact_records_, x);
-    ensure_indices(std::max(last_ewa_, last_exact_));
     const dvec3 &st = medium.sigma_t;
     bool grey = st.x == st.y && st.y == st.z;
+    bool used[kLevels] = {true, false, false, false};
+    size_t ewa[kLevels], cuts[kLevels], most = 0;
+    last_ewa_ = 0;
+    for (int level = 0; level < kLevels; ++level) {
+        concat(ewa_parts_[level], ewa_all_[level]);
+        concat(cut_parts_[level], cut_all_[level]);
+        ewa[level] = ewa_all_[level].size() / (kEwaTexels * 4);
+        cuts[level] = cut_all_[level].size() / (kCutTexels * 4);
+        last_ewa_ += ewa[level] + cuts[level];
+        most = std::max({most, ewa[level], cuts[level]});
+        used[level] = ewa[level] + cuts[level] > 0 || level == 0;
+        upload(ewa_records_[level], ewa_all_[level]);
+        upload(cut_records_[level], cut_all_[level]);
+    }
+    concat(exact_parts_, exact_all_);
+    last_exact_ = exact_all_.size() / (kExactTexels * 4);
+    upload(exact_records_, exact_all_);
+    ensure_indices(std::max(most, last_exact_));
     glBindVertexArray(vao_);
-    draw(programs_[1][grey ? 1 : 0], ewa_records_, last_ewa_, cam, medium, s);
-    draw(programs_[1][2], exact_records_, last_exact_, cam, medium, s);
+    for (int level = 0; level < kLevels; ++level) {
+        draw(programs_[1][grey ? kEwaGrey : kEwaColour], ewa_records_[level], ewa[level], level, cam, medium, s);
+        draw(programs_[1][grey ? kCutGrey : kCutColour], cut_records_[level], cuts[level], level, cam, medium, s);
+    }
+    draw(programs_[1][kExact], exact_records_, last_exact_, 0, cam, medium, s);
+    upsample_levels(used);
 }
 
 void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     if (cam.width != width_ || cam.height != height_)
         fail("GL: camera %dx%d does not match the target %dx%d", cam.width, cam.height, width_, height_);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-    glViewport(0, 0, width_, height_);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
     glClearColor(0, 0, 0, 0);
-    glClear(GL_COLOR_BUFFER_BIT);
+    for (int level = 0; level < kLevels; ++level) {
+        bind_level(level);
+        glClear(GL_COLOR_BUFFER_BIT);
+    }
     last_ewa_ = last_exact_ = 0;
     if (gaussians_.empty()) return;
     glEnable(GL_BLEND);
@@ -627,7 +831,7 @@ void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const S
 
 Image SplatRenderer::read_image() const {
     std::vector<float> rgba(size_t(width_) * size_t(height_) * 4);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+    glBindFramebuffer(GL_FRAMEBUFFER, levels_[0].fbo);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
     glReadPixels(0, 0, width_, height_, GL_RGBA, GL_FLOAT, rgba.data());
@@ -641,12 +845,14 @@ Image SplatRenderer::read_image() const {
 }
 
 double SplatRenderer::read_fragment_count() const {
-    std::vector<float> rgba(size_t(width_) * size_t(height_) * 4);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
-    glReadPixels(0, 0, width_, height_, GL_RGBA, GL_FLOAT, rgba.data());
     double n = 0;
-    for (size_t i = 3; i < rgba.size(); i += 4) n += rgba[i];
+    for (const Target &t : levels_) {  // the upsampling adds no alpha
+        std::vector<float> rgba(size_t(t.width) * size_t(t.height) * 4);
+        glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+        glReadBuffer(GL_COLOR_ATTACHMENT0);
+        glReadPixels(0, 0, t.width, t.height, GL_RGBA, GL_FLOAT, rgba.data());
+        for (size_t i = 3; i < rgba.size(); i += 4) n += rgba[i];
+    }
     return n;
 }
 
@@ -660,7 +866,7 @@ void SplatRenderer::display(double scale, int fb_width, int fb_height) {
     glClear(GL_COLOR_BUFFER_BIT);
     glUseProgram(show_);
     glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, tex_);
+    glBindTexture(GL_TEXTURE_2D, levels_[0].texture);
     glUniform1i(glGetUniformLocation(show_, "u_image"), 0);
     glUniform1f(glGetUniformLocation(show_, "u_scale"), float(scale));
     glUniform2f(glGetUniformLocation(show_, "u_view"), float(fb_width), float(fb_height));

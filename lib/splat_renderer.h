@@ -5,7 +5,12 @@
 // record from a buffer texture by gl_VertexID / 4. Two passes blend additively (GL_ONE,
 // GL_ONE) into a float colour target, whose alpha counts the fragments shaded: EWA splats
 // (far Gaussians: a quad on the eigen-axes of the projected covariance) and exact splats
-// (near Gaussians: a silhouette rectangle evaluating the closed-form line integral per pixel).
+// (near Gaussians: a silhouette rectangle evaluating the closed-form line integral per pixel),
+// and EWA splats a box medium's face cuts, whose fragments each integrate their own ray's
+// medium segment.
+//
+// Large EWA splats are drawn into coarser targets (1/2, 1/4, 1/8 resolution; see
+// SplatSettings::multires) that are added back by bilinear upsampling.
 //
 // The footprints are computed either in the vertex shader (GPU projection: the GLSL mirror of
 // project_splat, what a GPU does best), or on the CPU with TBB by project_splat itself (CPU
@@ -58,23 +63,32 @@ private:
         unsigned buffer = 0, texture = 0;
         size_t capacity = 0;  // floats allocated
     };
+    struct Target {  // a float colour target: the image (level 0) or a coarser level
+        unsigned fbo = 0, texture = 0;
+        int width = 0, height = 0;
+    };
     void upload(Records &r, const std::vector<float> &data);
-    void draw(unsigned program, const Records &r, size_t quads, const Camera &cam,
+    void draw(unsigned program, const Records &r, size_t quads, int level, const Camera &cam,
               const SplatMedium &medium, const SplatSettings &s);
     void ensure_indices(size_t quads);
+    void bind_level(int level);
+    void upsample_levels(const bool used[]);
     void render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s);
     void render_cpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s);
 
+    static constexpr int kLevels = kMaxSplatLevel + 1;
     SplatProjection projection_;
-    // Programs: [GPU projection, CPU projection] x [EWA colour, EWA grey, exact].
-    unsigned programs_[2][3] = {{0, 0, 0}, {0, 0, 0}};
-    unsigned show_ = 0;
-    unsigned vao_ = 0, ibo_ = 0, empty_vao_ = 0, fbo_ = 0, tex_ = 0;
-    Records gaussian_records_, ewa_records_, exact_records_;
+    // Programs: [GPU projection, CPU projection] x [EWA, exact, EWA cut; colour or grey media].
+    enum { kEwaColour, kEwaGrey, kExact, kCutColour, kCutGrey, kPrograms };
+    unsigned programs_[2][kPrograms] = {};
+    unsigned show_ = 0, upsample_ = 0;
+    unsigned vao_ = 0, ibo_ = 0, empty_vao_ = 0;
+    Target levels_[kLevels];
+    Records gaussian_records_, ewa_records_[kLevels], cut_records_[kLevels], exact_records_;
     std::vector<SplatInstance> gaussians_;
     // CPU projection's per-chunk records and their concatenation, kept between frames.
-    std::vector<std::vector<float>> ewa_parts_, exact_parts_;
-    std::vector<float> ewa_all_, exact_all_;
+    std::vector<std::vector<float>> ewa_parts_[kLevels], cut_parts_[kLevels], exact_parts_;
+    std::vector<float> ewa_all_[kLevels], cut_all_[kLevels], exact_all_;
     size_t indexed_ = 0, last_ewa_ = 0, last_exact_ = 0;
     int max_texels_ = 0;
     int width_ = 0, height_ = 0;

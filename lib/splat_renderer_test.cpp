@@ -71,6 +71,7 @@ TEST(SplatGl, MatchesCpuMirrorOnBothPaths) {
     s.cutoff = 5;
     s.exact_within = 3;
     s.blur = 0.25;
+    s.multires = 0;  // the CPU reference evaluates every splat at full resolution
     int paths[3] = {0, 0, 0};
     for (const auto &in : make_instances(gs)) paths[int(project_splat(cam, m, in, s).path)]++;
     ASSERT_GT(paths[int(SplatPath::Ewa)], 20);
@@ -125,6 +126,46 @@ TEST(SplatGl, ExactModeMatchesAnalyticInside) {
     for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
         auto e = image_error(render_gl(cam, m, {g}, s, SplatTarget::Float32, p), want);
         EXPECT_LT(e.max_rel_peak, 1e-5);
+    }
+}
+
+// Large splats drawn at 1/2, 1/4, 1/8 resolution and upsampled bilinearly: an isolated
+// splat's error stays under 1/(4 multires²) of its peak (bilinear interpolation errs by
+// h²/8 (|f_xx| + |f_yy|)), a dense mixture's much lower, and the fragments shaded drop by more
+// than 4x.
+TEST(SplatGl, MultiresolutionAgreesWithFullResolution) {
+    std::mt19937 rng(21);
+    std::vector<Gaussian> dense;
+    for (int i = 0; i < 300; ++i) dense.push_back(random_gaussian(rng, 1.0, 0.25));
+    Gaussian single;
+    single.mean = {0.1, -0.05, 0};
+    single.cov = {0.04, 0.01, 0.0, 0.02, 0.005, 0.03};
+    single.power = {1, 1, 1};
+    Camera cam({0.3, 0.5, 4}, {0, 0, 0}, {0, 1, 0}, 20.0, 160, 120);
+    SplatMedium m;
+    m.sigma_t = {0.2, 0.3, 0.4};
+    SplatSettings full, multi;
+    full.multires = 0;
+    multi.multires = 4;
+    for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
+        const char *name = p == SplatProjection::Gpu ? "GPU" : "CPU";
+        auto e = image_error(render_gl(cam, m, {single}, multi, SplatTarget::Float32, p),
+                             render_gl(cam, m, {single}, full, SplatTarget::Float32, p));
+        EXPECT_GT(e.max_rel_peak, 0) << name << ": the single splat must take a coarse level";
+        EXPECT_LT(e.max_rel_peak, 1.0 / (4 * 16)) << name;
+        e = image_error(render_gl(cam, m, dense, multi, SplatTarget::Float32, p),
+                        render_gl(cam, m, dense, full, SplatTarget::Float32, p));
+        EXPECT_LT(e.max_rel_peak, 3e-3) << name;
+        EXPECT_LT(e.rel_l1, 1e-3) << name;
+        EXPECT_NEAR(e.sum_ratio, 1, 1e-3) << name;
+        gl();
+        SplatRenderer r(p);
+        r.set_gaussians(make_instances(dense));
+        r.resize(cam.width, cam.height);
+        r.render(cam, m, full);
+        double frags_full = r.read_fragment_count();
+        r.render(cam, m, multi);
+        EXPECT_GT(frags_full, 4 * r.read_fragment_count()) << name;
     }
 }
 

@@ -80,6 +80,11 @@ int main(int argc, char **argv) {
                        "Camera Mahalanobis distance under which a Gaussian is drawn by the exact per-pixel "
                        "integral instead of EWA ('inf': every Gaussian)")
             ->check(CLI::Range(0.0, double(INFINITY)));
+        app.add_option("--multires", job.settings.multires,
+                       "Draw an EWA splat at 1/2, 1/4 or 1/8 resolution (then upsampled bilinearly) when its minor "
+                       "standard deviation spans this many coarse texels: 4^L times fewer fragments, error "
+                       "below 1/(4 M²) of a lone splat's peak (0: everything at full resolution)")
+            ->check(CLI::Range(0.0, 1000.0));
         app.add_flag("--half", half, "Accumulate in RGBA16F (half the memory, 11-bit precision) instead of RGBA32F");
         app.add_option("--exposure", exposure, "Exposure in stops for PNG and the window, added to auto exposure");
         app.add_flag("--no-auto-exposure", no_auto, "Do not scale the 99th luminance percentile of the first frame to 1");

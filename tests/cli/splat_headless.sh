@@ -48,7 +48,7 @@ gmm-splat 'g%d.gmm' $CAM -o 'h%d.png' -q
 
 # The framing camera by default; --bench prints one timing line per input.
 gmm-splat a.gmm --size 64x64 --bench 2 -q > bench.txt
-expect_grep "^gaussians=300 width=64 height=64 ms=[0-9.]+ fps=[0-9.]+ fragments=[0-9]+ cpu_ms=[0-9.]+ projection=(cpu|gpu)$" bench.txt
+expect_grep "^gaussians=300 width=64 height=64 ms=[0-9.]+ fps=[0-9.]+ fragments=[0-9]+ cpu_ms=[0-9.]+ projection=(cpu ewa=[0-9]+ exact=[0-9]+|gpu)$" bench.txt
 
 # Errors: clear message, non-zero exit, no partial output.
 expect_exit 1 gmm-splat a.gmm b.gmm $CAM -o one.exr
