@@ -9,7 +9,7 @@
 # overdraw is ~130 per lit pixel at 64K, 512x512) plus a cost per Gaussian, so the table also
 # gives ns per fragment. Baselines measured in the same run: the GPU-projection path (vertex
 # shader, as a GPU would run it) and gmm-render's CPU ray integration with level of detail
-# of the same 4K mixture and camera.
+# of the same 4K mixture and camera. Then the real pipeline on the sphere-caustic example.
 set -euo pipefail
 BIN=${BIN_ABS:-bin}
 PROGS=${BUILD_ABS:-build/release}/progs
@@ -77,5 +77,30 @@ t1=$(date +%s.%N)
 render_s=$(echo "$t1 - $t0" | bc -l)
 printf 'baseline 4K 512x512: gmm-render LOD %.2f s a frame -> gmm-splat is %.0fx faster\n' \
     "$render_s" "$(echo "$render_s * ${FPS[4096.512x512]}" | bc -l)"
+# The real pipeline: the sphere-caustic example's photons (1M), gmm-init's initial guesses
+# (kd-tree cells) at 4K/16K/64K and a 4K gmm-fit, seen by the scene's camera through its fog
+# box. Fitted Gaussians are large (EM spreads them): multi-resolution splatting matters there.
+scene=$OLDPWD/examples/sphere-caustic/scene.json
+if [ -e "$scene" ] && [ -x "$BIN/photon-shoot" ] && [ -x "$BIN/gmm-init" ] && [ -x "$BIN/gmm-fit" ]; then
+    "$BIN/photon-shoot" "$scene" -n 1000000 -o ph.photons -q
+    for k in 4096 16384 65536; do "$BIN/gmm-init" ph.photons -k $k -o init$k.gmm -q; done
+    t0=$(date +%s.%N)
+    "$BIN/gmm-fit" ph.photons --init init4096.gmm -o fit4096.gmm -q
+    echo "sphere-caustic: 1M photons; gmm-fit 4K took $(echo "$(date +%s.%N) - $t0" | bc -l | cut -c1-5) s"
+    printf '%-14s %-10s %9s %7s %15s %s\n' gmm size ms/frame fps fragments "(multires off: fps, fragments)"
+    for g in init4096 init16384 init65536 fit4096; do
+        for size in 512x512 1920x1080; do
+            on=$("$BIN/gmm-splat" $g.gmm --scene "$scene" --size $size --bench $FRAMES -q)
+            off=$("$BIN/gmm-splat" $g.gmm --scene "$scene" --size $size --bench $FRAMES -q --multires 0)
+            printf '%-14s %-10s %9.1f %7.2f %15.0f (%.2f, %.0f)\n' $g $size "$(echo "$on" | field ms)" \
+                "$(echo "$on" | field fps)" "$(echo "$on" | field fragments)" "$(echo "$off" | field fps)" \
+                "$(echo "$off" | field fragments)"
+        done
+    done
+    "$BIN/gmm-splat" fit4096.gmm --scene "$scene" -o ref.exr -q --exact-within inf --cutoff 5
+    "$BIN/gmm-splat" fit4096.gmm --scene "$scene" -o k.exr -q
+    echo "fit4096, default settings vs per-pixel exact integrals: $("$PROGS/image-compare" k.exr ref.exr)"
+fi
+
 status=$(echo "${FPS[65536.512x512]} >= 10" | bc -l)
-echo "target 64K at 512x512 >= 10 fps: $([ "$status" = 1 ] && echo met || echo NOT met) (${FPS[65536.512x512]} fps)"
+echo "target 64K at 512x512 >= 10 fps: $([ "$status" = 1 ] && echo met || echo NOT met) (synthetic mixture: ${FPS[65536.512x512]} fps)"
