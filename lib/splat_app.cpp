@@ -24,7 +24,9 @@ bool is_png(const std::string &path) {
     return ext == ".png";
 }
 
-std::string rgb_string(const dvec3 &v) { return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z); }
+std::string rgb_string(const dvec3 &v) {
+    return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z);
+}
 
 ImageMetadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
                            const GlInfo &gl) {
@@ -35,7 +37,8 @@ ImageMetadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t c
     m["input"] = src.path();
     m["gaussians"] = std::to_string(count);
     if (src.is_tree())
-        m["level"] = std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level() : job.level);
+        m["level"] = std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level()
+                                                                                 : job.level);
     m["camera"] = camera_options(job.camera, job.camera.position + job.camera.forward);
     m["sigma_t"] = rgb_string(job.medium.sigma_t);
     if (job.medium.bounded)
@@ -51,7 +54,8 @@ ImageMetadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t c
 double process_cpu_ms() {
     struct rusage u;
     getrusage(RUSAGE_SELF, &u);
-    return 1e3 * double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-3 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    return 1e3 * double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-3 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 // Renders `frames` timed frames (after two untimed ones) and prints the timing line.
@@ -65,14 +69,19 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
         r.render(job.camera, job.medium, job.settings);
         r.finish();
     }
-    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / frames;
+    double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+        frames;
     double cpu_ms = (process_cpu_ms() - cpu0) / frames;
     // cpu_ms: CPU time of all threads a frame (llvmpipe renders on the CPU); with ms it shows
     // how much of the wall time other processes took.
-    std::printf("gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f cpu_ms=%.3f projection=%s",
-                r.count(), job.camera.width, job.camera.height, ms, 1000.0 / ms, fragments, cpu_ms,
-                r.projection() == SplatProjection::Gpu ? "gpu" : "cpu");
-    if (r.projection() == SplatProjection::Cpu) std::printf(" ewa=%zu exact=%zu", r.last_ewa(), r.last_exact());
+    std::printf(
+        "gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f cpu_ms=%.3f "
+        "projection=%s",
+        r.count(), job.camera.width, job.camera.height, ms, 1000.0 / ms, fragments, cpu_ms,
+        r.projection() == SplatProjection::Gpu ? "gpu" : "cpu");
+    if (r.projection() == SplatProjection::Cpu)
+        std::printf(" ewa=%zu exact=%zu", r.last_ewa(), r.last_exact());
     std::printf("\n");
 }
 

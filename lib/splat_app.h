@@ -20,8 +20,8 @@ struct SplatJob {
     SplatSettings settings;
     SplatTarget target = SplatTarget::Float32;
     SplatProjection projection = SplatProjection::Auto;
-    double exposure = 0;       // stops, on top of auto exposure (PNG and window)
-    bool auto_exposure = true; // from the first frame, then fixed for the whole sequence
+    double exposure = 0;        // stops, on top of auto exposure (PNG and window)
+    bool auto_exposure = true;  // from the first frame, then fixed for the whole sequence
     EglPlatform platform = EglPlatform::Auto;
     int device = -1;
     int bench_frames = 0;      // headless: time this many frames per input and print fps

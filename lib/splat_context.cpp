@@ -48,16 +48,26 @@ bool has_extension(const char *list, const char *name) {
 
 std::string egl_error_name(EGLint e) {
     switch (e) {
-    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-    default: return strprintf("EGL error 0x%04x", unsigned(e));
+        case EGL_NOT_INITIALIZED:
+            return "EGL_NOT_INITIALIZED";
+        case EGL_BAD_ACCESS:
+            return "EGL_BAD_ACCESS";
+        case EGL_BAD_ALLOC:
+            return "EGL_BAD_ALLOC";
+        case EGL_BAD_ATTRIBUTE:
+            return "EGL_BAD_ATTRIBUTE";
+        case EGL_BAD_CONFIG:
+            return "EGL_BAD_CONFIG";
+        case EGL_BAD_CONTEXT:
+            return "EGL_BAD_CONTEXT";
+        case EGL_BAD_DISPLAY:
+            return "EGL_BAD_DISPLAY";
+        case EGL_BAD_MATCH:
+            return "EGL_BAD_MATCH";
+        case EGL_BAD_PARAMETER:
+            return "EGL_BAD_PARAMETER";
+        default:
+            return strprintf("EGL error 0x%04x", unsigned(e));
     }
 }
 
@@ -112,10 +122,13 @@ bool HeadlessGl::try_display(void *display, const std::string &name, std::string
     EGLContext ctx = EGL_NO_CONTEXT;
     for (EGLint want_minor : {5, 3}) {
         EGLint want_major = want_minor == 5 ? 4 : 3;
-        const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, want_major,
-                                      EGL_CONTEXT_MINOR_VERSION, want_minor,
+        const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                      want_major,
+                                      EGL_CONTEXT_MINOR_VERSION,
+                                      want_minor,
                                       EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                      EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                                      EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                      EGL_NONE};
         ctx = eglCreateContext(dpy, have_config ? config : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT,
                                ctx_attribs);
         if (ctx != EGL_NO_CONTEXT) break;
@@ -152,14 +165,17 @@ HeadlessGl::HeadlessGl(EglPlatform platform, int device) {
                     fail("EGL device %d requested but %zu found", device, devs.size());
                 order.push_back(size_t(device));
             } else {
-                for (size_t i = 0; i < devs.size(); ++i) if (!devs[i].software) order.push_back(i);
-                for (size_t i = 0; i < devs.size(); ++i) if (devs[i].software) order.push_back(i);
+                for (size_t i = 0; i < devs.size(); ++i)
+                    if (!devs[i].software) order.push_back(i);
+                for (size_t i = 0; i < devs.size(); ++i)
+                    if (devs[i].software) order.push_back(i);
             }
             if (devs.empty()) why += "\n  device platform: no EGL devices";
             for (size_t i : order) {
-                std::string name = strprintf("EGL device %zu (%s)", i,
-                                             devs[i].software ? "software" : "hardware");
-                EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devs[i].handle, nullptr);
+                std::string name =
+                    strprintf("EGL device %zu (%s)", i, devs[i].software ? "software" : "hardware");
+                EGLDisplay d =
+                    eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devs[i].handle, nullptr);
                 if (try_display(d, name, why)) return;
             }
         }

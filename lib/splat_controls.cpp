@@ -29,8 +29,14 @@ glm::dvec3 turn(const glm::dvec3 &dir, const glm::dvec3 &axis, double yaw, doubl
 }  // namespace
 
 CameraControl::CameraControl(const Camera &cam, const glm::dvec3 &target)
-    : position_(cam.position), forward_(cam.forward), axis_(cam.up), target_(target),
-      vfov_(cam.vfov_degrees), width_(cam.width), height_(cam.height), start_(cam),
+    : position_(cam.position),
+      forward_(cam.forward),
+      axis_(cam.up),
+      target_(target),
+      vfov_(cam.vfov_degrees),
+      width_(cam.width),
+      height_(cam.height),
+      start_(cam),
       start_target_(target) {
     speed_ = std::max(distance(), 1e-6);
 }
@@ -93,10 +99,11 @@ Camera CameraControl::camera() const {
 }
 
 std::string camera_options(const Camera &c, const glm::dvec3 &look) {
-    return strprintf("--camera-pos %.9g,%.9g,%.9g --look-at %.9g,%.9g,%.9g --up %.9g,%.9g,%.9g "
-                     "--fov %.9g --size %dx%d",
-                     c.position.x, c.position.y, c.position.z, look.x, look.y, look.z, c.up.x,
-                     c.up.y, c.up.z, c.vfov_degrees, c.width, c.height);
+    return strprintf(
+        "--camera-pos %.9g,%.9g,%.9g --look-at %.9g,%.9g,%.9g --up %.9g,%.9g,%.9g "
+        "--fov %.9g --size %dx%d",
+        c.position.x, c.position.y, c.position.z, look.x, look.y, look.z, c.up.x, c.up.y, c.up.z,
+        c.vfov_degrees, c.width, c.height);
 }
 
 std::string CameraControl::options() const {

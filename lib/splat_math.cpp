@@ -13,7 +13,9 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
 
-Sym3 sym_of(const float *v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
+Sym3 sym_of(const float *v) {
+    return {v[0], v[1], v[2], v[3], v[4], v[5]};
+}
 
 // log Q(x), Q = 1 - Phi the standard normal upper tail, without underflow.
 double log_upper_tail(double x) {
@@ -25,7 +27,8 @@ double log_upper_tail(double x) {
 
 // log(Phi(b) - Phi(a)) for a < b (b may be +infinity), stable in both tails.
 double log_normal_mass(double a, double b) {
-    if (a < -8 && b > 8) return 0;  // the usual case, a segment around the whole Gaussian: 1 - 1e-15
+    if (a < -8 && b > 8)
+        return 0;  // the usual case, a segment around the whole Gaussian: 1 - 1e-15
     if (a >= 0) {  // both in the upper tail: Q(a) - Q(b)
         double la = log_upper_tail(a), lb = log_upper_tail(b);
         return la + std::log1p(-std::exp(lb - la));
@@ -39,8 +42,8 @@ double log_normal_mass(double a, double b) {
 
 // Roots c of (x - c z)² = k² (s_xx - 2 c s_xz + c² s_zz): the tangents through the camera of
 // the cutoff ellipsoid along one image axis. Requires z² > k² s_zz.
-void tangent_range(double x, double z, double sxx, double sxz, double szz, double k2,
-                   double &lo, double &hi) {
+void tangent_range(double x, double z, double sxx, double sxz, double szz, double k2, double &lo,
+                   double &hi) {
     double a = z * z - k2 * szz, b = x * z - k2 * sxz, c = x * x - k2 * sxx;
     double disc = std::sqrt(std::max(0.0, b * b - a * c));
     lo = (b - disc) / a;
@@ -104,10 +107,12 @@ SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 
     const double z = glm::dot(delta, cam.forward);
     const double z_ext = s.cutoff * std::sqrt(cov.quad(cam.forward));
     if (z + z_ext <= 0) return SplatPath::Culled;  // the cutoff ellipsoid lies behind the camera
-    if (prec.quad(delta) < s.exact_within * s.exact_within || z - z_ext <= 0) return SplatPath::Exact;
+    if (prec.quad(delta) < s.exact_within * s.exact_within || z - z_ext <= 0)
+        return SplatPath::Exact;
     if (medium.bounded) {
         dvec3 r = s.cutoff * glm::sqrt(dvec3(cov.xx, cov.yy, cov.zz));
-        if (glm::any(glm::lessThan(mu + r, medium.box_min)) || glm::any(glm::greaterThan(mu - r, medium.box_max)))
+        if (glm::any(glm::lessThan(mu + r, medium.box_min)) ||
+            glm::any(glm::greaterThan(mu - r, medium.box_max)))
             return SplatPath::Culled;  // no part of it lies in the medium
         const double s0 = glm::length(delta);
         const dvec3 d0 = delta / s0;
@@ -120,8 +125,8 @@ SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 
     return SplatPath::Ewa;
 }
 
-SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
-                             const SplatInstance &g, const SplatSettings &s) {
+SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+                             const SplatSettings &s) {
     SplatFootprint fp;
     const dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
     const Sym3 cov = sym_of(g.cov), prec = sym_of(g.prec);
@@ -146,22 +151,27 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
             const double ex = s.cutoff * std::sqrt(cov.quad(cam.right));
             const double ey = s.cutoff * std::sqrt(cov.quad(cam.up));
             const double z1 = z + z_ext, z0 = std::max(z - z_ext, 1e-6 * (std::fabs(z) + z_ext));
-            const double xl = std::min((x - ex) / z0, (x - ex) / z1), xh = std::max((x + ex) / z0, (x + ex) / z1);
-            const double yl = std::min((y - ey) / z0, (y - ey) / z1), yh = std::max((y + ey) / z0, (y + ey) / z1);
-            fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W), std::clamp(0.5 * H - yh / pa, 0.0, H)};
-            fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W), std::clamp(0.5 * H - yl / pa, 0.0, H)};
+            const double xl = std::min((x - ex) / z0, (x - ex) / z1),
+                         xh = std::max((x + ex) / z0, (x + ex) / z1);
+            const double yl = std::min((y - ey) / z0, (y - ey) / z1),
+                         yh = std::max((y + ey) / z0, (y + ey) / z1);
+            fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W),
+                           std::clamp(0.5 * H - yh / pa, 0.0, H)};
+            fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W),
+                           std::clamp(0.5 * H - yl / pa, 0.0, H)};
         } else {
             double lo, hi;
             tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)),
                           s_ff, k2, lo, hi);
             fp.rect_min.x = std::max(0.0, 0.5 * W + lo / pa);
             fp.rect_max.x = std::min(W, 0.5 * W + hi / pa);
-            tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff,
-                          k2, lo, hi);
+            tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff, k2,
+                          lo, hi);
             fp.rect_min.y = std::max(0.0, 0.5 * H - hi / pa);
             fp.rect_max.y = std::min(H, 0.5 * H - lo / pa);
         }
-        if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y) fp.path = SplatPath::Culled;
+        if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y)
+            fp.path = SplatPath::Culled;
         return fp;
     }
 
@@ -172,7 +182,7 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     double a = glm::dot(j1, sj1), b = glm::dot(j1, sj2), c = glm::dot(j2, sj2);
     const glm::dvec2 k(glm::dot(j1, sd0), glm::dot(j2, sd0));  // cov(pixel offset, s)
     const double v3 = 1.0 / prec.quad(d0);                     // var(s | pixel offset)
-    const double s_rr = glm::dot(d0, sd0);                      // var(s)
+    const double s_rr = glm::dot(d0, sd0);                     // var(s)
     fp.centre = {0.5 * W + x / (z * pa), 0.5 * H - y / (z * pa)};
 
     const bool cut = fp.path == SplatPath::EwaCut;
@@ -180,7 +190,8 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
     for (int ch = 0; ch < 3; ++ch) {
         double sg = medium.sigma_t[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
         log_amp[ch] = 0.5 * sg * sg * s_rr;  // EwaCut: the fragments do the segment's part
-        if (!cut) log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
+        if (!cut)
+            log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
     }
     const double det = a * c - b * b;
     a += s.blur;
@@ -231,7 +242,9 @@ dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedi
         // log of the integrand exp(-1/2 Mahalanobis² - sigma (t - t0)) at t0, t1 and the peak
         const double g0 = -0.5 * q0, g1 = -0.5 * q1 - sg * (t1 - t0);
         const double gp = -0.5 * m2 - sg * (tb - t0) + sg * sg / (2 * a);
-        auto tail = [](double lg, double u) { return std::isinf(u) ? 0.0 : std::exp(lg) * erfcx(u); };
+        auto tail = [](double lg, double u) {
+            return std::isinf(u) ? 0.0 : std::exp(lg) * erfcx(u);
+        };
         double v;
         if (u0 >= 0)  // the peak lies before the segment
             v = tail(g0, u0) - (std::isinf(t1) ? 0.0 : tail(g1, u1));
@@ -302,14 +315,17 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
             lo = glm::dvec2(1e300);
             hi = glm::dvec2(-1e300);
             for (int corner = 0; corner < 4; ++corner) {
-                glm::dvec2 p = fp.quad_centre + s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+                glm::dvec2 p = fp.quad_centre +
+                               s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
                 glm::dvec2 q = fp.centre + p.x * fp.axis_x + p.y * fp.axis_y;
                 lo = glm::min(lo, q);
                 hi = glm::max(hi, q);
             }
         }
-        int x0 = std::max(0, int(std::floor(lo.x))), x1 = std::min(cam.width - 1, int(std::ceil(hi.x)));
-        int y0 = std::max(0, int(std::floor(lo.y))), y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
+        int x0 = std::max(0, int(std::floor(lo.x))),
+            x1 = std::min(cam.width - 1, int(std::ceil(hi.x)));
+        int y0 = std::max(0, int(std::floor(lo.y))),
+            y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
         for (int py = y0; py <= y1; ++py)
             for (int px = x0; px <= x1; ++px) {
                 dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5);

@@ -27,8 +27,9 @@
 // amp · exp(-1/2 |p - g|²) in local coordinates p on Sigma2's eigen-axes, on a quad of ±cutoff
 // standard deviations, scaled by 1 / erf(cutoff / sqrt 2)² so that it keeps its whole
 // integral (at cutoff 3 this cuts the image error against the exact integral fivefold on a
-// dense mixture, and lets a smaller cutoff trade accuracy for fill). The linearisation ignores how pixel rays fan out over the Gaussian's
-// depth: the error is first order in extent / distance (about 1% of the peak at 1/50).
+// dense mixture, and lets a smaller cutoff trade accuracy for fill). The linearisation ignores how
+// pixel rays fan out over the Gaussian's depth: the error is first order in extent / distance
+// (about 1% of the peak at 1/50).
 //
 // Exact path (near Gaussians: the camera within `exact_within` Mahalanobis units, or the
 // cutoff ellipsoid reaching behind the camera, where EWA's affine map fails): each pixel
@@ -102,8 +103,8 @@ struct SplatFootprint {
     glm::dvec2 rect_min{0.0}, rect_max{0.0};
 };
 
-SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium,
-                             const SplatInstance &g, const SplatSettings &s);
+SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+                             const SplatSettings &s);
 // project_splat's choice: culled (behind the camera, or wholly outside a box medium), exact
 // (near the camera, or reaching behind it), EWA cut (a box face cuts it along the view), else
 // EWA. Sets the medium segment of the ray through mu for EWA.

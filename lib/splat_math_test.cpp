@@ -8,9 +8,9 @@
 #include "splat_test_util.h"
 
 using namespace vp;
+using vp::test::image_error;
 using vp::test::quadrature_image;
 using vp::test::quadrature_radiance;
-using vp::test::image_error;
 
 namespace {
 
@@ -37,7 +37,8 @@ dmat3 rotation(double ax, double ay, double az) {
 TEST(SplatMath, ExactRayMatchesQuadrature) {
     // Peak in front of, around and behind the camera; with and without extinction; in an
     // unbounded medium and in boxes the ray enters, leaves, or lies in.
-    Gaussian g = make_gaussian({0.1, -0.2, -2}, rotation(0.3, 0.7, -0.4), {0.3, 0.1, 0.05}, {1, 2, 3});
+    Gaussian g =
+        make_gaussian({0.1, -0.2, -2}, rotation(0.3, 0.7, -0.4), {0.3, 0.1, 0.05}, {1, 2, 3});
     SplatInstance in = make_instance(g);
     vp::test::TestBox boxes[3];
     boxes[1] = {true, {-1, -1, -2.1}, {1, 1, -1.8}};  // a slab through the Gaussian
@@ -55,7 +56,8 @@ TEST(SplatMath, ExactRayMatchesQuadrature) {
                 dvec3 got = exact_ray_radiance(in, r, m);
                 for (int c = 0; c < 3; ++c)
                     EXPECT_NEAR(got[c], want[c], 2e-5 * std::fabs(want[c]) + 1e-9)
-                        << "box " << &box - boxes << " oz=" << oz << " sigma=" << sig << " channel " << c;
+                        << "box " << &box - boxes << " oz=" << oz << " sigma=" << sig << " channel "
+                        << c;
             }
 }
 
@@ -64,7 +66,8 @@ TEST(SplatMath, ExactRayMatchesQuadrature) {
 // extent / distance (about 1% of the peak at 1/50, measured), so we state < 1% at 1/100 and check
 // the order of convergence: doubling the distance must halve the error.
 TEST(SplatMath, EwaSingleGaussianFarMatchesAnalytic) {
-    Gaussian g = make_gaussian({0.3, -0.2, 0}, rotation(0.5, 1.1, 0.3), {0.1, 0.04, 0.02}, {2, 1, 0.5});
+    Gaussian g =
+        make_gaussian({0.3, -0.2, 0}, rotation(0.5, 1.1, 0.3), {0.1, 0.04, 0.02}, {2, 1, 0.5});
     dvec3 dir = glm::normalize(dvec3(0.2, 0.5, 4));
     double err[2];
     for (int i = 0; i < 2; ++i) {
@@ -116,7 +119,8 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
         Gaussian g = make_gaussian({u(rng), u(rng), u(rng) - 1}, rotation(u(rng), u(rng), u(rng)),
                                    {0.3 + 0.2 * u(rng), 0.1, 0.05}, {1, 1, 1});
         Camera cam = trial % 2 ? Camera({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50.0, 40, 30)
-                               : Camera({0.2 * u(rng), 0.2 * u(rng), -1}, {0, 0, -3}, {0, 1, 0}, 50.0, 40, 30);
+                               : Camera({0.2 * u(rng), 0.2 * u(rng), -1}, {0, 0, -3}, {0, 1, 0},
+                                        50.0, 40, 30);
         SplatSettings s;
         s.cutoff = 3;
         s.exact_within = 1e9;  // force the exact path
@@ -125,8 +129,9 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
         double z = glm::dot(g.mean - cam.position, cam.forward);
         bool behind = z - s.cutoff * std::sqrt(g.cov.quad(cam.forward)) <= 0;
         straddling += behind && z + s.cutoff * std::sqrt(g.cov.quad(cam.forward)) > 0;
-        partial += behind && fp.path == SplatPath::Exact &&
-                   (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
+        partial +=
+            behind && fp.path == SplatPath::Exact &&
+            (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
         Image want = quadrature_image(cam, {g}, dvec3(0.0));
         // §12.4: a ray that misses the cutoff ellipsoid integrates less than
         // e^{-k²/2} / (2 pi sqrt(lambda2 lambda3)) of the normalised Gaussian.
@@ -136,9 +141,11 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
         for (int y = 0; y < cam.height; ++y)
             for (int x = 0; x < cam.width; ++x) {
                 bool inside = fp.path == SplatPath::Exact && x + 0.5 >= fp.rect_min.x &&
-                              x + 0.5 <= fp.rect_max.x && y + 0.5 >= fp.rect_min.y && y + 0.5 <= fp.rect_max.y;
+                              x + 0.5 <= fp.rect_max.x && y + 0.5 >= fp.rect_min.y &&
+                              y + 0.5 <= fp.rect_max.y;
                 if (!inside) {
-                    EXPECT_LT(want.at(x, y)[0], bound) << "trial " << trial << " pixel " << x << "," << y;
+                    EXPECT_LT(want.at(x, y)[0], bound)
+                        << "trial " << trial << " pixel " << x << "," << y;
                 }
             }
     }
@@ -172,7 +179,8 @@ TEST(SplatMath, BoxMediumMatchesAnalytic) {
     std::vector<Gaussian> gs = {
         make_gaussian({0, 0, 0}, rotation(0.2, 0.4, 0.1), {0.05, 0.03, 0.02}, {1, 1, 1}),
         make_gaussian({0.06, 0.02, 0.04}, rotation(0.9, 0.1, 0.4), {0.04, 0.02, 0.02}, {2, 1, 1}),
-        make_gaussian({-0.05, -0.03, -0.5}, rotation(0.3, 0.3, 0.3), {0.03, 0.02, 0.01}, {1, 2, 1})};
+        make_gaussian({-0.05, -0.03, -0.5}, rotation(0.3, 0.3, 0.3), {0.03, 0.02, 0.01},
+                      {1, 2, 1})};
     SplatMedium med;
     med.sigma_t = {0.3, 0.6, 1.2};
     med.bounded = true;
@@ -187,7 +195,8 @@ TEST(SplatMath, BoxMediumMatchesAnalytic) {
     EXPECT_EQ(project_splat(far, med, ins[0], s).path, SplatPath::EwaCut);
     EXPECT_EQ(project_splat(far, med, ins[1], s).path, SplatPath::EwaCut);
     EXPECT_EQ(project_splat(far, med, ins[2], s).path, SplatPath::Ewa);
-    auto e = image_error(render_splats_cpu(far, med, ins, s), quadrature_image(far, gs, med.sigma_t, box));
+    auto e = image_error(render_splats_cpu(far, med, ins, s),
+                         quadrature_image(far, gs, med.sigma_t, box));
     EXPECT_LT(e.max_rel_peak, 0.003);  // EWA's first-order error on the third
     EXPECT_LT(e.rel_l1, 0.003);
     s.exact_within = INFINITY;

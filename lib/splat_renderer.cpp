@@ -470,7 +470,9 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     auto v3 = [&](const char *n, const dvec3 &v) {
         glUniform3f(glGetUniformLocation(prog, n), float(v.x), float(v.y), float(v.z));
     };
-    auto f1 = [&](const char *n, double v) { glUniform1f(glGetUniformLocation(prog, n), float(v)); };
+    auto f1 = [&](const char *n, double v) {
+        glUniform1f(glGetUniformLocation(prog, n), float(v));
+    };
     v3("u_pos", cam.position);
     v3("u_right", cam.right);
     v3("u_up", cam.up);
@@ -501,14 +503,32 @@ constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kCutTexels = 8, kExactTexe
 
 // project_splat's output as the record shaders read it (kEwaRecordVertex, kExactRecordVertex).
 void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
-    const double v[20] = {f.centre.x, f.centre.y, f.axis_x.x, f.axis_x.y, f.axis_y.x,
-                          f.axis_y.y, f.quad_centre.x, f.quad_centre.y, f.amp.x, f.amp.y,
-                          f.amp.z, f.gx.x, f.gx.y, f.gx.z, f.gy.x, f.gy.y, f.gy.z, 0, 0, 0};
+    const double v[20] = {f.centre.x,
+                          f.centre.y,
+                          f.axis_x.x,
+                          f.axis_x.y,
+                          f.axis_y.x,
+                          f.axis_y.y,
+                          f.quad_centre.x,
+                          f.quad_centre.y,
+                          f.amp.x,
+                          f.amp.y,
+                          f.amp.z,
+                          f.gx.x,
+                          f.gx.y,
+                          f.gx.z,
+                          f.gy.x,
+                          f.gy.y,
+                          f.gy.z,
+                          0,
+                          0,
+                          0};
     for (double x : v) out.push_back(float(x));
 }
 
 // An EWA-cut record: the EWA record, then what the fragments need for their own segments.
-void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, std::vector<float> &out) {
+void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
+              std::vector<float> &out) {
     pack_ewa(f, out);
     dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
     const double v[12] = {delta.x,   delta.y,   delta.z,   f.s0,      g.prec[0], g.prec[1],
@@ -519,8 +539,9 @@ void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam
 void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
                 std::vector<float> &out) {
     dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
-    const double v[16] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y, delta.x, delta.y,
-                          delta.z,      g.prec[0],    g.prec[1],    g.prec[2],    g.prec[3], g.prec[4],
+    const double v[16] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y,
+                          delta.x,      delta.y,      delta.z,      g.prec[0],
+                          g.prec[1],    g.prec[2],    g.prec[3],    g.prec[4],
                           g.prec[5],    g.colour[0],  g.colour[1],  g.colour[2]};
     for (double x : v) out.push_back(float(x));
 }
@@ -528,7 +549,8 @@ void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &c
 bool on_screen(const SplatFootprint &f, const SplatSettings &s, int w, int h) {
     glm::dvec2 lo(1e300), hi(-1e300);
     for (int corner = 0; corner < 4; ++corner) {
-        glm::dvec2 p = f.quad_centre + s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+        glm::dvec2 p =
+            f.quad_centre + s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
         glm::dvec2 q = f.centre + p.x * f.axis_x + p.y * f.axis_y;
         lo = glm::min(lo, q);
         hi = glm::max(hi, q);
@@ -568,10 +590,14 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
     for (int p = 0; p < 2; ++p) {
         const char *e = ewa_vs[p].c_str();
         programs_[p][kEwaColour] = link(with(pre, "", e), with(pre, "", kEwaFragment), "EWA splat");
-        programs_[p][kEwaGrey] = link(with(pre, "", e), with(pre, grey, kEwaFragment), "EWA splat (grey)");
-        programs_[p][kExact] = link(with(pre, "", exact_vs[p].c_str()), with(pre, "", kExactFragment), "exact splat");
-        programs_[p][kCutColour] = link(with(pre, cut, e), with(pre, cut, kEwaFragment), "EWA-cut splat");
-        programs_[p][kCutGrey] = link(with(pre, cut, e), with(pre, cut + grey, kEwaFragment), "EWA-cut splat (grey)");
+        programs_[p][kEwaGrey] =
+            link(with(pre, "", e), with(pre, grey, kEwaFragment), "EWA splat (grey)");
+        programs_[p][kExact] =
+            link(with(pre, "", exact_vs[p].c_str()), with(pre, "", kExactFragment), "exact splat");
+        programs_[p][kCutColour] =
+            link(with(pre, cut, e), with(pre, cut, kEwaFragment), "EWA-cut splat");
+        programs_[p][kCutGrey] =
+            link(with(pre, cut, e), with(pre, cut + grey, kEwaFragment), "EWA-cut splat (grey)");
     }
     show_ = link(kShowVertex, kShowFragment, "display");
     upsample_ = link(kShowVertex, kUpsampleFragment, "upsampling");
@@ -617,12 +643,14 @@ SplatRenderer::~SplatRenderer() {
 
 void SplatRenderer::upload(Records &r, const std::vector<float> &data) {
     if (data.size() / 4 > size_t(max_texels_))
-        fail("GL: %zu texels exceed the driver's buffer-texture limit (%d)", data.size() / 4, max_texels_);
+        fail("GL: %zu texels exceed the driver's buffer-texture limit (%d)", data.size() / 4,
+             max_texels_);
     glBindBuffer(GL_TEXTURE_BUFFER, r.buffer);
     // Reallocate only to grow: fresh storage every frame costs page faults on llvmpipe.
     if (data.size() > r.capacity || r.capacity == 0) {
         r.capacity = std::max<size_t>({data.size(), 2 * r.capacity, 4});
-        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(r.capacity * sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(r.capacity * sizeof(float)), nullptr,
+                     GL_DYNAMIC_DRAW);
         glBindTexture(GL_TEXTURE_BUFFER, r.texture);
         glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, r.buffer);
     }
@@ -640,7 +668,8 @@ void SplatRenderer::ensure_indices(size_t quads) {
         std::copy(q, q + 6, &idx[6 * i]);
     }
     glBindVertexArray(vao_);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(idx.size() * sizeof(uint32_t)), idx.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(idx.size() * sizeof(uint32_t)), idx.data(),
+                 GL_STATIC_DRAW);
     glBindVertexArray(0);
     indexed_ = n;
 }
@@ -660,7 +689,8 @@ void SplatRenderer::set_gaussians(const std::vector<SplatInstance> &gs) {
         upload(gaussian_records_, packed);
     }
     ensure_indices(gs.size());
-    if (GLenum e = glGetError()) fail("GL: uploading %zu Gaussians failed (error 0x%04x)", gs.size(), e);
+    if (GLenum e = glGetError())
+        fail("GL: uploading %zu Gaussians failed (error 0x%04x)", gs.size(), e);
 }
 
 void SplatRenderer::resize(int w, int h, SplatTarget target) {
@@ -668,7 +698,8 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
     if (w <= 0 || h <= 0) fail("GL: bad target size %dx%d", w, h);
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
-    if (w > max_size || h > max_size) fail("GL: %dx%d exceeds the driver's limit %d", w, h, int(max_size));
+    if (w > max_size || h > max_size)
+        fail("GL: %dx%d exceeds the driver's limit %d", w, h, int(max_size));
     for (int level = 0; level < kLevels; ++level) {
         Target &t = levels_[level];
         // Coarse levels cover the image plus one texel on each side, for the upsampling.
@@ -687,7 +718,8 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
         glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
         glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.texture, 0);
         GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-        if (status != GL_FRAMEBUFFER_COMPLETE) fail("GL: float render target incomplete (0x%04x)", status);
+        if (status != GL_FRAMEBUFFER_COMPLETE)
+            fail("GL: float render target incomplete (0x%04x)", status);
     }
     width_ = w;
     height_ = h;
@@ -727,7 +759,8 @@ void SplatRenderer::upsample_levels(const bool used[]) {
     glBindVertexArray(vao_);
 }
 
-void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
+void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium,
+                               const SplatSettings &s) {
     const dvec3 &st = medium.sigma_t;
     bool grey = st.x == st.y && st.y == st.z;
     // Each level's pass draws every Gaussian; the vertex shader keeps its own level's splats.
@@ -735,16 +768,18 @@ void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium, con
     int levels = s.multires > 0 ? kLevels : 1;
     for (int level = 0; level < levels; ++level) {
         used[level] = true;
-        draw(programs_[0][grey ? kEwaGrey : kEwaColour], gaussian_records_, gaussians_.size(), level, cam, medium, s);
+        draw(programs_[0][grey ? kEwaGrey : kEwaColour], gaussian_records_, gaussians_.size(),
+             level, cam, medium, s);
         if (medium.bounded)
-            draw(programs_[0][grey ? kCutGrey : kCutColour], gaussian_records_, gaussians_.size(), level, cam,
-                 medium, s);
+            draw(programs_[0][grey ? kCutGrey : kCutColour], gaussian_records_, gaussians_.size(),
+                 level, cam, medium, s);
     }
     draw(programs_[0][kExact], gaussian_records_, gaussians_.size(), 0, cam, medium, s);
     upsample_levels(used);
 }
 
-void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
+void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
+                               const SplatSettings &s) {
     // Fixed chunks, concatenated in order: the draw order (and so the float sums of the
     // blending) does not depend on the thread count.
     constexpr size_t kChunk = 1024;
@@ -797,8 +832,10 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, con
     ensure_indices(std::max(most, last_exact_));
     glBindVertexArray(vao_);
     for (int level = 0; level < kLevels; ++level) {
-        draw(programs_[1][grey ? kEwaGrey : kEwaColour], ewa_records_[level], ewa[level], level, cam, medium, s);
-        draw(programs_[1][grey ? kCutGrey : kCutColour], cut_records_[level], cuts[level], level, cam, medium, s);
+        draw(programs_[1][grey ? kEwaGrey : kEwaColour], ewa_records_[level], ewa[level], level,
+             cam, medium, s);
+        draw(programs_[1][grey ? kCutGrey : kCutColour], cut_records_[level], cuts[level], level,
+             cam, medium, s);
     }
     draw(programs_[1][kExact], exact_records_, last_exact_, 0, cam, medium, s);
     upsample_levels(used);
@@ -806,7 +843,8 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, con
 
 void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     if (cam.width != width_ || cam.height != height_)
-        fail("GL: camera %dx%d does not match the target %dx%d", cam.width, cam.height, width_, height_);
+        fail("GL: camera %dx%d does not match the target %dx%d", cam.width, cam.height, width_,
+             height_);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
     glClearColor(0, 0, 0, 0);
@@ -837,7 +875,8 @@ Image SplatRenderer::read_image() const {
     glReadPixels(0, 0, width_, height_, GL_RGBA, GL_FLOAT, rgba.data());
     Image img(width_, height_);
     for (int y = 0; y < height_; ++y) {
-        const float *src = &rgba[size_t(height_ - 1 - y) * size_t(width_) * 4];  // GL: bottom row first
+        const float *src =
+            &rgba[size_t(height_ - 1 - y) * size_t(width_) * 4];  // GL: bottom row first
         for (int x = 0; x < width_; ++x)
             for (int c = 0; c < 3; ++c) img.at(x, y)[c] = src[size_t(x) * 4 + size_t(c)];
     }
@@ -856,7 +895,9 @@ double SplatRenderer::read_fragment_count() const {
     return n;
 }
 
-void SplatRenderer::finish() const { glFinish(); }
+void SplatRenderer::finish() const {
+    glFinish();
+}
 
 void SplatRenderer::display(double scale, int fb_width, int fb_height) {
     glBindFramebuffer(GL_FRAMEBUFFER, 0);

@@ -27,7 +27,8 @@ Gaussian random_gaussian(std::mt19937 &rng, double spread, double size) {
     Gaussian g;
     g.mean = spread * dvec3(u(rng), u(rng), u(rng));
     dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
-    g.cov = Sym3::from_mat(a * glm::transpose(a) * (size * size)) + Sym3::identity(0.05 * size * size);
+    g.cov =
+        Sym3::from_mat(a * glm::transpose(a) * (size * size)) + Sym3::identity(0.05 * size * size);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = 1;
     return g;
@@ -52,10 +53,10 @@ TEST(SplatGl, ContextIsCoreProfile) {
     EXPECT_GE(std::atof(i.version.c_str()), 3.3) << i.summary();
 }
 
-// The shaders are the float mirror of splat_math.cpp: same decisions (EWA, exact, culled),
-// same values (measured 4e-6 of the peak). Cutoff 5 keeps quad-edge pixels (where float and double may round a pixel
-// centre to different sides) below e^{-12.5} of a splat's peak; the bound below is float
-// rounding in the amplitude's exponent and in the exact path's erfcx.
+// The shaders are the float mirror of splat_math.cpp: same decisions (EWA, EWA cut, exact, culled),
+// same values (measured 4e-6 of the peak). Cutoff 5 keeps quad-edge pixels (where float and double
+// may round a pixel centre to different sides) below e^{-12.5} of a splat's peak; the bound below
+// is float rounding in the amplitude's exponent and in the exact path's erfcx.
 TEST(SplatGl, MatchesCpuMirrorOnBothPaths) {
     std::mt19937 rng(11);
     std::vector<Gaussian> gs;
@@ -72,16 +73,18 @@ TEST(SplatGl, MatchesCpuMirrorOnBothPaths) {
     s.exact_within = 3;
     s.blur = 0.25;
     s.multires = 0;  // the CPU reference evaluates every splat at full resolution
-    int paths[3] = {0, 0, 0};
+    int paths[4] = {0, 0, 0, 0};
     for (const auto &in : make_instances(gs)) paths[int(project_splat(cam, m, in, s).path)]++;
     ASSERT_GT(paths[int(SplatPath::Ewa)], 20);
     ASSERT_GT(paths[int(SplatPath::Exact)], 2);
     ASSERT_GT(paths[int(SplatPath::Culled)], 5);
+    ASSERT_GT(paths[int(SplatPath::EwaCut)], 2);  // the box's faces cut some
     Image want = render_splats_cpu(cam, m, make_instances(gs), s);
     for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
         Image got = render_gl(cam, m, gs, s, SplatTarget::Float32, p);
         auto e = image_error(got, want);
-        EXPECT_LT(e.max_rel_peak, 5e-5) << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
+        EXPECT_LT(e.max_rel_peak, 5e-5)
+            << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
         EXPECT_LT(e.rel_l1, 1e-4) << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
     }
 }

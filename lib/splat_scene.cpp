@@ -21,9 +21,10 @@ std::string splat_scene_caveat(const Scene &scene) {
     size_t other_media = 0;
     for (size_t i = 0; i < scene.media.size(); ++i) other_media += int(i) != scene.default_medium;
     if (shapes == 0 && other_media == 0) return "";
-    return strprintf("%s: splats show the GMM seen through the default medium only; %zu shape(s)%s "
-                     "are not drawn",
-                     scene.path.c_str(), shapes, other_media ? " and the media inside shapes" : "");
+    return strprintf(
+        "%s: splats show the GMM seen through the default medium only; %zu shape(s)%s "
+        "are not drawn",
+        scene.path.c_str(), shapes, other_media ? " and the media inside shapes" : "");
 }
 
 }  // namespace vp

@@ -62,8 +62,8 @@ inline dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const dvec3 
     return sum * (h / 3) * g.power / (4 * M_PI);
 }
 
-inline Image quadrature_image(const Camera &cam, const std::vector<Gaussian> &gs, const dvec3 &sigma,
-                              const TestBox &box = {}) {
+inline Image quadrature_image(const Camera &cam, const std::vector<Gaussian> &gs,
+                              const dvec3 &sigma, const TestBox &box = {}) {
     Image img(cam.width, cam.height);
     for (int y = 0; y < cam.height; ++y)
         for (int x = 0; x < cam.width; ++x) {

@@ -41,7 +41,9 @@ const char *kHelp =
     "  R                  reset the camera;   H  this help;   Esc  quit\n";
 
 std::string g_glfw_error;
-void on_glfw_error(int code, const char *msg) { g_glfw_error = strprintf("%s (GLFW error %d)", msg, code); }
+void on_glfw_error(int code, const char *msg) {
+    g_glfw_error = strprintf("%s (GLFW error %d)", msg, code);
+}
 
 class Viewer {
 public:
@@ -52,8 +54,15 @@ public:
     void on_key(int key, int mods);
     void on_button(int button, int action, int mods);
     void on_cursor(double x, double y);
-    void on_scroll(double steps) { control_.zoom(steps); dirty_ = true; }
-    void on_resize(int w, int h) { fb_w_ = w; fb_h_ = h; dirty_ = true; }
+    void on_scroll(double steps) {
+        control_.zoom(steps);
+        dirty_ = true;
+    }
+    void on_resize(int w, int h) {
+        fb_w_ = w;
+        fb_h_ = h;
+        dirty_ = true;
+    }
 
 private:
     SplatSource &source(size_t frame);
@@ -91,8 +100,12 @@ private:
 };
 
 Viewer::Viewer(const SplatJob &job, const WindowOptions &w)
-    : job_(job), opt_(w), control_(job.camera, job.camera.position + job.camera.forward),
-      exposure_(job.exposure), continuous_(w.continuous), settings_(job.settings) {
+    : job_(job),
+      opt_(w),
+      control_(job.camera, job.camera.position + job.camera.forward),
+      exposure_(job.exposure),
+      continuous_(w.continuous),
+      settings_(job.settings) {
     if (job_.inputs.empty()) fail("no input files");
     // Orbit about the point of the view axis nearest to the power-weighted centre.
     SplatSource &first = source(0);
@@ -122,13 +135,15 @@ Viewer::Viewer(const SplatJob &job, const WindowOptions &w)
     win_ = glfwCreateWindow(c.width, c.height, "gmm-splat", nullptr, nullptr);
     if (!win_) {
         glfwTerminate();
-        fail("cannot open a %dx%d OpenGL 3.3 core window: %s", c.width, c.height, g_glfw_error.c_str());
+        fail("cannot open a %dx%d OpenGL 3.3 core window: %s", c.width, c.height,
+             g_glfw_error.c_str());
     }
     glfwMakeContextCurrent(win_);
     glfwSwapInterval(continuous_ ? 0 : 1);
     glfwSetWindowUserPointer(win_, this);
     glfwSetKeyCallback(win_, [](GLFWwindow *w, int key, int, int action, int mods) {
-        if (action != GLFW_RELEASE) static_cast<Viewer *>(glfwGetWindowUserPointer(w))->on_key(key, mods);
+        if (action != GLFW_RELEASE)
+            static_cast<Viewer *>(glfwGetWindowUserPointer(w))->on_key(key, mods);
     });
     glfwSetMouseButtonCallback(win_, [](GLFWwindow *w, int b, int a, int m) {
         static_cast<Viewer *>(glfwGetWindowUserPointer(w))->on_button(b, a, m);
@@ -180,11 +195,11 @@ void Viewer::update_title() {
     SplatSource &src = source(frame_);
     std::string t = "gmm-splat: " + src.path();
     if (job_.inputs.size() > 1) t += strprintf(" [frame %zu/%zu]", frame_ + 1, job_.inputs.size());
-    if (src.is_tree())
-        t += strprintf(" | level %d/%d", uploaded_level_, src.max_level());
-    t += strprintf(" | %zu Gaussians | %s | exposure %+.1f | %.1f ms (%.1f fps)", renderer_->count(),
-                   control_.mode() == CameraControl::Mode::Orbit ? "orbit" : "fly", exposure_,
-                   avg_ms_, avg_ms_ > 0 ? 1000.0 / avg_ms_ : 0.0);
+    if (src.is_tree()) t += strprintf(" | level %d/%d", uploaded_level_, src.max_level());
+    t +=
+        strprintf(" | %zu Gaussians | %s | exposure %+.1f | %.1f ms (%.1f fps)", renderer_->count(),
+                  control_.mode() == CameraControl::Mode::Orbit ? "orbit" : "fly", exposure_,
+                  avg_ms_, avg_ms_ > 0 ? 1000.0 / avg_ms_ : 0.0);
     if (settings_.exact_within > 1e14) t += " | exact";
     if (last_was_preview_) t += " | preview 1/2";
     glfwSetWindowTitle(win_, t.c_str());
@@ -205,16 +220,18 @@ void Viewer::draw_frame() {
     if (scale_ < 0) scale_ = job_.auto_exposure ? auto_exposure(renderer_->read_image()) : 1.0;
     renderer_->display(scale_ * std::pow(2.0, exposure_), fb_w_, fb_h_);
     renderer_->finish();
-    frame_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    frame_ms_ =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     avg_ms_ = avg_ms_ == 0 ? frame_ms_ : 0.8 * avg_ms_ + 0.2 * frame_ms_;
     ++frames_drawn_;
 }
 
 void Viewer::save(const std::string &base) {
     Image img = renderer_->read_image();
-    write_exr(base + ".exr", img, {{"software", std::string("gmm-splat ") + kVersion},
-                                   {"input", source(frame_).path()},
-                                   {"camera", control_.options()}});
+    write_exr(base + ".exr", img,
+              {{"software", std::string("gmm-splat ") + kVersion},
+               {"input", source(frame_).path()},
+               {"camera", control_.options()}});
     write_png(base + ".png", img, exposure_ + std::log2(scale_));
     info("saved %s.exr and %s.png", base.c_str(), base.c_str());
 }
@@ -226,46 +243,86 @@ void Viewer::on_key(int key, int mods) {
     int level = level_ < 0 ? max_level : level_;
     dirty_ = true;
     switch (key) {
-    case GLFW_KEY_ESCAPE: quit_ = true; break;
-    case GLFW_KEY_TAB:
-    case GLFW_KEY_F:
-        control_.set_mode(control_.mode() == CameraControl::Mode::Orbit ? CameraControl::Mode::Fly
-                                                                        : CameraControl::Mode::Orbit);
-        break;
-    case GLFW_KEY_EQUAL:  // '+' shares the key with '=' on US layouts
-    case GLFW_KEY_KP_ADD: exposure_ += 0.5; break;
-    case GLFW_KEY_MINUS:
-    case GLFW_KEY_KP_SUBTRACT: exposure_ -= 0.5; break;
-    case GLFW_KEY_0:
-        scale_ = auto_exposure(renderer_->read_image());
-        exposure_ = 0;
-        break;
-    case GLFW_KEY_RIGHT_BRACKET:
-    case GLFW_KEY_PAGE_UP: level_ = std::min(level + 1, max_level); break;
-    case GLFW_KEY_LEFT_BRACKET:
-    case GLFW_KEY_PAGE_DOWN: level_ = std::max(level - 1, 0); break;
-    case GLFW_KEY_L: level_ = -1; break;
-    case GLFW_KEY_RIGHT: frame_ = (frame_ + 1) % job_.inputs.size(); break;
-    case GLFW_KEY_LEFT: frame_ = (frame_ + job_.inputs.size() - 1) % job_.inputs.size(); break;
-    case GLFW_KEY_HOME: frame_ = 0; break;
-    case GLFW_KEY_END: frame_ = job_.inputs.size() - 1; break;
-    case GLFW_KEY_SPACE:
-        playing_ = !playing_;
-        last_play_ = std::chrono::steady_clock::now();
-        break;
-    case GLFW_KEY_B: settings_.blur = settings_.blur > 0 ? 0 : (job_.settings.blur > 0 ? job_.settings.blur : 0.3); break;
-    case GLFW_KEY_X: settings_.exact_within = settings_.exact_within > 1e14 ? job_.settings.exact_within : INFINITY; break;
-    case GLFW_KEY_C:
-        continuous_ = !continuous_;
-        glfwSwapInterval(continuous_ ? 0 : 1);
-        break;
-    case GLFW_KEY_V: preview_ = !preview_; break;
-    case GLFW_KEY_K: std::printf("%s\n", control_.options().c_str()); std::fflush(stdout); break;
-    case GLFW_KEY_P: save(strprintf("gmm-splat-%03d", shots_++)); break;
-    case GLFW_KEY_R: control_.reset(); break;
-    case GLFW_KEY_H:
-    case GLFW_KEY_F1: std::fputs(kHelp, stderr); break;
-    default: dirty_ = false; break;
+        case GLFW_KEY_ESCAPE:
+            quit_ = true;
+            break;
+        case GLFW_KEY_TAB:
+        case GLFW_KEY_F:
+            control_.set_mode(control_.mode() == CameraControl::Mode::Orbit
+                                  ? CameraControl::Mode::Fly
+                                  : CameraControl::Mode::Orbit);
+            break;
+        case GLFW_KEY_EQUAL:  // '+' shares the key with '=' on US layouts
+        case GLFW_KEY_KP_ADD:
+            exposure_ += 0.5;
+            break;
+        case GLFW_KEY_MINUS:
+        case GLFW_KEY_KP_SUBTRACT:
+            exposure_ -= 0.5;
+            break;
+        case GLFW_KEY_0:
+            scale_ = auto_exposure(renderer_->read_image());
+            exposure_ = 0;
+            break;
+        case GLFW_KEY_RIGHT_BRACKET:
+        case GLFW_KEY_PAGE_UP:
+            level_ = std::min(level + 1, max_level);
+            break;
+        case GLFW_KEY_LEFT_BRACKET:
+        case GLFW_KEY_PAGE_DOWN:
+            level_ = std::max(level - 1, 0);
+            break;
+        case GLFW_KEY_L:
+            level_ = -1;
+            break;
+        case GLFW_KEY_RIGHT:
+            frame_ = (frame_ + 1) % job_.inputs.size();
+            break;
+        case GLFW_KEY_LEFT:
+            frame_ = (frame_ + job_.inputs.size() - 1) % job_.inputs.size();
+            break;
+        case GLFW_KEY_HOME:
+            frame_ = 0;
+            break;
+        case GLFW_KEY_END:
+            frame_ = job_.inputs.size() - 1;
+            break;
+        case GLFW_KEY_SPACE:
+            playing_ = !playing_;
+            last_play_ = std::chrono::steady_clock::now();
+            break;
+        case GLFW_KEY_B:
+            settings_.blur =
+                settings_.blur > 0 ? 0 : (job_.settings.blur > 0 ? job_.settings.blur : 0.3);
+            break;
+        case GLFW_KEY_X:
+            settings_.exact_within =
+                settings_.exact_within > 1e14 ? job_.settings.exact_within : INFINITY;
+            break;
+        case GLFW_KEY_C:
+            continuous_ = !continuous_;
+            glfwSwapInterval(continuous_ ? 0 : 1);
+            break;
+        case GLFW_KEY_V:
+            preview_ = !preview_;
+            break;
+        case GLFW_KEY_K:
+            std::printf("%s\n", control_.options().c_str());
+            std::fflush(stdout);
+            break;
+        case GLFW_KEY_P:
+            save(strprintf("gmm-splat-%03d", shots_++));
+            break;
+        case GLFW_KEY_R:
+            control_.reset();
+            break;
+        case GLFW_KEY_H:
+        case GLFW_KEY_F1:
+            std::fputs(kHelp, stderr);
+            break;
+        default:
+            dirty_ = false;
+            break;
     }
 }
 
@@ -305,7 +362,7 @@ void Viewer::fly(double dt) {
 void Viewer::apply_script_token(const std::string &t) {
     static const std::map<std::string, int> named = {
         {"Right", GLFW_KEY_RIGHT}, {"Left", GLFW_KEY_LEFT},       {"Up", GLFW_KEY_UP},
-        {"Down", GLFW_KEY_DOWN},   {"PageUp", GLFW_KEY_PAGE_UP}, {"PageDown", GLFW_KEY_PAGE_DOWN},
+        {"Down", GLFW_KEY_DOWN},   {"PageUp", GLFW_KEY_PAGE_UP},  {"PageDown", GLFW_KEY_PAGE_DOWN},
         {"Home", GLFW_KEY_HOME},   {"End", GLFW_KEY_END},         {"Space", GLFW_KEY_SPACE},
         {"Tab", GLFW_KEY_TAB},     {"Escape", GLFW_KEY_ESCAPE},   {"Plus", GLFW_KEY_EQUAL},
         {"Minus", GLFW_KEY_MINUS}, {"]", GLFW_KEY_RIGHT_BRACKET}, {"[", GLFW_KEY_LEFT_BRACKET}};
@@ -333,14 +390,18 @@ int Viewer::run() {
         bool scripted = script_pos_ < script_.size();
         bool busy = continuous_ || playing_ || scripted || opt_.exit_after > 0 ||
                     control_.mode() == CameraControl::Mode::Fly;
-        if (busy) glfwPollEvents(); else glfwWaitEventsTimeout(0.25);
+        if (busy)
+            glfwPollEvents();
+        else
+            glfwWaitEventsTimeout(0.25);
         if (scripted) apply_script_token(script_[script_pos_++]);
         auto now = std::chrono::steady_clock::now();
         moving_ = dragging_ || panning_;
         fly(std::chrono::duration<double>(now - last_fly_).count());
         if (!moving_ && last_was_preview_) dirty_ = true;  // the view stopped: full resolution
         last_fly_ = now;
-        if (playing_ && std::chrono::duration<double>(now - last_play_).count() >= 1.0 / opt_.play_fps) {
+        if (playing_ &&
+            std::chrono::duration<double>(now - last_play_).count() >= 1.0 / opt_.play_fps) {
             frame_ = (frame_ + 1) % job_.inputs.size();
             last_play_ = now;
             dirty_ = true;
@@ -364,8 +425,11 @@ int Viewer::run() {
                 for (int y = 0; y < fb_h_; ++y)
                     for (int x = 0; x < fb_w_; ++x)
                         for (int c = 0; c < 3; ++c) {
-                            double v = px[(size_t(fb_h_ - 1 - y) * size_t(fb_w_) + size_t(x)) * 3 + size_t(c)] / 255.0;
-                            last.at(x, y)[c] = float(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+                            double v = px[(size_t(fb_h_ - 1 - y) * size_t(fb_w_) + size_t(x)) * 3 +
+                                          size_t(c)] /
+                                       255.0;
+                            last.at(x, y)[c] = float(
+                                v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
                         }
                 write_png(out, last, 0.0);
             } else {
