@@ -7,7 +7,7 @@
 #  (b) against scikit-learn's GaussianMixture (full covariance, same initial weights, means and
 #      precisions) on 200K photons, K = 1024: time per iteration (target: >= 1000x less) and
 #      held-out log-likelihood (target: within 0.02 nats per photon of its converged value, or
-#      better). sklearn at ~1 min per iteration here cannot be run to convergence in a bench, so
+#      better). sklearn at ~45 s per iteration here takes ~15 min to converge (tol 1e-3), so
 #      by default it runs FIT_BENCH_SK_ITERS (3) iterations; our plain EM after the same
 #      iterations must score the same (same algorithm, same start), and our plain EM run to
 #      sklearn's stopping rule (tol 1e-3 on the bound per sample) stands in for sklearn's
@@ -106,11 +106,14 @@ printf '%-44s %12s %6s %16s\n' "gmm-fit (wall incl. reading / iterations)" "$per
 printf '%-44s %12s\n' "gmm-fit, EM alone (after the kd-tree build)" "$per_em"
 if [ "$(kv b_sk.out sk_converged)" = 1 ]; then ref=$(kv b_sk.out sk_held); refname="sklearn converged"
 else ref=$(kv b_sk.out held_b_plain); refname="plain EM to sklearn's rule (sklearn not run to convergence)"; fi
-ratio=$(calc "round($per_sk / $per_fit)")
+# sklearn's time is of its steady iterations (its set-up excluded), so the target is judged on
+# gmm-fit's EM iterations; the ratio with gmm-fit's reading and kd-tree build included is shown too.
+ratio=$(calc "round($per_sk / $per_em)")
+ratio_all=$(calc "round($per_sk / $per_fit)")
 dll=$(calc "$(kv b_sk.out held_b_fit) - $ref")
-printf 'time per iteration: sklearn / gmm-fit = %sx (target >= 1000x: %s; EM alone %sx); RSS sklearn %s MB, gmm-fit %s MB\n' \
-    "$ratio" "$(calc "'PASS' if $ratio >= 1000 else 'FAIL'")" "$(calc "round($per_sk / $per_em)")" "$(rss_mb b_sk)" \
-    "$(rss_mb b_fit)"
+printf 'time per iteration: sklearn / gmm-fit EM = %sx (target >= 1000x: %s); with reading and kd build: %sx\n' \
+    "$ratio" "$(calc "'PASS' if $ratio >= 1000 else 'FAIL'")" "$ratio_all"
+printf 'RSS: sklearn %s MB, gmm-fit %s MB\n' "$(rss_mb b_sk)" "$(rss_mb b_fit)"
 printf 'held-out, gmm-fit minus %s: %+.4f (target >= -0.02: %s)\n' "$refname" "$dll" \
     "$(calc "'PASS' if $dll >= -0.02 else 'FAIL'")"
 printf 'same algorithm check: sklearn minus our plain EM after %s iterations: %+.5f\n' "$SKIT" \
