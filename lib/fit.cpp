@@ -141,161 +141,194 @@ std::vector<int32_t> split_cells(const CellTree &tree, const std::vector<int32_t
 }
 }  // namespace
 
-FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mixture mix,
-                          const FitOptions &opt,
-                          const std::function<void(const FitProgress &)> &on_iteration) {
-    if (tree.empty()) fail("no photon carries any power: nothing to fit");
-    const size_t K = mix.c.size();
-    if (K == 0) fail("the initial model has no components");
-    EmOptions em = opt.em;
-    mix.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
-    mix.prepare(em);
-    if (mix.live() == 0) fail("the initial model has no component of positive weight");
-    if (feed) inv_paths = feed->inv_paths();
-    double W = tree.root().s.W;
-    size_t target = std::max(size_t(std::ceil(opt.beta * double(K))), opt.start_cut);
-    std::vector<int32_t> cut = weight_cut(tree, target, opt.min_cell_photons);
+namespace {
+// The state of one progressive fit: EM on a cut (with over-relaxed steps), and what to do when
+// EM has settled on it: refine, read photons, or stop.
+class ProgressiveFit {
+public:
+    ProgressiveFit(CellTree &tree, PhotonFeed *feed, double inv_paths, Mixture mix, const FitOptions &opt,
+                   const std::function<void(const FitProgress &)> &on_iteration)
+        : tree_(tree), feed_(feed), opt_(opt), em_(opt.em), on_iteration_(on_iteration), mix_(std::move(mix)) {
+        if (tree.empty()) fail("no photon carries any power: nothing to fit");
+        K_ = mix_.c.size();
+        if (K_ == 0) fail("the initial model has no components");
+        mix_.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
+        mix_.prepare(em_);
+        if (mix_.live() == 0) fail("the initial model has no component of positive weight");
+        inv_paths_ = feed ? feed->inv_paths() : inv_paths;
+        W_ = tree.root().s.W;
+        size_t target = std::max(size_t(std::ceil(opt.beta * double(K_))), opt.start_cut);
+        cut_ = weight_cut(tree, target, opt.min_cell_photons);
+    }
 
-    FitResult res;
-    double F_old = -std::numeric_limits<double>::infinity();
-    int it_cut = 0;
-    bool final_cut = false;  // nothing to refine here: EM runs to convergence, uncapped
-    double fw_at_read = std::numeric_limits<double>::quiet_NaN();
-    std::string event;
-    // Over-relaxation: the parameters before the last step, its plain EM result, the bound of
-    // the last accepted parameters and the step factor.
-    Mixture before, plain;
-    bool relaxed = false;
-    double eta = 1, F_accepted = -std::numeric_limits<double>::infinity();
-    auto new_problem = [&]() {  // the cut or the photons changed: bounds are not comparable
-        it_cut = 0;
-        F_old = F_accepted = -std::numeric_limits<double>::infinity();
-        eta = 1;
-        if (relaxed) mix = plain;
-        relaxed = false;
-    };
-    auto photons = [&]() { return feed ? feed->volume_photons() : tree.root().s.n; };
-    while (true) {
-        if (interrupted()) {
-            res.stop = FitStop::Interrupted;
-            break;
+    FitResult run() {
+        while (!should_stop()) {
+            bool settled = iterate();
+            if (settled && !after_settling()) {
+                res_.stop = FitStop::Converged;
+                break;
+            }
         }
-        // At least one iteration, so that there is a model to write.
-        if (res.iterations > 0 && opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit) {
-            res.stop = FitStop::TimeLimit;
-            break;
-        }
-        if (res.iterations >= opt.max_iterations) {
-            res.stop = FitStop::IterationLimit;
-            break;
-        }
+        if (relaxed_) mix_ = std::move(plain_);  // the extrapolated step was never checked
+        if (res_.iterations == 0 && res_.stop == FitStop::Converged) res_.stop = FitStop::NoIteration;
+        res_.bound_per_weight = cut_bound(tree_, cut_, mix_, em_) / W_;
+        res_.weight = W_;
+        res_.cut_cells = cut_.size();
+        res_.photons = photons();
+        res_.paths = feed_ ? feed_->paths() : 0;
+        res_.mix = std::move(mix_);
+        return std::move(res_);
+    }
+
+private:
+    uint64_t photons() const { return feed_ ? feed_->volume_photons() : tree_.root().s.n; }
+    bool out_of_time() const { return opt_.time_limit > 0 && now_seconds() - opt_.start >= opt_.time_limit; }
+
+    bool should_stop() {
+        if (interrupted()) res_.stop = FitStop::Interrupted;
+        else if (res_.iterations > 0 && out_of_time()) res_.stop = FitStop::TimeLimit;  // one runs anyway
+        else if (res_.iterations >= opt_.max_iterations) res_.stop = FitStop::IterationLimit;
+        else return false;
+        return true;
+    }
+
+    // One EM iteration, then the over-relaxed step (Salakhutdinov & Roweis 2003): a step that
+    // lowered the bound is undone in favour of the plain EM step. True when EM has settled on
+    // this cut (converged, or capped before a refinement).
+    bool iterate() {
         // With fewer cells than components, dead components have nowhere to live.
-        em.reseed = opt.em.reseed && cut.size() >= 2 * K;
-        if (opt.relax_growth > 1) before = mix;
-        IterationStats st = em_iteration(tree, cut, mix, inv_paths, em);
-        ++res.iterations;
-        ++it_cut;
-        double fw = st.F / W;
-        auto report = [&](const char *extra) {
-            if (!on_iteration) return;
-            FitProgress p;
-            p.iteration = res.iterations;
-            p.cut_cells = cut.size();
-            p.bound_per_weight = fw;
-            p.live = mix.live();
-            p.photons = photons();
-            p.elapsed = now_seconds() - opt.start;
-            p.pairs = st.pairs;
-            p.evaluated = st.evaluated;
-            p.isolated = st.isolated;
-            p.note = event;
-            if (st.reseeded) p.note += (p.note.empty() ? "" : ", ") + strprintf("reseeded %zu", st.reseeded);
-            if (*extra) p.note += (p.note.empty() ? "" : ", ") + std::string(extra);
-            on_iteration(p);
-            event.clear();
-        };
-        if (relaxed && !(st.F >= F_accepted)) {
-            // The over-relaxed step lowered the bound: take the plain EM step instead.
-            mix = std::move(plain);
-            eta = 1;
-            relaxed = false;
-            ++res.rejected_steps;
-            report("over-relaxed step undone");
-            continue;
+        em_.reseed = opt_.em.reseed && cut_.size() >= 2 * K_;
+        if (opt_.relax_growth > 1) before_ = mix_;
+        IterationStats st = em_iteration(tree_, cut_, mix_, inv_paths_, em_);
+        ++res_.iterations;
+        ++it_cut_;
+        double fw = st.F / W_;
+        if (relaxed_ && !(st.F >= F_accepted_)) {
+            mix_ = std::move(plain_);
+            eta_ = 1;
+            relaxed_ = false;
+            ++res_.rejected_steps;
+            report(st, fw, "over-relaxed step undone");
+            return false;
         }
-        F_accepted = st.F;
-        relaxed = false;
-        if (opt.relax_growth > 1 && it_cut >= 2 && st.reseeded == 0) {
-            eta = std::min(eta * opt.relax_growth, opt.relax_max);
-            plain = mix;
-            mix = extrapolate(before, plain, eta, em);
-            relaxed = true;
+        F_accepted_ = st.F;
+        relaxed_ = false;
+        if (opt_.relax_growth > 1 && it_cut_ >= 2 && st.reseeded == 0) {
+            eta_ = std::min(eta_ * opt_.relax_growth, opt_.relax_max);
+            plain_ = mix_;
+            mix_ = extrapolate(before_, plain_, eta_, em_);
+            relaxed_ = true;
         } else {
-            eta = 1;
+            eta_ = 1;
         }
-        report("");
-        bool converged = it_cut >= 2 && st.reseeded == 0 && fw - F_old < opt.eps_em;
-        bool capped = !final_cut && it_cut >= opt.max_iterations_per_cut;
-        F_old = fw;
-        if (!converged && !capped) continue;
-        if (relaxed) {  // decide on verified parameters: the plain step's
-            mix = plain;
-            relaxed = false;
-        }
+        report(st, fw, "");
+        converged_ = it_cut_ >= 2 && st.reseeded == 0 && fw - F_old_ < opt_.eps_em;
+        bool capped = !final_cut_ && it_cut_ >= opt_.max_iterations_per_cut;
+        F_old_ = fw;
+        return converged_ || capped;
+    }
 
-        std::vector<double> gains = refinement_gains(tree, cut, mix, em);
-        size_t budget = opt.max_cells_per_component > 0
-                            ? size_t(std::ceil(opt.max_cells_per_component * double(K)))
+    // EM has settled on the cut: read photons if the refinements wanted lack them, refine, or
+    // converge on this cut; once converged, read photons while they still move the bound.
+    // False when the fit is done.
+    bool after_settling() {
+        if (relaxed_) {  // decide on verified parameters: the plain step's
+            mix_ = plain_;
+            relaxed_ = false;
+        }
+        std::vector<double> gains = refinement_gains(tree_, cut_, mix_, em_);
+        size_t budget = opt_.max_cells_per_component > 0
+                            ? size_t(std::ceil(opt_.max_cells_per_component * double(K_)))
                             : 0;
-        RefineDecision d = decide_refinement(tree, cut, gains, opt, budget);
-        bool can_read = feed && !feed->exhausted() &&
-                        !(opt.time_limit > 0 && now_seconds() - opt.start >= opt.time_limit);
-        auto read_more = [&]() {
-            uint64_t got = feed->insert(std::max<uint64_t>(feed->photons(), 1), tree);
-            if (got == 0) return false;
-            W = tree.root().s.W;
-            inv_paths = feed->inv_paths();
-            ++res.photon_rounds;
-            event = strprintf("photons +%llu", (unsigned long long)got);
-            final_cut = false;
+        RefineDecision d = decide_refinement(tree_, cut_, gains, opt_, budget);
+        bool can_read = feed_ && !feed_->exhausted() && !out_of_time();
+        if (can_read && d.blocked_gain / W_ > opt_.eps_refine && d.blocked_gain > d.eligible_gain) {
+            fw_at_read_ = F_old_;
+            if (read_more()) return true;
+        }
+        if (d.eligible_gain / W_ > opt_.eps_refine && !d.chosen.empty()) {
+            cut_ = split_cells(tree_, cut_, d.chosen);
+            ++res_.refinements;
+            event_ = strprintf("refined %zu cells (gain %.2e, blocked %.2e)", d.chosen.size(),
+                               d.eligible_gain / W_, d.blocked_gain / W_);
             new_problem();
             return true;
-        };
-        // The refinements wanted lack photons: read more of them into the cells.
-        if (can_read && d.blocked_gain / W > opt.eps_refine && d.blocked_gain > d.eligible_gain) {
-            fw_at_read = fw;
-            if (read_more()) continue;
         }
-        if (d.eligible_gain / W > opt.eps_refine && !d.chosen.empty()) {
-            cut = split_cells(tree, cut, d.chosen);
-            ++res.refinements;
-            event = strprintf("refined %zu cells (gain %.2e, blocked %.2e)", d.chosen.size(),
-                              d.eligible_gain / W, d.blocked_gain / W);
-            final_cut = false;
-            new_problem();
-            continue;
+        if (!converged_) {  // nothing left to refine: converge on this cut, uncapped
+            final_cut_ = true;
+            return true;
         }
-        if (!converged) {  // nothing left to refine: converge on this cut
-            final_cut = true;
-            continue;
+        if (can_read && (std::isnan(fw_at_read_) || std::fabs(F_old_ - fw_at_read_) > opt_.eps_photons)) {
+            fw_at_read_ = F_old_;
+            if (read_more()) return true;
         }
-        // Converged: more photons while they still move the bound per unit weight.
-        if (can_read && (std::isnan(fw_at_read) || std::fabs(fw - fw_at_read) > opt.eps_photons)) {
-            fw_at_read = fw;
-            if (read_more()) continue;
-        }
-        res.stop = FitStop::Converged;
-        break;
+        return false;
     }
-    if (relaxed) mix = std::move(plain);  // the extrapolated step was never checked
-    if (res.iterations == 0) res.stop = res.stop == FitStop::Converged ? FitStop::NoIteration : res.stop;
-    res.bound_per_weight = cut_bound(tree, cut, mix, em) / W;
-    res.weight = W;
-    res.cut_cells = cut.size();
-    res.photons = photons();
-    res.paths = feed ? feed->paths() : 0;
-    res.mix = std::move(mix);
-    return res;
+
+    bool read_more() {
+        uint64_t got = feed_->insert(std::max<uint64_t>(feed_->photons(), 1), tree_);  // doubling
+        if (got == 0) return false;
+        W_ = tree_.root().s.W;
+        inv_paths_ = feed_->inv_paths();
+        ++res_.photon_rounds;
+        event_ = strprintf("photons +%llu", (unsigned long long)got);
+        new_problem();
+        return true;
+    }
+
+    // The cut or the photons changed: bounds before and after are not comparable.
+    void new_problem() {
+        it_cut_ = 0;
+        final_cut_ = false;
+        F_old_ = F_accepted_ = -std::numeric_limits<double>::infinity();
+        eta_ = 1;
+        if (relaxed_) mix_ = plain_;
+        relaxed_ = false;
+    }
+
+    void report(const IterationStats &st, double fw, const char *extra) {
+        if (!on_iteration_) return;
+        FitProgress p;
+        p.iteration = res_.iterations;
+        p.cut_cells = cut_.size();
+        p.bound_per_weight = fw;
+        p.live = mix_.live();
+        p.photons = photons();
+        p.elapsed = now_seconds() - opt_.start;
+        p.pairs = st.pairs;
+        p.evaluated = st.evaluated;
+        p.isolated = st.isolated;
+        p.note = event_;
+        if (st.reseeded) p.note += (p.note.empty() ? "" : ", ") + strprintf("reseeded %zu", st.reseeded);
+        if (*extra) p.note += (p.note.empty() ? "" : ", ") + std::string(extra);
+        on_iteration_(p);
+        event_.clear();
+    }
+
+    CellTree &tree_;
+    PhotonFeed *feed_;
+    const FitOptions &opt_;
+    EmOptions em_;
+    const std::function<void(const FitProgress &)> &on_iteration_;
+    Mixture mix_, before_, plain_;  // current; before the last step; its plain EM result
+    size_t K_ = 0;
+    double inv_paths_ = 0, W_ = 0;
+    std::vector<int32_t> cut_;
+    FitResult res_;
+    int it_cut_ = 0;
+    bool final_cut_ = false, converged_ = false, relaxed_ = false;
+    double F_old_ = -std::numeric_limits<double>::infinity();
+    double F_accepted_ = -std::numeric_limits<double>::infinity();
+    double eta_ = 1;
+    double fw_at_read_ = std::numeric_limits<double>::quiet_NaN();
+    std::string event_;
+};
+}  // namespace
+
+FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mixture init,
+                          const FitOptions &opt,
+                          const std::function<void(const FitProgress &)> &on_iteration) {
+    return ProgressiveFit(tree, feed, inv_paths, std::move(init), opt, on_iteration).run();
 }
 
 CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt) {
