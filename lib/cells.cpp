@@ -93,7 +93,7 @@ size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::
 // Appends the subtree over p[0, n) to `out` in preorder (indices local to `out`).
 // The two subtrees of the top kParallelDepth levels (if large) are built on two tasks and
 // spliced, which gives the same nodes in the same order as the serial build; deeper levels
-// are serial, as splicing copies every node below.
+// are serial, as splicing copies the nodes of the right subtree.
 constexpr size_t kParallelPhotons = size_t(1) << 16;
 constexpr uint16_t kParallelDepth = 2;
 
@@ -117,28 +117,22 @@ int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth
     c.split = split;
     int32_t r;
     if (n > kParallelPhotons && depth < kParallelDepth) {
-        std::vector<CellNode> L, R;
-        tbb::parallel_invoke(
-            [&] {
-                L.reserve(4 * nl / leaf_photons + 1);
-                build_subtree(p, nl, -1, uint16_t(depth + 1), leaf_photons, L);
-            },
-            [&] {
-                R.reserve(4 * (n - nl) / leaf_photons + 1);
-                build_subtree(p + nl, n - nl, -1, uint16_t(depth + 1), leaf_photons, R);
-            });
-        out.reserve(out.size() + L.size() + R.size());
-        auto splice = [&](std::vector<CellNode> &part) {
-            int32_t base = int32_t(out.size());
-            for (CellNode &x : part) {
-                x.parent = x.parent < 0 ? self : x.parent + base;
-                if (x.right >= 0) x.right += base;
-                out.push_back(x);
-            }
-            return base;
-        };
-        splice(L);
-        r = splice(R);
+        // The left subtree goes straight after this node; the right one is built beside it
+        // and appended, so only half the nodes are copied.
+        std::vector<CellNode> R;
+        tbb::parallel_invoke([&] { build_subtree(p, nl, self, uint16_t(depth + 1), leaf_photons, out); },
+                             [&] {
+                                 R.reserve(4 * (n - nl) / leaf_photons + 1);
+                                 build_subtree(p + nl, n - nl, -1, uint16_t(depth + 1), leaf_photons, R);
+                             });
+        int32_t base = int32_t(out.size());
+        out.reserve(out.size() + R.size());
+        for (CellNode &x : R) {
+            x.parent = x.parent < 0 ? self : x.parent + base;
+            if (x.right >= 0) x.right += base;
+            out.push_back(x);
+        }
+        r = base;
     } else {
         build_subtree(p, nl, self, uint16_t(depth + 1), leaf_photons, out);
         r = build_subtree(p + nl, n - nl, self, uint16_t(depth + 1), leaf_photons, out);
