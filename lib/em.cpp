@@ -397,7 +397,15 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
             ChunkOut &o = out[ch];
             size_t begin = ch * kChunkCells, end = std::min(cut.size(), begin + kChunkCells);
             sc.walker.begin(tree, mix, opt, cut[begin], cut[end - 1]);
+            size_t pairs = 0;
             for (size_t i = begin; i < end; ++i) {
+                // Cut cells are scattered over the node array: fetch ahead.
+                if (i + 4 < end) {
+                    const char *ahead = reinterpret_cast<const char *>(&tree.node(cut[i + 4]));
+                    __builtin_prefetch(ahead);
+                    __builtin_prefetch(ahead + 64);
+                    __builtin_prefetch(ahead + 128);
+                }
                 const CellStats &st = tree.node(cut[i]).s;
                 if (!(st.W > 0)) continue;
                 bool isolated;
@@ -408,31 +416,41 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
                 double inv = 0;
                 double lse = cell_responsibilities(st, mix, cand, window, sc.ell, &inv);
                 o.F += st.W * lse;
-                for (size_t j = 0; j < cand.size(); ++j) {
-                    if (!(sc.ell[j] > 0)) continue;
-                    double q = sc.ell[j] * inv;
-                    uint32_t s = cand[j];
-                    if (!sc.mark[s]) {
-                        sc.mark[s] = 1;
-                        sc.touched.push_back(s);
+                // Locals: the stores into the accumulators must not make the compiler reload these.
+                const uint32_t *cs = cand.data();
+                const double *e = sc.ell.data();
+                const size_t nc = cand.size();
+                const double W = st.W;
+                const dvec3 m = st.m, phi = st.phi;
+                const Sym3 M = st.M2;
+                const EvalTerm *ev = mix.eval.data();
+                Acc *dense = sc.dense.data();
+                uint8_t *mark = sc.mark.data();
+                for (size_t j = 0; j < nc; ++j) {
+                    if (!(e[j] > 0)) continue;
+                    double q = e[j] * inv;
+                    uint32_t g = cs[j];
+                    if (!mark[g]) {
+                        mark[g] = 1;
+                        sc.touched.push_back(g);
                     }
-                    Acc &a = sc.dense[s];
-                    double rw = st.W * q;
-                    dvec3 d = st.m - mix.eval[s].mean;  // about the old mean (§11)
+                    Acc &a = dense[g];
+                    double rw = W * q;
+                    dvec3 d = m - ev[g].mean;  // about the old mean (§11)
                     dvec3 u = d * rw;
                     a.R += rw;
                     a.S1 += u;
-                    const Sym3 &M = st.M2;
                     a.S2.xx += q * M.xx + u.x * d.x;
                     a.S2.xy += q * M.xy + u.x * d.y;
                     a.S2.xz += q * M.xz + u.x * d.z;
                     a.S2.yy += q * M.yy + u.y * d.y;
                     a.S2.yz += q * M.yz + u.y * d.z;
                     a.S2.zz += q * M.zz + u.z * d.z;
-                    a.phi += st.phi * q;
-                    ++o.pairs;
+                    a.phi += phi * q;
+                    ++pairs;
                 }
             }
+            o.pairs = pairs;
             std::sort(sc.touched.begin(), sc.touched.end());
             o.acc.reserve(sc.touched.size());
             for (uint32_t s : sc.touched) {

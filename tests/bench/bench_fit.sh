@@ -36,10 +36,11 @@ D=${FIT_BENCH_DIR:-$(mktemp -d /tmp/vpgmm-bench-fit.XXXXXX)}
 mkdir -p "$D"; cd "$D"
 echo "bench_fit: in $D; $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 
-timed() {  # timed NAME cmd...: wall seconds and max RSS (KB) into NAME.time
+timed() {  # timed NAME cmd...: wall seconds, max RSS (KB) and CPU seconds into NAME.time
     local name=$1; shift
-    /usr/bin/time -f "%e %M" -o "$name.time" "$@"
+    /usr/bin/time -f "%e %M %U %S" -o "$name.time" "$@"
 }
+cpu() { awk '{print $3 + $4}' "$1.time"; }
 wall() { cut -d' ' -f1 "$1.time"; }
 rss_mb() { awk '{printf "%.1f", $2 / 1024}' "$1.time"; }
 meta() { "$BIN/gmm-info" "$1" | sed -n "s/^  $2=//p"; }
@@ -107,12 +108,18 @@ printf '%-44s %12s\n' "gmm-fit, EM alone (after the kd-tree build)" "$per_em"
 if [ "$(kv b_sk.out sk_converged)" = 1 ]; then ref=$(kv b_sk.out sk_held); refname="sklearn converged"
 else ref=$(kv b_sk.out held_b_plain); refname="plain EM to sklearn's rule (sklearn not run to convergence)"; fi
 # sklearn's time is of its steady iterations (its set-up excluded), so the target is judged on
-# gmm-fit's EM iterations; the ratio with gmm-fit's reading and kd-tree build included is shown too.
+# the wall time of gmm-fit's EM iterations (2 threads). Wall time on a shared machine favours the
+# single-threaded sklearn whenever other jobs take our second core, so CPU time per iteration is
+# shown too: load-independent, no credit for our second thread, and gmm-fit's includes reading
+# the photons and building the kd-tree.
 ratio=$(calc "round($per_sk / $per_em)")
-ratio_all=$(calc "round($per_sk / $per_fit)")
+cpu_fit=$(calc "'%.4f' % ($(cpu b_fit) / $it_b)"); cpu_sk=$(kv b_sk.out sk_cpu_per_iter_s)
 dll=$(calc "$(kv b_sk.out held_b_fit) - $ref")
-printf 'time per iteration: sklearn / gmm-fit EM = %sx (target >= 1000x: %s); with reading and kd build: %sx\n' \
-    "$ratio" "$(calc "'PASS' if $ratio >= 1000 else 'FAIL'")" "$ratio_all"
+printf 'wall time per iteration: sklearn / gmm-fit EM = %sx (target >= 1000x: %s); with reading and kd build %sx; load %s\n' \
+    "$ratio" "$(calc "'PASS' if $ratio >= 1000 else 'FAIL'")" "$(calc "round($per_sk / $per_fit)")" \
+    "$(cut -d' ' -f1 /proc/loadavg)"
+printf 'CPU time per iteration: sklearn %s s, gmm-fit %s s (everything / iterations): %sx\n' \
+    "$cpu_sk" "$cpu_fit" "$(calc "round($cpu_sk / $cpu_fit)")"
 printf 'RSS: sklearn %s MB, gmm-fit %s MB\n' "$(rss_mb b_sk)" "$(rss_mb b_fit)"
 printf 'held-out, gmm-fit minus %s: %+.4f (target >= -0.02: %s)\n' "$refname" "$dll" \
     "$(calc "'PASS' if $dll >= -0.02 else 'FAIL'")"

@@ -9,7 +9,8 @@ stopping rule on the lower bound per sample). Times every EM iteration by timest
 M-steps. Prints key=value lines:
 
   sk_iters, sk_converged, sk_total_s, sk_first_iter_s, sk_per_iter_s (mean of the iterations
-  after the first, or the first if only one ran), sk_held (mean held-out log-likelihood per
+  after the first, or the first if only one ran), sk_cpu_per_iter_s (the same in process CPU
+  time), sk_held (mean held-out log-likelihood per
   sample), and held_<name> for each SCORE_PREFIX (another model scored by the same sklearn
   code, name = the prefix's basename).
 """
@@ -44,12 +45,13 @@ def main():
     train, held = np.load(sys.argv[1]), np.load(sys.argv[2])
     w, m, c = load_model(sys.argv[3])
     iters = int(sys.argv[4])
-    stamps = []
+    stamps, cpu = [], []
     orig = GaussianMixture._m_step
 
     def timed_m_step(self, X, log_resp):
         orig(self, X, log_resp)
         stamps.append(time.perf_counter())
+        cpu.append(time.process_time())
 
     GaussianMixture._m_step = timed_m_step
     gm = GaussianMixture(n_components=len(w), covariance_type="full", max_iter=iters, tol=1e-3,
@@ -57,19 +59,21 @@ def main():
                          precisions_init=np.linalg.inv(c),
                          # All parameters are given; this only skips a pointless k-means.
                          init_params="random_from_data", random_state=0)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         gm.fit(train)
     total = time.perf_counter() - t0
     GaussianMixture._m_step = orig
-    steps = np.diff([t0] + stamps)
+    steps, csteps = np.diff([t0] + stamps), np.diff([c0] + cpu)
     per = steps[1:].mean() if len(steps) > 1 else steps[0]
+    cper = csteps[1:].mean() if len(csteps) > 1 else csteps[0]
     print(f"sk_iters={gm.n_iter_}")
     print(f"sk_converged={int(gm.converged_)}")
     print(f"sk_total_s={total:.3f}")
     print(f"sk_first_iter_s={steps[0]:.3f}")
     print(f"sk_per_iter_s={per:.3f}")
+    print(f"sk_cpu_per_iter_s={cper:.3f}")
     print(f"sk_held={gm.score(held):.6f}")
     for prefix in sys.argv[5:]:
         name = os.path.basename(prefix)
