@@ -222,7 +222,11 @@ private:
             eta_ = 1;
         }
         report(st, fw, "");
-        converged_ = it_cut_ >= 2 && st.reseeded == 0 && fw - F_old_ < opt_.eps_em;
+        // A re-seed moves the bound, so it defers convergence, but only for the first
+        // iterations on a cut: where the cells are too coarse for K Gaussians, some die and are
+        // re-seeded every iteration, and that churn must not keep EM running for ever.
+        bool churn_ok = st.reseeded == 0 || it_cut_ > opt_.max_iterations_per_cut;
+        converged_ = it_cut_ >= 2 && churn_ok && fw - F_old_ < opt_.eps_em;
         bool capped = !final_cut_ && it_cut_ >= opt_.max_iterations_per_cut;
         F_old_ = fw;
         return converged_ || capped;
