@@ -1,4 +1,5 @@
 // gmm-fit: progressive accelerated EM of a Gaussian mixture to photons.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 
@@ -18,19 +19,25 @@ int main(int argc, char **argv) {
                     "responsibilities, so the power of every channel is conserved. Prints one line per\n"
                     "iteration on stderr. Ctrl-C writes the best model so far and exits with 130.");
         std::string input, init_path, output = "-";
-        uint64_t max_photons = 0, initial = 1u << 20;
+        uint64_t max_photons = 0, initial = 0;
         double time_limit = 0;
         vp::FitOptions fo;
-        uint32_t leaf = 4;
+        uint32_t leaf = 8;
         bool reuse_cut = true, verbose = false;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file or stream ('-': stdin)")->required();
         app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")->required();
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
         app.add_option("--max-photons", max_photons, "Read at most this many photons, in whole batches (0: no limit)");
-        app.add_option("--initial-photons", initial,
-                       "Photons the kd-tree is built from before EM starts; more are read only when needed "
-                       "(0: all of the input)");
+        // Default: 64 leaves per Gaussian. A tree of fewer leaves caps the finest cut near the
+        // Gaussians' own scale; photons read later cannot deepen it, and components die and
+        // are re-seeded over and over (measured at 4M photons, K = 16384: a tree of 1M photons
+        // gave a worse held-out log-likelihood in 4x the time of one over all 4M).
+        auto *initial_opt = app.add_option(
+            "--initial-photons", initial,
+            "Photons the kd-tree is built from before EM starts; more are read only when needed "
+            "(0: all of the input; default: 64 leaves per Gaussian, at least 2^20)")
+            ->default_str("max(1048576, 64*K*LEAF)");
         app.add_option("--time", time_limit, "Stop after this many seconds (counted from the start, at least one iteration) and write the model (0: no limit)")
             ->check(CLI::Range(0.0, 1e9));
         app.add_option("--max-iterations", fo.max_iterations, "EM iterations at most")->check(CLI::Range(1, 1 << 30));
@@ -78,6 +85,8 @@ int main(int argc, char **argv) {
 
         vp::Gmm init = vp::read_gmm(init_path);
         if (init.components.empty()) vp::fail("%s: the model has no components", init_path.c_str());
+        if (!initial_opt->count())
+            initial = std::max<uint64_t>(uint64_t(1) << 20, uint64_t(64) * leaf * init.components.size());
         vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
         vp::CellTree tree = vp::build_cells(feed, initial, vp::CellTreeOptions{leaf});
         if (vp::interrupted()) {

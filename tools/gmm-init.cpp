@@ -17,7 +17,7 @@ int main(int argc, char **argv) {
         std::string input, output = "-";
         size_t k = 0;
         uint64_t max_photons = 1u << 20, initial = 1u << 20;
-        uint32_t leaf = 8;
+        uint32_t leaf = 0;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file ('-': stdin)")->required();
         app.add_option("-k,--components", k, "Number of Gaussians")->required()->check(CLI::Range(size_t(1), size_t(1) << 26));
@@ -26,7 +26,10 @@ int main(int argc, char **argv) {
                        "Read at most this many photons, in whole batches (0: all)");
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from; later ones are binned into it (0: all)");
-        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf (fewer when the input has under 2*K*LEAF photons)")->check(CLI::Range(1u, 1u << 20));
+        app.add_option("--leaf-photons", leaf,
+                       "Photons per kd-tree leaf (fewer when the input has under 2*K*LEAF photons; "
+                       "0: N/(4K), at least 8)")
+            ->check(CLI::Range(0u, 1u << 20));
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
@@ -34,8 +37,12 @@ int main(int argc, char **argv) {
         vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
         std::vector<vp::WeightedPoint> points;
         feed.read_points(initial ? initial : UINT64_MAX, points);
-        // Small inputs: finer leaves, so that K cells exist whenever K distinct photons do.
-        uint32_t leaf_used = uint32_t(std::clamp<uint64_t>(points.size() / (2 * k), 1, leaf));
+        // The k-cell cut lies near depth log2(k), where cells hold about N/k photons: leaves of
+        // N/(4k) photons leave it the same for photons of equal power and cost half the build
+        // of 8-photon leaves. Small inputs: finer leaves, so that K cells exist whenever K
+        // distinct photons do.
+        uint64_t leaf_want = leaf ? leaf : std::max<uint64_t>(8, points.size() / (4 * k));
+        uint32_t leaf_used = uint32_t(std::clamp<uint64_t>(points.size() / (2 * k), 1, leaf_want));
         vp::CellTree tree;
         tree.build(std::move(points), vp::CellTreeOptions{leaf_used});
         feed.insert(UINT64_MAX, tree);
