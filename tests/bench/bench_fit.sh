@@ -75,8 +75,12 @@ printf '%-36s %9s %6s %16s\n' "plain EM, converged (eps 1e-4)" "$(wall a_plain)"
 total=$(calc "round($(wall a_init) + $tfit, 2)")
 printf 'gmm-init + gmm-fit: %s s (target <= 20 s: %s); gmm-fit RSS %s MB\n' "$total" \
     "$(calc "'PASS' if $total <= 20 else 'FAIL'")" "$(rss_mb a_fit)"
-printf 'held-out, gmm-fit minus plain EM: %+.4f at equal time, %+.4f against converged; plain EM %.1fx slower to converge\n' \
-    "$(calc "$ll_fit - $ll_pt")" "$(calc "$ll_fit - $ll_p")" "$(calc "$(wall a_plain) / $tfit")"
+printf 'held-out, gmm-fit minus plain EM: %+.4f at equal time (%s), %+.4f against converged (%s); plain EM %.1fx slower to converge\n' \
+    "$(calc "$ll_fit - $ll_pt")" "$(calc "'gmm-fit better' if $ll_fit >= $ll_pt else 'gmm-fit WORSE'")" \
+    "$(calc "$ll_fit - $ll_p")" "$(calc "'gmm-fit better' if $ll_fit >= $ll_p else 'gmm-fit WORSE'")" \
+    "$(calc "$(wall a_plain) / $tfit")"
+[ "$(kv a_plain_t.out iterations)" != 0 ] ||
+    echo "note: plain EM built its one-photon-per-cell tree but had no time left for an iteration"
 
 # ---- (b) ----------------------------------------------------------------------------------
 "$BIN/photon-shoot" "$SCENE" -n "$NSK" --seed 3 -o b_train.vph -q
