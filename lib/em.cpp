@@ -236,6 +236,31 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
         ++st.reseeded;
     }
 }
+
+// The prior's pseudo-cells (TemporalPrior) into the accumulators, about the old means like the
+// cells, and their term into the bound F at the incoming parameters. Returns their weight.
+double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc,
+                 double &F) {
+    double added = 0;
+    for (size_t s = 0; s < std::min(acc.size(), p.c.size()); ++s) {
+        const EmComponent &q = p.c[s];
+        // A component the prior supports never dies, so one dead here had no support there.
+        if (!q.alive || !(q.weight > 0) || !mix.c[s].alive) continue;
+        const double r0 = p.strength * q.weight * W_tot;
+        CellTerm t;
+        t.m = q.mean - mix.origin;
+        const Sym3 S = q.cov + Sym3::outer(t.m);
+        for (int i = 0; i < 6; ++i) t.s[i] = S.data()[i];
+        F += r0 * cell_log_term(mix.eval[s], t);
+        const dvec3 d = q.mean - mix.eval[s].mean;
+        Acc &a = acc[s];
+        a.R += r0;
+        a.S1 += d * r0;
+        a.S2 += (q.cov + Sym3::outer(d)) * r0;
+        added += r0;
+    }
+    return added;
+}
 }  // namespace
 
 Mixture Mixture::from_gaussians(const std::vector<Gaussian> &g) {
@@ -477,16 +502,25 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
     }
     double W_tot = 0;
     for (int32_t i : cut) W_tot += std::max(tree.node(i).s.W, 0.0);
+    const TemporalPrior *prior = opt.prior && opt.prior->strength > 0 ? opt.prior : nullptr;
+    const double W_norm = W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, st.F) : 0.0);
+    // Flux: the photons' and the pseudo-cells', averaged as one frame (§14's moving average).
+    const double lambda = prior ? prior->strength : 0.0;
+    auto flux = [&](uint32_t s, const Acc &a) {
+        dvec3 f = a.phi * inv_paths;
+        if (prior && s < prior->c.size() && prior->c[s].alive) f += lambda * prior->c[s].power;
+        return f / (1 + lambda);
+    };
     std::vector<uint32_t> dead;
     for (uint32_t s = 0; s < K; ++s) {
         EmComponent &g = mix.c[s];
         const Acc &a = acc[s];
-        if (!(a.R > opt.dead_fraction * W_tot)) {
+        if (!(a.R > opt.dead_fraction * W_norm)) {
             // No support: keep the parameters, drop the weight; its power (if any) is kept
             // for whoever it is merged into by re-seeding.
             g.alive = false;
             g.weight = 0;
-            g.power = a.phi * inv_paths;
+            g.power = flux(s, a);
             dead.push_back(s);
             continue;
         }
@@ -494,8 +528,8 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
         g.mean += delta;
         g.cov = regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor,
                                       opt.max_condition);
-        g.weight = a.R / W_tot;
-        g.power = a.phi * inv_paths;
+        g.weight = a.R / W_norm;
+        g.power = flux(s, a);
         g.alive = true;
     }
     st.dead = dead.size();

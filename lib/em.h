@@ -14,6 +14,8 @@
 
 namespace vp {
 
+struct TemporalPrior;
+
 struct EmOptions {
     bool cull = true;             // false: every cell sees every Gaussian (exact, O(M k))
     double cull_sigma = 3;        // influence box half-extent r_c, in standard deviations
@@ -22,6 +24,7 @@ struct EmOptions {
     double max_condition = 1e6;   // largest eigenvalue ratio allowed (float32 files stay SPD)
     double dead_fraction = 1e-9;  // R_s below this fraction of the total weight: dead
     bool reseed = true;           // re-seed dead components by splitting a heavy broad one
+    const TemporalPrior *prior = nullptr;  // MAP EM towards a previous frame's fit (§14)
 };
 
 struct EmComponent {
@@ -92,6 +95,19 @@ inline double cell_log_term(const EvalTerm &g, const CellTerm &t) {
            g.h[2] * t.s[2] + g.h[3] * t.s[3] + g.h[4] * t.s[4] + g.h[5] * t.s[5];
 }
 
+// A temporal prior (algorithm.md §14): the previous frame's fit as conjugate pseudo-data.
+// Component s sees, besides its photons, one pseudo-cell of weight strength · π_s' · W (W the
+// photons' EM weight) with the previous mean μ_s' and covariance Σ_s', assigned to s alone, and
+// flux strength · Φ_s'. So EM maximises the bound plus the log of a Normal-inverse-Wishart ×
+// Dirichlet prior centred on the previous fit, still monotonically, and chained over frames the
+// fit is an exponential moving average of the frames' photons with factor
+// strength / (1 + strength): photon noise (flicker) falls, at the price of lagging motion by
+// about `strength` frames.
+struct TemporalPrior {
+    double strength = 0;         // λ ≥ 0 (0: no prior)
+    std::vector<EmComponent> c;  // indexed like the mixture; dead or π = 0: no pseudo-cell
+};
+
 struct IterationStats {
     double F = 0;          // the bound at the incoming parameters (E-step)
     size_t pairs = 0;      // cell-Gaussian pairs kept after culling
@@ -102,7 +118,8 @@ struct IterationStats {
 };
 
 // One E-step and M-step on `cut` (node indices of `tree`). `mix` must be prepared; it is
-// updated and prepared again. inv_paths turns RGB power sums into flux.
+// updated and prepared again. inv_paths turns RGB power sums into flux. With opt.prior, F
+// includes the prior's term (the MAP objective the iteration raises).
 IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
                             double inv_paths, const EmOptions &opt);
 

@@ -298,5 +298,79 @@ TEST(Em, RegularisedCovariancesAreBoundedAndWritable) {
     EXPECT_NEAR(w.xx, nearly.xx, 1e-3 * nearly.xx);
 }
 
+// One component sees every photon with responsibility 1, so one MAP iteration lands exactly on
+// the photons' and the pseudo-cell's moments blended by their weights (W and λW).
+TEST(Em, TemporalPriorBlendsAOneComponentFitWithThePreviousFrame) {
+    Truth t = three_clusters();
+    auto p = sample(t, 2000, 11);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = all_leaves(tree);
+    CellStats d = direct_stats(p.data(), p.size());
+    const double inv_paths = 1.0 / 3000.0;
+    TemporalPrior prior;
+    prior.strength = 3;
+    EmComponent prev;
+    prev.mean = {1.0, -2.0, 0.5};
+    prev.cov = Sym3{0.4, 0.1, 0.0, 0.3, -0.05, 0.2};
+    prev.weight = 1;
+    prev.power = {0.7, 0.2, 0.1};
+    prior.c = {prev};
+    EmOptions opt = exact_options();
+    opt.prior = &prior;
+    Mixture mix;
+    mix.c = {prev};
+    mix.prepare(opt);
+    em_iteration(tree, cut, mix, inv_paths, opt);
+    const double lam = prior.strength;
+    dvec3 mean = (d.m + lam * prev.mean) / (1 + lam);
+    Sym3 cov = (d.cov() + Sym3::outer(d.m - mean) + (prev.cov + Sym3::outer(prev.mean - mean)) * lam) *
+               (1.0 / (1 + lam));
+    dvec3 flux = (d.phi * inv_paths + lam * prev.power) / (1 + lam);
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(mix.c[0].mean[i], mean[i], 1e-9);
+        EXPECT_NEAR(mix.c[0].power[i], flux[i], 1e-12);
+    }
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(mix.c[0].cov.data()[i], cov.data()[i], 1e-9);
+    EXPECT_NEAR(mix.c[0].weight, 1.0, 1e-12);
+}
+
+TEST(Em, TemporalPriorObjectiveNeverDecreasesAndAStrongPriorHoldsThePreviousFit) {
+    Truth t = three_clusters();
+    auto p = sample(t, 3000, 12);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = weight_cut(tree, 60);
+    EmOptions opt = exact_options();
+    Mixture prev = start_mixture(t, 0.3);
+    prev.prepare(opt);
+    TemporalPrior prior;
+    prior.c = prev.c;
+    for (double lam : {0.0, 2.0, 1e6}) {
+        prior.strength = lam;
+        EmOptions o = opt;
+        o.prior = &prior;
+        Mixture with = prev, without = prev;
+        double F_old = -INFINITY;
+        for (int it = 0; it < 25; ++it) {
+            IterationStats st = em_iteration(tree, cut, with, 1.0, o);
+            EXPECT_GE(st.F, F_old - 1e-9 * std::fabs(F_old)) << "strength " << lam << " iteration " << it;
+            F_old = st.F;
+            em_iteration(tree, cut, without, 1.0, opt);
+        }
+        for (size_t s = 0; s < prev.c.size(); ++s) {
+            double moved = glm::length(with.c[s].mean - prev.c[s].mean);
+            double free_moved = glm::length(without.c[s].mean - prev.c[s].mean);
+            if (lam == 0) {
+                EXPECT_EQ(moved, free_moved);  // no prior: the same arithmetic
+            } else if (lam == 2) {
+                EXPECT_LT(moved, 0.8 * free_moved);
+            } else {
+                EXPECT_LT(moved, 1e-5);
+            }
+        }
+    }
+}
+
 }  // namespace
 }  // namespace vp

@@ -23,6 +23,7 @@ int main(int argc, char **argv) {
         vp::FitOptions fo;
         uint32_t leaf = 4;
         bool reuse_cut = true, verbose = false;
+        double temporal_prior = 0;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file or stream ('-': stdin)")->required();
         app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")->required();
@@ -66,6 +67,11 @@ int main(int argc, char **argv) {
             ->check(CLI::Range(1.0, 10.0));
         app.add_option("--relax-max", fo.relax_max, "Largest over-relaxation step factor")->check(CLI::Range(1.0, 100.0));
         app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
+        app.add_option("--temporal-prior", temporal_prior,
+                       "Pull the fit towards the --init model (the previous frame's fit) as if it were this "
+                       "many times the photons (MAP EM): flicker falls, and motion lags by about this many "
+                       "frames (0: off)")
+            ->check(CLI::Range(0.0, 1e6));
         app.add_flag("!--no-reuse-cut", reuse_cut,
                      "Do not start from the init model's final cut size (metadata cut_cells)");
         app.add_flag("-v,--verbose", verbose, "Also print the cell-Gaussian pairs of every iteration");
@@ -97,6 +103,12 @@ int main(int argc, char **argv) {
         if (reuse_cut)
             if (auto c = init.meta.get("cut_cells")) fo.start_cut = std::strtoull(c->c_str(), nullptr, 10);
 
+        vp::TemporalPrior prior;
+        if (temporal_prior > 0) {
+            prior.strength = temporal_prior;
+            prior.c = vp::Mixture::from_gaussians(init.components).c;
+            fo.em.prior = &prior;
+        }
         size_t K = init.components.size();
         vp::FitResult r = vp::fit_progressive(
             tree, &feed, 0.0, vp::Mixture::from_gaussians(init.components), fo, [&](const vp::FitProgress &p) {
@@ -122,6 +134,7 @@ int main(int argc, char **argv) {
         out.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
         out.meta.set("em_weight", "rgb-mean");
         out.meta.set("fit_status", vp::fit_stop_name(r.stop));
+        if (temporal_prior > 0) out.meta.set("temporal_prior", vp::strprintf("%g", temporal_prior));
         vp::write_gmm(output, out, cli.common.force);
         vp::info("%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
                  "%zu cells, %llu photons, %.2f s",
