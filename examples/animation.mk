@@ -88,3 +88,35 @@ animation: $(foreach s,$(ANIM_SETS),$(foreach i,$(ANIM_IDS),$(ANIM)/$(s)$(i).exr
 	  printf "flicker BRE / coherent: %.1fx, BRE / prior %s: %.1fx (target >= 10x)\n", b/c, "$(ANIM_PRIOR)", b/p; \
 	  printf "flicker scratch / coherent: %.1fx, scratch / prior: %.1fx\n", s/c, s/p; \
 	  printf "fit time scratch / coherent: %.1fx, scratch / prior: %.1fx (target >= 2x)\n", ts/tc, ts/tp }'
+
+# `make frames`: frames FRAMES_FIRST .. FRAMES_FIRST + FRAMES_COUNT - 1 of the animation at the
+# example's N and K, each fitted from the previous frame's fit (the first from gmm-init) with
+# gmm-fit --temporal-prior FRAMES_PRIOR (0: plain coherent fits), rendered to
+# out/frames/gmmNNN.exr and .png (NNN: the frame).
+FRAMES_FIRST ?= 0
+FRAMES_COUNT ?= 24
+FRAMES_PRIOR ?= 0
+FR          := $(OUT)/frames
+FRAME_IDS   := $(shell seq $(FRAMES_FIRST) $$(($(FRAMES_FIRST) + $(FRAMES_COUNT) - 1)))
+frame_name   = $(FR)/gmm$(shell printf %03d $(1))
+
+$(FR):
+	mkdir -p $@
+
+define frames_rule
+$(call frame_name,$(1)).photons: $(SCENE) $(BIN)/photon-shoot | $(FR)
+	$(BIN)/photon-shoot $(SCENE) -q -n $(N) --seed $(shell echo $$(($(1) + 1))) --frame $(1) -o $$@
+$(call frame_name,$(1)).init: $(call frame_name,$(1)).photons $(BIN)/gmm-init
+	$(BIN)/gmm-init -q $$< -k $(K) -o $$@
+$(call frame_name,$(1)).gmm: $(call frame_name,$(1)).photons $(if $(filter $(FRAMES_FIRST),$(1)),$(call frame_name,$(1)).init,$(call frame_name,$(shell echo $$(($(1) - 1)))).gmm) $(BIN)/gmm-fit
+	$(BIN)/gmm-fit -q $$< --init $$(word 2,$$^) $(FIT_FLAGS) $(if $(filter $(FRAMES_FIRST),$(1)),,--temporal-prior $(FRAMES_PRIOR)) -o $$@
+$(call frame_name,$(1)).exr: $(call frame_name,$(1)).gtree
+	$(BIN)/gmm-render $(SCENE) --frame $(1) $(RES_FLAG) --spp $(SPP) $(RENDER_FLAGS) -q $$< -o $$@ --png $$(@:.exr=.png)
+endef
+$(foreach i,$(FRAME_IDS),$(eval $(call frames_rule,$(i))))
+
+$(FR)/%.gtree: $(FR)/%.gmm $(BIN)/gmm-tree
+	$(BIN)/gmm-tree -q $< -o $@
+
+.PHONY: frames
+frames: $(foreach i,$(FRAME_IDS),$(call frame_name,$(i)).exr)

@@ -238,15 +238,19 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
 }
 
 // The prior's pseudo-cells (TemporalPrior) into the accumulators, about the old means like the
-// cells, and their term into the bound F at the incoming parameters. Returns their weight.
+// cells, and their term into the bound F at the incoming parameters. lambda_used[s]: the
+// strength component s got (0: none). Returns the pseudo-cells' weight.
 double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc,
-                 double &F) {
+                 double &F, std::vector<double> &lambda_used) {
     double added = 0;
+    lambda_used.assign(acc.size(), 0.0);
     for (size_t s = 0; s < std::min(acc.size(), p.c.size()); ++s) {
         const EmComponent &q = p.c[s];
         // A component the prior supports never dies, so one dead here had no support there.
         if (!q.alive || !(q.weight > 0) || !mix.c[s].alive) continue;
-        const double r0 = p.strength * q.weight * W_tot;
+        const double lambda = p.strength;
+        const double r0 = lambda * q.weight * W_tot;
+        lambda_used[s] = lambda;
         CellTerm t;
         t.m = q.mean - mix.origin;
         const Sym3 S = q.cov + Sym3::outer(t.m);
@@ -503,14 +507,26 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
     double W_tot = 0;
     for (int32_t i : cut) W_tot += std::max(tree.node(i).s.W, 0.0);
     const TemporalPrior *prior = opt.prior && opt.prior->strength > 0 ? opt.prior : nullptr;
-    const double W_norm = W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, st.F) : 0.0);
-    // Flux: the photons' and the pseudo-cells', averaged as one frame (§14's moving average).
-    const double lambda = prior ? prior->strength : 0.0;
-    auto flux = [&](uint32_t s, const Acc &a) {
-        dvec3 f = a.phi * inv_paths;
-        if (prior && s < prior->c.size() && prior->c[s].alive) f += lambda * prior->c[s].power;
-        return f / (1 + lambda);
-    };
+    std::vector<double> lambda;
+    const double W_norm = W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, st.prior_term, lambda) : 0.0);
+    st.F += st.prior_term;
+    // Flux: each component's photons' and pseudo-cell's, averaged over its 1 + λ frames, then
+    // scaled per channel to this frame's photon flux: the prior moves flux between Gaussians,
+    // never adds or removes any.
+    std::vector<dvec3> flux(K);
+    for (uint32_t s = 0; s < K; ++s) flux[s] = acc[s].phi * inv_paths;
+    if (prior) {
+        dvec3 photons(0.0), blended(0.0);
+        for (uint32_t s = 0; s < K; ++s) {
+            photons += flux[s];
+            if (lambda[s] > 0) flux[s] = (flux[s] + lambda[s] * prior->c[s].power) / (1 + lambda[s]);
+            blended += flux[s];
+        }
+        for (int ch = 0; ch < 3; ++ch) {
+            const double scale = blended[ch] > 0 ? photons[ch] / blended[ch] : 0.0;
+            for (uint32_t s = 0; s < K; ++s) flux[s][ch] *= scale;
+        }
+    }
     std::vector<uint32_t> dead;
     for (uint32_t s = 0; s < K; ++s) {
         EmComponent &g = mix.c[s];
@@ -520,7 +536,7 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
             // for whoever it is merged into by re-seeding.
             g.alive = false;
             g.weight = 0;
-            g.power = flux(s, a);
+            g.power = flux[s];
             dead.push_back(s);
             continue;
         }
@@ -529,7 +545,7 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
         g.cov = regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor,
                                       opt.max_condition);
         g.weight = a.R / W_norm;
-        g.power = flux(s, a);
+        g.power = flux[s];
         g.alive = true;
     }
     st.dead = dead.size();

@@ -291,7 +291,8 @@ private:
         FitProgress p;
         p.iteration = res_.iterations;
         p.cut_cells = cut_.size();
-        p.bound_per_weight = fw;
+        p.bound_per_weight = fw - st.prior_term / W_;
+        p.prior_per_weight = st.prior_term / W_;
         p.live = mix_.live();
         p.photons = photons();
         p.elapsed = now_seconds() - opt_.start;

@@ -52,7 +52,8 @@ struct FitOptions {
 struct FitProgress {
     int iteration = 0;
     size_t cut_cells = 0;
-    double bound_per_weight = 0;  // F / W of this iteration's E-step [nats]
+    double bound_per_weight = 0;  // F / W of this iteration's E-step, the prior's term left out [nats]
+    double prior_per_weight = 0;  // the temporal prior's term / W (0 without one)
     size_t live = 0;
     uint64_t photons = 0;
     double elapsed = 0;

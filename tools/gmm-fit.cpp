@@ -112,9 +112,10 @@ int main(int argc, char **argv) {
         size_t K = init.components.size();
         vp::FitResult r = vp::fit_progressive(
             tree, &feed, 0.0, vp::Mixture::from_gaussians(init.components), fo, [&](const vp::FitProgress &p) {
-                vp::info("iter %4d  cells %8zu  bound %+.6f  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
-                         p.cut_cells, p.bound_per_weight, p.live, K, (unsigned long long)p.photons, p.elapsed,
-                         p.note.empty() ? "" : "  ", p.note.c_str());
+                std::string prior_note = temporal_prior > 0 ? vp::strprintf("  prior %+.6f", p.prior_per_weight) : "";
+                vp::info("iter %4d  cells %8zu  bound %+.6f%s  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
+                         p.cut_cells, p.bound_per_weight, prior_note.c_str(), p.live, K, (unsigned long long)p.photons,
+                         p.elapsed, p.note.empty() ? "" : "  ", p.note.c_str());
                 if (verbose)
                     vp::info("           pairs kept %zu, evaluated %zu; isolated cells %zu", p.pairs, p.evaluated,
                              p.isolated);
@@ -134,7 +135,9 @@ int main(int argc, char **argv) {
         out.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
         out.meta.set("em_weight", "rgb-mean");
         out.meta.set("fit_status", vp::fit_stop_name(r.stop));
-        if (temporal_prior > 0) out.meta.set("temporal_prior", vp::strprintf("%g", temporal_prior));
+        if (temporal_prior > 0) {
+            out.meta.set("temporal_prior", vp::strprintf("%g", temporal_prior));
+        }
         vp::write_gmm(output, out, cli.common.force);
         vp::info("%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
                  "%zu cells, %llu photons, %.2f s",

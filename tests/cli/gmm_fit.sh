@@ -64,6 +64,19 @@ gmm-fit p2.vph --init fit.gmm -o frame2.gmm 2> frame2.err
 expect_grep "cells +$(sed -n 's/^  cut_cells=//p' fit.txt) " frame2.err
 gmm-info frame2.gmm | grep -c '  pg=gmm-fit' | grep -qx 2 || fail "frame 2 provenance"
 
+# --temporal-prior: the fit moves from the previous frame's only part of the way, and a very
+# strong prior keeps it there (mean distance from fit.gmm's components, summed).
+gmm-fit p2.vph --init fit.gmm --temporal-prior 3 -q -o prior3.gmm
+gmm-fit p2.vph --init fit.gmm --temporal-prior 1e5 -q -o prior_strong.gmm
+gmm-info prior3.gmm | grep -qx '  temporal_prior=3' || fail "temporal_prior metadata missing"
+moved() {
+    paste -d, <(gmm-info --dump csv fit.gmm) <(gmm-info --dump csv "$1") |
+        awk -F, 'NR > 1 { s += sqrt(($4-$17)^2 + ($5-$18)^2 + ($6-$19)^2) } END { print s }'
+}
+free=$(moved frame2.gmm); half=$(moved prior3.gmm); held=$(moved prior_strong.gmm)
+awk -v f="$free" -v h="$half" -v s="$held" 'BEGIN { exit !(f > 0 && h < 0.6 * f && s < 1e-3 * f) }' ||
+    fail "temporal prior: moved $free free, $half with strength 3, $held with 1e5"
+
 # --time: stops early, still writes a valid model, exit 0.
 "$SYNTH" big.vph -n 300000 --seed 7
 gmm-init big.vph -k 512 -o big_init.gmm -q
