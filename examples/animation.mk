@@ -19,7 +19,7 @@ ANIM_N      ?= 300000
 ANIM_K      ?= 1024
 ANIM_RES    ?= 320,240
 ANIM_REGION ?=
-ANIM_PRIOR  ?= 4
+ANIM_PRIOR  ?= 9
 ANIM_REF_N  ?= $(shell echo $$((8 * $(ANIM_N))))
 # One folder per step, so slow and real-time motion runs sit side by side; the prior's chain
 # is named by its strength (prior4-3.gmm: strength 4, frame 3).

@@ -510,22 +510,12 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
     std::vector<double> lambda;
     const double W_norm = W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, st.prior_term, lambda) : 0.0);
     st.F += st.prior_term;
-    // Flux: each component's photons' and pseudo-cell's, averaged over its 1 + λ frames, then
-    // scaled per channel to this frame's photon flux: the prior moves flux between Gaussians,
-    // never adds or removes any.
+    // Flux: each component's photons' and pseudo-cell's, averaged over its 1 + λ frames, so the
+    // frame's total flux is smoothed too (its noise alone is a visible part of the flicker).
     std::vector<dvec3> flux(K);
-    for (uint32_t s = 0; s < K; ++s) flux[s] = acc[s].phi * inv_paths;
-    if (prior) {
-        dvec3 photons(0.0), blended(0.0);
-        for (uint32_t s = 0; s < K; ++s) {
-            photons += flux[s];
-            if (lambda[s] > 0) flux[s] = (flux[s] + lambda[s] * prior->c[s].power) / (1 + lambda[s]);
-            blended += flux[s];
-        }
-        for (int ch = 0; ch < 3; ++ch) {
-            const double scale = blended[ch] > 0 ? photons[ch] / blended[ch] : 0.0;
-            for (uint32_t s = 0; s < K; ++s) flux[s][ch] *= scale;
-        }
+    for (uint32_t s = 0; s < K; ++s) {
+        flux[s] = acc[s].phi * inv_paths;
+        if (prior && lambda[s] > 0) flux[s] = (flux[s] + lambda[s] * prior->c[s].power) / (1 + lambda[s]);
     }
     std::vector<uint32_t> dead;
     for (uint32_t s = 0; s < K; ++s) {

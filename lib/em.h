@@ -98,12 +98,13 @@ inline double cell_log_term(const EvalTerm &g, const CellTerm &t) {
 // A temporal prior (algorithm.md §14): the previous frame's fit as conjugate pseudo-data.
 // Component s sees, besides its photons, one pseudo-cell of weight strength · π_s' · W (W the
 // photons' EM weight) with the previous mean μ_s' and covariance Σ_s', assigned to s alone, and
-// flux strength · Φ_s' (the total is then scaled back to this frame's photon flux). So EM
+// flux strength · Φ_s', and its flux is the average over those 1 + strength frames. So EM
 // maximises the bound plus the log of a Normal-inverse-Wishart × Dirichlet prior centred on the
 // previous fit, still monotonically, and chained over frames the fit is an exponential moving
 // average of the frames' photons with factor strength / (1 + strength): photon noise (flicker)
 // falls, at the price of lagging motion by about `strength` frames. (A per-Gaussian gate that
-// released what moved was tried and measured worse on both counts; see the README.)
+// released what moved, by a χ² test of its photons against the previous frame, was tried: it
+// lost to this prior where the scene is still and to no prior where it moves; see the README.)
 struct TemporalPrior {
     double strength = 0;         // λ ≥ 0 (0: no prior)
     std::vector<EmComponent> c;  // indexed like the mixture; dead or π = 0: no pseudo-cell

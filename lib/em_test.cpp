@@ -326,7 +326,7 @@ TEST(Em, TemporalPriorBlendsAOneComponentFitWithThePreviousFrame) {
     dvec3 mean = (d.m + lam * prev.mean) / (1 + lam);
     Sym3 cov = (d.cov() + Sym3::outer(d.m - mean) + (prev.cov + Sym3::outer(prev.mean - mean)) * lam) *
                (1.0 / (1 + lam));
-    dvec3 flux = d.phi * inv_paths;  // one component: all of this frame's photon flux
+    dvec3 flux = (d.phi * inv_paths + lam * prev.power) / (1 + lam);
     for (int i = 0; i < 3; ++i) {
         EXPECT_NEAR(mix.c[0].mean[i], mean[i], 1e-9);
         EXPECT_NEAR(mix.c[0].power[i], flux[i], 1e-12);
