@@ -21,8 +21,13 @@ grep -q gmm-tree plan.txt || fail "a new fit does not rebuild the tree"
 make -s -C "$EX/image-2d" OUT="$PWD/img" BIN="$BIN_ABS" N=20000 KS="16 32" > img.log 2>&1 || { cat img.log; fail "image-2d"; }
 [ -s img/side-by-side.png ] || fail "image-2d montage missing"
 make -s -C "$EX/bumpy-sphere" OUT="$PWD/bumpy" BIN="$BIN_ABS" ANIM_FRAMES=3 ANIM_N=20000 ANIM_K=32 ANIM_RES=64,48 animation > anim.log 2>&1 || { cat anim.log; fail "animation"; }
-expect_grep '^coherent +[0-9.e-]+ +[0-9.]+$' anim.log
+for m in bre scratch coherent prior9; do
+    expect_grep "^$m +[0-9.e-]+ +([0-9.]+|-) +[0-9.e-]+\$" anim.log
+done
 expect_grep 'flicker BRE / coherent' anim.log
+# The prior chain really used the prior, and its frame 0 (no previous frame) did not.
+gmm-info bumpy/anim-step0.05/prior9-2.gmm | grep -qx '  temporal_prior=9' || fail "prior chain without the prior"
+if gmm-info bumpy/anim-step0.05/prior9-0.gmm | grep -q temporal_prior; then fail "frame 0 has a prior"; fi
 # Scale-out: photon shards merged by cat, crop tiles merged by oiiotool equal one render.
 make -s -j2 -C "$EX/scale-out" OUT="$PWD/so" BIN="$BIN_ABS" SHARDS=3 SHARD_N=10000 K=32 RES=64,48 TILES=3 check > so.log 2>&1 || { cat so.log; fail "scale-out"; }
 expect_grep '^photons: 30000 ' so.log
