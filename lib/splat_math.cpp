@@ -125,9 +125,19 @@ SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 
     return SplatPath::Ewa;
 }
 
+double trimmed_cutoff(double peak, const SplatSettings &s) {
+    const double lo = std::min(kMinTrimCutoff, s.cutoff), tau = s.tail * s.reference;
+    if (!(tau > 0) || !(peak > 0)) return s.cutoff;
+    const double ratio = peak / tau;
+    if (ratio >= std::exp(0.5 * s.cutoff * s.cutoff)) return s.cutoff;
+    if (ratio <= std::exp(0.5 * lo * lo)) return lo;
+    return std::sqrt(2 * std::log(ratio));
+}
+
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
                              const SplatSettings &s) {
     SplatFootprint fp;
+    fp.cutoff = s.cutoff;
     const dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
     const Sym3 cov = sym_of(g.cov), prec = sym_of(g.prec);
     double t_in, t_out;
@@ -205,15 +215,17 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     const double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
     fp.axis_x = e1 * std::sqrt(l1);
     fp.axis_y = e2 * std::sqrt(l2);
-    // The quad keeps erf(cutoff / sqrt 2)² of the splat: scale it back to its whole integral.
-    const double kept = std::erf(s.cutoff / std::sqrt(2.0));
-    const double scale = std::sqrt(v3 * det / det_b) / (kept * kept);
+    const double scale = std::sqrt(v3 * det / det_b);
     for (int ch = 0; ch < 3; ++ch) {
         glm::dvec2 shift = -medium.sigma_t[ch] * k;  // the peak moves towards the camera
         fp.gx[ch] = glm::dot(e1, shift) / std::sqrt(l1);
         fp.gy[ch] = glm::dot(e2, shift) / std::sqrt(l2);
         fp.amp[ch] = g.colour[ch] * scale * std::exp(log_amp[ch]);
     }
+    // The quad keeps erf(cutoff / sqrt 2)² of the splat: scale it back to its whole integral.
+    fp.cutoff = trimmed_cutoff(std::max({fp.amp.x, fp.amp.y, fp.amp.z}), s);
+    const double kept = std::erf(fp.cutoff / std::sqrt(2.0));
+    fp.amp /= kept * kept;
     fp.quad_centre = {(fp.gx.x + fp.gx.y + fp.gx.z) / 3, (fp.gy.x + fp.gy.y + fp.gy.z) / 3};
     if (cut) {
         fp.s0 = s0;
@@ -278,7 +290,7 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
     glm::dvec2 p(glm::dot(w, fp.axis_x) / glm::dot(fp.axis_x, fp.axis_x),
                  glm::dot(w, fp.axis_y) / glm::dot(fp.axis_y, fp.axis_y));
     glm::dvec2 q = p - fp.quad_centre;
-    if (std::fabs(q.x) > s.cutoff || std::fabs(q.y) > s.cutoff) return dvec3(0.0);
+    if (std::fabs(q.x) > fp.cutoff || std::fabs(q.y) > fp.cutoff) return dvec3(0.0);
     dvec3 out;
     for (int ch = 0; ch < 3; ++ch) {
         double dx = p.x - fp.gx[ch], dy = p.y - fp.gy[ch];
@@ -316,7 +328,7 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
             hi = glm::dvec2(-1e300);
             for (int corner = 0; corner < 4; ++corner) {
                 glm::dvec2 p = fp.quad_centre +
-                               s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+                               fp.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
                 glm::dvec2 q = fp.centre + p.x * fp.axis_x + p.y * fp.axis_y;
                 lo = glm::min(lo, q);
                 hi = glm::max(hi, q);

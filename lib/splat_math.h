@@ -67,7 +67,19 @@ struct SplatSettings {
     // error below 1/(4 multires²) of an isolated splat's peak (1% at 5; overlapping splats
     // err far less). 0 draws everything at full size.
     double multires = 5;
+    // Tail trimming (EWA splats): a splat's quad shrinks to where its peak amp has fallen to
+    // tail · reference, renormalised like the full quad, but never below kMinTrimCutoff nor
+    // beyond cutoff. `reference` is the radiance shown as white (the image's 99th-percentile
+    // luminance, as auto exposure uses; 0: unknown, no trimming), so each splat's dropped tail
+    // stays below tail of white: at 1e-4, a third of an 8-bit PNG's darkest step.
+    double tail = 1e-4;
+    double reference = 0;
 };
+constexpr double kMinTrimCutoff = 1;
+// The quad half-width, in standard deviations, of an EWA splat whose untrimmed peak is `peak`
+// (its largest channel): the solution of peak exp(-r²/2) = tail · reference, clamped to
+// [min(kMinTrimCutoff, cutoff), cutoff].
+double trimmed_cutoff(double peak, const SplatSettings &s);
 constexpr int kMaxSplatLevel = 3;
 
 // One Gaussian as the GPU receives it (std430-free plain floats, 72 bytes).
@@ -92,9 +104,11 @@ enum class SplatPath { Culled, Ewa, Exact, EwaCut };
 struct SplatFootprint {
     SplatPath path = SplatPath::Culled;
     // EWA: pixel q = centre + p.x axis_x + p.y axis_y for local p in quad_centre ± cutoff;
-    // radiance amp_c exp(-1/2 |p|² + p.x gx_c + p.y gy_c).
+    // radiance amp_c exp(-1/2 |p - (gx_c, gy_c)|²). cutoff: the settings' cutoff, or less
+    // where tail trimming shrinks the quad (amp is renormalised for the quad it has).
     glm::dvec2 centre{0.0}, axis_x{0.0}, axis_y{0.0}, quad_centre{0.0};
     dvec3 amp{0.0}, gx{0.0}, gy{0.0};
+    double cutoff = 0;
     // EwaCut: s0 = |mu - o| and sd = sqrt(v3). A fragment finds its ray's medium segment
     // [t_in, t_out] and the ray's point t_c nearest mu (Mahalanobis), z = (t - t_c) / sd, and
     // multiplies by exp(-sigma (s0 - t_in)) [Phi(z_out + sigma sd) - Phi(z_in + sigma sd)].

@@ -24,7 +24,8 @@ uniform vec3 u_sigma_t;
 uniform int u_bounded;
 uniform vec3 u_box_min, u_box_max;
 uniform float u_cutoff, u_blur, u_exact_within;
-uniform float u_quad_mass;  // erf(cutoff / sqrt 2)²: the part of a splat its quad keeps
+uniform float u_tau;        // tail trimming: tail · reference (0: off)
+uniform float u_min_cutoff; // min(kMinTrimCutoff, cutoff)
 uniform float u_multires;   // SplatSettings::multires
 // The target drawn into: level u_level, whose texel c = q * u_level_scale + u_level_offset
 // for image point q (a one-texel margin around coarse levels), u_target texels in size.
@@ -201,15 +202,21 @@ void main() {
     float l1 = 0.5 * (a + c) + rr, l2 = max(0.5 * (a + c) - rr, 0.5 * (a + c) * 1e-6);
     float r1 = sqrt(l1), r2 = sqrt(l2);
     if (splat_level(r2) != u_level) return;
-    float scale = sqrt(v3 * det / det_b) / u_quad_mass;
     for (int ch = 0; ch < 3; ++ch) {
         vec2 shift = -u_sigma_t[ch] * k;
         v_gx[ch] = dot(e1, shift) / r1;
         v_gy[ch] = dot(e2, shift) / r2;
     }
-    v_amp = a_colour * scale * exp(log_amp);
+    v_amp = a_colour * sqrt(v3 * det / det_b) * exp(log_amp);
+    // trimmed_cutoff, and the renormalisation to the quad's erf(cutoff / sqrt 2)²
+    float cutoff = u_cutoff, peak = max(v_amp.x, max(v_amp.y, v_amp.z));
+    if (u_tau > 0.0 && peak > 0.0 && peak < u_tau * exp(0.5 * u_cutoff * u_cutoff))
+        cutoff = peak <= u_tau * exp(0.5 * u_min_cutoff * u_min_cutoff) ? u_min_cutoff
+                                                                          : sqrt(2.0 * log(peak / u_tau));
+    float kept = 2.0 * normal_cdf(cutoff) - 1.0;
+    v_amp /= kept * kept;
     vec2 qc = vec2(v_gx.x + v_gx.y + v_gx.z, v_gy.x + v_gy.y + v_gy.z) / 3.0;
-    v_p = qc + u_cutoff * corner();
+    v_p = qc + cutoff * corner();
     vec2 q = centre + v_p.x * r1 * e1 + v_p.y * r2 * e2;
     gl_Position = to_clip(q);
 #ifdef CUT
@@ -284,7 +291,7 @@ void main() {
     v_amp = t2.xyz;
     v_gx = vec3(t2.w, t3.xy);
     v_gy = vec3(t3.zw, t4.x);
-    v_p = t1.zw + u_cutoff * corner();
+    v_p = t1.zw + t4.y * corner();  // the splat's own (trimmed) cutoff
     vec2 q = t0.xy + v_p.x * t0.zw + v_p.y * t1.xy;
     gl_Position = to_clip(q);
 #ifdef CUT
@@ -484,7 +491,8 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     v3("u_box_min", m.box_min);
     v3("u_box_max", m.box_max);
     f1("u_cutoff", s.cutoff);
-    f1("u_quad_mass", std::pow(std::erf(s.cutoff / std::sqrt(2.0)), 2));
+    f1("u_tau", s.tail > 0 && s.reference > 0 ? s.tail * s.reference : 0.0);
+    f1("u_min_cutoff", std::min(kMinTrimCutoff, s.cutoff));
     f1("u_blur", s.blur);
     // Squared in the shader: keep "infinity" finite in float.
     f1("u_exact_within", std::min(s.exact_within, 1e15));
@@ -520,7 +528,7 @@ void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
                           f.gy.x,
                           f.gy.y,
                           f.gy.z,
-                          0,
+                          f.cutoff,
                           0,
                           0};
     for (double x : v) out.push_back(float(x));
@@ -550,7 +558,7 @@ bool on_screen(const SplatFootprint &f, const SplatSettings &s, int w, int h) {
     glm::dvec2 lo(1e300), hi(-1e300);
     for (int corner = 0; corner < 4; ++corner) {
         glm::dvec2 p =
-            f.quad_centre + s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+            f.quad_centre + f.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
         glm::dvec2 q = f.centre + p.x * f.axis_x + p.y * f.axis_y;
         lo = glm::min(lo, q);
         hi = glm::max(hi, q);
