@@ -58,15 +58,28 @@ double process_cpu_ms() {
            1e-3 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-// Renders `frames` timed frames (after two untimed ones) and prints the timing line.
+// The radiance a PNG or the window shows as white: its exposure scale's inverse.
+double display_white(const SplatJob &job, double scale) {
+    return 1.0 / (scale * std::pow(2.0, job.exposure));
+}
+
+// Renders `frames` timed frames (after two untimed ones) and prints the timing line. The
+// frames are trimmed (SplatSettings::tail) against the white of the image as the window
+// would show it, which an untimed untrimmed frame measures first.
 void bench(SplatRenderer &r, const SplatJob &job, int frames) {
-    for (int i = 0; i < 2; ++i) r.render(job.camera, job.medium, job.settings);
+    SplatSettings s = job.settings;
+    if (s.tail > 0) {
+        r.render(job.camera, job.medium, s);
+        s.reference =
+            display_white(job, job.auto_exposure ? auto_exposure(r.read_image()) : 1.0);
+    }
+    for (int i = 0; i < 2; ++i) r.render(job.camera, job.medium, s);
     r.finish();
     double fragments = r.read_fragment_count();
     double cpu0 = process_cpu_ms();
     auto t0 = std::chrono::steady_clock::now();
     for (int i = 0; i < frames; ++i) {
-        r.render(job.camera, job.medium, job.settings);
+        r.render(job.camera, job.medium, s);
         r.finish();
     }
     double ms =
@@ -77,9 +90,9 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
     // how much of the wall time other processes took.
     std::printf(
         "gaussians=%zu width=%d height=%d ms=%.3f fps=%.2f fragments=%.0f cpu_ms=%.3f "
-        "projection=%s",
+        "projection=%s tail=%g",
         r.count(), job.camera.width, job.camera.height, ms, 1000.0 / ms, fragments, cpu_ms,
-        r.projection() == SplatProjection::Gpu ? "gpu" : "cpu");
+        r.projection() == SplatProjection::Gpu ? "gpu" : "cpu", s.reference > 0 ? s.tail : 0.0);
     if (r.projection() == SplatProjection::Cpu)
         std::printf(" ewa=%zu exact=%zu", r.last_ewa(), r.last_exact());
     std::printf("\n");
@@ -94,6 +107,9 @@ int run_headless(const SplatJob &job) {
          r.projection() == SplatProjection::Gpu ? "GPU" : "CPU");
     r.resize(job.camera.width, job.camera.height, job.target);
     double scale = -1;  // PNG exposure scale, fixed by the first frame
+    // PNG frames after the first are trimmed against the white the first one fixed; EXR
+    // frames (linear radiance, no white) never are.
+    SplatSettings settings = job.settings;
     std::unique_ptr<Progress> progress;
     if (job.inputs.size() > 1 && job.bench_frames == 0)
         progress = std::make_unique<Progress>("gmm-splat", job.inputs.size(), "frames");
@@ -106,11 +122,13 @@ int run_headless(const SplatJob &job) {
             fail("%s: %s", job.inputs[i].c_str(), e.what());
         }
         if (job.bench_frames > 0) bench(r, job, job.bench_frames);
-        r.render(job.camera, job.medium, job.settings);
+        const bool png = i < job.outputs.size() && is_png(job.outputs[i]);
+        settings.reference = png && scale > 0 ? display_white(job, scale) : 0.0;
+        r.render(job.camera, job.medium, settings);
         if (i < job.outputs.size()) {
             Image img = r.read_image();
             const std::string &out = job.outputs[i];
-            if (is_png(out)) {
+            if (png) {
                 if (scale < 0) scale = job.auto_exposure ? auto_exposure(img) : 1.0;
                 write_png(out, img, job.exposure + std::log2(scale));
             } else {

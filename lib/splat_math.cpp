@@ -206,13 +206,18 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     const double det = a * c - b * b;
     a += s.blur;
     c += s.blur;
-    const double det_b = a * c - b * b;
     // Eigen-axes of [[a, b], [b, c]]: e1 along the larger eigenvalue, e2 = e1 turned by +90°.
     const double half_diff = 0.5 * (a - c), r = std::hypot(half_diff, b);
     glm::dvec2 e1 = half_diff >= 0 ? glm::dvec2(half_diff + r, b) : glm::dvec2(b, r - half_diff);
     e1 = r > 0 ? e1 / glm::length(e1) : glm::dvec2(1, 0);
     const glm::dvec2 e2(-e1.y, e1.x);
-    const double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
+    double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
+    // A coarse level's bilinear upsampling blurs by its tent filter: take that variance out
+    // of the splat it draws (the same eigen-axes), so that the upsampled splat is the sharp one.
+    fp.level = multires_level(l2, s.multires);
+    l1 -= upsampling_variance(fp.level);
+    l2 -= upsampling_variance(fp.level);
+    const double det_b = l1 * l2;
     fp.axis_x = e1 * std::sqrt(l1);
     fp.axis_y = e2 * std::sqrt(l2);
     const double scale = std::sqrt(v3 * det / det_b);
@@ -270,16 +275,22 @@ dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedi
     return out;
 }
 
-int splat_level(const SplatFootprint &fp, const SplatSettings &s) {
-    if ((fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) || !(s.multires > 0)) return 0;
-    const double minor = glm::length(fp.axis_y);  // axis_y is the smaller eigen-axis
+int multires_level(double minor_variance, double multires) {
     int level = 0;
-    while (level < kMaxSplatLevel && minor >= s.multires * double(2 << level)) ++level;
+    if (multires > 0)
+        while (level < kMaxSplatLevel &&
+               minor_variance >= upsampling_variance(level + 1) +
+                                     double(4 << 2 * level) * multires * multires)
+            ++level;
     return level;
 }
 
+int splat_level(const SplatFootprint &fp) {
+    return fp.path == SplatPath::Ewa || fp.path == SplatPath::EwaCut ? fp.level : 0;
+}
+
 dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                     const SplatFootprint &fp, const SplatSettings &s, double x, double y) {
+                     const SplatFootprint &fp, const SplatSettings &, double x, double y) {
     if (fp.path == SplatPath::Exact) {
         if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
             return dvec3(0.0);
@@ -317,7 +328,9 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
 }
 
 Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
-                        const std::vector<SplatInstance> &gs, const SplatSettings &s) {
+                        const std::vector<SplatInstance> &gs, const SplatSettings &settings) {
+    SplatSettings s = settings;
+    s.multires = 0;  // every splat at full resolution: no upsampling blur to take out
     Image img(cam.width, cam.height);
     for (const SplatInstance &g : gs) {
         SplatFootprint fp = project_splat(cam, medium, g, s);

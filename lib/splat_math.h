@@ -61,12 +61,15 @@ struct SplatSettings {
                               // to keep its integral), ellipsoid bound (exact)
     double blur = 0;          // px² added to the screen covariance (1/12: a pixel box's variance)
     double exact_within = 3;  // camera Mahalanobis distance below which the exact path draws
-    // Multi-resolution splatting: an EWA splat whose minor standard deviation spans at least
-    // `multires` texels of a target 2^L times coarser (L <= kMaxSplatLevel) is drawn there
-    // and added back by bilinear upsampling: 4^L times fewer fragments, an interpolation
-    // error below 1/(4 multires²) of an isolated splat's peak (1% at 5; overlapping splats
-    // err far less). 0 draws everything at full size.
-    double multires = 5;
+    // Multi-resolution splatting: an EWA splat is drawn into a target 2^L times coarser
+    // (L <= kMaxSplatLevel) and added back by bilinear upsampling when its minor standard
+    // deviation, less the upsampling's blur, still spans `multires` texels there. The splat
+    // drawn there is the sharp one minus the upsampling tent's variance (4^L / 6 px² per
+    // axis), so the upsampled splat has the right covariance; what is left is the tent's
+    // fourth cumulant, a peak error of about 1 / (120 (multires² + 1/6)²): 0.6% at 1, for the
+    // narrowest splats of a level only (overlapping splats err far less). 4^L times fewer
+    // fragments. 0 draws everything at full size.
+    double multires = 1;
     // Tail trimming (EWA splats): a splat's quad shrinks to where its peak amp has fallen to
     // tail · reference, renormalised like the full quad, but never below kMinTrimCutoff nor
     // beyond cutoff. `reference` is the radiance shown as white (the image's 99th-percentile
@@ -81,6 +84,14 @@ constexpr double kMinTrimCutoff = 1;
 // [min(kMinTrimCutoff, cutoff), cutoff].
 double trimmed_cutoff(double peak, const SplatSettings &s);
 constexpr int kMaxSplatLevel = 3;
+// The coarsest level L whose splat keeps a minor variance (px²) of at least (multires 2^L)²
+// after upsampling_variance(L) is taken out (0: multires off).
+int multires_level(double minor_variance, double multires);
+// The variance (px², per image axis) that the upsampling cascade from level L to the image
+// adds: cubic B-splines of (2^l)² / 3 for l = L..1.
+inline double upsampling_variance(int level) {
+    return 4.0 * double((1 << 2 * level) - 1) / 9.0;
+}
 
 // One Gaussian as the GPU receives it (std430-free plain floats, 72 bytes).
 struct SplatInstance {
@@ -109,6 +120,9 @@ struct SplatFootprint {
     glm::dvec2 centre{0.0}, axis_x{0.0}, axis_y{0.0}, quad_centre{0.0};
     dvec3 amp{0.0}, gx{0.0}, gy{0.0};
     double cutoff = 0;
+    // The resolution level it is drawn at (multires_level); axis_x, axis_y and amp are then
+    // those of the splat less upsampling_variance(level).
+    int level = 0;
     // EwaCut: s0 = |mu - o| and sd = sqrt(v3). A fragment finds its ray's medium segment
     // [t_in, t_out] and the ray's point t_c nearest mu (Mahalanobis), z = (t - t_c) / sd, and
     // multiplies by exp(-sigma (s0 - t_in)) [Phi(z_out + sigma sd) - Phi(z_in + sigma sd)].
@@ -127,7 +141,7 @@ SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 
                       double &t_out);
 
 // The resolution level an EWA footprint is drawn at (0: full resolution).
-int splat_level(const SplatFootprint &fp, const SplatSettings &s);
+int splat_level(const SplatFootprint &fp);
 
 // Radiance of one footprint at image point (x, y) (pixel units, centres at +0.5); 0 outside
 // its quad or rectangle. Exact footprints evaluate the closed form along the pixel's ray.
@@ -138,8 +152,8 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
 // segment, in its stable erfcx form.
 dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium);
 
-// The CPU reference of the whole image at full resolution (the GL renderer must match it
-// with multires = 0).
+// The CPU reference of the whole image at full resolution (multires is ignored; the GL
+// renderer must match it with multires = 0).
 Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
                         const std::vector<SplatInstance> &gs, const SplatSettings &s);
 

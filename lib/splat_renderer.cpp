@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <malloc.h>
 #include <string>
 
 #include <tbb/parallel_for.h>
@@ -13,6 +14,10 @@
 namespace vp {
 
 namespace {
+
+// Texels around a coarse level's image: the upsampling cascade's B-spline taps reach two texels
+// beyond a finer level's own margin.
+constexpr int kLevelMargin = 3;
 
 // Uniforms and helpers shared by both splat programs. Every formula here is the float mirror
 // of splat_math.cpp; keep them in step.
@@ -120,12 +125,14 @@ vec4 to_clip(vec2 q) {
     return vec4(2.0 * c.x / u_target.x - 1.0, 1.0 - 2.0 * c.y / u_target.y, 0.0, 1.0);
 }
 
-// splat_level: the coarsest level whose texels the minor standard deviation r2 still spans
-// u_multires times.
-int splat_level(float r2) {
+// multires_level and upsampling_variance (splat_math.h).
+float upsampling_variance(int level) { return 4.0 * float((1 << 2 * level) - 1) / 9.0; }
+int multires_level(float minor_variance) {
     int level = 0;
     if (u_multires > 0.0)
-        while (level < 3 && r2 >= u_multires * float(2 << level)) ++level;
+        while (level < 3 && minor_variance >= upsampling_variance(level + 1) +
+                                                  float(4 << 2 * level) * u_multires * u_multires)
+            ++level;
     return level;
 }
 const vec4 kCulled = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume
@@ -193,15 +200,18 @@ void main() {
     float det = a * c - b * b;
     a += u_blur;
     c += u_blur;
-    float det_b = a * c - b * b;
     // Eigen-axes of [[a, b], [b, c]] (project_splat): e1 along the larger eigenvalue.
     float half_diff = 0.5 * (a - c), rr = length(vec2(half_diff, b));
     vec2 e1 = half_diff >= 0.0 ? vec2(half_diff + rr, b) : vec2(b, rr - half_diff);
     e1 = rr > 0.0 ? normalize(e1) : vec2(1.0, 0.0);
     vec2 e2 = vec2(-e1.y, e1.x);
     float l1 = 0.5 * (a + c) + rr, l2 = max(0.5 * (a + c) - rr, 0.5 * (a + c) * 1e-6);
+    int level = multires_level(l2);
+    if (level != u_level) return;
+    l1 -= upsampling_variance(level);
+    l2 -= upsampling_variance(level);
+    float det_b = l1 * l2;
     float r1 = sqrt(l1), r2 = sqrt(l2);
-    if (splat_level(r2) != u_level) return;
     for (int ch = 0; ch < 3; ++ch) {
         vec2 shift = -u_sigma_t[ch] * k;
         v_gx[ch] = dot(e1, shift) / r1;
@@ -406,17 +416,31 @@ void main() {  // one triangle covering the viewport
 }
 )";
 
-// Adds a coarse level into the full-resolution target: bilinear upsampling.
+// Adds level L into level L - 1 (the next finer one): cubic B-spline upsampling, four
+// bilinear taps (Sigg & Hadwiger, GPU Gems 2, ch. 20). Its kernel blurs by (2^L)² / 3 px² per
+// axis, which the splats drawn there had taken out (upsampling_variance); unlike bilinear
+// upsampling's tent, its spectrum falls as sinc⁴, so how a splat sits on the coarse grid
+// changes the result by (h / 2 pi sd)⁴ rather than (h / 2 pi sd)².
 const char *kUpsampleFragment = R"(#version 330 core
 uniform sampler2D u_image;
-uniform float u_level_scale, u_level_offset;
-uniform vec2 u_size, u_target;
+uniform float u_src_scale, u_src_offset, u_dst_scale, u_dst_offset;
+uniform vec2 u_src_size, u_dst_size;  // the targets' sizes in texels
 out vec4 o_colour;
 void main() {
-    // Image point of this pixel (y down), its coarse texel coordinate, and GL's (y up).
-    vec2 q = vec2(gl_FragCoord.x, u_size.y - gl_FragCoord.y);
-    vec2 c = q * u_level_scale + u_level_offset;
-    o_colour = vec4(texture(u_image, vec2(c.x, u_target.y - c.y) / u_target).rgb, 0.0);
+    // The destination texel's image point (y down), the source texel coordinate, and GL's (y up).
+    vec2 c = vec2(gl_FragCoord.x, u_dst_size.y - gl_FragCoord.y);
+    vec2 q = (c - u_dst_offset) / u_dst_scale;
+    vec2 s = q * u_src_scale + u_src_offset;
+    s.y = u_src_size.y - s.y;
+    vec2 x = s - 0.5, i = floor(x), f = x - i;
+    vec2 f2 = f * f, f3 = f2 * f;
+    vec2 w0 = (1.0 - 3.0 * f + 3.0 * f2 - f3) / 6.0, w1 = (4.0 - 6.0 * f2 + 3.0 * f3) / 6.0;
+    vec2 w3 = f3 / 6.0, w2 = 1.0 - w0 - w1 - w3;
+    vec2 g0 = w0 + w1, g1 = w2 + w3;
+    vec2 h0 = (i - 0.5 + w1 / g0) / u_src_size, h1 = (i + 1.5 + w3 / g1) / u_src_size;
+    vec3 v = g0.y * (g0.x * texture(u_image, h0).rgb + g1.x * texture(u_image, vec2(h1.x, h0.y)).rgb) +
+             g1.y * (g0.x * texture(u_image, vec2(h0.x, h1.y)).rgb + g1.x * texture(u_image, h1).rgb);
+    o_colour = vec4(v, 0.0);
 }
 )";
 
@@ -503,7 +527,7 @@ void set_level_uniforms(GLuint prog, int level, int target_w, int target_h) {
     glUseProgram(prog);
     glUniform1i(glGetUniformLocation(prog, "u_level"), level);
     glUniform1f(glGetUniformLocation(prog, "u_level_scale"), 1.0f / float(1 << level));
-    glUniform1f(glGetUniformLocation(prog, "u_level_offset"), level ? 1.0f : 0.0f);
+    glUniform1f(glGetUniformLocation(prog, "u_level_offset"), level ? float(kLevelMargin) : 0.0f);
     glUniform2f(glGetUniformLocation(prog, "u_target"), float(target_w), float(target_h));
 }
 
@@ -554,7 +578,7 @@ void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &c
     for (double x : v) out.push_back(float(x));
 }
 
-bool on_screen(const SplatFootprint &f, const SplatSettings &s, int w, int h) {
+bool on_screen(const SplatFootprint &f, int w, int h) {
     glm::dvec2 lo(1e300), hi(-1e300);
     for (int corner = 0; corner < 4; ++corner) {
         glm::dvec2 p =
@@ -564,6 +588,18 @@ bool on_screen(const SplatFootprint &f, const SplatSettings &s, int w, int h) {
         hi = glm::max(hi, q);
     }
     return hi.x > 0 && hi.y > 0 && lo.x < w && lo.y < h;
+}
+
+// llvmpipe allocates its binned scene (tens of MB at 64K splats) afresh every frame, and
+// glibc returns the freed top of the heap to the kernel: the next frame then page-faults it
+// all back in (8700 faults a frame at 64K splats, half the frame's CPU time). Keep it.
+void keep_freed_memory() {
+    static bool done = false;
+    if (done) return;
+    done = true;
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_TOP_PAD, 64 << 20);
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
 }
 
 }  // namespace
@@ -584,6 +620,7 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
                         renderer.find("SWR") != std::string::npos;
         projection_ = software ? SplatProjection::Cpu : SplatProjection::Gpu;
     }
+    keep_freed_memory();
     const std::string pre = kPrelude, grey = "#define GREY\n";
     auto with = [](const std::string &prelude, const std::string &define, const char *body) {
         // #define lines must follow #version, which opens the prelude.
@@ -710,10 +747,11 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
         fail("GL: %dx%d exceeds the driver's limit %d", w, h, int(max_size));
     for (int level = 0; level < kLevels; ++level) {
         Target &t = levels_[level];
-        // Coarse levels cover the image plus one texel on each side, for the upsampling.
+        // Coarse levels cover the image plus kLevelMargin texels on each side: the cascade's
+        // B-spline taps reach 2 texels out from the finer level's margin.
         int f = 1 << level;
-        t.width = level ? (w + f - 1) / f + 2 : w;
-        t.height = level ? (h + f - 1) / f + 2 : h;
+        t.width = level ? (w + f - 1) / f + 2 * kLevelMargin : w;
+        t.height = level ? (h + f - 1) / f + 2 * kLevelMargin : h;
         if (!t.fbo) glGenFramebuffers(1, &t.fbo);
         if (!t.texture) glGenTextures(1, &t.texture);
         glBindTexture(GL_TEXTURE_2D, t.texture);
@@ -752,16 +790,29 @@ void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, int l
 }
 
 void SplatRenderer::upsample_levels(const bool used[]) {
-    bind_level(0);
+    int top = 0;  // the coarsest level drawn into
+    for (int level = 1; level < kLevels; ++level)
+        if (used[level]) top = level;
     glUseProgram(upsample_);
     glBindVertexArray(empty_vao_);
     glActiveTexture(GL_TEXTURE0);
     glUniform1i(glGetUniformLocation(upsample_, "u_image"), 0);
-    glUniform2f(glGetUniformLocation(upsample_, "u_size"), float(width_), float(height_));
-    for (int level = 1; level < kLevels; ++level) {
-        if (!used[level]) continue;
-        set_level_uniforms(upsample_, level, levels_[level].width, levels_[level].height);
-        glBindTexture(GL_TEXTURE_2D, levels_[level].texture);
+    auto f1 = [&](const char *n, double v) {
+        glUniform1f(glGetUniformLocation(upsample_, n), float(v));
+    };
+    // A cascade, coarsest first: each level reaches the image through every finer one.
+    for (int level = top; level >= 1; --level) {
+        const Target &src = levels_[level], &dst = levels_[level - 1];
+        bind_level(level - 1);
+        f1("u_src_scale", 1.0 / double(1 << level));
+        f1("u_src_offset", kLevelMargin);
+        f1("u_dst_scale", 1.0 / double(1 << (level - 1)));
+        f1("u_dst_offset", level - 1 ? kLevelMargin : 0);
+        glUniform2f(glGetUniformLocation(upsample_, "u_src_size"), float(src.width),
+                    float(src.height));
+        glUniform2f(glGetUniformLocation(upsample_, "u_dst_size"), float(dst.width),
+                    float(dst.height));
+        glBindTexture(GL_TEXTURE_2D, src.texture);
         glDrawArrays(GL_TRIANGLES, 0, 3);
     }
     glBindVertexArray(vao_);
@@ -806,10 +857,10 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
         exact.clear();
         for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
             SplatFootprint f = project_splat(cam, medium, gaussians_[i], s);
-            if (f.path == SplatPath::Ewa && on_screen(f, s, cam.width, cam.height))
-                pack_ewa(f, ewa_parts_[splat_level(f, s)][c]);
-            else if (f.path == SplatPath::EwaCut && on_screen(f, s, cam.width, cam.height))
-                pack_cut(gaussians_[i], f, cam, cut_parts_[splat_level(f, s)][c]);
+            if (f.path == SplatPath::Ewa && on_screen(f, cam.width, cam.height))
+                pack_ewa(f, ewa_parts_[splat_level(f)][c]);
+            else if (f.path == SplatPath::EwaCut && on_screen(f, cam.width, cam.height))
+                pack_cut(gaussians_[i], f, cam, cut_parts_[splat_level(f)][c]);
             else if (f.path == SplatPath::Exact)
                 pack_exact(gaussians_[i], f, cam, exact);
         }

@@ -132,44 +132,117 @@ TEST(SplatGl, ExactModeMatchesAnalyticInside) {
     }
 }
 
-// Large splats drawn at 1/2, 1/4, 1/8 resolution and upsampled bilinearly: an isolated
-// splat's error stays under 1/(4 multires²) of its peak (bilinear interpolation errs by
-// h²/8 (|f_xx| + |f_yy|)), a dense mixture's much lower, and the fragments shaded drop by more
-// than 4x.
+Image render_gl_counting(const Camera &cam, const SplatMedium &m, const std::vector<Gaussian> &gs,
+                         const SplatSettings &s, SplatProjection p, double &fragments) {
+    gl();
+    SplatRenderer r(p);
+    r.set_gaussians(make_instances(gs));
+    r.resize(cam.width, cam.height);
+    r.render(cam, m, s);
+    fragments = r.read_fragment_count();
+    return r.read_image();
+}
+
+// Splats drawn at 1/2, 1/4, 1/8 resolution, less the upsampling cascade's blur, and added back
+// by cubic B-spline upsampling. A lone splat at a level's narrowest (its minor standard
+// deviation multires coarse texels) errs by about 6 / (2 pi multires)⁴ of its peak (how it sits
+// on the coarse grid; 0.4% at 1, measured 0.42%): the sweep of sizes crosses levels 1 to 3.
+// Bilinear upsampling without taking the blur out erred by 12% there, with it by 6%. A dense
+// mixture errs far less, and the fragments shaded drop by more than 4x. Cutoff 5: the full-
+// resolution reference's own truncation edge (1.1% of the peak at cutoff 3) stays out of it.
 TEST(SplatGl, MultiresolutionAgreesWithFullResolution) {
-    std::mt19937 rng(21);
-    std::vector<Gaussian> dense;
-    for (int i = 0; i < 300; ++i) dense.push_back(random_gaussian(rng, 1.0, 0.25));
-    Gaussian single;
-    single.mean = {0.1, -0.05, 0};
-    single.cov = {0.04, 0.01, 0.0, 0.02, 0.005, 0.03};
-    single.power = {1, 1, 1};
     Camera cam({0.3, 0.5, 4}, {0, 0, 0}, {0, 1, 0}, 20.0, 160, 120);
     SplatMedium m;
     m.sigma_t = {0.2, 0.3, 0.4};
     SplatSettings full, multi;
     full.multires = 0;
-    multi.multires = 4;
+    full.cutoff = multi.cutoff = 5;
     for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
         const char *name = p == SplatProjection::Gpu ? "GPU" : "CPU";
-        auto e = image_error(render_gl(cam, m, {single}, multi, SplatTarget::Float32, p),
-                             render_gl(cam, m, {single}, full, SplatTarget::Float32, p));
-        EXPECT_GT(e.max_rel_peak, 0) << name << ": the single splat must take a coarse level";
-        EXPECT_LT(e.max_rel_peak, 1.0 / (4 * 16)) << name;
-        e = image_error(render_gl(cam, m, dense, multi, SplatTarget::Float32, p),
-                        render_gl(cam, m, dense, full, SplatTarget::Float32, p));
+        for (double multires : {1.0, 2.0}) {
+            multi.multires = multires;
+            double worst = 0, bound = 1.5 * 6 / std::pow(2 * M_PI * multires, 4);
+            int coarse = 0;
+            for (double sc = 0.048; sc < 0.3; sc *= 1.2) {
+                Gaussian g;
+                g.mean = {0.1, -0.05, 0};
+                g.cov = Sym3{sc * sc, 0.3 * sc * sc, 0, 0.5 * sc * sc, 0.1 * sc * sc, 0.7 * sc * sc};
+                g.power = {1, 1, 1};
+                double f_multi, f_full;
+                auto e = image_error(render_gl_counting(cam, m, {g}, multi, p, f_multi),
+                                     render_gl_counting(cam, m, {g}, full, p, f_full));
+                worst = std::max(worst, e.max_rel_peak);
+                EXPECT_NEAR(e.sum_ratio, 1, 1e-3) << name << " size " << sc;
+                coarse += f_multi < 0.5 * f_full;
+            }
+            EXPECT_LT(worst, bound) << name << " multires " << multires;
+            EXPECT_GE(coarse, multires == 1 ? 9 : 5) << name << ": the splats must take coarse levels";
+        }
+    }
+    std::mt19937 rng(21);
+    std::vector<Gaussian> dense;
+    for (int i = 0; i < 300; ++i) dense.push_back(random_gaussian(rng, 1.0, 0.25));
+    full.cutoff = multi.cutoff = 3;
+    multi.multires = 1;
+    for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
+        const char *name = p == SplatProjection::Gpu ? "GPU" : "CPU";
+        double f_multi, f_full;
+        auto e = image_error(render_gl_counting(cam, m, dense, multi, p, f_multi),
+                             render_gl_counting(cam, m, dense, full, p, f_full));
         EXPECT_LT(e.max_rel_peak, 3e-3) << name;
         EXPECT_LT(e.rel_l1, 1e-3) << name;
         EXPECT_NEAR(e.sum_ratio, 1, 1e-3) << name;
-        gl();
-        SplatRenderer r(p);
-        r.set_gaussians(make_instances(dense));
-        r.resize(cam.width, cam.height);
-        r.render(cam, m, full);
-        double frags_full = r.read_fragment_count();
-        r.render(cam, m, multi);
-        EXPECT_GT(frags_full, 4 * r.read_fragment_count()) << name;
+        EXPECT_GT(f_full, 4 * f_multi) << name;
     }
+}
+
+// Tail trimming: quads shrunk to where each splat falls below tail of white (a mixture over
+// three decades of power). The shaders' trimmed_cutoff mirrors the CPU's (GPU projection),
+// the CPU projection packs it, the fragments drop, and the image stays within a few tails of
+// white of the untrimmed one with the same sum. Cutoff 5: see MatchesCpuMirrorOnBothPaths.
+TEST(SplatGl, TailTrimmingMirrorsCpuAndStaysBelowWhite) {
+    std::mt19937 rng(17);
+    std::vector<Gaussian> gs;
+    for (int i = 0; i < 400; ++i) {
+        Gaussian g = random_gaussian(rng, 1.0, 0.08);
+        g.power *= std::pow(10.0, -3.0 * std::uniform_real_distribution<double>(0, 1)(rng));
+        gs.push_back(g);
+    }
+    Camera cam({0.2, 0.3, 5}, {0, 0, 0}, {0, 1, 0}, 40.0, 128, 96);
+    SplatMedium m;
+    m.sigma_t = {0.1, 0.2, 0.3};
+    SplatSettings plain;
+    plain.multires = 0;
+    plain.tail = 0;
+    plain.cutoff = 5;
+    Image want = render_splats_cpu(cam, m, make_instances(gs), plain);
+    SplatSettings trim = plain;
+    trim.tail = 1e-4;
+    trim.reference = 1.0 / auto_exposure(want);
+    int trimmed = 0;
+    for (const auto &in : make_instances(gs)) trimmed += project_splat(cam, m, in, trim).cutoff < 5;
+    EXPECT_GT(trimmed, 100);
+    Image cpu = render_splats_cpu(cam, m, make_instances(gs), trim);
+    for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
+        const char *name = p == SplatProjection::Gpu ? "GPU" : "CPU";
+        double f_trim, f_plain;
+        auto e = image_error(render_gl_counting(cam, m, gs, trim, p, f_trim), cpu);
+        // Quad-edge pixels, where float and double round a pixel centre to different sides,
+        // differ by up to an edge value (measured 0.9 tail of white); untrimmed GL would
+        // differ by 1.9e-4 in L1 (the trimming's own effect below), measured here 2e-6.
+        EXPECT_LT(e.max_abs, 2 * trim.tail * trim.reference) << name;
+        EXPECT_LT(e.rel_l1, 2e-5) << name;
+        render_gl_counting(cam, m, gs, plain, p, f_plain);
+        EXPECT_LT(f_trim, 0.8 * f_plain) << name;
+    }
+    // Against the untrimmed image: measured 3.3 tail of white at most (the dropped tails and
+    // their mass moved inwards, of the few splats overlapping a pixel), 1.9e-4 in L1; the
+    // renormalisation keeps the sum.
+    auto e = image_error(cpu, want);
+    EXPECT_GT(e.max_abs, 0);
+    EXPECT_LT(e.max_abs, 5 * trim.tail * trim.reference);
+    EXPECT_LT(e.rel_l1, 5e-4);
+    EXPECT_NEAR(e.sum_ratio, 1, 1e-4);
 }
 
 TEST(SplatGl, HalfFloatTargetAgreesWithinHalfPrecision) {

@@ -72,6 +72,8 @@ private:
     void apply_script_token(const std::string &token);
     void fly(double dt);
     void save(const std::string &base);
+    // The last frame again without tail trimming: what an EXR holds (linear, no white).
+    Image untrimmed_image();
 
     SplatJob job_;
     WindowOptions opt_;
@@ -97,6 +99,7 @@ private:
     int shots_ = 0;
     bool quit_ = false;
     SplatSettings settings_;
+    Camera last_camera_;
 };
 
 Viewer::Viewer(const SplatJob &job, const WindowOptions &w)
@@ -216,7 +219,11 @@ void Viewer::draw_frame() {
     control_.set_viewport(fb_w_, fb_h_);
     auto t0 = std::chrono::steady_clock::now();
     renderer_->resize(w, h, job_.target);
+    // Trimmed (SplatSettings::tail) against the white on screen, once the first frame,
+    // untrimmed, has fixed the exposure.
+    settings_.reference = scale_ > 0 ? 1.0 / (scale_ * std::pow(2.0, exposure_)) : 0.0;
     renderer_->render(cam, job_.medium, settings_);
+    last_camera_ = cam;
     if (scale_ < 0) scale_ = job_.auto_exposure ? auto_exposure(renderer_->read_image()) : 1.0;
     renderer_->display(scale_ * std::pow(2.0, exposure_), fb_w_, fb_h_);
     renderer_->finish();
@@ -226,8 +233,15 @@ void Viewer::draw_frame() {
     ++frames_drawn_;
 }
 
+Image Viewer::untrimmed_image() {
+    SplatSettings s = settings_;
+    s.reference = 0;
+    renderer_->render(last_camera_, job_.medium, s);
+    return renderer_->read_image();
+}
+
 void Viewer::save(const std::string &base) {
-    Image img = renderer_->read_image();
+    Image img = untrimmed_image();
     write_exr(base + ".exr", img,
               {{"software", std::string("gmm-splat ") + kVersion},
                {"input", source(frame_).path()},
@@ -433,7 +447,7 @@ int Viewer::run() {
                         }
                 write_png(out, last, 0.0);
             } else {
-                write_exr(out, renderer_->read_image(),
+                write_exr(out, untrimmed_image(),
                           {{"software", std::string("gmm-splat ") + kVersion},
                            {"input", source(frame_).path()},
                            {"camera", control_.options()},

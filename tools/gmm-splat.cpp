@@ -100,12 +100,18 @@ int main(int argc, char **argv) {
                "Camera Mahalanobis distance under which a Gaussian is drawn by the exact per-pixel "
                "integral instead of EWA ('inf': every Gaussian)")
             ->check(CLI::Range(0.0, double(INFINITY)));
+        app.add_option("--tail", job.settings.tail,
+                       "Window, PNG frames after the first, --bench: shrink each EWA splat's quad "
+                       "to where it falls below this fraction of the white shown (the first "
+                       "frame's exposure), keeping its integral (0: off; EXR: never)")
+            ->check(CLI::Range(0.0, 0.1));
         app.add_option(
                "--multires", job.settings.multires,
-               "Draw an EWA splat at 1/2, 1/4 or 1/8 resolution (then upsampled bilinearly) when "
-               "its minor "
-               "standard deviation spans this many coarse texels: 4^L times fewer fragments, error "
-               "below 1/(4 M²) of a lone splat's peak (0: everything at full resolution)")
+               "Draw an EWA splat at 1/2, 1/4 or 1/8 resolution, less the blur of the bilinear "
+               "upsampling that adds it back, when its minor standard deviation still spans this "
+               "many coarse texels there: 4^L times fewer fragments, error about "
+               "1/(120 (M² + 1/6)²) of the narrowest such splat's peak (0: everything at full "
+               "resolution)")
             ->check(CLI::Range(0.0, 1000.0));
         app.add_flag(
             "--half", half,

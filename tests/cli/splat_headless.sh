@@ -13,8 +13,9 @@ gmm-splat a.gmm $CAM -o a.exr -q
 gmm-splat a.gmm $CAM -o a.png -q
 [ -s a.png ] || fail "no PNG written"
 [ "$(head -c 4 a.png | tail -c 3)" = PNG ] || fail "a.png is not a PNG"
-strings a.exr | grep -q "estimator" || fail "EXR metadata missing"
-strings a.exr | grep -q "splat" || fail "EXR estimator value missing"
+# (grep -a on the file: grep -q closing a pipe early would fail the pipeline under pipefail)
+grep -aq "estimator" a.exr || fail "EXR metadata missing"
+grep -aq "splat" a.exr || fail "EXR estimator value missing"
 
 # Deterministic pixels for the same input and options, whatever the thread count.
 gmm-splat a.gmm $CAM -o a2.exr -q --threads 1
@@ -48,7 +49,7 @@ gmm-splat 'g%d.gmm' $CAM -o 'h%d.png' -q
 
 # The framing camera by default; --bench prints one timing line per input.
 gmm-splat a.gmm --size 64x64 --bench 2 -q > bench.txt
-expect_grep "^gaussians=300 width=64 height=64 ms=[0-9.]+ fps=[0-9.]+ fragments=[0-9]+ cpu_ms=[0-9.]+ projection=(cpu ewa=[0-9]+ exact=[0-9]+|gpu)$" bench.txt
+expect_grep "^gaussians=300 width=64 height=64 ms=[0-9.]+ fps=[0-9.]+ fragments=[0-9]+ cpu_ms=[0-9.]+ projection=(cpu|gpu) tail=[0-9.e-]+( ewa=[0-9]+ exact=[0-9]+)?$" bench.txt
 
 # Errors: clear message, non-zero exit, no partial output.
 expect_exit 1 gmm-splat a.gmm b.gmm $CAM -o one.exr
