@@ -72,9 +72,11 @@ struct SplatSettings {
     double multires = 1;
     // Tail trimming (EWA splats): a splat's quad shrinks to where its peak amp has fallen to
     // tail · reference, renormalised like the full quad, but never below kMinTrimCutoff nor
-    // beyond cutoff. `reference` is the radiance shown as white (the image's 99th-percentile
-    // luminance, as auto exposure uses; 0: unknown, no trimming), so each splat's dropped tail
-    // stays below tail of white: at 1e-4, a third of an 8-bit PNG's darkest step.
+    // beyond cutoff. `reference` is the radiance shown as white (0: none, no trimming); gmm-splat
+    // sets it from the first frame's exposure for the window, later PNG frames and --bench,
+    // never for EXR. Each splat's dropped tail stays below tail of white; where splats overlap
+    // the errors add up to a few tails (0.26% of white at most at 1e-4 on the 64K benchmark
+    // mixture, which it halves the fragments of).
     double tail = 1e-4;
     double reference = 0;
 };

@@ -10,13 +10,16 @@
 // medium segment.
 //
 // Large EWA splats are drawn into coarser targets (1/2, 1/4, 1/8 resolution; see
-// SplatSettings::multires) that are added back by bilinear upsampling.
+// SplatSettings::multires), less the blur of the cubic B-spline upsampling cascade that adds
+// them back (1/8 into 1/4 into 1/2 into the image). Quads are drawn in flushed batches so that
+// llvmpipe rasterises one while the next is binned.
 //
 // The footprints are computed either in the vertex shader (GPU projection: the GLSL mirror of
 // project_splat, what a GPU does best), or on the CPU with TBB by project_splat itself (CPU
 // projection: for llvmpipe, whose vertex stage runs on one thread and would repeat the work
 // for each of a quad's 4 vertices). Auto picks CPU for software renderers.
 #pragma once
+#include <array>
 #include <vector>
 
 #include "camera.h"
@@ -72,7 +75,9 @@ private:
               const SplatMedium &medium, const SplatSettings &s);
     void ensure_indices(size_t quads);
     void bind_level(int level);
-    void upsample_levels(const bool used[]);
+    // boxes: each level's lit region (x0, y0, x1, y1 image points; CPU projection), or null
+    // for the whole image.
+    void upsample_levels(const bool used[], const glm::dvec4 *boxes = nullptr);
     void render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s);
     void render_cpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s);
 
@@ -89,6 +94,7 @@ private:
     // CPU projection's per-chunk records and their concatenation, kept between frames.
     std::vector<std::vector<float>> ewa_parts_[kLevels], cut_parts_[kLevels], exact_parts_;
     std::vector<float> ewa_all_[kLevels], cut_all_[kLevels], exact_all_;
+    std::vector<std::array<glm::dvec4, kLevels>> boxes_;  // per chunk and level: lit region
     size_t indexed_ = 0, last_ewa_ = 0, last_exact_ = 0;
     int max_texels_ = 0;
     int width_ = 0, height_ = 0;

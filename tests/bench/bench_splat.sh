@@ -5,9 +5,13 @@
 # The mixtures (tests/progs/make-splat-gmm) look like a fitted volume caustic: 70% of the
 # components tile a 2x2x2 fog box (standard deviations ~ (8/k)^(1/3) / 2, up to 3:1
 # anisotropic), 30% a narrowing beam; seen whole through grey fog, 2-sigma box filling about
-# half the image height. Frame rate on llvmpipe is set by the fragments shaded (printed:
-# overdraw is ~130 per lit pixel at 64K, 512x512) plus a cost per Gaussian, so the table also
-# gives ns per fragment. Baselines measured in the same run: the GPU-projection path (vertex
+# half the image height. Frame rate on llvmpipe is set by the fragments shaded (printed) plus
+# a cost per Gaussian (the --cutoff 0.5 floor below), so the table also gives ns per fragment.
+# Default settings: multi-resolution splatting (a third of the 64K splats stay at full
+# resolution, most go to 1/2) and tail trimming against the displayed white, as the window
+# draws; the levers' line shows each one's share. The machine is shared: the load average is
+# printed, and each configuration is repeated (SPLAT_BENCH_REPEAT, 3) and its median taken.
+# SPLAT_BENCH_PIPELINE=0 skips the sphere-caustic pipeline at the end. Baselines measured in the same run: the GPU-projection path (vertex
 # shader, as a GPU would run it) and gmm-render's CPU ray integration with level of detail
 # of the same 4K mixture and camera. Then the real pipeline on the sphere-caustic example.
 set -euo pipefail
@@ -30,21 +34,61 @@ for k in 4096 16384 65536; do "$PROGS/make-splat-gmm" g$k.gmm -k $k --seed 1; do
 echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 
 field() { sed -E "s/.* $1=([^ ]+).*/\1/"; }
-printf '%-9s %-10s %9s %7s %15s %8s %10s %7s %s\n' gaussians size ms/frame fps fragments/frame ns/frag cpu-ms/fr fps/10 projection
+# Each configuration runs REPEAT times (interleaved, so that a burst of load from other
+# processes hits them all): the median frame time and the best are printed.
+REPEAT=${SPLAT_BENCH_REPEAT:-3}
+median() { sort -g | awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+declare -A MS CPU FRAGS PROJ
+for r in $(seq $REPEAT); do
+    for k in 4096 16384 65536; do
+        for size in 512x512 1920x1080; do
+            frames=$FRAMES
+            [ "$size" = 1920x1080 ] && frames=$(( (FRAMES + 1) / 2 ))
+            line=$("$BIN/gmm-splat" g$k.gmm --scene scene.json --size $size --bench $frames -q)
+            MS[$k.$size]+="$(echo "$line" | field ms) "
+            CPU[$k.$size]+="$(echo "$line" | field cpu_ms) "
+            FRAGS[$k.$size]=$(echo "$line" | field fragments)
+            PROJ[$k.$size]="$(echo "$line" | field projection) tail=$(echo "$line" | field tail)"
+        done
+    done
+done
+echo "default settings (multires 1, tail 1e-4 of the displayed white), median of $REPEAT runs:"
+printf '%-9s %-10s %9s %7s %9s %15s %8s %10s %7s %s\n' gaussians size ms/frame fps best-fps \
+    fragments/frame ns/frag cpu-ms/fr fps/10 projection
 declare -A FPS
 for k in 4096 16384 65536; do
     for size in 512x512 1920x1080; do
-        frames=$FRAMES
-        [ "$size" = 1920x1080 ] && frames=$(( (FRAMES + 1) / 2 ))
-        line=$("$BIN/gmm-splat" g$k.gmm --scene scene.json --size $size --bench $frames -q)
-        ms=$(echo "$line" | field ms); fps=$(echo "$line" | field fps)
-        frags=$(echo "$line" | field fragments); proj=$(echo "$line" | field projection)
-        cpu=$(echo "$line" | field cpu_ms)
+        ms=$(echo ${MS[$k.$size]} | tr ' ' '\n' | median)
+        best=$(echo ${MS[$k.$size]} | tr ' ' '\n' | sort -g | head -1)
+        cpu=$(echo ${CPU[$k.$size]} | tr ' ' '\n' | median)
+        fps=$(echo "1000 / $ms" | bc -l)
         FPS[$k.$size]=$fps
-        printf '%-9s %-10s %9.1f %7.2f %15.0f %8.2f %10.1f %7.2f %s\n' $k $size "$ms" "$fps" "$frags" \
-            "$(echo "$ms * 1000000 / $frags" | bc -l)" "$cpu" "$(echo "$fps / 10" | bc -l)" "$proj"
+        printf '%-9s %-10s %9.1f %7.2f %9.2f %15.0f %8.2f %10.1f %7.2f %s\n' $k $size "$ms" "$fps" \
+            "$(echo "1000 / $best" | bc -l)" "${FRAGS[$k.$size]}" \
+            "$(echo "$ms * 1000000 / ${FRAGS[$k.$size]}" | bc -l)" "$cpu" "$(echo "$fps / 10" | bc -l)" \
+            "${PROJ[$k.$size]}"
     done
 done
+echo "load average after the table: $(cut -d' ' -f1-3 /proc/loadavg)"
+
+# What each lever gives at 64K 512x512 (same run, interleaved): tail trimming off, then
+# multi-resolution splatting off too (every splat at full resolution, the state before).
+declare -A LEV
+for r in $(seq $REPEAT); do
+    for opts in "--tail 0" "--tail 0 --multires 0"; do
+        LEV[$opts]+="$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q $opts | field ms) "
+    done
+done
+for opts in "--tail 0" "--tail 0 --multires 0"; do
+    ms=$(echo ${LEV[$opts]} | tr ' ' '\n' | median)
+    printf 'lever    64K 512x512 %-22s %.2f fps -> the default is %.2fx faster\n' "$opts:" \
+        "$(echo "1000 / $ms" | bc -l)" "$(echo "${FPS[65536.512x512]} * $ms / 1000" | bc -l)"
+done
+# Their accuracy on this mixture: multires against full resolution (EXR: never trimmed; the
+# trimming's error is SplatGl.TailTrimmingMirrorsCpuAndStaysBelowWhite's).
+"$BIN/gmm-splat" g65536.gmm --scene scene.json -o multi.exr -q
+"$BIN/gmm-splat" g65536.gmm --scene scene.json -o full.exr -q --multires 0
+echo "64K 512x512 multires 1 vs full resolution: $("$PROGS/image-compare" multi.exr full.exr)"
 
 # The cost a Gaussian pays before any fill: 64K splats cut to half a standard deviation.
 line=$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q --cutoff 0.5)
@@ -81,7 +125,7 @@ printf 'baseline 4K 512x512: gmm-render LOD %.2f s a frame -> gmm-splat is %.0fx
 # (kd-tree cells) at 4K/16K/64K and a 4K gmm-fit, seen by the scene's camera through its fog
 # box. Fitted Gaussians are large (EM spreads them): multi-resolution splatting matters there.
 scene=$OLDPWD/examples/sphere-caustic/scene.json
-if [ -e "$scene" ] && [ -x "$BIN/photon-shoot" ] && [ -x "$BIN/gmm-init" ] && [ -x "$BIN/gmm-fit" ]; then
+if [ "${SPLAT_BENCH_PIPELINE:-1}" != 0 ] && [ -e "$scene" ] && [ -x "$BIN/photon-shoot" ] && [ -x "$BIN/gmm-init" ] && [ -x "$BIN/gmm-fit" ]; then
     "$BIN/photon-shoot" "$scene" -n 1000000 -o ph.photons -q
     for k in 4096 16384 65536; do "$BIN/gmm-init" ph.photons -k $k -o init$k.gmm -q; done
     t0=$(date +%s.%N)
@@ -103,4 +147,5 @@ if [ -e "$scene" ] && [ -x "$BIN/photon-shoot" ] && [ -x "$BIN/gmm-init" ] && [ 
 fi
 
 status=$(echo "${FPS[65536.512x512]} >= 10" | bc -l)
-echo "target 64K at 512x512 >= 10 fps: $([ "$status" = 1 ] && echo met || echo NOT met) (synthetic mixture: ${FPS[65536.512x512]} fps)"
+printf 'target 64K at 512x512 >= 10 fps: %s (synthetic mixture: median %.2f fps, load average %s)\n' \
+    "$([ "$status" = 1 ] && echo met || echo NOT met)" "${FPS[65536.512x512]}" "$(cut -d' ' -f1-3 /proc/loadavg)"
