@@ -75,14 +75,15 @@ echo "load average after the table: $(cut -d' ' -f1-3 /proc/loadavg)"
 # multi-resolution splatting off too (every splat at full resolution, the state before).
 declare -A LEV
 for r in $(seq $REPEAT); do
-    for opts in "--tail 0" "--tail 0 --multires 0"; do
+    for opts in "--tail 1e-4" "--tail 0" "--tail 0 --multires 0"; do
         LEV[$opts]+="$("$BIN/gmm-splat" g65536.gmm --scene scene.json --bench $FRAMES -q $opts | field ms) "
     done
 done
+ref=$(echo ${LEV[--tail 1e-4]} | tr ' ' '\n' | median)
 for opts in "--tail 0" "--tail 0 --multires 0"; do
     ms=$(echo ${LEV[$opts]} | tr ' ' '\n' | median)
-    printf 'lever    64K 512x512 %-22s %.2f fps -> the default is %.2fx faster\n' "$opts:" \
-        "$(echo "1000 / $ms" | bc -l)" "$(echo "${FPS[65536.512x512]} * $ms / 1000" | bc -l)"
+    printf 'lever    64K 512x512 %-22s %.2f fps -> the default (%.2f fps here) is %.2fx faster\n' \
+        "$opts:" "$(echo "1000 / $ms" | bc -l)" "$(echo "1000 / $ref" | bc -l)" "$(echo "$ms / $ref" | bc -l)"
 done
 # Their accuracy on this mixture: multires against full resolution (EXR: never trimmed; the
 # trimming's error is SplatGl.TailTrimmingMirrorsCpuAndStaysBelowWhite's).
