@@ -125,9 +125,19 @@ SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 
     return SplatPath::Ewa;
 }
 
+double trimmed_cutoff(double peak, const SplatSettings &s) {
+    const double lo = std::min(kMinTrimCutoff, s.cutoff), tau = s.tail * s.reference;
+    if (!(tau > 0) || !(peak > 0)) return s.cutoff;
+    const double ratio = peak / tau;
+    if (ratio >= std::exp(0.5 * s.cutoff * s.cutoff)) return s.cutoff;
+    if (ratio <= std::exp(0.5 * lo * lo)) return lo;
+    return std::sqrt(2 * std::log(ratio));
+}
+
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
                              const SplatSettings &s) {
     SplatFootprint fp;
+    fp.cutoff = s.cutoff;
     const dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
     const Sym3 cov = sym_of(g.cov), prec = sym_of(g.prec);
     double t_in, t_out;
@@ -196,24 +206,31 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     const double det = a * c - b * b;
     a += s.blur;
     c += s.blur;
-    const double det_b = a * c - b * b;
     // Eigen-axes of [[a, b], [b, c]]: e1 along the larger eigenvalue, e2 = e1 turned by +90°.
     const double half_diff = 0.5 * (a - c), r = std::hypot(half_diff, b);
     glm::dvec2 e1 = half_diff >= 0 ? glm::dvec2(half_diff + r, b) : glm::dvec2(b, r - half_diff);
     e1 = r > 0 ? e1 / glm::length(e1) : glm::dvec2(1, 0);
     const glm::dvec2 e2(-e1.y, e1.x);
-    const double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
+    double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
+    // A coarse level's bilinear upsampling blurs by its tent filter: take that variance out
+    // of the splat it draws (the same eigen-axes), so that the upsampled splat is the sharp one.
+    fp.level = multires_level(l2, s.multires);
+    l1 -= upsampling_variance(fp.level);
+    l2 -= upsampling_variance(fp.level);
+    const double det_b = l1 * l2;
     fp.axis_x = e1 * std::sqrt(l1);
     fp.axis_y = e2 * std::sqrt(l2);
-    // The quad keeps erf(cutoff / sqrt 2)² of the splat: scale it back to its whole integral.
-    const double kept = std::erf(s.cutoff / std::sqrt(2.0));
-    const double scale = std::sqrt(v3 * det / det_b) / (kept * kept);
+    const double scale = std::sqrt(v3 * det / det_b);
     for (int ch = 0; ch < 3; ++ch) {
         glm::dvec2 shift = -medium.sigma_t[ch] * k;  // the peak moves towards the camera
         fp.gx[ch] = glm::dot(e1, shift) / std::sqrt(l1);
         fp.gy[ch] = glm::dot(e2, shift) / std::sqrt(l2);
         fp.amp[ch] = g.colour[ch] * scale * std::exp(log_amp[ch]);
     }
+    // The quad keeps erf(cutoff / sqrt 2)² of the splat: scale it back to its whole integral.
+    fp.cutoff = trimmed_cutoff(std::max({fp.amp.x, fp.amp.y, fp.amp.z}), s);
+    const double kept = std::erf(fp.cutoff / std::sqrt(2.0));
+    fp.amp /= kept * kept;
     fp.quad_centre = {(fp.gx.x + fp.gx.y + fp.gx.z) / 3, (fp.gy.x + fp.gy.y + fp.gy.z) / 3};
     if (cut) {
         fp.s0 = s0;
@@ -258,16 +275,22 @@ dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedi
     return out;
 }
 
-int splat_level(const SplatFootprint &fp, const SplatSettings &s) {
-    if ((fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) || !(s.multires > 0)) return 0;
-    const double minor = glm::length(fp.axis_y);  // axis_y is the smaller eigen-axis
+int multires_level(double minor_variance, double multires) {
     int level = 0;
-    while (level < kMaxSplatLevel && minor >= s.multires * double(2 << level)) ++level;
+    if (multires > 0)
+        while (level < kMaxSplatLevel &&
+               minor_variance >= upsampling_variance(level + 1) +
+                                     double(4 << 2 * level) * multires * multires)
+            ++level;
     return level;
 }
 
+int splat_level(const SplatFootprint &fp) {
+    return fp.path == SplatPath::Ewa || fp.path == SplatPath::EwaCut ? fp.level : 0;
+}
+
 dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                     const SplatFootprint &fp, const SplatSettings &s, double x, double y) {
+                     const SplatFootprint &fp, const SplatSettings &, double x, double y) {
     if (fp.path == SplatPath::Exact) {
         if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
             return dvec3(0.0);
@@ -278,7 +301,7 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
     glm::dvec2 p(glm::dot(w, fp.axis_x) / glm::dot(fp.axis_x, fp.axis_x),
                  glm::dot(w, fp.axis_y) / glm::dot(fp.axis_y, fp.axis_y));
     glm::dvec2 q = p - fp.quad_centre;
-    if (std::fabs(q.x) > s.cutoff || std::fabs(q.y) > s.cutoff) return dvec3(0.0);
+    if (std::fabs(q.x) > fp.cutoff || std::fabs(q.y) > fp.cutoff) return dvec3(0.0);
     dvec3 out;
     for (int ch = 0; ch < 3; ++ch) {
         double dx = p.x - fp.gx[ch], dy = p.y - fp.gy[ch];
@@ -305,7 +328,9 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
 }
 
 Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
-                        const std::vector<SplatInstance> &gs, const SplatSettings &s) {
+                        const std::vector<SplatInstance> &gs, const SplatSettings &settings) {
+    SplatSettings s = settings;
+    s.multires = 0;  // every splat at full resolution: no upsampling blur to take out
     Image img(cam.width, cam.height);
     for (const SplatInstance &g : gs) {
         SplatFootprint fp = project_splat(cam, medium, g, s);
@@ -316,7 +341,7 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
             hi = glm::dvec2(-1e300);
             for (int corner = 0; corner < 4; ++corner) {
                 glm::dvec2 p = fp.quad_centre +
-                               s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+                               fp.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
                 glm::dvec2 q = fp.centre + p.x * fp.axis_x + p.y * fp.axis_y;
                 lo = glm::min(lo, q);
                 hi = glm::max(hi, q);

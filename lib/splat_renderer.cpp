@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <malloc.h>
 #include <string>
 
 #include <tbb/parallel_for.h>
@@ -13,6 +14,10 @@
 namespace vp {
 
 namespace {
+
+// Texels around a coarse level's image: the upsampling cascade's B-spline taps reach two texels
+// beyond a finer level's own margin.
+constexpr int kLevelMargin = 3;
 
 // Uniforms and helpers shared by both splat programs. Every formula here is the float mirror
 // of splat_math.cpp; keep them in step.
@@ -24,7 +29,8 @@ uniform vec3 u_sigma_t;
 uniform int u_bounded;
 uniform vec3 u_box_min, u_box_max;
 uniform float u_cutoff, u_blur, u_exact_within;
-uniform float u_quad_mass;  // erf(cutoff / sqrt 2)²: the part of a splat its quad keeps
+uniform float u_tau;        // tail trimming: tail · reference (0: off)
+uniform float u_min_cutoff; // min(kMinTrimCutoff, cutoff)
 uniform float u_multires;   // SplatSettings::multires
 // The target drawn into: level u_level, whose texel c = q * u_level_scale + u_level_offset
 // for image point q (a one-texel margin around coarse levels), u_target texels in size.
@@ -119,12 +125,14 @@ vec4 to_clip(vec2 q) {
     return vec4(2.0 * c.x / u_target.x - 1.0, 1.0 - 2.0 * c.y / u_target.y, 0.0, 1.0);
 }
 
-// splat_level: the coarsest level whose texels the minor standard deviation r2 still spans
-// u_multires times.
-int splat_level(float r2) {
+// multires_level and upsampling_variance (splat_math.h).
+float upsampling_variance(int level) { return 4.0 * float((1 << 2 * level) - 1) / 9.0; }
+int multires_level(float minor_variance) {
     int level = 0;
     if (u_multires > 0.0)
-        while (level < 3 && r2 >= u_multires * float(2 << level)) ++level;
+        while (level < 3 && minor_variance >= upsampling_variance(level + 1) +
+                                                  float(4 << 2 * level) * u_multires * u_multires)
+            ++level;
     return level;
 }
 const vec4 kCulled = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume
@@ -192,24 +200,33 @@ void main() {
     float det = a * c - b * b;
     a += u_blur;
     c += u_blur;
-    float det_b = a * c - b * b;
     // Eigen-axes of [[a, b], [b, c]] (project_splat): e1 along the larger eigenvalue.
     float half_diff = 0.5 * (a - c), rr = length(vec2(half_diff, b));
     vec2 e1 = half_diff >= 0.0 ? vec2(half_diff + rr, b) : vec2(b, rr - half_diff);
     e1 = rr > 0.0 ? normalize(e1) : vec2(1.0, 0.0);
     vec2 e2 = vec2(-e1.y, e1.x);
     float l1 = 0.5 * (a + c) + rr, l2 = max(0.5 * (a + c) - rr, 0.5 * (a + c) * 1e-6);
+    int level = multires_level(l2);
+    if (level != u_level) return;
+    l1 -= upsampling_variance(level);
+    l2 -= upsampling_variance(level);
+    float det_b = l1 * l2;
     float r1 = sqrt(l1), r2 = sqrt(l2);
-    if (splat_level(r2) != u_level) return;
-    float scale = sqrt(v3 * det / det_b) / u_quad_mass;
     for (int ch = 0; ch < 3; ++ch) {
         vec2 shift = -u_sigma_t[ch] * k;
         v_gx[ch] = dot(e1, shift) / r1;
         v_gy[ch] = dot(e2, shift) / r2;
     }
-    v_amp = a_colour * scale * exp(log_amp);
+    v_amp = a_colour * sqrt(v3 * det / det_b) * exp(log_amp);
+    // trimmed_cutoff, and the renormalisation to the quad's erf(cutoff / sqrt 2)²
+    float cutoff = u_cutoff, peak = max(v_amp.x, max(v_amp.y, v_amp.z));
+    if (u_tau > 0.0 && peak > 0.0 && peak < u_tau * exp(0.5 * u_cutoff * u_cutoff))
+        cutoff = peak <= u_tau * exp(0.5 * u_min_cutoff * u_min_cutoff) ? u_min_cutoff
+                                                                          : sqrt(2.0 * log(peak / u_tau));
+    float kept = 2.0 * normal_cdf(cutoff) - 1.0;
+    v_amp /= kept * kept;
     vec2 qc = vec2(v_gx.x + v_gx.y + v_gx.z, v_gy.x + v_gy.y + v_gy.z) / 3.0;
-    v_p = qc + u_cutoff * corner();
+    v_p = qc + cutoff * corner();
     vec2 q = centre + v_p.x * r1 * e1 + v_p.y * r2 * e2;
     gl_Position = to_clip(q);
 #ifdef CUT
@@ -284,7 +301,7 @@ void main() {
     v_amp = t2.xyz;
     v_gx = vec3(t2.w, t3.xy);
     v_gy = vec3(t3.zw, t4.x);
-    v_p = t1.zw + u_cutoff * corner();
+    v_p = t1.zw + t4.y * corner();  // the splat's own (trimmed) cutoff
     vec2 q = t0.xy + v_p.x * t0.zw + v_p.y * t1.xy;
     gl_Position = to_clip(q);
 #ifdef CUT
@@ -399,17 +416,31 @@ void main() {  // one triangle covering the viewport
 }
 )";
 
-// Adds a coarse level into the full-resolution target: bilinear upsampling.
+// Adds level L into level L - 1 (the next finer one): cubic B-spline upsampling, four
+// bilinear taps (Sigg & Hadwiger, GPU Gems 2, ch. 20). Its kernel blurs by (2^L)² / 3 px² per
+// axis, which the splats drawn there had taken out (upsampling_variance); unlike bilinear
+// upsampling's tent, its spectrum falls as sinc⁴, so how a splat sits on the coarse grid
+// changes the result by (h / 2 pi sd)⁴ rather than (h / 2 pi sd)².
 const char *kUpsampleFragment = R"(#version 330 core
 uniform sampler2D u_image;
-uniform float u_level_scale, u_level_offset;
-uniform vec2 u_size, u_target;
+uniform float u_src_scale, u_src_offset, u_dst_scale, u_dst_offset;
+uniform vec2 u_src_size, u_dst_size;  // the targets' sizes in texels
 out vec4 o_colour;
 void main() {
-    // Image point of this pixel (y down), its coarse texel coordinate, and GL's (y up).
-    vec2 q = vec2(gl_FragCoord.x, u_size.y - gl_FragCoord.y);
-    vec2 c = q * u_level_scale + u_level_offset;
-    o_colour = vec4(texture(u_image, vec2(c.x, u_target.y - c.y) / u_target).rgb, 0.0);
+    // The destination texel's image point (y down), the source texel coordinate, and GL's (y up).
+    vec2 c = vec2(gl_FragCoord.x, u_dst_size.y - gl_FragCoord.y);
+    vec2 q = (c - u_dst_offset) / u_dst_scale;
+    vec2 s = q * u_src_scale + u_src_offset;
+    s.y = u_src_size.y - s.y;
+    vec2 x = s - 0.5, i = floor(x), f = x - i;
+    vec2 f2 = f * f, f3 = f2 * f;
+    vec2 w0 = (1.0 - 3.0 * f + 3.0 * f2 - f3) / 6.0, w1 = (4.0 - 6.0 * f2 + 3.0 * f3) / 6.0;
+    vec2 w3 = f3 / 6.0, w2 = 1.0 - w0 - w1 - w3;
+    vec2 g0 = w0 + w1, g1 = w2 + w3;
+    vec2 h0 = (i - 0.5 + w1 / g0) / u_src_size, h1 = (i + 1.5 + w3 / g1) / u_src_size;
+    vec3 v = g0.y * (g0.x * texture(u_image, h0).rgb + g1.x * texture(u_image, vec2(h1.x, h0.y)).rgb) +
+             g1.y * (g0.x * texture(u_image, vec2(h0.x, h1.y)).rgb + g1.x * texture(u_image, h1).rgb);
+    o_colour = vec4(v, 0.0);
 }
 )";
 
@@ -484,7 +515,8 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     v3("u_box_min", m.box_min);
     v3("u_box_max", m.box_max);
     f1("u_cutoff", s.cutoff);
-    f1("u_quad_mass", std::pow(std::erf(s.cutoff / std::sqrt(2.0)), 2));
+    f1("u_tau", s.tail > 0 && s.reference > 0 ? s.tail * s.reference : 0.0);
+    f1("u_min_cutoff", std::min(kMinTrimCutoff, s.cutoff));
     f1("u_blur", s.blur);
     // Squared in the shader: keep "infinity" finite in float.
     f1("u_exact_within", std::min(s.exact_within, 1e15));
@@ -495,7 +527,7 @@ void set_level_uniforms(GLuint prog, int level, int target_w, int target_h) {
     glUseProgram(prog);
     glUniform1i(glGetUniformLocation(prog, "u_level"), level);
     glUniform1f(glGetUniformLocation(prog, "u_level_scale"), 1.0f / float(1 << level));
-    glUniform1f(glGetUniformLocation(prog, "u_level_offset"), level ? 1.0f : 0.0f);
+    glUniform1f(glGetUniformLocation(prog, "u_level_offset"), level ? float(kLevelMargin) : 0.0f);
     glUniform2f(glGetUniformLocation(prog, "u_target"), float(target_w), float(target_h));
 }
 
@@ -520,7 +552,7 @@ void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
                           f.gy.x,
                           f.gy.y,
                           f.gy.z,
-                          0,
+                          f.cutoff,
                           0,
                           0};
     for (double x : v) out.push_back(float(x));
@@ -546,16 +578,33 @@ void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &c
     for (double x : v) out.push_back(float(x));
 }
 
-bool on_screen(const SplatFootprint &f, const SplatSettings &s, int w, int h) {
+// Whether the quad reaches the image; if so, grows `box` (x0, y0, x1, y1 image points) by it.
+bool on_screen(const SplatFootprint &f, int w, int h, glm::dvec4 &box) {
     glm::dvec2 lo(1e300), hi(-1e300);
     for (int corner = 0; corner < 4; ++corner) {
         glm::dvec2 p =
-            f.quad_centre + s.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+            f.quad_centre + f.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
         glm::dvec2 q = f.centre + p.x * f.axis_x + p.y * f.axis_y;
         lo = glm::min(lo, q);
         hi = glm::max(hi, q);
     }
-    return hi.x > 0 && hi.y > 0 && lo.x < w && lo.y < h;
+    if (!(hi.x > 0 && hi.y > 0 && lo.x < w && lo.y < h)) return false;
+    box = glm::dvec4(glm::min(glm::dvec2(box.x, box.y), lo), glm::max(glm::dvec2(box.z, box.w), hi));
+    return true;
+}
+
+const glm::dvec4 kEmptyBox(1e300, 1e300, -1e300, -1e300);
+
+// llvmpipe allocates its binned scene (tens of MB at 64K splats) afresh every frame, and
+// glibc returns the freed top of the heap to the kernel: the next frame then page-faults it
+// all back in (8700 faults a frame at 64K splats, half the frame's CPU time). Keep it.
+void keep_freed_memory() {
+    static bool done = false;
+    if (done) return;
+    done = true;
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_TOP_PAD, 64 << 20);
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
 }
 
 }  // namespace
@@ -576,6 +625,7 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
                         renderer.find("SWR") != std::string::npos;
         projection_ = software ? SplatProjection::Cpu : SplatProjection::Gpu;
     }
+    keep_freed_memory();
     const std::string pre = kPrelude, grey = "#define GREY\n";
     auto with = [](const std::string &prelude, const std::string &define, const char *body) {
         // #define lines must follow #version, which opens the prelude.
@@ -702,10 +752,11 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
         fail("GL: %dx%d exceeds the driver's limit %d", w, h, int(max_size));
     for (int level = 0; level < kLevels; ++level) {
         Target &t = levels_[level];
-        // Coarse levels cover the image plus one texel on each side, for the upsampling.
+        // Coarse levels cover the image plus kLevelMargin texels on each side: the cascade's
+        // B-spline taps reach 2 texels out from the finer level's margin.
         int f = 1 << level;
-        t.width = level ? (w + f - 1) / f + 2 : w;
-        t.height = level ? (h + f - 1) / f + 2 : h;
+        t.width = level ? (w + f - 1) / f + 2 * kLevelMargin : w;
+        t.height = level ? (h + f - 1) / f + 2 * kLevelMargin : h;
         if (!t.fbo) glGenFramebuffers(1, &t.fbo);
         if (!t.texture) glGenTextures(1, &t.texture);
         glBindTexture(GL_TEXTURE_2D, t.texture);
@@ -740,22 +791,70 @@ void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, int l
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_BUFFER, r.texture);
     glUniform1i(glGetUniformLocation(program, "u_data"), 0);
-    glDrawElements(GL_TRIANGLES, GLsizei(6 * quads), GL_UNSIGNED_INT, nullptr);
+    // In batches, each flushed: llvmpipe's threads rasterise one while this thread bins the
+    // next (it starts rasterising only at a flush). The draw order, and so every pixel's sum,
+    // is the same.
+    // Measured at 64K splats on 2 loaded cores: 8K-quad batches cut the CPU time 7%, the
+    // wall time 9% (medians of 5).
+    constexpr size_t kBatch = 8192;
+    for (size_t first = 0; first < quads; first += kBatch) {
+        size_t n = std::min(kBatch, quads - first);
+        glDrawElements(GL_TRIANGLES, GLsizei(6 * n), GL_UNSIGNED_INT,
+                       reinterpret_cast<const void *>(first * 6 * sizeof(uint32_t)));
+        if (n < quads) glFlush();
+    }
 }
 
-void SplatRenderer::upsample_levels(const bool used[]) {
-    bind_level(0);
+void SplatRenderer::upsample_levels(const bool used[], const glm::dvec4 *boxes) {
+    int top = 0;  // the coarsest level drawn into
+    for (int level = 1; level < kLevels; ++level)
+        if (used[level]) top = level;
+    // The region the coarse levels lit (image points), widened by every cascade step's
+    // B-spline reach (2 texels of its level): only it is upsampled (the rest adds zero).
+    glm::dvec4 region = kEmptyBox;
+    if (boxes)
+        for (int level = 1; level <= top; ++level)
+            region = glm::dvec4(glm::min(glm::dvec2(region), glm::dvec2(boxes[level])),
+                                glm::max(glm::dvec2(region.z, region.w),
+                                         glm::dvec2(boxes[level].z, boxes[level].w)));
+    region += glm::dvec4(-1, -1, 1, 1) * double(4 << top);
+    if (boxes) glEnable(GL_SCISSOR_TEST);
     glUseProgram(upsample_);
     glBindVertexArray(empty_vao_);
     glActiveTexture(GL_TEXTURE0);
     glUniform1i(glGetUniformLocation(upsample_, "u_image"), 0);
-    glUniform2f(glGetUniformLocation(upsample_, "u_size"), float(width_), float(height_));
-    for (int level = 1; level < kLevels; ++level) {
-        if (!used[level]) continue;
-        set_level_uniforms(upsample_, level, levels_[level].width, levels_[level].height);
-        glBindTexture(GL_TEXTURE_2D, levels_[level].texture);
+    auto f1 = [&](const char *n, double v) {
+        glUniform1f(glGetUniformLocation(upsample_, n), float(v));
+    };
+    // A cascade, coarsest first: each level reaches the image through every finer one.
+    for (int level = top; level >= 1; --level) {
+        const Target &src = levels_[level], &dst = levels_[level - 1];
+        bind_level(level - 1);
+        f1("u_src_scale", 1.0 / double(1 << level));
+        f1("u_src_offset", kLevelMargin);
+        f1("u_dst_scale", 1.0 / double(1 << (level - 1)));
+        f1("u_dst_offset", level - 1 ? kLevelMargin : 0);
+        glUniform2f(glGetUniformLocation(upsample_, "u_src_size"), float(src.width),
+                    float(src.height));
+        glUniform2f(glGetUniformLocation(upsample_, "u_dst_size"), float(dst.width),
+                    float(dst.height));
+        if (boxes) {
+            // The region in the destination's texels, GL's rows counted from the bottom.
+            const double scale = 1.0 / double(1 << (level - 1)), off = level - 1 ? kLevelMargin : 0;
+            int x0 = int(std::floor(region.x * scale + off)), x1 = int(std::ceil(region.z * scale + off));
+            int y0 = dst.height - int(std::ceil(region.w * scale + off));
+            int y1 = dst.height - int(std::floor(region.y * scale + off));
+            x0 = std::clamp(x0, 0, dst.width);
+            x1 = std::clamp(x1, 0, dst.width);
+            y0 = std::clamp(y0, 0, dst.height);
+            y1 = std::clamp(y1, 0, dst.height);
+            if (x1 <= x0 || y1 <= y0) continue;
+            glScissor(x0, y0, x1 - x0, y1 - y0);
+        }
+        glBindTexture(GL_TEXTURE_2D, src.texture);
         glDrawArrays(GL_TRIANGLES, 0, 3);
     }
+    glDisable(GL_SCISSOR_TEST);
     glBindVertexArray(vao_);
 }
 
@@ -789,19 +888,22 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
         cut_parts_[level].resize(chunks);
     }
     exact_parts_.resize(chunks);
+    boxes_.resize(chunks);
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
         for (int level = 0; level < kLevels; ++level) {
             ewa_parts_[level][c].clear();
             cut_parts_[level][c].clear();
+            boxes_[c][level] = kEmptyBox;
         }
         std::vector<float> &exact = exact_parts_[c];
         exact.clear();
         for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
             SplatFootprint f = project_splat(cam, medium, gaussians_[i], s);
-            if (f.path == SplatPath::Ewa && on_screen(f, s, cam.width, cam.height))
-                pack_ewa(f, ewa_parts_[splat_level(f, s)][c]);
-            else if (f.path == SplatPath::EwaCut && on_screen(f, s, cam.width, cam.height))
-                pack_cut(gaussians_[i], f, cam, cut_parts_[splat_level(f, s)][c]);
+            glm::dvec4 &box = boxes_[c][splat_level(f)];
+            if (f.path == SplatPath::Ewa && on_screen(f, cam.width, cam.height, box))
+                pack_ewa(f, ewa_parts_[splat_level(f)][c]);
+            else if (f.path == SplatPath::EwaCut && on_screen(f, cam.width, cam.height, box))
+                pack_cut(gaussians_[i], f, cam, cut_parts_[splat_level(f)][c]);
             else if (f.path == SplatPath::Exact)
                 pack_exact(gaussians_[i], f, cam, exact);
         }
@@ -838,7 +940,16 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
              cam, medium, s);
     }
     draw(programs_[1][kExact], exact_records_, last_exact_, 0, cam, medium, s);
-    upsample_levels(used);
+    glm::dvec4 boxes[kLevels];
+    for (int level = 0; level < kLevels; ++level) {
+        boxes[level] = kEmptyBox;
+        for (const auto &b : boxes_) {
+            boxes[level] = glm::dvec4(glm::min(glm::dvec2(boxes[level]), glm::dvec2(b[level])),
+                                      glm::max(glm::dvec2(boxes[level].z, boxes[level].w),
+                                               glm::dvec2(b[level].z, b[level].w)));
+        }
+    }
+    upsample_levels(used, boxes);
 }
 
 void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
