@@ -108,6 +108,10 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
         rc = body();
     } catch (const PipeClosed &) {
         return 0;  // the reader stopped listening: that ends a stream, it is not a failure
+    } catch (const UsageError &e) {
+        std::fflush(stdout);
+        std::fprintf(stderr, "%s: %s\nTry '%s --help' for more information.\n", tool, e.what(), tool);
+        return 2;
     } catch (const Error &e) {
         std::fflush(stdout);
         std::fprintf(stderr, "%s: %s\n", tool, e.what());
@@ -132,12 +136,13 @@ std::vector<double> parse_number_list(const std::string &s, size_t expected, con
         char *end = nullptr;
         double d = std::strtod(w.c_str(), &end);
         if (w.empty() || *end != '\0' || !std::isfinite(d))
-            fail("%s: '%s' is not a list of %zu numbers", what, s.c_str(), expected);
+            throw UsageError(strprintf("%s: '%s' is not a list of %zu numbers", what, s.c_str(), expected));
         v.push_back(d);
         if (comma == std::string::npos) break;
         pos = comma + 1;
     }
-    if (v.size() != expected) fail("%s: expected %zu comma-separated numbers, got %zu", what, expected, v.size());
+    if (v.size() != expected)
+        throw UsageError(strprintf("%s: expected %zu comma-separated numbers, got %zu", what, expected, v.size()));
     return v;
 }
 

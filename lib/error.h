@@ -17,6 +17,11 @@ struct Error : std::runtime_error {
 
 [[noreturn]] void fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
+// A malformed option value found after parsing (exit status 2, like CLI11's own checks).
+struct UsageError : Error {
+    explicit UsageError(const std::string &msg) : Error(msg) {}
+};
+
 // Thrown by writers when the reader of our stdout went away (EPIPE). Streaming producers
 // treat it as a normal end; everyone else reports it.
 struct PipeClosed : Error {

@@ -67,7 +67,7 @@ expect_exit 1 gmm-render no-such.json model.gmm -o x.exr
 expect_grep 'no-such.json' err.txt
 expect_exit 1 gmm-render scene.json model.gmm --crop 0,0,100,10 -o x.exr
 expect_grep 'crop 0,0,100,10 does not lie inside the 48x36 image' err.txt
-expect_exit 1 gmm-render scene.json model.gmm --crop 1,2 -o x.exr
+expect_exit 2 gmm-render scene.json model.gmm --crop 1,2 -o x.exr
 expect_grep "crop: expected 4 comma-separated numbers" err.txt
 expect_exit 2 gmm-render scene.json model.gmm --lod maybe
 expect_exit 2 gmm-render scene.json
