@@ -14,7 +14,7 @@
 #   BENCH_LOD_K       the K whose tree gives the LOD-vs-brute-force row [16384]
 #   BENCH_LOD_RES     resolution of that row (brute force is slow) [160,120]
 #   BENCH_FIT_VARIANTS  gmm-fit settings compared, "name:options|name:options"
-#                     [default:|eps1e-3:--eps 1e-3]
+#                     [default:]
 #   BENCH_REF         reuse this reference EXR (same scene and resolution) instead of
 #                     rendering one [unset]
 #   BENCH_KEEP        keep the work folder (its path is printed) [0]
@@ -32,7 +32,7 @@ read -r -a KS <<< "${BENCH_KS:-1024 4096 16384}"
 REF_PHOTONS=${BENCH_REF_PHOTONS:-20000000}
 REF_SEEDS=${BENCH_REF_SEEDS:-4}
 LOD_K=${BENCH_LOD_K:-16384}
-IFS='|' read -r -a FITS <<< "${BENCH_FIT_VARIANTS:-default:|eps1e-3:--eps 1e-3}"
+IFS='|' read -r -a FITS <<< "${BENCH_FIT_VARIANTS:-default:}"
 [ ${#NS[@]} = ${#KS[@]} ] || { echo "BENCH_NS and BENCH_KS differ in length"; exit 1; }
 work=$(mktemp -d /tmp/vpgmm-bench-render.XXXXXX)
 if [ "${BENCH_KEEP:-0}" = 1 ]; then echo "work folder: $work"; else trap 'rm -rf "$work"' EXIT; fi
