@@ -238,24 +238,23 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
 }
 
 // The prior's pseudo-cells (TemporalPrior) into the accumulators, about the old means like the
-// cells, and their term into the bound F at the incoming parameters. lambda_used[s]: the
-// strength component s got (0: none). Returns the pseudo-cells' weight.
+// cells, and their term into the bound F at the incoming parameters. blended[s]: component s
+// got a pseudo-cell. Returns the pseudo-cells' weight.
 double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc,
-                 double &F, std::vector<double> &lambda_used) {
+                 double &F, std::vector<uint8_t> &blended) {
     double added = 0;
-    lambda_used.assign(acc.size(), 0.0);
+    blended.assign(acc.size(), 0);
     for (size_t s = 0; s < std::min(acc.size(), p.c.size()); ++s) {
         const EmComponent &q = p.c[s];
         // A component the prior supports never dies, so one dead here had no support there.
         if (!q.alive || !(q.weight > 0) || !mix.c[s].alive) continue;
-        const double lambda = p.strength;
-        const double r0 = lambda * q.weight * W_tot;
-        lambda_used[s] = lambda;
-        CellTerm t;
-        t.m = q.mean - mix.origin;
-        const Sym3 S = q.cov + Sym3::outer(t.m);
-        for (int i = 0; i < 6; ++i) t.s[i] = S.data()[i];
-        F += r0 * cell_log_term(mix.eval[s], t);
+        blended[s] = 1;
+        const double r0 = p.strength * q.weight * W_tot;
+        CellStats pseudo;  // one unit of weight; r0 scales its term and its statistics
+        pseudo.W = 1;
+        pseudo.m = q.mean;
+        pseudo.M2 = q.cov;
+        F += r0 * cell_log_term(mix.eval[s], cell_term(pseudo, mix.origin));
         const dvec3 d = q.mean - mix.eval[s].mean;
         Acc &a = acc[s];
         a.R += r0;
@@ -507,15 +506,16 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
     double W_tot = 0;
     for (int32_t i : cut) W_tot += std::max(tree.node(i).s.W, 0.0);
     const TemporalPrior *prior = opt.prior && opt.prior->strength > 0 ? opt.prior : nullptr;
-    std::vector<double> lambda;
-    const double W_norm = W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, st.prior_term, lambda) : 0.0);
+    std::vector<uint8_t> blended;
+    const double W_norm = W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, st.prior_term, blended) : 0.0);
     st.F += st.prior_term;
     // Flux: each component's photons' and pseudo-cell's, averaged over its 1 + λ frames, so the
     // frame's total flux is smoothed too (its noise alone is a visible part of the flicker).
     std::vector<dvec3> flux(K);
     for (uint32_t s = 0; s < K; ++s) {
         flux[s] = acc[s].phi * inv_paths;
-        if (prior && lambda[s] > 0) flux[s] = (flux[s] + lambda[s] * prior->c[s].power) / (1 + lambda[s]);
+        if (prior && blended[s])
+            flux[s] = (flux[s] + prior->strength * prior->c[s].power) / (1 + prior->strength);
     }
     std::vector<uint32_t> dead;
     for (uint32_t s = 0; s < K; ++s) {

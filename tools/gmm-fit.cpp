@@ -1,5 +1,6 @@
 // gmm-fit: progressive accelerated EM of a Gaussian mixture to photons.
 #include <algorithm>
+#include <utility>
 #include <cstdio>
 #include <cstdlib>
 
@@ -112,15 +113,16 @@ int main(int argc, char **argv) {
         if (reuse_cut)
             if (auto c = init.meta.get("cut_cells")) fo.start_cut = std::strtoull(c->c_str(), nullptr, 10);
 
+        vp::Mixture start = vp::Mixture::from_gaussians(init.components);
         vp::TemporalPrior prior;
         if (temporal_prior > 0) {
             prior.strength = temporal_prior;
-            prior.c = vp::Mixture::from_gaussians(init.components).c;
+            prior.c = start.c;
             fo.em.prior = &prior;
         }
         size_t K = init.components.size();
         vp::FitResult r = vp::fit_progressive(
-            tree, &feed, 0.0, vp::Mixture::from_gaussians(init.components), fo, [&](const vp::FitProgress &p) {
+            tree, &feed, 0.0, std::move(start), fo, [&](const vp::FitProgress &p) {
                 std::string prior_note = temporal_prior > 0 ? vp::strprintf("  prior %+.6f", p.prior_per_weight) : "";
                 vp::info("iter %4d  cells %8zu  bound %+.6f%s  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
                          p.cut_cells, p.bound_per_weight, prior_note.c_str(), p.live, K, (unsigned long long)p.photons,
