@@ -19,6 +19,12 @@ namespace {
 std::string g_tool = "vpgmm";
 bool g_quiet = false;
 
+// A usage error, from CLI11 or from a value checked after parsing: the message and the hint.
+void print_usage_error(const char *message) {
+    std::fprintf(stderr, "%s: %s\nTry '%s --help' for more information.\n", g_tool.c_str(), message,
+                 g_tool.c_str());
+}
+
 // Help in the samtools style: usage, description, options with [defaults].
 class Formatter : public CLI::Formatter {
 public:
@@ -86,8 +92,7 @@ void Cli::parse(int argc, char **argv) {
         std::printf("%s\n", e.what());
         std::exit(0);
     } catch (const CLI::ParseError &e) {
-        std::fprintf(stderr, "%s: %s\nTry '%s --help' for more information.\n", g_tool.c_str(),
-                     e.what(), g_tool.c_str());
+        print_usage_error(e.what());
         std::exit(2);
     }
     set_quiet(common.quiet);
@@ -110,7 +115,7 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
         return 0;  // the reader stopped listening: that ends a stream, it is not a failure
     } catch (const UsageError &e) {
         std::fflush(stdout);
-        std::fprintf(stderr, "%s: %s\nTry '%s --help' for more information.\n", tool, e.what(), tool);
+        print_usage_error(e.what());
         return 2;
     } catch (const Error &e) {
         std::fflush(stdout);
