@@ -37,7 +37,6 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     return r;
 }
 
-void CellStats::merge(const CellStats &o) { *this = merged(*this, o); }
 
 CellStats direct_stats(const WeightedPoint *p, size_t n) {
     CellStats s;

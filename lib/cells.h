@@ -38,8 +38,7 @@ struct CellStats {
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
     // Weighted Welford step (§3.3).
     void add(const dvec3 &x, double w, const dvec3 &rgb);
-    // Chan's parallel merge (§3.1): this ∪ o.
-    void merge(const CellStats &o);
+    // Chan's parallel merge (§3.1): a ∪ b.
     static CellStats merged(const CellStats &a, const CellStats &b);
 };
 

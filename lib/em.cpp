@@ -47,12 +47,7 @@ public:
         mix_ = &mix;
         cull_ = opt.cull;
         top_ = 0;
-        all_.clear();
-        if (!cull_) {
-            for (uint32_t s = 0; s < mix.c.size(); ++s)
-                if (mix.c[s].alive) all_.push_back(s);
-            return;
-        }
+        if (!cull_) return;
         int32_t a = first, b = last;
         while (a != b) {
             if (tree.node(a).depth >= tree.node(b).depth) a = tree.node(a).parent;
@@ -69,7 +64,7 @@ public:
     // The candidates of cut cell c; *isolated tells whether no influence box reached it.
     const std::vector<uint32_t> &get(int32_t c, bool *isolated) {
         *isolated = false;
-        if (!cull_) return all_;
+        if (!cull_) return mix_->live_ids;
         const CellTree &t = *tree_;
         int dc = t.node(c).depth;
         // Pop to the deepest stacked node on c's path (the chunk ancestor always is).
@@ -96,10 +91,7 @@ public:
         const std::vector<uint32_t> &mine = stack_[top_ - 1].list;
         if (!mine.empty()) return mine;
         *isolated = true;
-        if (all_.empty())
-            for (uint32_t s = 0; s < mix_->c.size(); ++s)
-                if (mix_->c[s].alive) all_.push_back(s);
-        return all_;
+        return mix_->live_ids;
     }
 
 private:
@@ -140,7 +132,6 @@ private:
     std::vector<Level> stack_;
     size_t top_ = 0;
     std::vector<int32_t> path_;
-    std::vector<uint32_t> all_;
 };
 
 struct Scratch {
@@ -181,25 +172,7 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
     return best + std::log(sum);
 }
 
-double lse_only(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand) {
-    CellTerm t = cell_term(st, mix.origin);
-    double best = -std::numeric_limits<double>::infinity();
-    double buf[64];
-    std::vector<double> big;
-    double *ell = buf;
-    if (cand.size() > 64) {
-        big.resize(cand.size());
-        ell = big.data();
-    }
-    for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = cell_log_term(mix.eval[cand[j]], t);
-        best = std::max(best, ell[j]);
-    }
-    if (!std::isfinite(best)) return best;
-    double sum = 0;
-    for (size_t j = 0; j < cand.size(); ++j) sum += std::exp(ell[j] - best);
-    return best + std::log(sum);
-}
+constexpr double kNoWindow = std::numeric_limits<double>::infinity();
 
 size_t chunk_count(size_t cells) { return (cells + kChunkCells - 1) / kChunkCells; }
 
@@ -316,12 +289,13 @@ void Mixture::prepare(const EmOptions &opt) {
         padded[s] = PaddedBox{{boxes[s].lo.x, boxes[s].lo.y, boxes[s].lo.z, 0.f},
                               {boxes[s].hi.x, boxes[s].hi.y, boxes[s].hi.z, 0.f}};
     }
-    this->boxes = std::move(boxes);
+    live_ids.clear();
+    for (uint32_t s = 0; s < c.size(); ++s)
+        if (c[s].alive) live_ids.push_back(s);
     eval.resize(c.size());
     for (size_t s = 0; s < c.size(); ++s) {
         const EmComponent &g = c[s];
         EvalTerm &e = eval[s];
-        e.mean = g.mean;
         if (!g.alive) {
             e = EvalTerm();
             e.c = -std::numeric_limits<double>::infinity();
@@ -589,9 +563,11 @@ std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int
                 if (cand.empty()) continue;
                 // The children's bounds lie inside the parent's: its list covers theirs.
                 const CellStats &l = tree.node(cell.left(a)).s, &rr = tree.node(cell.right).s;
-                double fa = cell.s.W * lse_only(cell.s, mix, cand);
-                double fl = l.W > 0 ? l.W * lse_only(l, mix, cand) : 0.0;
-                double fr = rr.W > 0 ? rr.W * lse_only(rr, mix, cand) : 0.0;
+                // No culling window: the optimal bound of each side over every candidate.
+                auto lse = [&](const CellStats &c) { return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell); };
+                double fa = cell.s.W * lse(cell.s);
+                double fl = l.W > 0 ? l.W * lse(l) : 0.0;
+                double fr = rr.W > 0 ? rr.W * lse(rr) : 0.0;
                 gain[i] = std::isfinite(fa + fl + fr) ? std::max(0.0, fl + fr - fa) : 0.0;
             }
         }

@@ -68,7 +68,7 @@ public:
     std::vector<EvalTerm> eval;  // per component, by prepare()
     dvec3 origin{0.0};           // coordinates of eval terms are relative to this
     BoxBvh bvh;              // over the influence boxes of the live components
-    std::vector<Box> boxes;  // the influence box of each component (empty if dead)
+    std::vector<uint32_t> live_ids;  // the live components, ascending (what isolated cells see)
     std::vector<PaddedBox> padded;
 
     static Mixture from_gaussians(const std::vector<Gaussian> &g);

@@ -285,9 +285,7 @@ private:
         it_cut_ = 0;
         final_cut_ = false;
         F_old_ = F_accepted_ = -std::numeric_limits<double>::infinity();
-        eta_ = 1;
-        if (relaxed_) mix_ = plain_;
-        relaxed_ = false;
+        eta_ = 1;  // after_settling(), the only way here, has already dropped any relaxed step
     }
 
     void report(const IterationStats &st, double fw, const char *extra) {

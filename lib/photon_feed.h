@@ -67,7 +67,6 @@ public:
     uint64_t insert(uint64_t n, CellTree &tree);
 
     bool exhausted() const { return done_ || (max_ && photons_ >= max_); }
-    bool at_limit() const { return max_ && photons_ >= max_; }
     uint64_t photons() const { return photons_; }
     uint64_t paths() const { return paths_; }
     size_t batches() const { return batches_; }
