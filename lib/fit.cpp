@@ -5,6 +5,7 @@
 #include <limits>
 #include <queue>
 
+#include "cli.h"
 #include "error.h"
 #include "progress.h"
 #include "signals.h"
@@ -332,6 +333,17 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
                           const FitOptions &opt,
                           const std::function<void(const FitProgress &)> &on_iteration) {
     return ProgressiveFit(tree, feed, inv_paths, std::move(init), opt, on_iteration).run();
+}
+
+void check_fit_input(const PhotonFeed &feed, const CellTree &tree) {
+    const std::string name = feed.name();
+    if (feed.photons() == 0) fail("%s: no photons", name.c_str());
+    if (feed.volume_photons() == 0)
+        fail("%s: only surface photons; the model is of scattering events in media", name.c_str());
+    if (feed.surface_photons())
+        warn("%s: %llu surface photons skipped (the model is of scattering events in media)",
+             name.c_str(), (unsigned long long)feed.surface_photons());
+    if (tree.empty()) fail("%s: no photon carries any power", name.c_str());
 }
 
 CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt) {

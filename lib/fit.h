@@ -85,6 +85,10 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
                           const FitOptions &opt,
                           const std::function<void(const FitProgress &)> &on_iteration = {});
 
+// What gmm-init and gmm-fit refuse once the photons are binned: no photons, only surface
+// photons, no power (errors naming the input); surface photons among volume ones: a warning.
+void check_fit_input(const PhotonFeed &feed, const CellTree &tree);
+
 // A kd-tree over the first `initial` photons of the feed (whole batches; 0: all of them).
 CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt);
 

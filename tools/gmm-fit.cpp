@@ -100,12 +100,7 @@ int main(int argc, char **argv) {
             std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
             return 128 + vp::interrupt_signal();
         }
-        if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());
-        if (feed.volume_photons() == 0) vp::fail("%s: only surface photons; the model is of scattering events in media", feed.name().c_str());
-        if (feed.surface_photons())
-            vp::warn("%s: %llu surface photons skipped (the model is of scattering events in media)",
-                     feed.name().c_str(), (unsigned long long)feed.surface_photons());
-        if (tree.empty()) vp::fail("%s: no photon carries any power", feed.name().c_str());
+        vp::check_fit_input(feed, tree);
         vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
                  (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),
                  init.components.size(), vp::now_seconds() - fo.start);

@@ -47,12 +47,7 @@ int main(int argc, char **argv) {
         tree.build(std::move(points), vp::CellTreeOptions{leaf_used});
         feed.insert(UINT64_MAX, tree);
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
-        if (feed.photons() == 0) vp::fail("%s: no photons", feed.name().c_str());
-        if (feed.volume_photons() == 0) vp::fail("%s: only surface photons; the model is of scattering events in media", feed.name().c_str());
-        if (feed.surface_photons())
-            vp::warn("%s: %llu surface photons skipped (the model is of scattering events in media)",
-                     feed.name().c_str(), (unsigned long long)feed.surface_photons());
-        if (tree.empty()) vp::fail("%s: no photon carries any power", feed.name().c_str());
+        vp::check_fit_input(feed, tree);
         vp::Gmm gmm;
         gmm.components = vp::initial_guess(tree, k, vp::default_cov_floor(feed.lo(), feed.hi()),
                                            feed.inv_paths());
