@@ -48,13 +48,14 @@ float srgb(float v) {
     return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1 / 2.4f) - 0.055f;
 }
 
-bool ends_with(const std::string &s, const std::string &suf) {
-    if (s.size() < suf.size()) return false;
-    std::string t = s.substr(s.size() - suf.size());
-    std::transform(t.begin(), t.end(), t.begin(), ::tolower);
-    return t == suf;
-}
 }  // namespace
+
+bool has_extension(const std::string &path, const std::string &ext) {
+    if (path.size() < ext.size()) return false;
+    std::string t = path.substr(path.size() - ext.size());
+    std::transform(t.begin(), t.end(), t.begin(), ::tolower);
+    return t == ext;
+}
 
 void write_exr(const std::string &path, const Image &img, const ImageMetadata &meta) {
     if (img.width <= 0 || img.height <= 0) fail("%s: cannot write an empty image", path.c_str());
@@ -136,9 +137,9 @@ void write_png(const std::string &path, const Image &img, double exposure) {
 }
 
 void write_image(const std::string &path, const Image &img, const ImageMetadata &meta, double exposure) {
-    if (ends_with(path, ".png")) {
+    if (has_extension(path, ".png")) {
         write_png(path, img, exposure + std::log2(auto_exposure(img)));
-    } else if (ends_with(path, ".exr") || path == "-") {
+    } else if (has_extension(path, ".exr") || path == "-") {
         write_exr(path, img, meta);
     } else {
         fail("%s: unknown image type (use .exr or .png)", path.c_str());

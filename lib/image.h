@@ -28,6 +28,8 @@ Image read_exr(const std::string &path, ImageMetadata *meta = nullptr);
 void write_png(const std::string &path, const Image &img, double exposure = 0.0);
 // Scale that maps the given percentile of luminance to 1 (auto exposure for previews).
 double auto_exposure(const Image &img, double percentile = 0.99);
+// Whether path ends in ext (lower case), ignoring case: "OUT.PNG" has ".png".
+bool has_extension(const std::string &path, const std::string &ext);
 // By extension: .exr writes EXR, .png writes PNG (auto exposure plus `exposure` stops).
 void write_image(const std::string &path, const Image &img, const ImageMetadata &meta = {},
                  double exposure = 0.0);

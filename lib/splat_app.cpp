@@ -1,6 +1,5 @@
 #include "splat_app.h"
 
-#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,13 +15,6 @@
 namespace vp {
 
 namespace {
-
-bool is_png(const std::string &path) {
-    if (path.size() < 4) return false;
-    std::string ext = path.substr(path.size() - 4);
-    for (char &c : ext) c = char(std::tolower((unsigned char)c));
-    return ext == ".png";
-}
 
 std::string rgb_string(const dvec3 &v) {
     return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z);
@@ -122,7 +114,7 @@ int run_headless(const SplatJob &job) {
             fail("%s: %s", job.inputs[i].c_str(), e.what());
         }
         if (job.bench_frames > 0) bench(r, job, job.bench_frames);
-        const bool png = i < job.outputs.size() && is_png(job.outputs[i]);
+        const bool png = i < job.outputs.size() && has_extension(job.outputs[i], ".png");
         settings.reference = png && scale > 0 ? display_white(job, scale) : 0.0;
         r.render(job.camera, job.medium, settings);
         if (i < job.outputs.size()) {

@@ -427,7 +427,7 @@ int Viewer::run() {
         bool last_frame = opt_.exit_after > 0 && frames_drawn_ >= opt_.exit_after;
         if (last_frame && !job_.outputs.empty()) {
             const std::string &out = job_.outputs[0];
-            if (out.size() >= 4 && out.compare(out.size() - 4, 4, ".png") == 0) {
+            if (has_extension(out, ".png")) {
                 // What is on screen: the tone-mapped back buffer, before it is swapped away.
                 std::vector<unsigned char> px(size_t(fb_w_) * size_t(fb_h_) * 3);
                 glBindFramebuffer(GL_FRAMEBUFFER, 0);

@@ -1,8 +1,6 @@
 // gmm-splat: real-time anisotropic Gaussian splatting of a GMM (or a GMM tree's depth cut)
 // with OpenGL, headless through EGL or in a window (GLFW).
-#include <cctype>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
 #include <optional>
 
@@ -175,13 +173,7 @@ int main(int argc, char **argv) {
             }
         }
         for (const std::string &o : job.outputs) {
-            std::string lower = o;
-            for (char &c : lower) c = char(std::tolower((unsigned char)c));
-            auto ends = [&](const char *suf) {
-                size_t n = std::strlen(suf);
-                return lower.size() > n && lower.compare(lower.size() - n, n, suf) == 0;
-            };
-            if (o != "-" && !ends(".png") && !ends(".exr"))
+            if (o != "-" && !vp::has_extension(o, ".png") && !vp::has_extension(o, ".exr"))
                 vp::fail("%s: unknown image type (use .exr or .png, or '-' for EXR on stdout)",
                          o.c_str());
         }
