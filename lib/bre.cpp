@@ -19,7 +19,6 @@ double henyey_greenstein(double cos_theta, double g) {
 
 BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOptions &opt,
                                            const std::function<void(uint64_t, uint64_t)> &progress) {
-    double t0 = now_seconds();
     std::vector<glm::vec3> pts;
     std::vector<uint32_t> src;
     for (size_t i = 0; i < set.photons.size(); ++i)
@@ -74,7 +73,6 @@ BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOption
         }
         boxes_[j] = b;
     }
-    radii_seconds_ = now_seconds() - t0;
 }
 
 dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats &stats) const {

@@ -40,9 +40,6 @@ public:
     std::string name() const override { return "bre"; }
 
     size_t photon_count() const { return pos_.size(); }
-    double radii_seconds() const { return radii_seconds_; }
-    // In kd order.
-    const std::vector<float> &radii() const { return radius_; }
 
 private:
     struct Box {
@@ -52,7 +49,6 @@ private:
     std::vector<glm::vec3> pos_, power_, dir_;  // kd order; power already in flux
     std::vector<float> radius_;
     std::vector<Box> boxes_;  // per kd node
-    double radii_seconds_ = 0;
 };
 
 }  // namespace vp

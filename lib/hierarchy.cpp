@@ -9,12 +9,12 @@
 #include "error.h"
 #include "integrals.h"
 #include "kdtree.h"
+#include "medium.h"
 #include "progress.h"
 
 namespace vp {
 
 namespace {
-constexpr double kPhase = 1.0 / (4 * M_PI);  // isotropic phase function
 
 double trace_product(const Sym3 &a, const Sym3 &b) {
     return a.xx * b.xx + a.yy * b.yy + a.zz * b.zz + 2 * (a.xy * b.xy + a.xz * b.xz + a.yz * b.yz);
@@ -90,7 +90,7 @@ Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b) {
 
 double box_sigmas(const dvec3 &power, const Sym3 &cov, double eps, double min_s, double max_s) {
     if (!(eps > 0)) return max_s;
-    double peak = channel_max(power) * kPhase * line_integral_peak_bound(cov);
+    double peak = channel_max(power) * kIsotropicPhase * line_integral_peak_bound(cov);
     if (!(peak > eps)) return min_s;
     double s = std::sqrt(2 * std::log(peak / eps));
     return std::clamp(s, min_s, max_s);
@@ -110,7 +110,7 @@ double reference_radiance(const Gmm &gmm) {
     if (!(area > 0) || !(power > 0)) return 0;
     // Cauchy: the mean chord of a convex body is 4V/S, so a uniform density P/V gives a
     // mean chord radiance of f P 4/S.
-    return 4 * kPhase * power / area;
+    return 4 * kIsotropicPhase * power / area;
 }
 
 void compute_boxes(GmmTree &tree, double eps, double min_s, double max_s) {

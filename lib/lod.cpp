@@ -5,11 +5,11 @@
 #include <limits>
 
 #include "error.h"
+#include "medium.h"
 
 namespace vp {
 
 namespace {
-constexpr double kPhase = 1.0 / (4 * M_PI);
 
 }  // namespace
 
@@ -22,26 +22,7 @@ PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index) {
 
 dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s) {
     RayQuadratic q = ray_quadratic(g.rg, s.o, s.d);
-    return kPhase * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
-}
-
-bool intersect_box(const dvec3 &lo, const dvec3 &hi, const dvec3 &o, const dvec3 &d, double t0,
-                   double t1, double &tn, double &tf) {
-    tn = t0;
-    tf = t1;
-    for (int a = 0; a < 3; ++a) {
-        if (d[a] == 0) {
-            if (o[a] < lo[a] || o[a] > hi[a]) return false;
-            continue;
-        }
-        double inv = 1.0 / d[a];
-        double ta = (lo[a] - o[a]) * inv, tb = (hi[a] - o[a]) * inv;
-        if (ta > tb) std::swap(ta, tb);
-        tn = std::max(tn, ta);
-        tf = std::min(tf, tb);
-        if (tn > tf) return false;
-    }
-    return true;
+    return kIsotropicPhase * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
 }
 
 BruteForceGmm::BruteForceGmm(const std::vector<Gaussian> &components) {
@@ -81,11 +62,6 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : leaves_(tree.leaf
         n.radius2 = float(t.g.cov.trace());
         n.left = t.left;
         n.right = t.right;
-    }
-    std::vector<uint32_t> depth(tree.nodes.size(), 1);
-    for (size_t i = tree.nodes.size(); i-- > 0;) {
-        if (tree.nodes[i].parent != kNoNode) depth[i] = depth[tree.nodes[i].parent] + 1;
-        depth_ = std::max(depth_, depth[i]);
     }
 }
 

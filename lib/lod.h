@@ -58,12 +58,8 @@ private:
     };
     std::vector<Node> nodes_;
     std::vector<PreparedGaussian> gauss_;
-    uint32_t leaves_ = 0, depth_ = 0;
+    uint32_t leaves_ = 0;
     LodOptions opt_;
 };
-
-// Ray/box slab test restricted to [t0, t1]; false if they do not overlap.
-bool intersect_box(const dvec3 &lo, const dvec3 &hi, const dvec3 &o, const dvec3 &d, double t0,
-                   double t1, double &tn, double &tf);
 
 }  // namespace vp

@@ -73,7 +73,7 @@ SplatInstance make_instance(const Gaussian &g) {
     if (!ch.ok) fail("covariance is not positive definite");
     Sym3 p = ch.inverse();
     SplatInstance s{};
-    double norm = kInvFourPi / kTwoPi * std::exp(-0.5 * ch.log_det());
+    double norm = kIsotropicPhase / kTwoPi * std::exp(-0.5 * ch.log_det());
     for (int i = 0; i < 3; ++i) {
         s.mean[i] = float(g.mean[i]);
         s.colour[i] = float(g.power[i] * norm);

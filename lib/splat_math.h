@@ -41,10 +41,9 @@
 #include "camera.h"
 #include "gmm_file.h"
 #include "image.h"
+#include "medium.h"
 
 namespace vp {
-
-constexpr double kInvFourPi = 0.07957747154594767;  // the isotropic phase function f
 
 // The homogeneous medium the camera looks through: unbounded, or filling an axis-aligned box.
 struct SplatMedium {

@@ -137,7 +137,7 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
         // e^{-k²/2} / (2 pi sqrt(lambda2 lambda3)) of the normalised Gaussian.
         Eigen3 eig(g.cov);
         double bound = std::exp(-0.5 * s.cutoff * s.cutoff) /
-                       (2 * M_PI * std::sqrt(eig.values[0] * eig.values[1])) * kInvFourPi;
+                       (2 * M_PI * std::sqrt(eig.values[0] * eig.values[1])) * kIsotropicPhase;
         for (int y = 0; y < cam.height; ++y)
             for (int x = 0; x < cam.width; ++x) {
                 bool inside = fp.path == SplatPath::Exact && x + 0.5 >= fp.rect_min.x &&

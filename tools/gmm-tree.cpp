@@ -44,10 +44,7 @@ int main(int argc, char **argv) {
         cli.add_force();
         cli.parse(argc, argv);
         if (opt.max_sigmas < opt.min_sigmas) vp::fail("--max-sigmas must be at least --min-sigmas");
-        if (input == "-" && isatty(STDIN_FILENO)) {
-            std::fprintf(stderr, "gmm-tree: no input file\nTry 'gmm-tree --help' for more information.\n");
-            return 2;
-        }
+        if (input == "-" && isatty(STDIN_FILENO)) throw vp::UsageError("no input file");
         opt.cost = cost == "kl" ? vp::PairCost::SymmetricKl : vp::PairCost::WeightedKl;
         double t0 = vp::now_seconds();
         vp::Gmm gmm = vp::read_gmm(input);
