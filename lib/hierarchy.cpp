@@ -21,7 +21,6 @@ double trace_product(const Sym3 &a, const Sym3 &b) {
 }
 
 double channel_mean(const dvec3 &v) { return (v.x + v.y + v.z) / 3.0; }
-double channel_max(const dvec3 &v) { return std::max(v.x, std::max(v.y, v.z)); }
 
 Sym3 inverse_or_fail(const Sym3 &cov, const char *what, size_t index) {
     Cholesky c(cov);
@@ -90,7 +89,7 @@ Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b) {
 
 double box_sigmas(const dvec3 &power, const Sym3 &cov, double eps, double min_s, double max_s) {
     if (!(eps > 0)) return max_s;
-    double peak = channel_max(power) * kIsotropicPhase * line_integral_peak_bound(cov);
+    double peak = max_channel(power) * kIsotropicPhase * line_integral_peak_bound(cov);
     if (!(peak > eps)) return min_s;
     double s = std::sqrt(2 * std::log(peak / eps));
     return std::clamp(s, min_s, max_s);

@@ -2,12 +2,17 @@
 // the hierarchy, the renderers and the exporters need of a covariance.
 #pragma once
 #define GLM_ENABLE_EXPERIMENTAL
+#include <algorithm>
+
 #include <glm/glm.hpp>
 
 namespace vp {
 
 using dvec3 = glm::dvec3;
 using dmat3 = glm::dmat3;
+
+// The largest of an RGB triple (throughput, power): what Russian roulette and radiance bounds use.
+inline double max_channel(const dvec3 &v) { return std::max(v.x, std::max(v.y, v.z)); }
 
 // Upper triangle of a symmetric 3x3 matrix, in file order xx xy xz yy yz zz.
 struct Sym3 {

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "error.h"
+#include "linalg.h"
 #include "sampling.h"
 
 namespace vp {
@@ -13,12 +14,10 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double max3(const Rgb &c) { return std::max({c.x, c.y, c.z}); }
-
 // Russian roulette on the new throughput against the old one. Returns false when the path
 // ends; otherwise beta_new has been divided by the survival probability.
 bool roulette(const Rgb &beta_old, Rgb &beta_new, Rng &rng) {
-    double ref = max3(beta_old), now = max3(beta_new);
+    double ref = max_channel(beta_old), now = max_channel(beta_new);
     if (!(now > 0) || !(ref > 0)) return false;
     double q = std::min(1.0, now / ref);
     if (q < 1.0) {

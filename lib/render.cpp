@@ -18,7 +18,6 @@
 namespace vp {
 
 namespace {
-double max_channel(const glm::dvec3 &v) { return std::max(v.x, std::max(v.y, v.z)); }
 constexpr int kMaxInterfaceCrossings = 64;
 }  // namespace
 
