@@ -31,5 +31,7 @@ private:
 
 // Seconds since the process started using this clock; for stage timings.
 double now_seconds();
+// CPU time the process has used so far, all threads together.
+double process_cpu_seconds();
 
 }  // namespace vp

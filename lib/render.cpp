@@ -6,7 +6,6 @@
 #include <cmath>
 #include <mutex>
 
-#include <time.h>
 
 #include <tbb/parallel_for.h>
 
@@ -201,12 +200,6 @@ glm::dvec3 Renderer::radiance(const Ray &ray, Rng &rng, EstimatorStats &stats, u
     glm::dvec3 out(0.0);
     trace(ray, camera_medium_, glm::dvec3(1.0), 0.0, 0, rng, stats, segments, out);
     return out;
-}
-
-double process_cpu_seconds() {
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 RenderResult Renderer::render(const std::function<void(uint64_t, uint64_t)> &progress) const {

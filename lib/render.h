@@ -37,9 +37,6 @@ struct RenderResult {
     double cpu_seconds = 0;  // CPU time of the process over all threads (robust on a busy machine)
 };
 
-// CPU time the process has used so far, all threads together.
-double process_cpu_seconds();
-
 class Renderer {
 public:
     // estimator and surface may be null (no volume / no caustics).

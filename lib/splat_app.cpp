@@ -3,7 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <sys/resource.h>
 
 #include "cli.h"
 #include "error.h"
@@ -43,12 +42,6 @@ ImageMetadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t c
     return m;
 }
 
-double process_cpu_ms() {
-    struct rusage u;
-    getrusage(RUSAGE_SELF, &u);
-    return 1e3 * double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-           1e-3 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 // The radiance a PNG or the window shows as white: its exposure scale's inverse.
 double display_white(const SplatJob &job, double scale) {
@@ -68,7 +61,7 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
     for (int i = 0; i < 2; ++i) r.render(job.camera, job.medium, s);
     r.finish();
     double fragments = r.read_fragment_count();
-    double cpu0 = process_cpu_ms();
+    double cpu0 = process_cpu_seconds();
     auto t0 = std::chrono::steady_clock::now();
     for (int i = 0; i < frames; ++i) {
         r.render(job.camera, job.medium, s);
@@ -77,7 +70,7 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
     double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
         frames;
-    double cpu_ms = (process_cpu_ms() - cpu0) / frames;
+    double cpu_ms = 1e3 * (process_cpu_seconds() - cpu0) / frames;
     // cpu_ms: CPU time of all threads a frame (llvmpipe renders on the CPU); with ms it shows
     // how much of the wall time other processes took.
     std::printf(
