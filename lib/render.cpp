@@ -87,13 +87,16 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
             for (int s = 0; s < ns; ++s) {
                 glm::dvec3 q, nl;
                 double area;
+                // Named draws: two calls in one expression run in the compiler's order; these keep
+                // the order GCC gave them (the second operand first), so renders stay the same.
+                const double u1 = rng.uniform(), u2 = rng.uniform();
                 if (l.type == LightType::Rectangle) {
                     glm::dvec3 c = glm::cross(l.edge_u, l.edge_v);
                     area = glm::length(c);
                     nl = c / area;
-                    q = l.position + (rng.uniform() - 0.5) * l.edge_u + (rng.uniform() - 0.5) * l.edge_v;
+                    q = l.position + (u2 - 0.5) * l.edge_u + (u1 - 0.5) * l.edge_v;
                 } else {
-                    nl = sample_sphere(rng.uniform(), rng.uniform());
+                    nl = sample_sphere(u2, u1);
                     area = 4 * kPi * l.radius * l.radius;
                     q = l.position + l.radius * nl;
                 }
