@@ -1,5 +1,5 @@
 # vpgmm — build, test and demo. Plain GNU make; every source is found by glob, so adding
-# lib/foo.cpp, lib/foo_test.cpp or tools/bar.cpp needs no edit here.
+# lib/WING/foo.cpp, lib/WING/foo_test.cpp or tools/bar.cpp needs no edit here.
 #
 #   make            library + tools into bin/
 #   make test       unit, CLI, Python-reader and brief fuzz tests (SANITIZE=1: ASan+UBSan)
@@ -34,8 +34,8 @@ CXXFLAGS  += -std=c++17 $(OPT) -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib
 LDFLAGS   += -pthread $(SANFLAGS) -Wl,--as-needed
 LDLIBS    += $(PKG_LIBS) -ldl
 
-LIB_SRC   := $(filter-out %_test.cpp,$(wildcard lib/*.cpp))
-TEST_SRC  := $(wildcard lib/*_test.cpp)
+LIB_SRC   := $(filter-out %_test.cpp,$(wildcard lib/*/*.cpp))
+TEST_SRC  := $(wildcard lib/*/*_test.cpp)
 TOOL_SRC  := $(wildcard tools/*.cpp)
 LIB_OBJ   := $(LIB_SRC:%.cpp=$(BUILD)/%.o)
 TEST_OBJ  := $(TEST_SRC:%.cpp=$(BUILD)/%.o)
@@ -99,13 +99,13 @@ bench: deps
 # ---- fuzzing (clang + libFuzzer) ------------------------------------------------------
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD   := build/fuzz
-FUZZ_LIBSRC  := lib/crc32.cpp lib/metadata.cpp lib/error.cpp lib/stream.cpp lib/signals.cpp lib/format_common.cpp \
-                lib/photon_file.cpp lib/gmm_file.cpp lib/gmm_tree_file.cpp lib/linalg.cpp
+FUZZ_LIBSRC  := lib/io/crc32.cpp lib/io/metadata.cpp lib/util/error.cpp lib/io/stream.cpp lib/util/signals.cpp \
+                lib/io/format_common.cpp lib/io/photon_file.cpp lib/io/gmm_file.cpp lib/io/gmm_tree_file.cpp lib/util/linalg.cpp
 FUZZ_SRC     := $(wildcard tests/fuzz/fuzz_*.cpp)
 FUZZ_BINS    := $(FUZZ_SRC:tests/fuzz/%.cpp=$(FUZZ_BUILD)/%)
 FUZZ_FLAGS   := -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION \
                 -Ilib -isystem /usr/include/glm
-$(FUZZ_BUILD)/%: tests/fuzz/%.cpp $(FUZZ_LIBSRC) $(wildcard lib/*.h) tests/fuzz/fuzz_common.h
+$(FUZZ_BUILD)/%: tests/fuzz/%.cpp $(FUZZ_LIBSRC) $(wildcard lib/*/*.h) tests/fuzz/fuzz_common.h
 	@mkdir -p $(FUZZ_BUILD)
 	clang++ $(FUZZ_FLAGS) $< $(FUZZ_LIBSRC) -o $@
 fuzz-build: $(FUZZ_BINS)

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "cli.h"
-#include "error.h"
-#include "image_ops.h"
+#include "cli/tool.h"
+#include "util/error.h"
+#include "io/image_ops.h"
 
 using namespace vp;
 

@@ -4,10 +4,10 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "cli.h"
-#include "fit.h"
-#include "progress.h"
-#include "signals.h"
+#include "cli/tool.h"
+#include "fit/fit.h"
+#include "util/progress.h"
+#include "util/signals.h"
 
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-fit", argc, argv, [&]() {

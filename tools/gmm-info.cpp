@@ -2,8 +2,8 @@
 #include <cstdio>
 #include <unistd.h>
 
-#include "cli.h"
-#include "inspect.h"
+#include "cli/tool.h"
+#include "io/inspect.h"
 
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-info", argc, argv, [&]() {

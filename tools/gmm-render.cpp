@@ -4,13 +4,13 @@
 #include <cstdio>
 #include <unistd.h>
 
-#include "accel.h"
-#include "cli.h"
-#include "error.h"
-#include "estimator_input.h"
-#include "progress.h"
-#include "render.h"
-#include "scene.h"
+#include "scene/accel.h"
+#include "cli/tool.h"
+#include "util/error.h"
+#include "render/estimator_input.h"
+#include "util/progress.h"
+#include "render/render.h"
+#include "scene/scene.h"
 
 namespace {
 std::string join_meta(const vp::Metadata &m, const std::string &key) {

@@ -4,12 +4,12 @@
 #include <cstdio>
 #include <optional>
 
-#include "cli.h"
-#include "error.h"
-#include "metadata.h"
-#include "splat_app.h"
-#include "splat_scene.h"
-#include "splat_source.h"
+#include "cli/tool.h"
+#include "util/error.h"
+#include "io/metadata.h"
+#include "splat/app.h"
+#include "splat/scene_view.h"
+#include "splat/source.h"
 
 namespace {
 

@@ -2,10 +2,10 @@
 #include <cstdio>
 #include <unistd.h>
 
-#include "cli.h"
-#include "error.h"
-#include "hierarchy.h"
-#include "progress.h"
+#include "cli/tool.h"
+#include "util/error.h"
+#include "tree/hierarchy.h"
+#include "util/progress.h"
 
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-tree", argc, argv, [&]() {

@@ -1,6 +1,6 @@
 // photon-image: photons sampled from an image's luminance on the plane z = 0 (the 2D demo).
-#include "cli.h"
-#include "image_photons.h"
+#include "cli/tool.h"
+#include "photons/image_photons.h"
 
 int main(int argc, char **argv) {
     return vp::run_tool("photon-image", argc, argv, [&]() {

@@ -2,15 +2,15 @@
 #include <cstdio>
 #include <memory>
 
-#include "accel.h"
-#include "cli.h"
-#include "crc32.h"
-#include "error.h"
-#include "photon_file.h"
-#include "photon_shoot.h"
-#include "progress.h"
-#include "scene.h"
-#include "stream.h"
+#include "scene/accel.h"
+#include "cli/tool.h"
+#include "io/crc32.h"
+#include "util/error.h"
+#include "io/photon_file.h"
+#include "photons/shoot.h"
+#include "util/progress.h"
+#include "scene/scene.h"
+#include "io/stream.h"
 
 int main(int argc, char **argv) {
     return vp::run_tool("photon-shoot", argc, argv, [&]() {

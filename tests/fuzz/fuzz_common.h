@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "format_common.h"
+#include "io/format_common.h"
 
 template <class F>
 int fuzz_reader(const uint8_t *data, size_t size, F &&read) {

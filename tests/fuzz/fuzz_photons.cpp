@@ -1,5 +1,5 @@
 #include "fuzz_common.h"
-#include "photon_file.h"
+#include "io/photon_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     return fuzz_reader(data, size, [](vp::InputStream &in) { vp::read_photons(in); });

@@ -10,10 +10,10 @@
 #include <tbb/global_control.h>
 #include <memory>
 
-#include "accel.h"
-#include "rng.h"
-#include "sampling.h"
-#include "scene.h"
+#include "scene/accel.h"
+#include "util/rng.h"
+#include "util/sampling.h"
+#include "scene/scene.h"
 
 int main(int argc, char **argv) {
     if (argc != 3 && argc != 4) {

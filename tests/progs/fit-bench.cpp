@@ -20,10 +20,10 @@
 #include <tbb/parallel_reduce.h>
 #include <tbb/blocked_range.h>
 
-#include "cli.h"
-#include "error.h"
-#include "fit.h"
-#include "progress.h"
+#include "cli/tool.h"
+#include "util/error.h"
+#include "fit/fit.h"
+#include "util/progress.h"
 
 using namespace vp;
 

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "cli.h"
-#include "image.h"
-#include "splat_test_util.h"
+#include "cli/tool.h"
+#include "io/image.h"
+#include "splat/test_util.h"
 
 int main(int argc, char **argv) {
     return vp::run_tool("image-compare", argc, argv, [&]() {

@@ -4,10 +4,10 @@
 #include <cstdio>
 #include <random>
 
-#include "cli.h"
-#include "gmm_file.h"
-#include "gmm_tree_file.h"
-#include "photon_file.h"
+#include "cli/tool.h"
+#include "io/gmm_file.h"
+#include "io/gmm_tree_file.h"
+#include "io/photon_file.h"
 
 using namespace vp;
 

@@ -12,9 +12,9 @@
 #include <numeric>
 #include <random>
 
-#include "cli.h"
-#include "gmm_file.h"
-#include "gmm_tree_file.h"
+#include "cli/tool.h"
+#include "io/gmm_file.h"
+#include "io/gmm_tree_file.h"
 
 using namespace vp;
 

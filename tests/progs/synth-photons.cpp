@@ -13,10 +13,10 @@
 #include <random>
 #include <string>
 
-#include "cli.h"
-#include "error.h"
-#include "photon_file.h"
-#include "stream.h"
+#include "cli/tool.h"
+#include "util/error.h"
+#include "io/photon_file.h"
+#include "io/stream.h"
 
 using namespace vp;
 

@@ -1,0 +1,49 @@
+// Shared command-line conventions (formats/README.md and README.md "Conventions"):
+// CLI11 parsing with every default in --help, --threads/--seed/--quiet/--force, errors as
+// "tool: message", exit 0 ok, 1 runtime or data error, 2 usage error.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
+
+#include "util/log.h"  // tools print through info()/warn()
+
+namespace vp {
+
+struct CommonOptions {
+    int threads = 0;      // 0: all cores
+    uint64_t seed = 1;
+    bool quiet = false;
+    bool force = false;   // allow binary output to a terminal
+};
+
+class Cli {
+public:
+    Cli(const std::string &tool, const std::string &description);
+    ~Cli();
+    CLI::App &app() { return app_; }
+    void add_threads();
+    void add_seed(uint64_t default_seed = 1);
+    void add_force();
+    // Parses, then applies --threads. --help and --version print to stdout and exit 0; a
+    // usage error prints "tool: message" and a hint to stderr and exits 2.
+    void parse(int argc, char **argv);
+    CommonOptions common;
+
+private:
+    CLI::App app_;
+    std::unique_ptr<tbb::global_control> limit_;
+};
+
+// Runs a tool body: installs signal handlers, sets the tool name for messages, catches
+// vp::Error (exit 1) and prints "tool: message". Returns the exit status.
+int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body);
+
+// Parse "a,b,c" numbers (for --crop and similar).
+std::vector<double> parse_number_list(const std::string &s, size_t expected, const char *what);
+
+}  // namespace vp

@@ -1,0 +1,200 @@
+#include "fit/cells.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <tbb/parallel_invoke.h>
+
+namespace vp {
+
+void CellStats::add(const dvec3 &x, double w, const dvec3 &rgb) {
+    double W1 = W + w;
+    dvec3 d = x - m;
+    if (W1 > 0) {
+        m += d * (w / W1);
+        M2 += Sym3::outer(d) * (W * w / W1);
+    }
+    W = W1;
+    Q += w * w;
+    ++n;
+    phi += rgb;
+}
+
+CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
+    if (a.W <= 0 && a.n == 0) return b;
+    if (b.W <= 0 && b.n == 0) return a;
+    CellStats r;
+    r.W = a.W + b.W;
+    r.Q = a.Q + b.Q;
+    r.n = a.n + b.n;
+    r.phi = a.phi + b.phi;
+    if (r.W > 0) {
+        dvec3 d = a.m - b.m;
+        r.m = (a.m * a.W + b.m * b.W) / r.W;
+        r.M2 = a.M2 + b.M2 + Sym3::outer(d) * (a.W * b.W / r.W);
+    }
+    return r;
+}
+
+
+CellStats direct_stats(const WeightedPoint *p, size_t n) {
+    CellStats s;
+    dvec3 sum(0.0);
+    for (size_t i = 0; i < n; ++i) {
+        double w = p[i].w;
+        s.W += w;
+        s.Q += w * w;
+        sum += dvec3(p[i].pos) * w;
+        s.phi += dvec3(p[i].phi);
+    }
+    s.n = n;
+    if (s.W <= 0) return s;
+    s.m = sum / s.W;
+    for (size_t i = 0; i < n; ++i) s.M2 += Sym3::outer(dvec3(p[i].pos) - s.m) * double(p[i].w);
+    return s;
+}
+
+namespace {
+void bounds_of(const WeightedPoint *p, size_t n, glm::vec3 &lo, glm::vec3 &hi) {
+    lo = glm::vec3(std::numeric_limits<float>::infinity());
+    hi = -lo;
+    for (size_t i = 0; i < n; ++i) {
+        lo = glm::min(lo, p[i].pos);
+        hi = glm::max(hi, p[i].pos);
+    }
+}
+}  // namespace
+
+namespace {
+// Splits p[0, n) at the median of the widest axis of its bounds: returns the size of the left
+// part (x[axis] < split), or 0 if the node must be a leaf.
+size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi, uint32_t leaf_photons,
+                    int &axis, float &split) {
+    glm::vec3 ext = hi - lo;
+    axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+    if (n <= leaf_photons || !(ext[axis] > 0)) return 0;
+    size_t mid = n / 2;
+    const int ax = axis;
+    std::nth_element(p, p + mid, p + n, [ax](const WeightedPoint &a, const WeightedPoint &b) {
+        return a.pos[ax] < b.pos[ax];
+    });
+    split = p[mid].pos[ax];
+    float s = split;
+    size_t nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
+    if (nl == 0) {  // the median is the minimum: put its ties on the left instead
+        split = s = std::nextafter(split, std::numeric_limits<float>::infinity());
+        nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
+    }
+    return nl == n ? 0 : nl;
+}
+
+// Appends the subtree over p[0, n) to `out` in preorder (indices local to `out`).
+// The two subtrees of the top kParallelDepth levels (if large) are built on two tasks and
+// spliced, which gives the same nodes in the same order as the serial build; deeper levels
+// are serial, as splicing copies the nodes of the right subtree.
+constexpr size_t kParallelPhotons = size_t(1) << 16;
+constexpr uint16_t kParallelDepth = 2;
+
+int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth, uint32_t leaf_photons,
+                      std::vector<CellNode> &out) {
+    int32_t self = int32_t(out.size());
+    out.emplace_back();
+    CellNode c;
+    c.parent = parent;
+    c.depth = depth;
+    bounds_of(p, n, c.lo, c.hi);
+    int axis;
+    float split = 0;
+    size_t nl = split_points(p, n, c.lo, c.hi, leaf_photons, axis, split);
+    if (nl == 0) {
+        c.s = direct_stats(p, n);
+        out[size_t(self)] = c;
+        return self;
+    }
+    c.axis = uint8_t(axis);
+    c.split = split;
+    int32_t r;
+    if (n > kParallelPhotons && depth < kParallelDepth) {
+        // The left subtree goes straight after this node; the right one is built beside it
+        // and appended, so only half the nodes are copied.
+        std::vector<CellNode> R;
+        tbb::parallel_invoke([&] { build_subtree(p, nl, self, uint16_t(depth + 1), leaf_photons, out); },
+                             [&] {
+                                 R.reserve(4 * (n - nl) / leaf_photons + 1);
+                                 build_subtree(p + nl, n - nl, -1, uint16_t(depth + 1), leaf_photons, R);
+                             });
+        int32_t base = int32_t(out.size());
+        out.reserve(out.size() + R.size());
+        for (CellNode &x : R) {
+            x.parent = x.parent < 0 ? self : x.parent + base;
+            if (x.right >= 0) x.right += base;
+            out.push_back(x);
+        }
+        r = base;
+    } else {
+        build_subtree(p, nl, self, uint16_t(depth + 1), leaf_photons, out);
+        r = build_subtree(p + nl, n - nl, self, uint16_t(depth + 1), leaf_photons, out);
+    }
+    c.right = r;
+    c.s = CellStats::merged(out[size_t(self + 1)].s, out[size_t(r)].s);
+    out[size_t(self)] = c;
+    return self;
+}
+}  // namespace
+
+void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions &opt) {
+    opt_ = opt;
+    if (opt_.leaf_photons < 1) opt_.leaf_photons = 1;
+    nodes_.clear();
+    leaves_ = 0;
+    max_depth_ = 0;
+    auto end = std::remove_if(points.begin(), points.end(),
+                              [](const WeightedPoint &p) { return !(p.w > 0); });
+    points.erase(end, points.end());
+    if (!points.empty()) {
+        nodes_.reserve(4 * (points.size() / opt_.leaf_photons + 1));
+        build_subtree(points.data(), points.size(), -1, 0, opt_.leaf_photons, nodes_);
+    }
+    for (const CellNode &c : nodes_) {
+        leaves_ += c.leaf();
+        max_depth_ = std::max<uint32_t>(max_depth_, c.depth);
+    }
+    std::vector<WeightedPoint>().swap(points);
+}
+
+int32_t CellTree::leaf_of(const glm::vec3 &x) const {
+    int32_t i = 0;
+    while (!nodes_[size_t(i)].leaf()) {
+        const CellNode &c = nodes_[size_t(i)];
+        i = x[c.axis] < c.split ? i + 1 : c.right;
+    }
+    return i;
+}
+
+void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
+    if (nodes_.empty()) return;
+    for (size_t i = 0; i < n; ++i) {
+        const WeightedPoint &p = points[i];
+        if (!(p.w > 0)) continue;
+        CellNode &leaf = nodes_[size_t(leaf_of(p.pos))];
+        leaf.s.add(dvec3(p.pos), p.w, dvec3(p.phi));
+        leaf.lo = glm::min(leaf.lo, p.pos);
+        leaf.hi = glm::max(leaf.hi, p.pos);
+    }
+    if (refresh_now) refresh();
+}
+
+void CellTree::refresh() {
+    // Preorder: children come after their parent, so a reverse sweep sees them first.
+    for (size_t k = nodes_.size(); k-- > 0;) {
+        CellNode &c = nodes_[k];
+        if (c.leaf()) continue;
+        const CellNode &l = nodes_[k + 1], &r = nodes_[size_t(c.right)];
+        c.s = CellStats::merged(l.s, r.s);
+        c.lo = glm::min(l.lo, r.lo);
+        c.hi = glm::max(l.hi, r.hi);
+    }
+}
+
+}  // namespace vp

@@ -1,0 +1,97 @@
+// Cells for accelerated EM (algorithm.md §3): a kd-tree over the photons whose every node holds
+// the weighted sufficient statistics of the photons inside it, in double precision and centred
+// (mean plus scatter about the mean, never raw second moments). The photons are not kept: once
+// binned they are dropped, and later photons only update the statistics of the fixed tree.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "util/linalg.h"
+#include "io/photon_file.h"
+
+namespace vp {
+
+// A photon reduced to what the fit needs. w is the scalar EM weight: the mean of the three RGB
+// power channels (so grey photons of equal power all weigh the same and the RGB sums in `phi`
+// carry the colour).
+struct WeightedPoint {
+    glm::vec3 pos{0.f};
+    float w = 0.f;
+    glm::vec3 phi{0.f};
+};
+
+inline float photon_weight(const Photon &p) { return (p.power.x + p.power.y + p.power.z) / 3.f; }
+inline WeightedPoint weighted_point(const Photon &p) { return {p.pos, photon_weight(p), p.power}; }
+
+// Weighted statistics of a set of points.
+struct CellStats {
+    double W = 0;      // Σ w
+    double Q = 0;      // Σ w², for the effective sample count W²/Q
+    uint64_t n = 0;    // raw count
+    dvec3 m{0.0};      // weighted mean
+    Sym3 M2;           // Σ w (x − m)(x − m)ᵀ
+    dvec3 phi{0.0};    // Σ RGB power
+
+    double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
+    Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
+    // Weighted Welford step (§3.3).
+    void add(const dvec3 &x, double w, const dvec3 &rgb);
+    // Chan's parallel merge (§3.1): a ∪ b.
+    static CellStats merged(const CellStats &a, const CellStats &b);
+};
+
+struct CellNode {
+    CellStats s;
+    glm::vec3 lo{0.f}, hi{0.f};  // bounds of the photons binned here so far (empty: lo > hi)
+    int32_t right = -1;          // inner nodes: the left child is the next node (preorder)
+    int32_t parent = -1;
+    uint8_t axis = 0;
+    float split = 0;             // x[axis] < split goes left
+    uint16_t depth = 0;
+    bool leaf() const { return right < 0; }
+    int32_t left(int32_t self) const { return self + 1; }
+};
+
+struct CellTreeOptions {
+    uint32_t leaf_photons = 8;  // a node with at most this many photons is a leaf
+};
+
+class CellTree {
+public:
+    CellTree() = default;
+    // Builds over `points` (points with w <= 0 are skipped) by median splits on the widest
+    // axis of the photon bounds; consumes and frees the array.
+    void build(std::vector<WeightedPoint> &&points, const CellTreeOptions &opt = {});
+    // Bins more photons into the fixed tree: each descends by the split planes to a leaf,
+    // whose statistics it joins; every inner node is then recomputed from its children.
+    // With refresh false the inner nodes are stale until refresh() is called (to bin many
+    // batches at the cost of one sweep).
+    void insert(const WeightedPoint *points, size_t n, bool refresh = true);
+    void insert(const std::vector<WeightedPoint> &p, bool refresh = true) {
+        insert(p.data(), p.size(), refresh);
+    }
+    void refresh();
+
+    const std::vector<CellNode> &nodes() const { return nodes_; }
+    const CellNode &node(int32_t i) const { return nodes_[size_t(i)]; }
+    const CellNode &root() const { return nodes_.front(); }
+    bool empty() const { return nodes_.empty() || nodes_.front().s.W <= 0; }
+    int32_t leaf_of(const glm::vec3 &x) const;
+    size_t leaves() const { return leaves_; }
+    uint32_t max_depth() const { return max_depth_; }
+    // Memory held by the tree (bytes).
+    size_t bytes() const { return nodes_.size() * sizeof(CellNode); }
+
+private:
+    std::vector<CellNode> nodes_;
+    CellTreeOptions opt_;
+    size_t leaves_ = 0;
+    uint32_t max_depth_ = 0;
+};
+
+// The statistics of a range of points computed directly, two-pass (for leaves and tests).
+CellStats direct_stats(const WeightedPoint *p, size_t n);
+
+}  // namespace vp

@@ -1,0 +1,208 @@
+#include "fit/cells.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+namespace vp {
+namespace {
+
+std::vector<WeightedPoint> random_points(size_t n, uint64_t seed, double offset = 0) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::uniform_real_distribution<double> u(0.1, 2.0);
+    std::vector<WeightedPoint> p(n);
+    for (auto &x : p) {
+        x.pos = glm::vec3(float(offset + g(rng)), float(offset + 0.5 * g(rng)), float(offset + 2 * g(rng)));
+        x.phi = glm::vec3(float(u(rng)), float(u(rng)), float(u(rng)));
+        x.w = (x.phi.x + x.phi.y + x.phi.z) / 3.f;
+    }
+    return p;
+}
+
+// Relative comparison with a floor so values near zero are compared absolutely.
+void expect_close(double a, double b, double rel, double scale, const char *what) {
+    EXPECT_NEAR(a, b, rel * std::max(std::fabs(b), scale)) << what;
+}
+
+void expect_stats_equal(const CellStats &a, const CellStats &b, double rel, double len2) {
+    expect_close(a.W, b.W, rel, b.W, "W");
+    expect_close(a.Q, b.Q, rel, b.Q, "Q");
+    EXPECT_EQ(a.n, b.n);
+    for (int i = 0; i < 3; ++i) {
+        expect_close(a.m[i], b.m[i], rel, std::sqrt(len2), "m");
+        expect_close(a.phi[i], b.phi[i], rel, b.W, "phi");
+    }
+    for (int i = 0; i < 6; ++i) expect_close(a.M2.data()[i], b.M2.data()[i], rel, len2 * b.W, "M2");
+}
+
+TEST(CellStats, WelfordAndChanEqualTwoPassSums) {
+    auto p = random_points(1000, 1, 1000.0);  // far from the origin: centred sums matter
+    CellStats direct = direct_stats(p.data(), p.size());
+    CellStats welford;
+    for (const auto &x : p) welford.add(dvec3(x.pos), x.w, dvec3(x.phi));
+    CellStats a = direct_stats(p.data(), 300), b = direct_stats(p.data() + 300, 700);
+    CellStats chan = CellStats::merged(a, b);
+    expect_stats_equal(welford, direct, 1e-10, 1.0);
+    expect_stats_equal(chan, direct, 1e-10, 1.0);
+    // Independent check of the direct sums themselves (long double, raw formula).
+    long double W = 0, sx = 0;
+    for (const auto &x : p) {
+        W += x.w;
+        sx += (long double)x.w * x.pos.x;
+    }
+    EXPECT_NEAR(direct.m.x, double(sx / W), 1e-9);
+    EXPECT_NEAR(direct.n_eff(), direct.W * direct.W / direct.Q, 1e-9);
+}
+
+// Direct statistics of the points whose descent passes through each node, computed from the
+// split planes alone.
+std::vector<CellStats> stats_by_descent(const CellTree &t, const std::vector<WeightedPoint> &pts,
+                                        std::vector<glm::vec3> &lo, std::vector<glm::vec3> &hi) {
+    size_t n = t.nodes().size();
+    std::vector<std::vector<WeightedPoint>> members(n);
+    for (const auto &p : pts) {
+        if (!(p.w > 0)) continue;
+        int32_t i = 0;
+        while (true) {
+            members[size_t(i)].push_back(p);
+            const CellNode &c = t.node(i);
+            if (c.leaf()) break;
+            i = p.pos[c.axis] < c.split ? i + 1 : c.right;
+        }
+    }
+    std::vector<CellStats> s(n);
+    lo.assign(n, glm::vec3(INFINITY));
+    hi.assign(n, glm::vec3(-INFINITY));
+    for (size_t i = 0; i < n; ++i) {
+        s[i] = direct_stats(members[i].data(), members[i].size());
+        for (const auto &p : members[i]) {
+            lo[i] = glm::min(lo[i], p.pos);
+            hi[i] = glm::max(hi[i], p.pos);
+        }
+    }
+    return s;
+}
+
+TEST(CellTree, StatisticsEqualDirectSumsAfterInserts) {
+    auto first = random_points(2000, 2), later1 = random_points(1500, 3), later2 = random_points(1700, 4);
+    later2[5].w = 0;  // skipped like at build time
+    later2[5].phi = glm::vec3(0.f);
+    CellTree t;
+    t.build(std::vector<WeightedPoint>(first), CellTreeOptions{8});
+    t.insert(later1);
+    t.insert(later2.data(), later2.size(), false);
+    t.refresh();
+    std::vector<WeightedPoint> all = first;
+    all.insert(all.end(), later1.begin(), later1.end());
+    all.insert(all.end(), later2.begin(), later2.end());
+    std::vector<glm::vec3> lo, hi;
+    auto want = stats_by_descent(t, all, lo, hi);
+    ASSERT_EQ(want.size(), t.nodes().size());
+    EXPECT_EQ(t.root().s.n, all.size() - 1);
+    for (size_t i = 0; i < want.size(); ++i) {
+        SCOPED_TRACE(i);
+        expect_stats_equal(t.node(int32_t(i)).s, want[i], 1e-9, 1.0);
+        EXPECT_EQ(t.node(int32_t(i)).lo, lo[i]);
+        EXPECT_EQ(t.node(int32_t(i)).hi, hi[i]);
+    }
+}
+
+TEST(CellTree, LeavesHoldAtMostLeafPhotonsAndPartitionThePoints) {
+    auto p = random_points(5000, 5);
+    CellTree t;
+    t.build(std::vector<WeightedPoint>(p), CellTreeOptions{6});
+    uint64_t n = 0;
+    size_t leaves = 0;
+    for (const auto &c : t.nodes()) {
+        if (!c.leaf()) continue;
+        EXPECT_LE(c.s.n, 6u);
+        EXPECT_GE(c.s.n, 1u);
+        n += c.s.n;
+        ++leaves;
+    }
+    EXPECT_EQ(n, 5000u);
+    EXPECT_EQ(leaves, t.leaves());
+    // Preorder: each inner node's left child follows it and its right child comes later.
+    for (int32_t i = 0; i < int32_t(t.nodes().size()); ++i)
+        if (!t.node(i).leaf()) {
+            EXPECT_EQ(t.node(i + 1).parent, i);
+            EXPECT_EQ(t.node(t.node(i).right).parent, i);
+            EXPECT_GT(t.node(i).right, i + 1);
+        }
+}
+
+TEST(CellTree, ParallelBuildEqualsSerialBuild) {
+    auto p = random_points(300000, 8);  // above the size where subtrees go to parallel tasks
+    CellTree a, b;
+    {
+        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+        a.build(std::vector<WeightedPoint>(p), CellTreeOptions{4});
+    }
+    {
+        tbb::global_control many(tbb::global_control::max_allowed_parallelism, 4);
+        b.build(std::vector<WeightedPoint>(p), CellTreeOptions{4});
+    }
+    ASSERT_EQ(a.nodes().size(), b.nodes().size());
+    EXPECT_EQ(a.leaves(), b.leaves());
+    for (size_t i = 0; i < a.nodes().size(); ++i) {
+        const CellNode &x = a.nodes()[i], &y = b.nodes()[i];
+        ASSERT_EQ(x.right, y.right) << i;
+        ASSERT_EQ(x.parent, y.parent) << i;
+        ASSERT_EQ(x.split, y.split) << i;
+        ASSERT_EQ(x.s.W, y.s.W) << i;
+        ASSERT_EQ(x.s.M2.xy, y.s.M2.xy) << i;
+    }
+    // And the structure is right: parents and children agree, leaves hold every point.
+    uint64_t n = 0;
+    for (int32_t i = 0; i < int32_t(b.nodes().size()); ++i) {
+        const CellNode &c = b.node(i);
+        if (c.leaf()) {
+            n += c.s.n;
+            continue;
+        }
+        ASSERT_EQ(b.node(i + 1).parent, i);
+        ASSERT_EQ(b.node(c.right).parent, i);
+        ASSERT_EQ(c.s.n, b.node(i + 1).s.n + b.node(c.right).s.n);
+    }
+    EXPECT_EQ(n, 300000u);
+}
+
+TEST(CellTree, DegenerateInputs) {
+    // Identical photons: one leaf, zero scatter.
+    std::vector<WeightedPoint> same(100, WeightedPoint{glm::vec3(1, 2, 3), 1.f, glm::vec3(1.f)});
+    CellTree a;
+    a.build(std::move(same));
+    EXPECT_EQ(a.nodes().size(), 1u);
+    EXPECT_EQ(a.root().s.n, 100u);
+    EXPECT_EQ(a.root().s.M2.trace(), 0.0);
+    // Coplanar photons: splits only in x and y, z scatter stays exactly 0.
+    auto p = random_points(1000, 6);
+    for (auto &x : p) x.pos.z = 0.5f;
+    CellTree b;
+    b.build(std::move(p), CellTreeOptions{4});
+    for (const auto &c : b.nodes()) {
+        EXPECT_EQ(c.s.M2.zz, 0.0);
+        if (!c.leaf()) {
+            EXPECT_NE(c.axis, 2);
+        }
+    }
+    // Many ties on the split axis still give non-empty children.
+    std::vector<WeightedPoint> ties;
+    for (int i = 0; i < 200; ++i) ties.push_back({glm::vec3(i < 150 ? 0.f : float(i), 0.f, 0.f), 1.f, glm::vec3(1.f)});
+    CellTree c;
+    c.build(std::move(ties), CellTreeOptions{4});
+    for (const auto &n : c.nodes()) EXPECT_GE(n.s.n, 1u);
+    EXPECT_EQ(c.root().s.n, 200u);
+    // Zero-weight photons are skipped; none at all leaves an empty tree.
+    CellTree d;
+    d.build(std::vector<WeightedPoint>(3, WeightedPoint{glm::vec3(0.f), 0.f, glm::vec3(0.f)}));
+    EXPECT_TRUE(d.empty());
+    d.insert(random_points(10, 7));  // inserting into an empty tree is a no-op, not a crash
+    EXPECT_TRUE(d.empty());
+}
+
+}  // namespace
+}  // namespace vp

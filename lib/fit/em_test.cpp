@@ -1,0 +1,376 @@
+#include "fit/em.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "fit/fit.h"
+
+namespace vp {
+namespace {
+
+constexpr double kLog2Pi = 1.8378770664093453;
+
+struct Truth {
+    std::vector<dvec3> mean;
+    std::vector<Sym3> cov;
+    std::vector<double> weight;
+};
+
+Truth three_clusters() {
+    Truth t;
+    t.mean = {{0, 0, 0}, {2, 0.5, 0}, {-1, 2, 1}};
+    t.cov = {Sym3{0.30, 0.10, 0.00, 0.20, 0.05, 0.10}, Sym3{0.05, 0.00, 0.01, 0.40, 0.00, 0.05},
+             Sym3{0.20, -0.08, 0.00, 0.10, 0.00, 0.30}};
+    t.weight = {0.5, 0.3, 0.2};
+    return t;
+}
+
+// Samples with RGB power drawn per photon, so EM weights vary.
+std::vector<WeightedPoint> sample(const Truth &t, size_t n, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<WeightedPoint> p(n);
+    for (auto &x : p) {
+        double r = u(rng);
+        size_t s = 0;
+        while (s + 1 < t.weight.size() && r > t.weight[s]) r -= t.weight[s++];
+        Cholesky L(t.cov[s]);
+        dvec3 z(g(rng), g(rng), g(rng));
+        dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
+        x.pos = glm::vec3(t.mean[s] + v);
+        x.phi = glm::vec3(float(0.5 + u(rng)), float(0.5 + u(rng)), float(s == 0 ? 2.0 : 0.1));
+        x.w = (x.phi.x + x.phi.y + x.phi.z) / 3.f;
+    }
+    return p;
+}
+
+double log_gauss(const dvec3 &x, const dvec3 &mu, const Sym3 &cov) {
+    Cholesky c(cov);
+    return -0.5 * (3 * kLog2Pi + c.log_det() + c.mahalanobis2(x - mu));
+}
+
+// Σ_p w_p log Σ_s π_s N(x_p), written out independently of Mixture.
+double exact_loglik(const std::vector<WeightedPoint> &p, const std::vector<EmComponent> &c) {
+    double L = 0;
+    for (const auto &x : p) {
+        double best = -INFINITY;
+        std::vector<double> l;
+        for (const auto &g : c) {
+            if (!g.alive) continue;
+            l.push_back(std::log(g.weight) + log_gauss(dvec3(x.pos), g.mean, g.cov));
+            best = std::max(best, l.back());
+        }
+        double s = 0;
+        for (double v : l) s += std::exp(v - best);
+        L += x.w * (best + std::log(s));
+    }
+    return L;
+}
+
+std::vector<int32_t> all_leaves(const CellTree &t) {
+    std::vector<int32_t> cut;
+    for (int32_t i = 0; i < int32_t(t.nodes().size()); ++i)
+        if (t.node(i).leaf()) cut.push_back(i);
+    return cut;
+}
+
+Mixture start_mixture(const Truth &t, double jitter) {
+    Mixture m;
+    for (size_t s = 0; s < t.mean.size(); ++s) {
+        EmComponent g;
+        g.mean = t.mean[s] + dvec3(jitter, -jitter, 0.5 * jitter);
+        g.cov = Sym3::identity(0.5);
+        g.weight = 1.0 / double(t.mean.size());
+        m.c.push_back(g);
+    }
+    return m;
+}
+
+EmOptions exact_options() {
+    EmOptions o;
+    o.cull = false;
+    o.reseed = false;
+    o.cov_floor = 1e-12;
+    return o;
+}
+
+TEST(Em, CellLogTermEqualsPhotonAverage) {
+    auto p = sample(three_clusters(), 500, 1);
+    CellStats s = direct_stats(p.data(), p.size());
+    EmComponent g;
+    g.mean = {0.3, -0.2, 0.1};
+    g.cov = Sym3{0.5, 0.1, 0.0, 0.3, 0.05, 0.8};
+    g.weight = 0.25;
+    Mixture m;
+    m.c = {g};
+    m.origin = {5.0, -3.0, 1.0};  // any origin gives the same value
+    m.prepare(EmOptions());
+    double avg = 0;
+    for (const auto &x : p) avg += x.w * (std::log(0.25) + log_gauss(dvec3(x.pos), g.mean, g.cov));
+    avg /= s.W;
+    EXPECT_NEAR(cell_log_term(m.eval[0], cell_term(s, m.origin)), avg, 1e-10 * std::fabs(avg));
+}
+
+// Plain weighted EM over photons, the reference.
+void plain_em_step(const std::vector<WeightedPoint> &p, std::vector<EmComponent> &c) {
+    size_t K = c.size();
+    std::vector<double> R(K, 0.0);
+    std::vector<dvec3> S1(K, dvec3(0.0));
+    std::vector<std::vector<double>> q(p.size(), std::vector<double>(K));
+    double W = 0;
+    for (size_t i = 0; i < p.size(); ++i) {
+        double best = -INFINITY;
+        for (size_t s = 0; s < K; ++s) {
+            q[i][s] = std::log(c[s].weight) + log_gauss(dvec3(p[i].pos), c[s].mean, c[s].cov);
+            best = std::max(best, q[i][s]);
+        }
+        double sum = 0;
+        for (size_t s = 0; s < K; ++s) sum += (q[i][s] = std::exp(q[i][s] - best));
+        for (size_t s = 0; s < K; ++s) {
+            q[i][s] /= sum;
+            R[s] += p[i].w * q[i][s];
+            S1[s] += dvec3(p[i].pos) * (p[i].w * q[i][s]);
+        }
+        W += p[i].w;
+    }
+    for (size_t s = 0; s < K; ++s) {
+        dvec3 mu = S1[s] / R[s];
+        Sym3 S;
+        for (size_t i = 0; i < p.size(); ++i) S += Sym3::outer(dvec3(p[i].pos) - mu) * (p[i].w * q[i][s]);
+        c[s].mean = mu;
+        c[s].cov = S * (1.0 / R[s]);
+        c[s].weight = R[s] / W;
+    }
+}
+
+TEST(Em, OnePhotonPerCellEqualsPlainEm) {
+    Truth t = three_clusters();
+    auto p = sample(t, 400, 2);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{1});
+    auto cut = all_leaves(tree);
+    ASSERT_EQ(cut.size(), p.size());  // continuous positions: one photon per leaf
+    Mixture mix = start_mixture(t, 0.3);
+    std::vector<EmComponent> ref = mix.c;
+    EmOptions opt = exact_options();
+    mix.prepare(opt);
+    for (int it = 0; it < 15; ++it) {
+        double exact = exact_loglik(p, ref);
+        IterationStats st = em_iteration(tree, cut, mix, 1.0, opt);
+        // With one photon per cell the bound at optimal q is the log-likelihood itself.
+        EXPECT_NEAR(st.F, exact, 1e-9 * std::fabs(exact)) << "iteration " << it;
+        plain_em_step(p, ref);
+    }
+    for (size_t s = 0; s < ref.size(); ++s) {
+        for (int i = 0; i < 3; ++i) EXPECT_NEAR(mix.c[s].mean[i], ref[s].mean[i], 1e-9);
+        for (int i = 0; i < 6; ++i) EXPECT_NEAR(mix.c[s].cov.data()[i], ref[s].cov.data()[i], 1e-9);
+        EXPECT_NEAR(mix.c[s].weight, ref[s].weight, 1e-11);
+    }
+}
+
+TEST(Em, BoundNeverDecreasesOnAFixedCutAndStaysBelowTheLogLikelihood) {
+    Truth t = three_clusters();
+    auto p = sample(t, 3000, 3);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = weight_cut(tree, 40);
+    Mixture mix = start_mixture(t, 0.4);
+    EmOptions opt = exact_options();
+    mix.prepare(opt);
+    double F_old = -INFINITY;
+    for (int it = 0; it < 30; ++it) {
+        double exact = exact_loglik(p, mix.c);
+        double F0 = cut_bound(tree, cut, mix, opt);
+        IterationStats st = em_iteration(tree, cut, mix, 1.0, opt);
+        EXPECT_NEAR(st.F, F0, 1e-9 * std::fabs(F0));
+        EXPECT_GE(st.F, F_old - 1e-9 * std::fabs(F_old)) << "iteration " << it;
+        EXPECT_LE(st.F, exact + 1e-9 * std::fabs(exact)) << "iteration " << it;
+        EXPECT_LT(st.F, exact - 1.0);  // 40 cells are a real constraint here
+        F_old = st.F;
+    }
+    // Refining cannot lower the optimal bound, and the gain of each cell is exactly the
+    // difference of the bounds with and without its split.
+    double F = cut_bound(tree, cut, mix, opt);
+    auto gains = refinement_gains(tree, cut, mix, opt);
+    size_t checked = 0;
+    for (size_t i = 0; i < cut.size() && checked < 5; ++i) {
+        if (gains[i] < 0) continue;
+        std::vector<int32_t> finer;
+        for (size_t j = 0; j < cut.size(); ++j) {
+            if (j != i) {
+                finer.push_back(cut[j]);
+                continue;
+            }
+            finer.push_back(cut[j] + 1);
+            finer.push_back(tree.node(cut[j]).right);
+        }
+        double F2 = cut_bound(tree, finer, mix, opt);
+        EXPECT_GE(gains[i], 0.0);
+        EXPECT_NEAR(F2 - F, gains[i], 1e-7 * std::fabs(F));
+        ++checked;
+    }
+    EXPECT_EQ(checked, 5u);
+}
+
+TEST(Em, CullingKeepsAValidBoundCloseToTheExactOne) {
+    Truth t = three_clusters();
+    auto p = sample(t, 4000, 4);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{4});
+    auto cut = weight_cut(tree, 300);
+    Mixture a = start_mixture(t, 0.2), b = a;
+    EmOptions exact = exact_options(), culled = exact;
+    culled.cull = true;
+    a.prepare(exact);
+    b.prepare(culled);
+    for (int it = 0; it < 20; ++it) {
+        double ll = exact_loglik(p, b.c);
+        double Fb = em_iteration(tree, cut, b, 1.0, culled).F;
+        em_iteration(tree, cut, a, 1.0, exact);
+        EXPECT_LE(Fb, ll);
+    }
+    double Fa = cut_bound(tree, cut, a, exact), Fb = cut_bound(tree, cut, b, exact);
+    EXPECT_NEAR(Fa / tree.root().s.W, Fb / tree.root().s.W, 1e-3);
+    for (size_t s = 0; s < 3; ++s) EXPECT_LT(glm::length(a.c[s].mean - b.c[s].mean), 1e-2);
+}
+
+TEST(Em, PowerIsConservedPerChannelThroughReseeding) {
+    Truth t = three_clusters();
+    auto p = sample(t, 5000, 5);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = weight_cut(tree, 400);
+    Mixture mix = start_mixture(t, 0.1);
+    EmComponent far;  // nothing near it: it dies and is re-seeded
+    far.mean = {50, 50, 50};
+    far.cov = Sym3::identity(0.01);
+    far.weight = 0.1;
+    mix.c.push_back(far);
+    EmOptions opt;
+    opt.cov_floor = 1e-8;
+    mix.prepare(opt);
+    const double inv_paths = 1.0 / 7000.0;
+    dvec3 total(0.0);
+    for (const auto &x : p) total += dvec3(x.phi);
+    total *= inv_paths;
+    size_t reseeded = 0;
+    for (int it = 0; it < 10; ++it) {
+        IterationStats st = em_iteration(tree, cut, mix, inv_paths, opt);
+        reseeded += st.reseeded;
+        dvec3 sum(0.0);
+        for (const auto &g : mix.c) sum += g.power;
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], total[c], 1e-12 * total[c]) << "iteration " << it;
+    }
+    EXPECT_GE(reseeded, 1u);
+    EXPECT_EQ(mix.live(), 4u);
+    for (const auto &g : mix.c) {
+        EXPECT_TRUE(is_positive_definite(g.cov));
+        EXPECT_TRUE(std::isfinite(g.weight) && g.weight > 0);
+        EXPECT_LT(glm::length(g.mean), 10.0);
+    }
+    // Colour follows the photons: component 0's photons are blue-heavy (phi.z = 2).
+    size_t s0 = 0;
+    for (size_t s = 1; s < mix.c.size(); ++s)
+        if (glm::length(mix.c[s].mean) < glm::length(mix.c[s0].mean)) s0 = s;
+    EXPECT_GT(mix.c[s0].power.z, mix.c[s0].power.x);
+}
+
+TEST(Em, RegularisedCovariancesAreBoundedAndWritable) {
+    Sym3 flat{1.0, 0.0, 0.0, 1.0, 0.0, 0.0};  // singular
+    Sym3 r = regularise_covariance(flat, 1e-6, 1e6);
+    Eigen3 e(r);
+    EXPECT_NEAR(e.values[0], 1e-6, 1e-12);
+    EXPECT_NEAR(e.values[2], 1.0, 1e-12);
+    Sym3 fine{2.0, 0.3, 0.1, 1.0, 0.2, 3.0};
+    Sym3 f2 = regularise_covariance(fine, 1e-6, 1e6);
+    for (int i = 0; i < 6; ++i) EXPECT_EQ(f2.data()[i], fine.data()[i]);  // untouched
+    Sym3 thin = regularise_covariance(Sym3::outer(glm::normalize(dvec3(1, 2, 3))) * 1e4, 0.0, 1e6);
+    EXPECT_LE(Eigen3(thin).values[2] / Eigen3(thin).values[0], 1e6 * (1 + 1e-9));
+    // Nearly singular in double, not positive definite once rounded to float: fixed up.
+    dvec3 a = glm::normalize(dvec3(1, 1, 1));
+    Sym3 nearly = Sym3::outer(a) * 1000.0 + Sym3::identity(1e-7);
+    Sym3 w = writable_covariance(nearly);
+    Sym3 f{float(w.xx), float(w.xy), float(w.xz), float(w.yy), float(w.yz), float(w.zz)};
+    EXPECT_TRUE(is_positive_definite(f));
+    EXPECT_NEAR(w.xx, nearly.xx, 1e-3 * nearly.xx);
+}
+
+// One component sees every photon with responsibility 1, so one MAP iteration lands exactly on
+// the photons' and the pseudo-cell's moments blended by their weights (W and λW).
+TEST(Em, TemporalPriorBlendsAOneComponentFitWithThePreviousFrame) {
+    Truth t = three_clusters();
+    auto p = sample(t, 2000, 11);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = all_leaves(tree);
+    CellStats d = direct_stats(p.data(), p.size());
+    const double inv_paths = 1.0 / 3000.0;
+    TemporalPrior prior;
+    prior.strength = 3;
+    EmComponent prev;
+    prev.mean = {1.0, -2.0, 0.5};
+    prev.cov = Sym3{0.4, 0.1, 0.0, 0.3, -0.05, 0.2};
+    prev.weight = 1;
+    prev.power = {0.7, 0.2, 0.1};
+    prior.c = {prev};
+    EmOptions opt = exact_options();
+    opt.prior = &prior;
+    Mixture mix;
+    mix.c = {prev};
+    mix.prepare(opt);
+    em_iteration(tree, cut, mix, inv_paths, opt);
+    const double lam = prior.strength;
+    dvec3 mean = (d.m + lam * prev.mean) / (1 + lam);
+    Sym3 cov = (d.cov() + Sym3::outer(d.m - mean) + (prev.cov + Sym3::outer(prev.mean - mean)) * lam) *
+               (1.0 / (1 + lam));
+    dvec3 flux = (d.phi * inv_paths + lam * prev.power) / (1 + lam);
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(mix.c[0].mean[i], mean[i], 1e-9);
+        EXPECT_NEAR(mix.c[0].power[i], flux[i], 1e-12);
+    }
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(mix.c[0].cov.data()[i], cov.data()[i], 1e-9);
+    EXPECT_NEAR(mix.c[0].weight, 1.0, 1e-12);
+}
+
+TEST(Em, TemporalPriorObjectiveNeverDecreasesAndAStrongPriorHoldsThePreviousFit) {
+    Truth t = three_clusters();
+    auto p = sample(t, 3000, 12);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = weight_cut(tree, 60);
+    EmOptions opt = exact_options();
+    Mixture prev = start_mixture(t, 0.3);
+    prev.prepare(opt);
+    TemporalPrior prior;
+    prior.c = prev.c;
+    for (double lam : {0.0, 2.0, 1e6}) {
+        prior.strength = lam;
+        EmOptions o = opt;
+        o.prior = &prior;
+        Mixture with = prev, without = prev;
+        double F_old = -INFINITY;
+        for (int it = 0; it < 25; ++it) {
+            IterationStats st = em_iteration(tree, cut, with, 1.0, o);
+            EXPECT_GE(st.F, F_old - 1e-9 * std::fabs(F_old)) << "strength " << lam << " iteration " << it;
+            F_old = st.F;
+            em_iteration(tree, cut, without, 1.0, opt);
+        }
+        for (size_t s = 0; s < prev.c.size(); ++s) {
+            double moved = glm::length(with.c[s].mean - prev.c[s].mean);
+            double free_moved = glm::length(without.c[s].mean - prev.c[s].mean);
+            if (lam == 0) {
+                EXPECT_EQ(moved, free_moved);  // no prior: the same arithmetic
+            } else if (lam == 2) {
+                EXPECT_LT(moved, 0.8 * free_moved);
+            } else {
+                EXPECT_LT(moved, 1e-5);
+            }
+        }
+    }
+}
+
+}  // namespace
+}  // namespace vp

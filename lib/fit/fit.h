@@ -1,0 +1,102 @@
+// The fitting driver behind gmm-init and gmm-fit (algorithm.md §5, §6, §8, §14): the initial
+// guess from a cut of k cells, and progressive accelerated EM: EM on a fixed cut until the
+// bound per unit weight stops rising, refinement of the cut by the gain in the bound, and more
+// photons read into the fixed tree when the wanted refinements lack photons.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "fit/cells.h"
+#include "fit/em.h"
+#include "io/gmm_file.h"
+#include "fit/photon_feed.h"
+
+namespace vp {
+
+// The covariance floor λ_floor = (1e-4 · scene diagonal)² (§11); a scene of zero extent uses a
+// length scale from its position so identical photons still give a valid Gaussian.
+double default_cov_floor(const glm::vec3 &lo, const glm::vec3 &hi);
+
+// A cut of up to `target` cells: starting from the root, the cell of largest weight is split
+// while allowed (not a leaf; with min_child_neff > 0, both children hold at least that many
+// effective photons). Returned in node (preorder) order, so neighbouring cells are near.
+std::vector<int32_t> weight_cut(const CellTree &tree, size_t target, double min_child_neff = 0);
+
+// Exactly k Gaussians moment-matched to a k-cell weight cut: π = W_A / W, μ = m_A,
+// Σ = V_A regularised, power = Φ_A · inv_paths. Throws Error if the tree has fewer than k
+// distinct cells (too few photons, or too few distinct positions).
+std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_floor,
+                                    double inv_paths);
+
+struct FitOptions {
+    EmOptions em;
+    double beta = 16;               // the first EM cut has beta·k cells
+    size_t start_cut = 0;           // or this many (a previous frame's final cut), if larger
+    double min_cell_photons = 2;    // n_min: a cell is split only if both children have this n_eff
+    double refine_fraction = 1.0;   // refine at most this fraction of the cut in one round
+    double refine_gain_share = 1.0; // the best cells carrying this share of the total gain
+    double max_cells_per_component = 0;  // cut at most this many cells per Gaussian (0: no limit)
+    double eps_em = 1e-3;           // EM on a cut stops when F/W rises less than this (nats)
+    double eps_refine = 1e-4;       // refine (or read photons) only for a total gain above this
+    double eps_photons = 1e-3;      // read more photons while the last read moved F/W this much
+    int max_iterations_per_cut = 5; // before trying to refine (the final cut is not capped)
+    int max_iterations = 2000;
+    double relax_growth = 2;        // over-relaxed EM: step factor growth per accepted step (1: off)
+    double relax_max = 8;           // largest step factor
+    double time_limit = 0;          // seconds since `start` (0: none); one iteration runs anyway
+    double start = 0;               // now_seconds() when the tool started
+};
+
+struct FitProgress {
+    int iteration = 0;
+    size_t cut_cells = 0;
+    double bound_per_weight = 0;  // F / W of this iteration's E-step, the prior's term left out [nats]
+    double prior_per_weight = 0;  // the temporal prior's term / W (0 without one)
+    size_t live = 0;
+    uint64_t photons = 0;
+    double elapsed = 0;
+    size_t pairs = 0, evaluated = 0, isolated = 0;  // cell-Gaussian pairs kept, evaluated; lone cells
+    std::string note;  // what happened before this iteration ("refined N cells", "photons +N")
+};
+
+enum class FitStop { Converged, TimeLimit, IterationLimit, Interrupted, NoIteration };
+const char *fit_stop_name(FitStop s);
+
+struct FitResult {
+    Mixture mix;
+    FitStop stop = FitStop::NoIteration;
+    int iterations = 0;
+    double bound_per_weight = 0;  // at the final parameters
+    double weight = 0;            // W, the total EM weight fitted
+    size_t cut_cells = 0;
+    size_t refinements = 0;       // cut refinement rounds
+    size_t photon_rounds = 0;     // times more photons were read
+    size_t rejected_steps = 0;    // over-relaxed steps that lowered the bound and were undone
+    uint64_t photons = 0, paths = 0;
+};
+
+// Runs progressive EM from `init` over `tree`. `feed` (may be null) supplies more photons and
+// the flux scale; without one, inv_paths is used. on_iteration is called after every
+// iteration. The fit stops early, keeping the last parameters, on interrupted(), the time
+// limit or the iteration limit.
+FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mixture init,
+                          const FitOptions &opt,
+                          const std::function<void(const FitProgress &)> &on_iteration = {});
+
+// What gmm-init and gmm-fit refuse once the photons are binned: no photons, only surface
+// photons, no power (errors naming the input); surface photons among volume ones: a warning.
+void check_fit_input(const PhotonFeed &feed, const CellTree &tree);
+
+// A kd-tree over the first `initial` photons of the feed (whole batches; 0: all of them).
+CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt);
+
+// Output metadata: the photons' keys (scene, frame, seed, units...), then the provenance
+// chain: the init model's "pg" lines if any, the photons' lines not already there, and this
+// tool's own line.
+Metadata output_metadata(const Metadata &photons, const Metadata *init, const char *tool, int argc,
+                         char **argv);
+std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi);
+
+}  // namespace vp

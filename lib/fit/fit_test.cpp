@@ -1,0 +1,244 @@
+#include "fit/fit.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+namespace vp {
+namespace {
+
+// A known mixture: three anisotropic Gaussians, one of them thin like a caustic sheet.
+struct Truth {
+    std::vector<dvec3> mean{{0, 0, 0}, {1.5, 0.5, 0}, {-1, 1.5, 1}};
+    std::vector<Sym3> cov{Sym3{0.09, 0.03, 0.0, 0.04, 0.01, 0.02}, Sym3{0.01, 0.0, 0.0, 0.16, 0.0, 0.0004},
+                          Sym3{0.04, -0.02, 0.0, 0.03, 0.0, 0.09}};
+    std::vector<double> weight{0.5, 0.3, 0.2};
+};
+
+std::vector<Photon> sample_photons(const Truth &t, size_t n, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<Photon> p(n);
+    for (auto &x : p) {
+        double r = u(rng);
+        size_t s = 0;
+        while (s + 1 < t.weight.size() && r > t.weight[s]) r -= t.weight[s++];
+        Cholesky L(t.cov[s]);
+        dvec3 z(g(rng), g(rng), g(rng));
+        dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
+        x.pos = glm::vec3(t.mean[s] + v);
+        x.power = s == 1 ? glm::vec3(0.2f, 0.4f, 1.2f) : glm::vec3(1.f);
+    }
+    return p;
+}
+
+std::vector<PhotonBatch> batches(const std::vector<Photon> &p, size_t per) {
+    std::vector<PhotonBatch> b;
+    for (size_t i = 0; i < p.size(); i += per) {
+        PhotonBatch x;
+        x.photons.assign(p.begin() + long(i), p.begin() + long(std::min(p.size(), i + per)));
+        x.paths = 2 * x.photons.size();
+        x.meta.set("scene", "test");
+        b.push_back(std::move(x));
+    }
+    return b;
+}
+
+struct Fitted {
+    FitResult r;
+    dvec3 power_in{0.0};
+    uint64_t paths = 0;
+};
+
+Fitted fit(const std::vector<Photon> &p, size_t k, FitOptions fo, size_t per_batch = 4096,
+           uint64_t initial = 0, uint64_t max_photons = 0) {
+    PhotonFeed feed(std::make_unique<PhotonMemorySource>(batches(p, per_batch)), max_photons);
+    CellTree tree = build_cells(feed, initial, CellTreeOptions{4});
+    fo.em.cov_floor = default_cov_floor(feed.lo(), feed.hi());
+    PhotonFeed init_feed(std::make_unique<PhotonMemorySource>(batches(p, per_batch)));
+    CellTree init_tree = build_cells(init_feed, 0, CellTreeOptions{8});
+    auto init = initial_guess(init_tree, k, fo.em.cov_floor, init_feed.inv_paths());
+    Fitted f;
+    f.r = fit_progressive(tree, &feed, 0.0, Mixture::from_gaussians(init), fo);
+    f.power_in = feed.power() * feed.inv_paths();
+    f.paths = feed.paths();
+    return f;
+}
+
+TEST(Fit, RecoversAKnownMixture) {
+    Truth t;
+    auto p = sample_photons(t, 60000, 1);
+    Fitted f = fit(p, 3, FitOptions());
+    ASSERT_EQ(f.r.mix.c.size(), 3u);
+    EXPECT_EQ(f.r.stop, FitStop::Converged);
+    for (size_t s = 0; s < 3; ++s) {
+        SCOPED_TRACE(s);
+        size_t best = 0;
+        for (size_t j = 1; j < 3; ++j)
+            if (glm::length(f.r.mix.c[j].mean - t.mean[s]) < glm::length(f.r.mix.c[best].mean - t.mean[s])) best = j;
+        const EmComponent &g = f.r.mix.c[best];
+        // Sampling error of a mean is about σ/sqrt(n) ≈ 0.3/100; allow 0.02.
+        EXPECT_LT(glm::length(g.mean - t.mean[s]), 0.02);
+        double diff = 0, norm = 0;
+        for (int i = 0; i < 6; ++i) {
+            double w = i == 0 || i == 3 || i == 5 ? 1.0 : 2.0;
+            diff += w * std::pow(g.cov.data()[i] - t.cov[s].data()[i], 2);
+            norm += w * std::pow(t.cov[s].data()[i], 2);
+        }
+        EXPECT_LT(std::sqrt(diff / norm), 0.05);  // Frobenius, relative
+        // π is a share of the EM weight (mean RGB power): component 1's photons weigh 0.6.
+        double pw[3] = {1.0, 0.6, 1.0}, norm_w = 0;
+        for (int j = 0; j < 3; ++j) norm_w += t.weight[size_t(j)] * pw[j];
+        EXPECT_NEAR(g.weight, t.weight[s] * pw[s] / norm_w, 0.01);
+    }
+}
+
+TEST(Fit, PowerIsConservedPerChannel) {
+    Truth t;
+    auto p = sample_photons(t, 20000, 2);
+    Fitted f = fit(p, 40, FitOptions());
+    dvec3 sum(0.0);
+    for (const auto &g : f.r.mix.to_gaussians()) sum += g.power;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], f.power_in[c], 1e-9 * f.power_in[c]);
+    EXPECT_EQ(f.paths, 40000u);
+}
+
+TEST(Fit, DeterministicWhateverTheThreadCount) {
+    Truth t;
+    auto p = sample_photons(t, 30000, 3);
+    FitOptions fo;
+    fo.max_iterations = 25;
+    std::vector<Gaussian> a, b;
+    {
+        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+        a = fit(p, 64, fo).r.mix.to_gaussians();
+    }
+    {
+        tbb::global_control two(tbb::global_control::max_allowed_parallelism, 4);
+        b = fit(p, 64, fo).r.mix.to_gaussians();
+    }
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t s = 0; s < a.size(); ++s) {
+        EXPECT_EQ(a[s].mean, b[s].mean);
+        for (int i = 0; i < 6; ++i) EXPECT_EQ(a[s].cov.data()[i], b[s].cov.data()[i]);
+        EXPECT_EQ(a[s].weight, b[s].weight);
+        EXPECT_EQ(a[s].power, b[s].power);
+    }
+}
+
+TEST(Fit, ReadsMorePhotonsWhenRefinementLacksThem) {
+    Truth t;
+    auto p = sample_photons(t, 64000, 4);
+    FitOptions fo;
+    fo.min_cell_photons = 24;  // leaves of 4 at build time: refinement wants more photons
+    Fitted f = fit(p, 16, fo, 4000, 8000);
+    EXPECT_GE(f.r.photon_rounds, 1u);
+    EXPECT_GT(f.r.photons, 8000u);
+    // Read with eps_photons = 0 and a limit: every whole batch up to the limit is used.
+    fo.eps_photons = 0;
+    Fitted g = fit(p, 16, fo, 4000, 8000, 40000);
+    EXPECT_EQ(g.r.photons, 40000u);
+    EXPECT_EQ(g.paths, 80000u);
+    dvec3 sum(0.0);
+    for (const auto &x : g.r.mix.to_gaussians()) sum += x.power;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], g.power_in[c], 1e-9 * g.power_in[c]);
+}
+
+TEST(Fit, PreviousFrameAsInitialGuessConvergesFaster) {
+    Truth t;
+    auto p1 = sample_photons(t, 30000, 5);
+    t.mean[1] += dvec3(0.02, 0, 0);  // the next frame: a slightly moved component
+    auto p2 = sample_photons(t, 30000, 6);
+    Fitted cold = fit(p2, 32, FitOptions());
+    Fitted first = fit(p1, 32, FitOptions());
+    PhotonFeed feed(std::make_unique<PhotonMemorySource>(batches(p2, 4096)));
+    CellTree tree = build_cells(feed, 0, CellTreeOptions{4});
+    FitOptions fo;
+    fo.em.cov_floor = default_cov_floor(feed.lo(), feed.hi());
+    fo.start_cut = first.r.cut_cells;
+    FitResult warm = fit_progressive(tree, &feed, 0.0, Mixture::from_gaussians(first.r.mix.to_gaussians()), fo);
+    EXPECT_LT(warm.iterations, cold.r.iterations);
+    EXPECT_GT(warm.bound_per_weight, cold.r.bound_per_weight - 2e-3);
+}
+
+void expect_valid(const std::vector<Gaussian> &g) {
+    for (const auto &x : g) {
+        EXPECT_TRUE(std::isfinite(x.mean.x + x.mean.y + x.mean.z));
+        EXPECT_TRUE(std::isfinite(x.weight) && x.weight >= 0);
+        EXPECT_TRUE(std::isfinite(x.power.x + x.power.y + x.power.z));
+        Sym3 f{float(x.cov.xx), float(x.cov.xy), float(x.cov.xz), float(x.cov.yy), float(x.cov.yz), float(x.cov.zz)};
+        EXPECT_TRUE(is_positive_definite(f));
+    }
+}
+
+TEST(Fit, DegenerateInputsGiveAValidModelOrAClearError) {
+    // Coplanar photons.
+    Truth t;
+    auto flat = sample_photons(t, 5000, 7);
+    for (auto &x : flat) x.pos.z = 0.25f;
+    expect_valid(fit(flat, 8, FitOptions()).r.mix.to_gaussians());
+    // Identical photons: one Gaussian is fine, two cannot be seeded.
+    std::vector<Photon> same(100);
+    for (auto &x : same) {
+        x.pos = glm::vec3(1, 2, 3);
+        x.power = glm::vec3(1.f);
+    }
+    Fitted one = fit(same, 1, FitOptions());
+    expect_valid(one.r.mix.to_gaussians());
+    EXPECT_NEAR(one.r.mix.c[0].mean.y, 2.0, 1e-6);
+    EXPECT_THROW(fit(same, 2, FitOptions()), Error);
+    // A single photon.
+    std::vector<Photon> single(1, same[0]);
+    expect_valid(fit(single, 1, FitOptions()).r.mix.to_gaussians());
+    // More Gaussians than photons: gmm-init refuses...
+    auto few = sample_photons(t, 10, 8);
+    EXPECT_THROW(fit(few, 64, FitOptions()), Error);
+    // ...and gmm-fit given such a model still returns a valid one (dead components weigh 0).
+    PhotonFeed feed(std::make_unique<PhotonMemorySource>(batches(few, 4096)));
+    CellTree tree = build_cells(feed, 0, CellTreeOptions{4});
+    std::vector<Gaussian> many(64);
+    for (size_t i = 0; i < many.size(); ++i) {
+        many[i].mean = dvec3(few[i % 10].pos) + dvec3(0.01 * double(i), 0, 0);
+        many[i].cov = Sym3::identity(0.01);
+        many[i].weight = 1.0 / 64;
+    }
+    FitOptions fo;
+    fo.em.cov_floor = default_cov_floor(feed.lo(), feed.hi());
+    FitResult r = fit_progressive(tree, &feed, 0.0, Mixture::from_gaussians(many), fo);
+    expect_valid(r.mix.to_gaussians());
+    EXPECT_TRUE(std::isfinite(r.bound_per_weight));
+    // Zero photons, and photons without power: errors.
+    std::vector<Photon> dark(10);
+    EXPECT_THROW(fit(dark, 1, FitOptions()), Error);
+    EXPECT_THROW(fit({}, 1, FitOptions()), Error);
+}
+
+TEST(Fit, WeightCutSplitsTheHeaviestCellsFirst) {
+    Truth t;
+    auto p = sample_photons(t, 4000, 9);
+    PhotonFeed feed(std::make_unique<PhotonMemorySource>(batches(p, 4096)));
+    CellTree tree = build_cells(feed, 0, CellTreeOptions{8});
+    auto cut = weight_cut(tree, 100);
+    ASSERT_EQ(cut.size(), 100u);
+    double W = 0, maxw = 0, minw = INFINITY;
+    for (int32_t i : cut) {
+        W += tree.node(i).s.W;
+        maxw = std::max(maxw, tree.node(i).s.W);
+        minw = std::min(minw, tree.node(i).s.W);
+    }
+    EXPECT_NEAR(W, tree.root().s.W, 1e-9 * W);  // a partition of the photons
+    // Every cut cell's parent was heavier than every cell left unsplit.
+    for (int32_t i : cut) EXPECT_GE(tree.node(tree.node(i).parent).s.W, maxw * (1 - 1e-12));
+    EXPECT_GT(minw, 0.0);
+    auto g = initial_guess(tree, 100, 1e-8, feed.inv_paths());
+    ASSERT_EQ(g.size(), 100u);
+    double ws = 0;
+    for (const auto &x : g) ws += x.weight;
+    EXPECT_NEAR(ws, 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace vp

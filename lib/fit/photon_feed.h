@@ -1,0 +1,99 @@
+// Photons for the fit, read progressively: whole batches from a file or a pipe (so the flux
+// normalisation by emitted paths stays exact), either collected for the kd-tree build or binned
+// straight into a tree batch by batch, so memory holds one batch whatever the stream length.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fit/cells.h"
+#include "io/photon_file.h"
+#include "io/stream.h"
+
+namespace vp {
+
+class PhotonSource {
+public:
+    virtual ~PhotonSource() = default;
+    // false at the end of input.
+    virtual bool next(PhotonBatch &batch) = 0;
+    virtual std::string name() const = 0;
+    // Bytes left in the input, when known (regular files).
+    virtual std::optional<uint64_t> bytes_left() const { return std::nullopt; }
+};
+
+// A photon file or pipe ("-" is stdin).
+class PhotonFileSource : public PhotonSource {
+public:
+    explicit PhotonFileSource(const std::string &path) : in_(path), reader_(in_) {}
+    bool next(PhotonBatch &batch) override { return reader_.next(batch); }
+    std::string name() const override { return in_.name(); }
+    std::optional<uint64_t> bytes_left() const override { return in_.remaining(); }
+
+private:
+    InputStream in_;
+    PhotonReader reader_;
+};
+
+// Batches held in memory (tests).
+class PhotonMemorySource : public PhotonSource {
+public:
+    explicit PhotonMemorySource(std::vector<PhotonBatch> b) : batches_(std::move(b)) {}
+    bool next(PhotonBatch &batch) override {
+        if (i_ >= batches_.size()) return false;
+        batch = batches_[i_++];
+        return true;
+    }
+    std::string name() const override { return "(memory)"; }
+
+private:
+    std::vector<PhotonBatch> batches_;
+    size_t i_ = 0;
+};
+
+class PhotonFeed {
+public:
+    // max_photons: stop reading once this many have been read (0: no limit). Limits are met
+    // with whole batches, so the count may go over by less than one batch.
+    explicit PhotonFeed(std::unique_ptr<PhotonSource> src, uint64_t max_photons = 0)
+        : src_(std::move(src)), max_(max_photons) {}
+
+    // Reads whole batches until at least n more photons were read (or input or limit ends);
+    // appends them to `out`. Returns the number read.
+    uint64_t read_points(uint64_t n, std::vector<WeightedPoint> &out);
+    // Same, binning each batch into `tree` as it arrives.
+    uint64_t insert(uint64_t n, CellTree &tree);
+
+    bool exhausted() const { return done_ || (max_ && photons_ >= max_); }
+    uint64_t photons() const { return photons_; }
+    uint64_t paths() const { return paths_; }
+    size_t batches() const { return batches_; }
+    double inv_paths() const { return paths_ ? 1.0 / double(paths_) : 0.0; }
+    const Metadata &meta() const { return meta_; }  // of the first batch
+    std::string name() const { return src_->name(); }
+    // Surface photons (kPhotonSurface) are read but not fitted: the model is of scattering
+    // events in media. The bounds and power below are of the volume photons.
+    uint64_t surface_photons() const { return surface_; }
+    uint64_t volume_photons() const { return volume_; }
+    // Bounds of every volume photon read so far (lo > hi before the first).
+    glm::vec3 lo() const { return lo_; }
+    glm::vec3 hi() const { return hi_; }
+    dvec3 power() const { return power_; }  // Σ stored RGB power of the volume photons read
+
+private:
+    template <class Sink>
+    uint64_t pull(uint64_t n, Sink &&sink);
+    std::unique_ptr<PhotonSource> src_;
+    uint64_t max_ = 0, photons_ = 0, paths_ = 0, surface_ = 0, volume_ = 0;
+    size_t batches_ = 0;
+    bool done_ = false;
+    Metadata meta_;
+    PhotonBatch batch_;
+    std::vector<WeightedPoint> points_;
+    glm::vec3 lo_{1.f}, hi_{-1.f};
+    dvec3 power_{0.0};
+};
+
+}  // namespace vp

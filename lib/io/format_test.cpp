@@ -1,0 +1,375 @@
+// Round trips, merging by cat, truncation and corruption of all three formats.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <unistd.h>
+
+#include "io/crc32.h"
+#include "io/gmm_file.h"
+#include "io/gmm_tree_file.h"
+#include "io/inspect.h"
+#include "io/photon_file.h"
+
+using namespace vp;
+
+namespace {
+
+std::string temp_path(const std::string &name) {
+    static std::string dir = [] {
+        char tmpl[] = "/tmp/vpgmm-format-test.XXXXXX";
+        return std::string(mkdtemp(tmpl));
+    }();
+    return dir + "/" + name;
+}
+
+std::string slurp(const std::string &p) {
+    std::ifstream f(p, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+void spit(const std::string &p, const std::string &data) {
+    std::ofstream f(p, std::ios::binary);
+    f << data;
+}
+
+std::vector<Photon> random_photons(size_t n, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> u(-5, 5), pw(0, 3);
+    std::vector<Photon> v(n);
+    for (auto &p : v) {
+        p.pos = {u(rng), u(rng), u(rng)};
+        p.power = {pw(rng), pw(rng), pw(rng)};
+        glm::vec3 d(u(rng), u(rng), u(rng) + 0.01f);
+        p.dir = glm::normalize(d);
+        p.depth = uint16_t(rng() % 9);
+        p.flags = uint16_t(rng() % 4);
+    }
+    return v;
+}
+
+Gaussian random_gaussian(std::mt19937_64 &rng) {
+    std::uniform_real_distribution<double> u(-1, 1), pos(0.01, 1);
+    Gaussian g;
+    g.mean = {u(rng) * 10, u(rng) * 10, u(rng) * 10};
+    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    g.cov = Sym3::from_mat(a * glm::transpose(a)) + Sym3::identity(0.01);
+    g.power = {pos(rng), pos(rng), pos(rng)};
+    g.weight = pos(rng);
+    return g;
+}
+
+bool same(const Photon &a, const Photon &b) {
+    return a.pos == b.pos && a.power == b.power && a.dir == b.dir && a.depth == b.depth && a.flags == b.flags;
+}
+
+// Writes batches of the given sizes; returns the offsets where each batch starts, plus the end.
+std::vector<size_t> write_batches(const std::string &path, const std::vector<size_t> &sizes,
+                                  std::vector<Photon> &all, uint64_t &paths) {
+    OutputFile out(path);
+    Metadata m;
+    m.set("scene", "test.json");
+    m.add_provenance("format_test", 0, nullptr);
+    PhotonWriter w(out, m);
+    std::vector<size_t> offsets;
+    size_t off = 0;
+    for (size_t i = 0; i < sizes.size(); ++i) {
+        auto ph = random_photons(sizes[i], 100 + i);
+        all.insert(all.end(), ph.begin(), ph.end());
+        paths += 1000 + i;
+        offsets.push_back(off);
+        w.write_batch(ph, 1000 + i);
+        out.flush();
+        off += encode_header({FileKind::Photons, kMajor, kMinor, 0, kFixedHeaderBytes, 0, kPhotonRecordBytes, 0,
+                              sizes[i], 1000 + i, m, 0})
+                   .size() +
+               sizes[i] * kPhotonRecordBytes + kTrailerBytes;
+    }
+    offsets.push_back(off);
+    out.commit();
+    return offsets;
+}
+
+int fault_of(const std::string &path) {
+    std::string msg;
+    return validate_file(path, msg);
+}
+
+}  // namespace
+
+TEST(Crc32, KnownValues) {
+    EXPECT_EQ(crc32("123456789", 9), 0xCBF43926u);  // the standard check value
+    EXPECT_EQ(crc32("", 0), 0u);
+    EXPECT_EQ(crc32("6789", 4, crc32("12345", 5)), 0xCBF43926u);
+}
+
+TEST(Metadata, RoundTripAndStrictParse) {
+    Metadata m;
+    m.set("scene", "a b=c");
+    m.add("pg", "tool\t0.1\tcmd 'x'");
+    m.add("pg", "tool2\t0.1\tcmd2");
+    Metadata back = Metadata::parse(m.serialize(), "t");
+    EXPECT_EQ(back.entries(), m.entries());
+    EXPECT_EQ(back.get_all("pg").size(), 2u);
+    EXPECT_THROW(Metadata::parse("noequals\n", "t"), Error);
+    EXPECT_THROW(Metadata::parse("Upper=1\n", "t"), Error);
+    EXPECT_THROW(Metadata::parse("k=1", "t"), Error);  // unterminated
+    EXPECT_THROW(m.add("bad key", "v"), Error);
+}
+
+TEST(Metadata, CommandLineQuoting) {
+    const char *argv[] = {"gmm-fit", "in put", "it's", "-k", "4096"};
+    EXPECT_EQ(quote_command_line(5, argv), "gmm-fit 'in put' 'it'\\''s' -k 4096");
+}
+
+TEST(PhotonFile, RoundTripManyBatches) {
+    std::vector<Photon> all;
+    uint64_t paths = 0;
+    std::string p = temp_path("rt.photons");
+    write_batches(p, {10, 0, 70000, 3}, all, paths);
+    PhotonSet s = read_photons(p);
+    EXPECT_EQ(s.batches, 4u);
+    EXPECT_EQ(s.paths, paths);
+    ASSERT_EQ(s.photons.size(), all.size());
+    for (size_t i = 0; i < all.size(); ++i) ASSERT_TRUE(same(s.photons[i], all[i])) << i;
+    EXPECT_EQ(s.meta.get("scene").value_or(""), "test.json");
+}
+
+TEST(PhotonFile, CatOfTwoFilesIsOneFileWithSummedPaths) {
+    std::vector<Photon> a, b;
+    uint64_t pa = 0, pb = 0;
+    write_batches(temp_path("a.photons"), {5, 6}, a, pa);
+    write_batches(temp_path("b.photons"), {7}, b, pb);
+    spit(temp_path("ab.photons"), slurp(temp_path("a.photons")) + slurp(temp_path("b.photons")));
+    PhotonSet s = read_photons(temp_path("ab.photons"));
+    EXPECT_EQ(s.batches, 3u);
+    EXPECT_EQ(s.paths, pa + pb);
+    ASSERT_EQ(s.photons.size(), a.size() + b.size());
+    for (size_t i = 0; i < b.size(); ++i) EXPECT_TRUE(same(s.photons[a.size() + i], b[i]));
+}
+
+TEST(PhotonFile, TruncationAtEveryBatchBoundaryIsDetected) {
+    std::vector<Photon> all;
+    uint64_t paths = 0;
+    std::string p = temp_path("trunc.photons");
+    auto offsets = write_batches(p, {4, 9, 2}, all, paths);
+    std::string data = slurp(p);
+    ASSERT_EQ(offsets.back(), data.size());
+    // Cutting exactly at a boundary leaves a valid, shorter file (that is what cat relies on):
+    // the reader must then report fewer batches. Cutting anywhere else must be a fault.
+    for (size_t cut = 0; cut < data.size(); ++cut) {
+        std::string q = temp_path("cut.photons");
+        spit(q, data.substr(0, cut));
+        bool boundary = std::find(offsets.begin(), offsets.end(), cut) != offsets.end();
+        int f = fault_of(q);
+        if (boundary && cut > 0) {
+            EXPECT_EQ(f, 0) << "cut at boundary " << cut;
+            size_t nb = size_t(std::find(offsets.begin(), offsets.end(), cut) - offsets.begin());
+            EXPECT_EQ(read_photons(q).batches, nb);
+        } else {
+            EXPECT_EQ(f, int(Fault::Truncated)) << "cut at " << cut;
+        }
+    }
+}
+
+TEST(PhotonFile, EveryBitFlipIsDetected) {
+    std::vector<Photon> all;
+    uint64_t paths = 0;
+    std::string p = temp_path("flip.photons");
+    write_batches(p, {3, 2}, all, paths);
+    std::string data = slurp(p);
+    std::mt19937_64 rng(7);
+    // Every byte once, a random bit in it.
+    for (size_t i = 0; i < data.size(); ++i) {
+        std::string d = data;
+        d[i] = char(d[i] ^ (1 << (rng() % 8)));
+        std::string q = temp_path("flipped.photons");
+        spit(q, d);
+        int f = fault_of(q);
+        EXPECT_NE(f, 0) << "flip at byte " << i << " went unnoticed";
+        EXPECT_NE(f, int(Fault::Record)) << "flip at byte " << i << " read as a bad value, not corruption";
+    }
+}
+
+TEST(PhotonFile, RejectsBadValuesEvenWithValidChecksums) {
+    std::string p = temp_path("nan.photons");
+    auto ph = random_photons(3, 1);
+    ph[1].power.y = NAN;
+    {
+        OutputFile out(p);
+        PhotonWriter w(out, Metadata());
+        w.write_batch(ph, 3);
+        out.commit();
+    }
+    EXPECT_EQ(fault_of(p), int(Fault::Record));
+    ph[1].power.y = -1;
+    {
+        OutputFile out(p);
+        PhotonWriter w(out, Metadata());
+        w.write_batch(ph, 3);
+        out.commit();
+    }
+    EXPECT_EQ(fault_of(p), int(Fault::Record));
+}
+
+TEST(PhotonFile, ClaimedCountLargerThanFileIsTruncatedBeforeAllocating) {
+    std::string p = temp_path("huge.photons");
+    UnitHeader h;
+    h.kind = FileKind::Photons;
+    h.record_bytes = kPhotonRecordBytes;
+    h.record_count = uint64_t(1) << 60;
+    h.aux = 1;
+    auto bytes = encode_header(h);
+    spit(p, std::string(bytes.begin(), bytes.end()));
+    EXPECT_EQ(fault_of(p), int(Fault::Truncated));
+}
+
+TEST(PhotonFile, WrongKindAndVersion) {
+    std::string p = temp_path("k.gmm");
+    Gmm g;
+    std::mt19937_64 rng(3);
+    g.components.push_back(random_gaussian(rng));
+    write_gmm(p, g);
+    EXPECT_THROW(read_photons(p), FormatError);
+    std::string d = slurp(p);
+    d[8] = 2;  // major version 2
+    spit(p, d);
+    EXPECT_EQ(fault_of(p), int(Fault::Version));
+    spit(p, "hello world, this is text and not a vpgmm file at all");
+    EXPECT_EQ(fault_of(p), int(Fault::Magic));
+    spit(p, "");
+    EXPECT_EQ(fault_of(p), int(Fault::Truncated));
+    EXPECT_EQ(fault_of(temp_path("does-not-exist")), int(Fault::Io));
+}
+
+TEST(GmmFile, RoundTripIsExactInFloat32AndSmall) {
+    std::mt19937_64 rng(11);
+    Gmm g;
+    g.meta.set("photons_fitted", "1000000");
+    for (int i = 0; i < 4096; ++i) g.components.push_back(random_gaussian(rng));
+    std::string p = temp_path("m.gmm");
+    write_gmm(p, g);
+    Gmm back = read_gmm(p);
+    ASSERT_EQ(back.components.size(), g.components.size());
+    for (size_t i = 0; i < g.components.size(); ++i) {
+        const auto &a = g.components[i], &b = back.components[i];
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_EQ(float(a.mean[c]), float(b.mean[c]));
+            EXPECT_EQ(float(a.power[c]), float(b.power[c]));
+        }
+        for (int c = 0; c < 6; ++c) EXPECT_EQ(float(a.cov.data()[c]), float(b.cov.data()[c]));
+        EXPECT_EQ(float(a.weight), float(b.weight));
+    }
+    EXPECT_EQ(back.meta.get("photons_fitted").value_or(""), "1000000");
+    EXPECT_LE(slurp(p).size(), 256u * 1024u) << "4096 components must fit in 256 KB";
+}
+
+TEST(GmmFile, WriterRefusesWhatTheReaderWouldReject) {
+    Gmm g;
+    Gaussian bad;
+    bad.cov = {1, 2, 0, 1, 0, 1};  // indefinite
+    g.components.push_back(bad);
+    EXPECT_THROW(write_gmm(temp_path("bad.gmm"), g), Error);
+    EXPECT_NE(access(temp_path("bad.gmm").c_str(), F_OK), 0) << "no partial output on failure";
+}
+
+TEST(GmmFile, BitFlipsAndTruncationDetected) {
+    std::mt19937_64 rng(5);
+    Gmm g;
+    for (int i = 0; i < 4; ++i) g.components.push_back(random_gaussian(rng));
+    std::string p = temp_path("f.gmm");
+    write_gmm(p, g);
+    std::string data = slurp(p);
+    for (size_t i = 0; i < data.size(); ++i) {
+        std::string d = data;
+        d[i] = char(d[i] ^ (1 << (i % 8)));
+        spit(temp_path("g.gmm"), d);
+        EXPECT_NE(fault_of(temp_path("g.gmm")), 0) << i;
+        spit(temp_path("g.gmm"), data.substr(0, i));
+        EXPECT_EQ(fault_of(temp_path("g.gmm")), int(Fault::Truncated)) << i;
+    }
+    spit(temp_path("g.gmm"), data + "x");
+    EXPECT_EQ(fault_of(temp_path("g.gmm")), int(Fault::Header)) << "trailing garbage";
+}
+
+namespace {
+GmmTree small_tree(std::mt19937_64 &rng) {
+    GmmTree t;
+    t.leaf_count = 3;
+    for (int i = 0; i < 3; ++i) {
+        TreeNode n;
+        n.g = random_gaussian(rng);
+        n.box_min = glm::vec3(n.g.mean) - 1.f;
+        n.box_max = glm::vec3(n.g.mean) + 1.f;
+        t.nodes.push_back(n);
+    }
+    auto join = [&](uint32_t a, uint32_t b) {
+        TreeNode n;
+        n.g = t.nodes[a].g;
+        n.left = a;
+        n.right = b;
+        n.box_min = glm::min(t.nodes[a].box_min, t.nodes[b].box_min);
+        n.box_max = glm::max(t.nodes[a].box_max, t.nodes[b].box_max);
+        t.nodes[a].parent = t.nodes[b].parent = uint32_t(t.nodes.size());
+        t.nodes.push_back(n);
+        return uint32_t(t.nodes.size() - 1);
+    };
+    join(join(0, 2), 1);
+    return t;
+}
+}  // namespace
+
+TEST(GmmTreeFile, RoundTripAndStructureChecks) {
+    std::mt19937_64 rng(9);
+    GmmTree t = small_tree(rng);
+    std::string p = temp_path("t.gtree");
+    write_gmm_tree(p, t);
+    GmmTree back = read_gmm_tree(p);
+    ASSERT_EQ(back.nodes.size(), 5u);
+    EXPECT_EQ(back.leaf_count, 3u);
+    for (size_t i = 0; i < 5; ++i) {
+        EXPECT_EQ(back.nodes[i].left, t.nodes[i].left);
+        EXPECT_EQ(back.nodes[i].parent, t.nodes[i].parent);
+        EXPECT_EQ(back.nodes[i].box_max, t.nodes[i].box_max);
+    }
+    GmmTree bad = t;
+    bad.nodes[4].left = 4;  // self link
+    EXPECT_THROW(write_gmm_tree(temp_path("bad.gtree"), bad), FormatError);
+    bad = t;
+    bad.nodes[3].box_max.x -= 0.5f;  // no longer contains child 0 or 2
+    EXPECT_THROW(write_gmm_tree(temp_path("bad.gtree"), bad), FormatError);
+    bad = t;
+    bad.nodes[0].parent = 4;
+    EXPECT_THROW(write_gmm_tree(temp_path("bad.gtree"), bad), FormatError);
+    bad = t;
+    bad.leaf_count = 2;
+    EXPECT_THROW(write_gmm_tree(temp_path("bad.gtree"), bad), FormatError);
+}
+
+TEST(Stream, OutputIsAtomic) {
+    std::string p = temp_path("atomic.bin");
+    spit(p, "old");
+    {
+        OutputFile out(p);
+        out.write("new data", 8);
+        // destroyed without commit: the old file stays, no temporary is left behind
+    }
+    EXPECT_EQ(slurp(p), "old");
+    {
+        OutputFile out(p);
+        out.write("new data", 8);
+        out.commit();
+    }
+    EXPECT_EQ(slurp(p), "new data");
+    std::string dir = p.substr(0, p.rfind('/'));
+    std::string cmd = "ls -a " + dir + " | grep -c tmp";
+    FILE *f = popen(cmd.c_str(), "r");
+    int n = -1;
+    ASSERT_EQ(fscanf(f, "%d", &n), 1);
+    pclose(f);
+    EXPECT_EQ(n, 0);
+}

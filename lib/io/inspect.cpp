@@ -1,0 +1,331 @@
+#include "io/inspect.h"
+
+#include <algorithm>
+#include <cinttypes>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "io/gmm_file.h"
+#include "io/gmm_tree_file.h"
+#include "io/photon_file.h"
+
+namespace vp {
+
+namespace {
+
+
+struct Bounds {
+    dvec3 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
+    void add(const dvec3 &p) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    bool empty() const { return lo.x > hi.x; }
+    std::string str() const {
+        if (empty()) return "(empty)";
+        return strprintf("[%.6g %.6g %.6g] .. [%.6g %.6g %.6g]", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
+    }
+};
+
+struct Running {  // min / mean / max of a scalar
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo, sum = 0;
+    uint64_t n = 0;
+    void add(double v) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+        sum += v;
+        ++n;
+    }
+    std::string str(const char *fmt = "%.6g") const {
+        if (!n) return "(none)";
+        return strprintf(fmt, lo) + " / " + strprintf(fmt, sum / double(n)) + " / " + strprintf(fmt, hi);
+    }
+};
+
+std::string rgb(const dvec3 &c) { return strprintf("%.6g %.6g %.6g", c.x, c.y, c.z); }
+
+void print_metadata(const Metadata &m, FILE *out) {
+    if (m.empty()) return;
+    std::fprintf(out, "metadata:\n");
+    for (const auto &e : m.entries()) {
+        std::string v = e.second;
+        for (char &c : v)
+            if (c == '\t') c = ' ';
+        std::fprintf(out, "  %s=%s\n", e.first.c_str(), v.c_str());
+    }
+}
+
+void print_header_line(const std::string &path, FileKind k, const UnitHeader &h, FILE *out) {
+    std::fprintf(out, "file: %s\nkind: %s\nversion: %u.%u\nrecord bytes: %u\n", path.c_str(),
+                 kind_name(k), h.major, h.minor, h.record_bytes);
+}
+
+void summary_photons(InputStream &in, const std::string &path, FILE *out) {
+    PhotonReader reader(in);
+    PhotonBatch b;
+    Metadata first;
+    uint64_t paths = 0, n = 0, surface = 0, caustic = 0;
+    dvec3 power(0.0);
+    Bounds box;
+    Running pw, depth;
+    while (reader.next(b)) {
+        if (reader.batches() == 1) first = b.meta;
+        paths += b.paths;
+        for (const Photon &p : b.photons) {
+            ++n;
+            power += dvec3(p.power);
+            box.add(dvec3(p.pos));
+            pw.add((double(p.power.x) + p.power.y + p.power.z) / 3);
+            depth.add(p.depth);
+            if (p.flags & kPhotonSurface) ++surface;
+            if (p.flags & kPhotonCaustic) ++caustic;
+        }
+    }
+    print_header_line(path, FileKind::Photons, reader.last_header(), out);
+    std::fprintf(out, "batches: %zu\nphotons: %" PRIu64 " (volume %" PRIu64 ", surface %" PRIu64
+                      ", caustic %" PRIu64 ")\n",
+                 reader.batches(), n, n - surface, surface, caustic);
+    std::fprintf(out, "emitted paths: %" PRIu64 "\n", paths);
+    std::fprintf(out, "bounds: %s\n", box.str().c_str());
+    std::fprintf(out, "stored power (sum, RGB): %s\n", rgb(power).c_str());
+    std::fprintf(out, "flux (sum / paths) [W]: %s\n", rgb(paths ? power / double(paths) : dvec3(0.0)).c_str());
+    std::fprintf(out, "power per photon (min/mean/max of RGB mean): %s\n", pw.str().c_str());
+    std::fprintf(out, "depth (min/mean/max): %s\n", depth.str("%.3g").c_str());
+    std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
+    print_metadata(first, out);
+}
+
+void summarise_gaussians(const std::vector<Gaussian> &gs, FILE *out, const char *noun) {
+    dvec3 power(0.0);
+    double wsum = 0;
+    Bounds box;
+    Running sd_min, sd_max;
+    for (const auto &g : gs) {
+        power += g.power;
+        wsum += g.weight;
+        box.add(g.mean);
+        Eigen3 e(g.cov);
+        sd_min.add(std::sqrt(std::max(e.values[0], 0.0)));
+        sd_max.add(std::sqrt(std::max(e.values[2], 0.0)));
+    }
+    std::fprintf(out, "%s: %zu\n", noun, gs.size());
+    std::fprintf(out, "weight sum: %.9g\n", wsum);
+    std::fprintf(out, "power (sum, RGB) [W]: %s\n", rgb(power).c_str());
+    std::fprintf(out, "means bounds: %s\n", box.str().c_str());
+    std::fprintf(out, "smallest std-dev (min/mean/max): %s\n", sd_min.str().c_str());
+    std::fprintf(out, "largest std-dev (min/mean/max): %s\n", sd_max.str().c_str());
+}
+
+void summary_gmm(InputStream &in, const std::string &path, FILE *out) {
+    UnitHeader h;
+    Gmm gmm = read_gmm(in, &h);
+    print_header_line(path, FileKind::Gmm, h, out);
+    summarise_gaussians(gmm.components, out, "components");
+    std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
+    print_metadata(gmm.meta, out);
+}
+
+void summary_tree(InputStream &in, const std::string &path, FILE *out) {
+    UnitHeader h;
+    GmmTree t = read_gmm_tree(in, &h);
+    print_header_line(path, FileKind::GmmTree, h, out);
+    std::fprintf(out, "nodes: %zu\nleaves: %u\n", t.nodes.size(), t.leaf_count);
+    if (!t.nodes.empty()) {
+        // Depth of each node from the root; nodes are stored children-first, so walk backwards.
+        std::vector<uint32_t> depth(t.nodes.size(), 0);
+        Running leaf_depth;
+        for (size_t i = t.nodes.size(); i-- > 0;) {
+            const TreeNode &n = t.nodes[i];
+            if (!n.is_leaf()) depth[n.left] = depth[n.right] = depth[i] + 1;
+        }
+        for (uint32_t i = 0; i < t.leaf_count; ++i) leaf_depth.add(depth[i]);
+        std::fprintf(out, "leaf depth (min/mean/max): %s\n", leaf_depth.str("%.3g").c_str());
+        const TreeNode &r = t.nodes[t.root()];
+        std::fprintf(out, "root power [W]: %s\n", rgb(r.g.power).c_str());
+        std::fprintf(out, "root box: [%.6g %.6g %.6g] .. [%.6g %.6g %.6g]\n", r.box_min.x, r.box_min.y,
+                     r.box_min.z, r.box_max.x, r.box_max.y, r.box_max.z);
+        summarise_gaussians(tree_leaves(t), out, "leaf components");
+    }
+    std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
+    print_metadata(t.meta, out);
+}
+
+// ---- dumps ----------------------------------------------------------------------------
+
+std::string jstr(const std::string &s) {
+    std::string o = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') o += '\\', o += c;
+        else if (c == '\t') o += "\\t";
+        else if ((unsigned char)c < 0x20) o += strprintf("\\u%04x", c);
+        else o += c;
+    }
+    return o + "\"";
+}
+
+// %.9g round-trips any float32 exactly.
+std::string f9(double v) { return strprintf("%.9g", v); }
+std::string vec_json(const dvec3 &v) { return "[" + f9(v.x) + "," + f9(v.y) + "," + f9(v.z) + "]"; }
+std::string link(uint32_t v) { return v == kNoNode ? "-1" : std::to_string(v); }
+
+std::string meta_json(const Metadata &m) {
+    std::string s = "[";
+    bool first = true;
+    for (const auto &e : m.entries()) {
+        s += (first ? "" : ",") + std::string("[") + jstr(e.first) + "," + jstr(e.second) + "]";
+        first = false;
+    }
+    return s + "]";
+}
+
+std::string gaussian_json(const Gaussian &g) {
+    std::string s = "\"power\":" + vec_json(g.power) + ",\"mean\":" + vec_json(g.mean) + ",\"cov\":[";
+    for (int i = 0; i < 6; ++i) s += (i ? "," : "") + f9(g.cov.data()[i]);
+    return s + "],\"weight\":" + f9(g.weight);
+}
+
+std::string gaussian_csv(const Gaussian &g) {
+    std::string s = f9(g.power.x) + "," + f9(g.power.y) + "," + f9(g.power.z) + "," + f9(g.mean.x) + "," +
+                    f9(g.mean.y) + "," + f9(g.mean.z);
+    for (int i = 0; i < 6; ++i) s += "," + f9(g.cov.data()[i]);
+    return s + "," + f9(g.weight);
+}
+const char *kGaussCsvHeader = "power_r,power_g,power_b,mean_x,mean_y,mean_z,cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz,weight";
+
+void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
+    PhotonReader reader(in);
+    PhotonBatch b;
+    uint64_t written = 0;
+    if (fmt == DumpFormat::Csv)
+        std::fprintf(out, "batch,x,y,z,power_r,power_g,power_b,dir_x,dir_y,dir_z,depth,flags\n");
+    else
+        std::fprintf(out, "{\"kind\":\"photons\",\"batches\":[");
+    while (reader.next(b)) {
+        size_t bi = reader.batches();
+        if (fmt == DumpFormat::Json)
+            std::fprintf(out, "%s\n{\"paths\":%" PRIu64 ",\"metadata\":%s,\"photons\":[", bi > 1 ? "," : "",
+                         b.paths, meta_json(b.meta).c_str());
+        bool first = true;
+        for (const Photon &p : b.photons) {
+            if (limit && written >= limit) break;
+            ++written;
+            if (fmt == DumpFormat::Csv) {
+                std::fprintf(out, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u\n", bi, p.pos.x, p.pos.y,
+                             p.pos.z, p.power.x, p.power.y, p.power.z, p.dir.x, p.dir.y, p.dir.z, p.depth, p.flags);
+            } else {
+                std::fprintf(out, "%s\n{\"pos\":%s,\"power\":%s,\"dir\":%s,\"depth\":%u,\"flags\":%u}", first ? "" : ",",
+                             vec_json(dvec3(p.pos)).c_str(), vec_json(dvec3(p.power)).c_str(),
+                             vec_json(dvec3(p.dir)).c_str(), p.depth, p.flags);
+                first = false;
+            }
+        }
+        if (fmt == DumpFormat::Json) std::fprintf(out, "]}");
+    }
+    if (fmt == DumpFormat::Json) std::fprintf(out, "]}\n");
+}
+
+void dump_gaussians(const std::string &kind, const Metadata &meta, const std::vector<Gaussian> &gs,
+                    DumpFormat fmt, uint64_t limit, FILE *out) {
+    uint64_t n = limit ? std::min<uint64_t>(limit, gs.size()) : gs.size();
+    if (fmt == DumpFormat::Csv) {
+        std::fprintf(out, "%s\n", kGaussCsvHeader);
+        for (uint64_t i = 0; i < n; ++i) std::fprintf(out, "%s\n", gaussian_csv(gs[i]).c_str());
+        return;
+    }
+    std::fprintf(out, "{\"kind\":%s,\"metadata\":%s,\"components\":[", jstr(kind).c_str(), meta_json(meta).c_str());
+    for (uint64_t i = 0; i < n; ++i) std::fprintf(out, "%s\n{%s}", i ? "," : "", gaussian_json(gs[i]).c_str());
+    std::fprintf(out, "]}\n");
+}
+
+void dump_tree(const GmmTree &t, DumpFormat fmt, uint64_t limit, FILE *out) {
+    uint64_t n = limit ? std::min<uint64_t>(limit, t.nodes.size()) : t.nodes.size();
+    if (fmt == DumpFormat::Csv) {
+        std::fprintf(out, "node,%s,box_min_x,box_min_y,box_min_z,box_max_x,box_max_y,box_max_z,left,right,parent\n",
+                     kGaussCsvHeader);
+        for (uint64_t i = 0; i < n; ++i) {
+            const TreeNode &d = t.nodes[i];
+            std::fprintf(out, "%" PRIu64 ",%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%s,%s,%s\n", i, gaussian_csv(d.g).c_str(),
+                         d.box_min.x, d.box_min.y, d.box_min.z, d.box_max.x, d.box_max.y, d.box_max.z,
+                         link(d.left).c_str(), link(d.right).c_str(), link(d.parent).c_str());
+        }
+        return;
+    }
+    std::fprintf(out, "{\"kind\":\"gmm-tree\",\"metadata\":%s,\"leaf_count\":%u,\"nodes\":[", meta_json(t.meta).c_str(),
+                 t.leaf_count);
+    for (uint64_t i = 0; i < n; ++i) {
+        const TreeNode &d = t.nodes[i];
+        std::fprintf(out, "%s\n{%s,\"box_min\":%s,\"box_max\":%s,\"left\":%s,\"right\":%s,\"parent\":%s}", i ? "," : "",
+                     gaussian_json(d.g).c_str(), vec_json(dvec3(d.box_min)).c_str(),
+                     vec_json(dvec3(d.box_max)).c_str(), link(d.left).c_str(), link(d.right).c_str(),
+                     link(d.parent).c_str());
+    }
+    std::fprintf(out, "]}\n");
+}
+
+// The kind from the magic; for anything else let the photon reader produce the precise
+// message (empty input, damaged magic, foreign file).
+FileKind require_kind(InputStream &in) {
+    FileKind k = detect_kind(in);
+    if (k == FileKind::Unknown) read_unit_header(in, FileKind::Photons, kPhotonRecordBytes, in.name());
+    return k;
+}
+
+}  // namespace
+
+void print_summary(const std::string &path, FILE *out) {
+    InputStream in(path);
+    switch (require_kind(in)) {
+    case FileKind::Photons: summary_photons(in, path, out); break;
+    case FileKind::Gmm: summary_gmm(in, path, out); break;
+    default: summary_tree(in, path, out); break;
+    }
+}
+
+int validate_file(const std::string &path, std::string &message) {
+    try {
+        InputStream in(path);
+        FileKind k = require_kind(in);
+        switch (k) {
+        case FileKind::Gmm: read_gmm(in); break;
+        case FileKind::GmmTree: read_gmm_tree(in); break;
+        default: read_photons(in); break;
+        }
+        message = path + ": ok (" + kind_name(k) + ")";
+        return 0;
+    } catch (const FormatError &e) {
+        message = e.what();
+        return int(e.fault);
+    } catch (const Error &e) {
+        message = e.what();
+        return int(Fault::Io);
+    }
+}
+
+void dump_file(const std::string &path, DumpFormat fmt, uint64_t limit, FILE *out) {
+    InputStream in(path);
+    switch (require_kind(in)) {
+    case FileKind::Photons: dump_photons(in, fmt, limit, out); break;
+    case FileKind::Gmm: {
+        Gmm g = read_gmm(in);
+        dump_gaussians("gmm", g.meta, g.components, fmt, limit, out);
+        break;
+    }
+    default: dump_tree(read_gmm_tree(in), fmt, limit, out); break;
+    }
+}
+
+void export_ply(const std::string &path, const std::string &ply_path, PlyFrame frame) {
+    InputStream in(path);
+    switch (require_kind(in)) {
+    case FileKind::Photons: {
+        PhotonSet s = read_photons(in);
+        write_photon_ply(ply_path, s.photons, s.flux_scale(), frame);
+        break;
+    }
+    case FileKind::Gmm: write_gmm_ply(ply_path, read_gmm(in).components, frame); break;
+    default: write_gmm_ply(ply_path, tree_leaves(read_gmm_tree(in)), frame); break;
+    }
+}
+
+}  // namespace vp

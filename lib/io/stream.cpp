@@ -1,0 +1,200 @@
+#include "io/stream.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "util/error.h"
+#include "util/signals.h"
+
+namespace vp {
+
+InputStream::InputStream(const std::string &path) {
+    if (path == "-") {
+        name_ = "(stdin)";
+        f_ = stdin;
+    } else {
+        name_ = path;
+        struct stat st;
+        if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) fail("%s: is a directory", path.c_str());
+        f_ = std::fopen(path.c_str(), "rb");
+        if (!f_) fail("%s: %s", path.c_str(), std::strerror(errno));
+        owned_ = true;
+    }
+    struct stat st;
+    if (fstat(fileno(f_), &st) == 0 && S_ISREG(st.st_mode)) {
+        off_t pos = ftello(f_);
+        size_ = uint64_t(st.st_size) - uint64_t(pos > 0 ? pos : 0);
+    }
+}
+
+InputStream::InputStream(const void *data, size_t n, const std::string &name, bool known_size)
+    : name_(name) {
+    // fmemopen rejects a zero-length buffer; a one-byte buffer read with limit 0 is the same.
+    static const char empty = 0;
+    f_ = fmemopen(const_cast<void *>(n ? data : &empty), n ? n : 1, "rb");
+    if (!f_) fail("%s: cannot open memory buffer", name.c_str());
+    if (n == 0) std::fgetc(f_);
+    owned_ = true;
+    if (known_size) size_ = n;
+}
+
+InputStream::~InputStream() {
+    if (owned_ && f_) std::fclose(f_);
+}
+
+size_t InputStream::fill(size_t want) {
+    while (pushback_.size() < want) {
+        unsigned char tmp[4096];
+        size_t need = std::min(sizeof tmp, want - pushback_.size());
+        size_t got = std::fread(tmp, 1, need, f_);
+        if (got == 0) {
+            if (std::ferror(f_)) fail("%s: read error: %s", name_.c_str(), std::strerror(errno));
+            break;
+        }
+        pushback_.insert(pushback_.end(), tmp, tmp + got);
+    }
+    return std::min(want, pushback_.size());
+}
+
+size_t InputStream::peek(void *buf, size_t n) {
+    size_t got = fill(n);
+    if (got) std::memcpy(buf, pushback_.data(), got);
+    return got;
+}
+
+size_t InputStream::read(void *buf, size_t n) {
+    unsigned char *out = static_cast<unsigned char *>(buf);
+    size_t done = 0;
+    if (!pushback_.empty()) {
+        done = std::min(n, pushback_.size());
+        std::memcpy(out, pushback_.data(), done);
+        pushback_.erase(pushback_.begin(), pushback_.begin() + long(done));
+    }
+    while (done < n) {
+        size_t got = std::fread(out + done, 1, n - done, f_);
+        if (got == 0) {
+            if (std::ferror(f_)) fail("%s: read error: %s", name_.c_str(), std::strerror(errno));
+            break;
+        }
+        done += got;
+    }
+    offset_ += done;
+    return done;
+}
+
+size_t InputStream::skip(size_t n) {
+    unsigned char tmp[65536];
+    size_t done = 0;
+    while (done < n) {
+        size_t got = read(tmp, std::min(sizeof tmp, n - done));
+        if (got == 0) break;
+        done += got;
+    }
+    return done;
+}
+
+bool InputStream::at_eof() {
+    unsigned char c;
+    return peek(&c, 1) == 0;
+}
+
+std::optional<uint64_t> InputStream::remaining() const {
+    if (!size_) return std::nullopt;
+    return *size_ > offset_ ? *size_ - offset_ : 0;
+}
+
+// ---------------------------------------------------------------------------------------
+
+OutputFile::OutputFile(const std::string &path, bool force) {
+    if (path == "-") {
+        name_ = "(stdout)";
+        is_stdout_ = true;
+        if (!force && isatty(fileno(stdout)))
+            fail("refusing to write binary data to a terminal; use -o FILE, a pipe, or --force");
+        f_ = stdout;
+        return;
+    }
+    name_ = path;
+    std::string dir = ".", base = path;
+    size_t slash = path.rfind('/');
+    if (slash != std::string::npos) {
+        dir = slash == 0 ? "/" : path.substr(0, slash);
+        base = path.substr(slash + 1);
+    }
+    if (base.empty()) fail("%s: output path names a directory", path.c_str());
+    std::string tmpl = dir + "/." + base + ".tmp.XXXXXX";
+    std::vector<char> buf(tmpl.begin(), tmpl.end());
+    buf.push_back('\0');
+    int fd = mkstemp(buf.data());
+    if (fd < 0) fail("%s: cannot create a file in '%s': %s", path.c_str(), dir.c_str(), std::strerror(errno));
+    tmp_ = buf.data();
+    register_temp_file(tmp_.c_str());
+    // mkstemp makes 0600; outputs are ordinary files, so honour the umask like open() would.
+    mode_t um = umask(0);
+    umask(um);
+    fchmod(fd, 0666 & ~um);
+    f_ = fdopen(fd, "wb");
+    if (!f_) {
+        close(fd);
+        unlink(tmp_.c_str());
+        unregister_temp_file(tmp_.c_str());
+        fail("%s: %s", path.c_str(), std::strerror(errno));
+    }
+}
+
+OutputFile::~OutputFile() {
+    if (committed_) return;
+    if (is_stdout_) {
+        std::fflush(stdout);
+        return;
+    }
+    if (f_) std::fclose(f_);
+    unlink(tmp_.c_str());
+    unregister_temp_file(tmp_.c_str());
+}
+
+void OutputFile::write(const void *data, size_t n) {
+    if (n == 0) return;
+    if (std::fwrite(data, 1, n, f_) != n) {
+        if (errno == EPIPE) throw PipeClosed();
+        fail("%s: write error: %s", name_.c_str(), std::strerror(errno));
+    }
+}
+
+void OutputFile::flush() {
+    if (std::fflush(f_) != 0) {
+        if (errno == EPIPE) throw PipeClosed();
+        fail("%s: write error: %s", name_.c_str(), std::strerror(errno));
+    }
+}
+
+void OutputFile::commit() {
+    if (committed_) return;
+    flush();
+    if (is_stdout_) {
+        committed_ = true;
+        return;
+    }
+    int rc = std::fclose(f_);
+    f_ = nullptr;
+    if (rc != 0) fail("%s: write error: %s", name_.c_str(), std::strerror(errno));
+    if (std::rename(tmp_.c_str(), name_.c_str()) != 0)
+        fail("%s: cannot rename the temporary file into place: %s", name_.c_str(), std::strerror(errno));
+    unregister_temp_file(tmp_.c_str());
+    committed_ = true;
+}
+
+std::string read_text_file(const std::string &path) {
+    InputStream in(path);
+    std::string s;
+    char buf[65536];
+    size_t got;
+    while ((got = in.read(buf, sizeof buf)) > 0) s.append(buf, got);
+    return s;
+}
+
+}  // namespace vp

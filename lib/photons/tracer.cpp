@@ -1,0 +1,172 @@
+#include "photons/tracer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "util/error.h"
+#include "util/linalg.h"
+#include "util/sampling.h"
+
+namespace vp {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Russian roulette on the new throughput against the old one. Returns false when the path
+// ends; otherwise beta_new has been divided by the survival probability.
+bool roulette(const Rgb &beta_old, Rgb &beta_new, Rng &rng) {
+    double ref = max_channel(beta_old), now = max_channel(beta_new);
+    if (!(now > 0) || !(ref > 0)) return false;
+    double q = std::min(1.0, now / ref);
+    if (q < 1.0) {
+        if (rng.uniform() >= q) return false;
+        beta_new /= q;
+    }
+    return true;
+}
+
+// Free flight through a homogeneous medium. sample_distance draws a distance from the
+// throughput-weighted mixture of the per-channel exponentials (one channel in grey media).
+struct FreeFlight {
+    const Medium &m;
+    Rgb sigma_t;
+    bool grey;
+
+    explicit FreeFlight(const Medium &med) : m(med), sigma_t(med.sigma_t()), grey(med.grey()) {}
+
+    double sample_distance(const Rgb &beta, Rng &rng) const {
+        int c = 0;
+        if (!grey) {
+            double sum = beta.x + beta.y + beta.z, u = rng.uniform() * sum;
+            c = u < beta.x ? 0 : (u < beta.x + beta.y ? 1 : 2);
+        }
+        double st = sigma_t[c];
+        double u = rng.uniform_open0();
+        return st > 0 ? -std::log(u) / st : kInf;
+    }
+    // Throughput factor of a scattering collision at distance t (sigma_s T / pdf).
+    Rgb collision_weight(const Rgb &beta, double t) const {
+        if (grey) return m.sigma_s / sigma_t;
+        Rgb tr = m.transmittance(t);
+        double sum = beta.x + beta.y + beta.z, pdf = 0;
+        for (int c = 0; c < 3; ++c) pdf += beta[c] / sum * sigma_t[c] * tr[c];
+        return m.sigma_s * tr / pdf;
+    }
+    // Throughput factor for passing distance s without a collision (T / P(no collision)).
+    Rgb pass_weight(const Rgb &beta, double s) const {
+        if (grey) return Rgb(1.0);
+        Rgb tr = m.transmittance(s);
+        double sum = beta.x + beta.y + beta.z, p = 0;
+        for (int c = 0; c < 3; ++c) p += beta[c] / sum * tr[c];
+        return p > 0 ? tr / p : Rgb(0.0);
+    }
+};
+
+Photon make_photon(const glm::dvec3 &x, const Rgb &power, const glm::dvec3 &d, int depth, uint16_t flags) {
+    Photon p;
+    p.pos = glm::vec3(x);
+    p.power = glm::vec3(power);
+    p.dir = glm::vec3(d);
+    p.depth = uint16_t(depth);
+    p.flags = flags;
+    return p;
+}
+
+}  // namespace
+
+PhotonTracer::PhotonTracer(const Scene &scene, const Accel &accel, const TraceOptions &opt)
+    : scene_(scene), accel_(accel), opt_(opt), lights_(scene.lights) {
+    if (lights_.empty()) fail("%s: every light has zero power", scene.path.c_str());
+    if (opt_.max_depth < 1 || opt_.max_depth > 65535) fail("max depth must lie in [1, 65535]");
+    for (const Light &l : scene.lights) light_medium_.push_back(accel.medium_at(l.position));
+}
+
+void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
+    Rng rng(opt_.seed, path);
+    Emission e = lights_.sample(rng);
+    glm::dvec3 o = e.origin, d = e.dir;
+    Rgb beta = e.power;
+    int medium = light_medium_[size_t(e.light)];
+    int depth = 0;
+    bool caustic = false;
+
+    // Each iteration ends at one event: a medium collision or a surface.
+    for (int guard = 0; guard < 4 * 65536; ++guard) {
+        const Medium *med = medium >= 0 ? &scene_.media[size_t(medium)] : nullptr;
+        bool scattering = med && !med->empty();
+        double t_coll = kInf;
+        if (scattering) t_coll = FreeFlight(*med).sample_distance(beta, rng);
+        SurfaceHit h;
+        bool hit = accel_.intersect({o, d}, h, t_coll);
+        if (!hit) {
+            if (t_coll == kInf) return;  // escaped
+            // A collision in the medium.
+            FreeFlight ff(*med);
+            glm::dvec3 x = o + t_coll * d;
+            Rgb beta_new = beta * ff.collision_weight(beta, t_coll);
+            if (!roulette(beta, beta_new, rng)) return;
+            out.push_back(make_photon(x, beta_new, d, depth, caustic ? kPhotonCaustic : 0));
+            beta = beta_new;
+            if (++depth >= opt_.max_depth) return;
+            o = x;
+            d = sample_sphere(rng.uniform(), rng.uniform());
+            continue;
+        }
+        if (scattering) beta *= FreeFlight(*med).pass_weight(beta, h.t);
+
+        const Material &mat = scene_.materials[size_t(h.material)];
+        glm::dvec3 ng = h.ng_facing(), ns = h.ns_facing();
+        switch (mat.type) {
+        case MaterialType::Interface:
+            medium = h.medium_after(medium);
+            o = h.spawn(d);
+            continue;
+        case MaterialType::Absorber:
+            return;
+        case MaterialType::Diffuse: {
+            if (opt_.surface_photons && caustic)
+                out.push_back(make_photon(h.p, beta, d, depth, kPhotonSurface | kPhotonCaustic));
+            Rgb beta_new = beta * mat.albedo;
+            if (!roulette(beta, beta_new, rng)) return;
+            beta = beta_new;
+            d = Frame(ns).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+            if (glm::dot(d, ng) <= 0) return;  // below the true surface (shading normal)
+            break;
+        }
+        case MaterialType::Mirror: {
+            Rgb beta_new = beta * mat.tint;
+            if (!roulette(beta, beta_new, rng)) return;
+            beta = beta_new;
+            d = reflect(d, ns);
+            if (glm::dot(d, ng) <= 0) return;
+            caustic = true;
+            break;
+        }
+        case MaterialType::Dielectric: {
+            Rgb beta_new = beta * mat.tint;
+            if (!roulette(beta, beta_new, rng)) return;
+            beta = beta_new;
+            double eta = h.front ? mat.exterior_ior / mat.ior : mat.ior / mat.exterior_ior;
+            double cos_i = -glm::dot(d, ns);
+            double f = fresnel_dielectric(cos_i, eta);
+            glm::dvec3 t;
+            if (rng.uniform() < f || !refract(d, ns, eta, t)) {
+                d = reflect(d, ns);
+                if (glm::dot(d, ng) <= 0) return;
+            } else {
+                d = t;
+                if (glm::dot(d, ng) >= 0) return;
+                medium = h.medium_after(medium);
+            }
+            caustic = true;
+            break;
+        }
+        }
+        o = h.spawn(d);
+        if (++depth >= opt_.max_depth) return;
+    }
+}
+
+}  // namespace vp

@@ -1,0 +1,295 @@
+// Photon tracing against analytic solutions. Tolerances are stated as multiples of the
+// Monte Carlo standard error measured from the same samples (5 sigma: a false alarm about
+// once in 1.7 million runs), so the tests fail on a bias, not on noise.
+#include "photons/tracer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <numeric>
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include "scene/accel.h"
+#include "photons/shoot.h"
+#include "scene/scene.h"
+
+namespace vp {
+namespace {
+
+struct Shot {
+    std::vector<Photon> medium, surface;
+    uint64_t paths = 0;
+    size_t batches = 0;
+};
+
+Shot shoot(const Scene &scene, ShootStop stop, uint64_t count, uint64_t seed = 7, bool surface = false,
+          size_t batch_photons = kDefaultBatchPhotons) {
+    Accel accel(scene);
+    TraceOptions to;
+    to.seed = seed;
+    to.surface_photons = surface;
+    PhotonTracer tracer(scene, accel, to);
+    ShootOptions so;
+    so.stop = stop;
+    so.count = count;
+    so.progress = false;
+    so.batch_photons = batch_photons;
+    Shot r;
+    shoot_photons(tracer, so, [&](const std::vector<Photon> &m, const std::vector<Photon> &s, uint64_t n) {
+        r.medium.insert(r.medium.end(), m.begin(), m.end());
+        r.surface.insert(r.surface.end(), s.begin(), s.end());
+        r.paths += n;
+        ++r.batches;
+    });
+    return r;
+}
+
+Scene scene_from(const std::string &json) { return parse_scene(json, "test.json", ""); }
+
+// Mean and standard error of per-path sums of one channel (paths without photons count 0).
+struct PerPath {
+    double mean, se;
+};
+PerPath per_path_power(const std::vector<Photon> &ph, uint64_t paths, int channel,
+                       const std::function<bool(const Photon &)> &keep) {
+    // Photons of one path are consecutive, but the path boundaries are not recorded; the
+    // variance of the per-path sum is bounded using the per-photon second moment, which is
+    // exact when each path contributes at most one photon (true where this is used) and
+    // conservative otherwise only through the neglected cross terms.
+    double s = 0, s2 = 0;
+    for (const Photon &p : ph)
+        if (keep(p)) {
+            s += p.power[channel];
+            s2 += double(p.power[channel]) * p.power[channel];
+        }
+    double mean = s / double(paths), var = s2 / double(paths) - mean * mean;
+    return {mean, std::sqrt(std::max(var, 0.0) / double(paths))};
+}
+
+// A collimated beam along +x through the slab 0 < x < L of a homogeneous medium, vacuum
+// elsewhere. First-scattering events (depth 0) lie along the beam with density
+// sigma_s exp(-sigma_t x) per unit power.
+std::string slab_scene(const std::string &sigma_s, const std::string &sigma_a,
+                       const std::string &more_shapes = "") {
+    return R"({"media": {"slab": {"sigma_s": )" + sigma_s + R"(, "sigma_a": )" + sigma_a + R"(}},
+      "shapes": [{"type": "box", "min": [0, -5, -5], "max": [2, 5, 5], "interior": "slab",
+                  "exterior": "vacuum", "material": {"type": "interface"}})" + more_shapes + R"(],
+      "lights": [{"type": "directional", "center": [-1, 0, 0], "direction": [1, 0, 0],
+                  "radius": 0.01, "power": [1, 2, 3]}]})";
+}
+
+TEST(PhotonTracer, BeamInSlabFollowsExponentialDensity) {
+    const double L = 2, st = 1.2, ss = 0.9;  // sigma_t, sigma_s (sigma_a = 0.3)
+    Scene scene = scene_from(slab_scene("0.9", "0.3"));
+    const uint64_t paths = 200000;
+    Shot r = shoot(scene, ShootStop::Paths, paths);
+    ASSERT_EQ(r.paths, paths);
+    std::vector<double> x;
+    for (const Photon &p : r.medium)
+        if (p.depth == 0) {
+            x.push_back(p.pos.x);
+            EXPECT_NEAR(p.pos.y, 0, 0.0101);
+            EXPECT_FLOAT_EQ(p.dir.x, 1.0f);
+        }
+    // Kolmogorov-Smirnov against the exponential truncated to [0, L].
+    std::sort(x.begin(), x.end());
+    double n = double(x.size()), d = 0, norm = 1 - std::exp(-st * L);
+    for (size_t i = 0; i < x.size(); ++i) {
+        double cdf = (1 - std::exp(-st * x[i])) / norm;
+        d = std::max({d, std::fabs(cdf - i / n), std::fabs(cdf - (i + 1) / n)});
+    }
+    // Critical value at alpha = 0.001: 1.95 / sqrt(n).
+    EXPECT_LT(d, 1.95 / std::sqrt(n)) << "KS distance over " << n << " photons";
+    // Single-scattering count: a path scatters first inside the slab with probability
+    // (1 - exp(-sigma_t L)) * albedo.
+    double p = norm * ss / st;
+    double se = std::sqrt(p * (1 - p) / double(paths));
+    EXPECT_NEAR(n / double(paths), p, 5 * se);
+}
+
+TEST(PhotonTracer, ChromaticSlabMatchesSingleScatteringPower) {
+    // Channels with different sigma_t exercise the spectral-MIS free-flight weights.
+    const double L = 2;
+    const Rgb ss(0.2, 0.9, 2.0), sa(0.1, 0.3, 0.5), power(1, 2, 3);
+    // A second slab 3 < x < 4 behind a vacuum gap sees the beam transmitted by the first.
+    Scene scene = scene_from(slab_scene("[0.2, 0.9, 2.0]", "[0.1, 0.3, 0.5]",
+        R"(, {"type": "box", "min": [3, -5, -5], "max": [4, 5, 5], "interior": "slab",
+              "exterior": "vacuum", "material": {"type": "interface"}})"));
+    ASSERT_EQ(scene.shapes.size(), 2u);
+    const uint64_t paths = 200000;
+    Shot r = shoot(scene, ShootStop::Paths, paths);
+    auto first = [](const Photon &p) { return p.depth == 0 && p.pos.x < 2.5; };
+    auto second = [](const Photon &p) { return p.depth == 0 && p.pos.x > 2.5; };
+    for (int c = 0; c < 3; ++c) {
+        double st = ss[c] + sa[c];
+        double expect = power[c] * ss[c] / st * (1 - std::exp(-st * L));
+        PerPath m = per_path_power(r.medium, paths, c, first);
+        EXPECT_NEAR(m.mean, expect, 5 * m.se) << "channel " << c;
+        double expect2 = power[c] * ss[c] / st * std::exp(-st * L) * (1 - std::exp(-st * 1.0));
+        PerPath m2 = per_path_power(r.medium, paths, c, second);
+        EXPECT_NEAR(m2.mean, expect2, 5 * m2.se) << "channel " << c << " behind the first slab";
+    }
+    // Power density along the beam, channel by channel: chi-square over 10 bins of the
+    // expected sigma_s * integral of exp(-sigma_t x), with per-bin variances from the samples.
+    const int bins = 10;
+    for (int c = 0; c < 3; ++c) {
+        double st = ss[c] + sa[c];
+        std::vector<double> s(bins, 0), s2(bins, 0);
+        for (const Photon &p : r.medium)
+            if (p.depth == 0 && p.pos.x < L) {
+                int b = std::min(bins - 1, int(p.pos.x / L * bins));
+                s[size_t(b)] += p.power[c];
+                s2[size_t(b)] += double(p.power[c]) * p.power[c];
+            }
+        double chi2 = 0;
+        for (int b = 0; b < bins; ++b) {
+            double x0 = L * b / bins, x1 = L * (b + 1) / bins;
+            double expect = power[c] * ss[c] / st * (std::exp(-st * x0) - std::exp(-st * x1));
+            double mean = s[size_t(b)] / paths, var = (s2[size_t(b)] / paths - mean * mean) / paths;
+            chi2 += (mean - expect) * (mean - expect) / var;
+        }
+        EXPECT_LT(chi2, 29.6) << "channel " << c;  // chi-square(10) at p = 0.001
+    }
+}
+
+TEST(PhotonTracer, PointLightInInfiniteMediumConservesEnergy) {
+    // Every path is absorbed eventually: total scattered power per path is
+    // P * a / (1 - a) per channel, and the first collision lies at mean square distance
+    // 2 / sigma_t^2.
+    const Rgb ss(0.5, 0.8, 0.9), sa(0.5, 0.2, 0.1), power(4, 5, 6);
+    Scene scene = scene_from(R"({"media": {"m": {"sigma_s": [0.5, 0.8, 0.9], "sigma_a": [0.5, 0.2, 0.1]}},
+        "default_medium": "m", "lights": [{"type": "point", "position": [0, 0, 0], "power": [4, 5, 6]}]})");
+    const uint64_t paths = 40000;
+    Shot r = shoot(scene, ShootStop::Paths, paths);
+    for (int c = 0; c < 3; ++c) {
+        double a = ss[c] / (ss[c] + sa[c]);
+        double expect = power[c] * a / (1 - a), sum = 0;
+        for (const Photon &p : r.medium) sum += p.power[c];
+        // Paths contribute many photons here: estimate the standard error from batches of
+        // consecutive photons grouped by the depth-0 photon that starts each path.
+        std::vector<double> per_path;
+        for (const Photon &p : r.medium) {
+            if (p.depth == 0) per_path.push_back(0);
+            if (!per_path.empty()) per_path.back() += p.power[c];
+        }
+        per_path.resize(paths, 0.0);  // paths absorbed before any scattering
+        double mean = sum / paths, var = 0;
+        for (double v : per_path) var += (v - mean) * (v - mean);
+        double se = std::sqrt(var / (paths - 1) / paths);
+        EXPECT_NEAR(mean, expect, 5 * se) << "channel " << c;
+    }
+    // Grey check of the free-flight distance (first events only).
+    Scene grey = scene_from(R"({"media": {"m": {"sigma_s": 1.5, "sigma_a": 0.5}}, "default_medium": "m",
+        "lights": [{"type": "point", "position": [1, 2, 3], "power": 1}]})");
+    Shot g = shoot(grey, ShootStop::Paths, 40000);
+    double r2 = 0, r4 = 0, n = 0;
+    for (const Photon &p : g.medium)
+        if (p.depth == 0) {
+            double d2 = glm::dot(glm::dvec3(p.pos) - glm::dvec3(1, 2, 3), glm::dvec3(p.pos) - glm::dvec3(1, 2, 3));
+            r2 += d2;
+            r4 += d2 * d2;
+            ++n;
+        }
+    r2 /= n;
+    double se = std::sqrt((r4 / n - r2 * r2) / n);
+    EXPECT_NEAR(r2, 2.0 / (2.0 * 2.0), 5 * se);
+    // Grey media with roulette q = albedo: every stored photon carries the light's power.
+    for (const Photon &p : g.medium) ASSERT_FLOAT_EQ(p.power.x, 1.0f);
+}
+
+TEST(PhotonTracer, GlassSphereFocusesAtBallLensFocalDistance) {
+    // A narrow parallel beam along -y through a glass ball (n = 1.5, R = 1) in thin fog.
+    // After two refractions the rays cross the axis at f = n R / (2 (n - 1)) = 1.5 below the
+    // centre (paraxial; a beam of radius 0.03 R adds < 0.1 % spherical aberration).
+    const double n_glass = 1.5, R = 1, f = n_glass * R / (2 * (n_glass - 1));
+    Scene scene = scene_from(R"({"media": {"fog": {"sigma_s": 0.05, "sigma_a": 0.01}},
+        "default_medium": {"medium": "fog", "region": {"min": [-2, -4, -2], "max": [2, 4, 2]}},
+        "materials": {"glass": {"type": "dielectric", "ior": 1.5}},
+        "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "glass"}],
+        "lights": [{"type": "directional", "center": [0, 3, 0], "direction": [0, -1, 0], "radius": 0.03,
+                    "power": 1}]})");
+    Shot r = shoot(scene, ShootStop::Paths, 100000);
+    std::vector<double> cross;
+    for (const Photon &p : r.medium) {
+        // Twice refracted, heading down, scattered below the ball.
+        if (p.depth != 2 || !(p.flags & kPhotonCaustic) || p.dir.y > -0.9 || p.pos.y > -1) continue;
+        double dx = p.dir.x, dz = p.dir.z, den = dx * dx + dz * dz;
+        if (den < 1e-12) continue;
+        double s = -(p.pos.x * dx + p.pos.z * dz) / den;  // closest approach to the y axis
+        cross.push_back(p.pos.y + s * p.dir.y);
+    }
+    ASSERT_GT(cross.size(), 1000u);
+    std::nth_element(cross.begin(), cross.begin() + cross.size() / 2, cross.end());
+    double median = cross[cross.size() / 2];
+    EXPECT_NEAR(-median, f, 0.005 * f);
+}
+
+TEST(PhotonTracer, OutputDoesNotDependOnThreadsAndCutsExactly) {
+    Scene scene = scene_from(R"({"media": {"fog": {"sigma_s": 0.4, "sigma_a": 0.1}},
+        "default_medium": {"medium": "fog", "region": {"min": [-2, -0.1, -2], "max": [2, 3, 2]}},
+        "materials": {"glass": {"type": "dielectric", "ior": 1.5}, "floor": {"type": "diffuse", "albedo": 0.7}},
+        "shapes": [{"type": "sphere", "center": [0, 1, 0], "radius": 0.4, "material": "glass"},
+                   {"type": "rectangle", "edge_u": [4, 0, 0], "edge_v": [0, 0, -4], "material": "floor"}],
+        "lights": [{"type": "spot", "position": [0, 2.8, 0], "direction": [0, -1, 0], "cone_angle": 25,
+                    "power": 50}]})");
+    Shot one, two;
+    {
+        tbb::global_control g(tbb::global_control::max_allowed_parallelism, 1);
+        one = shoot(scene, ShootStop::Photons, 30011, 3, true, 4096);
+    }
+    {
+        tbb::global_control g(tbb::global_control::max_allowed_parallelism, 2);
+        two = shoot(scene, ShootStop::Photons, 30011, 3, true, 4096);
+    }
+    ASSERT_EQ(one.medium.size(), 30011u);
+    ASSERT_EQ(two.medium.size(), 30011u);
+    EXPECT_EQ(one.paths, two.paths);
+    EXPECT_EQ(one.batches, two.batches);
+    EXPECT_GT(one.batches, 1u);
+    EXPECT_EQ(0, std::memcmp(one.medium.data(), two.medium.data(), one.medium.size() * sizeof(Photon)));
+    ASSERT_EQ(one.surface.size(), two.surface.size());
+    EXPECT_GT(one.surface.size(), 0u);
+    // A longer run starts with the same photons; its first `paths` paths are the same paths.
+    Shot longer = shoot(scene, ShootStop::Photons, 50000, 3, true);
+    EXPECT_EQ(0, std::memcmp(one.medium.data(), longer.medium.data(), one.medium.size() * sizeof(Photon)));
+    Shot by_paths = shoot(scene, ShootStop::Paths, one.paths, 3, true);
+    ASSERT_GE(by_paths.medium.size(), one.medium.size());
+    EXPECT_EQ(0, std::memcmp(one.medium.data(), by_paths.medium.data(), one.medium.size() * sizeof(Photon)));
+    // The cut lands inside the last path: the paths run has at most that path's remainder.
+    EXPECT_LT(by_paths.medium.size() - one.medium.size(), 200u);
+    // Surface photons are caustic photons on the floor.
+    for (const Photon &p : one.surface) {
+        ASSERT_EQ(p.flags, kPhotonSurface | kPhotonCaustic);
+        ASSERT_NEAR(p.pos.y, 0.0, 1e-5);
+    }
+    // A different seed gives different photons.
+    Shot other = shoot(scene, ShootStop::Photons, 100, 4);
+    EXPECT_NE(0, std::memcmp(one.medium.data(), other.medium.data(), 100 * sizeof(Photon)));
+}
+
+TEST(PhotonTracer, LightsEmitInProportionToPower) {
+    // Two point lights far apart in an infinite medium of albedo 1/2: a path's first
+    // scattering (depth 0) lies near its light, and happens with the same probability for
+    // both, so the first events split in the selection ratio 1:3 of the lights' mean powers.
+    Scene scene = scene_from(R"({"media": {"m": {"sigma_s": 5, "sigma_a": 5}}, "default_medium": "m",
+        "lights": [{"type": "point", "position": [-5, 0, 0], "power": 1},
+                   {"type": "point", "position": [5, 0, 0], "power": [2, 3, 4]}]})");
+    const uint64_t paths = 400000;
+    Shot r = shoot(scene, ShootStop::Paths, paths);
+    double left = 0, right = 0;
+    for (const Photon &p : r.medium)
+        if (p.depth == 0) (p.pos.x < 0 ? left : right) += 1;
+    double n = left + right, p = 0.25, se = std::sqrt(p * (1 - p) / n);
+    EXPECT_NEAR(left / n, p, 5 * se);
+    // Photon powers: light power / selection probability, times the roulette-kept albedo.
+    for (const Photon &ph : r.medium) {
+        if (ph.pos.x < 0) ASSERT_NEAR(ph.power.x, 1 / 0.25, 1e-4);
+        else ASSERT_NEAR(ph.power.y, 3 / 0.75, 1e-4);
+    }
+}
+
+}  // namespace
+}  // namespace vp

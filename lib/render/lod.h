@@ -1,0 +1,66 @@
+// Volume estimators over Gaussians (algorithm.md §12.1, §12.5): brute force over a plain
+// GMM, and hierarchical traversal of a GMM tree that stops at a node whose box the ray
+// misses (the node is skipped), or that looks smaller than a pixel, or that lies behind
+// strong attenuation (the node's own Gaussian replaces its subtree).
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "io/gmm_file.h"
+#include "io/gmm_tree_file.h"
+#include "tree/integrals.h"
+#include "render/volume_estimator.h"
+
+namespace vp {
+
+struct LodOptions {
+    bool enabled = true;        // false: load_estimator renders the tree's leaves by brute force
+    bool use_boxes = true;      // criterion 1
+    double kappa = 0.25;        // criterion 2: node solid angle < kappa * pixel solid angle
+    double tau_t = 0.02;        // criterion 3: throughput to the box entry < tau_t
+    double pixel_solid_angle = 0;  // from the camera (0 disables criterion 2)
+};
+
+// Power-weighted Gaussian prepared for integration.
+struct PreparedGaussian {
+    RayGaussian rg;
+    dvec3 power{0.0};
+};
+// Throws Error naming the component if a covariance is not positive definite.
+PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index);
+
+// f * c_s * I_s over a segment for one Gaussian (isotropic phase f = 1/4pi).
+dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s);
+
+class BruteForceGmm : public VolumeEstimator {
+public:
+    explicit BruteForceGmm(const std::vector<Gaussian> &components, std::string name = "gmm-brute-force");
+    dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    std::string name() const override { return name_; }
+
+private:
+    std::vector<PreparedGaussian> g_;
+    std::string name_;
+};
+
+class LodTree : public VolumeEstimator {
+public:
+    LodTree(const GmmTree &tree, const LodOptions &opt);
+    dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    std::string name() const override { return "gmm-tree-lod"; }
+    const LodOptions &options() const { return opt_; }
+
+private:
+    // What the traversal touches, kept compact for the cache; the Gaussians live apart.
+    struct Node {
+        float lo[3], hi[3];  // conservative box
+        float radius2 = 0;   // squared size of the node's detail, for the solid-angle test
+        uint32_t left = kNoNode, right = kNoNode;
+    };
+    std::vector<Node> nodes_;
+    std::vector<PreparedGaussian> gauss_;
+    uint32_t leaves_ = 0;
+    LodOptions opt_;
+};
+
+}  // namespace vp

@@ -1,0 +1,212 @@
+#include "render/lod.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "scene/camera.h"
+#include "tree/hierarchy.h"
+
+using namespace vp;
+
+namespace {
+Gmm clustered_gmm(size_t k, uint64_t seed) {
+    // Gaussians scattered along a few filaments: structure at several scales.
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-1, 1), pos(0.1, 1);
+    std::normal_distribution<double> n(0, 1);
+    Gmm m;
+    for (size_t i = 0; i < k; ++i) {
+        Gaussian g;
+        double s = u(rng);
+        int f = int(i % 4);
+        g.mean = dvec3(s, 0.3 * std::sin(3 * s + f), 0.25 * f - 0.4) + 0.03 * dvec3(n(rng), n(rng), n(rng));
+        dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+        g.cov = Sym3::from_mat(a * glm::transpose(a)) * 2e-4 + Sym3::identity(2e-5);
+        g.power = dvec3(pos(rng), pos(rng), pos(rng)) / double(k);
+        g.weight = 1.0 / double(k);
+        m.components.push_back(g);
+    }
+    return m;
+}
+
+// Segments of the eye rays: `sub` x `sub` per pixel, pixel by pixel.
+std::vector<MediumSegment> camera_segments(const Camera &cam, const dvec3 &sigma, double length,
+                                           int sub = 1) {
+    std::vector<MediumSegment> v;
+    for (int y = 0; y < cam.height; ++y)
+        for (int x = 0; x < cam.width; ++x)
+            for (int j = 0; j < sub * sub; ++j) {
+            Ray r = cam.ray(x + (j % sub + 0.5) / sub, y + (j / sub + 0.5) / sub);
+            MediumSegment s;
+            s.o = r.o;
+            s.d = r.d;
+            s.length = length;
+            s.sigma_t = sigma;
+            v.push_back(s);
+        }
+    return v;
+}
+
+double luminance(const dvec3 &v) { return (v.x + v.y + v.z) / 3; }
+}  // namespace
+
+TEST(Lod, EveryThresholdZeroEqualsBruteForce) {
+    Gmm gmm = clustered_gmm(800, 1);
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    Camera cam({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 40, 24, 16);
+    BruteForceGmm brute(gmm.components);
+    LodOptions opt;
+    opt.kappa = 0;
+    opt.tau_t = 0;
+    opt.use_boxes = false;
+    opt.pixel_solid_angle = cam.pixel_solid_angle();
+    LodTree lod(tree, opt);
+    for (const auto &s : camera_segments(cam, dvec3(0.3, 0.5, 0.7), 6.0)) {
+        EstimatorStats a, b;
+        dvec3 lb = brute.radiance(s, a), ll = lod.radiance(s, b);
+        EXPECT_NEAR(glm::length(lb - ll), 0.0, 1e-12 * glm::length(lb) + 1e-300);
+        EXPECT_EQ(b.integrals, gmm.components.size());
+    }
+}
+
+TEST(Lod, BoxCullingErrorIsBoundedByTheRadianceThreshold) {
+    Gmm gmm = clustered_gmm(800, 2);
+    HierarchyOptions hopt;
+    hopt.eps_radiance = 1e-9;
+    GmmTree tree = build_hierarchy(gmm, hopt);
+    Camera cam({0.2, 0.1, 3}, {0, 0, 0}, {0, 1, 0}, 50, 24, 16);
+    BruteForceGmm brute(gmm.components);
+    LodOptions opt;
+    opt.kappa = 0;
+    opt.tau_t = 0;
+    LodTree lod(tree, opt);
+    uint64_t evaluated = 0, n = 0;
+    for (const auto &s : camera_segments(cam, dvec3(0.2), 8.0)) {
+        EstimatorStats a, b;
+        dvec3 lb = brute.radiance(s, a), ll = lod.radiance(s, b);
+        // Each skipped leaf gives < eps; the traversal evaluates leaves only.
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_LE(ll[c], lb[c] * (1 + 1e-12));
+            EXPECT_GE(ll[c], lb[c] - double(gmm.components.size()) * 1e-9);
+        }
+        evaluated += b.integrals;
+        ++n;
+    }
+    // ... and culling must actually cull.
+    EXPECT_LT(double(evaluated) / double(n), 0.5 * double(gmm.components.size()));
+}
+
+TEST(Lod, DefaultCriteriaStayCloseToBruteForceAndVisitFewNodes) {
+    // Low resolution, so the solid-angle criterion replaces many subtrees; 8x8 samples a
+    // pixel, because below a pixel only the pixel's average is meaningful (at 1 sample a
+    // pixel both images alias, differently).
+    Gmm gmm = clustered_gmm(1000, 3);
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    Camera cam({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 35, 16, 12);
+    BruteForceGmm brute(gmm.components);
+    LodOptions opt, no_solid;
+    opt.pixel_solid_angle = cam.pixel_solid_angle();
+    no_solid.kappa = 0;
+    LodTree lod(tree, opt), boxes_only(tree, no_solid);
+    const int sub = 8;
+    double se = 0, ref = 0;
+    uint64_t evaluated = 0, evaluated_boxes = 0, n = 0;
+    auto segs = camera_segments(cam, dvec3(0.1), 10.0, sub);
+    for (size_t p = 0; p < segs.size(); p += sub * sub) {
+        dvec3 lb(0.0), ll(0.0);
+        for (size_t j = p; j < p + sub * sub; ++j) {
+            EstimatorStats a, b, c;
+            lb += brute.radiance(segs[j], a);
+            ll += lod.radiance(segs[j], b);
+            boxes_only.radiance(segs[j], c);
+            evaluated += b.integrals;
+            evaluated_boxes += c.integrals;
+            ++n;
+        }
+        se += std::pow(luminance(lb - ll), 2);
+        ref += std::pow(luminance(lb), 2);
+    }
+    EXPECT_LT(se / ref, 5e-3);  // relative MSE of the pixel averages (measured 3.4e-3)
+    EXPECT_LT(double(evaluated) / double(n), 0.01 * double(gmm.components.size()));
+    EXPECT_LT(evaluated, evaluated_boxes * 3 / 4);  // the solid-angle criterion does something
+}
+
+TEST(Lod, AttenuationCriterionStopsBehindOpticallyThickMedium) {
+    // The camera sits just in front of the filaments inside a thick medium: the far ones lie
+    // behind an optical depth of 3 and more.
+    Gmm gmm = clustered_gmm(2000, 4);
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    Camera cam({0, 0, 0.5}, {0, 0, 0}, {0, 1, 0}, 90, 16, 12);
+    LodOptions thin, thick;
+    thin.kappa = thick.kappa = 0;
+    thin.tau_t = 0;
+    thick.tau_t = 0.05;
+    LodTree a(tree, thin), b(tree, thick);
+    BruteForceGmm brute(gmm.components);
+    uint64_t na = 0, nb = 0;
+    double se = 0, ref = 0;
+    for (const auto &s : camera_segments(cam, dvec3(4.0), 8.0)) {
+        EstimatorStats sa, sb, sc;
+        a.radiance(s, sa);
+        dvec3 lb = b.radiance(s, sb), lr = brute.radiance(s, sc);
+        na += sa.integrals;
+        nb += sb.integrals;
+        se += std::pow(luminance(lb - lr), 2);
+        ref += std::pow(luminance(lr), 2);
+    }
+    EXPECT_LT(nb, na);
+    EXPECT_LT(se / ref, 1e-2);
+}
+
+TEST(Lod, SingleGaussianRendersToItsAnalyticImage) {
+    // A pinhole image of one Gaussian in vacuum-like medium (sigma_t = 0, rays to infinity):
+    // each pixel is f c times the 2D marginal density at the ray's crossing point.
+    Gaussian g;
+    g.mean = dvec3(0.3, -0.2, 0);
+    g.cov = Sym3{0.04, 0.01, 0.0, 0.02, -0.005, 0.09};
+    g.power = dvec3(1.0, 0.5, 0.25);
+    g.weight = 1;
+    Gmm gmm;
+    gmm.components = {g};
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    // Far enough that the Gaussian's mass behind the camera is negligible (exp(-1000)).
+    Camera cam({0, 0, 30}, {0, 0, 0}, {0, 1, 0}, 4, 32, 24);
+    BruteForceGmm brute(gmm.components);
+    LodOptions opt;
+    opt.pixel_solid_angle = cam.pixel_solid_angle();
+    LodTree lod(tree, opt);
+    double peak = 0;
+    for (const auto &s : camera_segments(cam, dvec3(0.0), std::numeric_limits<double>::infinity())) {
+        dvec3 e1 = glm::normalize(glm::cross(s.d, dvec3(0, 1, 0))), e2 = glm::cross(s.d, e1);
+        dmat3 sm = g.cov.mat();
+        double s11 = glm::dot(e1, sm * e1), s12 = glm::dot(e1, sm * e2), s22 = glm::dot(e2, sm * e2);
+        double det = s11 * s22 - s12 * s12;
+        dvec3 off = s.o - g.mean;
+        double r1 = glm::dot(off, e1), r2 = glm::dot(off, e2);
+        double m2 = (s22 * r1 * r1 - 2 * s12 * r1 * r2 + s11 * r2 * r2) / det;
+        dvec3 want = g.power * (std::exp(-0.5 * m2) / (2 * M_PI * std::sqrt(det)) / (4 * M_PI));
+        EstimatorStats st;
+        dvec3 got = brute.radiance(s, st), got_lod = lod.radiance(s, st);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(got[c], want[c], 1e-10 * want[c]);
+            // The tree's box may cut the far tail: below the default threshold only.
+            EXPECT_NEAR(got_lod[c], want[c], 1e-10 * want[c] + 1e-3 * reference_radiance(gmm));
+        }
+        peak = std::max(peak, want.x);
+    }
+    EXPECT_GT(peak, 10 * 1e-3 * reference_radiance(gmm));
+}
+
+TEST(Lod, EmptyModelsGiveNoRadiance) {
+    GmmTree empty;
+    LodTree lod(empty, LodOptions());
+    BruteForceGmm brute({});
+    MediumSegment s;
+    s.length = 10;
+    s.sigma_t = dvec3(0.1);
+    EstimatorStats st;
+    EXPECT_EQ(lod.radiance(s, st), dvec3(0.0));
+    EXPECT_EQ(brute.radiance(s, st), dvec3(0.0));
+}

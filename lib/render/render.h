@@ -1,0 +1,68 @@
+// The image side of gmm-render, shared by its three volume estimators so two renders differ
+// only in the estimator: pinhole eye rays (lib/camera.h) traced through specular chains
+// (mirror; glass with Fresnel-weighted reflection and refraction, both followed), the
+// estimator's in-scattered radiance for every medium segment, diffuse surfaces lit by
+// direct light (shadow rays pass interfaces and are attenuated by the media) and by
+// caustics from surface photons. Tiles run in parallel (TBB); the image is deterministic
+// for a given seed whatever the thread count.
+#pragma once
+#include <functional>
+
+#include "scene/accel.h"
+#include "io/image.h"
+#include "util/rng.h"
+#include "scene/scene.h"
+#include "render/surface_photons.h"
+#include "render/volume_estimator.h"
+
+namespace vp {
+
+struct RenderOptions {
+    int spp = 1;              // 1: the pixel centre; n^2: stratified jitter; else uniform jitter
+    int max_depth = 8;        // specular interactions per eye path
+    int light_samples = 4;    // per shading point, for area lights
+    uint64_t seed = 1;
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // crop [x0, x1) x [y0, y1); x1 < 0: whole image
+    bool time_map = false;
+    double min_throughput = 1e-4;  // specular branches below this are dropped
+    int tile = 16;
+};
+
+struct RenderResult {
+    Image image;     // full resolution; pixels outside the crop are 0
+    Image time_map;  // seconds per pixel (when asked for)
+    EstimatorStats stats;
+    uint64_t samples = 0, segments = 0;  // eye samples, medium segments queried
+    double seconds = 0;      // wall clock
+    double cpu_seconds = 0;  // CPU time of the process over all threads (robust on a busy machine)
+};
+
+class Renderer {
+public:
+    // estimator and surface may be null (no volume / no caustics).
+    Renderer(const Scene &scene, const Accel &accel, const VolumeEstimator *estimator,
+             const SurfacePhotonMap *surface, const RenderOptions &opt);
+    // Radiance arriving along one eye ray (from the camera's medium).
+    glm::dvec3 radiance(const Ray &ray, Rng &rng, EstimatorStats &stats, uint64_t &segments) const;
+    // progress(done, total) in pixels.
+    RenderResult render(const std::function<void(uint64_t, uint64_t)> &progress = {}) const;
+
+    // Transmittance from o along unit d over dist, starting in `medium`: passes through
+    // interface surfaces, 0 at any other surface.
+    glm::dvec3 transmittance(glm::dvec3 o, const glm::dvec3 &d, double dist, int medium) const;
+    // Irradiance from the lights at a surface point with unit normal n facing the viewer.
+    glm::dvec3 direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &n, int medium, Rng &rng) const;
+
+private:
+    void trace(const Ray &ray, int medium, glm::dvec3 throughput, double distance, int depth,
+               Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out) const;
+    const Scene &scene_;
+    const Accel &accel_;
+    const VolumeEstimator *estimator_;
+    const SurfacePhotonMap *surface_;
+    RenderOptions opt_;
+    const Camera &camera_;
+    int camera_medium_;
+};
+
+}  // namespace vp

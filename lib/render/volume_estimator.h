@@ -1,0 +1,44 @@
+// The one thing gmm-render's three estimators differ in: the in-scattered radiance that a
+// homogeneous medium segment of an eye ray sends back toward its origin,
+//
+//   L(segment) = ∫_0^length exp(-sigma_t t) f(theta) rho(o + t d) dt,
+//
+// with rho the flux density of scattering events (algorithm.md §2). Everything else (eye
+// paths, surfaces, image) is shared, so two renders differ only here.
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "util/linalg.h"
+
+namespace vp {
+
+struct MediumSegment {
+    dvec3 o{0.0}, d{0, 0, 1};  // segment start and unit direction (toward the scene)
+    double length = 0;          // may be +infinity
+    dvec3 sigma_t{0.0};         // extinction per RGB channel [1/m]
+    // For level of detail: eye-path length from the camera to o (the pixel footprint grows
+    // with it) and the max-channel throughput from the camera to o.
+    double distance = 0;
+    double throughput = 1;
+};
+
+struct EstimatorStats {
+    uint64_t nodes = 0;      // tree or BVH nodes visited
+    uint64_t integrals = 0;  // Gaussian integrals or photon kernels evaluated
+    EstimatorStats &operator+=(const EstimatorStats &o) {
+        nodes += o.nodes;
+        integrals += o.integrals;
+        return *this;
+    }
+};
+
+class VolumeEstimator {
+public:
+    virtual ~VolumeEstimator() = default;
+    // Thread-safe.
+    virtual dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const = 0;
+    virtual std::string name() const = 0;
+};
+
+}  // namespace vp

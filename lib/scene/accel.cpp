@@ -1,0 +1,253 @@
+#include "scene/accel.h"
+
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#if __has_include(<embree4/rtcore.h>)
+#include <embree4/rtcore.h>
+#else
+#include <embree3/rtcore.h>
+#endif
+
+#include "util/error.h"
+
+namespace vp {
+
+namespace {
+
+struct SphereData {
+    glm::dvec3 c;
+    double r;
+};
+
+void sphere_bounds(const RTCBoundsFunctionArguments *args) {
+    const SphereData &s = *static_cast<const SphereData *>(args->geometryUserPtr);
+    // Pad by a few float ulps so the float box surely contains the double sphere.
+    double pad = 1e-6 * (s.r + std::max({std::fabs(s.c.x), std::fabs(s.c.y), std::fabs(s.c.z)}));
+    RTCBounds *b = args->bounds_o;
+    b->lower_x = float(s.c.x - s.r - pad);
+    b->lower_y = float(s.c.y - s.r - pad);
+    b->lower_z = float(s.c.z - s.r - pad);
+    b->upper_x = float(s.c.x + s.r + pad);
+    b->upper_y = float(s.c.y + s.r + pad);
+    b->upper_z = float(s.c.z + s.r + pad);
+}
+
+// Nearest root of |o + t d - c| = r with t in [tnear, tfar], in double precision.
+bool sphere_hit(const SphereData &s, const glm::dvec3 &o, const glm::dvec3 &d, double tnear,
+                double tfar, double &t) {
+    glm::dvec3 oc = o - s.c;
+    double a = glm::dot(d, d), b = glm::dot(oc, d);
+    // Discriminant via the closest-approach vector (Ray Tracing Gems ch. 7): avoids the
+    // cancellation of b^2 - a (|oc|^2 - r^2) for distant spheres.
+    glm::dvec3 l = oc - (b / a) * d;
+    double disc = a * (s.r * s.r - glm::dot(l, l));
+    if (disc < 0) return false;
+    double q = -(b + std::copysign(std::sqrt(disc), b));
+    double t0 = q / a, t1 = glm::dot(oc, oc) - s.r * s.r;
+    t1 = q != 0 ? t1 / q : t0;
+    if (t0 > t1) std::swap(t0, t1);
+    if (t0 >= tnear && t0 <= tfar) { t = t0; return true; }
+    if (t1 >= tnear && t1 <= tfar) { t = t1; return true; }
+    return false;
+}
+
+void sphere_intersect(const RTCIntersectFunctionNArguments *args) {
+    if (!args->valid[0]) return;
+    const SphereData &s = *static_cast<const SphereData *>(args->geometryUserPtr);
+    RTCRayHit *rh = reinterpret_cast<RTCRayHit *>(args->rayhit);  // N == 1: rtcIntersect1
+    RTCRay &r = rh->ray;
+    glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
+    double t;
+    if (!sphere_hit(s, o, d, r.tnear, r.tfar, t)) return;
+    glm::dvec3 n = o + t * d - s.c;
+    r.tfar = float(t);
+    rh->hit.Ng_x = float(n.x);
+    rh->hit.Ng_y = float(n.y);
+    rh->hit.Ng_z = float(n.z);
+    rh->hit.u = rh->hit.v = 0;
+    rh->hit.primID = args->primID;
+    rh->hit.geomID = args->geomID;
+    rh->hit.instID[0] = args->context->instID[0];
+}
+
+void sphere_occluded(const RTCOccludedFunctionNArguments *args) {
+    if (!args->valid[0]) return;
+    const SphereData &s = *static_cast<const SphereData *>(args->geometryUserPtr);
+    RTCRay *r = reinterpret_cast<RTCRay *>(args->ray);
+    glm::dvec3 o(r->org_x, r->org_y, r->org_z), d(r->dir_x, r->dir_y, r->dir_z);
+    double t;
+    if (sphere_hit(s, o, d, r->tnear, r->tfar, t)) r->tfar = -INFINITY;
+}
+
+void embree_error(void *user, RTCError code, const char *msg) {
+    std::string *out = static_cast<std::string *>(user);
+    if (out->empty()) *out = strprintf("Embree error %d: %s", int(code), msg ? msg : "");
+}
+
+void init_ray(RTCRay &r, const Ray &ray, double tmax) {
+    r.org_x = float(ray.o.x);
+    r.org_y = float(ray.o.y);
+    r.org_z = float(ray.o.z);
+    r.dir_x = float(ray.d.x);
+    r.dir_y = float(ray.d.y);
+    r.dir_z = float(ray.d.z);
+    r.tnear = 0.f;
+    r.tfar = tmax >= double(INFINITY) ? INFINITY : float(tmax);
+    r.time = 0.f;
+    r.mask = 0xffffffffu;
+    r.id = 0;
+    r.flags = 0;
+}
+
+}  // namespace
+
+void set_flush_denormals() {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+glm::dvec3 SurfaceHit::spawn(const glm::dvec3 &dir) const {
+    double scale = 1.0 + std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z)});
+    double eps = 2e-5 * scale;
+    return p + (glm::dot(dir, ng) >= 0 ? eps : -eps) * ng;
+}
+
+struct Accel::Impl {
+    RTCDevice device = nullptr;
+    RTCScene scene = nullptr;
+    std::vector<SphereData> spheres;  // one per shape (unused for meshes); stable storage
+    std::string error;
+};
+
+Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
+    Impl &m = *impl_;
+    m.device = rtcNewDevice(nullptr);
+    if (!m.device) fail("cannot create an Embree device (error %d)", int(rtcGetDeviceError(nullptr)));
+    rtcSetDeviceErrorFunction(m.device, embree_error, &m.error);
+    m.scene = rtcNewScene(m.device);
+    // Robust mode: watertight triangle edges, so rays cannot slip between the triangles of a
+    // closed mesh and lose track of the medium they are in.
+    rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
+    m.spheres.resize(scene.shapes.size());
+    for (size_t i = 0; i < scene.shapes.size(); ++i) {
+        const Shape &s = scene.shapes[i];
+        RTCGeometry g;
+        if (s.is_sphere()) {
+            m.spheres[i] = {s.center, s.radius};
+            g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_USER);
+            rtcSetGeometryUserPrimitiveCount(g, 1);
+            rtcSetGeometryUserData(g, &m.spheres[i]);
+            rtcSetGeometryBoundsFunction(g, sphere_bounds, nullptr);
+            rtcSetGeometryIntersectFunction(g, sphere_intersect);
+            rtcSetGeometryOccludedFunction(g, sphere_occluded);
+        } else {
+            g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+            float *v = static_cast<float *>(rtcSetNewGeometryBuffer(
+                g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), s.mesh.positions.size()));
+            unsigned *ix = static_cast<unsigned *>(rtcSetNewGeometryBuffer(
+                g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), s.mesh.triangles.size()));
+            if (!v || !ix) fail("Embree: cannot allocate the buffers of shape '%s'", s.name.c_str());
+            for (size_t k = 0; k < s.mesh.positions.size(); ++k)
+                for (int c = 0; c < 3; ++c) v[3 * k + size_t(c)] = s.mesh.positions[k][c];
+            for (size_t k = 0; k < s.mesh.triangles.size(); ++k)
+                for (int c = 0; c < 3; ++c) ix[3 * k + size_t(c)] = s.mesh.triangles[k][c];
+        }
+        rtcCommitGeometry(g);
+        rtcAttachGeometryByID(m.scene, g, unsigned(i));
+        rtcReleaseGeometry(g);
+    }
+    rtcCommitScene(m.scene);
+    if (!m.error.empty()) fail("%s", m.error.c_str());
+}
+
+Accel::~Accel() {
+    if (impl_->scene) rtcReleaseScene(impl_->scene);
+    if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
+    RTCRayHit rh;
+    init_ray(rh.ray, ray, tmax);
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+#if RTC_VERSION_MAJOR >= 4
+    rtcIntersect1(impl_->scene, &rh, nullptr);
+#else
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    rtcIntersect1(impl_->scene, &ctx, &rh);
+#endif
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    const Shape &s = scene_.shapes[rh.hit.geomID];
+    hit.shape = int(rh.hit.geomID);
+    hit.prim = int(rh.hit.primID);
+    hit.t = rh.ray.tfar;
+    hit.p = ray.o + hit.t * ray.d;
+    if (s.is_sphere()) {
+        glm::dvec3 n = glm::normalize(hit.p - s.center);
+        hit.ng = hit.ns = n;
+        hit.p = s.center + s.radius * n;
+    } else {
+        const glm::uvec3 &tri = s.mesh.triangles[rh.hit.primID];
+        glm::dvec3 v0(s.mesh.positions[tri[0]]), v1(s.mesh.positions[tri[1]]), v2(s.mesh.positions[tri[2]]);
+        glm::dvec3 n = glm::cross(v1 - v0, v2 - v0);
+        double len = glm::length(n);
+        hit.ng = len > 0 ? n / len : glm::dvec3(-ray.d);
+        // Back onto the triangle's plane: removes the float error of t along the ray.
+        hit.p -= glm::dot(hit.p - v0, hit.ng) * hit.ng;
+        hit.ns = hit.ng;
+        if (!s.mesh.normals.empty()) {
+            double u = rh.hit.u, v = rh.hit.v;
+            glm::dvec3 sn = (1.0 - u - v) * glm::dvec3(s.mesh.normals[tri[0]]) +
+                            u * glm::dvec3(s.mesh.normals[tri[1]]) + v * glm::dvec3(s.mesh.normals[tri[2]]);
+            double sl = glm::length(sn);
+            if (sl > 0) {
+                sn /= sl;
+                // Keep the shading normal on the geometric normal's side.
+                hit.ns = glm::dot(sn, hit.ng) > 0 ? sn : hit.ng;
+            }
+        }
+    }
+    hit.front = glm::dot(ray.d, hit.ng) < 0;
+    hit.material = s.material;
+    hit.transition = s.transition;
+    hit.interior = s.interior;
+    hit.exterior = s.exterior;
+    return true;
+}
+
+bool Accel::occluded(const Ray &ray, double tmax) const {
+    RTCRay r;
+    init_ray(r, ray, tmax);
+#if RTC_VERSION_MAJOR >= 4
+    rtcOccluded1(impl_->scene, &r, nullptr);
+#else
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    rtcOccluded1(impl_->scene, &ctx, &r);
+#endif
+    return r.tfar == -INFINITY;
+}
+
+int Accel::medium_at(const glm::dvec3 &p) const {
+    // Nearly vertical: heightfields (inside = below) are then crossed from below or above.
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(0.0123, 1.0, 0.0171));
+    Ray ray{p, dir};
+    for (int i = 0; i < 10000; ++i) {
+        SurfaceHit h;
+        if (!intersect(ray, h)) break;
+        if (h.transition) return h.front ? h.exterior : h.interior;
+        ray.o = h.spawn(dir);
+    }
+    return scene_.default_region ? kVacuum : scene_.default_medium;
+}
+
+}  // namespace vp

@@ -1,0 +1,229 @@
+#include "scene/scene.h"
+
+#include <cstdio>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "scene/accel.h"
+#include "util/error.h"
+#include "util/rng.h"
+
+namespace vp {
+namespace {
+
+const char *kScene = R"({
+  "units": "m",
+  "camera": {"position": [0, 1, 5], "look_at": [0, 1, 0], "fov": 40, "resolution": [64, 48]},
+  "media": {"fog": {"sigma_s": 0.5, "sigma_a": [0.1, 0.2, 0.3]}},
+  "default_medium": {"medium": "fog", "region": {"min": [-2, -0.5, -2], "max": [2, 3, 2]}},
+  "materials": {"glass": {"type": "dielectric", "ior": 1.5},
+                "floor": {"type": "diffuse", "albedo": 0.5}},
+  "shapes": [
+    {"type": "sphere", "name": "ball", "center": [0, 1, 0], "radius": 0.5, "material": "glass"},
+    {"type": "rectangle", "edge_u": [10, 0, 0], "edge_v": [0, 0, -10], "material": "floor"}
+  ],
+  "lights": [
+    {"type": "spot", "position": [0, 2.5, 0], "look_at": [0, 0, 0], "cone_angle": 20,
+     "power": [10, 20, 30], "transform": {"translate":
+        {"keyframes": [{"frame": 0, "value": [0, 0, 0]}, {"frame": 10, "value": [1, 0, 0]}]}}}
+  ]
+})";
+
+Scene parse(const std::string &text, double frame = 0) { return parse_scene(text, "t.json", "", frame); }
+
+// The message of the Error that parsing `text` throws ("" if none).
+std::string parse_error(const std::string &text) {
+    try {
+        parse(text);
+    } catch (const Error &e) {
+        return e.what();
+    }
+    return "";
+}
+
+TEST(Scene, ParsesEverySection) {
+    Scene s = parse(kScene);
+    EXPECT_EQ(s.units, "m");
+    ASSERT_TRUE(s.camera);
+    EXPECT_EQ(s.camera->width, 64);
+    EXPECT_NEAR(s.camera->forward.z, -1.0, 1e-12);
+    ASSERT_EQ(s.media.size(), 1u);
+    EXPECT_EQ(s.media[0].sigma_s, Rgb(0.5));
+    EXPECT_EQ(s.media[0].sigma_a, Rgb(0.1, 0.2, 0.3));
+    EXPECT_EQ(s.default_medium, 0);
+    EXPECT_TRUE(s.default_region);
+    // ball, floor, and the region box appended last.
+    ASSERT_EQ(s.shapes.size(), 3u);
+    const Shape &ball = s.shapes[0];
+    EXPECT_TRUE(ball.is_sphere());
+    EXPECT_EQ(ball.name, "ball");
+    EXPECT_TRUE(ball.transition);  // a closed dielectric: vacuum inside, fog outside
+    EXPECT_EQ(ball.interior, kVacuum);
+    EXPECT_EQ(ball.exterior, 0);
+    EXPECT_EQ(s.materials[size_t(ball.material)].type, MaterialType::Dielectric);
+    const Shape &floor = s.shapes[1];
+    EXPECT_EQ(floor.name, "shapes[1]");
+    EXPECT_FALSE(floor.transition);
+    EXPECT_EQ(floor.mesh.triangles.size(), 2u);
+    // Normal of edge_u x edge_v = x cross -z = +y.
+    glm::dvec3 n = glm::cross(glm::dvec3(floor.mesh.positions[1] - floor.mesh.positions[0]),
+                              glm::dvec3(floor.mesh.positions[2] - floor.mesh.positions[0]));
+    EXPECT_GT(n.y, 0);
+    EXPECT_EQ(s.shapes[2].type, ShapeType::Region);
+    EXPECT_EQ(s.materials[size_t(s.shapes[2].material)].type, MaterialType::Interface);
+    ASSERT_EQ(s.lights.size(), 1u);
+    EXPECT_EQ(s.lights[0].type, LightType::Spot);
+    EXPECT_NEAR(s.lights[0].direction.y, -1.0, 1e-12);
+    EXPECT_EQ(s.lights[0].falloff_start, 15.0);  // default: cone_angle - 5
+}
+
+TEST(Scene, KeyframesInterpolateAndHold) {
+    EXPECT_NEAR(parse(kScene, -3).lights[0].position.x, 0.0, 1e-12);
+    EXPECT_NEAR(parse(kScene, 2.5).lights[0].position.x, 0.25, 1e-12);
+    EXPECT_NEAR(parse(kScene, 10).lights[0].position.x, 1.0, 1e-12);
+    EXPECT_NEAR(parse(kScene, 50).lights[0].position.x, 1.0, 1e-12);
+}
+
+TEST(Scene, TransformRotatesAndScales) {
+    Scene s = parse(R"({"shapes": [{"type": "sphere", "radius": 1, "center": [1, 0, 0], "material": {"type": "absorber"},
+        "transform": {"rotate": {"axis": [0, 0, 1], "angle": 90}, "scale": 2, "translate": [0, 0, 5]}}],
+        "lights": [{"type": "point", "position": [0, 0, 0], "power": 1}]})");
+    EXPECT_NEAR(s.shapes[0].center.x, 0.0, 1e-12);
+    EXPECT_NEAR(s.shapes[0].center.y, 2.0, 1e-12);
+    EXPECT_NEAR(s.shapes[0].center.z, 5.0, 1e-12);
+    EXPECT_NEAR(s.shapes[0].radius, 2.0, 1e-12);
+}
+
+TEST(Scene, ErrorsNameThePathAndTheProblem) {
+    const std::string light = R"("lights": [{"type": "point", "position": [0, 0, 0], "power": 1}])";
+    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "sphere", "raduis": 1, "radius": 1, "material": {"type": "absorber"}}], )" + light + "}"),
+              "t.json: /shapes/0: unknown key \"raduis\" for a shape (known: comment, type, name, transform, "
+              "material, center, radius, interior, exterior)");
+    EXPECT_EQ(parse_error(R"({"media": {"fog": {"sigma_s": [1, -0.5, 1], "sigma_a": 0}}, )" + light + "}"),
+              "t.json: /media/fog/sigma_s: every channel must lie in [0, inf] (got -0.5)");
+    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "sphere", "radius": -1, "material": {"type": "absorber"}}], )" + light + "}"),
+              "t.json: /shapes/0/radius: must be > 0 (got -1)");
+    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "mesh", "file": "no/such.obj", "material": {"type": "absorber"}}], )" + light + "}"),
+              "t.json: /shapes/0/file: no/such.obj: No such file or directory");
+    EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": [0, NaN, 0], "power": 1}]})").substr(0, 21),
+              "t.json: invalid JSON:");
+    EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": [0, 1e999, 0], "power": 1}]})").substr(0, 21),
+              "t.json: invalid JSON:");
+    EXPECT_EQ(parse_error(R"({"units": "m", "units": "cm", )" + light + "}"),
+              "t.json: invalid JSON: the key \"units\" appears twice in one object");
+    EXPECT_EQ(parse_error(R"({"lights": [{"type": "spot", "position": [0, 0, 0], "direction": [0, 0, 0], "cone_angle": 10, "power": 1}]})"),
+              "t.json: /lights/0/direction: must be a non-zero vector");
+    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "sphere", "radius": 1, "material": "steel"}], )" + light + "}"),
+              "t.json: /shapes/0/material: unknown material \"steel\" (defined: none)");
+    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "rectangle", "edge_u": [1,0,0], "edge_v": [0,1,0], "interior": "vacuum", "material": {"type": "absorber"}}], )" + light + "}"),
+              "t.json: /shapes/0: a rectangle is not closed and cannot bound a medium");
+    EXPECT_EQ(parse_error("{}"), "t.json: /: the scene has no lights");
+    EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": {"keyframes": [{"frame": 1, "value": [0,0,0]}, {"frame": 1, "value": [1,1,1]}]}, "power": 1}]})"),
+              "t.json: /lights/0/position/keyframes/1/frame: keyframes must have increasing frames");
+}
+
+TEST(Scene, DamagedInputsFailCleanly) {
+    // Random byte edits of a valid scene must give vp::Error (or a valid scene), never
+    // another exception, a crash or a hang; run under ASan/UBSan by `make test SANITIZE=1`.
+    Rng rng(11, 0);
+    const std::string base = kScene;
+    const char alphabet[] = "{}[],:\"0123456789.-eE tnfalsu/x";
+    int errors = 0;
+    for (int i = 0; i < 3000; ++i) {
+        std::string t = base;
+        int edits = 1 + int(rng.next_u32() % 3);
+        for (int k = 0; k < edits; ++k) {
+            size_t at = rng.next_u32() % t.size();
+            switch (rng.next_u32() % 3) {
+            case 0: t[at] = alphabet[rng.next_u32() % (sizeof alphabet - 1)]; break;
+            case 1: t.erase(at, 1 + rng.next_u32() % 8); break;
+            default: t.insert(at, 1, alphabet[rng.next_u32() % (sizeof alphabet - 1)]); break;
+            }
+            if (t.empty()) t = "{";
+        }
+        try {
+            Scene s = parse(t);
+            Accel accel(s);  // whatever parses must also build
+        } catch (const Error &) {
+            ++errors;
+        }
+    }
+    EXPECT_GT(errors, 2000);  // most edits break something, and say so
+}
+
+TEST(Scene, LoadsMeshFilesRelativeToTheScene) {
+    char dir[] = "/tmp/vpgmm-scene-test.XXXXXX";
+    ASSERT_TRUE(mkdtemp(dir));
+    std::string d = dir;
+    {
+        std::ofstream obj(d + "/tet.obj");
+        obj << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+        std::ofstream ply(d + "/quad.ply");
+        ply << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+               "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+               "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
+        std::ofstream scene(d + "/s.json");
+        scene << R"({"media": {"m": {"sigma_s": 1, "sigma_a": 0}},
+          "shapes": [{"type": "mesh", "file": "tet.obj", "interior": "m", "material": {"type": "interface"}},
+                     {"type": "mesh", "file": "quad.ply", "material": {"type": "diffuse"}}],
+          "lights": [{"type": "point", "position": [5, 5, 5], "power": 1}]})";
+    }
+    Scene s = load_scene(d + "/s.json");
+    ASSERT_EQ(s.shapes.size(), 2u);
+    EXPECT_TRUE(s.shapes[0].closed);
+    EXPECT_TRUE(s.shapes[0].transition);
+    EXPECT_EQ(s.shapes[0].interior, 0);
+    EXPECT_EQ(s.shapes[1].mesh.triangles.size(), 2u);  // the quad, fan-triangulated
+    EXPECT_FALSE(s.shapes[1].closed);
+
+    Accel accel(s);
+    EXPECT_EQ(accel.medium_at({0.1, 0.1, 0.1}), 0);       // inside the tetrahedron
+    EXPECT_EQ(accel.medium_at({2, 2, 2}), kVacuum);       // outside
+    SurfaceHit h;
+    ASSERT_TRUE(accel.intersect({{0.25, 0.25, -1}, {0, 0, 1}}, h));
+    EXPECT_EQ(h.shape, 0);  // the tetrahedron's z = 0 face, before the quad's
+    EXPECT_NEAR(h.t, 1.0, 1e-6);
+    EXPECT_NEAR(h.ng.z, -1.0, 1e-12);  // outward
+    EXPECT_TRUE(h.front);
+    EXPECT_EQ(h.medium_after(kVacuum), 0);
+    for (const char *f : {"/tet.obj", "/quad.ply", "/s.json"}) std::remove((d + f).c_str());
+    rmdir(dir);
+}
+
+TEST(Accel, SpheresAreAnalyticInsideAndOut) {
+    Scene s = parse(kScene);
+    Accel accel(s);
+    SurfaceHit h;
+    ASSERT_TRUE(accel.intersect({{0, 1, 1.8}, {0, 0, -1}}, h));
+    EXPECT_EQ(h.shape, 0);
+    EXPECT_NEAR(h.t, 1.3, 1e-6);
+    EXPECT_NEAR(h.p.z, 0.5, 1e-15);
+    EXPECT_TRUE(h.front);
+    EXPECT_EQ(h.medium_before(0), 0);
+    EXPECT_EQ(h.medium_after(0), kVacuum);
+    // From the centre outwards: a back-face hit at the radius.
+    ASSERT_TRUE(accel.intersect({{0, 1, 0}, {0, 0, 1}}, h));
+    EXPECT_NEAR(h.t, 0.5, 1e-6);
+    EXPECT_FALSE(h.front);
+    EXPECT_EQ(h.medium_after(kVacuum), 0);
+    EXPECT_FALSE(accel.intersect({{0, 1, 1.8}, {0, 0, -1}}, h, 1.0));
+    EXPECT_TRUE(accel.occluded({{0, 1, 1.8}, {0, 0, -1}}, 3.0));
+    EXPECT_FALSE(accel.occluded({{0, 1, 1.8}, {0, 0, 1}}, 0.1));
+    EXPECT_TRUE(accel.occluded({{0, 1, 1.8}, {0, 0, 1}}, 0.3));  // the region box
+    // Media: fog inside the region, vacuum in the ball and outside the region.
+    EXPECT_EQ(accel.medium_at({1, 1, 1}), 0);
+    EXPECT_EQ(accel.medium_at({0, 1.1, 0}), kVacuum);
+    EXPECT_EQ(accel.medium_at({5, 1, 0}), kVacuum);
+    // The floor is hit from above, region box from inside.
+    ASSERT_TRUE(accel.intersect({{1, 1, 1}, {0, -1, 0}}, h));
+    EXPECT_EQ(h.shape, 1);
+    EXPECT_NEAR(h.p.y, 0.0, 1e-12);
+    ASSERT_TRUE(accel.intersect({{1.5, 1, 1}, {1, 0, 0}}, h));
+    EXPECT_EQ(h.shape, 2);
+    EXPECT_FALSE(h.front);
+    EXPECT_EQ(h.medium_after(0), kVacuum);
+}
+
+}  // namespace
+}  // namespace vp

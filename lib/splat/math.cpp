@@ -1,0 +1,394 @@
+#include "splat/math.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <cerf.h>
+
+#include "util/error.h"
+
+namespace vp {
+
+namespace {
+
+constexpr double kTwoPi = 6.283185307179586;
+
+Sym3 sym_of(const float *v) {
+    return {v[0], v[1], v[2], v[3], v[4], v[5]};
+}
+
+// log Q(x), Q = 1 - Phi the standard normal upper tail, without underflow.
+double log_upper_tail(double x) {
+    if (x == INFINITY) return -INFINITY;
+    if (x < 0) return std::log(1 - 0.5 * std::erfc(-x / std::sqrt(2.0)));
+    double z = x / std::sqrt(2.0);
+    return std::log(0.5 * erfcx(z)) - z * z;
+}
+
+// log(Phi(b) - Phi(a)) for a < b (b may be +infinity), stable in both tails.
+double log_normal_mass(double a, double b) {
+    if (a < -8 && b > 8)
+        return 0;  // the usual case, a segment around the whole Gaussian: 1 - 1e-15
+    if (a >= 0) {  // both in the upper tail: Q(a) - Q(b)
+        double la = log_upper_tail(a), lb = log_upper_tail(b);
+        return la + std::log1p(-std::exp(lb - la));
+    }
+    if (b <= 0) {  // both in the lower tail: Q(-b) - Q(-a)
+        double lb = log_upper_tail(-b), la = log_upper_tail(-a);
+        return lb + std::log1p(-std::exp(la - lb));
+    }
+    return std::log1p(-(std::exp(log_upper_tail(-a)) + std::exp(log_upper_tail(b))));
+}
+
+// Roots c of (x - c z)² = k² (s_xx - 2 c s_xz + c² s_zz): the tangents through the camera of
+// the cutoff ellipsoid along one image axis. Requires z² > k² s_zz.
+void tangent_range(double x, double z, double sxx, double sxz, double szz, double k2, double &lo,
+                   double &hi) {
+    double a = z * z - k2 * szz, b = x * z - k2 * sxz, c = x * x - k2 * sxx;
+    double disc = std::sqrt(std::max(0.0, b * b - a * c));
+    lo = (b - disc) / a;
+    hi = (b + disc) / a;
+}
+
+}  // namespace
+
+bool SplatMedium::segment(const Ray &ray, double &t_in, double &t_out) const {
+    t_in = 0;
+    t_out = INFINITY;
+    if (!bounded) return true;
+    for (int i = 0; i < 3; ++i) {  // slabs
+        if (ray.d[i] == 0) {
+            if (ray.o[i] < box_min[i] || ray.o[i] > box_max[i]) return false;
+            continue;
+        }
+        double ta = (box_min[i] - ray.o[i]) / ray.d[i], tb = (box_max[i] - ray.o[i]) / ray.d[i];
+        t_in = std::max(t_in, std::min(ta, tb));
+        t_out = std::min(t_out, std::max(ta, tb));
+    }
+    return t_out > t_in;
+}
+
+SplatInstance make_instance(const Gaussian &g) {
+    Cholesky ch(g.cov);
+    if (!ch.ok) fail("covariance is not positive definite");
+    Sym3 p = ch.inverse();
+    SplatInstance s{};
+    double norm = kIsotropicPhase / kTwoPi * std::exp(-0.5 * ch.log_det());
+    for (int i = 0; i < 3; ++i) {
+        s.mean[i] = float(g.mean[i]);
+        s.colour[i] = float(g.power[i] * norm);
+    }
+    for (int i = 0; i < 6; ++i) {
+        s.cov[i] = float(g.cov.data()[i]);
+        s.prec[i] = float(p.data()[i]);
+    }
+    return s;
+}
+
+std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs) {
+    std::vector<SplatInstance> out;
+    out.reserve(gs.size());
+    for (size_t i = 0; i < gs.size(); ++i) {
+        try {
+            out.push_back(make_instance(gs[i]));
+        } catch (const Error &e) {
+            fail("Gaussian %zu: %s", i, e.what());
+        }
+    }
+    return out;
+}
+
+SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 &mu,
+                      const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
+                      double &t_out) {
+    t_in = 0;
+    t_out = INFINITY;
+    const dvec3 delta = mu - cam.position;
+    const double z = glm::dot(delta, cam.forward);
+    const double z_ext = s.cutoff * std::sqrt(cov.quad(cam.forward));
+    if (z + z_ext <= 0) return SplatPath::Culled;  // the cutoff ellipsoid lies behind the camera
+    if (prec.quad(delta) < s.exact_within * s.exact_within || z - z_ext <= 0)
+        return SplatPath::Exact;
+    if (medium.bounded) {
+        dvec3 r = s.cutoff * glm::sqrt(dvec3(cov.xx, cov.yy, cov.zz));
+        if (glm::any(glm::lessThan(mu + r, medium.box_min)) ||
+            glm::any(glm::greaterThan(mu - r, medium.box_max)))
+            return SplatPath::Culled;  // no part of it lies in the medium
+        const double s0 = glm::length(delta);
+        const dvec3 d0 = delta / s0;
+        if (!medium.segment({cam.position, d0}, t_in, t_out)) return SplatPath::EwaCut;
+        // A box face cuts the Gaussian along the view: which part is cut varies over the
+        // splat, so every fragment integrates its own segment.
+        const double reach = s.cutoff * std::sqrt(cov.quad(d0));
+        if (t_in > s0 - reach || t_out < s0 + reach) return SplatPath::EwaCut;
+    }
+    return SplatPath::Ewa;
+}
+
+double trimmed_cutoff(double peak, const SplatSettings &s) {
+    const double lo = std::min(kMinTrimCutoff, s.cutoff), tau = s.tail * s.reference;
+    if (!(tau > 0) || !(peak > 0)) return s.cutoff;
+    const double ratio = peak / tau;
+    if (ratio >= std::exp(0.5 * s.cutoff * s.cutoff)) return s.cutoff;
+    if (ratio <= std::exp(0.5 * lo * lo)) return lo;
+    return std::sqrt(2 * std::log(ratio));
+}
+
+SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+                             const SplatSettings &s) {
+    SplatFootprint fp;
+    fp.cutoff = s.cutoff;
+    const dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
+    const Sym3 cov = sym_of(g.cov), prec = sym_of(g.prec);
+    double t_in, t_out;
+    fp.path = choose_path(cam, medium, mu, cov, prec, s, t_in, t_out);
+    if (fp.path == SplatPath::Culled) return fp;
+    const dvec3 delta = mu - cam.position;
+    const double x = glm::dot(delta, cam.right), y = glm::dot(delta, cam.up);
+    const double z = glm::dot(delta, cam.forward);
+    const double k2 = s.cutoff * s.cutoff;
+    const double s_ff = cov.quad(cam.forward);
+    const double z_ext = s.cutoff * std::sqrt(s_ff);
+    const double s0 = glm::length(delta);
+    const dvec3 d0 = delta / s0;
+    const double pa = 1.0 / cam.focal_pixels();
+    const double W = cam.width, H = cam.height;
+
+    if (fp.path == SplatPath::Exact) {
+        if (z - z_ext <= 0) {
+            // The ellipsoid reaches behind the camera plane: bound the part in front of it by
+            // its camera-aligned box, each coordinate's tangent range over the box's depths.
+            const double ex = s.cutoff * std::sqrt(cov.quad(cam.right));
+            const double ey = s.cutoff * std::sqrt(cov.quad(cam.up));
+            const double z1 = z + z_ext, z0 = std::max(z - z_ext, 1e-6 * (std::fabs(z) + z_ext));
+            const double xl = std::min((x - ex) / z0, (x - ex) / z1),
+                         xh = std::max((x + ex) / z0, (x + ex) / z1);
+            const double yl = std::min((y - ey) / z0, (y - ey) / z1),
+                         yh = std::max((y + ey) / z0, (y + ey) / z1);
+            fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W),
+                           std::clamp(0.5 * H - yh / pa, 0.0, H)};
+            fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W),
+                           std::clamp(0.5 * H - yl / pa, 0.0, H)};
+        } else {
+            double lo, hi;
+            tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)),
+                          s_ff, k2, lo, hi);
+            fp.rect_min.x = std::max(0.0, 0.5 * W + lo / pa);
+            fp.rect_max.x = std::min(W, 0.5 * W + hi / pa);
+            tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff, k2,
+                          lo, hi);
+            fp.rect_min.y = std::max(0.0, 0.5 * H - hi / pa);
+            fp.rect_max.y = std::min(H, 0.5 * H - lo / pa);
+        }
+        if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y)
+            fp.path = SplatPath::Culled;
+        return fp;
+    }
+
+    // Rows of the projection Jacobian (pixels per metre; v grows downwards).
+    const dvec3 j1 = (cam.right - (x / z) * cam.forward) / (z * pa);
+    const dvec3 j2 = -(cam.up - (y / z) * cam.forward) / (z * pa);
+    const dvec3 sj1 = cov.mul(j1), sj2 = cov.mul(j2), sd0 = cov.mul(d0);
+    double a = glm::dot(j1, sj1), b = glm::dot(j1, sj2), c = glm::dot(j2, sj2);
+    const glm::dvec2 k(glm::dot(j1, sd0), glm::dot(j2, sd0));  // cov(pixel offset, s)
+    const double v3 = 1.0 / prec.quad(d0);                     // var(s | pixel offset)
+    const double s_rr = glm::dot(d0, sd0);                     // var(s)
+    fp.centre = {0.5 * W + x / (z * pa), 0.5 * H - y / (z * pa)};
+
+    const bool cut = fp.path == SplatPath::EwaCut;
+    dvec3 log_amp;
+    for (int ch = 0; ch < 3; ++ch) {
+        double sg = medium.sigma_t[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
+        log_amp[ch] = 0.5 * sg * sg * s_rr;  // EwaCut: the fragments do the segment's part
+        if (!cut)
+            log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
+    }
+    const double det = a * c - b * b;
+    a += s.blur;
+    c += s.blur;
+    // Eigen-axes of [[a, b], [b, c]]: e1 along the larger eigenvalue, e2 = e1 turned by +90°.
+    const double half_diff = 0.5 * (a - c), r = std::hypot(half_diff, b);
+    glm::dvec2 e1 = half_diff >= 0 ? glm::dvec2(half_diff + r, b) : glm::dvec2(b, r - half_diff);
+    e1 = r > 0 ? e1 / glm::length(e1) : glm::dvec2(1, 0);
+    const glm::dvec2 e2(-e1.y, e1.x);
+    double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
+    // A coarse level's bilinear upsampling blurs by its tent filter: take that variance out
+    // of the splat it draws (the same eigen-axes), so that the upsampled splat is the sharp one.
+    fp.level = multires_level(l2, s.multires);
+    l1 -= upsampling_variance(fp.level);
+    l2 -= upsampling_variance(fp.level);
+    const double det_b = l1 * l2;
+    fp.axis_x = e1 * std::sqrt(l1);
+    fp.axis_y = e2 * std::sqrt(l2);
+    const double scale = std::sqrt(v3 * det / det_b);
+    for (int ch = 0; ch < 3; ++ch) {
+        glm::dvec2 shift = -medium.sigma_t[ch] * k;  // the peak moves towards the camera
+        fp.gx[ch] = glm::dot(e1, shift) / std::sqrt(l1);
+        fp.gy[ch] = glm::dot(e2, shift) / std::sqrt(l2);
+        fp.amp[ch] = g.colour[ch] * scale * std::exp(log_amp[ch]);
+    }
+    // The quad keeps erf(cutoff / sqrt 2)² of the splat: scale it back to its whole integral.
+    fp.cutoff = trimmed_cutoff(std::max({fp.amp.x, fp.amp.y, fp.amp.z}), s);
+    const double kept = std::erf(fp.cutoff / std::sqrt(2.0));
+    fp.amp /= kept * kept;
+    fp.quad_centre = {(fp.gx.x + fp.gx.y + fp.gx.z) / 3, (fp.gy.x + fp.gy.y + fp.gy.z) / 3};
+    if (cut) {
+        fp.s0 = s0;
+        fp.sd = std::sqrt(v3);
+    }
+    return fp;
+}
+
+dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium) {
+    double t0, t1;
+    if (!medium.segment(ray, t0, t1)) return dvec3(0.0);
+    const Sym3 prec = sym_of(g.prec);
+    const dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
+    const double a = prec.quad(ray.d), b = glm::dot(ray.d, prec.mul(delta));
+    const double tb = b / a;
+    // Mahalanobis distances measured from points near the Gaussian, never as differences of
+    // large quadratic forms (far Gaussians would cancel catastrophically in float).
+    const double m2 = prec.quad(delta - tb * ray.d);
+    const double q0 = prec.quad(delta - t0 * ray.d);
+    const double q1 = std::isinf(t1) ? INFINITY : prec.quad(delta - t1 * ray.d);
+    const double root = std::sqrt(0.5 * a);
+    dvec3 out;
+    for (int ch = 0; ch < 3; ++ch) {
+        const double sg = medium.sigma_t[ch], ts = tb - sg / a;  // the attenuated peak
+        const double u0 = root * (t0 - ts), u1 = std::isinf(t1) ? INFINITY : root * (t1 - ts);
+        // log of the integrand exp(-1/2 Mahalanobis² - sigma (t - t0)) at t0, t1 and the peak
+        const double g0 = -0.5 * q0, g1 = -0.5 * q1 - sg * (t1 - t0);
+        const double gp = -0.5 * m2 - sg * (tb - t0) + sg * sg / (2 * a);
+        auto tail = [](double lg, double u) {
+            return std::isinf(u) ? 0.0 : std::exp(lg) * erfcx(u);
+        };
+        double v;
+        if (u0 >= 0)  // the peak lies before the segment
+            v = tail(g0, u0) - (std::isinf(t1) ? 0.0 : tail(g1, u1));
+        else if (u1 <= 0)  // the peak lies beyond the segment
+            v = tail(g1, -u1) - tail(g0, -u0);
+        else  // inside: 2 - erfc(-u0) - erfc(u1)
+            v = std::exp(gp) * (2 - erfcx(-u0) * std::exp(-u0 * u0) -
+                                (std::isinf(u1) ? 0.0 : erfcx(u1) * std::exp(-u1 * u1)));
+        out[ch] = g.colour[ch] * v / (2 * std::sqrt(a));
+    }
+    return out;
+}
+
+int multires_level(double minor_variance, double multires) {
+    int level = 0;
+    if (multires > 0)
+        while (level < kMaxSplatLevel &&
+               minor_variance >= upsampling_variance(level + 1) +
+                                     double(4 << 2 * level) * multires * multires)
+            ++level;
+    return level;
+}
+
+int splat_level(const SplatFootprint &fp) {
+    return fp.path == SplatPath::Ewa || fp.path == SplatPath::EwaCut ? fp.level : 0;
+}
+
+dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+                     const SplatFootprint &fp, const SplatSettings &, double x, double y) {
+    if (fp.path == SplatPath::Exact) {
+        if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
+            return dvec3(0.0);
+        return exact_ray_radiance(g, cam.ray(x, y), medium);
+    }
+    if (fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) return dvec3(0.0);
+    glm::dvec2 w = glm::dvec2(x, y) - fp.centre;
+    glm::dvec2 p(glm::dot(w, fp.axis_x) / glm::dot(fp.axis_x, fp.axis_x),
+                 glm::dot(w, fp.axis_y) / glm::dot(fp.axis_y, fp.axis_y));
+    glm::dvec2 q = p - fp.quad_centre;
+    if (std::fabs(q.x) > fp.cutoff || std::fabs(q.y) > fp.cutoff) return dvec3(0.0);
+    dvec3 out;
+    for (int ch = 0; ch < 3; ++ch) {
+        double dx = p.x - fp.gx[ch], dy = p.y - fp.gy[ch];
+        out[ch] = fp.amp[ch] * std::exp(-0.5 * (dx * dx + dy * dy));
+    }
+    if (fp.path == SplatPath::EwaCut) {
+        // This pixel's ray: its medium segment, measured from its point nearest mu (in
+        // Mahalanobis distance) in units of sd. Segment and Gaussian fan out with the rays
+        // alike, so these differences are what the affine model gets right.
+        Ray ray = cam.ray(x, y);
+        double t0, t1;
+        if (!medium.segment(ray, t0, t1)) return dvec3(0.0);
+        const Sym3 prec = sym_of(g.prec);
+        const dvec3 pd = prec.mul(ray.d), delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
+        const double tc = glm::dot(pd, delta) / glm::dot(pd, ray.d);
+        const double z_in = (t0 - tc) / fp.sd, z_out = (t1 - tc) / fp.sd;
+        auto cdf = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
+        for (int ch = 0; ch < 3; ++ch) {
+            double sg = medium.sigma_t[ch], shift = sg * fp.sd;
+            out[ch] *= std::exp(-sg * (fp.s0 - t0)) * (cdf(z_out + shift) - cdf(z_in + shift));
+        }
+    }
+    return out;
+}
+
+Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
+                        const std::vector<SplatInstance> &gs, const SplatSettings &settings) {
+    SplatSettings s = settings;
+    s.multires = 0;  // every splat at full resolution: no upsampling blur to take out
+    Image img(cam.width, cam.height);
+    for (const SplatInstance &g : gs) {
+        SplatFootprint fp = project_splat(cam, medium, g, s);
+        if (fp.path == SplatPath::Culled) continue;
+        glm::dvec2 lo = fp.rect_min, hi = fp.rect_max;
+        if (fp.path == SplatPath::Ewa || fp.path == SplatPath::EwaCut) {
+            lo = glm::dvec2(1e300);
+            hi = glm::dvec2(-1e300);
+            for (int corner = 0; corner < 4; ++corner) {
+                glm::dvec2 p = fp.quad_centre +
+                               fp.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+                glm::dvec2 q = fp.centre + p.x * fp.axis_x + p.y * fp.axis_y;
+                lo = glm::min(lo, q);
+                hi = glm::max(hi, q);
+            }
+        }
+        int x0 = std::max(0, int(std::floor(lo.x))),
+            x1 = std::min(cam.width - 1, int(std::ceil(hi.x)));
+        int y0 = std::max(0, int(std::floor(lo.y))),
+            y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
+        for (int py = y0; py <= y1; ++py)
+            for (int px = x0; px <= x1; ++px) {
+                dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5);
+                float *o = img.at(px, py);
+                for (int ch = 0; ch < 3; ++ch) o[ch] += float(v[ch]);
+            }
+    }
+    return img;
+}
+
+namespace {
+void two_sigma_box(const std::vector<Gaussian> &gs, dvec3 &lo, dvec3 &hi) {
+    lo = dvec3(1e300);
+    hi = dvec3(-1e300);
+    for (const Gaussian &g : gs) {
+        dvec3 r = 2.0 * glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
+        lo = glm::min(lo, g.mean - r);
+        hi = glm::max(hi, g.mean + r);
+    }
+    if (gs.empty()) lo = hi = dvec3(0.0);
+}
+}  // namespace
+
+dvec3 gaussians_centre(const std::vector<Gaussian> &gs) {
+    dvec3 lo, hi;
+    two_sigma_box(gs, lo, hi);
+    return 0.5 * (lo + hi);
+}
+
+Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov, int width, int height) {
+    dvec3 lo, hi;
+    two_sigma_box(gs, lo, hi);
+    dvec3 centre = 0.5 * (lo + hi);
+    double radius = std::max(0.5 * glm::length(hi - lo), 1e-6);
+    double half_v = vfov * 3.14159265358979323846 / 360.0;
+    double half_h = std::atan(std::tan(half_v) * width / height);
+    double dist = radius / std::sin(std::min(half_v, half_h));
+    return Camera(centre + dvec3(0, 0, dist), centre, dvec3(0, 1, 0), vfov, width, height);
+}
+
+}  // namespace vp

@@ -1,0 +1,223 @@
+// The splat maths against an independent per-pixel quadrature of the line integral.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "splat/math.h"
+#include "splat/test_util.h"
+
+using namespace vp;
+using vp::test::image_error;
+using vp::test::quadrature_image;
+using vp::test::quadrature_radiance;
+
+namespace {
+
+Gaussian make_gaussian(dvec3 mean, dmat3 rot, dvec3 sd, dvec3 power) {
+    Gaussian g;
+    g.mean = mean;
+    dmat3 s(0.0);
+    for (int i = 0; i < 3; ++i) s[i][i] = sd[i] * sd[i];
+    g.cov = Sym3::from_mat(rot * s * glm::transpose(rot));
+    g.power = power;
+    g.weight = 1;
+    return g;
+}
+
+dmat3 rotation(double ax, double ay, double az) {
+    auto rx = dmat3(1, 0, 0, 0, std::cos(ax), std::sin(ax), 0, -std::sin(ax), std::cos(ax));
+    auto ry = dmat3(std::cos(ay), 0, -std::sin(ay), 0, 1, 0, std::sin(ay), 0, std::cos(ay));
+    auto rz = dmat3(std::cos(az), std::sin(az), 0, -std::sin(az), std::cos(az), 0, 0, 0, 1);
+    return rz * ry * rx;
+}
+
+}  // namespace
+
+TEST(SplatMath, ExactRayMatchesQuadrature) {
+    // Peak in front of, around and behind the camera; with and without extinction; in an
+    // unbounded medium and in boxes the ray enters, leaves, or lies in.
+    Gaussian g =
+        make_gaussian({0.1, -0.2, -2}, rotation(0.3, 0.7, -0.4), {0.3, 0.1, 0.05}, {1, 2, 3});
+    SplatInstance in = make_instance(g);
+    vp::test::TestBox boxes[3];
+    boxes[1] = {true, {-1, -1, -2.1}, {1, 1, -1.8}};  // a slab through the Gaussian
+    boxes[2] = {true, {-1, -1, -9}, {1, 1, -2.05}};   // the far part only
+    for (const auto &box : boxes)
+        for (double oz : {0.0, -1.9, -2.2, -3.5})
+            for (double sig : {0.0, 0.7, 3.0}) {
+                Ray r{{0.05, -0.1, oz}, glm::normalize(dvec3(0.02, -0.05, -1))};
+                SplatMedium m;
+                m.sigma_t = dvec3(sig, 0.5 * sig, 0);
+                m.bounded = box.on;
+                m.box_min = box.lo;
+                m.box_max = box.hi;
+                dvec3 want = quadrature_radiance(g, r, m.sigma_t, box);
+                dvec3 got = exact_ray_radiance(in, r, m);
+                for (int c = 0; c < 3; ++c)
+                    EXPECT_NEAR(got[c], want[c], 2e-5 * std::fabs(want[c]) + 1e-9)
+                        << "box " << &box - boxes << " oz=" << oz << " sigma=" << sig << " channel "
+                        << c;
+            }
+}
+
+// A single anisotropic Gaussian seen from 100 of its major standard deviations. EWA's affine
+// map ignores how the pixel rays fan out over the Gaussian's depth: the error is first order in
+// extent / distance (about 1% of the peak at 1/50, measured), so we state < 1% at 1/100 and check
+// the order of convergence: doubling the distance must halve the error.
+TEST(SplatMath, EwaSingleGaussianFarMatchesAnalytic) {
+    Gaussian g =
+        make_gaussian({0.3, -0.2, 0}, rotation(0.5, 1.1, 0.3), {0.1, 0.04, 0.02}, {2, 1, 0.5});
+    dvec3 dir = glm::normalize(dvec3(0.2, 0.5, 4));
+    double err[2];
+    for (int i = 0; i < 2; ++i) {
+        double dist = 10.0 * (1 << i);
+        Camera cam(g.mean + dist * dir, g.mean, {0, 1, 0}, 17.0 / dist, 48, 40);
+        for (double sig : {0.0, 0.4}) {
+            SplatMedium med;
+            med.sigma_t = {sig, 2 * sig, 0};
+            SplatSettings s;
+            s.cutoff = 4;
+            s.exact_within = 0;
+            Image want = quadrature_image(cam, {g}, med.sigma_t);
+            Image got = render_splats_cpu(cam, med, make_instances({g}), s);
+            auto e = image_error(got, want);
+            EXPECT_LT(e.max_rel_peak, 0.01 / (1 << i)) << "distance " << dist << " sigma " << sig;
+            EXPECT_LT(std::fabs(e.sum_ratio - 1), 0.002) << "distance " << dist << " sigma " << sig;
+            if (sig == 0) err[i] = e.max_rel_peak;
+        }
+    }
+    EXPECT_GT(err[0] / err[1], 1.6);
+    EXPECT_LT(err[0] / err[1], 2.4);
+}
+
+// The exact path is the closed form per pixel: equal to quadrature everywhere, even with the
+// camera inside the Gaussian, where EWA has no meaning.
+TEST(SplatMath, ExactPathMatchesAnalyticInside) {
+    Gaussian g = make_gaussian({0, 0, 0}, rotation(0.2, 0.4, 0.1), {0.8, 0.5, 0.3}, {1, 1, 1});
+    Camera cam({0.1, 0.05, 0.2}, {0, 0, -3}, {0, 1, 0}, 60.0, 32, 24);
+    SplatMedium med;
+    med.sigma_t = dvec3(0.5);
+    SplatSettings s;
+    s.cutoff = 4;
+    Image want = quadrature_image(cam, {g}, med.sigma_t);
+    Image got = render_splats_cpu(cam, med, make_instances({g}), s);
+    auto e = image_error(got, want);
+    EXPECT_LT(e.max_rel_peak, 1e-6);
+}
+
+// The cutoff ellipsoid's silhouette rectangle must contain every pixel the quadrature lights.
+// The cutoff ellipsoid's screen rectangle must contain every pixel the quadrature lights, both
+// for ellipsoids in front of the camera (tangent planes) and for ones reaching behind the
+// camera plane (camera-aligned box), where most are off to the side and must not cover the
+// whole image.
+TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int straddling = 0, partial = 0;
+    for (int trial = 0; trial < 16; ++trial) {
+        Gaussian g = make_gaussian({u(rng), u(rng), u(rng) - 1}, rotation(u(rng), u(rng), u(rng)),
+                                   {0.3 + 0.2 * u(rng), 0.1, 0.05}, {1, 1, 1});
+        Camera cam = trial % 2 ? Camera({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50.0, 40, 30)
+                               : Camera({0.2 * u(rng), 0.2 * u(rng), -1}, {0, 0, -3}, {0, 1, 0},
+                                        50.0, 40, 30);
+        SplatSettings s;
+        s.cutoff = 3;
+        s.exact_within = 1e9;  // force the exact path
+        SplatInstance in = make_instance(g);
+        SplatFootprint fp = project_splat(cam, SplatMedium{}, in, s);
+        double z = glm::dot(g.mean - cam.position, cam.forward);
+        bool behind = z - s.cutoff * std::sqrt(g.cov.quad(cam.forward)) <= 0;
+        straddling += behind && z + s.cutoff * std::sqrt(g.cov.quad(cam.forward)) > 0;
+        partial +=
+            behind && fp.path == SplatPath::Exact &&
+            (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
+        Image want = quadrature_image(cam, {g}, dvec3(0.0));
+        // §12.4: a ray that misses the cutoff ellipsoid integrates less than
+        // e^{-k²/2} / (2 pi sqrt(lambda2 lambda3)) of the normalised Gaussian.
+        Eigen3 eig(g.cov);
+        double bound = std::exp(-0.5 * s.cutoff * s.cutoff) /
+                       (2 * M_PI * std::sqrt(eig.values[0] * eig.values[1])) * kIsotropicPhase;
+        for (int y = 0; y < cam.height; ++y)
+            for (int x = 0; x < cam.width; ++x) {
+                bool inside = fp.path == SplatPath::Exact && x + 0.5 >= fp.rect_min.x &&
+                              x + 0.5 <= fp.rect_max.x && y + 0.5 >= fp.rect_min.y &&
+                              y + 0.5 <= fp.rect_max.y;
+                if (!inside) {
+                    EXPECT_LT(want.at(x, y)[0], bound)
+                        << "trial " << trial << " pixel " << x << "," << y;
+                }
+            }
+    }
+    EXPECT_GE(straddling, 3);  // the case the camera-aligned box is for
+    EXPECT_GE(partial, 1);     // ...and it does not always cover the whole image
+}
+
+TEST(SplatMath, MediumSegments) {
+    SplatMedium m;
+    double a, b;
+    ASSERT_TRUE(m.segment({{0, 0, 0}, {1, 0, 0}}, a, b));
+    EXPECT_EQ(a, 0);
+    EXPECT_TRUE(std::isinf(b));
+    m.bounded = true;
+    m.box_min = {-1, -1, -1};
+    m.box_max = {1, 1, 1};
+    ASSERT_TRUE(m.segment({{-3, 0, 0}, {1, 0, 0}}, a, b));
+    EXPECT_NEAR(a, 2, 1e-12);
+    EXPECT_NEAR(b, 4, 1e-12);
+    ASSERT_TRUE(m.segment({{0, 0, 0}, glm::normalize(dvec3(0, 1, 1))}, a, b));  // from inside
+    EXPECT_EQ(a, 0);
+    EXPECT_NEAR(b, std::sqrt(2.0), 1e-12);
+    EXPECT_FALSE(m.segment({{2, 2, 2}, glm::normalize(dvec3(1, 1, 1))}, a, b));  // leaving
+    EXPECT_FALSE(m.segment({{2, 0, 0}, {0, 1, 0}}, a, b));                       // beside
+}
+
+// A box medium the camera looks into, its front face cutting through the Gaussians: they take
+// the exact path even from afar (each pixel integrates its own segment), so both settings
+// agree with quadrature; one Gaussian well inside the box stays EWA.
+TEST(SplatMath, BoxMediumMatchesAnalytic) {
+    std::vector<Gaussian> gs = {
+        make_gaussian({0, 0, 0}, rotation(0.2, 0.4, 0.1), {0.05, 0.03, 0.02}, {1, 1, 1}),
+        make_gaussian({0.06, 0.02, 0.04}, rotation(0.9, 0.1, 0.4), {0.04, 0.02, 0.02}, {2, 1, 1}),
+        make_gaussian({-0.05, -0.03, -0.5}, rotation(0.3, 0.3, 0.3), {0.03, 0.02, 0.01},
+                      {1, 2, 1})};
+    SplatMedium med;
+    med.sigma_t = {0.3, 0.6, 1.2};
+    med.bounded = true;
+    med.box_min = {-1, -1, -1};
+    med.box_max = {1, 1, 0.03};  // the front face cuts the Gaussians
+    vp::test::TestBox box{true, med.box_min, med.box_max};
+    SplatSettings s;
+    s.cutoff = 5;
+    Camera far({0.3, 0.4, 10}, {0.02, 0.01, 0}, {0, 1, 0}, 1.3, 40, 32);
+    s.exact_within = 0;
+    auto ins = make_instances(gs);
+    EXPECT_EQ(project_splat(far, med, ins[0], s).path, SplatPath::EwaCut);
+    EXPECT_EQ(project_splat(far, med, ins[1], s).path, SplatPath::EwaCut);
+    EXPECT_EQ(project_splat(far, med, ins[2], s).path, SplatPath::Ewa);
+    auto e = image_error(render_splats_cpu(far, med, ins, s),
+                         quadrature_image(far, gs, med.sigma_t, box));
+    EXPECT_LT(e.max_rel_peak, 0.003);  // EWA's first-order error on the third
+    EXPECT_LT(e.rel_l1, 0.003);
+    s.exact_within = INFINITY;
+    e = image_error(render_splats_cpu(far, med, make_instances(gs), s),
+                    quadrature_image(far, gs, med.sigma_t, box));
+    EXPECT_LT(e.max_rel_peak, 1e-4);
+}
+
+TEST(SplatMath, BlurPreservesTheSplatIntegral) {
+    Gaussian g = make_gaussian({0, 0, 0}, rotation(0.5, 0.2, 0.1), {0.02, 0.01, 0.005}, {1, 1, 1});
+    Camera cam({0, 0, 6}, {0, 0, 0}, {0, 1, 0}, 3.0, 64, 64);
+    SplatSettings s;
+    s.cutoff = 5;
+    s.exact_within = 0;
+    auto total = [&](double blur) {
+        s.blur = blur;
+        Image im = render_splats_cpu(cam, SplatMedium{}, make_instances({g}), s);
+        double sum = 0;
+        for (float v : im.rgb) sum += v;
+        return sum;
+    };
+    double sharp = total(0), blurred = total(1.0);
+    EXPECT_NEAR(blurred / sharp, 1.0, 2e-3);
+}
