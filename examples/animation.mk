@@ -1,4 +1,4 @@
-# Temporal coherence (issue 7 §3; algorithm.md §14): the frames of an animation rendered
+# Temporal coherence (issue 7 §3; docs/method.md §14): the frames of an animation rendered
 #   bre        by the beam radiance estimate of each frame's photons,
 #   scratch    by a GMM fitted to each frame's photons from its own initial guess,
 #   coherent   by a GMM fitted to each frame's photons starting from the previous frame's fit,

@@ -105,10 +105,10 @@ int main(int argc, char **argv) {
             ->check(CLI::Range(0.0, 0.1));
         app.add_option(
                "--multires", job.settings.multires,
-               "Draw an EWA splat at 1/2, 1/4 or 1/8 resolution, less the blur of the bilinear "
+               "Draw an EWA splat at 1/2, 1/4 or 1/8 resolution, less the blur of the B-spline "
                "upsampling that adds it back, when its minor standard deviation still spans this "
                "many coarse texels there: 4^L times fewer fragments, error about "
-               "1/(120 (M² + 1/6)²) of the narrowest such splat's peak (0: everything at full "
+               "6/(2 pi M)^4 of the narrowest such splat's peak (0: everything at full "
                "resolution)")
             ->check(CLI::Range(0.0, 1000.0));
         app.add_flag(

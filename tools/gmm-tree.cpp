@@ -1,4 +1,4 @@
-// gmm-tree: build the level-of-detail hierarchy over a fitted GMM (algorithm.md §9, §12.4).
+// gmm-tree: build the level-of-detail hierarchy over a fitted GMM (docs/method.md §9, §9.4).
 #include <cstdio>
 #include <unistd.h>
 

@@ -1,4 +1,4 @@
-// Cells for accelerated EM (algorithm.md §3): a kd-tree over the photons whose every node holds
+// Cells for accelerated EM (docs/method.md §4): a kd-tree over the photons whose every node holds
 // the weighted sufficient statistics of the photons inside it, in double precision and centred
 // (mean plus scatter about the mean, never raw second moments). The photons are not kept: once
 // binned they are dropped, and later photons only update the statistics of the fixed tree.
@@ -36,9 +36,9 @@ struct CellStats {
 
     double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
-    // Weighted Welford step (§3.3).
+    // Weighted Welford step (docs/method.md §4.2).
     void add(const dvec3 &x, double w, const dvec3 &rgb);
-    // Chan's parallel merge (§3.1): a ∪ b.
+    // Chan's parallel merge (docs/method.md §4.2): a ∪ b.
     static CellStats merged(const CellStats &a, const CellStats &b);
 };
 

@@ -406,7 +406,7 @@ void for_each_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const
 }
 
 // E-step of one chunk: each cut cell's responsibilities, accumulated per component into
-// the chunk's sparse sums (about the old means, §11).
+// the chunk's sparse sums (about the old means, docs/method.md §5.3).
 void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const Mixture &mix, double window,
                   size_t begin, size_t end, Scratch &sc, ChunkOut &o) {
     sc.reset(mix.c.size());
@@ -449,7 +449,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             }
             Acc &a = dense[g];
             double rw = W * q;
-            dvec3 d = m - ev[g].mean;  // about the old mean (§11)
+            dvec3 d = m - ev[g].mean;  // about the old mean (docs/method.md §5.3)
             dvec3 u = d * rw;
             a.R += rw;
             a.S1 += u;

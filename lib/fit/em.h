@@ -1,5 +1,5 @@
-// Accelerated EM on a cut of cells (Verbeek, Nunnink & Vlassis 2006; algorithm.md §4, §7, §8,
-// §11): all photons of a cell share one responsibility vector, so an E-step costs one
+// Accelerated EM on a cut of cells (Verbeek, Nunnink & Vlassis 2006; docs/method.md §5, §6,
+// §8.3, §15): all photons of a cell share one responsibility vector, so an E-step costs one
 // evaluation per cell-Gaussian pair and the M-step reads only cell statistics. Pairs whose
 // Gaussian influence box misses the cell's bounds are culled through a BVH, so an iteration
 // costs O(M (log k + candidates)) rather than O(M k). The free energy F computed here is a
@@ -24,7 +24,7 @@ struct EmOptions {
     double max_condition = 1e6;   // largest eigenvalue ratio allowed (float32 files stay SPD)
     double dead_fraction = 1e-9;  // R_s below this fraction of the total weight: dead
     bool reseed = true;           // re-seed dead components by splitting a heavy broad one
-    const TemporalPrior *prior = nullptr;  // MAP EM towards a previous frame's fit (§14)
+    const TemporalPrior *prior = nullptr;  // MAP EM towards a previous frame's fit (docs/method.md §14.2)
 };
 
 struct EmComponent {
@@ -89,13 +89,13 @@ inline CellTerm cell_term(const CellStats &st, const dvec3 &origin) {
     return t;
 }
 
-// ⟨log π_s N_s⟩ over a cell with mean m and covariance V (§4.1).
+// ⟨log π_s N_s⟩ over a cell with mean m and covariance V (docs/method.md §5.1).
 inline double cell_log_term(const EvalTerm &g, const CellTerm &t) {
     return g.c + g.b.x * t.m.x + g.b.y * t.m.y + g.b.z * t.m.z + g.h[0] * t.s[0] + g.h[1] * t.s[1] +
            g.h[2] * t.s[2] + g.h[3] * t.s[3] + g.h[4] * t.s[4] + g.h[5] * t.s[5];
 }
 
-// A temporal prior (algorithm.md §14): the previous frame's fit as conjugate pseudo-data.
+// A temporal prior (docs/method.md §14.2): the previous frame's fit as conjugate pseudo-data.
 // Component s sees, besides its photons, one pseudo-cell of weight strength · π_s' · W (W the
 // photons' EM weight) with the previous mean μ_s' and covariance Σ_s', assigned to s alone, and
 // flux strength · Φ_s', and its flux is the average over those 1 + strength frames. So EM
@@ -130,7 +130,7 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
 double cut_bound(const CellTree &tree, const std::vector<int32_t> &cut, const Mixture &mix,
                  const EmOptions &opt);
 
-// Gain in the optimal bound from replacing each cut cell by its two children (§8), computed
+// Gain in the optimal bound from replacing each cut cell by its two children (docs/method.md §8.3), computed
 // under the current parameters with the parent's candidate list: F*(left) + F*(right) − F*(A)
 // (≥ 0 up to round-off). Leaves get −1.
 std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int32_t> &cut,

@@ -1,4 +1,4 @@
-// The fitting driver behind gmm-init and gmm-fit (algorithm.md §5, §6, §8, §14): the initial
+// The fitting driver behind gmm-init and gmm-fit (docs/method.md §7, §8, §8.3, §14.1): the initial
 // guess from a cut of k cells, and progressive accelerated EM: EM on a fixed cut until the
 // bound per unit weight stops rising, refinement of the cut by the gain in the bound, and more
 // photons read into the fixed tree when the wanted refinements lack photons.
@@ -15,7 +15,7 @@
 
 namespace vp {
 
-// The covariance floor λ_floor = (1e-4 · scene diagonal)² (§11); a scene of zero extent uses a
+// The covariance floor λ_floor = (1e-4 · scene diagonal)² (docs/method.md §5.4); a scene of zero extent uses a
 // length scale from its position so identical photons still give a valid Gaussian.
 double default_cov_floor(const glm::vec3 &lo, const glm::vec3 &hi);
 

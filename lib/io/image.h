@@ -1,6 +1,6 @@
 // RGB float images and their files: linear EXR through OpenEXR (with string metadata), and
 // tone-mapped 8-bit PNG through stb_image_write. OpenImageIO is deliberately not used here:
-// linking it costs ~0.4 s per process start (stack.md).
+// linking it costs ~0.4 s per process start (docs/building.md §5.2).
 #pragma once
 #include <map>
 #include <string>

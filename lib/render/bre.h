@@ -1,4 +1,4 @@
-// The Beam Radiance Estimate baseline (Jarosz, Zwicker & Jensen 2008; algorithm.md §13), as
+// The Beam Radiance Estimate baseline (Jarosz, Zwicker & Jensen 2008; docs/method.md §12), as
 // in Mitsuba 0.x: per-photon radii from a reduced k-NN lookup extrapolated to `lookup`
 // photons, a BVH over the photon spheres (boxes on the kd-tree's nodes), and a single beam
 // query per medium segment with the 2D biweight kernel K2(u) = 3/pi (1 - u)^2.

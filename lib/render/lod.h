@@ -1,4 +1,4 @@
-// Volume estimators over Gaussians (algorithm.md §12.1, §12.5): brute force over a plain
+// Volume estimators over Gaussians (docs/method.md §11.2, §11.3): brute force over a plain
 // GMM, and hierarchical traversal of a GMM tree that stops at a node whose box the ray
 // misses (the node is skipped), or that looks smaller than a pixel, or that lies behind
 // strong attenuation (the node's own Gaussian replaces its subtree).

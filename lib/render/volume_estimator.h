@@ -3,7 +3,7 @@
 //
 //   L(segment) = ∫_0^length exp(-sigma_t t) f(theta) rho(o + t d) dt,
 //
-// with rho the flux density of scattering events (algorithm.md §2). Everything else (eye
+// with rho the flux density of scattering events (docs/method.md §2.2). Everything else (eye
 // paths, surfaces, image) is shared, so two renders differ only here.
 #pragma once
 #include <cstdint>

@@ -1,4 +1,4 @@
-// epoxy/gl.h must come before anything that includes KHR/khrplatform.h (stack.md §3.6).
+// epoxy/gl.h must come before anything that includes KHR/khrplatform.h (docs/building.md §5.4).
 #include <epoxy/gl.h>
 #include <epoxy/egl.h>
 

@@ -1,7 +1,7 @@
 // OpenGL contexts for gmm-splat: a headless one through EGL (no window system, no X) and the
 // GL function loader (libepoxy). The window path (GLFW) lives in splat/viewer.cpp.
 //
-// Headless platforms (stack.md §3.7): the EGL device platform (EGL_EXT_platform_device) is
+// Headless platforms (docs/building.md §5.5): the EGL device platform (EGL_EXT_platform_device) is
 // what finds an NVIDIA GPU on a GPU machine, and Mesa's software device (llvmpipe) elsewhere;
 // Mesa's surfaceless platform (EGL_MESA_platform_surfaceless) is the fallback. Both ignore a
 // stale $DISPLAY. We render into our own framebuffer object, never into an EGL surface.

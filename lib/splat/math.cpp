@@ -212,7 +212,7 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     e1 = r > 0 ? e1 / glm::length(e1) : glm::dvec2(1, 0);
     const glm::dvec2 e2(-e1.y, e1.x);
     double l1 = 0.5 * (a + c) + r, l2 = std::max(0.5 * (a + c) - r, 0.5 * (a + c) * 1e-12);
-    // A coarse level's bilinear upsampling blurs by its tent filter: take that variance out
+    // A coarse level's B-spline upsampling cascade blurs: take its variance out
     // of the splat it draws (the same eigen-axes), so that the upsampled splat is the sharp one.
     fp.level = multires_level(l2, s.multires);
     l1 -= upsampling_variance(fp.level);

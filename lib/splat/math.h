@@ -1,11 +1,11 @@
-// The maths of gmm-splat (algorithm.md §12.7), in double precision on the CPU. The GLSL in
+// The maths of gmm-splat (docs/method.md §13), in double precision on the CPU. The GLSL in
 // splat_renderer.cpp mirrors project_splat() and the exact path line by line; the CPU versions
 // here are the reference the GL output is tested against, and the documentation of what the
 // shaders compute.
 //
 // What a pixel shows: the in-scattered radiance of the medium along its eye ray,
 //   L = sum_s f c_s ∫_0^∞ N(o + t d; mu_s, Sigma_s) T(t) dt,   f = 1/(4 pi),
-// c_s the Gaussian's RGB power, T the transmittance from the camera (algorithm.md §12.1–12.2).
+// c_s the Gaussian's RGB power, T the transmittance from the camera (docs/method.md §2.2, §13.1).
 //
 // The medium: a homogeneous sigma_t everywhere, or inside a box only. A ray's medium segment
 // is [t_in, t_out] (t_in >= 0); light scatters only there (that is where the photons, and so
@@ -33,7 +33,7 @@
 //
 // Exact path (near Gaussians: the camera within `exact_within` Mahalanobis units, or the
 // cutoff ellipsoid reaching behind the camera, where EWA's affine map fails): each pixel
-// evaluates the closed-form integral over its own medium segment (algorithm.md §12.2–12.3), on a
+// evaluates the closed-form integral over its own medium segment (docs/method.md §10.1–§10.2, §13.4), on a
 // quad bounding the cutoff ellipsoid's silhouette (the whole image if it reaches the camera).
 #pragma once
 #include <vector>
@@ -61,13 +61,13 @@ struct SplatSettings {
     double blur = 0;          // px² added to the screen covariance (1/12: a pixel box's variance)
     double exact_within = 3;  // camera Mahalanobis distance below which the exact path draws
     // Multi-resolution splatting: an EWA splat is drawn into a target 2^L times coarser
-    // (L <= kMaxSplatLevel) and added back by bilinear upsampling when its minor standard
-    // deviation, less the upsampling's blur, still spans `multires` texels there. The splat
-    // drawn there is the sharp one minus the upsampling tent's variance (4^L / 6 px² per
-    // axis), so the upsampled splat has the right covariance; what is left is the tent's
-    // fourth cumulant, a peak error of about 1 / (120 (multires² + 1/6)²): 0.6% at 1, for the
-    // narrowest splats of a level only (overlapping splats err far less). 4^L times fewer
-    // fragments. 0 draws everything at full size.
+    // (L <= kMaxSplatLevel) and added back by a cascade of cubic B-spline upsamplings when
+    // its minor standard deviation, less the cascade's blur, still spans `multires` texels
+    // there. The splat drawn there is the sharp one minus the cascade's variance
+    // (4 (4^L - 1) / 9 px² per axis), so the upsampled splat has the right covariance; what
+    // is left is the kernel's higher cumulants, a peak error of about 6 / (2 pi multires)^4:
+    // 0.4% at 1 (docs/method.md §13.6), for the narrowest splats of a level only (overlapping
+    // splats err far less). 4^L times fewer fragments. 0 draws everything at full size.
     double multires = 1;
     // Tail trimming (EWA splats): a splat's quad shrinks to where its peak amp has fallen to
     // tail · reference, renormalised like the full quad, but never below kMinTrimCutoff nor

@@ -133,7 +133,7 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
             behind && fp.path == SplatPath::Exact &&
             (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
         Image want = quadrature_image(cam, {g}, dvec3(0.0));
-        // §12.4: a ray that misses the cutoff ellipsoid integrates less than
+        // docs/method.md §10.4: a ray that misses the cutoff ellipsoid integrates less than
         // e^{-k²/2} / (2 pi sqrt(lambda2 lambda3)) of the normalised Gaussian.
         Eigen3 eig(g.cov);
         double bound = std::exp(-0.5 * s.cutoff * s.cutoff) /

@@ -16,7 +16,7 @@ using vp::test::quadrature_image;
 namespace {
 
 // One context for the whole test binary, deliberately never destroyed: tearing Mesa down
-// (eglTerminate) is what leaves LeakSanitizer noise behind (stack.md §3.12).
+// (eglTerminate) is what leaves LeakSanitizer noise behind (docs/building.md §5.10).
 HeadlessGl &gl() {
     static HeadlessGl *ctx = new HeadlessGl();
     return *ctx;

@@ -1,4 +1,4 @@
-// The level-of-detail hierarchy over a fitted GMM (algorithm.md §9, §12.4): rounds of
+// The level-of-detail hierarchy over a fitted GMM (docs/method.md §9, §9.4): rounds of
 // pairing Gaussians of small symmetric KL divergence among near neighbours, each pair
 // replaced by its moment-matched merge, until one root remains; then conservative
 // per-node boxes from a radiance threshold.
@@ -50,7 +50,7 @@ GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchySt
                         const std::function<void(uint64_t, uint64_t)> &progress = {});
 
 // The box radius, in standard deviations, that bounds what a Gaussian of RGB power `power`
-// and covariance `cov` gives any ray missing its box by eps_radiance (§12.4).
+// and covariance `cov` gives any ray missing its box by eps_radiance (docs/method.md §9.4).
 double box_sigmas(const dvec3 &power, const Sym3 &cov, double eps_radiance, double min_sigmas,
                   double max_sigmas);
 

@@ -1,5 +1,5 @@
-// Closed-form ray integrals of a 3D Gaussian times exponential attenuation (algorithm.md
-// §12.2-12.4): the per-Gaussian building block of gmm-render.
+// Closed-form ray integrals of a 3D Gaussian times exponential attenuation (docs/method.md
+// §10): the per-Gaussian building block of gmm-render.
 //
 //   I(t0, t1; sigma) = ∫_{t0}^{t1} exp(-sigma t) N(o + t d; mu, Sigma) dt,   |d| = 1
 //
@@ -39,7 +39,7 @@ dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const dv
                            double t0, double t1);
 
 // Upper bound on the integral of N along any line whose minimum squared Mahalanobis
-// distance is m2 (§12.4): exp(-m2/2) / (2 pi sqrt(lambda2 lambda3)), lambda2 <= lambda3 the
+// distance is m2 (docs/method.md §10.4): exp(-m2/2) / (2 pi sqrt(lambda2 lambda3)), lambda2 <= lambda3 the
 // two smallest eigenvalues of Sigma. Returns the factor 1/(2 pi sqrt(lambda2 lambda3)).
 double line_integral_peak_bound(const Sym3 &cov);
 

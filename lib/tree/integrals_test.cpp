@@ -194,7 +194,7 @@ TEST(Integrals, ZeroExtinctionWholeLineIsTheMarginal) {
         double marginal = std::exp(-0.5 * m2) / (2 * M_PI * std::sqrt(det));
         double c = closed(f, 0.0, std::numeric_limits<double>::infinity());
         EXPECT_NEAR(c, marginal, 1e-10 * marginal) << i;
-        // The bound of §12.4 holds and is attained along the major axis only.
+        // The bound of docs/method.md §10.4 holds and is attained along the major axis only.
         EXPECT_LE(c, std::exp(-0.5 * m2) * line_integral_peak_bound(f.cov) * (1 + 1e-12));
     }
 }

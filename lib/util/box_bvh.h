@@ -1,6 +1,6 @@
 // A bounding-volume hierarchy over axis-aligned boxes, for "which items' boxes overlap this
 // box" queries: EM uses it over the influence boxes of the Gaussians to cull distant
-// cell-Gaussian pairs (algorithm.md §7). Built by median splits of the box centres on the
+// cell-Gaussian pairs (docs/method.md §6.2). Built by median splits of the box centres on the
 // widest axis, so the build and every query are deterministic.
 #pragma once
 #include <cstdint>

@@ -1,6 +1,6 @@
 # gmm-splat headless (EGL): outputs, frame sequences, tree depth cuts, errors.
 source "$(dirname "$0")/common.bash"
-export ASAN_OPTIONS=detect_leaks=0  # Mesa's driver leaks at eglTerminate (stack.md 3.12)
+export ASAN_OPTIONS=detect_leaks=0  # Mesa's driver leaks at eglTerminate (docs/building.md §5.10)
 GEN="$BUILD_ABS/progs/make-splat-gmm"
 CMP="$BUILD_ABS/progs/image-compare"
 

@@ -4,7 +4,7 @@
 # integral). The exact path is the closed form per pixel: it agrees to float precision even
 # with the camera inside the mixture and a box medium cutting through it.
 source "$(dirname "$0")/common.bash"
-export ASAN_OPTIONS=detect_leaks=0  # Mesa's driver leaks at eglTerminate (stack.md 3.12)
+export ASAN_OPTIONS=detect_leaks=0  # Mesa's driver leaks at eglTerminate (docs/building.md §5.10)
 GEN="$BUILD_ABS/progs/make-splat-gmm"
 CMP="$BUILD_ABS/progs/image-compare"
 

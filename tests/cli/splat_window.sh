@@ -2,7 +2,7 @@
 # controls (frame stepping, tree levels, orbit, exposure) do what they say. Scripted input
 # (--keys) goes through the same handlers as real key presses, one event per frame.
 source "$(dirname "$0")/common.bash"
-export ASAN_OPTIONS=detect_leaks=0  # Mesa's driver leaks at teardown (stack.md 3.12)
+export ASAN_OPTIONS=detect_leaks=0  # Mesa's driver leaks at teardown (docs/building.md §5.10)
 GEN="$BUILD_ABS/progs/make-splat-gmm"
 CMP="$BUILD_ABS/progs/image-compare"
 command -v xvfb-run >/dev/null || fail "xvfb-run is not installed (make deps)"
