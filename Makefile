@@ -13,6 +13,10 @@ CXX       ?= g++
 SANITIZE  ?= 0
 OPT       ?= -O2
 JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
+# Parallel by default; an explicit -jN on the command line wins.
+ifeq ($(filter -j%,$(MAKEFLAGS)),)
+  MAKEFLAGS += -j$(JOBS)
+endif
 
 ifeq ($(SANITIZE),1)
   BUILD   := build/asan

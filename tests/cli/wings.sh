@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # lib/ is layered by pipeline stage: a wing includes only itself and the wings below it,
-# in the order below (docs/building.md, "Source layout"). Every quoted include in lib/
+# in the order below (docs/building.md §3.1, "Source layout"). Every quoted include in lib/
 # must name its wing ("io/gmm_file.h"), and no wing may reach up.
 set -u
 cd "$(dirname "$0")/../.."
