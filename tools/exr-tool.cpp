@@ -82,11 +82,11 @@ int main(int argc, char **argv) {
             auto frames = read_all(in);
             std::printf("%.6g\n", flicker(frames, rect_of(region, frames[0])));
         } else if (meta->parsed()) {
-            ImageMetadata md;
+            Metadata md;
             read_exr(out, &md);
-            auto it = md.find(key);
-            if (it == md.end()) fail("%s: no attribute %s", out.c_str(), key.c_str());
-            std::printf("%s\n", it->second.c_str());
+            auto v = md.get(key);
+            if (!v) fail("%s: no attribute %s", out.c_str(), key.c_str());
+            std::printf("%s\n", v->c_str());
         } else if (pixel->parsed()) {
             Image a = read_exr(out);
             if (px < 0 || py < 0 || px >= a.width || py >= a.height) fail("%s: pixel %d,%d outside the image", out.c_str(), px, py);

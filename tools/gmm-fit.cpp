@@ -132,7 +132,7 @@ int main(int argc, char **argv) {
         }
         vp::Gmm out;
         out.components = r.mix.to_gaussians();
-        out.meta = vp::output_metadata(feed.meta(), &init.meta, "gmm-fit", argc, argv);
+        out.meta = vp::output_metadata(feed.meta(), &init.meta);
         out.meta.set("photons_fitted", std::to_string(r.photons));
         out.meta.set("paths_fitted", std::to_string(r.paths));
         out.meta.set("bound_per_weight", vp::strprintf("%.9g", r.bound_per_weight));

@@ -52,7 +52,7 @@ int main(int argc, char **argv) {
         gmm.components = vp::initial_guess(tree, k, vp::default_cov_floor(feed.lo(), feed.hi()),
                                            feed.inv_paths());
         for (auto &g : gmm.components) g.cov = vp::writable_covariance(g.cov);
-        gmm.meta = vp::output_metadata(feed.meta(), nullptr, "gmm-init", argc, argv);
+        gmm.meta = vp::output_metadata(feed.meta(), nullptr);
         gmm.meta.set("photons_fitted", std::to_string(feed.volume_photons()));
         gmm.meta.set("paths_fitted", std::to_string(feed.paths()));
         gmm.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));

@@ -12,13 +12,6 @@
 #include "render/render.h"
 #include "scene/scene.h"
 
-namespace {
-std::string join_meta(const vp::Metadata &m, const std::string &key) {
-    std::string s;
-    for (const auto &v : m.get_all(key)) s += (s.empty() ? "" : "\n") + v;
-    return s;
-}
-}  // namespace
 
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-render", argc, argv, [&]() {
@@ -128,43 +121,42 @@ int main(int argc, char **argv) {
             res = renderer.render([&](uint64_t d, uint64_t) { bar.set(d); });
             bar.done();
         }
-        vp::ImageMetadata meta;
-        meta["vpgmm_version"] = vp::kVersion;
-        meta["estimator"] = est.estimator->name();
-        meta["input"] = input;
-        meta["input_kind"] = vp::kind_name(est.kind);
-        meta["input_count"] = std::to_string(est.count);
-        meta["scene"] = scene_path;
-        meta["frame"] = vp::strprintf("%g", frame);
-        if (!surface_path.empty()) meta["surface_photons"] = surface_path;
-        meta["spp"] = std::to_string(ro.spp);
-        meta["seed"] = std::to_string(ro.seed);
-        meta["max_depth"] = std::to_string(ro.max_depth);
-        if (!crop.empty()) meta["crop"] = crop;
+        vp::Metadata meta;
+        meta.set("vpgmm_version", vp::kVersion);
+        meta.set("estimator", est.estimator->name());
+        meta.set("input", input);
+        meta.set("input_kind", vp::kind_name(est.kind));
+        meta.set("input_count", std::to_string(est.count));
+        meta.set("scene", scene_path);
+        meta.set("frame", vp::strprintf("%g", frame));
+        if (!surface_path.empty()) meta.set("surface_photons", surface_path);
+        meta.set("spp", std::to_string(ro.spp));
+        meta.set("seed", std::to_string(ro.seed));
+        meta.set("max_depth", std::to_string(ro.max_depth));
+        if (!crop.empty()) meta.set("crop", crop);
         if (est.kind == vp::FileKind::GmmTree)
-            meta["lod"] = ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,
+            meta.set("lod", ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,
                                                          ec.lod.tau_t, no_boxes ? "no" : "yes")
-                                         : "off";
+                                         : "off");
         if (est.kind == vp::FileKind::Photons)
-            meta["bre"] = vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, bre_radius.c_str());
-        meta["time_scene_s"] = vp::strprintf("%.3f", t_scene);
-        meta["time_load_s"] = vp::strprintf("%.3f", est.load_seconds + t_surface);
-        meta["time_prepare_s"] = vp::strprintf("%.3f", est.prepare_seconds);
-        meta["time_render_s"] = vp::strprintf("%.3f", res.seconds);
-        meta["cpu_load_prepare_s"] = vp::strprintf("%.3f", cpu_est);
-        meta["cpu_render_s"] = vp::strprintf("%.3f", res.cpu_seconds);
-        meta["threads"] = std::to_string(cli.common.threads);
+            meta.set("bre", vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, bre_radius.c_str()));
+        meta.set("time_scene_s", vp::strprintf("%.3f", t_scene));
+        meta.set("time_load_s", vp::strprintf("%.3f", est.load_seconds + t_surface));
+        meta.set("time_prepare_s", vp::strprintf("%.3f", est.prepare_seconds));
+        meta.set("time_render_s", vp::strprintf("%.3f", res.seconds));
+        meta.set("cpu_load_prepare_s", vp::strprintf("%.3f", cpu_est));
+        meta.set("cpu_render_s", vp::strprintf("%.3f", res.cpu_seconds));
+        meta.set("threads", std::to_string(cli.common.threads));
         double samples = double(std::max<uint64_t>(1, res.samples));
-        meta["integrals_per_sample"] = vp::strprintf("%.2f", double(res.stats.integrals) / samples);
-        meta["nodes_per_sample"] = vp::strprintf("%.2f", double(res.stats.nodes) / samples);
-        std::string chain = join_meta(est.meta, "pg");
-        if (!chain.empty()) meta["input_provenance"] = chain;
-        meta["command"] = vp::quote_command_line(argc, argv);
+        meta.set("integrals_per_sample", vp::strprintf("%.2f", double(res.stats.integrals) / samples));
+        meta.set("nodes_per_sample", vp::strprintf("%.2f", double(res.stats.nodes) / samples));
+        for (const auto &line : est.meta.get_all("pg")) meta.add("input_provenance", line);
+        meta.set("command", vp::run_command());
         vp::write_exr(output, res.image, meta);
         if (!png.empty()) vp::write_png(png, res.image, exposure + std::log2(vp::auto_exposure(res.image)));
         if (!time_map.empty()) {
-            vp::ImageMetadata tm = meta;
-            tm["content"] = "render time per pixel [s]";
+            vp::Metadata tm = meta;
+            tm.set("content", "render time per pixel [s]");
             vp::write_image(time_map, res.time_map, tm);
         }
         vp::info("%dx%d, %d spp: prepare %.2f s, render %.2f s; %.1f integrals and %.1f nodes a sample",

@@ -232,7 +232,6 @@ int main(int argc, char **argv) {
         job.projection = vp::parse_splat_projection(projection);
         job.platform = vp::parse_egl_platform(egl);
         job.device = device;
-        job.command_line = vp::quote_command_line(argc, argv);
         return window ? vp::run_window(job, wopt) : vp::run_headless(job);
     });
 }

@@ -66,7 +66,7 @@ int main(int argc, char **argv) {
         tree.meta.set("tree_rounds", std::to_string(st.rounds));
         tree.meta.set("tree_depth", std::to_string(st.depth));
         tree.meta.set("tree_seconds", vp::strprintf("%.3f", st.build_seconds));
-        tree.meta.add_provenance("gmm-tree", argc, argv);
+        tree.meta.add_provenance();
         vp::write_gmm_tree(output, tree, cli.common.force);
         vp::info("%zu nodes, eps_radiance %.3g, %.2f s", tree.nodes.size(), st.eps_radiance,
                  vp::now_seconds() - t0);

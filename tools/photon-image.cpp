@@ -24,7 +24,7 @@ int main(int argc, char **argv) {
         meta.set("source_image", image);
         meta.set("seed", std::to_string(cli.common.seed));
         meta.set("units", "m");
-        meta.add_provenance("photon-image", argc, argv);
+        meta.add_provenance();
         vp::OutputFile o(out, cli.common.force);
         vp::PhotonWriter w(o, meta);
         for (size_t first = 0; first < photons.size(); first += vp::kDefaultBatchPhotons) {

@@ -77,8 +77,8 @@ int main(int argc, char **argv) {
         vp::Metadata surface_meta = meta;
         meta.set("photons", "medium");
         surface_meta.set("photons", "surface-caustic");
-        meta.add_provenance("photon-shoot", argc, argv);
-        surface_meta.add_provenance("photon-shoot", argc, argv);
+        meta.add_provenance();
+        surface_meta.add_provenance();
 
         vp::OutputFile file(out, cli.common.force);
         vp::PhotonWriter writer(file, meta);

@@ -77,9 +77,8 @@ void Cli::parse(int argc, char **argv) {
 }
 
 int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body) {
-    (void)argc;
-    (void)argv;
     set_tool_name(tool);
+    set_run_command(tool, argc, argv);
     install_signal_handlers();
     // Line-buffer stdout so text output survives an abnormal exit (LSan exits via _exit).
     std::setvbuf(stdout, nullptr, _IOLBF, 0);

@@ -354,17 +354,13 @@ CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &
     return tree;
 }
 
-Metadata output_metadata(const Metadata &photons, const Metadata *init, const char *tool, int argc,
-                         char **argv) {
+Metadata output_metadata(const Metadata &photons, const Metadata *init) {
     Metadata m;
     for (const auto &e : photons.entries())  // the photons' description (scene, frame, seed...)
         if (e.first != "pg") m.add(e.first, e.second);
-    std::vector<std::string> chain;
-    if (init) chain = init->get_all("pg");
-    for (const auto &line : photons.get_all("pg"))
-        if (std::find(chain.begin(), chain.end(), line) == chain.end()) chain.push_back(line);
-    for (const auto &line : chain) m.add("pg", line);
-    m.add_provenance(tool, argc, argv);
+    if (init) m.append_provenance_of(*init);
+    m.append_provenance_of(photons);
+    m.add_provenance();
     return m;
 }
 

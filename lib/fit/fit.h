@@ -95,8 +95,7 @@ CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &
 // Output metadata: the photons' keys (scene, frame, seed, units...), then the provenance
 // chain: the init model's "pg" lines if any, the photons' lines not already there, and this
 // tool's own line.
-Metadata output_metadata(const Metadata &photons, const Metadata *init, const char *tool, int argc,
-                         char **argv);
+Metadata output_metadata(const Metadata &photons, const Metadata *init);
 std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi);
 
 }  // namespace vp

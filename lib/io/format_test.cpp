@@ -73,7 +73,8 @@ std::vector<size_t> write_batches(const std::string &path, const std::vector<siz
     OutputFile out(path);
     Metadata m;
     m.set("scene", "test.json");
-    m.add_provenance("format_test", 0, nullptr);
+    set_run_command("format_test", 0, nullptr);
+    m.add_provenance();
     PhotonWriter w(out, m);
     std::vector<size_t> offsets;
     size_t off = 0;
@@ -372,4 +373,35 @@ TEST(Stream, OutputIsAtomic) {
     ASSERT_EQ(fscanf(f, "%d", &n), 1);
     pclose(f);
     EXPECT_EQ(n, 0);
+}
+
+// One provenance rule for every tool: the inputs' chains (a line shared by two inputs once),
+// then this run's line, recorded by the tool runner.
+TEST(Metadata, ProvenanceChainsInputsThenThisRun) {
+    const char *argv[] = {"gmm-fit", "in put.photons", "-o", "x.gmm"};
+    set_run_command("gmm-fit", 4, argv);
+    Metadata shot, init, out;
+    shot.add("pg", "photon-shoot\t0\tphoton-shoot s.json");
+    init.add("pg", "photon-shoot\t0\tphoton-shoot s.json");
+    init.add("pg", "gmm-init\t0\tgmm-init p");
+    out.append_provenance_of(init);
+    out.append_provenance_of(shot);
+    out.add_provenance();
+    const auto pg = out.get_all("pg");
+    ASSERT_EQ(pg.size(), 3u);
+    EXPECT_EQ(pg[0], "photon-shoot\t0\tphoton-shoot s.json");
+    EXPECT_EQ(pg[1], "gmm-init\t0\tgmm-init p");
+    EXPECT_EQ(pg[2], std::string("gmm-fit\t") + kVersion + "\tgmm-fit 'in put.photons' -o x.gmm");
+    EXPECT_EQ(out.joined("pg"), pg[0] + "\n" + pg[1] + "\n" + pg[2]);
+    EXPECT_EQ(run_tool_name(), "gmm-fit");
+}
+
+// Image headers may carry attribute names that are no vpgmm key: readable, never written
+// into a vpgmm file.
+TEST(Metadata, ForeignKeysAreReadOnly) {
+    Metadata m;
+    m.add_foreign("capDate", "2026:12:17");
+    EXPECT_EQ(*m.get("capDate"), "2026:12:17");
+    EXPECT_THROW(m.serialize(), Error);
+    EXPECT_THROW(m.add("capDate", "x"), Error);
 }

@@ -57,14 +57,17 @@ bool has_extension(const std::string &path, const std::string &ext) {
     return t == ext;
 }
 
-void write_exr(const std::string &path, const Image &img, const ImageMetadata &meta) {
+void write_exr(const std::string &path, const Image &img, const Metadata &meta) {
     if (img.width <= 0 || img.height <= 0) fail("%s: cannot write an empty image", path.c_str());
     OutputFile out(path, true);
     try {
         Imf::Header h(img.width, img.height);
         h.compression() = Imf::ZIP_COMPRESSION;
         for (const char *c : {"R", "G", "B"}) h.channels().insert(c, Imf::Channel(Imf::FLOAT));
-        for (const auto &kv : meta) h.insert(kv.first, Imf::StringAttribute(kv.second));
+        // A key given more than once (a provenance chain) is one attribute, its values on lines.
+        for (const auto &kv : meta.entries())
+            if (!h.findTypedAttribute<Imf::StringAttribute>(kv.first))
+                h.insert(kv.first, Imf::StringAttribute(meta.joined(kv.first)));
         ExrOut os(out);
         Imf::OutputFile f(os, h);
         Imf::FrameBuffer fb;
@@ -83,7 +86,7 @@ void write_exr(const std::string &path, const Image &img, const ImageMetadata &m
     out.commit();
 }
 
-Image read_exr(const std::string &path, ImageMetadata *meta) {
+Image read_exr(const std::string &path, Metadata *meta) {
     try {
         Imf::InputFile f(path.c_str());
         Imath::Box2i dw = f.header().dataWindow();
@@ -99,7 +102,7 @@ Image read_exr(const std::string &path, ImageMetadata *meta) {
         if (meta) {
             for (auto it = f.header().begin(); it != f.header().end(); ++it)
                 if (auto *s = dynamic_cast<const Imf::StringAttribute *>(&it.attribute()))
-                    (*meta)[it.name()] = s->value();
+                    meta->add_foreign(it.name(), s->value());
         }
         return img;
     } catch (const std::exception &e) {
@@ -136,7 +139,7 @@ void write_png(const std::string &path, const Image &img, double exposure) {
     out.commit();
 }
 
-void write_image(const std::string &path, const Image &img, const ImageMetadata &meta, double exposure) {
+void write_image(const std::string &path, const Image &img, const Metadata &meta, double exposure) {
     if (has_extension(path, ".png")) {
         write_png(path, img, exposure + std::log2(auto_exposure(img)));
     } else if (has_extension(path, ".exr") || path == "-") {

@@ -2,11 +2,12 @@
 // tone-mapped 8-bit PNG through stb_image_write. OpenImageIO is deliberately not used here:
 // linking it costs ~0.4 s per process start (docs/building.md §5.2).
 #pragma once
-#include <map>
 #include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
+
+#include "io/metadata.h"
 
 namespace vp {
 
@@ -19,11 +20,10 @@ struct Image {
     const float *at(int x, int y) const { return &rgb[(size_t(y) * size_t(width) + size_t(x)) * 3]; }
 };
 
-using ImageMetadata = std::map<std::string, std::string>;
 
 // Atomic (temporary file + rename); "-" writes to stdout.
-void write_exr(const std::string &path, const Image &img, const ImageMetadata &meta = {});
-Image read_exr(const std::string &path, ImageMetadata *meta = nullptr);
+void write_exr(const std::string &path, const Image &img, const Metadata &meta = {});
+Image read_exr(const std::string &path, Metadata *meta = nullptr);
 // exposure in stops; sRGB transfer; values clamped to [0, 1].
 void write_png(const std::string &path, const Image &img, double exposure = 0.0);
 // Scale that maps the given percentile of luminance to 1 (auto exposure for previews).
@@ -31,7 +31,7 @@ double auto_exposure(const Image &img, double percentile = 0.99);
 // Whether path ends in ext (lower case), ignoring case: "OUT.PNG" has ".png".
 bool has_extension(const std::string &path, const std::string &ext);
 // By extension: .exr writes EXR, .png writes PNG (auto exposure plus `exposure` stops).
-void write_image(const std::string &path, const Image &img, const ImageMetadata &meta = {},
+void write_image(const std::string &path, const Image &img, const Metadata &meta = {},
                  double exposure = 0.0);
 
 }  // namespace vp

@@ -1,5 +1,7 @@
 #include "io/inspect.h"
 
+#include "io/any_file.h"
+
 #include <algorithm>
 #include <cinttypes>
 #include <cmath>
@@ -263,12 +265,8 @@ void dump_tree(const GmmTree &t, DumpFormat fmt, uint64_t limit, FILE *out) {
     std::fprintf(out, "]}\n");
 }
 
-// The kind from the magic; for anything else let the photon reader produce the precise
-// message (empty input, damaged magic, foreign file).
 FileKind require_kind(InputStream &in) {
-    FileKind k = detect_kind(in);
-    if (k == FileKind::Unknown) read_unit_header(in, FileKind::Photons, kPhotonRecordBytes, in.name());
-    return k;
+    return open_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree});
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include "util/error.h"
 
+#include <algorithm>
 #include <cctype>
 
 namespace vp {
@@ -82,17 +83,39 @@ std::string quote_command_line(int argc, const char *const *argv) {
     return out;
 }
 
-void Metadata::add_provenance(const std::string &tool, int argc, const char *const *argv) {
-    add("pg", tool + "\t" + kVersion + "\t" + quote_command_line(argc, argv));
+namespace {
+std::string g_run_tool = "vpgmm", g_run_command;
+}  // namespace
+
+void set_run_command(const std::string &tool, int argc, const char *const *argv) {
+    g_run_tool = tool;
+    g_run_command = quote_command_line(argc, argv);
 }
+const std::string &run_tool_name() { return g_run_tool; }
+const std::string &run_command() { return g_run_command; }
+
+void Metadata::add_provenance() { add("pg", g_run_tool + "\t" + kVersion + "\t" + g_run_command); }
 
 void Metadata::append_provenance_of(const Metadata &other) {
-    for (const auto &v : other.get_all("pg")) add("pg", v);
+    const std::vector<std::string> have = get_all("pg");
+    for (const auto &v : other.get_all("pg"))
+        if (std::find(have.begin(), have.end(), v) == have.end()) add("pg", v);
+}
+
+void Metadata::add_foreign(const std::string &key, const std::string &value) { entries_.emplace_back(key, value); }
+
+std::string Metadata::joined(const std::string &key) const {
+    std::string s;
+    for (const auto &v : get_all(key)) s += (s.empty() ? "" : "\n") + v;
+    return s;
 }
 
 std::string Metadata::serialize() const {
     std::string s;
-    for (const auto &e : entries_) s += e.first + "=" + e.second + "\n";
+    for (const auto &e : entries_) {
+        if (!valid_key(e.first)) fail("invalid metadata key '%s' (use a-z 0-9 _ . -)", e.first.c_str());
+        s += e.first + "=" + e.second + "\n";
+    }
     return s;
 }
 

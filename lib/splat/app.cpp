@@ -20,26 +20,26 @@ std::string rgb_string(const dvec3 &v) {
     return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z);
 }
 
-ImageMetadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
+Metadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
                            const GlInfo &gl) {
-    ImageMetadata m;
-    m["software"] = std::string("gmm-splat ") + kVersion;
-    m["command"] = job.command_line;
-    m["estimator"] = "splat";
-    m["input"] = src.path();
-    m["gaussians"] = std::to_string(count);
+    Metadata m;
+    m.set("software", std::string("gmm-splat ") + kVersion);
+    m.set("command", run_command());
+    m.set("estimator", "splat");
+    m.set("input", src.path());
+    m.set("gaussians", std::to_string(count));
     if (src.is_tree())
-        m["level"] = std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level()
-                                                                                 : job.level);
-    m["camera"] = camera_options(job.camera, job.camera.position + job.camera.forward);
-    m["sigma_t"] = rgb_string(job.medium.sigma_t);
+        m.set("level", std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level()
+                                                                                 : job.level));
+    m.set("camera", camera_options(job.camera, job.camera.position + job.camera.forward));
+    m.set("sigma_t", rgb_string(job.medium.sigma_t));
     if (job.medium.bounded)
-        m["medium_box"] = rgb_string(job.medium.box_min) + "," + rgb_string(job.medium.box_max);
-    m["splat_cutoff"] = strprintf("%.9g", job.settings.cutoff);
-    m["splat_blur"] = strprintf("%.9g", job.settings.blur);
-    m["splat_exact_within"] = strprintf("%.9g", job.settings.exact_within);
-    m["gl"] = gl.summary();
-    if (auto u = src.meta().get("units")) m["units"] = *u;
+        m.set("medium_box", rgb_string(job.medium.box_min) + "," + rgb_string(job.medium.box_max));
+    m.set("splat_cutoff", strprintf("%.9g", job.settings.cutoff));
+    m.set("splat_blur", strprintf("%.9g", job.settings.blur));
+    m.set("splat_exact_within", strprintf("%.9g", job.settings.exact_within));
+    m.set("gl", gl.summary());
+    if (auto u = src.meta().get("units")) m.set("units", *u);
     return m;
 }
 

@@ -25,7 +25,6 @@ struct SplatJob {
     EglPlatform platform = EglPlatform::Auto;
     int device = -1;
     int bench_frames = 0;      // headless: time this many frames per input and print fps
-    std::string command_line;  // recorded in EXR metadata
 };
 
 // Renders every input to its output; with bench_frames, prints one timing line per input on

@@ -1,5 +1,7 @@
 #include "splat/source.h"
 
+#include "io/any_file.h"
+
 #include <cctype>
 #include <cstdio>
 #include <cstdlib>
@@ -15,15 +17,12 @@ SplatSource SplatSource::load(const std::string &path) {
     SplatSource s;
     s.path_ = path;
     InputStream in(path);
-    FileKind kind = detect_kind(in);
-    if (kind == FileKind::Gmm) {
-        s.gmm_ = read_gmm(in);
+    AnyFile f = read_any(in, {FileKind::Gmm, FileKind::GmmTree});
+    if (f.kind == FileKind::Gmm) {
+        s.gmm_ = std::move(f.gmm);
         return s;
     }
-    if (kind != FileKind::GmmTree)
-        fail("%s: not a GMM or GMM-tree file (%s)", in.name().c_str(),
-             kind == FileKind::Unknown ? "unknown magic bytes" : kind_name(kind));
-    s.tree_ = read_gmm_tree(in);
+    s.tree_ = std::move(f.tree);
     s.is_tree_ = true;
     const auto &nodes = s.tree_.nodes;
     s.depth_.assign(nodes.size(), 0);

@@ -451,7 +451,7 @@ int Viewer::run() {
                           {{"software", std::string("gmm-splat ") + kVersion},
                            {"input", source(frame_).path()},
                            {"camera", control_.options()},
-                           {"command", job_.command_line}});
+                           {"command", run_command()}});
             }
         }
         glfwSwapBuffers(win_);

@@ -61,7 +61,7 @@ gmm-render scene.json model.gmm --resolution 24,18 -o small.exr 2>/dev/null
 # Errors.
 echo 'not a vpgmm file' > junk.bin
 expect_exit 1 gmm-render scene.json junk.bin -o x.exr
-expect_grep 'gmm-render: .*junk.bin: not a vpgmm photons, GMM or GMM-tree file' err.txt
+expect_grep 'gmm-render: .*junk.bin: not a vpgmm file \(bad magic\)' err.txt
 [ ! -e x.exr ] || fail "an output was left behind after an error"
 expect_exit 1 gmm-render no-such.json model.gmm -o x.exr
 expect_grep 'no-such.json' err.txt

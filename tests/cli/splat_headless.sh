@@ -61,7 +61,13 @@ expect_exit 1 gmm-splat missing.gmm $CAM -o x.exr
 expect_grep "missing.gmm" err.txt
 printf 'not a gmm' > junk.gmm
 expect_exit 1 gmm-splat junk.gmm $CAM -o x.exr
-expect_grep "junk.gmm: not a GMM or GMM-tree file" err.txt
+expect_grep "junk.gmm: not a vpgmm file \(bad magic\)" err.txt
+# A vpgmm file of the wrong kind: the one wording of io/any_file (as the readers say it).
+photon-shoot "$(cd "$(dirname "$0")/../.." && pwd)/examples/sphere-caustic/scene.json" -n 2000 -q -o p.photons
+expect_exit 1 gmm-splat p.photons $CAM -o x.exr
+expect_grep "p.photons: is a photons file, expected gmm or gmm-tree" err.txt
+# The tool runner records the command line once; the EXR carries it.
+expect_grep "gmm-splat a.gmm" <(exr-tool meta a.exr command)
 expect_exit 1 gmm-splat a.gmm $CAM -o x.tiff
 expect_grep "unknown image type|\.exr or \.png" err.txt
 expect_exit 1 gmm-splat a.gmm --size 0x10 -o x.exr
