@@ -136,6 +136,7 @@ for ((i = 0; i < FRAMES; i++)); do
     if [ "$i" -gt 0 ]; then prev_gmm=$prev_dir/fit.gmm; fit_inputs+=("$prev_gmm"); fi
     if fit_job=$(queued "$tag-fit"); then fit_changed=1
     elif [ $shards_changed = 1 ] || [ $prev_fit_changed = 1 ] || stale "$dir/fit.gtree" "${fit_inputs[@]}"; then
+        # shellcheck disable=SC2086  # unquoted: an empty job id drops out
         deps=$(join : $shard_job $prev_fit_job)
         fit_job=$(submit "$tag-fit" "$deps" "" fit.sbatch "$BIN" "$dir" "$SHARDS" "$K" "$prev_gmm" "$PRIOR" "$FIT_FLAGS")
         fit_changed=1

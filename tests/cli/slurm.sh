@@ -102,7 +102,7 @@ echo "slurm: cluster up on 127.0.0.1:$port"
 # ---- a 3-frame animation, submitted held so the queue can be inspected -------------------------
 export BIN=$BIN_ABS SCENE=$EX/bumpy-sphere/scene.json WORK=$PWD/work N=20000 SHARDS=2 K=32 RES=64,48 \
     TILES=3 FRAMES=3 FRAME_STEP=0.05 PRIOR=9 PARTITION=test
-run() { timeout 150 "$SUBMIT" "$@"; }   # bounded, whatever happens in the queue
+run() { timeout 150 "$SUBMIT"; }   # bounded, whatever happens in the queue
 SBATCH_FLAGS=--hold run 2> submit1.txt || { cat submit1.txt; fail "submit"; }
 [ "$(grep -c '^submitted ' submit1.txt)" = 12 ] || { cat submit1.txt; fail "expected 12 jobs (4 steps x 3 frames)"; }
 # A second run while all is queued submits nothing.
@@ -137,7 +137,7 @@ times() { cat work/logs/"$1"-*.out | awk -v w="$2" '$1 == "vpgmm-slurm:" { for (
 after() {  # after A B: every task of A started after every task of B ended
     local a b
     a=$(times "$1" start | sort -g | head -n1); b=$(times "$2" end | sort -g | tail -n1)
-    [ -n "$a" ] && [ -n "$b" ] || fail "no times logged for $1 or $2"
+    if [ -z "$a" ] || [ -z "$b" ]; then fail "no times logged for $1 or $2"; fi
     awk -v a="$a" -v b="$b" 'BEGIN { exit !(a >= b) }' || fail "$1 started at $a, before $2 ended at $b"
 }
 for f in f000 f001 f002; do
