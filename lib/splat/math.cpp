@@ -5,7 +5,9 @@
 
 #include <cerf.h>
 
+#include "tree/integrals.h"
 #include "util/error.h"
+#include "util/sampling.h"
 
 namespace vp {
 
@@ -242,37 +244,16 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
 dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium) {
     double t0, t1;
     if (!medium.segment(ray, t0, t1)) return dvec3(0.0);
-    const Sym3 prec = sym_of(g.prec);
-    const dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
-    const double a = prec.quad(ray.d), b = glm::dot(ray.d, prec.mul(delta));
-    const double tb = b / a;
-    // Mahalanobis distances measured from points near the Gaussian, never as differences of
-    // large quadratic forms (far Gaussians would cancel catastrophically in float).
-    const double m2 = prec.quad(delta - tb * ray.d);
-    const double q0 = prec.quad(delta - t0 * ray.d);
-    const double q1 = std::isinf(t1) ? INFINITY : prec.quad(delta - t1 * ray.d);
-    const double root = std::sqrt(0.5 * a);
-    dvec3 out;
-    for (int ch = 0; ch < 3; ++ch) {
-        const double sg = medium.sigma_t[ch], ts = tb - sg / a;  // the attenuated peak
-        const double u0 = root * (t0 - ts), u1 = std::isinf(t1) ? INFINITY : root * (t1 - ts);
-        // log of the integrand exp(-1/2 Mahalanobis² - sigma (t - t0)) at t0, t1 and the peak
-        const double g0 = -0.5 * q0, g1 = -0.5 * q1 - sg * (t1 - t0);
-        const double gp = -0.5 * m2 - sg * (tb - t0) + sg * sg / (2 * a);
-        auto tail = [](double lg, double u) {
-            return std::isinf(u) ? 0.0 : std::exp(lg) * erfcx(u);
-        };
-        double v;
-        if (u0 >= 0)  // the peak lies before the segment
-            v = tail(g0, u0) - (std::isinf(t1) ? 0.0 : tail(g1, u1));
-        else if (u1 <= 0)  // the peak lies beyond the segment
-            v = tail(g1, -u1) - tail(g0, -u0);
-        else  // inside: 2 - erfc(-u0) - erfc(u1)
-            v = std::exp(gp) * (2 - erfcx(-u0) * std::exp(-u0 * u0) -
-                                (std::isinf(u1) ? 0.0 : erfcx(u1) * std::exp(-u1 * u1)));
-        out[ch] = g.colour[ch] * v / (2 * std::sqrt(a));
-    }
-    return out;
+    // The segment integral of tree/integrals, from where the medium starts (attenuation is
+    // measured from there). colour already holds f c (2 pi)^-1 |Sigma|^-1/2, so the Gaussian's
+    // own normalisation is the remaining (2 pi)^-1/2.
+    RayGaussian rg;
+    rg.mean = dvec3(g.mean[0], g.mean[1], g.mean[2]);
+    rg.precision = sym_of(g.prec);
+    rg.norm = 1.0 / std::sqrt(2 * kPi);
+    const RayQuadratic q = ray_quadratic(rg, ray.o + t0 * ray.d, ray.d);
+    const dvec3 v = segment_integral_rgb(rg, q, medium.sigma_t, 0.0, t1 - t0);
+    return dvec3(g.colour[0], g.colour[1], g.colour[2]) * v;
 }
 
 int multires_level(double minor_variance, double multires) {
