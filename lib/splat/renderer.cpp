@@ -196,8 +196,8 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
         return prelude.substr(0, eol) + define + prelude.substr(eol) + body;
     };
     const std::string cut = "#define CUT\n";
-    const std::string ewa_vs[2] = {std::string(kGaussianInputs) + kCorner + kEwaVertex,
-                                   std::string(kCorner) + kEwaRecordVertex};
+    const std::string ewa_vs[2] = {std::string(kGaussianInputs) + kCorner + kEwaVaryings + kEwaVertex,
+                                   std::string(kCorner) + kEwaVaryings + kEwaRecordVertex};
     const std::string exact_vs[2] = {std::string(kGaussianInputs) + kCorner + kExactVertex,
                                      std::string(kCorner) + kExactRecordVertex};
     for (int p = 0; p < 2; ++p) {

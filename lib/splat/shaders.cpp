@@ -143,13 +143,19 @@ extern const char *const kCorner = R"(
 vec2 corner() { return vec2((gl_VertexID & 1) != 0 ? 1.0 : -1.0, (gl_VertexID & 2) != 0 ? 1.0 : -1.0); }
 )";
 
-extern const char *const kEwaVertex = R"(
+// What both EWA vertex stages (GPU and CPU projection) hand the fragment stage.
+extern const char *const kEwaVaryings = R"(
 out vec2 v_p;
 flat out vec3 v_amp, v_gx, v_gy;
 #ifdef CUT
 out vec3 v_dir;
 flat out vec3 v_delta, v_prec0, v_prec1;
 flat out float v_s0, v_sd;
+#endif
+)";
+
+extern const char *const kEwaVertex = R"(
+#ifdef CUT
 const int kPath = 3;
 #else
 const int kPath = 1;
@@ -267,12 +273,7 @@ void main() {
 // CPU projection: the records project_splat's footprints were packed into (render_cpu).
 extern const char *const kEwaRecordVertex = R"(
 uniform samplerBuffer u_data;
-out vec2 v_p;
-flat out vec3 v_amp, v_gx, v_gy;
 #ifdef CUT
-out vec3 v_dir;
-flat out vec3 v_delta, v_prec0, v_prec1;
-flat out float v_s0, v_sd;
 const int kTexels = 8;
 #else
 const int kTexels = 5;

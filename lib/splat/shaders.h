@@ -10,6 +10,7 @@ namespace glsl {
 extern const char *const kPrelude;
 extern const char *const kGaussianInputs;
 extern const char *const kCorner;
+extern const char *const kEwaVaryings;
 extern const char *const kEwaVertex;
 extern const char *const kEwaFragment;
 extern const char *const kEwaRecordVertex;
