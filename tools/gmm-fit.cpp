@@ -31,10 +31,8 @@ int main(int argc, char **argv) {
         app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")->required();
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
         app.add_option("--max-photons", max_photons, "Read at most this many photons, in whole batches (0: no limit)");
-        // Default: 64 leaves per Gaussian. A tree of fewer leaves caps the finest cut near the
-        // Gaussians' own scale; photons read later cannot deepen it, and components die and
-        // are re-seeded over and over (measured at 4M photons, K = 16384: a tree of 1M photons
-        // gave a worse held-out log-likelihood in 4x the time of one over all 4M).
+        // Default: 64 leaves per Gaussian, so that the tree can hold cuts finer than the
+        // Gaussians' own scale (why, and what was measured: docs/method.md §8.6).
         auto *initial_opt = app.add_option(
             "--initial-photons", initial,
             "Photons the kd-tree is built from before EM starts; more are read only when needed "

@@ -102,9 +102,8 @@ inline double cell_log_term(const EvalTerm &g, const CellTerm &t) {
 // maximises the bound plus the log of a Normal-inverse-Wishart × Dirichlet prior centred on the
 // previous fit, still monotonically, and chained over frames the fit is an exponential moving
 // average of the frames' photons with factor strength / (1 + strength): photon noise (flicker)
-// falls, at the price of lagging motion by about `strength` frames. (A per-Gaussian gate that
-// released what moved, by a χ² test of its photons against the previous frame, was tried: it
-// lost to this prior where the scene is still and to no prior where it moves; see the README.)
+// falls, at the price of lagging motion by about `strength` frames. What else was measured:
+// docs/method.md §14.3.
 struct TemporalPrior {
     double strength = 0;         // λ ≥ 0 (0: no prior)
     std::vector<EmComponent> c;  // indexed like the mixture; dead or π = 0: no pseudo-cell
