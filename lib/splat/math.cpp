@@ -136,6 +136,44 @@ double trimmed_cutoff(double peak, const SplatSettings &s) {
     return std::sqrt(2 * std::log(ratio));
 }
 
+// The exact path's pixel rectangle: the ellipsoid's tangent range on screen, or where it
+// reaches behind the camera plane, a bound of the part in front of it. Culled if empty.
+static void exact_footprint(const Camera &cam, const Sym3 &cov, double x, double y, double z, const SplatSettings &s,
+                            SplatFootprint &fp) {
+    const double k2 = s.cutoff * s.cutoff;
+    const double s_ff = cov.quad(cam.forward);
+    const double z_ext = s.cutoff * std::sqrt(s_ff);
+    const double pa = 1.0 / cam.focal_pixels();
+    const double W = cam.width, H = cam.height;
+    if (z - z_ext <= 0) {
+        // The ellipsoid reaches behind the camera plane: bound the part in front of it by
+        // its camera-aligned box, each coordinate's tangent range over the box's depths.
+        const double ex = s.cutoff * std::sqrt(cov.quad(cam.right));
+        const double ey = s.cutoff * std::sqrt(cov.quad(cam.up));
+        const double z1 = z + z_ext, z0 = std::max(z - z_ext, 1e-6 * (std::fabs(z) + z_ext));
+        const double xl = std::min((x - ex) / z0, (x - ex) / z1),
+                     xh = std::max((x + ex) / z0, (x + ex) / z1);
+        const double yl = std::min((y - ey) / z0, (y - ey) / z1),
+                     yh = std::max((y + ey) / z0, (y + ey) / z1);
+        fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W),
+                       std::clamp(0.5 * H - yh / pa, 0.0, H)};
+        fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W),
+                       std::clamp(0.5 * H - yl / pa, 0.0, H)};
+    } else {
+        double lo, hi;
+        tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)),
+                      s_ff, k2, lo, hi);
+        fp.rect_min.x = std::max(0.0, 0.5 * W + lo / pa);
+        fp.rect_max.x = std::min(W, 0.5 * W + hi / pa);
+        tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff, k2,
+                      lo, hi);
+        fp.rect_min.y = std::max(0.0, 0.5 * H - hi / pa);
+        fp.rect_max.y = std::min(H, 0.5 * H - lo / pa);
+    }
+    if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y)
+        fp.path = SplatPath::Culled;
+}
+
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
                              const SplatSettings &s) {
     SplatFootprint fp;
@@ -148,42 +186,13 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     const dvec3 delta = mu - cam.position;
     const double x = glm::dot(delta, cam.right), y = glm::dot(delta, cam.up);
     const double z = glm::dot(delta, cam.forward);
-    const double k2 = s.cutoff * s.cutoff;
-    const double s_ff = cov.quad(cam.forward);
-    const double z_ext = s.cutoff * std::sqrt(s_ff);
     const double s0 = glm::length(delta);
     const dvec3 d0 = delta / s0;
     const double pa = 1.0 / cam.focal_pixels();
     const double W = cam.width, H = cam.height;
 
     if (fp.path == SplatPath::Exact) {
-        if (z - z_ext <= 0) {
-            // The ellipsoid reaches behind the camera plane: bound the part in front of it by
-            // its camera-aligned box, each coordinate's tangent range over the box's depths.
-            const double ex = s.cutoff * std::sqrt(cov.quad(cam.right));
-            const double ey = s.cutoff * std::sqrt(cov.quad(cam.up));
-            const double z1 = z + z_ext, z0 = std::max(z - z_ext, 1e-6 * (std::fabs(z) + z_ext));
-            const double xl = std::min((x - ex) / z0, (x - ex) / z1),
-                         xh = std::max((x + ex) / z0, (x + ex) / z1);
-            const double yl = std::min((y - ey) / z0, (y - ey) / z1),
-                         yh = std::max((y + ey) / z0, (y + ey) / z1);
-            fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W),
-                           std::clamp(0.5 * H - yh / pa, 0.0, H)};
-            fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W),
-                           std::clamp(0.5 * H - yl / pa, 0.0, H)};
-        } else {
-            double lo, hi;
-            tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)),
-                          s_ff, k2, lo, hi);
-            fp.rect_min.x = std::max(0.0, 0.5 * W + lo / pa);
-            fp.rect_max.x = std::min(W, 0.5 * W + hi / pa);
-            tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff, k2,
-                          lo, hi);
-            fp.rect_min.y = std::max(0.0, 0.5 * H - hi / pa);
-            fp.rect_max.y = std::min(H, 0.5 * H - lo / pa);
-        }
-        if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y)
-            fp.path = SplatPath::Culled;
+        exact_footprint(cam, cov, x, y, z, s, fp);
         return fp;
     }
 

@@ -52,6 +52,10 @@ public:
     int run();
 
     void on_key(int key, int mods);
+    bool view_key(int key);
+    bool frame_key(int key);
+    bool toggle_key(int key);
+    bool tool_key(int key);
     void on_button(int button, int action, int mods);
     void on_cursor(double x, double y);
     void on_scroll(double steps) {
@@ -250,94 +254,120 @@ void Viewer::save(const std::string &base) {
     info("saved %s.exr and %s.png", base.c_str(), base.c_str());
 }
 
-void Viewer::on_key(int key, int mods) {
-    (void)mods;
-    SplatSource &src = source(frame_);
-    int max_level = src.max_level();
-    int level = level_ < 0 ? max_level : level_;
-    dirty_ = true;
+// Exposure and the tree level shown. Returns false for a key it does not handle.
+bool Viewer::view_key(int key) {
+    const int max_level = source(frame_).max_level();
+    const int level = level_ < 0 ? max_level : level_;
     switch (key) {
-        case GLFW_KEY_ESCAPE:
-            quit_ = true;
-            break;
+        case GLFW_KEY_EQUAL:  // '+' shares the key with '=' on US layouts
+        case GLFW_KEY_KP_ADD:
+            exposure_ += 0.5;
+            return true;
+        case GLFW_KEY_MINUS:
+        case GLFW_KEY_KP_SUBTRACT:
+            exposure_ -= 0.5;
+            return true;
+        case GLFW_KEY_0:
+            scale_ = auto_exposure(renderer_->read_image());
+            exposure_ = 0;
+            return true;
+        case GLFW_KEY_RIGHT_BRACKET:
+        case GLFW_KEY_PAGE_UP:
+            level_ = std::min(level + 1, max_level);
+            return true;
+        case GLFW_KEY_LEFT_BRACKET:
+        case GLFW_KEY_PAGE_DOWN:
+            level_ = std::max(level - 1, 0);
+            return true;
+        case GLFW_KEY_L:
+            level_ = -1;
+            return true;
+        default:
+            return false;
+    }
+}
+
+// Moving through an animation's frames. Returns false for a key it does not handle.
+bool Viewer::frame_key(int key) {
+    switch (key) {
+        case GLFW_KEY_RIGHT:
+            frame_ = (frame_ + 1) % job_.inputs.size();
+            return true;
+        case GLFW_KEY_LEFT:
+            frame_ = (frame_ + job_.inputs.size() - 1) % job_.inputs.size();
+            return true;
+        case GLFW_KEY_HOME:
+            frame_ = 0;
+            return true;
+        case GLFW_KEY_END:
+            frame_ = job_.inputs.size() - 1;
+            return true;
+        case GLFW_KEY_SPACE:
+            playing_ = !playing_;
+            last_play_ = std::chrono::steady_clock::now();
+            return true;
+        default:
+            return false;
+    }
+}
+
+// Camera mode and drawing switches. Returns false for a key it does not handle.
+bool Viewer::toggle_key(int key) {
+    switch (key) {
         case GLFW_KEY_TAB:
         case GLFW_KEY_F:
             control_.set_mode(control_.mode() == CameraControl::Mode::Orbit
                                   ? CameraControl::Mode::Fly
                                   : CameraControl::Mode::Orbit);
-            break;
-        case GLFW_KEY_EQUAL:  // '+' shares the key with '=' on US layouts
-        case GLFW_KEY_KP_ADD:
-            exposure_ += 0.5;
-            break;
-        case GLFW_KEY_MINUS:
-        case GLFW_KEY_KP_SUBTRACT:
-            exposure_ -= 0.5;
-            break;
-        case GLFW_KEY_0:
-            scale_ = auto_exposure(renderer_->read_image());
-            exposure_ = 0;
-            break;
-        case GLFW_KEY_RIGHT_BRACKET:
-        case GLFW_KEY_PAGE_UP:
-            level_ = std::min(level + 1, max_level);
-            break;
-        case GLFW_KEY_LEFT_BRACKET:
-        case GLFW_KEY_PAGE_DOWN:
-            level_ = std::max(level - 1, 0);
-            break;
-        case GLFW_KEY_L:
-            level_ = -1;
-            break;
-        case GLFW_KEY_RIGHT:
-            frame_ = (frame_ + 1) % job_.inputs.size();
-            break;
-        case GLFW_KEY_LEFT:
-            frame_ = (frame_ + job_.inputs.size() - 1) % job_.inputs.size();
-            break;
-        case GLFW_KEY_HOME:
-            frame_ = 0;
-            break;
-        case GLFW_KEY_END:
-            frame_ = job_.inputs.size() - 1;
-            break;
-        case GLFW_KEY_SPACE:
-            playing_ = !playing_;
-            last_play_ = std::chrono::steady_clock::now();
-            break;
+            return true;
         case GLFW_KEY_B:
             settings_.blur =
                 settings_.blur > 0 ? 0 : (job_.settings.blur > 0 ? job_.settings.blur : 0.3);
-            break;
+            return true;
         case GLFW_KEY_X:
             settings_.exact_within =
                 settings_.exact_within > 1e14 ? job_.settings.exact_within : INFINITY;
-            break;
+            return true;
         case GLFW_KEY_C:
             continuous_ = !continuous_;
             glfwSwapInterval(continuous_ ? 0 : 1);
-            break;
+            return true;
         case GLFW_KEY_V:
             preview_ = !preview_;
-            break;
+            return true;
+        default:
+            return false;
+    }
+}
+
+// Quitting, printing, saving, resetting, help. Returns false for a key it does not handle.
+bool Viewer::tool_key(int key) {
+    switch (key) {
+        case GLFW_KEY_ESCAPE:
+            quit_ = true;
+            return true;
         case GLFW_KEY_K:
             std::printf("%s\n", control_.options().c_str());
             std::fflush(stdout);
-            break;
+            return true;
         case GLFW_KEY_P:
             save(strprintf("gmm-splat-%03d", shots_++));
-            break;
+            return true;
         case GLFW_KEY_R:
             control_.reset();
-            break;
+            return true;
         case GLFW_KEY_H:
         case GLFW_KEY_F1:
             std::fputs(kHelp, stderr);
-            break;
+            return true;
         default:
-            dirty_ = false;
-            break;
+            return false;
     }
+}
+
+void Viewer::on_key(int key, int mods) {
+    (void)mods;
+    dirty_ = view_key(key) || frame_key(key) || toggle_key(key) || tool_key(key);
 }
 
 void Viewer::on_button(int button, int action, int mods) {
