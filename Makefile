@@ -36,7 +36,8 @@ PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lembree3 -lOpenImag
 
 CXXFLAGS  += -std=c++17 $(OPT) -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib $(PKG_CFLAGS)
 LDFLAGS   += -pthread $(SANFLAGS) -Wl,--as-needed
-LDLIBS    += $(PKG_LIBS) -ldl
+# -lz: CRC-32 of every file (io/crc32) comes from zlib.
+LDLIBS    += $(PKG_LIBS) -lz -ldl
 
 LIB_SRC   := $(filter-out %_test.cpp,$(wildcard lib/*/*.cpp))
 TEST_SRC  := $(wildcard lib/*/*_test.cpp)
@@ -79,7 +80,8 @@ DEB_PKGS := g++ make pkg-config libembree-dev libtbb-dev libopenexr-dev libopeni
   openimageio-tools libglm-dev libegl-dev libgl-dev libgles-dev libgl1-mesa-dri libegl-mesa0 \
   libepoxy-dev libglfw3-dev libxcursor1 libxi6 libxinerama1 libxrandr2 xvfb xauth \
   nlohmann-json3-dev libcli11-dev libtinyobjloader-dev libgtest-dev libbenchmark-dev libstb-dev \
-  libcerf-dev clang libclang-rt-14-dev python3 python3-numpy python3-sklearn parallel time slurm-wlm munge
+  libcerf-dev clang libclang-rt-14-dev python3 python3-numpy python3-sklearn parallel time slurm-wlm munge \
+  zlib1g-dev help2man python3-setuptools python3-venv python3-pip bash-completion man-db
 deps:
 	@missing=""; for p in $(DEB_PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
@@ -111,7 +113,7 @@ FUZZ_FLAGS   := -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanit
                 -Ilib -isystem /usr/include/glm
 $(FUZZ_BUILD)/%: tests/fuzz/%.cpp $(FUZZ_LIBSRC) $(wildcard lib/*/*.h) tests/fuzz/fuzz_common.h
 	@mkdir -p $(FUZZ_BUILD)
-	clang++ $(FUZZ_FLAGS) $< $(FUZZ_LIBSRC) -o $@
+	clang++ $(FUZZ_FLAGS) $< $(FUZZ_LIBSRC) -lz -o $@
 fuzz-build: $(FUZZ_BINS)
 fuzz: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) fuzz-build

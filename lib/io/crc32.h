@@ -1,5 +1,5 @@
 // CRC-32 (ISO-HDLC, the zlib/PNG polynomial 0xEDB88320), so that any reader can check our
-// files with zlib.crc32 or binascii.crc32.
+// files with zlib.crc32 or binascii.crc32. Computed by zlib's crc32().
 #pragma once
 #include <cstddef>
 #include <cstdint>

@@ -106,6 +106,30 @@ TEST(Crc32, KnownValues) {
     EXPECT_EQ(crc32("123456789", 9), 0xCBF43926u);  // the standard check value
     EXPECT_EQ(crc32("", 0), 0u);
     EXPECT_EQ(crc32("6789", 4, crc32("12345", 5)), 0xCBF43926u);
+    EXPECT_EQ(crc32("The quick brown fox jumps over the lazy dog", 43), 0x414FA339u);
+    const std::vector<unsigned char> zeros(32, 0), ones(32, 0xFF);
+    EXPECT_EQ(crc32(zeros.data(), zeros.size()), 0x190A55ADu);
+    EXPECT_EQ(crc32(ones.data(), ones.size()), 0xFF6CAB0Bu);
+}
+
+// The files' CRCs must not change with the implementation: compare with the bitwise
+// definition (the hand-written tables this replaced) over unaligned starts and odd lengths.
+TEST(Crc32, MatchesBitwiseDefinition) {
+    auto bitwise = [](const unsigned char *p, size_t n, uint32_t crc) {
+        uint32_t c = ~crc;
+        while (n--) {
+            c ^= *p++;
+            for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        }
+        return ~c;
+    };
+    std::vector<unsigned char> buf(70000);
+    uint32_t x = 12345;
+    for (auto &b : buf) b = (x = x * 1664525u + 1013904223u) >> 24;
+    for (size_t start : {0u, 1u, 3u})
+        for (size_t n : {0u, 1u, 7u, 4096u, 65537u})
+            EXPECT_EQ(crc32(buf.data() + start, n, 0x1234u), bitwise(buf.data() + start, n, 0x1234u))
+                << start << " " << n;
 }
 
 TEST(Metadata, RoundTripAndStrictParse) {
