@@ -4,26 +4,20 @@
 #
 #   make -C examples/NAME                 photons, initial guess, fit, tree, GMM and BRE renders,
 #                                         side-by-side PNG (out/side-by-side.png: GMM | BRE)
-#   make -C examples/NAME N=4000000 K=16384 RES=1280,960
+#   make -C examples/NAME N=4000000 RES=1280,960    (K follows N: 16384 here)
 #   make -C examples/NAME out/gmm.exr     any single stage
 #   make -C examples/NAME clean
 #
-# Parameters (defaults below): N photons, K Gaussians, SEED, FRAME, RES (W,H; empty: the
-# scene's), SPP, and extra flags per tool: SHOOT_FLAGS FIT_FLAGS TREE_FLAGS RENDER_FLAGS.
+# Parameters: those of params.mk (N, K, SEED, RES, SHOOT_FLAGS INIT_FLAGS FIT_FLAGS TREE_FLAGS
+# RENDER_FLAGS), and FRAME, SPP, SURFACE=1 (surface caustic photons too).
 
-TOP     := $(abspath $(dir $(lastword $(MAKEFILE_LIST)))/..)
-BIN     ?= $(TOP)/bin
+include $(dir $(lastword $(MAKEFILE_LIST)))params.mk
 SCENE   ?= scene.json
 OUT     ?= out
-N       ?= 1000000
-K       ?= 4096
-SEED    ?= 1
 FRAME   ?= 0
-RES     ?=
 SPP     ?= 1
 SURFACE ?= 0
 
-RES_FLAG   = $(if $(RES),--resolution $(RES))
 SURF_SHOOT = $(if $(filter 1,$(SURFACE)),--surface-photons $(OUT)/surface.photons)
 SURF_FLAG  = $(if $(filter 1,$(SURFACE)),--surface-photons $(OUT)/surface.photons)
 RENDER     = $(BIN)/gmm-render $(SCENE) --frame $(FRAME) $(RES_FLAG) --spp $(SPP) $(SURF_FLAG) $(RENDER_FLAGS)
@@ -47,7 +41,7 @@ $(OUT)/photons.photons $(if $(filter 1,$(SURFACE)),$(OUT)/surface.photons) &: $(
 	$(call TIMED,$(BIN)/photon-shoot $(SCENE) -n $(N) --seed $(SEED) --frame $(FRAME) $(SURF_SHOOT) $(SHOOT_FLAGS) -o $(OUT)/photons.photons)
 
 $(OUT)/init.gmm: $(OUT)/photons.photons $(BIN)/gmm-init
-	$(call TIMED,$(BIN)/gmm-init $< -k $(K) -o $@)
+	$(call TIMED,$(BIN)/gmm-init $< -k $(K) $(INIT_FLAGS) -o $@)
 
 $(OUT)/fit.gmm: $(OUT)/photons.photons $(OUT)/init.gmm $(BIN)/gmm-fit
 	$(call TIMED,$(BIN)/gmm-fit $< --init $(OUT)/init.gmm $(FIT_FLAGS) -o $@)

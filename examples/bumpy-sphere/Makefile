@@ -3,7 +3,5 @@
 #   make              1M photons, 4096 Gaussians: out/side-by-side.png (GMM | BRE)
 #   make animation    temporal coherence: flicker and fit time of BRE, per-frame and coherent fits
 #   make frames       FRAMES (default 0..23) rendered from coherent fits: out/frames/gmmNNN.exr
-N ?= 1000000
-K ?= 4096
 include ../common.mk
 include ../animation.mk

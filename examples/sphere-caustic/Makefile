@@ -1,8 +1,6 @@
 # Sphere caustic: a glass ball under a spot light in fog focuses a volume caustic.
 #   make            1M photons, 4096 Gaussians: out/side-by-side.png (GMM | BRE)
 #   make demo       the top-level `make demo`: 1M photons, 4096 Gaussians at 400x300, ../../out/demo.{exr,png}
-N ?= 1000000
-K ?= 4096
 include ../common.mk
 
 # The demo: the paper-sized problem (1M photons, 4096 Gaussians), well inside two minutes on
