@@ -7,6 +7,8 @@
 #   make fuzz       longer fuzzing of every reader (FUZZ_SECONDS per target)
 #   make demo       the sphere-caustic example end to end
 #   make deps       install missing Debian packages (apt-get, sudo when not root)
+#   make python     pip install of the Python package (python/) into $(PYTHON)
+#   make install    PREFIX=/usr/local (DESTDIR too); make uninstall
 
 SHELL     := /bin/bash
 CXX       ?= g++
@@ -121,15 +123,24 @@ fuzz: deps
 	  mkdir -p build/fuzz/corpus/$$(basename $$f); \
 	  $$f -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 build/fuzz/corpus/$$(basename $$f) tests/fuzz/seeds/$$(basename $$f | sed 's/fuzz_//') || exit 1; done
 
+# ---- Python package -------------------------------------------------------------------
+# Installs into the environment of $(PYTHON) (a venv's python, or python3 with PIP_FLAGS=--user):
+# built with the installed setuptools, no package index asked.
+PYTHON    ?= python3
+PIP_FLAGS ?=
+.PHONY: python
+python:
+	$(PYTHON) -m pip install --no-build-isolation --no-index $(PIP_FLAGS) ./python
+
 # ---- demo -----------------------------------------------------------------------------
 demo: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) all
 	@$(MAKE) --no-print-directory -C examples/sphere-caustic demo
 
 clean:
-	rm -rf build bin out
+	rm -rf build bin out python/build python/*.egg-info
 
 help:
-	@sed -n '2,10p' Makefile
+	@sed -n '2,12p' Makefile
 
 -include $(LIB_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(TOOL_SRC:tools/%.cpp=$(BUILD)/tools/%.d)

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The test runner behind `make test`: unit tests (GoogleTest, lib/*_test.cpp), CLI tests
-# (tests/cli/*.sh), the independent Python reader (tests/python/test_*.py) and a brief
+# (tests/cli/*.sh), the Python package's tests (python/tests/test_*.py) and a brief
 # fuzz run of every reader. Ends with "N passed, N failed"; zero tests is a failure.
 #
 # Environment: BIN (tools), BUILD (build dir), SANITIZE, FUZZ_SECONDS (default 8),
-# TEST_FILTER (regexp on test names).
+# TEST_FILTER (regexp on test names), PYTHON (default: the first python3 on PATH with numpy).
 set -u
 cd "$(dirname "$0")/.."
 BIN=${BIN:-bin}; BUILD=${BUILD:-build/release}; SANITIZE=${SANITIZE:-0}
@@ -14,7 +14,14 @@ export BIN BUILD SANITIZE
 export BIN_ABS=$(cd "$BIN" && pwd) BUILD_ABS=$(cd "$BUILD" && pwd)
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-PY=/usr/bin/python3
+# The Python tests need numpy: a python3 earlier on PATH without it (pyenv, a bare venv) would
+# fail them for nothing, so take the first one that has it.
+if [ -z "${PYTHON:-}" ]; then
+    PYTHON=python3
+    for p in $(type -ap python3); do "$p" -c 'import numpy' 2>/dev/null && { PYTHON=$p; break; }; done
+fi
+export PYTHON
+PY=$PYTHON
 passed=0; failed=0; failures=()
 logdir=$(mktemp -d /tmp/vpgmm-test.XXXXXX)
 
@@ -47,8 +54,8 @@ for t in tests/cli/*.sh; do
     record "$name" $? "$log"; rm -rf "$scratch"
 done
 
-# The independent reader: Python + numpy, written from formats/ alone.
-for t in tests/python/test_*.py; do
+# The Python package (python/, numpy, written from formats/ alone), from the source tree.
+for t in python/tests/test_*.py; do
     [ -e "$t" ] || continue
     name=python/$(basename "$t" .py)
     [[ $name =~ $FILTER ]] || continue
