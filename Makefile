@@ -132,6 +132,76 @@ PIP_FLAGS ?=
 python:
 	$(PYTHON) -m pip install --no-build-isolation --no-index $(PIP_FLAGS) ./python
 
+# ---- man pages, completion, install ---------------------------------------------------
+# Man pages from each tool's --help (help2man) with the hand-written sections of
+# dist/vpgmm.h2m (exit status, file formats); bash completion from --help (dist/completion.sh).
+# Both are built by `make` when help2man is present (`make deps` installs it).
+MANDIR_B  := $(BUILD)/man
+COMPDIR_B := $(BUILD)/completion
+TOOL_NAMES := $(TOOL_SRC:tools/%.cpp=%)
+MAN_PAGES := $(TOOL_NAMES:%=$(MANDIR_B)/%.1)
+COMPLETIONS := $(TOOL_NAMES:%=$(COMPDIR_B)/%)
+HAVE_HELP2MAN := $(shell command -v help2man 2>/dev/null)
+VERSION   := $(or $(shell sed -n 's/.*kVersion = "\([^"]*\)".*/\1/p' lib/io/metadata.cpp),0)
+.PHONY: man completion install uninstall
+man: $(MAN_PAGES)
+completion: $(COMPLETIONS)
+all: completion $(if $(HAVE_HELP2MAN),man)
+
+# NAME line: the first sentence of the --help description; subcommands' help goes in a section.
+$(MANDIR_B)/%.1: $(BIN)/% dist/vpgmm.h2m
+	@mkdir -p $(dir $@)
+	@cp dist/vpgmm.h2m $@.h2m; \
+	subs=$$($< --help | sed -n '/^Subcommands:/,/^$$/p' | sed -n 's/^  \([a-z][a-z0-9-]*\) .*/\1/p'); \
+	if [ -n "$$subs" ]; then { echo '[SUBCOMMANDS]'; for s in $$subs; do \
+	  echo ".SS $$s"; echo '.nf'; $< $$s --help | sed 's/\\/\\e/g; s/^[.'"'"']/\\\&&/'; echo '.fi'; done; } >> $@.h2m; fi; \
+	desc=$$($< --help | sed '/^Usage:/,$$d' | tr '\n' ' ' | sed 's/[.:;,] .*//; s/ *$$//'); \
+	help2man --no-info --no-discard-stderr -N --version-string=$(VERSION) --source='vpgmm $(VERSION)' -n "$$desc" -i $@.h2m -o $@.tmp $< && mv $@.tmp $@ && rm -f $@.h2m
+
+$(COMPDIR_B)/%: $(BIN)/% dist/completion.sh
+	@mkdir -p $(dir $@)
+	dist/completion.sh $< > $@.tmp && mv $@.tmp $@
+
+# The public library: the formats (io/), fitting (fit/), trees (tree/) and the util/ headers
+# they include; installed under include/vpgmm/WING/ so that their own includes
+# ("io/gmm_file.h") work with the pkg-config Cflags. The rest of lib/ is internal: its headers
+# may change with any commit (tests/cli/install.sh checks that the public set is closed).
+PUBLIC_HEADERS := $(addprefix lib/,util/error.h util/linalg.h util/box_bvh.h \
+  io/crc32.h io/metadata.h io/stream.h io/format_common.h io/photon_file.h io/gmm_file.h \
+  io/gmm_tree_file.h io/any_file.h io/ply.h io/inspect.h \
+  fit/cells.h fit/em.h fit/photon_feed.h fit/fit.h tree/hierarchy.h tree/integrals.h)
+PREFIX    ?= /usr/local
+DESTDIR   ?=
+D         := $(DESTDIR)$(PREFIX)
+INSTALLED := $(TOOL_NAMES:%=$(D)/bin/%) $(TOOL_NAMES:%=$(D)/share/man/man1/%.1) \
+  $(TOOL_NAMES:%=$(D)/share/bash-completion/completions/%) \
+  $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%) $(D)/lib/libvpgmm.a $(D)/lib/pkgconfig/vpgmm.pc \
+  $(patsubst %,$(D)/share/doc/vpgmm/formats/%,$(notdir $(wildcard formats/*.md)))
+
+install: $(TOOLS) $(LIBA) $(MAN_PAGES) $(COMPLETIONS)
+	@[ -n "$(HAVE_HELP2MAN)" ] || { echo "install: help2man is missing (make deps)"; exit 1; }
+	install -d $(D)/bin $(D)/lib/pkgconfig $(D)/share/man/man1 $(D)/share/bash-completion/completions \
+	  $(D)/share/doc/vpgmm/formats $(sort $(dir $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%)))
+	install -m 755 $(TOOLS) $(D)/bin/
+	install -m 644 $(MAN_PAGES) $(D)/share/man/man1/
+	install -m 644 $(COMPLETIONS) $(D)/share/bash-completion/completions/
+	for h in $(PUBLIC_HEADERS:lib/%=%); do install -m 644 lib/$$h $(D)/include/vpgmm/$$h || exit 1; done
+	install -m 644 $(LIBA) $(D)/lib/libvpgmm.a
+	install -m 644 formats/*.md $(D)/share/doc/vpgmm/formats/
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' -e 's|@REQUIRES_PRIVATE@|$(PKGS)|' \
+	  -e 's|@LIBS_PRIVATE@|-lembree3 -lOpenImageIO -lOpenImageIO_Util -lcerf -ldl|' \
+	  dist/vpgmm.pc.in > $(D)/lib/pkgconfig/vpgmm.pc
+
+# Removes exactly what install wrote, then those of its folders left empty (deepest first; never
+# PREFIX itself or anything above it).
+INSTALL_DIRS := $(sort $(dir $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%))) $(D)/include/vpgmm \
+  $(D)/include $(D)/share/doc/vpgmm/formats $(D)/share/doc/vpgmm $(D)/share/doc \
+  $(D)/share/bash-completion/completions $(D)/share/bash-completion $(D)/share/man/man1 \
+  $(D)/share/man $(D)/share $(D)/lib/pkgconfig $(D)/lib $(D)/bin
+uninstall:
+	rm -f $(INSTALLED)
+	@for d in $(INSTALL_DIRS); do [ ! -d $$d ] || rmdir --ignore-fail-on-non-empty $$d; done
+
 # ---- demo -----------------------------------------------------------------------------
 demo: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) all
