@@ -1,8 +1,8 @@
 # vpgmm — build, test and demo. Plain GNU make; every source is found by glob, so adding
 # lib/WING/foo.cpp, lib/WING/foo_test.cpp or tools/bar.cpp needs no edit here.
 #
-#   make            library + tools into bin/
-#   make test       unit, CLI, Python-reader and brief fuzz tests (SANITIZE=1: ASan+UBSan)
+#   make            library + tools into bin/, their man pages and bash completion into build/
+#   make test       unit, CLI, Python-package and brief fuzz tests (SANITIZE=1: ASan+UBSan)
 #   make bench      benchmarks in tests/bench/
 #   make fuzz       longer fuzzing of every reader (FUZZ_SECONDS per target)
 #   make demo       the sphere-caustic example end to end
