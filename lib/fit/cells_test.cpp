@@ -48,13 +48,28 @@ TEST(CellStats, WelfordAndChanEqualTwoPassSums) {
     expect_stats_equal(welford, direct, 1e-10, 1.0);
     expect_stats_equal(chan, direct, 1e-10, 1.0);
     // Independent check of the direct sums themselves (long double, raw formula).
-    long double W = 0, sx = 0;
+    long double W = 0, sx = 0, Q = 0;
     for (const auto &x : p) {
         W += x.w;
+        Q += (long double)x.w * x.w;
         sx += (long double)x.w * x.pos.x;
     }
     EXPECT_NEAR(direct.m.x, double(sx / W), 1e-9);
-    EXPECT_NEAR(direct.n_eff(), direct.W * direct.W / direct.Q, 1e-9);
+    // n_eff from the raw sums Σw and Σw², for the three ways of accumulating them.
+    for (const CellStats *s : {&direct, &welford, &chan}) {
+        EXPECT_NEAR(s->W, double(W), 1e-12 * double(W));
+        EXPECT_NEAR(s->Q, double(Q), 1e-12 * double(Q));
+        EXPECT_NEAR(s->n_eff(), double(W * W / Q), 1e-10 * double(W * W / Q));
+    }
+    // Equal weights: n_eff is the count; one heavy point among light ones pulls it towards 1.
+    std::vector<WeightedPoint> eq(10), heavy(10);
+    for (size_t i = 0; i < 10; ++i) {
+        eq[i] = heavy[i] = {glm::vec3(float(i), 0.f, 0.f), 2.f, glm::vec3(1.f)};
+        heavy[i].w = i == 0 ? 1000.f : 1e-3f;
+    }
+    EXPECT_NEAR(direct_stats(eq.data(), eq.size()).n_eff(), 10.0, 1e-12);
+    EXPECT_NEAR(direct_stats(heavy.data(), heavy.size()).n_eff(), 1.0, 1e-4);
+    EXPECT_EQ(CellStats().n_eff(), 0.0);
 }
 
 // Direct statistics of the points whose descent passes through each node, computed from the
@@ -131,6 +146,33 @@ TEST(CellTree, LeavesHoldAtMostLeafPhotonsAndPartitionThePoints) {
             EXPECT_EQ(t.node(i + 1).parent, i);
             EXPECT_EQ(t.node(t.node(i).right).parent, i);
             EXPECT_GT(t.node(i).right, i + 1);
+        }
+}
+
+// The leaf rule is "at most leaf_photons": a node with exactly leaf_photons photons is a leaf, so
+// every inner node holds more. 2^k photons with median splits meet the boundary exactly.
+// (Issue 19, bug 3: `n < leaf_photons` splits those nodes and the upper bound alone passes.)
+TEST(CellTree, InnerNodesHoldMoreThanLeafPhotons) {
+    for (uint32_t leaf : {1u, 4u, 6u, 8u})
+        for (size_t n : {size_t(64), size_t(1000), size_t(4096)}) {
+            SCOPED_TRACE(testing::Message() << "leaf " << leaf << " n " << n);
+            auto p = random_points(n, 7);
+            CellTree t;
+            t.build(std::vector<WeightedPoint>(p), CellTreeOptions{leaf});
+            size_t exact = 0;
+            for (const auto &c : t.nodes()) {
+                if (c.leaf()) {
+                    EXPECT_LE(c.s.n, leaf);
+                    exact += c.s.n == leaf;
+                } else {
+                    EXPECT_GT(c.s.n, leaf);
+                }
+            }
+            // Powers of two halve down to exactly the leaf size when it is a power of two.
+            if ((n & (n - 1)) == 0 && (leaf & (leaf - 1)) == 0) {
+                EXPECT_EQ(exact, t.leaves());
+                EXPECT_EQ(t.leaves(), n / leaf);
+            }
         }
 }
 

@@ -350,24 +350,102 @@ TEST(Em, TemporalPriorObjectiveNeverDecreasesAndAStrongPriorHoldsThePreviousFit)
         prior.strength = lam;
         EmOptions o = opt;
         o.prior = &prior;
-        Mixture with = prev, without = prev;
+        Mixture with = prev, without = prev, faint = prev;
+        TemporalPrior faint_prior = prior;
+        faint_prior.strength = 1e-9;
+        EmOptions of = opt;
+        of.prior = &faint_prior;
         double F_old = -INFINITY;
         for (int it = 0; it < 25; ++it) {
             IterationStats st = em_iteration(tree, cut, with, 1.0, o);
             EXPECT_GE(st.F, F_old - 1e-9 * std::fabs(F_old)) << "strength " << lam << " iteration " << it;
             F_old = st.F;
             em_iteration(tree, cut, without, 1.0, opt);
+            if (lam == 0) em_iteration(tree, cut, faint, 1.0, of);
         }
         for (size_t s = 0; s < prev.c.size(); ++s) {
             double moved = glm::length(with.c[s].mean - prev.c[s].mean);
             double free_moved = glm::length(without.c[s].mean - prev.c[s].mean);
             if (lam == 0) {
                 EXPECT_EQ(moved, free_moved);  // no prior: the same arithmetic
+                // ... and the MAP update is continuous at strength 0: a vanishing prior, which
+                // does go through the pseudo-cells, lands where no prior does.
+                for (int i = 0; i < 3; ++i)
+                    EXPECT_NEAR(faint.c[s].mean[i], without.c[s].mean[i], 1e-6) << "component " << s;
+                EXPECT_NEAR(faint.c[s].weight, without.c[s].weight, 1e-6) << "component " << s;
             } else if (lam == 2) {
                 EXPECT_LT(moved, 0.8 * free_moved);
             } else {
                 EXPECT_LT(moved, 1e-5);
             }
+        }
+    }
+}
+
+// The E-step's log-sum-exp must shift by the largest term: photons thousands of nats from every
+// component (log N ~ -5000) still give responsibilities that sum to 1, a finite bound, and a
+// component that moves onto them instead of dying. (Issue 19, bug 2.)
+TEST(Em, PhotonsFarFromEveryComponentMoveItInsteadOfKillingIt) {
+    std::mt19937_64 rng(21);
+    std::normal_distribution<double> g(0.0, 0.01);
+    std::vector<WeightedPoint> p(2000);
+    for (auto &x : p) {
+        x.pos = glm::vec3(float(10 + g(rng)), float(g(rng)), float(g(rng)));
+        x.w = 1;
+        x.phi = glm::vec3(1.f);
+    }
+    CellStats d = direct_stats(p.data(), p.size());
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = all_leaves(tree);
+    for (bool cull : {false, true}) {
+        SCOPED_TRACE(cull ? "culled" : "exact");
+        EmOptions opt = exact_options();
+        opt.cull = cull;
+        Mixture mix;
+        EmComponent c;
+        c.cov = Sym3::identity(0.01);
+        c.weight = 1;
+        mix.c = {c};
+        mix.prepare(opt);
+        IterationStats st = em_iteration(tree, cut, mix, 1.0, opt);
+        EXPECT_TRUE(std::isfinite(st.F)) << st.F;
+        ASSERT_TRUE(mix.c[0].alive);
+        EXPECT_EQ(st.dead, 0u);
+        for (int i = 0; i < 3; ++i) EXPECT_NEAR(mix.c[0].mean[i], d.m[i], 1e-6);
+        EXPECT_NEAR(mix.c[0].mean.x, 10.0, 1e-3);
+        EXPECT_NEAR(mix.c[0].weight, 1.0, 1e-12);
+        for (int i = 0; i < 3; ++i) EXPECT_NEAR(mix.c[0].power[i], 2000.0, 1e-6);
+    }
+}
+
+// π is a distribution whatever the prior: the M-step divides the responsibilities by the
+// total weight the E-step shared out, photons and pseudo-cells together. (A second check of
+// the M-step's normalisation, besides TemporalPriorBlends.)
+TEST(Em, WeightsSumToOneWithAndWithoutATemporalPrior) {
+    Truth t = three_clusters();
+    auto p = sample(t, 3000, 13);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
+    auto cut = weight_cut(tree, 60);
+    EmOptions opt = exact_options();
+    Mixture prev = start_mixture(t, 0.3);
+    prev.c[0].weight = 0.6, prev.c[1].weight = 0.3, prev.c[2].weight = 0.1;
+    prev.prepare(opt);
+    for (double lam : {0.0, 0.5, 2.0, 50.0}) {
+        TemporalPrior prior;
+        prior.strength = lam;
+        prior.c = prev.c;
+        EmOptions o = opt;
+        o.prior = &prior;
+        Mixture m = prev;
+        for (int it = 0; it < 4; ++it) {
+            em_iteration(tree, cut, m, 1.0, o);
+            double sum = 0, sum_g = 0;
+            for (const auto &c : m.c) sum += c.alive ? c.weight : 0.0;
+            for (const auto &g : m.to_gaussians()) sum_g += g.weight;
+            EXPECT_NEAR(sum, 1.0, 1e-12) << "strength " << lam << " iteration " << it;
+            EXPECT_NEAR(sum_g, 1.0, 1e-12) << "strength " << lam << " iteration " << it;
         }
     }
 }

@@ -63,8 +63,14 @@ Fitted fit(const std::vector<Photon> &p, size_t k, FitOptions fo, size_t per_bat
     auto init = initial_guess(init_tree, k, fo.em.cov_floor, init_feed.inv_paths());
     Fitted f;
     f.r = fit_progressive(tree, &feed, 0.0, Mixture::from_gaussians(init), fo);
-    f.power_in = feed.power() * feed.inv_paths();
+    // The flux the model must carry, from the photons themselves: Σ power over the photons
+    // read (whole batches up to the limit) / the paths that emitted them (batches() writes
+    // two per photon). Not feed.inv_paths(): that is the normalisation under test.
+    size_t read = max_photons ? std::min<size_t>(p.size(), max_photons) : p.size();
+    for (size_t i = 0; i < read; ++i) f.power_in += dvec3(p[i].power);
+    f.power_in /= 2.0 * double(read);
     f.paths = feed.paths();
+    EXPECT_EQ(feed.inv_paths(), 1.0 / (2.0 * double(read)));
     return f;
 }
 

@@ -291,5 +291,35 @@ TEST(PhotonTracer, LightsEmitInProportionToPower) {
     }
 }
 
+// Fresnel away from normal incidence, where the two directions of the interface differ: a
+// beam at 60 degrees onto deep glass (n = 1.5) is reflected with probability F(60°) = 0.0892
+// (written out below from the s and p amplitudes); a black catcher around the mirror
+// direction receives the reflected photons as surface photons. (Issue 19, bug 5: eta
+// inverted in the tracer's Fresnel term gives total reflection at 60 degrees.)
+TEST(PhotonTracer, ObliqueBeamOnGlassReflectsTheFresnelFraction) {
+    const double th = M_PI / 3, n = 1.5;
+    const double ci = std::cos(th), st = std::sin(th) / n, ct = std::sqrt(1 - st * st);
+    const double rs = (ci - n * ct) / (ci + n * ct), rp = (n * ci - ct) / (n * ci + ct);
+    const double F = 0.5 * (rs * rs + rp * rp);
+    ASSERT_NEAR(F, 0.0892, 1e-4);
+    // Beam along (sin, -cos, 0) onto the top face y = 0 at the origin; the glass is deep and
+    // wide enough that light inside never finds its way back to the catcher.
+    Scene scene = scene_from(R"({"materials": {"glass": {"type": "dielectric", "ior": 1.5},
+                                 "black": {"type": "diffuse", "albedo": 0}},
+        "shapes": [{"type": "box", "min": [-1000, -1000, -1000], "max": [1000, 0, 1000], "material": "glass"},
+                   {"type": "rectangle", "center": [1.7320508, 1, 0], "edge_u": [0, 0, 1],
+                    "edge_v": [-0.5, 0.8660254, 0], "material": "black"}],
+        "lights": [{"type": "directional", "center": [-1.7320508, 1, 0], "direction": [0.8660254, -0.5, 0],
+                    "radius": 0.01, "power": 1}]})");
+    const uint64_t paths = 40000;
+    Shot r = shoot(scene, ShootStop::Paths, paths, 7, true);
+    ASSERT_EQ(r.paths, paths);
+    PerPath got = per_path_power(r.surface, paths, 0, [](const Photon &p) {
+        return (p.flags & kPhotonSurface) && p.pos.y > 0.5 && p.dir.y > 0;
+    });
+    EXPECT_NEAR(got.mean, F, 5 * got.se + 1e-12) << "se " << got.se;
+    EXPECT_GT(got.mean, 0.05);
+}
+
 }  // namespace
 }  // namespace vp

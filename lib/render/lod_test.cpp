@@ -210,3 +210,48 @@ TEST(Lod, EmptyModelsGiveNoRadiance) {
     EXPECT_EQ(lod.radiance(s, st), dvec3(0.0));
     EXPECT_EQ(brute.radiance(s, st), dvec3(0.0));
 }
+
+// The solid-angle criterion measures the node from the camera, not from the segment's start:
+// a segment after a mirror bounce starts `distance` along the eye path, where the same node
+// looks smaller. Far enough, the root alone stands for the whole tree. (Issue 19, bug 4:
+// `s.distance + tn` written as `tn`; and a second check of the solid-angle criterion, which
+// kappa = 0 switches off.)
+TEST(Lod, SolidAngleCriterionMeasuresTheEyePathFromTheCamera) {
+    Gmm gmm = clustered_gmm(2000, 5);
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    LodOptions opt, off;
+    opt.tau_t = off.tau_t = 0;
+    opt.pixel_solid_angle = off.pixel_solid_angle = 1e-5;
+    off.kappa = 0;
+    LodTree lod(tree, opt), no_solid(tree, off);
+    BruteForceGmm brute(gmm.components);
+    MediumSegment s;
+    s.o = dvec3(-3, 0.0, -0.15);  // along filament 1
+    s.d = dvec3(1, 0, 0);
+    s.length = 10;
+    s.sigma_t = dvec3(0.1);
+    uint64_t last = ~uint64_t(0), at_zero = 0;
+    for (double dist : {0.0, 3.0, 30.0, 300.0, 3e4}) {
+        SCOPED_TRACE(testing::Message() << "distance " << dist);
+        s.distance = dist;
+        EstimatorStats a, b;
+        lod.radiance(s, a);
+        no_solid.radiance(s, b);
+        EXPECT_LE(a.integrals, last);  // farther: never finer
+        last = a.integrals;
+        if (dist == 0) at_zero = a.integrals;
+        EXPECT_GT(b.integrals, 40u);  // boxes alone keep descending (measured 59)
+        if (dist == 300.0) {
+            EXPECT_LT(a.integrals * 4, at_zero);
+        }
+    }
+    EXPECT_GT(at_zero, 40u);  // measured 59; 5 at 300 m, 1 at 30 km
+    // 3e4 away the root (a few tenths across) is far below a pixel: one integral, one node.
+    s.distance = 3e4;
+    EstimatorStats a, c;
+    dvec3 l = lod.radiance(s, a), lb = brute.radiance(s, c);
+    EXPECT_EQ(a.integrals, 1u);
+    EXPECT_EQ(a.nodes, 1u);
+    EXPECT_GT(luminance(l), 0.0);
+    EXPECT_GT(luminance(lb), 0.0);
+}

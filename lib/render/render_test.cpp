@@ -238,3 +238,74 @@ TEST(Render, GmmAndBreOfTheSamePhotonsAgreeOnASmoothScene) {
     EXPECT_GT(used, a.rgb.size() / 10);
     EXPECT_LT(std::sqrt(se / ref), 0.04);  // measured 0.028
 }
+
+namespace {
+// The diffuse floor y = 0 seen through homogeneous fog (or clear air), lit by one area light.
+std::string area_light_scene(const std::string &light, bool fog, const std::string &more_shapes = "") {
+    std::string media = fog ? R"("media": {"fog": {"sigma_s": [0.1, 0.15, 0.2], "sigma_a": 0.05}}, "default_medium": "fog",)" : "";
+    return R"({"camera": {"position": [0, 2.5, 1.5], "look_at": [0, 0, 0], "fov": 20, "resolution": [27, 21]},)" + media +
+           R"("materials": {"floor": {"type": "diffuse", "albedo": [0.5, 0.6, 0.7]}, "block": {"type": "diffuse", "albedo": 0.5}},
+        "shapes": [{"type": "rectangle", "edge_u": [40, 0, 0], "edge_v": [0, 0, -40], "material": "floor"})" + more_shapes + R"(],
+        "lights": [)" + light + "]}";
+}
+const char *kRectLight = R"({"type": "rectangle", "center": [0.2, 2, -0.1], "edge_u": [0.02, 0, 0], "edge_v": [0, 0, 0.02], "power": [10, 20, 30]})";
+const char *kSphereLight = R"({"type": "sphere", "center": [0.2, 2, -0.1], "radius": 0.01, "power": [10, 20, 30]})";
+}  // namespace
+
+// Area lights' shadow rays cross the fog too: per pixel, fog over clear air is the
+// transmittance along the eye ray times that along the shadow ray (a light 2 cm across: the
+// latter is one value to < 1e-3). The same random streams in both renders, so the light
+// samples match. (Issue 19, bug 6, and a second check of the medium factor of transmittance().)
+TEST(Render, AreaLightsThroughFogAreAttenuatedAlongTheShadowRay) {
+    for (const char *light : {kRectLight, kSphereLight}) {
+        SCOPED_TRACE(light);
+        Scene fog = parse(area_light_scene(light, true)), clear = parse(area_light_scene(light, false));
+        Accel af(fog), ac(clear);
+        RenderOptions opt;
+        opt.spp = 1;
+        Image a = Renderer(fog, af, nullptr, nullptr, opt).render().image;
+        Image b = Renderer(clear, ac, nullptr, nullptr, opt).render().image;
+        const Medium &m = fog.media[0];
+        size_t checked = 0;
+        for (int y = 0; y < 21; ++y)
+            for (int x = 0; x < 27; ++x) {
+                if (!(b.at(x, y)[0] > 0)) continue;
+                Ray ray = fog.camera->ray(x + 0.5, y + 0.5);
+                double t = -ray.o.y / ray.d.y;
+                dvec3 p = ray.o + t * ray.d;
+                double d = glm::length(dvec3(0.2, 2, -0.1) - p);
+                // The pixel's sample need not be its centre: t varies by < 2 cm over a pixel.
+                dvec3 want = m.transmittance(t) * m.transmittance(d);
+                for (int c = 0; c < 3; ++c)
+                    EXPECT_NEAR(a.at(x, y)[c] / b.at(x, y)[c], want[c], 1e-2 * want[c]) << x << "," << y;
+                ++checked;
+            }
+        EXPECT_GT(checked, 400u);
+    }
+}
+
+// A floor point whose every line to the light is blocked is black, with or without fog;
+// next to the blocker it is lit.
+TEST(Render, AreaLightsCastShadowsBehindAnOccluder) {
+    const std::string block = R"(, {"type": "box", "min": [-0.6, 0.9, -0.6], "max": [0.6, 1.0, 0.6], "material": "block"})";
+    for (const char *light : {kRectLight, kSphereLight})
+        for (bool fog : {false, true}) {
+            SCOPED_TRACE(testing::Message() << light << (fog ? " fog" : " clear"));
+            // Eye at floor level under the blocker's edge: it sees the floor beneath it.
+            std::string text = area_light_scene(light, fog, block);
+            size_t at = text.find("[0, 2.5, 1.5]");
+            text.replace(at, 13, "[0, 0.4, 3]");
+            Scene scene = parse(text);
+            Accel acc(scene);
+            RenderOptions opt;
+            Image shadowed = Renderer(scene, acc, nullptr, nullptr, opt).render().image;
+            // The centre pixel looks at the origin, 0.6 m inside the blocker's shadow.
+            for (int c = 0; c < 3; ++c) EXPECT_EQ(shadowed.at(13, 10)[c], 0.f);
+            text = area_light_scene(light, fog);
+            text.replace(text.find("[0, 2.5, 1.5]"), 13, "[0, 0.4, 3]");
+            Scene unblocked = parse(text);
+            Accel au(unblocked);
+            Image lit = Renderer(unblocked, au, nullptr, nullptr, opt).render().image;
+            EXPECT_GT(lit.at(13, 10)[0], 0.f);
+        }
+}

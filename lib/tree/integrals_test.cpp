@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -252,4 +253,35 @@ TEST(Integrals, EmptyAndReversedSegmentsAreZero) {
     EXPECT_EQ(segment_integral(g, q, 0.1, 2.0, 2.0), 0.0);
     EXPECT_EQ(segment_integral(g, q, 0.1, 3.0, 2.0), 0.0);
     EXPECT_FALSE(g.prepare(dvec3(0.0), Sym3{1, 2, 0, 1, 0, 1}));
+}
+
+// Inner LOD nodes are wide Gaussians in media where sigma_t times the width reaches 40 and
+// more: the peak of exp(-sigma t) N lies far before the segment, where exp(log_peak) alone
+// overflows and erfc(u0) underflows. (Issue 19, bug 1: the decreasing branch written as
+// exp(log_peak) (erfc(u0) - erfc(u1)) gives inf or NaN here and agrees everywhere else.)
+TEST(Integrals, WideGaussianInAThickMediumStaysFinite) {
+    Direct f;
+    f.mean = dvec3(0.0);
+    f.cov = Sym3::identity(1.0);
+    f.o = dvec3(0.0);
+    f.d = dvec3(1, 0, 0);
+    f.sigma = 40;
+    double v = closed(f, 0.0, 1.0);
+    ASSERT_TRUE(std::isfinite(v));
+    EXPECT_NEAR(v, 1.58635066e-3, 1e-8);  // midpoint rule, 2e5 steps
+    EXPECT_NEAR(v, quadrature(f, 0.0, 1.0), 1e-9 * v);
+    // Widths 0.5 .. 4 in media of optical depth per width 40 .. 400, finite and infinite ends.
+    std::mt19937_64 rng(19);
+    for (double width : {0.5, 1.0, 2.0, 4.0})
+        for (double depth : {40.0, 120.0, 400.0}) {
+            Direct g = random_case(rng, width * width, width * width * 1.5, depth / width);
+            g.o = g.mean - 0.2 * width * g.d;  // start just before the mean
+            for (double t1 : {width, 10 * width, std::numeric_limits<double>::infinity()}) {
+                double c = closed(g, 0.0, t1), q = quadrature(g, 0.0, t1);
+                SCOPED_TRACE(testing::Message() << "width " << width << " depth " << depth << " t1 " << t1);
+                ASSERT_TRUE(std::isfinite(c));
+                EXPECT_GT(c, 0.0);
+                EXPECT_NEAR(c, q, 1e-8 * q);
+            }
+        }
 }
