@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The test runner behind `make test`: unit tests (GoogleTest, lib/*_test.cpp), CLI tests
 # (tests/cli/*.sh), the independent Python reader (tests/python/test_*.py) and a brief
-# fuzz run of every reader. Ends with "N passed, N failed"; zero tests is a failure.
+# fuzz run of every reader. Ends with "N passed, N failed" (", N skipped" when a stage was
+# skipped on purpose); zero tests is a failure.
 #
 # Environment: BIN (tools), BUILD (build dir), SANITIZE, FUZZ_SECONDS (default 8),
 # TEST_FILTER (regexp on test names).
@@ -57,8 +58,17 @@ for t in tests/python/test_*.py; do
     record "$name" $? "$log"; rm -rf "$scratch"
 done
 
-# Brief fuzzing of every reader (longer: make fuzz).
-if [ "$FUZZ_SECONDS" != 0 ] && command -v clang++ >/dev/null; then
+# Brief fuzzing of every reader (longer: make fuzz). Without clang++ the stage cannot run:
+# that is a failure, not a silent pass; FUZZ_SECONDS=0 skips it on purpose, counted as such.
+skipped=0; skips=()
+if [ "$FUZZ_SECONDS" = 0 ]; then
+    [[ fuzz =~ $FILTER ]] && { skipped=$((skipped+1)); skips+=("fuzz (FUZZ_SECONDS=0)"); echo "SKIP fuzz (FUZZ_SECONDS=0)"; }
+elif ! command -v clang++ >/dev/null; then
+    if [[ fuzz =~ $FILTER ]]; then
+        echo "clang++ not found: the fuzz stage needs clang and libFuzzer (make deps)" >"$logdir/fuzz-missing.log"
+        record "fuzz (clang++ missing)" 1 "$logdir/fuzz-missing.log"
+    fi
+else
     if make --no-print-directory -s fuzz-build >"$logdir/fuzz-build.log" 2>&1; then
         for f in build/fuzz/fuzz_*; do
             [ -x "$f" ] || continue
@@ -79,6 +89,7 @@ fi
 rm -rf "$logdir"
 total=$((passed + failed))
 if [ $failed -gt 0 ]; then printf 'failed: %s\n' "${failures[@]}"; fi
+if [ $skipped -gt 0 ]; then printf 'skipped: %s\n' "${skips[@]}"; fi
 if [ $total = 0 ]; then echo "no tests were run"; echo "0 passed, 1 failed"; exit 1; fi
-echo "$passed passed, $failed failed"
+echo "$passed passed, $failed failed$( [ $skipped -gt 0 ] && echo ", $skipped skipped")"
 [ $failed = 0 ]

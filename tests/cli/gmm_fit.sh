@@ -29,16 +29,19 @@ grep -n '  pg=' fit.txt | cut -c1-40 > chain.txt
 [ "$(sed -n 1p chain.txt | grep -c synth-photons)" = 1 ] || fail "chain: $(cat chain.txt)"
 [ "$(sed -n 2p chain.txt | grep -c gmm-init)" = 1 ] || fail "chain: $(cat chain.txt)"
 [ "$(sed -n 3p chain.txt | grep -c gmm-fit)" = 1 ] || fail "chain: $(cat chain.txt)"
-# Power is conserved: the GMM carries the photons' total flux (power / paths) per channel.
-gmm-info p.vph | sed -n 's/^power (sum, RGB) \[W\]: //p' > p_power.txt
+# Power is conserved: the GMM carries the photons' total flux (stored power / emitted paths)
+# per channel. The paths are the synthetic file's (40000 photons from 60000 paths), not read
+# back through the code under test.
+gmm-info p.vph | sed -n 's/^stored power (sum, RGB): //p' > p_power.txt
 gmm-info fit.gmm | sed -n 's/^power (sum, RGB) \[W\]: //p' > g_power.txt
-/usr/bin/python3 - p_power.txt g_power.txt <<'EOF' || fail "power not conserved"
+/usr/bin/python3 - p_power.txt g_power.txt <<'EOF' || fail "power not conserved: photons $(cat p_power.txt), GMM $(cat g_power.txt)"
 import sys
 p = [float(x) for x in open(sys.argv[1]).read().split()]
 g = [float(x) for x in open(sys.argv[2]).read().split()]
+assert len(p) == 3 and len(g) == 3, (p, g)
 paths = 60000
 for a, b in zip(p, g):
-    assert abs(a / paths - b) <= 1e-5 * b, (a / paths, b)
+    assert b > 0 and abs(a / paths - b) <= 2e-5 * b, (a / paths, b)  # two 6-digit prints
 EOF
 
 # The same bytes whatever the thread count; -q silences stderr.

@@ -23,8 +23,17 @@ gmm-render -q scene.json p.photons -o bre.exr
 e=$("$EXR" relmse gmm.exr bre.exr)
 echo "relative MSE of the GMM render against the BRE render: $e"
 awk -v e="$e" 'BEGIN { exit !(e < 0.01) }' || fail "GMM and BRE renders differ by relative MSE $e"
-# Sanity: the volume is in the picture (the BRE render differs from a surfaces-only one).
+# LOD against brute force over the same tree.
 gmm-render -q scene.json fit.gtree --lod off -o brute.exr
 e2=$("$EXR" relmse gmm.exr brute.exr)
 awk -v e="$e2" 'BEGIN { exit !(e < 1e-4) }' || fail "LOD differs from brute force by $e2"
+# The volume is in the picture: a GMM a kilometre away renders the surfaces alone (through
+# the same fog), and both volume renders differ from it by far more than from each other.
+"$BUILD_ABS/progs/make-splat-gmm" far.gmm -k 4 --seed 3 --shift 1000,0,0
+gmm-render -q scene.json far.gmm -o surfaces.exr
+for img in bre gmm; do
+    e3=$("$EXR" relmse surfaces.exr $img.exr)
+    echo "relative MSE of the surfaces-only render against $img: $e3"
+    awk -v e="$e3" -v d="$e" 'BEGIN { exit !(e > 0.05 && e > 10 * d) }' || fail "no volume term in $img.exr (relmse $e3)"
+done
 echo ok
