@@ -4,6 +4,7 @@
 #   make            library + tools into bin/
 #   make test       unit, CLI, Python-reader and brief fuzz tests (SANITIZE=1: ASan+UBSan)
 #   make bench      benchmarks in tests/bench/
+#   make mutate     mutation testing: each tests/mutations/*.mut bug must fail the tests
 #   make fuzz       longer fuzzing of every reader (FUZZ_SECONDS per target)
 #   make demo       the sphere-caustic example end to end
 #   make deps       install missing Debian packages (apt-get, sudo when not root)
@@ -46,7 +47,7 @@ UNIT      := $(BUILD)/vpgmm_test
 TESTPROG_SRC := $(wildcard tests/progs/*.cpp)
 TESTPROGS := $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/progs/%)
 
-.PHONY: all test bench fuzz demo deps clean help
+.PHONY: all test bench fuzz demo deps clean help mutate
 # Keep the object files of the test programs (they are intermediate to make).
 .SECONDARY:
 all: $(TOOLS) $(LIBA)
@@ -92,6 +93,11 @@ test: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) all $(UNIT) $(TESTPROGS)
 	@BIN=$(BIN) BUILD=$(BUILD) SANITIZE=$(SANITIZE) tests/run.sh
 
+# Not part of test: plants each listed bug in a copy of the sources (build/mutate) in turn.
+mutate: deps
+	@$(MAKE) --no-print-directory -j$(JOBS) all $(UNIT) $(TESTPROGS)
+	@tests/mutate.sh $(MUTATIONS)
+
 bench: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) all $(TESTPROGS)
 	@BIN=$(BIN) BUILD=$(BUILD) tests/bench/run.sh
@@ -124,6 +130,6 @@ clean:
 	rm -rf build bin out
 
 help:
-	@sed -n '2,10p' Makefile
+	@sed -n '2,11p' Makefile
 
 -include $(LIB_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(TOOL_SRC:tools/%.cpp=$(BUILD)/tools/%.d)
