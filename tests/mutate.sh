@@ -10,7 +10,7 @@
 #   file: lib/tree/integrals.cpp
 #   unit: Integrals.*:Lod.*        (gtest filter; "*" for every unit test; "-" for none)
 #   cli: render_pipeline gmm_fit   (optional: tests/cli scripts to run as well)
-#   - exact text of the original (a substring of one line; must occur exactly once)
+#   - exact text of the original (must occur exactly once; \n joins consecutive lines)
 #   + its replacement
 # Several -/+ pairs make one mutation (a bug spanning two lines of one file).
 #
@@ -61,7 +61,7 @@ for line in open(mut).read().splitlines():
     if line.startswith("- "): cur = line[2:]
     elif line.startswith("+ ") or line == "+":
         if cur is None: sys.exit("'+' without '-'")
-        pairs.append((cur, line[2:])); cur = None
+        pairs.append((cur.replace("\\n", "\n"), line[2:].replace("\\n", "\n"))); cur = None
 if not pairs: sys.exit("no -/+ pair")
 for old, new in pairs:
     n = src.count(old)

@@ -110,14 +110,18 @@ TEST(Lights, IncidenceMatchesAnalyticIrradiance) {
     rect.edge_u = {2, 0, 0};
     rect.edge_v = {0, 0, 2};  // u x v = -y
     rect.power = Rgb(kPi * 4);  // radiance 1
-    double e = 0;
+    double e = 0, e2 = 0;
     const int n = 200000;
     for (int i = 0; i < n; ++i) {
         LightIncidence s = sample_incidence(rect, {0, 0, 0}, rng);
-        e += s.irradiance.x * s.wi.y;  // receiver faces up
+        double v = s.irradiance.x * s.wi.y;  // receiver faces up
+        e += v;
+        e2 += v * v;
     }
     double exact = 2 * 2 * (1 / std::sqrt(2.0)) * std::atan(1 / std::sqrt(2.0));
-    EXPECT_NEAR(e / n, exact, 0.01 * exact);
+    double se = std::sqrt((e2 / n - (e / n) * (e / n)) / n);
+    EXPECT_NEAR(e / n, exact, 5 * se) << "se " << se;
+    EXPECT_LT(se, 0.002 * exact);
     // A sphere light far away looks like a point of intensity P / (4 pi)... times 1 (a
     // Lambertian sphere's intensity is P / (4 pi) in every direction).
     Light sph;
@@ -125,9 +129,16 @@ TEST(Lights, IncidenceMatchesAnalyticIrradiance) {
     sph.position = {10, 0, 0};
     sph.radius = 0.1;
     sph.power = Rgb(4 * kPi);
-    e = 0;
-    for (int i = 0; i < n; ++i) e += sample_incidence(sph, {0, 0, 0}, rng).irradiance.x;
-    EXPECT_NEAR(e / n, 0.01, 0.0005);
+    e = e2 = 0;
+    for (int i = 0; i < n; ++i) {
+        double v = sample_incidence(sph, {0, 0, 0}, rng).irradiance.x;
+        e += v;
+        e2 += v * v;
+    }
+    // The exact value for a sphere of radius r seen from distance D is P/(4 pi) / D^2 too
+    // (Lambertian sphere = point of the same power, outside it).
+    se = std::sqrt((e2 / n - (e / n) * (e / n)) / n);
+    EXPECT_NEAR(e / n, 0.01, 5 * se + 1e-12) << "se " << se;
     Light beam;
     beam.type = LightType::Directional;
     beam.position = {0, 5, 0};
@@ -149,18 +160,27 @@ TEST(Lights, SamplerDividesBySelectionProbability) {
     EXPECT_EQ(s.probability(1), 0.0);
     EXPECT_NEAR(s.probability(2), 0.8, 1e-12);
     Rng rng(1, 2);
-    Rgb sum(0.0);
+    Rgb sum(0.0), sum2(0.0);
     const int n = 100000;
-    int zero = 0;
+    int zero = 0, first = 0;
     for (int i = 0; i < n; ++i) {
         Emission e = s.sample(rng);
         zero += e.light == 1;
+        first += e.light == 0;
         sum += e.power;
+        sum2 += e.power * e.power;
     }
     EXPECT_EQ(zero, 0);
-    // The emitted power is unbiased per channel: sum of light powers (4, 4, 7).
-    EXPECT_NEAR(sum.x / n, 4, 0.05);
-    EXPECT_NEAR(sum.z / n, 7, 0.15);
+    // The emitted power is unbiased per channel: sum of light powers (4, 4, 7), within 5
+    // standard errors of the mean measured from the same draws (a biased weight such as
+    // 1/p of the wrong light or no division at all is off by hundreds).
+    for (int c = 0; c < 3; ++c) {
+        double mean = sum[c] / n, se = std::sqrt((sum2[c] / n - mean * mean) / n);
+        EXPECT_NEAR(mean, c == 2 ? 7.0 : 4.0, 5 * se) << "channel " << c << ", se " << se;
+        EXPECT_LT(se, 0.005);
+    }
+    // Light 0 is drawn with probability 0.2 (binomial standard error 0.00126).
+    EXPECT_NEAR(double(first) / n, 0.2, 5 * std::sqrt(0.2 * 0.8 / n));
     EXPECT_TRUE(LightSampler(std::vector<Light>(1, Light{"", LightType::Point, Rgb(0)})).empty());
 }
 

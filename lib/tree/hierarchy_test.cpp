@@ -183,8 +183,27 @@ TEST(Hierarchy, DeterministicAcrossThreadCountsAndFileRoundTrip) {
     std::string path = testing::TempDir() + "/hier.gmmt";
     write_gmm_tree(path, a, true);
     GmmTree r = read_gmm_tree(path);
-    EXPECT_EQ(r.nodes.size(), a.nodes.size());
     std::remove(path.c_str());
+    // Every field of every node comes back: links exactly, boxes exactly (float in memory
+    // too), the Gaussians to the precision of the file's numbers.
+    ASSERT_EQ(r.nodes.size(), a.nodes.size());
+    EXPECT_EQ(r.leaf_count, a.leaf_count);
+    auto near = [](double x, double y) { return std::fabs(x - y) <= 1e-6 * std::max(std::fabs(y), 1e-30) + 1e-30; };
+    for (size_t i = 0; i < a.nodes.size(); ++i) {
+        SCOPED_TRACE(i);
+        const TreeNode &x = r.nodes[i], &y = a.nodes[i];
+        EXPECT_EQ(x.left, y.left);
+        EXPECT_EQ(x.right, y.right);
+        EXPECT_EQ(x.parent, y.parent);
+        EXPECT_EQ(x.box_min, y.box_min);
+        EXPECT_EQ(x.box_max, y.box_max);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_PRED2(near, x.g.mean[c], y.g.mean[c]);
+            EXPECT_PRED2(near, x.g.power[c], y.g.power[c]);
+        }
+        for (int c = 0; c < 6; ++c) EXPECT_PRED2(near, x.g.cov.data()[c], y.g.cov.data()[c]);
+        EXPECT_PRED2(near, x.g.weight, y.g.weight);
+    }
 }
 
 TEST(Hierarchy, ZeroEmWeightsFallBackToPower) {

@@ -13,9 +13,13 @@ gmm-splat a.gmm $CAM -o a.exr -q
 gmm-splat a.gmm $CAM -o a.png -q
 [ -s a.png ] || fail "no PNG written"
 [ "$(head -c 4 a.png | tail -c 3)" = PNG ] || fail "a.png is not a PNG"
-# (grep -a on the file: grep -q closing a pipe early would fail the pipeline under pipefail)
-grep -aq "estimator" a.exr || fail "EXR metadata missing"
-grep -aq "splat" a.exr || fail "EXR estimator value missing"
+# The header read as EXR attributes (not the file's bytes grepped for words): the estimator,
+# the input, the Gaussian count and the camera as given.
+[ "$(exr-tool meta a.exr estimator)" = splat ] || fail "EXR estimator attribute: '$(exr-tool meta a.exr estimator 2>&1)'"
+[ "$(exr-tool meta a.exr input)" = a.gmm ] || fail "EXR input attribute: '$(exr-tool meta a.exr input 2>&1)'"
+[ "$(exr-tool meta a.exr gaussians)" = 300 ] || fail "EXR gaussians attribute: '$(exr-tool meta a.exr gaussians 2>&1)'"
+exr-tool meta a.exr camera | grep -q '0.5' || fail "EXR camera attribute: '$(exr-tool meta a.exr camera 2>&1)'"
+exr-tool meta a.exr software | grep -q '^gmm-splat ' || fail "EXR software attribute: '$(exr-tool meta a.exr software 2>&1)'"
 
 # Deterministic pixels for the same input and options, whatever the thread count.
 gmm-splat a.gmm $CAM -o a2.exr -q --threads 1
