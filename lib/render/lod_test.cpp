@@ -255,3 +255,38 @@ TEST(Lod, SolidAngleCriterionMeasuresTheEyePathFromTheCamera) {
     EXPECT_GT(luminance(l), 0.0);
     EXPECT_GT(luminance(lb), 0.0);
 }
+
+// Criterion 3 replaces a subtree only behind the threshold: a node whose box the ray enters
+// while the throughput is still above tau_t is refined as without the criterion, so a
+// segment whose whole tree lies in front of t_tau = ln(throughput / tau_t) / sigma renders
+// exactly as with tau_t = 0. (The criterion at half the distance, or with sigma_max for
+// sigma_min, passes the accuracy bound of AttenuationCriterionStops... but not this.)
+TEST(Lod, AttenuationCriterionKeepsEveryNodeInFrontOfTheThreshold) {
+    Gmm gmm = clustered_gmm(2000, 4);
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    LodOptions thin, thick;
+    thin.kappa = thick.kappa = 0;
+    thin.tau_t = 0;
+    thick.tau_t = 0.05;
+    LodTree a(tree, thin), b(tree, thick);
+    MediumSegment s;
+    s.o = dvec3(-1.6, 0.0, -0.15);  // along filament 1, whose boxes end before x = 1.2
+    s.d = dvec3(1, 0, 0);
+    s.length = 10;
+    // Grey sigma 1 and a chromatic one with sigma_min 1: t_tau = ln 20 = 3.0 beyond every box.
+    for (dvec3 sigma : {dvec3(1.0), dvec3(1.0, 2.5, 4.0)}) {
+        s.sigma_t = sigma;
+        EstimatorStats sa, sb;
+        dvec3 la = a.radiance(s, sa), lb = b.radiance(s, sb);
+        EXPECT_GT(sa.integrals, 20u);
+        EXPECT_EQ(sb.integrals, sa.integrals) << "sigma " << sigma.x << "," << sigma.z;
+        EXPECT_EQ(lb, la);
+    }
+    // The same segment entered at throughput 0.2 (t_tau = ln 4 = 1.39): now it cuts.
+    s.sigma_t = dvec3(1.0);
+    s.throughput = 0.2;
+    EstimatorStats sa, sb;
+    a.radiance(s, sa);
+    b.radiance(s, sb);
+    EXPECT_LT(sb.integrals, sa.integrals);
+}
