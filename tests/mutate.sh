@@ -31,12 +31,14 @@ trap 'echo "mutate: interrupted"; exit 130' INT TERM
 # The copy: sources from this checkout, objects seeded from its release build (same
 # sources, so every object but the mutated file's is up to date).
 [ -x build/release/vpgmm_test ] || { echo "mutate: build first (make all build/release/vpgmm_test)"; exit 2; }
+# Everything at the top level but the build outputs, so whatever the Makefile's `all` needs
+# (sources, scripts, data) is there.
 mkdir -p "$TREE"
-for d in lib tools tests examples formats; do
+for d in *; do
+    case $d in build|bin|out) continue ;; esac
     rm -rf "${TREE:?}/$d"
     cp -a "$d" "$TREE/$d"
 done
-cp -a Makefile "$TREE/"
 rm -rf "$TREE/build/release" "$TREE/bin"
 mkdir -p "$TREE/build"
 cp -a build/release "$TREE/build/release"
