@@ -210,3 +210,83 @@ TEST(Lod, EmptyModelsGiveNoRadiance) {
     EXPECT_EQ(lod.radiance(s, st), dvec3(0.0));
     EXPECT_EQ(brute.radiance(s, st), dvec3(0.0));
 }
+
+// The solid-angle criterion measures the node from the camera, not from the segment's start:
+// a segment after a mirror bounce starts `distance` along the eye path, where the same node
+// looks smaller. Far enough, the root alone stands for the whole tree. (Issue 19, bug 4:
+// `s.distance + tn` written as `tn`; and a second check of the solid-angle criterion, which
+// kappa = 0 switches off.)
+TEST(Lod, SolidAngleCriterionMeasuresTheEyePathFromTheCamera) {
+    Gmm gmm = clustered_gmm(2000, 5);
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    LodOptions opt, off;
+    opt.tau_t = off.tau_t = 0;
+    opt.pixel_solid_angle = off.pixel_solid_angle = 1e-5;
+    off.kappa = 0;
+    LodTree lod(tree, opt), no_solid(tree, off);
+    BruteForceGmm brute(gmm.components);
+    MediumSegment s;
+    s.o = dvec3(-3, 0.0, -0.15);  // along filament 1
+    s.d = dvec3(1, 0, 0);
+    s.length = 10;
+    s.sigma_t = dvec3(0.1);
+    uint64_t last = ~uint64_t(0), at_zero = 0;
+    for (double dist : {0.0, 3.0, 30.0, 300.0, 3e4}) {
+        SCOPED_TRACE(testing::Message() << "distance " << dist);
+        s.distance = dist;
+        EstimatorStats a, b;
+        lod.radiance(s, a);
+        no_solid.radiance(s, b);
+        EXPECT_LE(a.integrals, last);  // farther: never finer
+        last = a.integrals;
+        if (dist == 0) at_zero = a.integrals;
+        EXPECT_GT(b.integrals, 40u);  // boxes alone keep descending (measured 59)
+        if (dist == 300.0) {
+            EXPECT_LT(a.integrals * 4, at_zero);
+        }
+    }
+    EXPECT_GT(at_zero, 40u);  // measured 59; 5 at 300 m, 1 at 30 km
+    // 3e4 away the root (a few tenths across) is far below a pixel: one integral, one node.
+    s.distance = 3e4;
+    EstimatorStats a, c;
+    dvec3 l = lod.radiance(s, a), lb = brute.radiance(s, c);
+    EXPECT_EQ(a.integrals, 1u);
+    EXPECT_EQ(a.nodes, 1u);
+    EXPECT_GT(luminance(l), 0.0);
+    EXPECT_GT(luminance(lb), 0.0);
+}
+
+// Criterion 3 replaces a subtree only behind the threshold: a node whose box the ray enters
+// while the throughput is still above tau_t is refined as without the criterion, so a
+// segment whose whole tree lies in front of t_tau = ln(throughput / tau_t) / sigma renders
+// exactly as with tau_t = 0. (The criterion at half the distance, or with sigma_max for
+// sigma_min, passes the accuracy bound of AttenuationCriterionStops... but not this.)
+TEST(Lod, AttenuationCriterionKeepsEveryNodeInFrontOfTheThreshold) {
+    Gmm gmm = clustered_gmm(2000, 4);
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    LodOptions thin, thick;
+    thin.kappa = thick.kappa = 0;
+    thin.tau_t = 0;
+    thick.tau_t = 0.05;
+    LodTree a(tree, thin), b(tree, thick);
+    MediumSegment s;
+    s.o = dvec3(-1.6, 0.0, -0.15);  // along filament 1, whose boxes end before x = 1.2
+    s.d = dvec3(1, 0, 0);
+    s.length = 10;
+    // Grey sigma 1 and a chromatic one with sigma_min 1: t_tau = ln 20 = 3.0 beyond every box.
+    for (dvec3 sigma : {dvec3(1.0), dvec3(1.0, 2.5, 4.0)}) {
+        s.sigma_t = sigma;
+        EstimatorStats sa, sb;
+        dvec3 la = a.radiance(s, sa), lb = b.radiance(s, sb);
+        EXPECT_GT(sa.integrals, 20u);
+        EXPECT_EQ(sb.integrals, sa.integrals) << "sigma " << sigma.x << "," << sigma.z;
+        EXPECT_EQ(lb, la);
+    }
+    // The same segment entered at throughput 0.2 (t_tau = ln 4 = 1.39): now it cuts.
+    s.sigma_t = dvec3(1.0);
+    s.throughput = 0.2;
+    EstimatorStats sa, sb;
+    a.radiance(s, sa);
+    b.radiance(s, sb);
+    EXPECT_LT(sb.integrals, sa.integrals);
+}
