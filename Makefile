@@ -217,6 +217,6 @@ clean:
 	rm -rf build bin out python/build python/*.egg-info
 
 help:
-	@sed -n '2,13p' Makefile
+	@sed -n '2,12p' Makefile
 
 -include $(LIB_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(TOOL_SRC:tools/%.cpp=$(BUILD)/tools/%.d)
