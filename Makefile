@@ -219,4 +219,5 @@ clean:
 help:
 	@sed -n '2,12p' Makefile
 
--include $(LIB_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(TOOL_SRC:tools/%.cpp=$(BUILD)/tools/%.d)
+-include $(LIB_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(TOOL_SRC:tools/%.cpp=$(BUILD)/tools/%.d) \
+         $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/tests/progs/%.d)

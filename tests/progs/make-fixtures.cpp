@@ -85,7 +85,7 @@ int main(int argc, char **argv) {
         meta.set("scene", "fixture.json");
         meta.set("seed", "42");
         meta.set("units", "m");
-        meta.add_provenance("make-fixtures", argc, argv);
+        meta.add_provenance();
         // Two batches, the second one empty of photons but with paths: both are legal.
         for (int f = 0; f < 2; ++f) {
             OutputFile out(dir + (f ? "/photons-b.photons" : "/photons-a.photons"));

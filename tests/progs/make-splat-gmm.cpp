@@ -113,7 +113,7 @@ int main(int argc, char **argv) {
         Gmm gmm;
         gmm.meta.set("units", "m");
         gmm.meta.set("generator", "make-splat-gmm");
-        gmm.meta.add_provenance("make-splat-gmm", argc, argv);
+        gmm.meta.add_provenance();
         size_t beam = k * 3 / 10;
         double fog_sd = 0.5 * std::cbrt(8.0 / double(k - beam));
         for (size_t i = 0; i < k; ++i) {

@@ -82,7 +82,7 @@ int main(int argc, char **argv) {
         meta.set("scene", "synthetic-caustic-cone");
         meta.set("units", "m");
         meta.set("seed", std::to_string(cli.common.seed));
-        meta.add_provenance("synth-photons", argc, argv);
+        meta.add_provenance();
         OutputFile f(out, cli.common.force);
         PhotonWriter w(f, meta);
         std::vector<Photon> buf;
