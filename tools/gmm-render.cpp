@@ -27,7 +27,7 @@ int main(int argc, char **argv) {
                     "whose kind (magic bytes) chooses the estimator: a GMM tree renders with level of\n"
                     "detail, a plain GMM by brute force, a photon file with the beam radiance estimate.\n"
                     "Everything else is shared: eye rays through mirror and glass chains, diffuse surfaces\n"
-                    "with direct light (and caustics from --surface-photons). Writes a linear float EXR\n"
+                    "with direct light (and indirect light from --surface-photons), area lights seen. Writes a linear float EXR\n"
                     "('-': stdout) with the estimator, inputs and timings in its header.");
         std::string scene_path, input, output = "-", png, time_map, crop, lod = "on", bre_radius = "mitsuba";
         std::string surface_path, resolution;
@@ -66,9 +66,13 @@ int main(int argc, char **argv) {
         app.add_option("--bre-radius", bre_radius, "BRE: radius extrapolation from the sqrt(k)-th neighbour: "
                                                    "mitsuba (r^2 ~ k) or volume (r^3 ~ k)")
             ->check(CLI::IsMember({"mitsuba", "volume"}));
-        app.add_option("--surface-photons", surface_path, "Photon file whose surface photons give caustics "
-                                                          "on diffuse surfaces");
-        app.add_option("--surface-k", so.k, "Surface photons per caustic estimate")->check(CLI::Range(1, 100000));
+        app.add_option("--surface-photons", surface_path, "Photon file (photon-shoot --surface-photons) whose surface "
+                                                          "photons give the indirect light on diffuse surfaces: caustics "
+                                                          "and the light the media and other surfaces send");
+        app.add_option("--surface-k", so.k, "Caustic surface photons per estimate")->check(CLI::Range(1, 100000));
+        app.add_option("--global-k", so.global_k, "Global surface photons per estimate (Mitsuba's globalLookupSize; "
+                                                  "0: leave them out)")
+            ->check(CLI::Range(0, 100000));
         app.add_option("--surface-max-radius", so.max_radius, "Largest caustic lookup radius (0: none)")
             ->check(CLI::NonNegativeNumber);
         cli.add_threads();
@@ -115,6 +119,9 @@ int main(int argc, char **argv) {
             surface = std::make_unique<vp::SurfacePhotonMap>(vp::read_photons(surface_path), so);
             t_surface = vp::now_seconds() - ts;
             if (surface->size() == 0) vp::warn("%s: has no surface photons", surface_path.c_str());
+            else if (surface->global_size() == 0)
+                vp::info("%s: caustic photons only (written before global surface photons, or no medium and no "
+                         "diffuse interreflection)", surface_path.c_str());
         }
         vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
                  vp::kind_name(est.kind), est.count,
@@ -136,7 +143,11 @@ int main(int argc, char **argv) {
         meta["input_count"] = std::to_string(est.count);
         meta["scene"] = scene_path;
         meta["frame"] = vp::strprintf("%g", frame);
-        if (!surface_path.empty()) meta["surface_photons"] = surface_path;
+        if (!surface_path.empty()) {
+            meta["surface_photons"] = surface_path;
+            meta["surface"] = vp::strprintf("caustic=%zu k=%u global=%zu global_k=%u", surface->caustic_size(), so.k,
+                                            surface->global_size(), so.global_k);
+        }
         meta["spp"] = std::to_string(ro.spp);
         meta["seed"] = std::to_string(ro.seed);
         meta["max_depth"] = std::to_string(ro.max_depth);

@@ -34,7 +34,8 @@ int main(int argc, char **argv) {
         app.add_option("-o,--output", out, "Photon file ('-': standard output)");
         app.add_option("--frame", frame, "Animation frame at which to evaluate the scene");
         app.add_option("--surface-photons", surface_out,
-                       "Also write caustic photons on diffuse surfaces (after a specular bounce) to this file");
+                       "Also write surface photons to this file: hits on diffuse surfaces after a specular bounce "
+                       "(caustic) or after a medium scattering or diffuse bounce (global); not the direct light");
         app.add_option("--max-depth", max_depth, "Interactions per path before it is cut")
             ->check(CLI::Range(1, 65535));
         cli.add_threads();
@@ -76,7 +77,7 @@ int main(int argc, char **argv) {
         meta.set("light_power", vp::strprintf("%.9g %.9g %.9g", power.x, power.y, power.z));
         vp::Metadata surface_meta = meta;
         meta.set("photons", "medium");
-        surface_meta.set("photons", "surface-caustic");
+        surface_meta.set("photons", "surface");
         meta.add_provenance("photon-shoot", argc, argv);
         surface_meta.add_provenance("photon-shoot", argc, argv);
 

@@ -124,10 +124,13 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             o = h.spawn(d);
             continue;
         case MaterialType::Absorber:
+        case MaterialType::Emitter:  // a light's surface is black
             return;
         case MaterialType::Diffuse: {
-            if (opt_.surface_photons && caustic)
-                out.push_back(make_photon(h.p, beta, d, depth, kPhotonSurface | kPhotonCaustic));
+            // Direct light (depth 0, no specular bounce) is left to next-event estimation in
+            // the renderers; every later arrival is a caustic or a global surface photon.
+            if (opt_.surface_photons && (caustic || depth > 0))
+                out.push_back(make_photon(h.p, beta, d, depth, kPhotonSurface | (caustic ? kPhotonCaustic : 0)));
             Rgb beta_new = beta * mat.albedo;
             if (!roulette(beta, beta_new, rng)) return;
             beta = beta_new;

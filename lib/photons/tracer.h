@@ -15,9 +15,13 @@
 //    dielectric (Fresnel choice of reflection or refraction), absorber (ends the path),
 //    interface (passes straight through into the next medium); every surface bounce except
 //    an interface crossing counts as an interaction;
-//  * optionally (surface_photons) a photon flagged kPhotonSurface | kPhotonCaustic is also
-//    stored at each diffuse surface a path reaches after a specular interaction, with the
-//    arriving power (before the surface's albedo).
+//  * optionally (surface_photons) a surface photon (kPhotonSurface) is also stored at each
+//    diffuse surface a path reaches after at least one interaction (medium scattering,
+//    diffuse or specular bounce), with the arriving power (before the surface's albedo);
+//    kPhotonCaustic marks those after a specular interaction (caustic photons), the others
+//    are global photons; first hits straight from a light are not stored (renderers compute
+//    direct light by next-event estimation);
+//  * the surface of an area light (material Emitter) ends a path: it is black.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -32,7 +36,7 @@ namespace vp {
 struct TraceOptions {
     uint64_t seed = 1;
     int max_depth = 10000;         // interactions per path before it is cut (<= 65535)
-    bool surface_photons = false;  // also store caustic photons on diffuse surfaces
+    bool surface_photons = false;  // also store caustic and global photons on diffuse surfaces
 };
 
 class PhotonTracer {

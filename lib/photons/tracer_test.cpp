@@ -260,11 +260,17 @@ TEST(PhotonTracer, OutputDoesNotDependOnThreadsAndCutsExactly) {
     EXPECT_EQ(0, std::memcmp(one.medium.data(), by_paths.medium.data(), one.medium.size() * sizeof(Photon)));
     // The cut lands inside the last path: the paths run has at most that path's remainder.
     EXPECT_LT(by_paths.medium.size() - one.medium.size(), 200u);
-    // Surface photons are caustic photons on the floor.
+    // Surface photons are caustic photons (after the ball) or global photons (after the fog),
+    // never the direct light, on the floor.
+    size_t caustic = 0;
     for (const Photon &p : one.surface) {
-        ASSERT_EQ(p.flags, kPhotonSurface | kPhotonCaustic);
+        ASSERT_EQ(p.flags & ~kPhotonCaustic, kPhotonSurface);
+        ASSERT_GT(p.depth, 0);
         ASSERT_NEAR(p.pos.y, 0.0, 1e-5);
+        caustic += (p.flags & kPhotonCaustic) != 0;
     }
+    EXPECT_GT(caustic, 0u);
+    EXPECT_LT(caustic, one.surface.size());
     // A different seed gives different photons.
     Shot other = shoot(scene, ShootStop::Photons, 100, 4);
     EXPECT_NE(0, std::memcmp(one.medium.data(), other.medium.data(), 100 * sizeof(Photon)));

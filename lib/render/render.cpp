@@ -59,7 +59,7 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
                                        Rng &rng) const {
     glm::dvec3 e(0.0);
     for (const Light &l : scene_.lights) {
-        const bool area = l.type == LightType::Rectangle || l.type == LightType::Sphere;
+        const bool area = l.is_area();
         const int ns = area ? std::max(1, opt_.light_samples) : 1;
         glm::dvec3 sum(0.0);
         for (int s = 0; s < ns; ++s) {
@@ -67,7 +67,10 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
             const double cos_s = glm::dot(n, li.wi);
             if (cos_s <= 0 || max_channel(li.irradiance) <= 0) continue;
             const glm::dvec3 o = hit.spawn(li.wi);
-            sum += li.irradiance * cos_s * transmittance(o, li.wi, li.dist - glm::dot(o - hit.p, li.wi), medium);
+            double dist = li.dist - glm::dot(o - hit.p, li.wi);
+            // An area light is geometry: stop the shadow ray short of its own surface.
+            if (area) dist -= 2e-5 * (1.0 + std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z)})) + 1e-6 * dist;
+            sum += li.irradiance * cos_s * transmittance(o, li.wi, dist, medium);
         }
         e += sum / double(ns);
     }
@@ -103,6 +106,11 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         const Material &mat = scene_.materials[size_t(hit.material)];
         switch (mat.type) {
         case MaterialType::Absorber: return;
+        case MaterialType::Emitter:
+            // Seen from its emitting side (a sphere from outside, a rectangle along u x v) an
+            // area light shows its radiance; its surface reflects nothing.
+            if (hit.front && hit.light >= 0) out += throughput * scene_.lights[size_t(hit.light)].radiance();
+            return;
         case MaterialType::Interface:
             medium = hit.medium_after(medium);
             ray = {hit.spawn(ray.d), ray.d};

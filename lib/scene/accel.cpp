@@ -218,6 +218,7 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
     }
     hit.front = glm::dot(ray.d, hit.ng) < 0;
     hit.material = s.material;
+    hit.light = s.light;
     hit.transition = s.transition;
     hit.interior = s.interior;
     hit.exterior = s.exterior;

@@ -23,6 +23,7 @@ struct SurfaceHit {
     bool front = true;        // the ray arrived from the outside: dot(d, ng) < 0
     int shape = -1, prim = -1;
     int material = -1;        // index into Scene::materials
+    int light = -1;           // the area light whose surface this is (material Emitter), or -1
     // Medium interface of the shape (lib/medium.h): when transition, interior/exterior.
     bool transition = false;
     int interior = kVacuum, exterior = kVacuum;

@@ -54,6 +54,26 @@ Rgb Light::intensity(const glm::dvec3 &w) const {
     return Rgb(0.0);
 }
 
+double Light::area() const {
+    if (type == LightType::Rectangle) return glm::length(glm::cross(edge_u, edge_v));
+    if (type == LightType::Sphere) return 4.0 * kPi * radius * radius;
+    return 0.0;
+}
+
+Rgb Light::radiance() const {
+    const double a = area();
+    return a > 0 ? power / (kPi * a) : Rgb(0.0);
+}
+
+namespace {
+// Photons of an area light start just off its surface, so that the light's own shape
+// (it is geometry) does not catch them at t = 0; the same offset as SurfaceHit::spawn.
+glm::dvec3 off_surface(const glm::dvec3 &p, const glm::dvec3 &n) {
+    double scale = 1.0 + std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z)});
+    return p + 2e-5 * scale * n;
+}
+}  // namespace
+
 Emission sample_light(const Light &l, Rng &rng) {
     Emission e;
     e.power = l.power;
@@ -71,15 +91,15 @@ Emission sample_light(const Light &l, Rng &rng) {
     }
     case LightType::Rectangle: {
         double a = rng.uniform() - 0.5, b = rng.uniform() - 0.5;
-        e.origin = l.position + a * l.edge_u + b * l.edge_v;
         glm::dvec3 n = glm::normalize(glm::cross(l.edge_u, l.edge_v));
+        e.origin = off_surface(l.position + a * l.edge_u + b * l.edge_v, n);
         e.dir = Frame(n).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
         break;
     }
     case LightType::Sphere: {
         const double u1 = rng.uniform(), u2 = rng.uniform();
         glm::dvec3 n = sample_sphere(u2, u1);
-        e.origin = l.position + l.radius * n;
+        e.origin = off_surface(l.position + l.radius * n, n);
         e.dir = Frame(n).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
         break;
     }

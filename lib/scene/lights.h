@@ -1,7 +1,8 @@
 // Light sources and their emission sampling for photon tracing. Every light has an RGB
 // power in watts (its total emitted flux); positions and directions are in world space
 // (transforms and animation applied by the scene loader). Lights are not geometry: rays
-// do not hit them.
+// not hit delta lights; area lights (rectangle, sphere) are also shapes of the scene
+// (material Emitter, Shape::light), which rays hit.
 #pragma once
 #include <string>
 #include <vector>
@@ -38,6 +39,13 @@ struct Light {
     Rgb intensity(const glm::dvec3 &w) const;
     // Spot profile in [0, 1] as a function of cos(angle to the axis).
     double spot_falloff(double cos_theta) const;
+    // Rectangle and sphere lights: whether the light is a surface rays can hit.
+    bool is_area() const { return type == LightType::Rectangle || type == LightType::Sphere; }
+    // Emitting area (rectangle: |u x v|, sphere: 4 pi r^2); 0 for delta lights.
+    double area() const;
+    // Radiance leaving the emitting side of an area light, power / (pi area) (Lambertian);
+    // 0 for delta lights.
+    Rgb radiance() const;
 };
 
 // One emitted photon: origin, unit direction, power [W] (already divided by the pdf of

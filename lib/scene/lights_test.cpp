@@ -69,7 +69,9 @@ TEST(Lights, AreaAndBeamEmission) {
     const int n = 100000;
     for (int i = 0; i < n; ++i) {
         Emission e = sample_light(rect, rng);
-        ASSERT_NEAR(e.origin.y, 3, 1e-12);
+        // Just off the surface on its emitting side: the light is geometry (scene v2).
+        ASSERT_LT(e.origin.y, 3);
+        ASSERT_GT(e.origin.y, 3 - 1e-4);
         ASSERT_LE(std::fabs(e.origin.x), 1.0);
         ASSERT_LE(std::fabs(e.origin.z), 0.5);
         ASSERT_LT(e.dir.y, 0);

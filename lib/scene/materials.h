@@ -18,6 +18,8 @@ enum class MaterialType {
     Dielectric,  // smooth glass/water: Fresnel reflection and refraction, RGB tint on both
     Absorber,    // black: ends every path
     Interface,   // invisible boundary between two media (no reflection, no refraction)
+    Emitter,     // the surface of an area light (scene v2): seen, it shows the light's
+                 // radiance; every path that reaches it ends there (black, as in Mitsuba, pbrt)
 };
 
 struct Material {

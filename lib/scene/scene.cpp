@@ -734,6 +734,38 @@ json parse_json_strict(const std::string &text, const std::string &name) {
     return j;
 }
 
+// Area lights are geometry (scene version 2): each gets a shape of material Emitter, so that
+// eye rays see it and photons and shadow rays stop at it. They come after the file's shapes
+// and before the default region, which stays the last shape.
+void add_light_shapes(Scene &scene) {
+    int emitter = -1;
+    for (size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light &l = scene.lights[i];
+        if (l.type != LightType::Rectangle && l.type != LightType::Sphere) continue;
+        if (emitter < 0) {
+            Material m;
+            m.name = "(area light)";
+            m.type = MaterialType::Emitter;
+            scene.materials.push_back(m);
+            emitter = int(scene.materials.size() - 1);
+        }
+        Shape s;
+        s.name = l.name;
+        s.material = emitter;
+        s.light = int(i);
+        if (l.type == LightType::Rectangle) {
+            s.type = ShapeType::Rectangle;
+            s.mesh = make_rectangle(l.position, l.edge_u, l.edge_v);
+        } else {
+            s.type = ShapeType::Sphere;
+            s.center = l.position;
+            s.radius = l.radius;
+            s.closed = true;
+        }
+        scene.shapes.push_back(std::move(s));
+    }
+}
+
 }  // namespace
 
 Scene parse_scene(const std::string &text, const std::string &name, const std::string &base_dir,
@@ -756,6 +788,7 @@ Scene parse_scene(const std::string &text, const std::string &name, const std::s
     parse_array(root, "lights", [&](const Node &n, size_t i) { parse_light(scene, n, i); });
     root.finish();
     if (scene.lights.empty()) root.node().error("the scene has no lights");
+    add_light_shapes(scene);
     if (scene.default_region) {
         Material m;
         m.name = "default_medium.region";

@@ -37,6 +37,7 @@ struct Shape {
     bool transition = false;
     int interior = -1, exterior = -1;  // medium indices or kVacuum, when transition
     bool closed = false;    // bounds a volume (sphere, box, bumpy sphere, closed mesh)
+    int light = -1;         // the area light (index into Scene::lights) this shape is the surface of
 
     // Sphere only: analytic geometry.
     glm::dvec3 center{0.0};

@@ -55,17 +55,19 @@ expect_grep '^  frame=5$' f5.txt
 mean=$(gmm-info --dump csv f5.vph | awk -F, 'NR>1{s+=$2;n++} END{printf "%.3f", s/n}')
 awk "BEGIN{exit !($mean > 4.8 && $mean < 5.2)}" || fail "frame 5: mean x $mean, expected about 5"
 
-# Surface caustic photons in a second file, with the same emitted paths.
+# Surface photons (caustic and global) in a second file, with the same emitted paths.
 photon-shoot "$SCENE" -n 20000 -q -o vol.vph --surface-photons surf.vph
 gmm-info --validate surf.vph >/dev/null
 gmm-info surf.vph > sinfo.txt
-expect_grep '^  photons=surface-caustic$' sinfo.txt
+expect_grep '^  photons=surface$' sinfo.txt
 gmm-info vol.vph | grep '^emitted paths' > pv.txt
 grep '^emitted paths' sinfo.txt > ps.txt
 cmp pv.txt ps.txt || fail "the two files record different emitted paths"
-# Every surface photon lies on the floor (y = 0) with flags surface|caustic (3).
-gmm-info --dump csv surf.vph | awk -F, 'NR>1 && ($3 > 1e-4 || $3 < -1e-4 || $12 != 3) {bad++} NR>1{n++} END{exit !(n > 0 && bad == 0)}' \
-    || fail "surface photons off the floor or without flags"
+# Every surface photon lies on the floor (y = 0) with flags surface|caustic (3) or surface (1,
+# a global photon after the fog), never as the direct light (depth 0).
+gmm-info --dump csv surf.vph | awk -F, 'NR>1 && ($3 > 1e-4 || $3 < -1e-4 || ($12 != 3 && $12 != 1) || $11 == 0) {bad++}
+    NR>1 && $12 == 3 {c++} NR>1{n++} END{exit !(n > 0 && bad == 0 && c > 0 && c < n)}' \
+    || fail "surface photons off the floor, without flags or direct"
 # The medium photons are those of the run without surface photons.
 gmm-info --dump csv vol.vph > vol.csv
 cmp vol.csv t1.csv || fail "--surface-photons changed the medium photons"
