@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Renders fogroom (tests/bench/fogroom/scene.json, copied from shared/reference/fogroom) with the
+# GMM tree and with BRE from the same photons (and the same surface photons) and prints the
+# mean radiance (first channel) of the reference regions against the means of Mitsuba 0.6's
+# photon mapper and path tracer and pbrt-v4's path tracer (shared/reference/README.md).
+#
+#   tests/bench/bench_fogroom.sh [OUT_DIR]      N, K, SPP, SEED, THREADS from the environment
+#
+# Needs oiiotool (openimageio-tools) for the region means, as shared/reference/regions.sh.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+BIN=${BIN_ABS:-${BIN:-$ROOT/bin}}
+SCENE=$ROOT/tests/bench/fogroom/scene.json
+OUT=${1:-$ROOT/out/bench-fogroom}
+N=${N:-1000000}; K=${K:-4096}; SPP=${SPP:-4}; SEED=${SEED:-1}; THREADS=${THREADS:-0}
+command -v oiiotool >/dev/null || { echo "bench_fogroom.sh: needs oiiotool (apt-get install openimageio-tools)" >&2; exit 2; }
+mkdir -p "$OUT"
+T=(); [ "$THREADS" != 0 ] && T=(-t "$THREADS")
+timed() {  # label command...: runs it, appends "label seconds" to times.txt
+    local label=$1; shift
+    local t0=$(date +%s.%N); "$@"; local t1=$(date +%s.%N)
+    printf '%-12s %8.1f s\n' "$label" "$(echo "$t1 - $t0" | bc)" | tee -a "$OUT/times.txt" >&2
+}
+: > "$OUT/times.txt"
+timed shoot "$BIN/photon-shoot" "$SCENE" -n "$N" --seed "$SEED" -q "${T[@]}" -o "$OUT/photons.vph" --surface-photons "$OUT/surface.vph"
+timed init  "$BIN/gmm-init" "$OUT/photons.vph" -k "$K" -q -o "$OUT/init.gmm"
+timed fit   "$BIN/gmm-fit" "$OUT/photons.vph" --init "$OUT/init.gmm" -q "${T[@]}" -o "$OUT/fit.gmm"
+timed tree  "$BIN/gmm-tree" "$OUT/fit.gmm" -q -o "$OUT/fit.gtree"
+R=("$BIN/gmm-render" "$SCENE" --spp "$SPP" --seed "$SEED" -q "${T[@]}" --surface-photons "$OUT/surface.vph")
+timed gmm   "${R[@]}" "$OUT/fit.gtree" -o "$OUT/gmm.exr" --time-map "$OUT/gmm-time.exr"
+timed bre   "${R[@]}" "$OUT/photons.vph" -o "$OUT/bre.exr"
+
+# Region W x H + X + Y in pixels of the 320 x 240 image, then the means of Mitsuba's photon
+# mapper, Mitsuba volpath 256 and 1024 spp, pbrt-v4 volpath 512 spp.
+REGIONS="medium_green_wall 16x40+300+30 0.1259 0.1269 0.1273 0.1277
+floor_open 20x10+150+212 0.2602 0.2614 0.2621 0.2629
+red_wall 20x30+10+80 0.2606 0.2615 0.2604 0.2618
+caustic_peak 4x2+115+187 1.322 1.285 1.363 1.429
+caustic_wide 8x3+112+186 0.979 1.000 1.047 1.062
+light_and_glow 40x10+140+0 0.6586 0.6588 0.6722 0.6635
+whole 320x240+0+0 0.2385 0.2405 0.2407 0.2406"
+mean_of() { oiiotool "$1" --resize 320x240 --cut "$2" --printstats 2>/dev/null | awk '/Stats Avg/{print $3; exit}'; }
+printf '\nfogroom, %s photons, K = %s, %s spp, seed %s\n' "$N" "$K" "$SPP" "$SEED"
+printf '%-18s %8s %8s %8s %8s | %8s %7s %8s %7s\n' region pm vp256 vp1024 pbrt gmm 'gmm/ref' bre 'bre/ref'
+while read -r name box pm v256 v1024 pbrt; do
+    g=$(mean_of "$OUT/gmm.exr" "$box"); b=$(mean_of "$OUT/bre.exr" "$box")
+    # The reference is the mean of the four renderers.
+    ref=$(echo "($pm + $v256 + $v1024 + $pbrt) / 4" | bc -l)
+    printf '%-18s %8s %8s %8s %8s | %8.4f %+6.1f%% %8.4f %+6.1f%%\n' "$name" "$pm" "$v256" "$v1024" "$pbrt" \
+        "$g" "$(echo "100 * ($g / $ref - 1)" | bc -l)" "$b" "$(echo "100 * ($b / $ref - 1)" | bc -l)"
+done <<< "$REGIONS"
+printf '\nstage times (wall):\n'; cat "$OUT/times.txt"
