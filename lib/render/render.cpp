@@ -153,6 +153,7 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
 }
 
 glm::dvec3 Renderer::radiance(const Ray &ray, Rng &rng, EstimatorStats &stats, uint64_t &segments) const {
+    if (opt_.path_trace) return path_radiance(ray, rng);
     glm::dvec3 out(0.0);
     trace(ray, camera_medium_, glm::dvec3(1.0), 0.0, 0, rng, stats, segments, out);
     return out;

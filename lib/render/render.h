@@ -26,6 +26,11 @@ struct RenderOptions {
     bool time_map = false;
     double min_throughput = 1e-4;  // specular branches below this are dropped
     int tile = 16;
+    // Reference estimator (lib/render/path_trace.cpp): volumetric path tracing instead of the
+    // volume estimator and surface photons, which are then unused (may be null).
+    bool path_trace = false;
+    int path_max_depth = 1000;     // interactions per path (interface crossings not counted)
+    int path_rr_depth = 3;         // Russian roulette from this many interactions on
 };
 
 struct RenderResult {
@@ -53,7 +58,16 @@ public:
     // Irradiance from the lights at a surface point with unit normal n facing the viewer.
     glm::dvec3 direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &n, int medium, Rng &rng) const;
 
+    // One volumetric path-traced sample of the radiance along an eye ray (options.path_trace):
+    // free-flight sampling, next-event estimation to every light with MIS (power heuristic)
+    // against phase and BSDF sampling for area lights, Russian roulette.
+    glm::dvec3 path_radiance(const Ray &ray, Rng &rng) const;
+
 private:
+    // Next-event estimate at p towards every light: sum of L_e f G / pdf with MIS weights;
+    // surface (n, albedo) when n != 0, else the isotropic phase function.
+    glm::dvec3 next_event(const glm::dvec3 &p, const SurfaceHit *hit, const glm::dvec3 &n, int medium,
+                          Rng &rng) const;
     void trace(const Ray &ray, int medium, glm::dvec3 throughput, double distance, int depth,
                Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out) const;
     const Scene &scene_;
