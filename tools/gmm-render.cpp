@@ -38,7 +38,13 @@ int main(int argc, char **argv) {
         bool no_boxes = false;
         auto &app = cli.app();
         app.add_option("scene", scene_path, "Scene file (JSON)")->required();
-        app.add_option("input", input, "GMM tree, GMM or photon file ('-': stdin)")->required();
+        std::string estimator = "input";
+        app.add_option("input", input, "GMM tree, GMM or photon file ('-': stdin); none with --estimator path");
+        app.add_option("--estimator", estimator, "input: the volume estimator INPUT's kind chooses; path: the "
+                                                 "reference volumetric path tracer (no INPUT; unbiased, slow)")
+            ->check(CLI::IsMember({"input", "path"}));
+        app.add_option("--path-max-depth", ro.path_max_depth, "Path tracer: interactions per path")
+            ->check(CLI::Range(1, 100000));
         app.add_option("-o,--output", output, "Output EXR ('-': stdout)");
         app.add_option("--png", png, "Also write a tone-mapped PNG preview (auto exposure)");
         app.add_option("--exposure", exposure, "PNG exposure in stops, on top of the auto exposure");
@@ -91,6 +97,12 @@ int main(int argc, char **argv) {
         ec.lod.use_boxes = !no_boxes;
         ec.bre.radius = bre_radius == "mitsuba" ? vp::BreRadius::Mitsuba : vp::BreRadius::Volume;
 
+        const bool path = estimator == "path";
+        if (path && (!input.empty() || !surface_path.empty()))
+            vp::fail("--estimator path renders without photons or Gaussians: give no INPUT and no --surface-photons");
+        if (!path && input.empty()) vp::fail("INPUT is required (or --estimator path)");
+        ro.path_trace = path;
+        if (path) ro.light_samples = 1;
         double t0 = vp::now_seconds();
         vp::Scene scene = vp::load_scene(scene_path, frame);
         vp::Camera cam = scene.require_camera();
@@ -105,13 +117,14 @@ int main(int argc, char **argv) {
 
         vp::LoadedEstimator est;
         double cpu_est = vp::process_cpu_seconds();
-        {
+        if (!path) {
             vp::Progress bar("bre radii", 0, "photons");
             est = vp::load_estimator(input, ec, [&](uint64_t d, uint64_t) { bar.set(d); });
             if (est.kind == vp::FileKind::Photons) bar.done();
         }
+        const std::string est_name = path ? "path tracer" : est.estimator->name();
         cpu_est = vp::process_cpu_seconds() - cpu_est;
-        if (est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
+        if (!path && est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
         std::unique_ptr<vp::SurfacePhotonMap> surface;
         double t_surface = 0;
         if (!surface_path.empty()) {
@@ -123,12 +136,13 @@ int main(int argc, char **argv) {
                 vp::info("%s: caustic photons only (written before global surface photons, or no medium and no "
                          "diffuse interreflection)", surface_path.c_str());
         }
-        vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
-                 vp::kind_name(est.kind), est.count,
-                 est.kind == vp::FileKind::Photons ? "volume photons" : "Gaussians",
-                 est.estimator->name().c_str());
+        if (path) vp::info("estimator: path tracer (reference)");
+        else
+            vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
+                     vp::kind_name(est.kind), est.count,
+                     est.kind == vp::FileKind::Photons ? "volume photons" : "Gaussians", est_name.c_str());
 
-        vp::Renderer renderer(scene, accel, est.estimator.get(), surface.get(), ro);
+        vp::Renderer renderer(scene, accel, path ? nullptr : est.estimator.get(), surface.get(), ro);
         vp::RenderResult res;
         {
             vp::Progress bar("render", uint64_t(cam.width) * uint64_t(cam.height), "px");
@@ -137,10 +151,14 @@ int main(int argc, char **argv) {
         }
         vp::ImageMetadata meta;
         meta["vpgmm_version"] = vp::kVersion;
-        meta["estimator"] = est.estimator->name();
-        meta["input"] = input;
-        meta["input_kind"] = vp::kind_name(est.kind);
-        meta["input_count"] = std::to_string(est.count);
+        meta["estimator"] = est_name;
+        if (!path) {
+            meta["input"] = input;
+            meta["input_kind"] = vp::kind_name(est.kind);
+            meta["input_count"] = std::to_string(est.count);
+        } else {
+            meta["path"] = vp::strprintf("max_depth=%d rr_depth=%d", ro.path_max_depth, ro.path_rr_depth);
+        }
         meta["scene"] = scene_path;
         meta["frame"] = vp::strprintf("%g", frame);
         if (!surface_path.empty()) {
@@ -152,11 +170,11 @@ int main(int argc, char **argv) {
         meta["seed"] = std::to_string(ro.seed);
         meta["max_depth"] = std::to_string(ro.max_depth);
         if (!crop.empty()) meta["crop"] = crop;
-        if (est.kind == vp::FileKind::GmmTree)
+        if (!path && est.kind == vp::FileKind::GmmTree)
             meta["lod"] = ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,
                                                          ec.lod.tau_t, no_boxes ? "no" : "yes")
                                          : "off";
-        if (est.kind == vp::FileKind::Photons)
+        if (!path && est.kind == vp::FileKind::Photons)
             meta["bre"] = vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, bre_radius.c_str());
         meta["time_scene_s"] = vp::strprintf("%.3f", t_scene);
         meta["time_load_s"] = vp::strprintf("%.3f", est.load_seconds + t_surface);

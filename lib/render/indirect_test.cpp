@@ -175,3 +175,78 @@ TEST(GlobalSurfacePhotons, MediumScatteredIrradianceMatchesQuadrature) {
     std::printf("single-scattering irradiance: quadrature %.6g, photons in a disc %.6g (%zu), k-NN %.6g\n", quad,
                 disc, n, est);
 }
+
+namespace {
+// A sphere light of radius r = 0.3 and power 4 pi at the centre of a closed diffuse sphere of
+// radius R = 1 and albedo 0.5, in vacuum. The wall gets E_d = P / (4 pi R^2) = 1 directly, and
+// of the light it sends back a fraction 1 - (r/R)^2 reaches the wall again (the form factor
+// of the inner sphere seen from the outer is (r/R)^2; the light's surface is black), so its
+// radiosity is B = rho E_d / (1 - rho (1 - (r/R)^2)) and its radiance B / pi everywhere.
+const char *kFurnace = R"({"camera": {"position": [0, 0.6, 0], "look_at": [1, 0.6, 0], "fov": 30, "resolution": [8, 8]},
+    "materials": {"wall": {"type": "diffuse", "albedo": 0.5}},
+    "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "wall"}],
+    "lights": [{"type": "sphere", "center": [0, 0, 0], "radius": 0.3, "power": 12.566370614359172}]})";
+const double kFurnaceRadiance = 0.5 / (1 - 0.5 * (1 - 0.09)) / M_PI;
+
+void image_mean(const Image &im, double &mean, double &se) {
+    double s = 0, s2 = 0;
+    const int n = im.width * im.height;
+    for (int y = 0; y < im.height; ++y)
+        for (int x = 0; x < im.width; ++x) s += im.at(x, y)[0], s2 += double(im.at(x, y)[0]) * im.at(x, y)[0];
+    mean = s / n;
+    se = std::sqrt(std::max(0.0, s2 / n - mean * mean) / n);
+}
+}  // namespace
+
+TEST(PathTracer, FurnaceWithSphereLightMatchesRadiosity) {
+    Scene scene = parse(kFurnace);
+    Accel accel(scene);
+    RenderOptions ro;
+    ro.path_trace = true;
+    ro.spp = 256;
+    ro.seed = 2;
+    Renderer r(scene, accel, nullptr, nullptr, ro);
+    RenderResult res = r.render();
+    double mean, se;
+    image_mean(res.image, mean, se);
+    EXPECT_NEAR(mean, kFurnaceRadiance, 5 * se + 1e-3 * kFurnaceRadiance) << "se " << se;
+    EXPECT_LT(se, 0.01 * kFurnaceRadiance);
+    std::printf("furnace: radiosity %.5f, path tracer %.5f +- %.5f\n", kFurnaceRadiance, mean, se);
+    // Deterministic for a seed, and crops add up to the whole.
+    RenderOptions a = ro, b = ro;
+    a.y1 = 3, a.x0 = 0, a.y0 = 0, a.x1 = 8;
+    b.y0 = 3, b.x0 = 0, b.x1 = 8, b.y1 = 8;
+    RenderResult ra = Renderer(scene, accel, nullptr, nullptr, a).render();
+    RenderResult rb = Renderer(scene, accel, nullptr, nullptr, b).render();
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x)
+            ASSERT_EQ(ra.image.at(x, y)[0] + rb.image.at(x, y)[0], res.image.at(x, y)[0]) << x << "," << y;
+}
+
+TEST(GlobalSurfacePhotons, FurnaceInterreflectionMatchesRadiosity) {
+    // The photon side of the same furnace: direct light by next-event estimation plus the
+    // global photons (all interreflection: depth >= 1) through the shared integrator.
+    Scene scene = parse(kFurnace);
+    Accel accel(scene);
+    PhotonSet set;
+    set.paths = 200000;
+    shoot_paths(scene, accel, set.paths, true, &set.photons);
+    SurfacePhotonOptions so;
+    SurfacePhotonMap map(set, so);
+    EXPECT_EQ(map.caustic_size(), 0u);
+    EXPECT_GT(map.global_size(), 100000u);
+    RenderOptions ro;
+    ro.light_samples = 1024;  // direct light to ~0.5% over the image (65% of samples miss the light)
+    Renderer r(scene, accel, nullptr, &map, ro);
+    RenderResult res = r.render();
+    double mean, se;
+    image_mean(res.image, mean, se);
+    // k = 120: ~10% noise per pixel, well averaged over 64 pixels (the estimates overlap
+    // little); the curvature of the wall biases the planar kernel by ~(r_k / R)^2 ~ 1e-3.
+    EXPECT_NEAR(mean, kFurnaceRadiance, 0.03 * kFurnaceRadiance) << "se " << se;
+    std::printf("furnace: radiosity %.5f, direct + global photons %.5f\n", kFurnaceRadiance, mean);
+    // Without the global photons only the direct part remains: B_d = rho E_d / pi.
+    Renderer d(scene, accel, nullptr, nullptr, ro);
+    image_mean(d.render().image, mean, se);
+    EXPECT_NEAR(mean, 0.5 / M_PI, 0.025 * 0.5 / M_PI);
+}

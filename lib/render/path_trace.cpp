@@ -64,10 +64,7 @@ glm::dvec3 Renderer::next_event(const glm::dvec3 &p, const SurfaceHit *hit, cons
         } else {
             f = pdf_dir = kInvFourPi;
         }
-        const glm::dvec3 o = hit ? hit->spawn(li.wi) : p;
-        double dist = li.dist - glm::dot(o - p, li.wi);
-        if (l.is_area()) dist -= 2e-5 * (1.0 + std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z)})) + 1e-6 * dist;
-        const glm::dvec3 tr = transmittance(o, li.wi, dist, medium);
+        const glm::dvec3 tr = transmittance_to(hit ? hit->spawn(li.wi) : p, p + li.dist * li.wi, l.is_area(), medium);
         if (max_channel(tr) <= 0) continue;
         double w = 1;
         if (l.is_area()) w = power_heuristic(light_pdf(l, p + li.dist * li.wi, li.wi, li.dist), pdf_dir);

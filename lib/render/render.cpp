@@ -55,6 +55,17 @@ glm::dvec3 Renderer::transmittance(glm::dvec3 o, const glm::dvec3 &d, double dis
     return glm::dvec3(0.0);
 }
 
+glm::dvec3 Renderer::transmittance_to(const glm::dvec3 &o, const glm::dvec3 &q, bool area, int medium) const {
+    const glm::dvec3 v = q - o;
+    double dist = glm::length(v);
+    if (!(dist > 0)) return glm::dvec3(1.0);
+    // The ray from o along the direction sampled from the surface point would pass the
+    // light's surface a spawn offset away from q: at grazing angles it met the light early.
+    if (area) dist -= 2e-5 * (1.0 + std::max({std::fabs(q.x), std::fabs(q.y), std::fabs(q.z)})) + 1e-6 * dist;
+    if (!(dist > 0)) return glm::dvec3(1.0);
+    return transmittance(o, v / glm::length(v), dist, medium);
+}
+
 glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &n, int medium,
                                        Rng &rng) const {
     glm::dvec3 e(0.0);
@@ -66,11 +77,7 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
             const LightIncidence li = sample_incidence(l, hit.p, rng);
             const double cos_s = glm::dot(n, li.wi);
             if (cos_s <= 0 || max_channel(li.irradiance) <= 0) continue;
-            const glm::dvec3 o = hit.spawn(li.wi);
-            double dist = li.dist - glm::dot(o - hit.p, li.wi);
-            // An area light is geometry: stop the shadow ray short of its own surface.
-            if (area) dist -= 2e-5 * (1.0 + std::max({std::fabs(o.x), std::fabs(o.y), std::fabs(o.z)})) + 1e-6 * dist;
-            sum += li.irradiance * cos_s * transmittance(o, li.wi, dist, medium);
+            sum += li.irradiance * cos_s * transmittance_to(hit.spawn(li.wi), hit.p + li.dist * li.wi, area, medium);
         }
         e += sum / double(ns);
     }

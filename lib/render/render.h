@@ -55,6 +55,10 @@ public:
     // Transmittance from o along unit d over dist, starting in `medium`: passes through
     // interface surfaces, 0 at any other surface.
     glm::dvec3 transmittance(glm::dvec3 o, const glm::dvec3 &d, double dist, int medium) const;
+    // Transmittance from the spawned origin o to a sampled light point q (inside a medium,
+    // o = q's viewpoint itself): aimed from o itself so that an area light's own surface
+    // (it is geometry) is met only at q, and stopped a hair short of it.
+    glm::dvec3 transmittance_to(const glm::dvec3 &o, const glm::dvec3 &q, bool area, int medium) const;
     // Irradiance from the lights at a surface point with unit normal n facing the viewer.
     glm::dvec3 direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &n, int medium, Rng &rng) const;
 

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Renders fogroom (tests/bench/fogroom/scene.json, copied from shared/reference/fogroom) with the
-# GMM tree and with BRE from the same photons (and the same surface photons) and prints the
+# GMM tree and with BRE from the same photons (and the same surface photons), and with the
+# reference path tracer (gmm-render --estimator path, PT_SPP samples; 0: skipped), and prints the
 # mean radiance (first channel) of the reference regions against the means of Mitsuba 0.6's
 # photon mapper and path tracer and pbrt-v4's path tracer (shared/reference/README.md).
 #
-#   tests/bench/bench_fogroom.sh [OUT_DIR]      N, K, SPP, SEED, THREADS from the environment
+#   tests/bench/bench_fogroom.sh [OUT_DIR]      N, K, SPP, PT_SPP, SEED, THREADS from the environment
 #
 # Needs oiiotool (openimageio-tools) for the region means, as shared/reference/regions.sh.
 set -euo pipefail
@@ -12,7 +13,7 @@ ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BIN=${BIN_ABS:-${BIN:-$ROOT/bin}}
 SCENE=$ROOT/tests/bench/fogroom/scene.json
 OUT=${1:-$ROOT/out/bench-fogroom}
-N=${N:-1000000}; K=${K:-4096}; SPP=${SPP:-4}; SEED=${SEED:-1}; THREADS=${THREADS:-0}
+N=${N:-1000000}; K=${K:-4096}; SPP=${SPP:-4}; PT_SPP=${PT_SPP:-256}; SEED=${SEED:-1}; THREADS=${THREADS:-0}
 command -v oiiotool >/dev/null || { echo "bench_fogroom.sh: needs oiiotool (apt-get install openimageio-tools)" >&2; exit 2; }
 mkdir -p "$OUT"
 T=(); [ "$THREADS" != 0 ] && T=(-t "$THREADS")
@@ -29,6 +30,9 @@ timed tree  "$BIN/gmm-tree" "$OUT/fit.gmm" -q -o "$OUT/fit.gtree"
 R=("$BIN/gmm-render" "$SCENE" --spp "$SPP" --seed "$SEED" -q "${T[@]}" --surface-photons "$OUT/surface.vph")
 timed gmm   "${R[@]}" "$OUT/fit.gtree" -o "$OUT/gmm.exr" --time-map "$OUT/gmm-time.exr"
 timed bre   "${R[@]}" "$OUT/photons.vph" -o "$OUT/bre.exr"
+if [ "$PT_SPP" != 0 ]; then
+    timed path "$BIN/gmm-render" "$SCENE" --estimator path --spp "$PT_SPP" --seed "$SEED" -q "${T[@]}" -o "$OUT/path.exr"
+fi
 
 # Region W x H + X + Y in pixels of the 320 x 240 image, then the means of Mitsuba's photon
 # mapper, Mitsuba volpath 256 and 1024 spp, pbrt-v4 volpath 512 spp.
@@ -41,12 +45,17 @@ light_and_glow 40x10+140+0 0.6586 0.6588 0.6722 0.6635
 whole 320x240+0+0 0.2385 0.2405 0.2407 0.2406"
 mean_of() { oiiotool "$1" --resize 320x240 --cut "$2" --printstats 2>/dev/null | awk '/Stats Avg/{print $3; exit}'; }
 printf '\nfogroom, %s photons, K = %s, %s spp, seed %s\n' "$N" "$K" "$SPP" "$SEED"
-printf '%-18s %8s %8s %8s %8s | %8s %7s %8s %7s\n' region pm vp256 vp1024 pbrt gmm 'gmm/ref' bre 'bre/ref'
+printf 'ours/ref: against the mean of the four reference renders\n'
+printf '%-18s %8s %8s %8s %8s | %8s %7s %8s %7s %8s %7s\n' region pm vp256 vp1024 pbrt gmm 'gmm/ref' bre 'bre/ref' path 'pt/ref'
 while read -r name box pm v256 v1024 pbrt; do
-    g=$(mean_of "$OUT/gmm.exr" "$box"); b=$(mean_of "$OUT/bre.exr" "$box")
-    # The reference is the mean of the four renderers.
     ref=$(echo "($pm + $v256 + $v1024 + $pbrt) / 4" | bc -l)
-    printf '%-18s %8s %8s %8s %8s | %8.4f %+6.1f%% %8.4f %+6.1f%%\n' "$name" "$pm" "$v256" "$v1024" "$pbrt" \
-        "$g" "$(echo "100 * ($g / $ref - 1)" | bc -l)" "$b" "$(echo "100 * ($b / $ref - 1)" | bc -l)"
+    printf '%-18s %8s %8s %8s %8s |' "$name" "$pm" "$v256" "$v1024" "$pbrt"
+    for img in gmm bre path; do
+        [ -e "$OUT/$img.exr" ] || { printf ' %8s %7s' - -; continue; }
+        [ "$img" = path ] && [ "$PT_SPP" = 0 ] && { printf ' %8s %7s' - -; continue; }
+        v=$(mean_of "$OUT/$img.exr" "$box")
+        printf ' %8.4f %+6.1f%%' "$v" "$(echo "100 * ($v / $ref - 1)" | bc -l)"
+    done
+    echo
 done <<< "$REGIONS"
 printf '\nstage times (wall):\n'; cat "$OUT/times.txt"
