@@ -99,8 +99,8 @@ int main(int argc, char **argv) {
 
         const bool path = estimator == "path";
         if (path && (!input.empty() || !surface_path.empty()))
-            vp::fail("--estimator path renders without photons or Gaussians: give no INPUT and no --surface-photons");
-        if (!path && input.empty()) vp::fail("INPUT is required (or --estimator path)");
+            throw vp::UsageError("--estimator path renders without photons or Gaussians: give no INPUT and no --surface-photons");
+        if (!path && input.empty()) throw vp::UsageError("input is required (or --estimator path)");
         ro.path_trace = path;
         if (path) ro.light_samples = 1;
         double t0 = vp::now_seconds();
