@@ -27,11 +27,14 @@ gmm-render scene.json --estimator path -s 4 --seed 3 --crop 0,10,32,24 -o c2.exr
 [ "$("$EXR" relmse sum.exr a.exr)" = 0 ] || fail "crops do not add up"
 gmm-render scene.json --estimator path -s 4 --seed 4 -o d.exr 2>/dev/null
 [ "$("$EXR" relmse a.exr d.exr)" != 0 ] || fail "another seed gives the same image"
-# The centre pixel looks straight at the light (5.9 away, through fog of sigma_t 0.22): the
-# light's radiance 10 / pi times exp(-0.22 * 5.9), plus a little in-scattered light.
-read -r r _ < <("$EXR" pixel a.exr 16 12)
-awk -v r="$r" 'BEGIN { l = 10 / 3.14159265 * exp(-0.22 * 5.9); exit !(r > l && r < 1.15 * l) }' \
-    || fail "seen light $r, expected a little above $(awk 'BEGIN{print 10 / 3.14159265 * exp(-0.22 * 5.9)}')"
+# In a purely absorbing medium (sigma_a 0.1) the four pixels around the centre, fully on the
+# light 5.9 away, show exactly its radiance 10 / pi times exp(-0.1 * 5.9) in expectation; the
+# path reaches the light with probability exp(-0.59) = 0.55, so 4096 samples leave 1.4% noise.
+sed 's/"sigma_s": 0.2, "sigma_a": 0.02/"sigma_s": 0, "sigma_a": 0.1/' scene.json > absorbing.json
+gmm-render absorbing.json --estimator path -s 1024 --crop 15,11,17,13 -o light.exr 2>/dev/null
+read -r r _ < <("$EXR" sum light.exr)
+awk -v r="$r" 'BEGIN { l = 10 / 3.14159265 * exp(-0.59); m = r / 4; exit !(m > 0.94 * l && m < 1.06 * l) }' \
+    || fail "seen light $r / 4, expected $(awk 'BEGIN{print 10 / 3.14159265 * exp(-0.59)}')"
 photon-shoot scene.json -n 1000 -q -o p.vph
 expect_exit 2 gmm-render scene.json p.vph --estimator path -o x.exr
 expect_exit 2 gmm-render scene.json -o x.exr
