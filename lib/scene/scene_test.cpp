@@ -225,5 +225,38 @@ TEST(Accel, SpheresAreAnalyticInsideAndOut) {
     EXPECT_EQ(h.medium_after(0), kVacuum);
 }
 
+TEST(Scene, AreaLightsAreShapesBeforeTheRegion) {
+    // Scene version 2: rectangle and sphere lights become Emitter shapes after the file's
+    // shapes; delta lights do not; the default medium's region stays the last shape.
+    Scene s = parse(R"({"media": {"fog": {"sigma_s": 1, "sigma_a": 0}},
+        "default_medium": {"medium": "fog", "region": {"min": [-5, -5, -5], "max": [5, 5, 5]}},
+        "materials": {"m": {"type": "diffuse"}},
+        "shapes": [{"type": "sphere", "radius": 1, "center": [3, 0, 0], "material": "m"}],
+        "lights": [{"type": "point", "position": [0, 2, 0], "power": 1},
+                   {"type": "rectangle", "center": [0, 3, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 2], "power": 1},
+                   {"type": "sphere", "center": [-2, 0, 0], "radius": 0.5, "power": 1}]})");
+    ASSERT_EQ(s.shapes.size(), 4u);
+    EXPECT_EQ(s.shapes[0].light, -1);
+    EXPECT_EQ(s.shapes[1].light, 1);
+    EXPECT_EQ(s.shapes[1].type, ShapeType::Rectangle);
+    EXPECT_EQ(s.shapes[2].light, 2);
+    EXPECT_TRUE(s.shapes[2].is_sphere());
+    EXPECT_DOUBLE_EQ(s.shapes[2].radius, 0.5);
+    EXPECT_EQ(s.materials[size_t(s.shapes[1].material)].type, MaterialType::Emitter);
+    EXPECT_FALSE(s.shapes[1].transition);
+    EXPECT_EQ(s.shapes.back().type, ShapeType::Region);
+    EXPECT_DOUBLE_EQ(s.lights[1].area(), 2.0);
+    EXPECT_NEAR(s.lights[2].radiance().x, 1 / (M_PI * M_PI), 1e-15);
+    // Rays hit them, with the light's index; the rectangle's emitting side faces -y.
+    Accel a(s);
+    SurfaceHit h;
+    ASSERT_TRUE(a.intersect({{0, 0, 0}, {0, 1, 0}}, h));
+    EXPECT_EQ(h.light, 1);
+    EXPECT_TRUE(h.front);
+    EXPECT_NEAR(h.t, 3, 1e-6);
+    // The light sits in the fog: a light is no medium boundary.
+    EXPECT_EQ(a.medium_at({0, 2.5, 0}), a.medium_at({0, 3.5, 0}));
+}
+
 }  // namespace
 }  // namespace vp
