@@ -75,6 +75,10 @@ int main(int argc, char **argv) {
         app.add_option("--surface-photons", surface_path, "Photon file (photon-shoot --surface-photons) whose surface "
                                                           "photons give the indirect light on diffuse surfaces: caustics "
                                                           "and the light the media and other surfaces send");
+        app.add_option("--final-gather", ro.final_gather, "Gather rays at the first diffuse hit, which see the medium "
+                                                         "through the estimator, instead of the global photon estimate "
+                                                         "there (0: none; needs --surface-photons)")
+            ->check(CLI::Range(0, 1 << 16));
         app.add_option("--surface-k", so.k, "Caustic surface photons per estimate")->check(CLI::Range(1, 100000));
         app.add_option("--global-k", so.global_k, "Global surface photons per estimate (Mitsuba's globalLookupSize; "
                                                   "0: leave them out)")
@@ -125,10 +129,13 @@ int main(int argc, char **argv) {
         const std::string est_name = path ? "path tracer" : est.estimator->name();
         cpu_est = vp::process_cpu_seconds() - cpu_est;
         if (!path && est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
+        if (ro.final_gather > 0 && surface_path.empty())
+            throw vp::UsageError("--final-gather needs --surface-photons (the gather rays read them where they land)");
         std::unique_ptr<vp::SurfacePhotonMap> surface;
         double t_surface = 0;
         if (!surface_path.empty()) {
             double ts = vp::now_seconds();
+            so.pure_caustics = ro.final_gather > 0;
             surface = std::make_unique<vp::SurfacePhotonMap>(vp::read_photons(surface_path), so);
             t_surface = vp::now_seconds() - ts;
             if (surface->size() == 0) vp::warn("%s: has no surface photons", surface_path.c_str());
@@ -169,6 +176,7 @@ int main(int argc, char **argv) {
         meta["spp"] = std::to_string(ro.spp);
         meta["seed"] = std::to_string(ro.seed);
         meta["max_depth"] = std::to_string(ro.max_depth);
+        if (ro.final_gather > 0) meta["final_gather"] = std::to_string(ro.final_gather);
         if (!crop.empty()) meta["crop"] = crop;
         if (!path && est.kind == vp::FileKind::GmmTree)
             meta["lod"] = ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,

@@ -15,6 +15,9 @@ namespace vp {
 enum PhotonFlags : uint16_t {
     kPhotonSurface = 1u << 0,  // stored on a surface (else: a scattering event in a medium)
     kPhotonCaustic = 1u << 1,  // the path had at least one specular interaction before
+    // Surface photons only: every interaction before was specular (a pure L S+ D caustic);
+    // final gathering takes these from the map and the rest through its gather rays.
+    kPhotonPureCaustic = 1u << 2,
 };
 
 struct Photon {

@@ -91,6 +91,7 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
     int medium = light_medium_[size_t(e.light)];
     int depth = 0;
     bool caustic = false;
+    bool diffuse_before = false;  // a medium scattering or a diffuse bounce happened
 
     // Each iteration ends at one event: a medium collision or a surface.
     for (int guard = 0; guard < 4 * 65536; ++guard) {
@@ -109,6 +110,7 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             if (!roulette(beta, beta_new, rng)) return;
             out.push_back(make_photon(x, beta_new, d, depth, caustic ? kPhotonCaustic : 0));
             beta = beta_new;
+            diffuse_before = true;
             if (++depth >= opt_.max_depth) return;
             o = x;
             d = sample_sphere(rng.uniform(), rng.uniform());
@@ -130,7 +132,10 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             // Direct light (depth 0, no specular bounce) is left to next-event estimation in
             // the renderers; every later arrival is a caustic or a global surface photon.
             if (opt_.surface_photons && (caustic || depth > 0))
-                out.push_back(make_photon(h.p, beta, d, depth, kPhotonSurface | (caustic ? kPhotonCaustic : 0)));
+                out.push_back(make_photon(h.p, beta, d, depth,
+                                          kPhotonSurface | (caustic ? kPhotonCaustic : 0) |
+                                              (caustic && !diffuse_before ? kPhotonPureCaustic : 0)));
+            diffuse_before = true;
             Rgb beta_new = beta * mat.albedo;
             if (!roulette(beta, beta_new, rng)) return;
             beta = beta_new;

@@ -264,7 +264,10 @@ TEST(PhotonTracer, OutputDoesNotDependOnThreadsAndCutsExactly) {
     // never the direct light, on the floor.
     size_t caustic = 0;
     for (const Photon &p : one.surface) {
-        ASSERT_EQ(p.flags & ~kPhotonCaustic, kPhotonSurface);
+        ASSERT_EQ(p.flags & ~(kPhotonCaustic | kPhotonPureCaustic), kPhotonSurface);
+        if (p.flags & kPhotonPureCaustic) {
+            ASSERT_TRUE(p.flags & kPhotonCaustic);
+        }
         ASSERT_GT(p.depth, 0);
         ASSERT_NEAR(p.pos.y, 0.0, 1e-5);
         caustic += (p.flags & kPhotonCaustic) != 0;

@@ -245,6 +245,14 @@ TEST(GlobalSurfacePhotons, FurnaceInterreflectionMatchesRadiosity) {
     // little); the curvature of the wall biases the planar kernel by ~(r_k / R)^2 ~ 1e-3.
     EXPECT_NEAR(mean, kFurnaceRadiance, 0.03 * kFurnaceRadiance) << "se " << se;
     std::printf("furnace: radiosity %.5f, direct + global photons %.5f\n", kFurnaceRadiance, mean);
+    // Final gathering (64 gather rays, which land on the wall and read direct light and the
+    // photon estimates there) converges to the same radiance.
+    RenderOptions fo = ro;
+    fo.light_samples = 64;
+    fo.final_gather = 64;
+    image_mean(Renderer(scene, accel, nullptr, &map, fo).render().image, mean, se);
+    EXPECT_NEAR(mean, kFurnaceRadiance, 0.03 * kFurnaceRadiance);
+    std::printf("furnace: radiosity %.5f, final gathering %.5f\n", kFurnaceRadiance, mean);
     // Without the global photons only the direct part remains: B_d = rho E_d / pi.
     Renderer d(scene, accel, nullptr, nullptr, ro);
     image_mean(d.render().image, mean, se);

@@ -85,7 +85,7 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
 }
 
 void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, double distance, int depth,
-                     Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out) const {
+                     Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather) const {
     Ray ray = ray_in;
     for (int crossings = 0; crossings < kMaxInterfaceCrossings; ++crossings) {
         SurfaceHit hit;
@@ -116,7 +116,7 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Emitter:
             // Seen from its emitting side (a sphere from outside, a rectangle along u x v) an
             // area light shows its radiance; its surface reflects nothing.
-            if (hit.front && hit.light >= 0) out += throughput * scene_.lights[size_t(hit.light)].radiance();
+            if (hit.front && hit.light >= 0 && !gather) out += throughput * scene_.lights[size_t(hit.light)].radiance();
             return;
         case MaterialType::Interface:
             medium = hit.medium_after(medium);
@@ -125,6 +125,22 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Diffuse: {
             glm::dvec3 n = hit.ns_facing();
             glm::dvec3 e = direct_irradiance(hit, n, medium, rng);
+            if (opt_.final_gather > 0 && !gather) {
+                if (surface_) e += surface_->caustic_irradiance(hit.p, n);
+                out += throughput * mat.albedo / kPi * e;
+                // Cosine-distributed gather rays: the reflected radiance is albedo times
+                // their mean incident radiance.
+                glm::dvec3 g(0.0);
+                const Frame frame(n);
+                for (int i = 0; i < opt_.final_gather; ++i) {
+                    const glm::dvec3 d = frame.to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+                    if (glm::dot(d, hit.ng_facing()) <= 0) continue;
+                    trace({hit.spawn(d), d}, medium, throughput * mat.albedo, distance, depth, rng, stats, segments, g,
+                          true);
+                }
+                out += g / double(opt_.final_gather);
+                return;
+            }
             if (surface_) e += surface_->irradiance(hit.p, n);
             out += throughput * mat.albedo / kPi * e;
             return;
@@ -132,7 +148,7 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Mirror: {
             if (depth >= opt_.max_depth) return;
             glm::dvec3 d = reflect(ray.d, hit.ns_facing());
-            trace({hit.spawn(d), d}, medium, throughput * mat.tint, distance, depth + 1, rng, stats, segments, out);
+            trace({hit.spawn(d), d}, medium, throughput * mat.tint, distance, depth + 1, rng, stats, segments, out, gather);
             return;
         }
         case MaterialType::Dielectric: {
@@ -147,11 +163,11 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
             glm::dvec3 tr = throughput * mat.tint;
             if (f * max_channel(tr) >= opt_.min_throughput) {
                 glm::dvec3 d = reflect(ray.d, n);
-                trace({hit.spawn(d), d}, medium, tr * f, distance, depth + 1, rng, stats, segments, out);
+                trace({hit.spawn(d), d}, medium, tr * f, distance, depth + 1, rng, stats, segments, out, gather);
             }
             if (can_refract && (1 - f) * max_channel(tr) >= opt_.min_throughput)
                 trace({hit.spawn(t), t}, hit.medium_after(medium), tr * (1 - f), distance, depth + 1, rng,
-                      stats, segments, out);
+                      stats, segments, out, gather);
             return;
         }
         }

@@ -31,6 +31,11 @@ struct RenderOptions {
     bool path_trace = false;
     int path_max_depth = 1000;     // interactions per path (interface crossings not counted)
     int path_rr_depth = 3;         // Russian roulette from this many interactions on
+    // Final gathering: at the first diffuse hit of an eye path, this many cosine-distributed
+    // gather rays (0: none) replace the global surface-photon estimate; they see the medium
+    // through the volume estimator and, where they land, the direct light and every photon
+    // estimate (lights themselves they skip: direct light is already sampled).
+    int final_gather = 0;
 };
 
 struct RenderResult {
@@ -73,7 +78,7 @@ private:
     glm::dvec3 next_event(const glm::dvec3 &p, const SurfaceHit *hit, const glm::dvec3 &n, int medium,
                           Rng &rng) const;
     void trace(const Ray &ray, int medium, glm::dvec3 throughput, double distance, int depth,
-               Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out) const;
+               Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather = false) const;
     const Scene &scene_;
     const Accel &accel_;
     const VolumeEstimator *estimator_;

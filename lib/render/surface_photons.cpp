@@ -10,7 +10,8 @@ SurfacePhotonMap::SurfacePhotonMap(const PhotonSet &set, const SurfacePhotonOpti
     const float scale = float(set.flux_scale());
     for (const Photon &p : set.photons)
         if (p.flags & kPhotonSurface) {
-            Map &m = (p.flags & kPhotonCaustic) ? caustic_ : global_;
+            const uint16_t bit = opt.pure_caustics ? kPhotonPureCaustic : kPhotonCaustic;
+            Map &m = (p.flags & bit) ? caustic_ : global_;
             m.pos.push_back(p.pos);
             m.power.push_back(p.power * scale);
             m.dir.push_back(p.dir);

@@ -19,6 +19,11 @@ struct SurfacePhotonOptions {
     uint32_t k = 50;          // caustic photons per estimate
     uint32_t global_k = 120;  // global photons per estimate (0: leave global photons out)
     double max_radius = 0;    // > 0: ignore photons farther than this
+    // For final gathering: the caustic map holds only pure L S+ D caustics (kPhotonPureCaustic)
+    // and every other surface photon goes to the global map, so that the gather rays (which
+    // see everything but the lights) and the caustic map at the gather point never count a
+    // path twice.
+    bool pure_caustics = false;
 };
 
 class SurfacePhotonMap {
@@ -28,6 +33,10 @@ public:
     // Irradiance [W/m^2] arriving at p from the side of the unit normal n (photons whose
     // direction of travel enters that side): caustic plus global estimate.
     glm::dvec3 irradiance(const glm::dvec3 &p, const glm::dvec3 &n) const;
+    // The caustic estimate alone (final gathering replaces the global one).
+    glm::dvec3 caustic_irradiance(const glm::dvec3 &p, const glm::dvec3 &n) const {
+        return caustic_.irradiance(p, n, opt_.k, opt_.max_radius);
+    }
     size_t size() const { return caustic_.pos.size() + global_.pos.size(); }
     size_t caustic_size() const { return caustic_.pos.size(); }
     size_t global_size() const { return global_.pos.size(); }

@@ -63,10 +63,11 @@ expect_grep '^  photons=surface$' sinfo.txt
 gmm-info vol.vph | grep '^emitted paths' > pv.txt
 grep '^emitted paths' sinfo.txt > ps.txt
 cmp pv.txt ps.txt || fail "the two files record different emitted paths"
-# Every surface photon lies on the floor (y = 0) with flags surface|caustic (3) or surface (1,
-# a global photon after the fog), never as the direct light (depth 0).
-gmm-info --dump csv surf.vph | awk -F, 'NR>1 && ($3 > 1e-4 || $3 < -1e-4 || ($12 != 3 && $12 != 1) || $11 == 0) {bad++}
-    NR>1 && $12 == 3 {c++} NR>1{n++} END{exit !(n > 0 && bad == 0 && c > 0 && c < n)}' \
+# Every surface photon lies on the floor (y = 0) with flags surface|caustic|pure (7: straight
+# through the ball), surface|caustic (3: the ball, then the fog) or surface (1, a global photon
+# after the fog), never as the direct light (depth 0).
+gmm-info --dump csv surf.vph | awk -F, 'NR>1 && ($3 > 1e-4 || $3 < -1e-4 || ($12 != 7 && $12 != 3 && $12 != 1) || $11 == 0) {bad++}
+    NR>1 && $12 == 7 {c++} NR>1{n++} END{exit !(n > 0 && bad == 0 && c > 0 && c < n)}' \
     || fail "surface photons off the floor, without flags or direct"
 # The medium photons are those of the run without surface photons.
 gmm-info --dump csv vol.vph > vol.csv
