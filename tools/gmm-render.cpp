@@ -20,7 +20,7 @@ int main(int argc, char **argv) {
                     "whose kind (magic bytes) chooses the estimator: a GMM tree renders with level of\n"
                     "detail, a plain GMM by brute force, a photon file with the beam radiance estimate.\n"
                     "Everything else is shared: eye rays through mirror and glass chains, diffuse surfaces\n"
-                    "with direct light (and caustics from --surface-photons). Writes a linear float EXR\n"
+                    "with direct light (and indirect light from --surface-photons), area lights seen. Writes a linear float EXR\n"
                     "('-': stdout) with the estimator, inputs and timings in its header.");
         std::string scene_path, input, output = "-", png, time_map, crop, lod = "on", bre_radius = "mitsuba";
         std::string surface_path, resolution;
@@ -31,7 +31,13 @@ int main(int argc, char **argv) {
         bool no_boxes = false;
         auto &app = cli.app();
         app.add_option("scene", scene_path, "Scene file (JSON)")->required();
-        app.add_option("input", input, "GMM tree, GMM or photon file ('-': stdin)")->required();
+        std::string estimator = "input";
+        app.add_option("input", input, "GMM tree, GMM or photon file ('-': stdin); none with --estimator path");
+        app.add_option("--estimator", estimator, "input: the volume estimator INPUT's kind chooses; path: the "
+                                                 "reference volumetric path tracer (no INPUT; unbiased, slow)")
+            ->check(CLI::IsMember({"input", "path"}));
+        app.add_option("--path-max-depth", ro.path_max_depth, "Path tracer: interactions per path")
+            ->check(CLI::Range(1, 100000));
         app.add_option("-o,--output", output, "Output EXR ('-': stdout)");
         app.add_option("--png", png, "Also write a tone-mapped PNG preview (auto exposure)");
         app.add_option("--exposure", exposure, "PNG exposure in stops, on top of the auto exposure");
@@ -59,9 +65,17 @@ int main(int argc, char **argv) {
         app.add_option("--bre-radius", bre_radius, "BRE: radius extrapolation from the sqrt(k)-th neighbour: "
                                                    "mitsuba (r^2 ~ k) or volume (r^3 ~ k)")
             ->check(CLI::IsMember({"mitsuba", "volume"}));
-        app.add_option("--surface-photons", surface_path, "Photon file whose surface photons give caustics "
-                                                          "on diffuse surfaces");
-        app.add_option("--surface-k", so.k, "Surface photons per caustic estimate")->check(CLI::Range(1, 100000));
+        app.add_option("--surface-photons", surface_path, "Photon file (photon-shoot --surface-photons) whose surface "
+                                                          "photons give the indirect light on diffuse surfaces: caustics "
+                                                          "and the light the media and other surfaces send");
+        app.add_option("--final-gather", ro.final_gather, "Gather rays at the first diffuse hit, which see the medium "
+                                                         "through the estimator, instead of the global photon estimate "
+                                                         "there (0: none; needs --surface-photons)")
+            ->check(CLI::Range(0, 1 << 16));
+        app.add_option("--surface-k", so.k, "Caustic surface photons per estimate")->check(CLI::Range(1, 100000));
+        app.add_option("--global-k", so.global_k, "Global surface photons per estimate (Mitsuba's globalLookupSize; "
+                                                  "0: leave them out)")
+            ->check(CLI::Range(0, 100000));
         app.add_option("--surface-max-radius", so.max_radius, "Largest caustic lookup radius (0: none)")
             ->check(CLI::NonNegativeNumber);
         cli.add_threads();
@@ -80,6 +94,12 @@ int main(int argc, char **argv) {
         ec.lod.use_boxes = !no_boxes;
         ec.bre.radius = bre_radius == "mitsuba" ? vp::BreRadius::Mitsuba : vp::BreRadius::Volume;
 
+        const bool path = estimator == "path";
+        if (path && (!input.empty() || !surface_path.empty()))
+            throw vp::UsageError("--estimator path renders without photons or Gaussians: give no INPUT and no --surface-photons");
+        if (!path && input.empty()) throw vp::UsageError("input is required (or --estimator path)");
+        ro.path_trace = path;
+        if (path) ro.light_samples = 1;
         double t0 = vp::now_seconds();
         vp::Scene scene = vp::load_scene(scene_path, frame);
         vp::Camera cam = scene.require_camera();
@@ -94,27 +114,35 @@ int main(int argc, char **argv) {
 
         vp::LoadedEstimator est;
         double cpu_est = vp::process_cpu_seconds();
-        {
+        if (!path) {
             vp::Progress bar("bre radii", 0, "photons");
             est = vp::load_estimator(input, ec, [&](uint64_t d, uint64_t) { bar.set(d); });
             if (est.kind == vp::FileKind::Photons) bar.done();
         }
+        const std::string est_name = path ? "path tracer" : est.estimator->name();
         cpu_est = vp::process_cpu_seconds() - cpu_est;
-        if (est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
+        if (!path && est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
+        if (ro.final_gather > 0 && surface_path.empty())
+            throw vp::UsageError("--final-gather needs --surface-photons (the gather rays read them where they land)");
         std::unique_ptr<vp::SurfacePhotonMap> surface;
         double t_surface = 0;
         if (!surface_path.empty()) {
             double ts = vp::now_seconds();
+            so.pure_caustics = ro.final_gather > 0;
             surface = std::make_unique<vp::SurfacePhotonMap>(vp::read_photons(surface_path), so);
             t_surface = vp::now_seconds() - ts;
             if (surface->size() == 0) vp::warn("%s: has no surface photons", surface_path.c_str());
+            else if (surface->global_size() == 0)
+                vp::info("%s: caustic photons only (written before global surface photons, or no medium and no "
+                         "diffuse interreflection)", surface_path.c_str());
         }
-        vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
-                 vp::kind_name(est.kind), est.count,
-                 est.kind == vp::FileKind::Photons ? "volume photons" : "Gaussians",
-                 est.estimator->name().c_str());
+        if (path) vp::info("estimator: path tracer (reference)");
+        else
+            vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
+                     vp::kind_name(est.kind), est.count,
+                     est.kind == vp::FileKind::Photons ? "volume photons" : "Gaussians", est_name.c_str());
 
-        vp::Renderer renderer(scene, accel, est.estimator.get(), surface.get(), ro);
+        vp::Renderer renderer(scene, accel, path ? nullptr : est.estimator.get(), surface.get(), ro);
         vp::RenderResult res;
         {
             vp::Progress bar("render", uint64_t(cam.width) * uint64_t(cam.height), "px");
@@ -123,22 +151,31 @@ int main(int argc, char **argv) {
         }
         vp::Metadata meta;
         meta.set("vpgmm_version", vp::kVersion);
-        meta.set("estimator", est.estimator->name());
-        meta.set("input", input);
-        meta.set("input_kind", vp::kind_name(est.kind));
-        meta.set("input_count", std::to_string(est.count));
+        meta.set("estimator", est_name);
+        if (!path) {
+            meta.set("input", input);
+            meta.set("input_kind", vp::kind_name(est.kind));
+            meta.set("input_count", std::to_string(est.count));
+        } else {
+            meta.set("path", vp::strprintf("max_depth=%d rr_depth=%d", ro.path_max_depth, ro.path_rr_depth));
+        }
         meta.set("scene", scene_path);
         meta.set("frame", vp::strprintf("%g", frame));
-        if (!surface_path.empty()) meta.set("surface_photons", surface_path);
+        if (!surface_path.empty()) {
+            meta.set("surface_photons", surface_path);
+            meta.set("surface", vp::strprintf("caustic=%zu k=%u global=%zu global_k=%u", surface->caustic_size(), so.k,
+                                            surface->global_size(), so.global_k));
+        }
         meta.set("spp", std::to_string(ro.spp));
         meta.set("seed", std::to_string(ro.seed));
         meta.set("max_depth", std::to_string(ro.max_depth));
+        if (ro.final_gather > 0) meta.set("final_gather", std::to_string(ro.final_gather));
         if (!crop.empty()) meta.set("crop", crop);
-        if (est.kind == vp::FileKind::GmmTree)
+        if (!path && est.kind == vp::FileKind::GmmTree)
             meta.set("lod", ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,
                                                          ec.lod.tau_t, no_boxes ? "no" : "yes")
                                          : "off");
-        if (est.kind == vp::FileKind::Photons)
+        if (!path && est.kind == vp::FileKind::Photons)
             meta.set("bre", vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, bre_radius.c_str()));
         meta.set("time_scene_s", vp::strprintf("%.3f", t_scene));
         meta.set("time_load_s", vp::strprintf("%.3f", est.load_seconds + t_surface));

@@ -55,19 +55,29 @@ glm::dvec3 Renderer::transmittance(glm::dvec3 o, const glm::dvec3 &d, double dis
     return glm::dvec3(0.0);
 }
 
+glm::dvec3 Renderer::transmittance_to(const glm::dvec3 &o, const glm::dvec3 &q, bool area, int medium) const {
+    const glm::dvec3 v = q - o;
+    double dist = glm::length(v);
+    if (!(dist > 0)) return glm::dvec3(1.0);
+    // The ray from o along the direction sampled from the surface point would pass the
+    // light's surface a spawn offset away from q: at grazing angles it met the light early.
+    if (area) dist -= 2e-5 * (1.0 + std::max({std::fabs(q.x), std::fabs(q.y), std::fabs(q.z)})) + 1e-6 * dist;
+    if (!(dist > 0)) return glm::dvec3(1.0);
+    return transmittance(o, v / glm::length(v), dist, medium);
+}
+
 glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &n, int medium,
                                        Rng &rng) const {
     glm::dvec3 e(0.0);
     for (const Light &l : scene_.lights) {
-        const bool area = l.type == LightType::Rectangle || l.type == LightType::Sphere;
+        const bool area = l.is_area();
         const int ns = area ? std::max(1, opt_.light_samples) : 1;
         glm::dvec3 sum(0.0);
         for (int s = 0; s < ns; ++s) {
             const LightIncidence li = sample_incidence(l, hit.p, rng);
             const double cos_s = glm::dot(n, li.wi);
             if (cos_s <= 0 || max_channel(li.irradiance) <= 0) continue;
-            const glm::dvec3 o = hit.spawn(li.wi);
-            sum += li.irradiance * cos_s * transmittance(o, li.wi, li.dist - glm::dot(o - hit.p, li.wi), medium);
+            sum += li.irradiance * cos_s * transmittance_to(hit.spawn(li.wi), hit.p + li.dist * li.wi, area, medium);
         }
         e += sum / double(ns);
     }
@@ -75,7 +85,7 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
 }
 
 void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, double distance, int depth,
-                     Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out) const {
+                     Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather) const {
     Ray ray = ray_in;
     for (int crossings = 0; crossings < kMaxInterfaceCrossings; ++crossings) {
         SurfaceHit hit;
@@ -103,6 +113,11 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         const Material &mat = scene_.materials[size_t(hit.material)];
         switch (mat.type) {
         case MaterialType::Absorber: return;
+        case MaterialType::Emitter:
+            // Seen from its emitting side (a sphere from outside, a rectangle along u x v) an
+            // area light shows its radiance; its surface reflects nothing.
+            if (hit.front && hit.light >= 0 && !gather) out += throughput * scene_.lights[size_t(hit.light)].radiance();
+            return;
         case MaterialType::Interface:
             medium = hit.medium_after(medium);
             ray = {hit.spawn(ray.d), ray.d};
@@ -110,6 +125,22 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Diffuse: {
             glm::dvec3 n = hit.ns_facing();
             glm::dvec3 e = direct_irradiance(hit, n, medium, rng);
+            if (opt_.final_gather > 0 && !gather) {
+                if (surface_) e += surface_->caustic_irradiance(hit.p, n);
+                out += throughput * mat.albedo / kPi * e;
+                // Cosine-distributed gather rays: the reflected radiance is albedo times
+                // their mean incident radiance.
+                glm::dvec3 g(0.0);
+                const Frame frame(n);
+                for (int i = 0; i < opt_.final_gather; ++i) {
+                    const glm::dvec3 d = frame.to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+                    if (glm::dot(d, hit.ng_facing()) <= 0) continue;
+                    trace({hit.spawn(d), d}, medium, throughput * mat.albedo, distance, depth, rng, stats, segments, g,
+                          true);
+                }
+                out += g / double(opt_.final_gather);
+                return;
+            }
             if (surface_) e += surface_->irradiance(hit.p, n);
             out += throughput * mat.albedo / kPi * e;
             return;
@@ -117,7 +148,7 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Mirror: {
             if (depth >= opt_.max_depth) return;
             glm::dvec3 d = reflect(ray.d, hit.ns_facing());
-            trace({hit.spawn(d), d}, medium, throughput * mat.tint, distance, depth + 1, rng, stats, segments, out);
+            trace({hit.spawn(d), d}, medium, throughput * mat.tint, distance, depth + 1, rng, stats, segments, out, gather);
             return;
         }
         case MaterialType::Dielectric: {
@@ -132,11 +163,11 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
             glm::dvec3 tr = throughput * mat.tint;
             if (f * max_channel(tr) >= opt_.min_throughput) {
                 glm::dvec3 d = reflect(ray.d, n);
-                trace({hit.spawn(d), d}, medium, tr * f, distance, depth + 1, rng, stats, segments, out);
+                trace({hit.spawn(d), d}, medium, tr * f, distance, depth + 1, rng, stats, segments, out, gather);
             }
             if (can_refract && (1 - f) * max_channel(tr) >= opt_.min_throughput)
                 trace({hit.spawn(t), t}, hit.medium_after(medium), tr * (1 - f), distance, depth + 1, rng,
-                      stats, segments, out);
+                      stats, segments, out, gather);
             return;
         }
         }
@@ -145,6 +176,7 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
 }
 
 glm::dvec3 Renderer::radiance(const Ray &ray, Rng &rng, EstimatorStats &stats, uint64_t &segments) const {
+    if (opt_.path_trace) return path_radiance(ray, rng);
     glm::dvec3 out(0.0);
     trace(ray, camera_medium_, glm::dvec3(1.0), 0.0, 0, rng, stats, segments, out);
     return out;

@@ -26,6 +26,16 @@ struct RenderOptions {
     bool time_map = false;
     double min_throughput = 1e-4;  // specular branches below this are dropped
     int tile = 16;
+    // Reference estimator (lib/render/path_trace.cpp): volumetric path tracing instead of the
+    // volume estimator and surface photons, which are then unused (may be null).
+    bool path_trace = false;
+    int path_max_depth = 1000;     // interactions per path (interface crossings not counted)
+    int path_rr_depth = 3;         // Russian roulette from this many interactions on
+    // Final gathering: at the first diffuse hit of an eye path, this many cosine-distributed
+    // gather rays (0: none) replace the global surface-photon estimate; they see the medium
+    // through the volume estimator and, where they land, the direct light and every photon
+    // estimate (lights themselves they skip: direct light is already sampled).
+    int final_gather = 0;
 };
 
 struct RenderResult {
@@ -50,12 +60,25 @@ public:
     // Transmittance from o along unit d over dist, starting in `medium`: passes through
     // interface surfaces, 0 at any other surface.
     glm::dvec3 transmittance(glm::dvec3 o, const glm::dvec3 &d, double dist, int medium) const;
+    // Transmittance from the spawned origin o to a sampled light point q (inside a medium,
+    // o = q's viewpoint itself): aimed from o itself so that an area light's own surface
+    // (it is geometry) is met only at q, and stopped a hair short of it.
+    glm::dvec3 transmittance_to(const glm::dvec3 &o, const glm::dvec3 &q, bool area, int medium) const;
     // Irradiance from the lights at a surface point with unit normal n facing the viewer.
     glm::dvec3 direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &n, int medium, Rng &rng) const;
 
+    // One volumetric path-traced sample of the radiance along an eye ray (options.path_trace):
+    // free-flight sampling, next-event estimation to every light with MIS (power heuristic)
+    // against phase and BSDF sampling for area lights, Russian roulette.
+    glm::dvec3 path_radiance(const Ray &ray, Rng &rng) const;
+
 private:
+    // Next-event estimate at p towards every light: sum of L_e f G / pdf with MIS weights;
+    // surface (n, albedo) when n != 0, else the isotropic phase function.
+    glm::dvec3 next_event(const glm::dvec3 &p, const SurfaceHit *hit, const glm::dvec3 &n, int medium,
+                          Rng &rng) const;
     void trace(const Ray &ray, int medium, glm::dvec3 throughput, double distance, int depth,
-               Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out) const;
+               Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather = false) const;
     const Scene &scene_;
     const Accel &accel_;
     const VolumeEstimator *estimator_;
