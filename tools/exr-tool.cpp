@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "util/error.h"
 #include "io/image_ops.h"
 
@@ -67,6 +68,7 @@ int main(int argc, char **argv) {
         sum->add_option("file", out, "EXR")->required();
 
         cli.parse(argc, argv);
+        if (add->parsed() || mean->parsed() || mont->parsed()) refuse_aliasing(in, {out});
         if (relmse->parsed()) {
             Image a = read_exr(in[0]), r = read_exr(in[1]);
             std::printf("%.6g\n", relative_mse(a, r, rect_of(region, a)));

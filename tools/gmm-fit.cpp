@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "fit/fit.h"
 #include "util/progress.h"
 #include "util/signals.h"
@@ -57,12 +58,15 @@ int main(int argc, char **argv) {
                        "Split the cells of largest gain that together carry this share of the total gain")
             ->check(CLI::Range(0.0, 1.0));
         app.add_option("--eps", fo.eps_em, "EM on a cut has converged when the bound per unit weight rises less "
-                                           "than this [nats]");
+                                           "than this [nats]")
+            ->check(vp::non_negative());
         app.add_option("--eps-refine", fo.eps_refine, "Refine, or read photons, only for a total gain above "
-                                                      "this [nats per unit weight]");
+                                                      "this [nats per unit weight]")
+            ->check(vp::non_negative());
         app.add_option("--eps-photons", fo.eps_photons,
                        "After convergence, read more photons while the last read moved the bound per unit "
-                       "weight more than this [nats] (0: read to the end or --max-photons)");
+                       "weight more than this [nats] (0: read to the end or --max-photons)")
+            ->check(vp::non_negative());
         app.add_option("--max-iterations-per-cut", fo.max_iterations_per_cut,
                        "EM iterations on one cut before refining it (the final cut runs to convergence)")
             ->check(CLI::Range(1, 1 << 30));
@@ -86,6 +90,7 @@ int main(int argc, char **argv) {
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
+        vp::refuse_aliasing({input, init_path}, {output});
         fo.start = vp::now_seconds();
         fo.time_limit = time_limit;
         vp::request_interrupt_flag();

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "io/inspect.h"
 
 int main(int argc, char **argv) {
@@ -29,6 +30,7 @@ int main(int argc, char **argv) {
                                              "in the COLMAP frame (SuperSplat); yup writes them as they are")
             ->check(CLI::IsMember({"ydown", "yup"}));
         cli.parse(argc, argv);
+        vp::refuse_aliasing(files, {ply});
         if (files.empty()) {
             if (isatty(STDIN_FILENO)) {
                 std::fprintf(stderr, "gmm-info: no input files\nTry 'gmm-info --help' for more information.\n");

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "fit/fit.h"
 #include "util/progress.h"
 #include "util/signals.h"
@@ -33,6 +34,7 @@ int main(int argc, char **argv) {
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
+        vp::refuse_aliasing({input}, {output});
         double t0 = vp::now_seconds();
         vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
         std::vector<vp::WeightedPoint> points;

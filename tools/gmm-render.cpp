@@ -6,6 +6,7 @@
 
 #include "scene/accel.h"
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "util/error.h"
 #include "render/estimator_input.h"
 #include "util/progress.h"
@@ -75,6 +76,7 @@ int main(int argc, char **argv) {
         cli.add_seed();
         cli.add_force();
         cli.parse(argc, argv);
+        vp::refuse_aliasing({scene_path, input, surface_path}, {output, png, time_map});
         if (output == "-" && isatty(STDOUT_FILENO) && !cli.common.force)
             vp::fail("refusing to write an EXR image to a terminal (use -o FILE or --force)");
         ro.seed = cli.common.seed;

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "util/error.h"
 #include "io/metadata.h"
 #include "splat/app.h"
@@ -177,6 +178,9 @@ int main(int argc, char **argv) {
                 vp::fail("%s: unknown image type (use .exr or .png, or '-' for EXR on stdout)",
                          o.c_str());
         }
+        std::vector<std::string> all_inputs = job.inputs;
+        all_inputs.push_back(scene);
+        vp::refuse_aliasing(all_inputs, job.outputs);
         if (!window && job.outputs.empty() && job.bench_frames == 0)
             vp::fail("nothing to do: give -o OUT.png|OUT.exr, --window or --bench N");
         if (window && job.bench_frames)

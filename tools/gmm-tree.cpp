@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "util/error.h"
 #include "tree/hierarchy.h"
 #include "util/progress.h"
@@ -43,6 +44,7 @@ int main(int argc, char **argv) {
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
+        vp::refuse_aliasing({input}, {output});
         if (opt.max_sigmas < opt.min_sigmas) vp::fail("--max-sigmas must be at least --min-sigmas");
         if (input == "-" && isatty(STDIN_FILENO)) throw vp::UsageError("no input file");
         opt.cost = cost == "kl" ? vp::PairCost::SymmetricKl : vp::PairCost::WeightedKl;

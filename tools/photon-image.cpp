@@ -1,5 +1,6 @@
 // photon-image: photons sampled from an image's luminance on the plane z = 0 (the 2D demo).
 #include "cli/tool.h"
+#include "io/stream.h"
 #include "photons/image_photons.h"
 
 int main(int argc, char **argv) {
@@ -18,6 +19,7 @@ int main(int argc, char **argv) {
         cli.add_seed();
         cli.add_force();
         cli.parse(argc, argv);
+        vp::refuse_aliasing({image}, {out});
         vp::ImageDensity img = vp::load_image_density(image);
         auto photons = vp::sample_image_photons(img, n, extent, cli.common.seed);
         vp::Metadata meta;

@@ -41,9 +41,9 @@ int main(int argc, char **argv) {
         cli.add_seed(1);
         cli.add_force();
         cli.parse(argc, argv);
+        vp::refuse_aliasing({scene_path}, {out, surface_out});
         if (stream && out != "-") vp::fail("--stream writes to standard output: use -o - and a pipe");
         if (stream && !surface_out.empty()) vp::fail("--stream cannot be combined with --surface-photons");
-        if (!surface_out.empty() && surface_out == out) vp::fail("--surface-photons must name another file than -o");
 
         vp::Scene scene = vp::load_scene(scene_path, frame);
         std::string text = vp::read_text_file(scene_path);

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <cstring>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
 #include "util/error.h"
 #include "io/format_common.h"
 #include "io/metadata.h"
+#include "io/stream.h"
 #include "util/log.h"
 #include "util/signals.h"
 
@@ -22,12 +24,53 @@ void print_usage_error(const char *message) {
                  tool_name().c_str());
 }
 
+// CLI11 converts "nan", "inf" and "1e999" to a double, and CLI::Range lets NaN through (every
+// comparison with it is false); for an unsigned option it wraps "-1" and saturates
+// "18446744073709551616" to 2^64-1. Every number option of every tool gets these checks, as a
+// usage error; text that is no number at all is left to CLI11's own message.
+std::string check_finite(std::string &s) {
+    char *end = nullptr;
+    double d = std::strtod(s.c_str(), &end);
+    if (end != s.c_str() && *end == '\0' && !std::isfinite(d)) return "'" + s + "' is not a finite number";
+    return "";
+}
+
+std::string check_unsigned(std::string &s) {
+    size_t i = s.find_first_not_of(" \t");
+    if (i != std::string::npos && s[i] == '-') return "'" + s + "' is negative";
+    errno = 0;
+    char *end = nullptr;
+    std::strtoull(s.c_str(), &end, 0);
+    if (end != s.c_str() && errno == ERANGE) return "'" + s + "' is out of range (at most 18446744073709551615)";
+    return "";
+}
+
+std::string check_non_negative(std::string &s) {
+    char *end = nullptr;
+    double d = std::strtod(s.c_str(), &end);
+    if (end != s.c_str() && *end == '\0' && d < 0) return "'" + s + "' is negative";
+    return "";
+}
+
+void add_number_checks(CLI::App &app) {
+    for (CLI::Option *o : app.get_options()) {
+        // The type name carries the descriptions of the checks after a ':'.
+        std::string t = o->get_type_name();
+        t = t.substr(0, t.find(':'));
+        if (t == "FLOAT") o->check(CLI::Validator(check_finite, "", "finite"));
+        else if (t == "UINT") o->check(CLI::Validator(check_unsigned, "", "unsigned"));
+    }
+    for (CLI::App *sub : app.get_subcommands({})) add_number_checks(*sub);
+}
+
 // Help in the samtools style: usage, description, options with [defaults].
 class Formatter : public CLI::Formatter {
 public:
     Formatter() { column_width(34); }
 };
 }  // namespace
+
+CLI::Validator non_negative() { return CLI::Validator(check_non_negative, "", "non-negative"); }
 
 Cli::Cli(const std::string &tool, const std::string &description) : app_(description, tool) {
     set_tool_name(tool);
@@ -58,14 +101,15 @@ void Cli::add_force() {
 }
 
 void Cli::parse(int argc, char **argv) {
+    add_number_checks(app_);
     try {
         app_.parse(argc, argv);
     } catch (const CLI::CallForHelp &e) {
         std::fputs(app_.help().c_str(), stdout);
-        std::exit(0);
+        std::exit(close_stdout(tool_name().c_str()) ? 0 : 1);
     } catch (const CLI::CallForVersion &e) {
         std::printf("%s\n", e.what());
-        std::exit(0);
+        std::exit(close_stdout(tool_name().c_str()) ? 0 : 1);
     } catch (const CLI::ParseError &e) {
         print_usage_error(e.what());
         std::exit(2);
@@ -74,6 +118,21 @@ void Cli::parse(int argc, char **argv) {
     if (common.threads > 0)
         limit_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                        size_t(common.threads));
+}
+
+bool close_stdout(const char *tool) {
+    // As GNU's close_stdout: an error on any earlier write sticks in ferror, and fclose
+    // reports what the last flush could not write (a full disk under '> file').
+    bool failed = std::ferror(stdout) != 0;
+    int err = failed ? errno : 0;
+    if (std::fclose(stdout) != 0 && !failed) {
+        failed = true;
+        err = errno;
+    }
+    // A reader that stopped listening (gmm-info ... | head) is not a failure of ours.
+    if (!failed || err == EPIPE) return true;
+    std::fprintf(stderr, "%s: write error on standard output: %s\n", tool, std::strerror(err ? err : EIO));
+    return false;
 }
 
 int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body) {
@@ -85,7 +144,11 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
     int rc;
     try {
+        // Outputs of the run appear together, once the body has written all of them; an
+        // error in between leaves every existing file as it was.
+        CommitGroup outputs;
         rc = body();
+        outputs.commit();
     } catch (const PipeClosed &) {
         return 0;  // the reader stopped listening: that ends a stream, it is not a failure
     } catch (const UsageError &e) {
@@ -100,10 +163,7 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
         std::fprintf(stderr, "%s: out of memory\n", tool);
         return 1;
     }
-    if (std::fflush(stdout) != 0 && errno != EPIPE) {
-        std::fprintf(stderr, "%s: writing standard output failed\n", tool);
-        return 1;
-    }
+    if (!close_stdout(tool)) return 1;
     return rc;
 }
 

@@ -21,6 +21,11 @@ struct CommonOptions {
     bool force = false;   // allow binary output to a terminal
 };
 
+// Every number option is checked by Cli::parse: a FLOAT must be finite, a UINT neither
+// negative nor above 2^64-1 (usage errors). non_negative() adds ">= 0" without changing the
+// type shown in --help.
+CLI::Validator non_negative();
+
 class Cli {
 public:
     Cli(const std::string &tool, const std::string &description);
@@ -42,6 +47,9 @@ private:
 // Runs a tool body: installs signal handlers, sets the tool name for messages, catches
 // vp::Error (exit 1) and prints "tool: message". Returns the exit status.
 int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body);
+
+// Checks and closes stdout at exit; false (after printing why) if any write to it failed.
+bool close_stdout(const char *tool);
 
 // Parse "a,b,c" numbers (for --crop and similar).
 std::vector<double> parse_number_list(const std::string &s, size_t expected, const char *what);

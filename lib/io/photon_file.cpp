@@ -43,10 +43,17 @@ bool PhotonReader::next(PhotonBatch &batch) {
     UnitHeader h = read_unit_header(in_, FileKind::Photons, kPhotonRecordBytes, what);
     batch.meta = h.meta;
     batch.paths = h.aux;
+    // Checked here, in the reader every tool uses, so no tool can divide by a wrapped or zero
+    // path count: flux is power / (paths summed over the batches).
+    if (h.record_count > 0 && h.aux == 0)
+        throw FormatError(Fault::Header, what + ": photons stored but 0 emitted paths");
+    if (h.aux > UINT64_MAX - paths_)
+        throw FormatError(Fault::Header, what + ": emitted paths summed over the batches overflow 2^64");
     batch.photons.clear();
     read_unit_records(in_, h, what, [&](uint64_t i, const unsigned char *rec) {
         batch.photons.push_back(decode_photon(rec, i, what));
     });
+    paths_ += h.aux;
     last_ = std::move(h);
     ++batches_;
     return true;

@@ -42,7 +42,9 @@ Photon decode_photon(const unsigned char *in, uint64_t index, const std::string 
 class PhotonReader {
 public:
     explicit PhotonReader(InputStream &in) : in_(in) {}
-    // false at a clean end of input (after at least one batch; an empty input throws).
+    // false at a clean end of input (after at least one batch; an empty input throws). A
+    // batch that stores photons but records 0 paths, or paths whose sum over the batches
+    // overflows 64 bits, is a format error.
     bool next(PhotonBatch &batch);
     size_t batches() const { return batches_; }
     const UnitHeader &last_header() const { return last_; }
@@ -50,6 +52,7 @@ public:
 private:
     InputStream &in_;
     size_t batches_ = 0;
+    uint64_t paths_ = 0;
     UnitHeader last_;
 };
 

@@ -109,6 +109,33 @@ std::optional<uint64_t> InputStream::remaining() const {
 
 // ---------------------------------------------------------------------------------------
 
+namespace {
+std::string dir_of(const std::string &path) {
+    size_t slash = path.rfind('/');
+    if (slash == std::string::npos) return ".";
+    return slash == 0 ? "/" : path.substr(0, slash);
+}
+std::string base_of(const std::string &path) {
+    size_t slash = path.rfind('/');
+    return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+CommitGroup *g_active_group = nullptr;
+}  // namespace
+
+std::string resolve_symlinks(const std::string &path) {
+    std::string p = path;
+    for (int hops = 0; hops < 40; ++hops) {
+        struct stat st;
+        if (lstat(p.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return p;
+        std::vector<char> buf(size_t(st.st_size > 0 ? st.st_size : 255) + 1);
+        ssize_t n = readlink(p.c_str(), buf.data(), buf.size());
+        if (n < 0) fail("%s: %s", path.c_str(), std::strerror(errno));
+        std::string link(buf.data(), size_t(n));
+        p = (link.empty() || link[0] == '/') ? link : dir_of(p) + "/" + link;
+    }
+    fail("%s: %s", path.c_str(), std::strerror(ELOOP));
+}
+
 OutputFile::OutputFile(const std::string &path, bool force) {
     if (path == "-") {
         name_ = "(stdout)";
@@ -119,13 +146,27 @@ OutputFile::OutputFile(const std::string &path, bool force) {
         return;
     }
     name_ = path;
-    std::string dir = ".", base = path;
-    size_t slash = path.rfind('/');
-    if (slash != std::string::npos) {
-        dir = slash == 0 ? "/" : path.substr(0, slash);
-        base = path.substr(slash + 1);
-    }
+    target_ = resolve_symlinks(path);
+    std::string dir = dir_of(target_), base = base_of(target_);
     if (base.empty()) fail("%s: output path names a directory", path.c_str());
+    struct stat st;
+    if (stat(target_.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+        if (S_ISDIR(st.st_mode)) fail("%s: is a directory", path.c_str());
+        // A FIFO's open blocks until a reader comes, as the shell's '>' does.
+        int fd = open(target_.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
+        if (fd < 0) fail("%s: %s", path.c_str(), std::strerror(errno));
+        if (!force && isatty(fd)) {
+            close(fd);
+            fail("%s: refusing to write binary data to a terminal; use --force", path.c_str());
+        }
+        f_ = fdopen(fd, "wb");
+        if (!f_) {
+            close(fd);
+            fail("%s: %s", path.c_str(), std::strerror(errno));
+        }
+        direct_ = true;
+        return;
+    }
     std::string tmpl = dir + "/." + base + ".tmp.XXXXXX";
     std::vector<char> buf(tmpl.begin(), tmpl.end());
     buf.push_back('\0');
@@ -153,6 +194,7 @@ OutputFile::~OutputFile() {
         return;
     }
     if (f_) std::fclose(f_);
+    if (direct_) return;
     unlink(tmp_.c_str());
     unregister_temp_file(tmp_.c_str());
 }
@@ -181,11 +223,109 @@ void OutputFile::commit() {
     }
     int rc = std::fclose(f_);
     f_ = nullptr;
-    if (rc != 0) fail("%s: write error: %s", name_.c_str(), std::strerror(errno));
-    if (std::rename(tmp_.c_str(), name_.c_str()) != 0)
-        fail("%s: cannot rename the temporary file into place: %s", name_.c_str(), std::strerror(errno));
-    unregister_temp_file(tmp_.c_str());
+    if (rc != 0) {
+        if (direct_ && errno == EPIPE) throw PipeClosed();
+        fail("%s: write error: %s", name_.c_str(), std::strerror(errno));
+    }
     committed_ = true;
+    if (direct_) return;
+    if (CommitGroup *g = CommitGroup::active()) {
+        g->add(tmp_, target_, name_);  // the group renames it, or removes it
+        return;
+    }
+    if (std::rename(tmp_.c_str(), target_.c_str()) != 0) {
+        int e = errno;
+        unlink(tmp_.c_str());
+        unregister_temp_file(tmp_.c_str());
+        fail("%s: cannot rename the temporary file into place: %s", name_.c_str(), std::strerror(e));
+    }
+    unregister_temp_file(tmp_.c_str());
+}
+
+// ---------------------------------------------------------------------------------------
+
+CommitGroup::CommitGroup() : outer_(g_active_group) { g_active_group = this; }
+
+CommitGroup::~CommitGroup() {
+    for (const Pending &p : pending_) {
+        unlink(p.tmp.c_str());
+        unregister_temp_file(p.tmp.c_str());
+    }
+    g_active_group = outer_;
+}
+
+CommitGroup *CommitGroup::active() { return g_active_group; }
+
+void CommitGroup::add(const std::string &tmp, const std::string &target, const std::string &name) {
+    pending_.push_back({tmp, target, name});
+}
+
+void CommitGroup::commit() {
+    // Every file is complete and closed by now; only renames remain, which fail only for
+    // reasons (a vanished folder, a read-only remount) that no ordering could prevent.
+    while (!pending_.empty()) {
+        Pending p = pending_.front();
+        pending_.erase(pending_.begin());
+        if (std::rename(p.tmp.c_str(), p.target.c_str()) != 0) {
+            int e = errno;
+            unlink(p.tmp.c_str());
+            unregister_temp_file(p.tmp.c_str());
+            fail("%s: cannot rename the temporary file into place: %s", p.name.c_str(), std::strerror(e));
+        }
+        unregister_temp_file(p.tmp.c_str());
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+
+namespace {
+struct FileId {
+    bool valid = false;
+    dev_t dev = 0;
+    ino_t ino = 0;
+    std::string real;  // for a path not yet there
+};
+
+FileId file_id(const std::string &path) {
+    FileId id;
+    if (path.empty() || path == "-") return id;
+    struct stat st;
+    if (stat(path.c_str(), &st) == 0) {
+        if (!S_ISREG(st.st_mode)) return id;
+        id.valid = true;
+        id.dev = st.st_dev;
+        id.ino = st.st_ino;
+        return id;
+    }
+    std::string target = resolve_symlinks(path);
+    char *dir = realpath(dir_of(target).c_str(), nullptr);
+    if (!dir) return id;  // opening it will fail with a clear message
+    id.real = std::string(dir) + "/" + base_of(target);
+    std::free(dir);
+    id.valid = true;
+    return id;
+}
+
+bool same_file(const FileId &a, const FileId &b) {
+    if (!a.valid || !b.valid) return false;
+    if (!a.real.empty() || !b.real.empty()) return a.real == b.real;
+    return a.dev == b.dev && a.ino == b.ino;
+}
+}  // namespace
+
+void refuse_aliasing(const std::vector<std::string> &inputs, const std::vector<std::string> &outputs) {
+    std::vector<FileId> in, out;
+    for (const auto &p : inputs) in.push_back(file_id(p));
+    for (const auto &p : outputs) out.push_back(file_id(p));
+    for (size_t o = 0; o < outputs.size(); ++o) {
+        for (size_t i = 0; i < inputs.size(); ++i)
+            if (same_file(out[o], in[i]))
+                fail("%s: the output is also the input '%s'; refusing to overwrite it", outputs[o].c_str(),
+                     inputs[i].c_str());
+        for (size_t p = 0; p < o; ++p)
+            if (same_file(out[o], out[p]))
+                fail("%s: names the same file as the output '%s'", outputs[o].c_str(), outputs[p].c_str());
+    }
 }
 
 std::string read_text_file(const std::string &path) {

@@ -5,7 +5,15 @@
 //
 // OutputFile writes to a temporary file beside the target and renames it on commit(), so a
 // crash, an error or Ctrl-C never leaves a partial output. The temporary files in flight are
-// registered so the signal handler (signals.h) can remove them.
+// registered so the signal handler (signals.h) can remove them. Only a regular file or a new
+// path is replaced that way: renaming over a character device, a FIFO or a socket would turn
+// it into a regular file (and /dev/full would report success), so those are written straight
+// through; a symlink is followed and its target replaced, the link kept (as coreutils and
+// samtools do).
+//
+// CommitGroup makes the outputs of one run all-or-nothing: while one is alive, commit() only
+// closes the temporary file, and the group renames every one into place when it is committed
+// itself (run_tool does that when the tool's body returns).
 #pragma once
 #include <cstdint>
 #include <cstdio>
@@ -60,15 +68,46 @@ public:
     bool is_stdout() const { return is_stdout_; }
     void write(const void *data, size_t n);
     void flush();
-    // Close and rename into place. Throws Error on any I/O failure seen so far.
+    // Close and rename into place (or hand the temporary file to the active CommitGroup).
+    // Throws Error on any I/O failure seen so far.
     void commit();
 
 private:
-    std::string name_, tmp_;
+    std::string name_, tmp_, target_;
     FILE *f_ = nullptr;
     bool is_stdout_ = false;
+    bool direct_ = false;  // a device, FIFO or socket: written in place, nothing to rename
     bool committed_ = false;
 };
+
+class CommitGroup {
+public:
+    CommitGroup();   // the innermost live group receives the commits
+    ~CommitGroup();  // without commit(): removes every temporary file handed to it
+    CommitGroup(const CommitGroup &) = delete;
+    CommitGroup &operator=(const CommitGroup &) = delete;
+    // Renames every file handed to it into place, in the order they were committed.
+    void commit();
+    static CommitGroup *active();
+    void add(const std::string &tmp, const std::string &target, const std::string &name);
+
+private:
+    struct Pending {
+        std::string tmp, target, name;
+    };
+    std::vector<Pending> pending_;
+    CommitGroup *outer_;
+};
+
+// Follows a chain of symlinks to the path it ends at (which need not exist: a dangling link
+// names the file to create). Throws Error on a loop.
+std::string resolve_symlinks(const std::string &path);
+
+// Refuses (Error, exit 1) when an output names the same file as an input or another output
+// (same device and inode; for a path not yet there, the same real path), so that
+// `gmm-fit P --init I -o P` cannot replace its own input. "-" and empty paths are skipped, and
+// so are devices and FIFOs (writing /dev/null twice is harmless).
+void refuse_aliasing(const std::vector<std::string> &inputs, const std::vector<std::string> &outputs);
 
 // Whole-file helpers for small text files (scenes, meshes are read by their own loaders).
 std::string read_text_file(const std::string &path);

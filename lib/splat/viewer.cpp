@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "util/log.h"
+#include "io/stream.h"
 #include "util/error.h"
 #include "splat/app.h"
 #include "splat/controls.h"
@@ -242,11 +243,14 @@ Image Viewer::untrimmed_image() {
 
 void Viewer::save(const std::string &base) {
     Image img = untrimmed_image();
+    // A screenshot is wanted now, not when the run's outputs are committed at exit.
+    CommitGroup now;
     write_exr(base + ".exr", img,
               {{"software", std::string("gmm-splat ") + kVersion},
                {"input", source(frame_).path()},
                {"camera", control_.options()}});
     write_png(base + ".png", img, exposure_ + std::log2(scale_));
+    now.commit();
     info("saved %s.exr and %s.png", base.c_str(), base.c_str());
 }
 
