@@ -216,6 +216,44 @@ TEST(PhotonFile, RejectsBadValuesEvenWithValidChecksums) {
     EXPECT_EQ(fault_of(p), int(Fault::Record));
 }
 
+// Flux is power / (paths summed over batches): the reader every tool uses refuses a sum that
+// wraps around and a batch of photons from no path, even when other batches count paths.
+TEST(PhotonFile, ImpossiblePathCountsAreFormatErrors) {
+    auto write = [](const std::string &p, uint64_t paths_a, uint64_t paths_b) {
+        OutputFile out(p);
+        PhotonWriter w(out, Metadata());
+        w.write_batch(random_photons(3, 1), paths_a);
+        w.write_batch(random_photons(2, 2), paths_b);
+        out.commit();
+    };
+    std::string p = temp_path("paths.photons");
+    write(p, UINT64_MAX, 2);
+    EXPECT_THROW(read_photons(p), FormatError);
+    EXPECT_EQ(fault_of(p), int(Fault::Header));
+    write(p, 5, 0);
+    EXPECT_THROW(read_photons(p), FormatError);
+    EXPECT_EQ(fault_of(p), int(Fault::Header));
+    {
+        InputStream in(p);
+        PhotonReader r(in);
+        PhotonBatch b;
+        EXPECT_TRUE(r.next(b));
+        EXPECT_THROW(r.next(b), FormatError);
+    }
+    write(p, UINT64_MAX - 2, 2);  // the largest sum is fine
+    EXPECT_EQ(read_photons(p).paths, UINT64_MAX);
+    // A batch of no photons may count paths, or none.
+    {
+        OutputFile out(p);
+        PhotonWriter w(out, Metadata());
+        w.write_batch(random_photons(3, 1), 4);
+        w.write_batch(std::vector<Photon>(), 0);
+        w.write_batch(std::vector<Photon>(), 7);
+        out.commit();
+    }
+    EXPECT_EQ(read_photons(p).paths, 11u);
+}
+
 TEST(PhotonFile, ClaimedCountLargerThanFileIsTruncatedBeforeAllocating) {
     std::string p = temp_path("huge.photons");
     UnitHeader h;
