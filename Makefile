@@ -2,7 +2,8 @@
 # lib/WING/foo.cpp, lib/WING/foo_test.cpp or tools/bar.cpp needs no edit here.
 #
 #   make            library + tools into bin/
-#   make test       unit, CLI, Python-reader and brief fuzz tests (SANITIZE=1: ASan+UBSan)
+#   make test       unit, CLI, Python-reader and brief fuzz tests (SANITIZE=1: ASan+UBSan;
+#                   CXX=clang++: built with clang into build/clang)
 #   make bench      benchmarks in tests/bench/
 #   make fuzz       longer fuzzing of every reader (FUZZ_SECONDS per target)
 #   make demo       the sphere-caustic example end to end
@@ -14,14 +15,22 @@ SANITIZE  ?= 0
 OPT       ?= -O2
 JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
 
+# Another compiler builds into its own folder (objects of two compilers must not mix):
+# `make test CXX=clang++` builds into build/clang (build/clang-asan with SANITIZE=1).
+ifneq ($(findstring clang,$(CXX)),)
+  CXXTAG  := clang
+else
+  CXXTAG  :=
+endif
+
 ifeq ($(SANITIZE),1)
-  BUILD   := build/asan
-  BIN     := build/asan/bin
+  BUILD   := build/$(if $(CXXTAG),$(CXXTAG)-)asan
+  BIN     := $(BUILD)/bin
   SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
   OPT     := -O1 -g
 else
-  BUILD   := build/release
-  BIN     := bin
+  BUILD   := $(if $(CXXTAG),build/$(CXXTAG),build/release)
+  BIN     := $(if $(CXXTAG),$(BUILD)/bin,bin)
   SANFLAGS :=
 endif
 

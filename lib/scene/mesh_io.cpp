@@ -296,11 +296,15 @@ TriangleMesh load_ply(const std::string &path) {
             }
             body.end_element(what, i);
             if (is_vertex) {
-                glm::vec3 p(float(vals[size_t(ix)]), float(vals[size_t(iy)]), float(vals[size_t(iz)]));
+                // static_cast, not float(...): "p(float(vals[i]), ...)" parses as a function declaration
+                // to clang 14 (the most vexing parse).
+                glm::vec3 p(static_cast<float>(vals[size_t(ix)]), static_cast<float>(vals[size_t(iy)]),
+                            static_cast<float>(vals[size_t(iz)]));
                 check_finite(path, "vertex", i, p);
                 m.positions.push_back(p);
                 if (normals) {
-                    glm::vec3 n(float(vals[size_t(inx)]), float(vals[size_t(iny)]), float(vals[size_t(inz)]));
+                    glm::vec3 n(static_cast<float>(vals[size_t(inx)]), static_cast<float>(vals[size_t(iny)]),
+                                static_cast<float>(vals[size_t(inz)]));
                     check_finite(path, "normal of vertex", i, n);
                     float len = glm::length(n);
                     m.normals.push_back(len > 0 ? n / len : glm::vec3(0.f));
