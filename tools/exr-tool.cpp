@@ -67,6 +67,7 @@ int main(int argc, char **argv) {
         auto *sum = app.add_subcommand("sum", "Print the channel sums");
         sum->add_option("file", out, "EXR")->required();
 
+        cli.add_force();
         cli.parse(argc, argv);
         if (add->parsed() || mean->parsed() || mont->parsed()) refuse_aliasing(in, {out});
         if (relmse->parsed()) {

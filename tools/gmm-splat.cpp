@@ -50,6 +50,7 @@ int main(int argc, char **argv) {
         vp::SplatJob job;
         vp::WindowOptions wopt;
         cli.add_threads();
+        cli.add_force();
         auto &app = cli.app();
         app.add_option("inputs", inputs,
                        "GMM or GMM-tree files, one per frame, or one frame pattern")

@@ -24,14 +24,19 @@ void print_usage_error(const char *message) {
                  tool_name().c_str());
 }
 
-// CLI11 converts "nan", "inf" and "1e999" to a double, and CLI::Range lets NaN through (every
+// CLI11 converts "nan" and "1e999" to a double, and CLI::Range lets NaN through (every
 // comparison with it is false); for an unsigned option it wraps "-1" and saturates
 // "18446744073709551616" to 2^64-1. Every number option of every tool gets these checks, as a
-// usage error; text that is no number at all is left to CLI11's own message.
-std::string check_finite(std::string &s) {
+// usage error; text that is no number at all is left to CLI11's own message. An infinity
+// spelt out ("inf") is meant (gmm-splat --exact-within inf): options it makes no sense for
+// refuse it by their range.
+std::string check_number(std::string &s) {
     char *end = nullptr;
+    errno = 0;
     double d = std::strtod(s.c_str(), &end);
-    if (end != s.c_str() && *end == '\0' && !std::isfinite(d)) return "'" + s + "' is not a finite number";
+    if (end == s.c_str() || *end != '\0') return "";
+    if (std::isnan(d)) return "'" + s + "' is not a number";
+    if (std::isinf(d) && errno == ERANGE) return "'" + s + "' is out of range of a double";
     return "";
 }
 
@@ -57,7 +62,7 @@ void add_number_checks(CLI::App &app) {
         // The type name carries the descriptions of the checks after a ':'.
         std::string t = o->get_type_name();
         t = t.substr(0, t.find(':'));
-        if (t == "FLOAT") o->check(CLI::Validator(check_finite, "", "finite"));
+        if (t == "FLOAT") o->check(CLI::Validator(check_number, "", "number"));
         else if (t == "UINT") o->check(CLI::Validator(check_unsigned, "", "unsigned"));
     }
     for (CLI::App *sub : app.get_subcommands({})) add_number_checks(*sub);
@@ -115,6 +120,7 @@ void Cli::parse(int argc, char **argv) {
         std::exit(2);
     }
     set_quiet(common.quiet);
+    set_force_binary(common.force);
     if (common.threads > 0)
         limit_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                        size_t(common.threads));

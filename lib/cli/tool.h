@@ -21,8 +21,8 @@ struct CommonOptions {
     bool force = false;   // allow binary output to a terminal
 };
 
-// Every number option is checked by Cli::parse: a FLOAT must be finite, a UINT neither
-// negative nor above 2^64-1 (usage errors). non_negative() adds ">= 0" without changing the
+// Every number option is checked by Cli::parse: a FLOAT must not be NaN nor overflow (1e999),
+// a UINT neither negative nor above 2^64-1 (usage errors). non_negative() adds ">= 0" without changing the
 // type shown in --help.
 CLI::Validator non_negative();
 

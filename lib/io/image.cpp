@@ -59,7 +59,7 @@ bool has_extension(const std::string &path, const std::string &ext) {
 
 void write_exr(const std::string &path, const Image &img, const ImageMetadata &meta) {
     if (img.width <= 0 || img.height <= 0) fail("%s: cannot write an empty image", path.c_str());
-    OutputFile out(path, true);
+    OutputFile out(path, force_binary());
     try {
         Imf::Header h(img.width, img.height);
         h.compression() = Imf::ZIP_COMPRESSION;
@@ -131,7 +131,7 @@ void write_png(const std::string &path, const Image &img, double exposure) {
     std::string data;
     if (!stbi_write_png_to_func(stb_sink, &data, img.width, img.height, 3, px.data(), img.width * 3))
         fail("%s: PNG encoding failed", path.c_str());
-    OutputFile out(path, true);
+    OutputFile out(path, force_binary());
     out.write(data.data(), data.size());
     out.commit();
 }

@@ -120,7 +120,11 @@ std::string base_of(const std::string &path) {
     return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 CommitGroup *g_active_group = nullptr;
+bool g_force_binary = false;
 }  // namespace
+
+void set_force_binary(bool force) { g_force_binary = force; }
+bool force_binary() { return g_force_binary; }
 
 std::string resolve_symlinks(const std::string &path) {
     std::string p = path;

@@ -109,6 +109,11 @@ std::string resolve_symlinks(const std::string &path);
 // so are devices and FIFOs (writing /dev/null twice is harmless).
 void refuse_aliasing(const std::vector<std::string> &inputs, const std::vector<std::string> &outputs);
 
+// Whether binary output may go to a terminal (--force), for writers deep in a call chain
+// (images) that are given no force argument; Cli::parse sets it.
+void set_force_binary(bool force);
+bool force_binary();
+
 // Whole-file helpers for small text files (scenes, meshes are read by their own loaders).
 std::string read_text_file(const std::string &path);
 

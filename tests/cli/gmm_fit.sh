@@ -80,12 +80,12 @@ awk -v f="$free" -v h="$half" -v s="$held" 'BEGIN { exit !(f > 0 && h < 0.6 * f 
 # --time: stops early, still writes a valid model, exit 0.
 "$SYNTH" big.vph -n 300000 --seed 7
 gmm-init big.vph -k 512 -o big_init.gmm -q
-gmm-fit big.vph --init big_init.gmm -o timed.gmm --time 0.3 --eps -1 2> timed.err
+gmm-fit big.vph --init big_init.gmm -o timed.gmm --time 0.3 --eps 0 2> timed.err
 expect_grep 'fit_status=time-limit' <(gmm-info timed.gmm)
 
 # Ctrl-C: the best model so far is written and the exit status is 130.
 set +e
-gmm-fit big.vph --init big_init.gmm -o int.gmm --eps -1 --max-iterations 100000 2> int.err &
+gmm-fit big.vph --init big_init.gmm -o int.gmm --eps 0 --max-iterations 100000 2> int.err &
 pid=$!
 for _ in $(seq 100); do grep -q 'iter +3 ' int.err 2>/dev/null && break; sleep 0.1; done
 kill -INT $pid

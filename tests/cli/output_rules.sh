@@ -95,8 +95,19 @@ expect_exit 2 gmm-fit photons-a.photons --init model.gmm --eps nan -o sink.out
 expect_exit 2 gmm-fit photons-a.photons --init model.gmm --eps -1 -o sink.out
 expect_exit 2 gmm-fit photons-a.photons --init model.gmm --time inf -o sink.out
 expect_exit 2 gmm-tree model.gmm --eps-radiance nan -o sink.out
+expect_grep 'not a number' err.txt
 expect_exit 2 gmm-render "$SCENE" tree.gtree --exposure 1e999 -o sink.out
-expect_grep 'not a finite number' err.txt
+expect_grep 'out of range' err.txt
 expect_exit 0 photon-shoot "$SCENE" --seed 18446744073709551615 -n 10 -q -o sink.out
+# 9. The image writers refuse binary output to a terminal too, unless --force (script(1) gives
+# the tool a pseudo-terminal).
+for cmd in "gmm-render $SCENE tree.gtree --resolution 16,12 -q -o r2.exr --png -" \
+           "gmm-render $SCENE tree.gtree --resolution 16,12 -q -o r2.exr --time-map -" \
+           "exr-tool add - r.exr t.exr" "exr-tool montage - r.exr t.exr"; do
+    script -qec "$cmd" /dev/null > tty.txt 2>&1 && fail "'$cmd' wrote binary to a terminal"
+    grep -q 'refusing to write binary data to a terminal' tty.txt || { cat tty.txt; fail "'$cmd': no clear refusal"; }
+done
+[ ! -e r2.exr ] || fail "r2.exr written by a run that failed on another output"
+script -qec "exr-tool --force add - r.exr t.exr" /dev/null > tty.txt 2>&1 || { cat tty.txt; fail "--force refused"; }
 no_temps "at the end"
 echo ok
