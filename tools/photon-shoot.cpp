@@ -43,6 +43,7 @@ int main(int argc, char **argv) {
         cli.parse(argc, argv);
         vp::refuse_aliasing({scene_path}, {out, surface_out});
         if (stream && out != "-") vp::fail("--stream writes to standard output: use -o - and a pipe");
+        if (stream) vp::closed_pipe_ends_output();
         if (stream && !surface_out.empty()) vp::fail("--stream cannot be combined with --surface-photons");
 
         vp::Scene scene = vp::load_scene(scene_path, frame);

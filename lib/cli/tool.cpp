@@ -68,6 +68,8 @@ void add_number_checks(CLI::App &app) {
     for (CLI::App *sub : app.get_subcommands({})) add_number_checks(*sub);
 }
 
+bool g_closed_pipe_ends_output = false;
+
 // Help in the samtools style: usage, description, options with [defaults].
 class Formatter : public CLI::Formatter {
 public:
@@ -141,6 +143,8 @@ bool close_stdout(const char *tool) {
     return false;
 }
 
+void closed_pipe_ends_output() { g_closed_pipe_ends_output = true; }
+
 int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body) {
     (void)argc;
     (void)argv;
@@ -156,7 +160,11 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
         rc = body();
         outputs.commit();
     } catch (const PipeClosed &) {
-        return 0;  // the reader stopped listening: that ends a stream, it is not a failure
+        // The reader stopped listening: that ends a stream (photon-shoot --stream), but any
+        // other output is incomplete.
+        if (g_closed_pipe_ends_output) return 0;
+        std::fprintf(stderr, "%s: (stdout): output pipe closed by the reader before the output was complete\n", tool);
+        return 1;
     } catch (const UsageError &e) {
         std::fflush(stdout);
         print_usage_error(e.what());

@@ -48,6 +48,11 @@ private:
 // vp::Error (exit 1) and prints "tool: message". Returns the exit status.
 int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body);
 
+// A tool whose output is an endless stream (photon-shoot --stream) calls this: a reader that
+// closes the pipe then ends it with exit 0. Otherwise a closed pipe is exit 1: the output was
+// cut short.
+void closed_pipe_ends_output();
+
 // Checks and closes stdout at exit; false (after printing why) if any write to it failed.
 bool close_stdout(const char *tool);
 

@@ -109,5 +109,15 @@ for cmd in "gmm-render $SCENE tree.gtree --resolution 16,12 -q -o r2.exr --png -
 done
 [ ! -e r2.exr ] || fail "r2.exr written by a run that failed on another output"
 script -qec "exr-tool --force add - r.exr t.exr" /dev/null > tty.txt 2>&1 || { cat tty.txt; fail "--force refused"; }
+# 14. A closed pipe cuts a photon file short: exit 1, except for --stream, where it is the end.
+set +o pipefail
+photon-shoot "$SCENE" -n 200000 -q -o - 2>err.txt | head -c 100 >/dev/null
+rc=${PIPESTATUS[0]}
+[ "$rc" = 1 ] || fail "photon-shoot into a closed pipe exited $rc"
+expect_grep 'pipe closed' err.txt
+photon-shoot "$SCENE" --stream -q -o - 2>err.txt | head -c 100 >/dev/null
+rc=${PIPESTATUS[0]}
+[ "$rc" = 0 ] || { cat err.txt; fail "photon-shoot --stream into a closed pipe exited $rc"; }
+set -o pipefail
 no_temps "at the end"
 echo ok
