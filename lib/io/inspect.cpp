@@ -49,9 +49,14 @@ void print_metadata(const Metadata &m, FILE *out) {
     if (m.empty()) return;
     std::fprintf(out, "metadata:\n");
     for (const auto &e : m.entries()) {
-        std::string v = e.second;
-        for (char &c : v)
-            if (c == '\t') c = ' ';
+        // Control characters (ESC, BEL) would reach the terminal raw: shown as \xNN.
+        std::string v;
+        for (char c : e.second) {
+            unsigned char u = (unsigned char)c;
+            if (c == '\t') v += ' ';
+            else if (u < 0x20 || u == 0x7F) v += strprintf("\\x%02x", u);
+            else v += c;
+        }
         std::fprintf(out, "  %s=%s\n", e.first.c_str(), v.c_str());
     }
 }

@@ -33,11 +33,51 @@ void Metadata::set(const std::string &key, const std::string &value) {
     add(key, value);
 }
 
+namespace {
+// Length of the well-formed UTF-8 sequence at s[i], 0 if there is none.
+size_t utf8_sequence(const std::string &s, size_t i) {
+    auto b = [&](size_t k) { return (unsigned char)s[k]; };
+    unsigned char c = b(i);
+    if (c < 0x80) return 1;
+    size_t n = c >= 0xC2 && c <= 0xDF ? 2 : c >= 0xE0 && c <= 0xEF ? 3 : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
+    if (n == 0 || i + n > s.size()) return 0;
+    for (size_t k = 1; k < n; ++k)
+        if ((b(i + k) & 0xC0) != 0x80) return 0;
+    unsigned char c1 = b(i + 1);
+    if (c == 0xE0 && c1 < 0xA0) return 0;   // overlong
+    if (c == 0xED && c1 > 0x9F) return 0;   // UTF-16 surrogates
+    if (c == 0xF0 && c1 < 0x90) return 0;   // overlong
+    if (c == 0xF4 && c1 > 0x8F) return 0;   // above U+10FFFF
+    return n;
+}
+}  // namespace
+
+bool Metadata::valid_utf8(const std::string &s) {
+    for (size_t i = 0; i < s.size();) {
+        size_t n = utf8_sequence(s, i);
+        if (n == 0) return false;
+        i += n;
+    }
+    return true;
+}
+
 void Metadata::add(const std::string &key, const std::string &value) {
     if (!valid_key(key)) fail("invalid metadata key '%s' (use a-z 0-9 _ . -)", key.c_str());
-    std::string v = value;
-    for (char &c : v)
-        if (c == '\n' || c == '\r' || c == '\0') c = ' ';
+    // Values come from command lines and file names, which may be any bytes: a byte that is
+    // not UTF-8 becomes U+FFFD, so that no writer makes a file the readers refuse.
+    std::string v;
+    for (size_t i = 0; i < value.size();) {
+        size_t n = utf8_sequence(value, i);
+        if (n == 0) {
+            v += "\xEF\xBF\xBD";
+            ++i;
+            continue;
+        }
+        char c = value[i];
+        if (c == '\n' || c == '\r' || c == '\0') v += ' ';
+        else v.append(value, i, n);
+        i += n;
+    }
     entries_.emplace_back(key, v);
 }
 
@@ -112,6 +152,8 @@ Metadata Metadata::parse(const std::string &text, const std::string &what) {
             fail("%s: metadata line %zu: invalid key '%s'", what.c_str(), line, key.c_str());
         if (!valid_value(value) || value.find('\0') != std::string::npos)
             fail("%s: metadata line %zu: invalid characters in value", what.c_str(), line);
+        if (!valid_utf8(value))
+            fail("%s: metadata line %zu: value is not valid UTF-8", what.c_str(), line);
         m.entries_.emplace_back(key, value);
         pos = nl + 1;
         ++line;

@@ -37,6 +37,9 @@ public:
 
     static bool valid_key(const std::string &key);
     static bool valid_value(const std::string &value);
+    // Well-formed UTF-8 (no overlong forms, surrogates or code points above U+10FFFF), as
+    // formats/README.md requires of metadata text.
+    static bool valid_utf8(const std::string &s);
 
 private:
     std::vector<Entry> entries_;
