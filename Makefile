@@ -2,7 +2,8 @@
 # lib/WING/foo.cpp, lib/WING/foo_test.cpp or tools/bar.cpp needs no edit here.
 #
 #   make            library + tools into bin/, their man pages and bash completion into build/
-#   make test       unit, CLI, Python-package and brief fuzz tests (SANITIZE=1: ASan+UBSan)
+#   make test       unit, CLI, Python-package and brief fuzz tests (SANITIZE=1: ASan+UBSan;
+#                   CXX=clang++: built with clang into build/clang)
 #   make bench      benchmarks in tests/bench/
 #   make mutate     mutation testing: each tests/mutations/*.mut bug must fail the tests
 #   make fuzz       longer fuzzing of every reader (FUZZ_SECONDS per target)
@@ -21,14 +22,22 @@ ifeq ($(filter -j%,$(MAKEFLAGS)),)
   MAKEFLAGS += -j$(JOBS)
 endif
 
+# Another compiler builds into its own folder (objects of two compilers must not mix):
+# `make test CXX=clang++` builds into build/clang (build/clang-asan with SANITIZE=1).
+ifneq ($(findstring clang,$(CXX)),)
+  CXXTAG  := clang
+else
+  CXXTAG  :=
+endif
+
 ifeq ($(SANITIZE),1)
-  BUILD   := build/asan
-  BIN     := build/asan/bin
+  BUILD   := build/$(if $(CXXTAG),$(CXXTAG)-)asan
+  BIN     := $(BUILD)/bin
   SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
   OPT     := -O1 -g
 else
-  BUILD   := build/release
-  BIN     := bin
+  BUILD   := $(if $(CXXTAG),build/$(CXXTAG),build/release)
+  BIN     := $(if $(CXXTAG),$(BUILD)/bin,bin)
   SANFLAGS :=
 endif
 
@@ -217,7 +226,7 @@ clean:
 	rm -rf build bin out python/build python/*.egg-info
 
 help:
-	@sed -n '2,12p' Makefile
+	@sed -n '2,13p' Makefile
 
 -include $(LIB_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(TOOL_SRC:tools/%.cpp=$(BUILD)/tools/%.d) \
          $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/tests/progs/%.d)

@@ -4,12 +4,14 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <cstring>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
 
 #include "util/error.h"
 #include "io/format_common.h"
 #include "io/metadata.h"
+#include "io/stream.h"
 #include "util/log.h"
 #include "util/signals.h"
 
@@ -22,12 +24,60 @@ void print_usage_error(const char *message) {
                  tool_name().c_str());
 }
 
+// CLI11 converts "nan" and "1e999" to a double, and CLI::Range lets NaN through (every
+// comparison with it is false); for an unsigned option it wraps "-1" and saturates
+// "18446744073709551616" to 2^64-1. Every number option of every tool gets these checks, as a
+// usage error; text that is no number at all is left to CLI11's own message. An infinity
+// spelt out ("inf") is meant (gmm-splat --exact-within inf): options it makes no sense for
+// refuse it by their range.
+std::string check_number(std::string &s) {
+    char *end = nullptr;
+    errno = 0;
+    double d = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0') return "";
+    if (std::isnan(d)) return "'" + s + "' is not a number";
+    if (std::isinf(d) && errno == ERANGE) return "'" + s + "' is out of range of a double";
+    return "";
+}
+
+std::string check_unsigned(std::string &s) {
+    size_t i = s.find_first_not_of(" \t");
+    if (i != std::string::npos && s[i] == '-') return "'" + s + "' is negative";
+    errno = 0;
+    char *end = nullptr;
+    std::strtoull(s.c_str(), &end, 0);
+    if (end != s.c_str() && errno == ERANGE) return "'" + s + "' is out of range (at most 18446744073709551615)";
+    return "";
+}
+
+std::string check_non_negative(std::string &s) {
+    char *end = nullptr;
+    double d = std::strtod(s.c_str(), &end);
+    if (end != s.c_str() && *end == '\0' && d < 0) return "'" + s + "' is negative";
+    return "";
+}
+
+void add_number_checks(CLI::App &app) {
+    for (CLI::Option *o : app.get_options()) {
+        // The type name carries the descriptions of the checks after a ':'.
+        std::string t = o->get_type_name();
+        t = t.substr(0, t.find(':'));
+        if (t == "FLOAT") o->check(CLI::Validator(check_number, "", "number"));
+        else if (t == "UINT") o->check(CLI::Validator(check_unsigned, "", "unsigned"));
+    }
+    for (CLI::App *sub : app.get_subcommands({})) add_number_checks(*sub);
+}
+
+bool g_closed_pipe_ends_output = false;
+
 // Help in the samtools style: usage, description, options with [defaults].
 class Formatter : public CLI::Formatter {
 public:
     Formatter() { column_width(34); }
 };
 }  // namespace
+
+CLI::Validator non_negative() { return CLI::Validator(check_non_negative, "", "non-negative"); }
 
 Cli::Cli(const std::string &tool, const std::string &description) : app_(description, tool) {
     set_tool_name(tool);
@@ -58,23 +108,42 @@ void Cli::add_force() {
 }
 
 void Cli::parse(int argc, char **argv) {
+    add_number_checks(app_);
     try {
         app_.parse(argc, argv);
     } catch (const CLI::CallForHelp &e) {
         std::fputs(app_.help().c_str(), stdout);
-        std::exit(0);
+        std::exit(close_stdout(tool_name().c_str()) ? 0 : 1);
     } catch (const CLI::CallForVersion &e) {
         std::printf("%s\n", e.what());
-        std::exit(0);
+        std::exit(close_stdout(tool_name().c_str()) ? 0 : 1);
     } catch (const CLI::ParseError &e) {
         print_usage_error(e.what());
         std::exit(2);
     }
     set_quiet(common.quiet);
+    set_force_binary(common.force);
     if (common.threads > 0)
         limit_ = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
                                                        size_t(common.threads));
 }
+
+bool close_stdout(const char *tool) {
+    // As GNU's close_stdout: an error on any earlier write sticks in ferror, and fclose
+    // reports what the last flush could not write (a full disk under '> file').
+    bool failed = std::ferror(stdout) != 0;
+    int err = failed ? errno : 0;
+    if (std::fclose(stdout) != 0 && !failed) {
+        failed = true;
+        err = errno;
+    }
+    // A reader that stopped listening (gmm-info ... | head) is not a failure of ours.
+    if (!failed || err == EPIPE) return true;
+    std::fprintf(stderr, "%s: write error on standard output: %s\n", tool, std::strerror(err ? err : EIO));
+    return false;
+}
+
+void closed_pipe_ends_output() { g_closed_pipe_ends_output = true; }
 
 int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body) {
     set_tool_name(tool);
@@ -84,9 +153,17 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
     int rc;
     try {
+        // Outputs of the run appear together, once the body has written all of them; an
+        // error in between leaves every existing file as it was.
+        CommitGroup outputs;
         rc = body();
+        outputs.commit();
     } catch (const PipeClosed &) {
-        return 0;  // the reader stopped listening: that ends a stream, it is not a failure
+        // The reader stopped listening: that ends a stream (photon-shoot --stream), but any
+        // other output is incomplete.
+        if (g_closed_pipe_ends_output) return 0;
+        std::fprintf(stderr, "%s: (stdout): output pipe closed by the reader before the output was complete\n", tool);
+        return 1;
     } catch (const UsageError &e) {
         std::fflush(stdout);
         print_usage_error(e.what());
@@ -99,10 +176,7 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
         std::fprintf(stderr, "%s: out of memory\n", tool);
         return 1;
     }
-    if (std::fflush(stdout) != 0 && errno != EPIPE) {
-        std::fprintf(stderr, "%s: writing standard output failed\n", tool);
-        return 1;
-    }
+    if (!close_stdout(tool)) return 1;
     return rc;
 }
 

@@ -21,6 +21,11 @@ struct CommonOptions {
     bool force = false;   // allow binary output to a terminal
 };
 
+// Every number option is checked by Cli::parse: a FLOAT must not be NaN nor overflow (1e999),
+// a UINT neither negative nor above 2^64-1 (usage errors). non_negative() adds ">= 0" without changing the
+// type shown in --help.
+CLI::Validator non_negative();
+
 class Cli {
 public:
     Cli(const std::string &tool, const std::string &description);
@@ -42,6 +47,14 @@ private:
 // Runs a tool body: installs signal handlers, sets the tool name for messages, catches
 // vp::Error (exit 1) and prints "tool: message". Returns the exit status.
 int run_tool(const char *tool, int argc, char **argv, const std::function<int()> &body);
+
+// A tool whose output is an endless stream (photon-shoot --stream) calls this: a reader that
+// closes the pipe then ends it with exit 0. Otherwise a closed pipe is exit 1: the output was
+// cut short.
+void closed_pipe_ends_output();
+
+// Checks and closes stdout at exit; false (after printing why) if any write to it failed.
+bool close_stdout(const char *tool);
 
 // Parse "a,b,c" numbers (for --crop and similar).
 std::vector<double> parse_number_list(const std::string &s, size_t expected, const char *what);

@@ -143,6 +143,19 @@ TEST(Metadata, RoundTripAndStrictParse) {
     EXPECT_THROW(Metadata::parse("noequals\n", "t"), Error);
     EXPECT_THROW(Metadata::parse("Upper=1\n", "t"), Error);
     EXPECT_THROW(Metadata::parse("k=1", "t"), Error);  // unterminated
+    // formats/README.md: metadata is UTF-8.
+    EXPECT_THROW(Metadata::parse("k=\xff\xfe\n", "t"), Error);
+    EXPECT_THROW(Metadata::parse("k=\xc0\xaf\n", "t"), Error);      // overlong '/'
+    EXPECT_THROW(Metadata::parse("k=\xed\xa0\x80\n", "t"), Error);  // a surrogate
+    EXPECT_THROW(Metadata::parse("k=\xf4\x90\x80\x80\n", "t"), Error);  // above U+10FFFF
+    EXPECT_THROW(Metadata::parse("k=\xe2\x82\n", "t"), Error);      // cut short
+    EXPECT_EQ(Metadata::parse("k=\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80\n", "t").get("k"),
+              std::string("\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80"));
+    // A writer turns bytes that are not UTF-8 (a Latin-1 file name) into U+FFFD.
+    Metadata w;
+    w.set("scene", "caf\xe9.json");
+    EXPECT_EQ(*w.get("scene"), "caf\xef\xbf\xbd.json");
+    EXPECT_NO_THROW(Metadata::parse(w.serialize(), "t"));
     EXPECT_THROW(m.add("bad key", "v"), Error);
 }
 
@@ -239,6 +252,44 @@ TEST(PhotonFile, RejectsBadValuesEvenWithValidChecksums) {
         out.commit();
     }
     EXPECT_EQ(fault_of(p), int(Fault::Record));
+}
+
+// Flux is power / (paths summed over batches): the reader every tool uses refuses a sum that
+// wraps around and a batch of photons from no path, even when other batches count paths.
+TEST(PhotonFile, ImpossiblePathCountsAreFormatErrors) {
+    auto write = [](const std::string &p, uint64_t paths_a, uint64_t paths_b) {
+        OutputFile out(p);
+        PhotonWriter w(out, Metadata());
+        w.write_batch(random_photons(3, 1), paths_a);
+        w.write_batch(random_photons(2, 2), paths_b);
+        out.commit();
+    };
+    std::string p = temp_path("paths.photons");
+    write(p, UINT64_MAX, 2);
+    EXPECT_THROW(read_photons(p), FormatError);
+    EXPECT_EQ(fault_of(p), int(Fault::Header));
+    write(p, 5, 0);
+    EXPECT_THROW(read_photons(p), FormatError);
+    EXPECT_EQ(fault_of(p), int(Fault::Header));
+    {
+        InputStream in(p);
+        PhotonReader r(in);
+        PhotonBatch b;
+        EXPECT_TRUE(r.next(b));
+        EXPECT_THROW(r.next(b), FormatError);
+    }
+    write(p, UINT64_MAX - 2, 2);  // the largest sum is fine
+    EXPECT_EQ(read_photons(p).paths, UINT64_MAX);
+    // A batch of no photons may count paths, or none.
+    {
+        OutputFile out(p);
+        PhotonWriter w(out, Metadata());
+        w.write_batch(random_photons(3, 1), 4);
+        w.write_batch(std::vector<Photon>(), 0);
+        w.write_batch(std::vector<Photon>(), 7);
+        out.commit();
+    }
+    EXPECT_EQ(read_photons(p).paths, 11u);
 }
 
 TEST(PhotonFile, ClaimedCountLargerThanFileIsTruncatedBeforeAllocating) {

@@ -38,7 +38,7 @@ dvec3 BruteForceGmm::radiance(const MediumSegment &s, EstimatorStats &stats) con
     return l;
 }
 
-LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : leaves_(tree.leaf_count), opt_(opt) {
+LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
     check_tree_structure(tree, "tree");
     nodes_.resize(tree.nodes.size());
     gauss_.resize(tree.nodes.size());

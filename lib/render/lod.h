@@ -59,7 +59,6 @@ private:
     };
     std::vector<Node> nodes_;
     std::vector<PreparedGaussian> gauss_;
-    uint32_t leaves_ = 0;
     LodOptions opt_;
 };
 
