@@ -8,9 +8,9 @@
 
 namespace vp {
 
-void CellStats::add(const dvec3 &x, double w, const dvec3 &rgb) {
+void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb) {
     double W1 = W + w;
-    dvec3 d = x - m;
+    glm::dvec3 d = x - m;
     if (W1 > 0) {
         m += d * (w / W1);
         M2 += Sym3::outer(d) * (W * w / W1);
@@ -30,7 +30,7 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     r.n = a.n + b.n;
     r.phi = a.phi + b.phi;
     if (r.W > 0) {
-        dvec3 d = a.m - b.m;
+        glm::dvec3 d = a.m - b.m;
         r.m = (a.m * a.W + b.m * b.W) / r.W;
         r.M2 = a.M2 + b.M2 + Sym3::outer(d) * (a.W * b.W / r.W);
     }
@@ -40,18 +40,18 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
 
 CellStats direct_stats(const WeightedPoint *p, size_t n) {
     CellStats s;
-    dvec3 sum(0.0);
+    glm::dvec3 sum(0.0);
     for (size_t i = 0; i < n; ++i) {
         double w = p[i].w;
         s.W += w;
         s.Q += w * w;
-        sum += dvec3(p[i].pos) * w;
-        s.phi += dvec3(p[i].phi);
+        sum += glm::dvec3(p[i].pos) * w;
+        s.phi += glm::dvec3(p[i].phi);
     }
     s.n = n;
     if (s.W <= 0) return s;
     s.m = sum / s.W;
-    for (size_t i = 0; i < n; ++i) s.M2 += Sym3::outer(dvec3(p[i].pos) - s.m) * double(p[i].w);
+    for (size_t i = 0; i < n; ++i) s.M2 += Sym3::outer(glm::dvec3(p[i].pos) - s.m) * double(p[i].w);
     return s;
 }
 
@@ -178,7 +178,7 @@ void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
         const WeightedPoint &p = points[i];
         if (!(p.w > 0)) continue;
         CellNode &leaf = nodes_[size_t(leaf_of(p.pos))];
-        leaf.s.add(dvec3(p.pos), p.w, dvec3(p.phi));
+        leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi));
         leaf.lo = glm::min(leaf.lo, p.pos);
         leaf.hi = glm::max(leaf.hi, p.pos);
     }

@@ -30,14 +30,14 @@ struct CellStats {
     double W = 0;      // Σ w
     double Q = 0;      // Σ w², for the effective sample count W²/Q
     uint64_t n = 0;    // raw count
-    dvec3 m{0.0};      // weighted mean
+    glm::dvec3 m{0.0};      // weighted mean
     Sym3 M2;           // Σ w (x − m)(x − m)ᵀ
-    dvec3 phi{0.0};    // Σ RGB power
+    glm::dvec3 phi{0.0};    // Σ RGB power
 
     double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
     // Weighted Welford step (docs/method.md §4.2).
-    void add(const dvec3 &x, double w, const dvec3 &rgb);
+    void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb);
     // Chan's parallel merge (docs/method.md §4.2): a ∪ b.
     static CellStats merged(const CellStats &a, const CellStats &b);
 };

@@ -23,9 +23,9 @@ constexpr size_t kChunkCells = 256;
 
 struct Acc {
     double R = 0;
-    dvec3 S1{0.0};
+    glm::dvec3 S1{0.0};
     Sym3 S2;
-    dvec3 phi{0.0};
+    glm::dvec3 phi{0.0};
 };
 
 struct ChunkOut {
@@ -191,12 +191,12 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
         EmComponent &a = mix.c[s], &b = mix.c[d];
         Eigen3 e(a.cov);
         double l1 = e.values[2];
-        dvec3 axis = e.vectors[2];
-        dvec3 off = axis * (0.5 * std::sqrt(std::max(l1, 0.0)));
+        glm::dvec3 axis = e.vectors[2];
+        glm::dvec3 off = axis * (0.5 * std::sqrt(std::max(l1, 0.0)));
         // The two halves keep the parent's first two moments: each loses ¼λ₁ along the axis.
         Sym3 cov = regularise_covariance(a.cov - Sym3::outer(axis) * (0.25 * l1), opt.cov_floor,
                                          opt.max_condition);
-        dvec3 power = (a.power + b.power) * 0.5;
+        glm::dvec3 power = (a.power + b.power) * 0.5;
         b = a;
         a.mean += off;
         b.mean -= off;
@@ -228,7 +228,7 @@ double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::
         pseudo.m = q.mean;
         pseudo.M2 = q.cov;
         F += r0 * cell_log_term(mix.eval[s], cell_term(pseudo, mix.origin));
-        const dvec3 d = q.mean - mix.eval[s].mean;
+        const glm::dvec3 d = q.mean - mix.eval[s].mean;
         Acc &a = acc[s];
         a.R += r0;
         a.S1 += d * r0;
@@ -259,7 +259,7 @@ std::vector<Gaussian> Mixture::to_gaussians() const {
         out[i].mean = c[i].mean;
         out[i].cov = writable_covariance(c[i].cov);
         out[i].weight = c[i].alive ? c[i].weight : 0.0;
-        out[i].power = glm::max(c[i].power, dvec3(0.0));
+        out[i].power = glm::max(c[i].power, glm::dvec3(0.0));
     }
     return out;
 }
@@ -279,7 +279,7 @@ void Mixture::prepare(const EmOptions &opt) {
         }
         g.prec = ch.inverse();
         g.log_norm = std::log(g.weight) - 0.5 * (3 * kLog2Pi + ch.log_det());
-        dvec3 r = glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz)) * opt.cull_sigma;
+        glm::dvec3 r = glm::sqrt(glm::dvec3(g.cov.xx, g.cov.yy, g.cov.zz)) * opt.cull_sigma;
         b.lo = glm::vec3(g.mean - r);
         b.hi = glm::vec3(g.mean + r);
     }
@@ -301,7 +301,7 @@ void Mixture::prepare(const EmOptions &opt) {
             e.c = -std::numeric_limits<double>::infinity();
             continue;
         }
-        dvec3 mu = g.mean - origin;
+        glm::dvec3 mu = g.mean - origin;
         e.b = g.prec.mul(mu);
         e.c = g.log_norm - 0.5 * glm::dot(mu, e.b);
         const Sym3 &P = g.prec;
@@ -317,7 +317,7 @@ size_t Mixture::live() const {
     return n;
 }
 
-double Mixture::log_density(const dvec3 &x) const {
+double Mixture::log_density(const glm::dvec3 &x) const {
     double best = -std::numeric_limits<double>::infinity();
     std::vector<double> l(c.size(), best);
     for (size_t s = 0; s < c.size(); ++s) {
@@ -434,7 +434,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         const double *e = sc.ell.data();
         const size_t nc = cand.size();
         const double W = st.W;
-        const dvec3 m = st.m, phi = st.phi;
+        const glm::dvec3 m = st.m, phi = st.phi;
         const Sym3 M = st.M2;
         const EvalTerm *ev = mix.eval.data();
         Acc *dense = sc.dense.data();
@@ -449,8 +449,8 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             }
             Acc &a = dense[g];
             double rw = W * q;
-            dvec3 d = m - ev[g].mean;  // about the old mean (docs/method.md §5.3)
-            dvec3 u = d * rw;
+            glm::dvec3 d = m - ev[g].mean;  // about the old mean (docs/method.md §5.3)
+            glm::dvec3 u = d * rw;
             a.R += rw;
             a.S1 += u;
             a.S2.xx += q * M.xx + u.x * d.x;
@@ -505,7 +505,7 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
     st.F += st.prior_term;
     // Flux: each component's photons' and pseudo-cell's, averaged over its 1 + λ frames, so the
     // frame's total flux is smoothed too (its noise alone is a visible part of the flicker).
-    std::vector<dvec3> flux(K);
+    std::vector<glm::dvec3> flux(K);
     for (uint32_t s = 0; s < K; ++s) {
         flux[s] = acc[s].phi * inv_paths;
         if (prior && blended[s])
@@ -524,7 +524,7 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
             dead.push_back(s);
             continue;
         }
-        dvec3 delta = a.S1 / a.R;
+        glm::dvec3 delta = a.S1 / a.R;
         g.mean += delta;
         g.cov = regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor,
                                       opt.max_condition);

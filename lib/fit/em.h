@@ -28,10 +28,10 @@ struct EmOptions {
 };
 
 struct EmComponent {
-    dvec3 mean{0.0};
+    glm::dvec3 mean{0.0};
     Sym3 cov = Sym3::identity();
     double weight = 0;   // π_s
-    dvec3 power{0.0};    // RGB flux [W] from the last M-step's responsibilities
+    glm::dvec3 power{0.0};    // RGB flux [W] from the last M-step's responsibilities
     bool alive = true;
     // Derived by Mixture::prepare().
     Sym3 prec;
@@ -46,14 +46,14 @@ struct EmComponent {
 // 1e-4 of the scene diagonal), so the expansion loses no more than ~1e-8 nats.
 struct EvalTerm {
     double c = 0;
-    dvec3 b{0.0};
+    glm::dvec3 b{0.0};
     double h[6] = {0, 0, 0, 0, 0, 0};
-    dvec3 mean{0.0};  // world coordinates, for the M-step
+    glm::dvec3 mean{0.0};  // world coordinates, for the M-step
 };
 
 // A cell as the E-step sees it (relative to the mixture's origin).
 struct CellTerm {
-    dvec3 m{0.0};
+    glm::dvec3 m{0.0};
     double s[6] = {0, 0, 0, 0, 0, 0};
 };
 
@@ -66,7 +66,7 @@ class Mixture {
 public:
     std::vector<EmComponent> c;
     std::vector<EvalTerm> eval;  // per component, by prepare()
-    dvec3 origin{0.0};           // coordinates of eval terms are relative to this
+    glm::dvec3 origin{0.0};           // coordinates of eval terms are relative to this
     BoxBvh bvh;              // over the influence boxes of the live components
     std::vector<uint32_t> live_ids;  // the live components, ascending (what isolated cells see)
     std::vector<PaddedBox> padded;
@@ -78,10 +78,10 @@ public:
     void prepare(const EmOptions &opt);
     size_t live() const;
     // log Σ_s π_s N(x; μ_s, Σ_s) over all live components (exact; for tests and benchmarks).
-    double log_density(const dvec3 &x) const;
+    double log_density(const glm::dvec3 &x) const;
 };
 
-inline CellTerm cell_term(const CellStats &st, const dvec3 &origin) {
+inline CellTerm cell_term(const CellStats &st, const glm::dvec3 &origin) {
     CellTerm t;
     t.m = st.m - origin;
     Sym3 S = st.cov() + Sym3::outer(t.m);

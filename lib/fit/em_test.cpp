@@ -13,7 +13,7 @@ namespace {
 constexpr double kLog2Pi = 1.8378770664093453;
 
 struct Truth {
-    std::vector<dvec3> mean;
+    std::vector<glm::dvec3> mean;
     std::vector<Sym3> cov;
     std::vector<double> weight;
 };
@@ -38,8 +38,8 @@ std::vector<WeightedPoint> sample(const Truth &t, size_t n, uint64_t seed) {
         size_t s = 0;
         while (s + 1 < t.weight.size() && r > t.weight[s]) r -= t.weight[s++];
         Cholesky L(t.cov[s]);
-        dvec3 z(g(rng), g(rng), g(rng));
-        dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
+        glm::dvec3 z(g(rng), g(rng), g(rng));
+        glm::dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
         x.pos = glm::vec3(t.mean[s] + v);
         x.phi = glm::vec3(float(0.5 + u(rng)), float(0.5 + u(rng)), float(s == 0 ? 2.0 : 0.1));
         x.w = (x.phi.x + x.phi.y + x.phi.z) / 3.f;
@@ -47,7 +47,7 @@ std::vector<WeightedPoint> sample(const Truth &t, size_t n, uint64_t seed) {
     return p;
 }
 
-double log_gauss(const dvec3 &x, const dvec3 &mu, const Sym3 &cov) {
+double log_gauss(const glm::dvec3 &x, const glm::dvec3 &mu, const Sym3 &cov) {
     Cholesky c(cov);
     return -0.5 * (3 * kLog2Pi + c.log_det() + c.mahalanobis2(x - mu));
 }
@@ -60,7 +60,7 @@ double exact_loglik(const std::vector<WeightedPoint> &p, const std::vector<EmCom
         std::vector<double> l;
         for (const auto &g : c) {
             if (!g.alive) continue;
-            l.push_back(std::log(g.weight) + log_gauss(dvec3(x.pos), g.mean, g.cov));
+            l.push_back(std::log(g.weight) + log_gauss(glm::dvec3(x.pos), g.mean, g.cov));
             best = std::max(best, l.back());
         }
         double s = 0;
@@ -81,7 +81,7 @@ Mixture start_mixture(const Truth &t, double jitter) {
     Mixture m;
     for (size_t s = 0; s < t.mean.size(); ++s) {
         EmComponent g;
-        g.mean = t.mean[s] + dvec3(jitter, -jitter, 0.5 * jitter);
+        g.mean = t.mean[s] + glm::dvec3(jitter, -jitter, 0.5 * jitter);
         g.cov = Sym3::identity(0.5);
         g.weight = 1.0 / double(t.mean.size());
         m.c.push_back(g);
@@ -109,7 +109,7 @@ TEST(Em, CellLogTermEqualsPhotonAverage) {
     m.origin = {5.0, -3.0, 1.0};  // any origin gives the same value
     m.prepare(EmOptions());
     double avg = 0;
-    for (const auto &x : p) avg += x.w * (std::log(0.25) + log_gauss(dvec3(x.pos), g.mean, g.cov));
+    for (const auto &x : p) avg += x.w * (std::log(0.25) + log_gauss(glm::dvec3(x.pos), g.mean, g.cov));
     avg /= s.W;
     EXPECT_NEAR(cell_log_term(m.eval[0], cell_term(s, m.origin)), avg, 1e-10 * std::fabs(avg));
 }
@@ -118,13 +118,13 @@ TEST(Em, CellLogTermEqualsPhotonAverage) {
 void plain_em_step(const std::vector<WeightedPoint> &p, std::vector<EmComponent> &c) {
     size_t K = c.size();
     std::vector<double> R(K, 0.0);
-    std::vector<dvec3> S1(K, dvec3(0.0));
+    std::vector<glm::dvec3> S1(K, glm::dvec3(0.0));
     std::vector<std::vector<double>> q(p.size(), std::vector<double>(K));
     double W = 0;
     for (size_t i = 0; i < p.size(); ++i) {
         double best = -INFINITY;
         for (size_t s = 0; s < K; ++s) {
-            q[i][s] = std::log(c[s].weight) + log_gauss(dvec3(p[i].pos), c[s].mean, c[s].cov);
+            q[i][s] = std::log(c[s].weight) + log_gauss(glm::dvec3(p[i].pos), c[s].mean, c[s].cov);
             best = std::max(best, q[i][s]);
         }
         double sum = 0;
@@ -132,14 +132,14 @@ void plain_em_step(const std::vector<WeightedPoint> &p, std::vector<EmComponent>
         for (size_t s = 0; s < K; ++s) {
             q[i][s] /= sum;
             R[s] += p[i].w * q[i][s];
-            S1[s] += dvec3(p[i].pos) * (p[i].w * q[i][s]);
+            S1[s] += glm::dvec3(p[i].pos) * (p[i].w * q[i][s]);
         }
         W += p[i].w;
     }
     for (size_t s = 0; s < K; ++s) {
-        dvec3 mu = S1[s] / R[s];
+        glm::dvec3 mu = S1[s] / R[s];
         Sym3 S;
-        for (size_t i = 0; i < p.size(); ++i) S += Sym3::outer(dvec3(p[i].pos) - mu) * (p[i].w * q[i][s]);
+        for (size_t i = 0; i < p.size(); ++i) S += Sym3::outer(glm::dvec3(p[i].pos) - mu) * (p[i].w * q[i][s]);
         c[s].mean = mu;
         c[s].cov = S * (1.0 / R[s]);
         c[s].weight = R[s] / W;
@@ -253,14 +253,14 @@ TEST(Em, PowerIsConservedPerChannelThroughReseeding) {
     opt.cov_floor = 1e-8;
     mix.prepare(opt);
     const double inv_paths = 1.0 / 7000.0;
-    dvec3 total(0.0);
-    for (const auto &x : p) total += dvec3(x.phi);
+    glm::dvec3 total(0.0);
+    for (const auto &x : p) total += glm::dvec3(x.phi);
     total *= inv_paths;
     size_t reseeded = 0;
     for (int it = 0; it < 10; ++it) {
         IterationStats st = em_iteration(tree, cut, mix, inv_paths, opt);
         reseeded += st.reseeded;
-        dvec3 sum(0.0);
+        glm::dvec3 sum(0.0);
         for (const auto &g : mix.c) sum += g.power;
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], total[c], 1e-12 * total[c]) << "iteration " << it;
     }
@@ -287,10 +287,10 @@ TEST(Em, RegularisedCovariancesAreBoundedAndWritable) {
     Sym3 fine{2.0, 0.3, 0.1, 1.0, 0.2, 3.0};
     Sym3 f2 = regularise_covariance(fine, 1e-6, 1e6);
     for (int i = 0; i < 6; ++i) EXPECT_EQ(f2.data()[i], fine.data()[i]);  // untouched
-    Sym3 thin = regularise_covariance(Sym3::outer(glm::normalize(dvec3(1, 2, 3))) * 1e4, 0.0, 1e6);
+    Sym3 thin = regularise_covariance(Sym3::outer(glm::normalize(glm::dvec3(1, 2, 3))) * 1e4, 0.0, 1e6);
     EXPECT_LE(Eigen3(thin).values[2] / Eigen3(thin).values[0], 1e6 * (1 + 1e-9));
     // Nearly singular in double, not positive definite once rounded to float: fixed up.
-    dvec3 a = glm::normalize(dvec3(1, 1, 1));
+    glm::dvec3 a = glm::normalize(glm::dvec3(1, 1, 1));
     Sym3 nearly = Sym3::outer(a) * 1000.0 + Sym3::identity(1e-7);
     Sym3 w = writable_covariance(nearly);
     Sym3 f{float(w.xx), float(w.xy), float(w.xz), float(w.yy), float(w.yz), float(w.zz)};
@@ -323,10 +323,10 @@ TEST(Em, TemporalPriorBlendsAOneComponentFitWithThePreviousFrame) {
     mix.prepare(opt);
     em_iteration(tree, cut, mix, inv_paths, opt);
     const double lam = prior.strength;
-    dvec3 mean = (d.m + lam * prev.mean) / (1 + lam);
+    glm::dvec3 mean = (d.m + lam * prev.mean) / (1 + lam);
     Sym3 cov = (d.cov() + Sym3::outer(d.m - mean) + (prev.cov + Sym3::outer(prev.mean - mean)) * lam) *
                (1.0 / (1 + lam));
-    dvec3 flux = (d.phi * inv_paths + lam * prev.power) / (1 + lam);
+    glm::dvec3 flux = (d.phi * inv_paths + lam * prev.power) / (1 + lam);
     for (int i = 0; i < 3; ++i) {
         EXPECT_NEAR(mix.c[0].mean[i], mean[i], 1e-9);
         EXPECT_NEAR(mix.c[0].power[i], flux[i], 1e-12);

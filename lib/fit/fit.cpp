@@ -13,7 +13,7 @@
 namespace vp {
 
 double default_cov_floor(const glm::vec3 &lo, const glm::vec3 &hi) {
-    double diag = lo.x <= hi.x ? glm::length(dvec3(hi) - dvec3(lo)) : 0.0;
+    double diag = lo.x <= hi.x ? glm::length(glm::dvec3(hi) - glm::dvec3(lo)) : 0.0;
     if (!(diag > 0)) {
         double mag = std::max({std::fabs(double(lo.x)), std::fabs(double(lo.y)), std::fabs(double(lo.z))});
         diag = std::max(1e-3 * mag, 1e-3);
@@ -153,7 +153,7 @@ public:
         if (tree.empty()) fail("no photon carries any power: nothing to fit");
         K_ = mix_.c.size();
         if (K_ == 0) fail("the initial model has no components");
-        mix_.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
+        mix_.origin = 0.5 * (glm::dvec3(tree.root().lo) + glm::dvec3(tree.root().hi));
         mix_.prepare(em_);
         if (mix_.live() == 0) fail("the initial model has no component of positive weight");
         inv_paths_ = feed ? feed->inv_paths() : inv_paths;

@@ -11,7 +11,7 @@ namespace {
 
 // A known mixture: three anisotropic Gaussians, one of them thin like a caustic sheet.
 struct Truth {
-    std::vector<dvec3> mean{{0, 0, 0}, {1.5, 0.5, 0}, {-1, 1.5, 1}};
+    std::vector<glm::dvec3> mean{{0, 0, 0}, {1.5, 0.5, 0}, {-1, 1.5, 1}};
     std::vector<Sym3> cov{Sym3{0.09, 0.03, 0.0, 0.04, 0.01, 0.02}, Sym3{0.01, 0.0, 0.0, 0.16, 0.0, 0.0004},
                           Sym3{0.04, -0.02, 0.0, 0.03, 0.0, 0.09}};
     std::vector<double> weight{0.5, 0.3, 0.2};
@@ -27,8 +27,8 @@ std::vector<Photon> sample_photons(const Truth &t, size_t n, uint64_t seed) {
         size_t s = 0;
         while (s + 1 < t.weight.size() && r > t.weight[s]) r -= t.weight[s++];
         Cholesky L(t.cov[s]);
-        dvec3 z(g(rng), g(rng), g(rng));
-        dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
+        glm::dvec3 z(g(rng), g(rng), g(rng));
+        glm::dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
         x.pos = glm::vec3(t.mean[s] + v);
         x.power = s == 1 ? glm::vec3(0.2f, 0.4f, 1.2f) : glm::vec3(1.f);
     }
@@ -49,7 +49,7 @@ std::vector<PhotonBatch> batches(const std::vector<Photon> &p, size_t per) {
 
 struct Fitted {
     FitResult r;
-    dvec3 power_in{0.0};
+    glm::dvec3 power_in{0.0};
     uint64_t paths = 0;
 };
 
@@ -67,7 +67,7 @@ Fitted fit(const std::vector<Photon> &p, size_t k, FitOptions fo, size_t per_bat
     // read (whole batches up to the limit) / the paths that emitted them (batches() writes
     // two per photon). Not feed.inv_paths(): that is the normalisation under test.
     size_t read = max_photons ? std::min<size_t>(p.size(), max_photons) : p.size();
-    for (size_t i = 0; i < read; ++i) f.power_in += dvec3(p[i].power);
+    for (size_t i = 0; i < read; ++i) f.power_in += glm::dvec3(p[i].power);
     f.power_in /= 2.0 * double(read);
     f.paths = feed.paths();
     EXPECT_EQ(feed.inv_paths(), 1.0 / (2.0 * double(read)));
@@ -106,7 +106,7 @@ TEST(Fit, PowerIsConservedPerChannel) {
     Truth t;
     auto p = sample_photons(t, 20000, 2);
     Fitted f = fit(p, 40, FitOptions());
-    dvec3 sum(0.0);
+    glm::dvec3 sum(0.0);
     for (const auto &g : f.r.mix.to_gaussians()) sum += g.power;
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], f.power_in[c], 1e-9 * f.power_in[c]);
     EXPECT_EQ(f.paths, 40000u);
@@ -148,7 +148,7 @@ TEST(Fit, ReadsMorePhotonsWhenRefinementLacksThem) {
     Fitted g = fit(p, 16, fo, 4000, 8000, 40000);
     EXPECT_EQ(g.r.photons, 40000u);
     EXPECT_EQ(g.paths, 80000u);
-    dvec3 sum(0.0);
+    glm::dvec3 sum(0.0);
     for (const auto &x : g.r.mix.to_gaussians()) sum += x.power;
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], g.power_in[c], 1e-9 * g.power_in[c]);
 }
@@ -156,7 +156,7 @@ TEST(Fit, ReadsMorePhotonsWhenRefinementLacksThem) {
 TEST(Fit, PreviousFrameAsInitialGuessConvergesFaster) {
     Truth t;
     auto p1 = sample_photons(t, 30000, 5);
-    t.mean[1] += dvec3(0.02, 0, 0);  // the next frame: a slightly moved component
+    t.mean[1] += glm::dvec3(0.02, 0, 0);  // the next frame: a slightly moved component
     auto p2 = sample_photons(t, 30000, 6);
     Fitted cold = fit(p2, 32, FitOptions());
     Fitted first = fit(p1, 32, FitOptions());
@@ -207,7 +207,7 @@ TEST(Fit, DegenerateInputsGiveAValidModelOrAClearError) {
     CellTree tree = build_cells(feed, 0, CellTreeOptions{4});
     std::vector<Gaussian> many(64);
     for (size_t i = 0; i < many.size(); ++i) {
-        many[i].mean = dvec3(few[i % 10].pos) + dvec3(0.01 * double(i), 0, 0);
+        many[i].mean = glm::dvec3(few[i % 10].pos) + glm::dvec3(0.01 * double(i), 0, 0);
         many[i].cov = Sym3::identity(0.01);
         many[i].weight = 1.0 / 64;
     }

@@ -27,7 +27,7 @@ uint64_t PhotonFeed::pull(uint64_t n, Sink &&sink) {
             if (volume_ == 0) lo_ = hi_ = p.pos;
             lo_ = glm::min(lo_, p.pos);
             hi_ = glm::max(hi_, p.pos);
-            power_ += dvec3(p.power);
+            power_ += glm::dvec3(p.power);
             ++volume_;
         }
         photons_ += batch_.photons.size();

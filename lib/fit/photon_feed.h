@@ -80,7 +80,7 @@ public:
     // Bounds of every volume photon read so far (lo > hi before the first).
     glm::vec3 lo() const { return lo_; }
     glm::vec3 hi() const { return hi_; }
-    dvec3 power() const { return power_; }  // Σ stored RGB power of the volume photons read
+    glm::dvec3 power() const { return power_; }  // Σ stored RGB power of the volume photons read
 
 private:
     template <class Sink>
@@ -93,7 +93,7 @@ private:
     PhotonBatch batch_;
     std::vector<WeightedPoint> points_;
     glm::vec3 lo_{1.f}, hi_{-1.f};
-    dvec3 power_{0.0};
+    glm::dvec3 power_{0.0};
 };
 
 }  // namespace vp

@@ -10,8 +10,8 @@
 namespace vp {
 
 struct Gaussian {
-    dvec3 power{0.0};  // RGB flux [W] carried by this component
-    dvec3 mean{0.0};
+    glm::dvec3 power{0.0};  // RGB flux [W] carried by this component
+    glm::dvec3 mean{0.0};
     Sym3 cov;
     double weight = 0;  // EM mixing weight pi_s (sums to 1 over a fitted model)
 };

@@ -18,8 +18,8 @@ namespace {
 
 
 struct Bounds {
-    dvec3 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
-    void add(const dvec3 &p) {
+    glm::dvec3 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
+    void add(const glm::dvec3 &p) {
         lo = glm::min(lo, p);
         hi = glm::max(hi, p);
     }
@@ -45,7 +45,7 @@ struct Running {  // min / mean / max of a scalar
     }
 };
 
-std::string rgb(const dvec3 &c) { return strprintf("%.6g %.6g %.6g", c.x, c.y, c.z); }
+std::string rgb(const glm::dvec3 &c) { return strprintf("%.6g %.6g %.6g", c.x, c.y, c.z); }
 
 void print_metadata(const Metadata &m, FILE *out) {
     if (m.empty()) return;
@@ -73,7 +73,7 @@ void summary_photons(InputStream &in, const std::string &path, FILE *out) {
     PhotonBatch b;
     Metadata first;
     uint64_t paths = 0, n = 0, surface = 0, caustic = 0;
-    dvec3 power(0.0);
+    glm::dvec3 power(0.0);
     Bounds box;
     Running pw, depth;
     while (reader.next(b)) {
@@ -81,8 +81,8 @@ void summary_photons(InputStream &in, const std::string &path, FILE *out) {
         paths += b.paths;
         for (const Photon &p : b.photons) {
             ++n;
-            power += dvec3(p.power);
-            box.add(dvec3(p.pos));
+            power += glm::dvec3(p.power);
+            box.add(glm::dvec3(p.pos));
             pw.add((double(p.power.x) + p.power.y + p.power.z) / 3);
             depth.add(p.depth);
             if (p.flags & kPhotonSurface) ++surface;
@@ -96,7 +96,7 @@ void summary_photons(InputStream &in, const std::string &path, FILE *out) {
     std::fprintf(out, "emitted paths: %" PRIu64 "\n", paths);
     std::fprintf(out, "bounds: %s\n", box.str().c_str());
     std::fprintf(out, "stored power (sum, RGB): %s\n", rgb(power).c_str());
-    std::fprintf(out, "flux (sum / paths) [W]: %s\n", rgb(paths ? power / double(paths) : dvec3(0.0)).c_str());
+    std::fprintf(out, "flux (sum / paths) [W]: %s\n", rgb(paths ? power / double(paths) : glm::dvec3(0.0)).c_str());
     std::fprintf(out, "power per photon (min/mean/max of RGB mean): %s\n", pw.str().c_str());
     std::fprintf(out, "depth (min/mean/max): %s\n", depth.str("%.3g").c_str());
     std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
@@ -104,7 +104,7 @@ void summary_photons(InputStream &in, const std::string &path, FILE *out) {
 }
 
 void summarise_gaussians(const std::vector<Gaussian> &gs, FILE *out, const char *noun) {
-    dvec3 power(0.0);
+    glm::dvec3 power(0.0);
     double wsum = 0;
     Bounds box;
     Running sd_min, sd_max;
@@ -173,7 +173,7 @@ std::string jstr(const std::string &s) {
 
 // %.9g round-trips any float32 exactly.
 std::string f9(double v) { return strprintf("%.9g", v); }
-std::string vec_json(const dvec3 &v) { return "[" + f9(v.x) + "," + f9(v.y) + "," + f9(v.z) + "]"; }
+std::string vec_json(const glm::dvec3 &v) { return "[" + f9(v.x) + "," + f9(v.y) + "," + f9(v.z) + "]"; }
 std::string link(uint32_t v) { return v == kNoNode ? "-1" : std::to_string(v); }
 
 std::string meta_json(const Metadata &m) {
@@ -222,8 +222,8 @@ void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
                              p.pos.z, p.power.x, p.power.y, p.power.z, p.dir.x, p.dir.y, p.dir.z, p.depth, p.flags);
             } else {
                 std::fprintf(out, "%s\n{\"pos\":%s,\"power\":%s,\"dir\":%s,\"depth\":%u,\"flags\":%u}", first ? "" : ",",
-                             vec_json(dvec3(p.pos)).c_str(), vec_json(dvec3(p.power)).c_str(),
-                             vec_json(dvec3(p.dir)).c_str(), p.depth, p.flags);
+                             vec_json(glm::dvec3(p.pos)).c_str(), vec_json(glm::dvec3(p.power)).c_str(),
+                             vec_json(glm::dvec3(p.dir)).c_str(), p.depth, p.flags);
                 first = false;
             }
         }
@@ -263,8 +263,8 @@ void dump_tree(const GmmTree &t, DumpFormat fmt, uint64_t limit, FILE *out) {
     for (uint64_t i = 0; i < n; ++i) {
         const TreeNode &d = t.nodes[i];
         std::fprintf(out, "%s\n{%s,\"box_min\":%s,\"box_max\":%s,\"left\":%s,\"right\":%s,\"parent\":%s}", i ? "," : "",
-                     gaussian_json(d.g).c_str(), vec_json(dvec3(d.box_min)).c_str(),
-                     vec_json(dvec3(d.box_max)).c_str(), link(d.left).c_str(), link(d.right).c_str(),
+                     gaussian_json(d.g).c_str(), vec_json(glm::dvec3(d.box_min)).c_str(),
+                     vec_json(glm::dvec3(d.box_max)).c_str(), link(d.left).c_str(), link(d.right).c_str(),
                      link(d.parent).c_str());
     }
     std::fprintf(out, "]}\n");

@@ -12,9 +12,9 @@ namespace {
 constexpr double kSH_C0 = 0.28209479177387814;
 constexpr double kPi = 3.14159265358979323846;
 
-double luminance(const dvec3 &c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
+double luminance(const glm::dvec3 &c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 
-dvec3 apply_frame(const dvec3 &p, PlyFrame f) { return f == PlyFrame::YDown ? dvec3(-p.x, -p.y, p.z) : p; }
+glm::dvec3 apply_frame(const glm::dvec3 &p, PlyFrame f) { return f == PlyFrame::YDown ? glm::dvec3(-p.x, -p.y, p.z) : p; }
 
 Sym3 apply_frame(const Sym3 &s, PlyFrame f) {
     if (f == PlyFrame::YUp) return s;
@@ -50,12 +50,12 @@ SplatMapping splat_mapping_for(const std::vector<Gaussian> &gs) {
 
 void gaussian_to_3dgs(const Gaussian &g, const SplatMapping &m, PlyFrame frame, float out[62]) {
     std::fill(out, out + 62, 0.f);
-    dvec3 mu = apply_frame(g.mean, frame);
+    glm::dvec3 mu = apply_frame(g.mean, frame);
     Eigen3 e(apply_frame(g.cov, frame));
     for (int i = 0; i < 3; ++i) out[i] = float(mu[i]);
     // out[3..5]: normals, zero.
     double cmax = std::max({g.power.x, g.power.y, g.power.z});
-    dvec3 rgb = cmax > 0 ? g.power / cmax : dvec3(0.0);
+    glm::dvec3 rgb = cmax > 0 ? g.power / cmax : glm::dvec3(0.0);
     for (int i = 0; i < 3; ++i) out[6 + i] = float((rgb[i] - 0.5) / kSH_C0);
     // out[9..53]: f_rest, zero.
     double alpha = std::clamp(peak_projected_radiance(g) / m.intensity_ref * 0.99, 1.0 / 255, 0.99);
@@ -116,7 +116,7 @@ void write_photon_ply(const std::string &path, const std::vector<Photon> &ph, do
     buf.reserve(kRow * 4096);
     for (size_t i = 0; i < ph.size(); ++i) {
         const Photon &p = ph[i];
-        dvec3 pos = apply_frame(dvec3(p.pos), frame);
+        glm::dvec3 pos = apply_frame(glm::dvec3(p.pos), frame);
         unsigned char row[kRow];
         for (int a = 0; a < 3; ++a) le::put_f32(row + 4 * a, float(pos[a]));
         for (int a = 0; a < 3; ++a) {

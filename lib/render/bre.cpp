@@ -68,8 +68,8 @@ BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOption
     }
 }
 
-dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats &stats) const {
-    dvec3 l(0.0);
+glm::dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats &stats) const {
+    glm::dvec3 l(0.0);
     if (pos_.empty()) return l;
     const auto &nodes = kd_.nodes();
     const glm::vec3 o(s.o), d(s.d);
@@ -109,13 +109,13 @@ dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats &sta
             if (!(d2 < r2)) continue;
             ++stats.integrals;
             double w = biweight_2d(double(d2) / double(r2)) / double(r2);
-            dvec3 tr;
+            glm::dvec3 tr;
             if (grey) {
-                tr = dvec3(std::exp(-s.sigma_t.x * double(tp)));
+                tr = glm::dvec3(std::exp(-s.sigma_t.x * double(tp)));
             } else {
                 tr = glm::exp(-s.sigma_t * double(tp));
             }
-            l += tr * dvec3(power_[i]) * (kIsotropicPhase * w);
+            l += tr * glm::dvec3(power_[i]) * (kIsotropicPhase * w);
         }
     }
     return l;

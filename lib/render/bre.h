@@ -32,7 +32,7 @@ public:
     // by set.flux_scale(). progress(done, total) reports the radius computation.
     BeamRadianceEstimate(const PhotonSet &set, const BreOptions &opt,
                          const std::function<void(uint64_t, uint64_t)> &progress = {});
-    dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    glm::dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
     std::string name() const override { return "bre"; }
 
     size_t photon_count() const { return pos_.size(); }

@@ -46,15 +46,15 @@ TEST(Bre, UniformSlabMatchesAnalyticInScatter) {
     BeamRadianceEstimate bre(set, opt);
     EXPECT_EQ(bre.photon_count(), n);
     const double volume = 16.0;
-    const dvec3 rho = dvec3(2.0, 1.0, 0.5) * (double(n) / 1000.0 / volume);
-    const dvec3 sigma(0.0, 0.7, 2.0);
+    const glm::dvec3 rho = glm::dvec3(2.0, 1.0, 0.5) * (double(n) / 1000.0 / volume);
+    const glm::dvec3 sigma(0.0, 0.7, 2.0);
     // Rays straight down through the slab from above, origins spread over the middle.
-    dvec3 mean(0.0);
+    glm::dvec3 mean(0.0);
     int rays = 0;
     for (int i = 0; i < 400; ++i) {
         MediumSegment s;
-        s.o = dvec3(-0.8 + 1.6 * (i % 20) / 19.0, -0.8 + 1.6 * (i / 20) / 19.0, 1.5);
-        s.d = dvec3(0, 0, -1);
+        s.o = glm::dvec3(-0.8 + 1.6 * (i % 20) / 19.0, -0.8 + 1.6 * (i / 20) / 19.0, 1.5);
+        s.d = glm::dvec3(0, 0, -1);
         s.length = 3.0;
         s.sigma_t = sigma;
         EstimatorStats st;
@@ -70,11 +70,11 @@ TEST(Bre, UniformSlabMatchesAnalyticInScatter) {
     }
     // A segment that starts inside the slab and stops inside it: t in [0, 0.4].
     MediumSegment s;
-    s.o = dvec3(0.1, 0.2, 0.7);
-    s.d = dvec3(0, 0, -1);
+    s.o = glm::dvec3(0.1, 0.2, 0.7);
+    s.d = glm::dvec3(0, 0, -1);
     s.length = 0.4;
-    s.sigma_t = dvec3(0.0);
-    dvec3 acc(0.0);
+    s.sigma_t = glm::dvec3(0.0);
+    glm::dvec3 acc(0.0);
     for (int i = 0; i < 100; ++i) {
         s.o.x = -0.5 + i * 0.01;
         EstimatorStats st;
@@ -87,12 +87,12 @@ TEST(Bre, AgreesWithTheGaussianItsPhotonsWereDrawnFrom) {
     // Photons sampled from a known smooth two-component mixture: BRE of the photons and
     // brute force over the mixture estimate the same radiance.
     std::vector<Gaussian> mix(2);
-    mix[0].mean = dvec3(-0.3, 0, 0);
+    mix[0].mean = glm::dvec3(-0.3, 0, 0);
     mix[0].cov = Sym3{0.09, 0.02, 0, 0.04, 0, 0.06};
-    mix[0].power = dvec3(1.0, 0.8, 0.6);
-    mix[1].mean = dvec3(0.4, 0.1, 0.1);
+    mix[0].power = glm::dvec3(1.0, 0.8, 0.6);
+    mix[1].mean = glm::dvec3(0.4, 0.1, 0.1);
     mix[1].cov = Sym3{0.03, 0, 0, 0.08, 0.01, 0.05};
-    mix[1].power = dvec3(0.5, 0.7, 0.9);
+    mix[1].power = glm::dvec3(0.5, 0.7, 0.9);
     std::mt19937_64 rng(22);
     std::normal_distribution<double> nd(0, 1);
     PhotonSet set;
@@ -101,8 +101,8 @@ TEST(Bre, AgreesWithTheGaussianItsPhotonsWereDrawnFrom) {
     for (int c = 0; c < 2; ++c) {
         Cholesky ch(mix[size_t(c)].cov);
         for (size_t i = 0; i < n / 2; ++i) {
-            dvec3 z(nd(rng), nd(rng), nd(rng));
-            dvec3 x = mix[size_t(c)].mean + dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y,
+            glm::dvec3 z(nd(rng), nd(rng), nd(rng));
+            glm::dvec3 x = mix[size_t(c)].mean + glm::dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y,
                                                   ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
             Photon p;
             p.pos = glm::vec3(x);
@@ -115,12 +115,12 @@ TEST(Bre, AgreesWithTheGaussianItsPhotonsWereDrawnFrom) {
     double se = 0, ref = 0;
     for (int i = 0; i < 200; ++i) {
         MediumSegment s;
-        s.o = dvec3(-0.6 + 1.2 * (i % 20) / 19.0, -0.4 + 0.8 * (i / 20) / 9.0, 3);
-        s.d = dvec3(0, 0, -1);
+        s.o = glm::dvec3(-0.6 + 1.2 * (i % 20) / 19.0, -0.4 + 0.8 * (i / 20) / 9.0, 3);
+        s.d = glm::dvec3(0, 0, -1);
         s.length = 6;
-        s.sigma_t = dvec3(0.2);
+        s.sigma_t = glm::dvec3(0.2);
         EstimatorStats st;
-        dvec3 a = bre.radiance(s, st), b = gmm.radiance(s, st);
+        glm::dvec3 a = bre.radiance(s, st), b = gmm.radiance(s, st);
         se += std::pow(a.y - b.y, 2);
         ref += b.y * b.y;
     }

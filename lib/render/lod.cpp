@@ -20,7 +20,7 @@ PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index) {
     return p;
 }
 
-dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s) {
+glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s) {
     RayQuadratic q = ray_quadratic(g.rg, s.o, s.d);
     return kIsotropicPhase * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
 }
@@ -31,8 +31,8 @@ BruteForceGmm::BruteForceGmm(const std::vector<Gaussian> &components, std::strin
     for (size_t i = 0; i < components.size(); ++i) g_.push_back(prepare_gaussian(components[i], i));
 }
 
-dvec3 BruteForceGmm::radiance(const MediumSegment &s, EstimatorStats &stats) const {
-    dvec3 l(0.0);
+glm::dvec3 BruteForceGmm::radiance(const MediumSegment &s, EstimatorStats &stats) const {
+    glm::dvec3 l(0.0);
     for (const auto &g : g_) l += gaussian_segment_radiance(g, s);
     stats.integrals += g_.size();
     return l;
@@ -66,8 +66,8 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
     }
 }
 
-dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
-    dvec3 l(0.0);
+glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
+    glm::dvec3 l(0.0);
     if (nodes_.empty()) return l;
     thread_local std::vector<uint32_t> stack;
     stack.clear();

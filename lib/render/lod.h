@@ -24,18 +24,18 @@ struct LodOptions {
 // Power-weighted Gaussian prepared for integration.
 struct PreparedGaussian {
     RayGaussian rg;
-    dvec3 power{0.0};
+    glm::dvec3 power{0.0};
 };
 // Throws Error naming the component if a covariance is not positive definite.
 PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index);
 
 // f * c_s * I_s over a segment for one Gaussian (isotropic phase f = 1/4pi).
-dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s);
+glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s);
 
 class BruteForceGmm : public VolumeEstimator {
 public:
     explicit BruteForceGmm(const std::vector<Gaussian> &components, std::string name = "gmm-brute-force");
-    dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    glm::dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
     std::string name() const override { return name_; }
 
 private:
@@ -46,7 +46,7 @@ private:
 class LodTree : public VolumeEstimator {
 public:
     LodTree(const GmmTree &tree, const LodOptions &opt);
-    dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    glm::dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
     std::string name() const override { return "gmm-tree-lod"; }
     const LodOptions &options() const { return opt_; }
 

@@ -21,10 +21,10 @@ Gmm clustered_gmm(size_t k, uint64_t seed) {
         Gaussian g;
         double s = u(rng);
         int f = int(i % 4);
-        g.mean = dvec3(s, 0.3 * std::sin(3 * s + f), 0.25 * f - 0.4) + 0.03 * dvec3(n(rng), n(rng), n(rng));
+        g.mean = glm::dvec3(s, 0.3 * std::sin(3 * s + f), 0.25 * f - 0.4) + 0.03 * glm::dvec3(n(rng), n(rng), n(rng));
         dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
         g.cov = Sym3::from_mat(a * glm::transpose(a)) * 2e-4 + Sym3::identity(2e-5);
-        g.power = dvec3(pos(rng), pos(rng), pos(rng)) / double(k);
+        g.power = glm::dvec3(pos(rng), pos(rng), pos(rng)) / double(k);
         g.weight = 1.0 / double(k);
         m.components.push_back(g);
     }
@@ -32,7 +32,7 @@ Gmm clustered_gmm(size_t k, uint64_t seed) {
 }
 
 // Segments of the eye rays: `sub` x `sub` per pixel, pixel by pixel.
-std::vector<MediumSegment> camera_segments(const Camera &cam, const dvec3 &sigma, double length,
+std::vector<MediumSegment> camera_segments(const Camera &cam, const glm::dvec3 &sigma, double length,
                                            int sub = 1) {
     std::vector<MediumSegment> v;
     for (int y = 0; y < cam.height; ++y)
@@ -49,7 +49,7 @@ std::vector<MediumSegment> camera_segments(const Camera &cam, const dvec3 &sigma
     return v;
 }
 
-double luminance(const dvec3 &v) { return (v.x + v.y + v.z) / 3; }
+double luminance(const glm::dvec3 &v) { return (v.x + v.y + v.z) / 3; }
 }  // namespace
 
 TEST(Lod, EveryThresholdZeroEqualsBruteForce) {
@@ -63,9 +63,9 @@ TEST(Lod, EveryThresholdZeroEqualsBruteForce) {
     opt.use_boxes = false;
     opt.pixel_solid_angle = cam.pixel_solid_angle();
     LodTree lod(tree, opt);
-    for (const auto &s : camera_segments(cam, dvec3(0.3, 0.5, 0.7), 6.0)) {
+    for (const auto &s : camera_segments(cam, glm::dvec3(0.3, 0.5, 0.7), 6.0)) {
         EstimatorStats a, b;
-        dvec3 lb = brute.radiance(s, a), ll = lod.radiance(s, b);
+        glm::dvec3 lb = brute.radiance(s, a), ll = lod.radiance(s, b);
         EXPECT_NEAR(glm::length(lb - ll), 0.0, 1e-12 * glm::length(lb) + 1e-300);
         EXPECT_EQ(b.integrals, gmm.components.size());
     }
@@ -83,9 +83,9 @@ TEST(Lod, BoxCullingErrorIsBoundedByTheRadianceThreshold) {
     opt.tau_t = 0;
     LodTree lod(tree, opt);
     uint64_t evaluated = 0, n = 0;
-    for (const auto &s : camera_segments(cam, dvec3(0.2), 8.0)) {
+    for (const auto &s : camera_segments(cam, glm::dvec3(0.2), 8.0)) {
         EstimatorStats a, b;
-        dvec3 lb = brute.radiance(s, a), ll = lod.radiance(s, b);
+        glm::dvec3 lb = brute.radiance(s, a), ll = lod.radiance(s, b);
         // Each skipped leaf gives < eps; the traversal evaluates leaves only.
         for (int c = 0; c < 3; ++c) {
             EXPECT_LE(ll[c], lb[c] * (1 + 1e-12));
@@ -113,9 +113,9 @@ TEST(Lod, DefaultCriteriaStayCloseToBruteForceAndVisitFewNodes) {
     const int sub = 8;
     double se = 0, ref = 0;
     uint64_t evaluated = 0, evaluated_boxes = 0, n = 0;
-    auto segs = camera_segments(cam, dvec3(0.1), 10.0, sub);
+    auto segs = camera_segments(cam, glm::dvec3(0.1), 10.0, sub);
     for (size_t p = 0; p < segs.size(); p += sub * sub) {
-        dvec3 lb(0.0), ll(0.0);
+        glm::dvec3 lb(0.0), ll(0.0);
         for (size_t j = p; j < p + sub * sub; ++j) {
             EstimatorStats a, b, c;
             lb += brute.radiance(segs[j], a);
@@ -147,10 +147,10 @@ TEST(Lod, AttenuationCriterionStopsBehindOpticallyThickMedium) {
     BruteForceGmm brute(gmm.components);
     uint64_t na = 0, nb = 0;
     double se = 0, ref = 0;
-    for (const auto &s : camera_segments(cam, dvec3(4.0), 8.0)) {
+    for (const auto &s : camera_segments(cam, glm::dvec3(4.0), 8.0)) {
         EstimatorStats sa, sb, sc;
         a.radiance(s, sa);
-        dvec3 lb = b.radiance(s, sb), lr = brute.radiance(s, sc);
+        glm::dvec3 lb = b.radiance(s, sb), lr = brute.radiance(s, sc);
         na += sa.integrals;
         nb += sb.integrals;
         se += std::pow(luminance(lb - lr), 2);
@@ -164,9 +164,9 @@ TEST(Lod, SingleGaussianRendersToItsAnalyticImage) {
     // A pinhole image of one Gaussian in vacuum-like medium (sigma_t = 0, rays to infinity):
     // each pixel is f c times the 2D marginal density at the ray's crossing point.
     Gaussian g;
-    g.mean = dvec3(0.3, -0.2, 0);
+    g.mean = glm::dvec3(0.3, -0.2, 0);
     g.cov = Sym3{0.04, 0.01, 0.0, 0.02, -0.005, 0.09};
-    g.power = dvec3(1.0, 0.5, 0.25);
+    g.power = glm::dvec3(1.0, 0.5, 0.25);
     g.weight = 1;
     Gmm gmm;
     gmm.components = {g};
@@ -178,17 +178,17 @@ TEST(Lod, SingleGaussianRendersToItsAnalyticImage) {
     opt.pixel_solid_angle = cam.pixel_solid_angle();
     LodTree lod(tree, opt);
     double peak = 0;
-    for (const auto &s : camera_segments(cam, dvec3(0.0), std::numeric_limits<double>::infinity())) {
-        dvec3 e1 = glm::normalize(glm::cross(s.d, dvec3(0, 1, 0))), e2 = glm::cross(s.d, e1);
+    for (const auto &s : camera_segments(cam, glm::dvec3(0.0), std::numeric_limits<double>::infinity())) {
+        glm::dvec3 e1 = glm::normalize(glm::cross(s.d, glm::dvec3(0, 1, 0))), e2 = glm::cross(s.d, e1);
         dmat3 sm = g.cov.mat();
         double s11 = glm::dot(e1, sm * e1), s12 = glm::dot(e1, sm * e2), s22 = glm::dot(e2, sm * e2);
         double det = s11 * s22 - s12 * s12;
-        dvec3 off = s.o - g.mean;
+        glm::dvec3 off = s.o - g.mean;
         double r1 = glm::dot(off, e1), r2 = glm::dot(off, e2);
         double m2 = (s22 * r1 * r1 - 2 * s12 * r1 * r2 + s11 * r2 * r2) / det;
-        dvec3 want = g.power * (std::exp(-0.5 * m2) / (2 * M_PI * std::sqrt(det)) / (4 * M_PI));
+        glm::dvec3 want = g.power * (std::exp(-0.5 * m2) / (2 * M_PI * std::sqrt(det)) / (4 * M_PI));
         EstimatorStats st;
-        dvec3 got = brute.radiance(s, st), got_lod = lod.radiance(s, st);
+        glm::dvec3 got = brute.radiance(s, st), got_lod = lod.radiance(s, st);
         for (int c = 0; c < 3; ++c) {
             EXPECT_NEAR(got[c], want[c], 1e-10 * want[c]);
             // The tree's box may cut the far tail: below the default threshold only.
@@ -205,10 +205,10 @@ TEST(Lod, EmptyModelsGiveNoRadiance) {
     BruteForceGmm brute({});
     MediumSegment s;
     s.length = 10;
-    s.sigma_t = dvec3(0.1);
+    s.sigma_t = glm::dvec3(0.1);
     EstimatorStats st;
-    EXPECT_EQ(lod.radiance(s, st), dvec3(0.0));
-    EXPECT_EQ(brute.radiance(s, st), dvec3(0.0));
+    EXPECT_EQ(lod.radiance(s, st), glm::dvec3(0.0));
+    EXPECT_EQ(brute.radiance(s, st), glm::dvec3(0.0));
 }
 
 // The solid-angle criterion measures the node from the camera, not from the segment's start:
@@ -226,10 +226,10 @@ TEST(Lod, SolidAngleCriterionMeasuresTheEyePathFromTheCamera) {
     LodTree lod(tree, opt), no_solid(tree, off);
     BruteForceGmm brute(gmm.components);
     MediumSegment s;
-    s.o = dvec3(-3, 0.0, -0.15);  // along filament 1
-    s.d = dvec3(1, 0, 0);
+    s.o = glm::dvec3(-3, 0.0, -0.15);  // along filament 1
+    s.d = glm::dvec3(1, 0, 0);
     s.length = 10;
-    s.sigma_t = dvec3(0.1);
+    s.sigma_t = glm::dvec3(0.1);
     uint64_t last = ~uint64_t(0), at_zero = 0;
     for (double dist : {0.0, 3.0, 30.0, 300.0, 3e4}) {
         SCOPED_TRACE(testing::Message() << "distance " << dist);
@@ -249,7 +249,7 @@ TEST(Lod, SolidAngleCriterionMeasuresTheEyePathFromTheCamera) {
     // 3e4 away the root (a few tenths across) is far below a pixel: one integral, one node.
     s.distance = 3e4;
     EstimatorStats a, c;
-    dvec3 l = lod.radiance(s, a), lb = brute.radiance(s, c);
+    glm::dvec3 l = lod.radiance(s, a), lb = brute.radiance(s, c);
     EXPECT_EQ(a.integrals, 1u);
     EXPECT_EQ(a.nodes, 1u);
     EXPECT_GT(luminance(l), 0.0);
@@ -270,20 +270,20 @@ TEST(Lod, AttenuationCriterionKeepsEveryNodeInFrontOfTheThreshold) {
     thick.tau_t = 0.05;
     LodTree a(tree, thin), b(tree, thick);
     MediumSegment s;
-    s.o = dvec3(-1.6, 0.0, -0.15);  // along filament 1, whose boxes end before x = 1.2
-    s.d = dvec3(1, 0, 0);
+    s.o = glm::dvec3(-1.6, 0.0, -0.15);  // along filament 1, whose boxes end before x = 1.2
+    s.d = glm::dvec3(1, 0, 0);
     s.length = 10;
     // Grey sigma 1 and a chromatic one with sigma_min 1: t_tau = ln 20 = 3.0 beyond every box.
-    for (dvec3 sigma : {dvec3(1.0), dvec3(1.0, 2.5, 4.0)}) {
+    for (glm::dvec3 sigma : {glm::dvec3(1.0), glm::dvec3(1.0, 2.5, 4.0)}) {
         s.sigma_t = sigma;
         EstimatorStats sa, sb;
-        dvec3 la = a.radiance(s, sa), lb = b.radiance(s, sb);
+        glm::dvec3 la = a.radiance(s, sa), lb = b.radiance(s, sb);
         EXPECT_GT(sa.integrals, 20u);
         EXPECT_EQ(sb.integrals, sa.integrals) << "sigma " << sigma.x << "," << sigma.z;
         EXPECT_EQ(lb, la);
     }
     // The same segment entered at throughput 0.2 (t_tau = ln 4 = 1.39): now it cuts.
-    s.sigma_t = dvec3(1.0);
+    s.sigma_t = glm::dvec3(1.0);
     s.throughput = 0.2;
     EstimatorStats sa, sb;
     a.radiance(s, sa);

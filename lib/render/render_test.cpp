@@ -19,13 +19,13 @@ Scene parse(const std::string &text) { return parse_scene(text, "t.json", ""); }
 
 // The 2D marginal of N(mean, cov) on the plane normal to d at the crossing point of the
 // line o + t d: the integral of N along the whole line.
-double line_marginal(const Gaussian &g, const dvec3 &o, const dvec3 &d) {
-    dvec3 e1 = glm::normalize(glm::cross(d, std::fabs(d.y) < 0.9 ? dvec3(0, 1, 0) : dvec3(1, 0, 0)));
-    dvec3 e2 = glm::cross(d, e1);
+double line_marginal(const Gaussian &g, const glm::dvec3 &o, const glm::dvec3 &d) {
+    glm::dvec3 e1 = glm::normalize(glm::cross(d, std::fabs(d.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0)));
+    glm::dvec3 e2 = glm::cross(d, e1);
     dmat3 sm = g.cov.mat();
     double s11 = glm::dot(e1, sm * e1), s12 = glm::dot(e1, sm * e2), s22 = glm::dot(e2, sm * e2);
     double det = s11 * s22 - s12 * s12;
-    dvec3 off = o - g.mean;
+    glm::dvec3 off = o - g.mean;
     double r1 = glm::dot(off, e1), r2 = glm::dot(off, e2);
     double m2 = (s22 * r1 * r1 - 2 * s12 * r1 * r2 + s11 * r2 * r2) / det;
     return std::exp(-0.5 * m2) / (2 * M_PI * std::sqrt(det));
@@ -33,9 +33,9 @@ double line_marginal(const Gaussian &g, const dvec3 &o, const dvec3 &d) {
 
 Gaussian test_gaussian() {
     Gaussian g;
-    g.mean = dvec3(0.3, -0.2, 0);
+    g.mean = glm::dvec3(0.3, -0.2, 0);
     g.cov = Sym3{0.04, 0.01, 0.0, 0.02, -0.005, 0.09};
-    g.power = dvec3(1.0, 0.5, 0.25);
+    g.power = glm::dvec3(1.0, 0.5, 0.25);
     g.weight = 1;
     return g;
 }
@@ -85,7 +85,7 @@ TEST(Render, MirrorShowsTheReflectedGaussian) {
         "lights": [{"type": "point", "position": [0, 50, 0], "power": 1}]})");
     Accel accel(scene);
     Gaussian g = test_gaussian();
-    g.mean = dvec3(0.5, 0.1, 10);
+    g.mean = glm::dvec3(0.5, 0.1, 10);
     BruteForceGmm brute({g});
     Renderer r(scene, accel, &brute, nullptr, RenderOptions());
     RenderResult res = r.render();
@@ -93,7 +93,7 @@ TEST(Render, MirrorShowsTheReflectedGaussian) {
         for (int x = 0; x < 16; ++x) {
             Ray ray = scene.camera->ray(x + 0.5, y + 0.5);
             double t = -ray.o.z / ray.d.z;
-            dvec3 p = ray.o + t * ray.d, dr = reflect(ray.d, dvec3(0, 0, 1));
+            glm::dvec3 p = ray.o + t * ray.d, dr = reflect(ray.d, glm::dvec3(0, 0, 1));
             // The direct segment covers the Gaussian fully; so does the reflected one.
             double want = (line_marginal(g, ray.o, ray.d) + 0.5 * line_marginal(g, p, dr)) / (4 * M_PI);
             EXPECT_NEAR(res.image.at(x, y)[0], want, 2e-6 * want + 1e-30);
@@ -116,9 +116,9 @@ TEST(Render, DirectLightThroughFogOnADiffuseFloor) {
         for (int x = 0; x < 9; ++x) {
             Ray ray = scene.camera->ray(x + 0.5, y + 0.5);
             double t = -ray.o.y / ray.d.y;
-            dvec3 p = ray.o + t * ray.d, l = dvec3(0.3, 2, -0.2) - p;
+            glm::dvec3 p = ray.o + t * ray.d, l = glm::dvec3(0.3, 2, -0.2) - p;
             double d = glm::length(l), cos = l.y / d;
-            dvec3 want = dvec3(0.5, 0.6, 0.7) / M_PI * dvec3(10, 20, 30) / (4 * M_PI) * cos / (d * d) *
+            glm::dvec3 want = glm::dvec3(0.5, 0.6, 0.7) / M_PI * glm::dvec3(10, 20, 30) / (4 * M_PI) * cos / (d * d) *
                          fog.transmittance(d) * fog.transmittance(t);
             // 1e-4: the shadow ray starts a surface offset (2e-5 scene scale) off the floor.
             for (int c = 0; c < 3; ++c) EXPECT_NEAR(res.image.at(x, y)[c], want[c], 1e-4 * want[c]);
@@ -155,7 +155,7 @@ TEST(Render, CropsAddUpToTheWholeImageWhateverTheThreads) {
     // edge_u x edge_v = x cross z = -y: the light faces down.
     Accel accel(scene);
     Gaussian g = test_gaussian();
-    g.mean = dvec3(-0.4, 0.6, 0.2);
+    g.mean = glm::dvec3(-0.4, 0.6, 0.2);
     BruteForceGmm brute({g});
     RenderOptions opt;
     opt.spp = 4;
@@ -193,7 +193,7 @@ TEST(Render, GmmAndBreOfTheSamePhotonsAgreeOnASmoothScene) {
         "lights": [{"type": "spot", "position": [0, 2.5, 0], "look_at": [0, 0, 0], "cone_angle": 30, "power": 20}]})");
     Accel accel(scene);
     Gaussian truth = test_gaussian();
-    truth.mean = dvec3(-0.2, 0.8, 0);
+    truth.mean = glm::dvec3(-0.2, 0.8, 0);
     truth.cov = Sym3{0.12, 0.03, 0.01, 0.08, 0.0, 0.1};
     std::mt19937_64 rng(31);
     std::normal_distribution<double> nd(0, 1);
@@ -201,17 +201,17 @@ TEST(Render, GmmAndBreOfTheSamePhotonsAgreeOnASmoothScene) {
     PhotonSet set;
     const size_t n = 300000;
     set.paths = n;
-    dvec3 sum(0.0);
-    std::vector<dvec3> xs;
+    glm::dvec3 sum(0.0);
+    std::vector<glm::dvec3> xs;
     for (size_t i = 0; i < n; ++i) {
-        dvec3 z(nd(rng), nd(rng), nd(rng));
-        dvec3 x = truth.mean + dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y, ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
+        glm::dvec3 z(nd(rng), nd(rng), nd(rng));
+        glm::dvec3 x = truth.mean + glm::dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y, ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
         Photon p;
         p.pos = glm::vec3(x);
         p.power = glm::vec3(truth.power);
         set.photons.push_back(p);
-        xs.push_back(dvec3(p.pos));
-        sum += dvec3(p.pos);
+        xs.push_back(glm::dvec3(p.pos));
+        sum += glm::dvec3(p.pos);
     }
     Gaussian fit;
     fit.mean = sum / double(n);
@@ -272,10 +272,10 @@ TEST(Render, AreaLightsThroughFogAreAttenuatedAlongTheShadowRay) {
                 if (!(b.at(x, y)[0] > 0)) continue;
                 Ray ray = fog.camera->ray(x + 0.5, y + 0.5);
                 double t = -ray.o.y / ray.d.y;
-                dvec3 p = ray.o + t * ray.d;
-                double d = glm::length(dvec3(0.2, 2, -0.1) - p);
+                glm::dvec3 p = ray.o + t * ray.d;
+                double d = glm::length(glm::dvec3(0.2, 2, -0.1) - p);
                 // The pixel's sample need not be its centre: t varies by < 2 cm over a pixel.
-                dvec3 want = m.transmittance(t) * m.transmittance(d);
+                glm::dvec3 want = m.transmittance(t) * m.transmittance(d);
                 for (int c = 0; c < 3; ++c)
                     EXPECT_NEAR(a.at(x, y)[c] / b.at(x, y)[c], want[c], 1e-2 * want[c]) << x << "," << y;
                 ++checked;

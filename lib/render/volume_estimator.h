@@ -14,9 +14,9 @@
 namespace vp {
 
 struct MediumSegment {
-    dvec3 o{0.0}, d{0, 0, 1};  // segment start and unit direction (toward the scene)
+    glm::dvec3 o{0.0}, d{0, 0, 1};  // segment start and unit direction (toward the scene)
     double length = 0;          // may be +infinity
-    dvec3 sigma_t{0.0};         // extinction per RGB channel [1/m]
+    glm::dvec3 sigma_t{0.0};         // extinction per RGB channel [1/m]
     // For level of detail: eye-path length from the camera to o (the pixel footprint grows
     // with it) and the max-channel throughput from the camera to o.
     double distance = 0;
@@ -37,7 +37,7 @@ class VolumeEstimator {
 public:
     virtual ~VolumeEstimator() = default;
     // Thread-safe.
-    virtual dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const = 0;
+    virtual glm::dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const = 0;
     virtual std::string name() const = 0;
 };
 

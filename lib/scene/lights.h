@@ -9,11 +9,10 @@
 
 #include <glm/glm.hpp>
 
+#include "util/linalg.h"
 #include "util/rng.h"
 
 namespace vp {
-
-using Rgb = glm::dvec3;
 
 enum class LightType {
     Point,        // isotropic point

@@ -8,9 +8,9 @@
 
 #include <glm/glm.hpp>
 
-namespace vp {
+#include "util/linalg.h"
 
-using Rgb = glm::dvec3;
+namespace vp {
 
 enum class MaterialType {
     Diffuse,     // Lambertian reflector with RGB albedo

@@ -15,9 +15,9 @@
 
 #include <glm/glm.hpp>
 
-namespace vp {
+#include "util/linalg.h"
 
-using Rgb = glm::dvec3;
+namespace vp {
 
 constexpr int kVacuum = -1;
 

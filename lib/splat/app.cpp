@@ -16,7 +16,7 @@ namespace vp {
 
 namespace {
 
-std::string rgb_string(const dvec3 &v) {
+std::string rgb_string(const glm::dvec3 &v) {
     return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z);
 }
 

@@ -100,24 +100,24 @@ std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs) {
     return out;
 }
 
-SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 &mu,
+SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const glm::dvec3 &mu,
                       const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
                       double &t_out) {
     t_in = 0;
     t_out = INFINITY;
-    const dvec3 delta = mu - cam.position;
+    const glm::dvec3 delta = mu - cam.position;
     const double z = glm::dot(delta, cam.forward);
     const double z_ext = s.cutoff * std::sqrt(cov.quad(cam.forward));
     if (z + z_ext <= 0) return SplatPath::Culled;  // the cutoff ellipsoid lies behind the camera
     if (prec.quad(delta) < s.exact_within * s.exact_within || z - z_ext <= 0)
         return SplatPath::Exact;
     if (medium.bounded) {
-        dvec3 r = s.cutoff * glm::sqrt(dvec3(cov.xx, cov.yy, cov.zz));
+        glm::dvec3 r = s.cutoff * glm::sqrt(glm::dvec3(cov.xx, cov.yy, cov.zz));
         if (glm::any(glm::lessThan(mu + r, medium.box_min)) ||
             glm::any(glm::greaterThan(mu - r, medium.box_max)))
             return SplatPath::Culled;  // no part of it lies in the medium
         const double s0 = glm::length(delta);
-        const dvec3 d0 = delta / s0;
+        const glm::dvec3 d0 = delta / s0;
         if (!medium.segment({cam.position, d0}, t_in, t_out)) return SplatPath::EwaCut;
         // A box face cuts the Gaussian along the view: which part is cut varies over the
         // splat, so every fragment integrates its own segment.
@@ -178,16 +178,16 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
                              const SplatSettings &s) {
     SplatFootprint fp;
     fp.cutoff = s.cutoff;
-    const dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
+    const glm::dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
     const Sym3 cov = sym_of(g.cov), prec = sym_of(g.prec);
     double t_in, t_out;
     fp.path = choose_path(cam, medium, mu, cov, prec, s, t_in, t_out);
     if (fp.path == SplatPath::Culled) return fp;
-    const dvec3 delta = mu - cam.position;
+    const glm::dvec3 delta = mu - cam.position;
     const double x = glm::dot(delta, cam.right), y = glm::dot(delta, cam.up);
     const double z = glm::dot(delta, cam.forward);
     const double s0 = glm::length(delta);
-    const dvec3 d0 = delta / s0;
+    const glm::dvec3 d0 = delta / s0;
     const double pa = 1.0 / cam.focal_pixels();
     const double W = cam.width, H = cam.height;
 
@@ -197,9 +197,9 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     }
 
     // Rows of the projection Jacobian (pixels per metre; v grows downwards).
-    const dvec3 j1 = (cam.right - (x / z) * cam.forward) / (z * pa);
-    const dvec3 j2 = -(cam.up - (y / z) * cam.forward) / (z * pa);
-    const dvec3 sj1 = cov.mul(j1), sj2 = cov.mul(j2), sd0 = cov.mul(d0);
+    const glm::dvec3 j1 = (cam.right - (x / z) * cam.forward) / (z * pa);
+    const glm::dvec3 j2 = -(cam.up - (y / z) * cam.forward) / (z * pa);
+    const glm::dvec3 sj1 = cov.mul(j1), sj2 = cov.mul(j2), sd0 = cov.mul(d0);
     double a = glm::dot(j1, sj1), b = glm::dot(j1, sj2), c = glm::dot(j2, sj2);
     const glm::dvec2 k(glm::dot(j1, sd0), glm::dot(j2, sd0));  // cov(pixel offset, s)
     const double v3 = 1.0 / prec.quad(d0);                     // var(s | pixel offset)
@@ -207,7 +207,7 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     fp.centre = {0.5 * W + x / (z * pa), 0.5 * H - y / (z * pa)};
 
     const bool cut = fp.path == SplatPath::EwaCut;
-    dvec3 log_amp;
+    glm::dvec3 log_amp;
     for (int ch = 0; ch < 3; ++ch) {
         double sg = medium.sigma_t[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
         log_amp[ch] = 0.5 * sg * sg * s_rr;  // EwaCut: the fragments do the segment's part
@@ -250,19 +250,19 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     return fp;
 }
 
-dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium) {
+glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium) {
     double t0, t1;
-    if (!medium.segment(ray, t0, t1)) return dvec3(0.0);
+    if (!medium.segment(ray, t0, t1)) return glm::dvec3(0.0);
     // The segment integral of tree/integrals, from where the medium starts (attenuation is
     // measured from there). colour already holds f c (2 pi)^-1 |Sigma|^-1/2, so the Gaussian's
     // own normalisation is the remaining (2 pi)^-1/2.
     RayGaussian rg;
-    rg.mean = dvec3(g.mean[0], g.mean[1], g.mean[2]);
+    rg.mean = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]);
     rg.precision = sym_of(g.prec);
     rg.norm = 1.0 / std::sqrt(2 * kPi);
     const RayQuadratic q = ray_quadratic(rg, ray.o + t0 * ray.d, ray.d);
-    const dvec3 v = segment_integral_rgb(rg, q, medium.sigma_t, 0.0, t1 - t0);
-    return dvec3(g.colour[0], g.colour[1], g.colour[2]) * v;
+    const glm::dvec3 v = segment_integral_rgb(rg, q, medium.sigma_t, 0.0, t1 - t0);
+    return glm::dvec3(g.colour[0], g.colour[1], g.colour[2]) * v;
 }
 
 int multires_level(double minor_variance, double multires) {
@@ -279,20 +279,20 @@ int splat_level(const SplatFootprint &fp) {
     return fp.path == SplatPath::Ewa || fp.path == SplatPath::EwaCut ? fp.level : 0;
 }
 
-dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
                      const SplatFootprint &fp, const SplatSettings &, double x, double y) {
     if (fp.path == SplatPath::Exact) {
         if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
-            return dvec3(0.0);
+            return glm::dvec3(0.0);
         return exact_ray_radiance(g, cam.ray(x, y), medium);
     }
-    if (fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) return dvec3(0.0);
+    if (fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) return glm::dvec3(0.0);
     glm::dvec2 w = glm::dvec2(x, y) - fp.centre;
     glm::dvec2 p(glm::dot(w, fp.axis_x) / glm::dot(fp.axis_x, fp.axis_x),
                  glm::dot(w, fp.axis_y) / glm::dot(fp.axis_y, fp.axis_y));
     glm::dvec2 q = p - fp.quad_centre;
-    if (std::fabs(q.x) > fp.cutoff || std::fabs(q.y) > fp.cutoff) return dvec3(0.0);
-    dvec3 out;
+    if (std::fabs(q.x) > fp.cutoff || std::fabs(q.y) > fp.cutoff) return glm::dvec3(0.0);
+    glm::dvec3 out;
     for (int ch = 0; ch < 3; ++ch) {
         double dx = p.x - fp.gx[ch], dy = p.y - fp.gy[ch];
         out[ch] = fp.amp[ch] * std::exp(-0.5 * (dx * dx + dy * dy));
@@ -303,9 +303,9 @@ dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatIn
         // alike, so these differences are what the affine model gets right.
         Ray ray = cam.ray(x, y);
         double t0, t1;
-        if (!medium.segment(ray, t0, t1)) return dvec3(0.0);
+        if (!medium.segment(ray, t0, t1)) return glm::dvec3(0.0);
         const Sym3 prec = sym_of(g.prec);
-        const dvec3 pd = prec.mul(ray.d), delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
+        const glm::dvec3 pd = prec.mul(ray.d), delta = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]) - ray.o;
         const double tc = glm::dot(pd, delta) / glm::dot(pd, ray.d);
         const double z_in = (t0 - tc) / fp.sd, z_out = (t1 - tc) / fp.sd;
         auto cdf = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
@@ -343,7 +343,7 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
             y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
         for (int py = y0; py <= y1; ++py)
             for (int px = x0; px <= x1; ++px) {
-                dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5);
+                glm::dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5);
                 float *o = img.at(px, py);
                 for (int ch = 0; ch < 3; ++ch) o[ch] += float(v[ch]);
             }
@@ -352,33 +352,33 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
 }
 
 namespace {
-void two_sigma_box(const std::vector<Gaussian> &gs, dvec3 &lo, dvec3 &hi) {
-    lo = dvec3(1e300);
-    hi = dvec3(-1e300);
+void two_sigma_box(const std::vector<Gaussian> &gs, glm::dvec3 &lo, glm::dvec3 &hi) {
+    lo = glm::dvec3(1e300);
+    hi = glm::dvec3(-1e300);
     for (const Gaussian &g : gs) {
-        dvec3 r = 2.0 * glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
+        glm::dvec3 r = 2.0 * glm::sqrt(glm::dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
         lo = glm::min(lo, g.mean - r);
         hi = glm::max(hi, g.mean + r);
     }
-    if (gs.empty()) lo = hi = dvec3(0.0);
+    if (gs.empty()) lo = hi = glm::dvec3(0.0);
 }
 }  // namespace
 
-dvec3 gaussians_centre(const std::vector<Gaussian> &gs) {
-    dvec3 lo, hi;
+glm::dvec3 gaussians_centre(const std::vector<Gaussian> &gs) {
+    glm::dvec3 lo, hi;
     two_sigma_box(gs, lo, hi);
     return 0.5 * (lo + hi);
 }
 
 Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov, int width, int height) {
-    dvec3 lo, hi;
+    glm::dvec3 lo, hi;
     two_sigma_box(gs, lo, hi);
-    dvec3 centre = 0.5 * (lo + hi);
+    glm::dvec3 centre = 0.5 * (lo + hi);
     double radius = std::max(0.5 * glm::length(hi - lo), 1e-6);
     double half_v = vfov * 3.14159265358979323846 / 360.0;
     double half_h = std::atan(std::tan(half_v) * width / height);
     double dist = radius / std::sin(std::min(half_v, half_h));
-    return Camera(centre + dvec3(0, 0, dist), centre, dvec3(0, 1, 0), vfov, width, height);
+    return Camera(centre + glm::dvec3(0, 0, dist), centre, glm::dvec3(0, 1, 0), vfov, width, height);
 }
 
 }  // namespace vp

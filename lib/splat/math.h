@@ -47,9 +47,9 @@ namespace vp {
 
 // The homogeneous medium the camera looks through: unbounded, or filling an axis-aligned box.
 struct SplatMedium {
-    dvec3 sigma_t{0.0};  // RGB extinction per unit length
+    glm::dvec3 sigma_t{0.0};  // RGB extinction per unit length
     bool bounded = false;
-    dvec3 box_min{0.0}, box_max{0.0};
+    glm::dvec3 box_min{0.0}, box_max{0.0};
     // The ray's medium segment [t_in, t_out], t_in >= 0 (t_out = infinity when unbounded);
     // false if the ray misses the medium.
     bool segment(const Ray &ray, double &t_in, double &t_out) const;
@@ -119,7 +119,7 @@ struct SplatFootprint {
     // radiance amp_c exp(-1/2 |p - (gx_c, gy_c)|²). cutoff: the settings' cutoff, or less
     // where tail trimming shrinks the quad (amp is renormalised for the quad it has).
     glm::dvec2 centre{0.0}, axis_x{0.0}, axis_y{0.0}, quad_centre{0.0};
-    dvec3 amp{0.0}, gx{0.0}, gy{0.0};
+    glm::dvec3 amp{0.0}, gx{0.0}, gy{0.0};
     double cutoff = 0;
     // The resolution level it is drawn at (multires_level); axis_x, axis_y and amp are then
     // those of the splat less upsampling_variance(level).
@@ -137,7 +137,7 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
 // project_splat's choice: culled (behind the camera, or wholly outside a box medium), exact
 // (near the camera, or reaching behind it), EWA cut (a box face cuts it along the view), else
 // EWA. Sets the medium segment of the ray through mu for EWA.
-SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const dvec3 &mu,
+SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const glm::dvec3 &mu,
                       const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
                       double &t_out);
 
@@ -146,12 +146,12 @@ int splat_level(const SplatFootprint &fp);
 
 // Radiance of one footprint at image point (x, y) (pixel units, centres at +0.5); 0 outside
 // its quad or rectangle. Exact footprints evaluate the closed form along the pixel's ray.
-dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
+glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
                      const SplatFootprint &fp, const SplatSettings &s, double x, double y);
 
 // The exact-path integral f c ∫ N(o + t d) exp(-sigma (t - t_in)) dt over the ray's medium
 // segment, in its stable erfcx form.
-dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium);
+glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium);
 
 // The CPU reference of the whole image at full resolution (multires is ignored; the GL
 // renderer must match it with multires = 0).
@@ -159,7 +159,7 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
                         const std::vector<SplatInstance> &gs, const SplatSettings &s);
 
 // The centre of the Gaussians' 2-sigma bounding box.
-dvec3 gaussians_centre(const std::vector<Gaussian> &gs);
+glm::dvec3 gaussians_centre(const std::vector<Gaussian> &gs);
 // A camera that frames the Gaussians' 2-sigma boxes, looking along -z from +z, y up.
 Camera frame_gaussians(const std::vector<Gaussian> &gs, double vfov_degrees, int width, int height);
 

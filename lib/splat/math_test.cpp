@@ -14,7 +14,7 @@ using vp::test::quadrature_radiance;
 
 namespace {
 
-Gaussian make_gaussian(dvec3 mean, dmat3 rot, dvec3 sd, dvec3 power) {
+Gaussian make_gaussian(glm::dvec3 mean, dmat3 rot, glm::dvec3 sd, glm::dvec3 power) {
     Gaussian g;
     g.mean = mean;
     dmat3 s(0.0);
@@ -46,14 +46,14 @@ TEST(SplatMath, ExactRayMatchesQuadrature) {
     for (const auto &box : boxes)
         for (double oz : {0.0, -1.9, -2.2, -3.5})
             for (double sig : {0.0, 0.7, 3.0}) {
-                Ray r{{0.05, -0.1, oz}, glm::normalize(dvec3(0.02, -0.05, -1))};
+                Ray r{{0.05, -0.1, oz}, glm::normalize(glm::dvec3(0.02, -0.05, -1))};
                 SplatMedium m;
-                m.sigma_t = dvec3(sig, 0.5 * sig, 0);
+                m.sigma_t = glm::dvec3(sig, 0.5 * sig, 0);
                 m.bounded = box.on;
                 m.box_min = box.lo;
                 m.box_max = box.hi;
-                dvec3 want = quadrature_radiance(g, r, m.sigma_t, box);
-                dvec3 got = exact_ray_radiance(in, r, m);
+                glm::dvec3 want = quadrature_radiance(g, r, m.sigma_t, box);
+                glm::dvec3 got = exact_ray_radiance(in, r, m);
                 for (int c = 0; c < 3; ++c)
                     EXPECT_NEAR(got[c], want[c], 2e-5 * std::fabs(want[c]) + 1e-9)
                         << "box " << &box - boxes << " oz=" << oz << " sigma=" << sig << " channel "
@@ -68,7 +68,7 @@ TEST(SplatMath, ExactRayMatchesQuadrature) {
 TEST(SplatMath, EwaSingleGaussianFarMatchesAnalytic) {
     Gaussian g =
         make_gaussian({0.3, -0.2, 0}, rotation(0.5, 1.1, 0.3), {0.1, 0.04, 0.02}, {2, 1, 0.5});
-    dvec3 dir = glm::normalize(dvec3(0.2, 0.5, 4));
+    glm::dvec3 dir = glm::normalize(glm::dvec3(0.2, 0.5, 4));
     double err[2];
     for (int i = 0; i < 2; ++i) {
         double dist = 10.0 * (1 << i);
@@ -97,7 +97,7 @@ TEST(SplatMath, ExactPathMatchesAnalyticInside) {
     Gaussian g = make_gaussian({0, 0, 0}, rotation(0.2, 0.4, 0.1), {0.8, 0.5, 0.3}, {1, 1, 1});
     Camera cam({0.1, 0.05, 0.2}, {0, 0, -3}, {0, 1, 0}, 60.0, 32, 24);
     SplatMedium med;
-    med.sigma_t = dvec3(0.5);
+    med.sigma_t = glm::dvec3(0.5);
     SplatSettings s;
     s.cutoff = 4;
     Image want = quadrature_image(cam, {g}, med.sigma_t);
@@ -132,7 +132,7 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
         partial +=
             behind && fp.path == SplatPath::Exact &&
             (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
-        Image want = quadrature_image(cam, {g}, dvec3(0.0));
+        Image want = quadrature_image(cam, {g}, glm::dvec3(0.0));
         // docs/method.md §10.4: a ray that misses the cutoff ellipsoid integrates less than
         // e^{-k²/2} / (2 pi sqrt(lambda2 lambda3)) of the normalised Gaussian.
         Eigen3 eig(g.cov);
@@ -165,10 +165,10 @@ TEST(SplatMath, MediumSegments) {
     ASSERT_TRUE(m.segment({{-3, 0, 0}, {1, 0, 0}}, a, b));
     EXPECT_NEAR(a, 2, 1e-12);
     EXPECT_NEAR(b, 4, 1e-12);
-    ASSERT_TRUE(m.segment({{0, 0, 0}, glm::normalize(dvec3(0, 1, 1))}, a, b));  // from inside
+    ASSERT_TRUE(m.segment({{0, 0, 0}, glm::normalize(glm::dvec3(0, 1, 1))}, a, b));  // from inside
     EXPECT_EQ(a, 0);
     EXPECT_NEAR(b, std::sqrt(2.0), 1e-12);
-    EXPECT_FALSE(m.segment({{2, 2, 2}, glm::normalize(dvec3(1, 1, 1))}, a, b));  // leaving
+    EXPECT_FALSE(m.segment({{2, 2, 2}, glm::normalize(glm::dvec3(1, 1, 1))}, a, b));  // leaving
     EXPECT_FALSE(m.segment({{2, 0, 0}, {0, 1, 0}}, a, b));                       // beside
 }
 

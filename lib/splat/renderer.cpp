@@ -61,7 +61,7 @@ GLuint link(const std::string &vs, const std::string &fs, const char *name) {
 
 void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const SplatSettings &s) {
     glUseProgram(prog);
-    auto v3 = [&](const char *n, const dvec3 &v) {
+    auto v3 = [&](const char *n, const glm::dvec3 &v) {
         glUniform3f(glGetUniformLocation(prog, n), float(v.x), float(v.y), float(v.z));
     };
     auto f1 = [&](const char *n, double v) {
@@ -125,7 +125,7 @@ void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
 void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
               std::vector<float> &out) {
     pack_ewa(f, out);
-    dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
+    glm::dvec3 delta = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
     const double v[12] = {delta.x,   delta.y,   delta.z,   f.s0,      g.prec[0], g.prec[1],
                           g.prec[2], g.prec[3], g.prec[4], g.prec[5], f.sd,      0};
     for (double x : v) out.push_back(float(x));
@@ -133,7 +133,7 @@ void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam
 
 void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
                 std::vector<float> &out) {
-    dvec3 delta = dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
+    glm::dvec3 delta = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
     const double v[16] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y,
                           delta.x,      delta.y,      delta.z,      g.prec[0],
                           g.prec[1],    g.prec[2],    g.prec[3],    g.prec[4],
@@ -423,7 +423,7 @@ void SplatRenderer::upsample_levels(const bool used[], const glm::dvec4 *boxes) 
 
 void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium,
                                const SplatSettings &s) {
-    const dvec3 &st = medium.sigma_t;
+    const glm::dvec3 &st = medium.sigma_t;
     bool grey = st.x == st.y && st.y == st.z;
     // Each level's pass draws every Gaussian; the vertex shader keeps its own level's splats.
     bool used[kLevels] = {true, false, false, false};
@@ -475,7 +475,7 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
         all.clear();
         for (size_t c = 0; c < chunks; ++c) all.insert(all.end(), parts[c].begin(), parts[c].end());
     };
-    const dvec3 &st = medium.sigma_t;
+    const glm::dvec3 &st = medium.sigma_t;
     bool grey = st.x == st.y && st.y == st.z;
     bool used[kLevels] = {true, false, false, false};
     size_t ewa[kLevels], cuts[kLevels], most = 0;

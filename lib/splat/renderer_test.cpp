@@ -25,7 +25,7 @@ HeadlessGl &gl() {
 Gaussian random_gaussian(std::mt19937 &rng, double spread, double size) {
     std::uniform_real_distribution<double> u(-1, 1), pos(0.2, 1);
     Gaussian g;
-    g.mean = spread * dvec3(u(rng), u(rng), u(rng));
+    g.mean = spread * glm::dvec3(u(rng), u(rng), u(rng));
     dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
     g.cov =
         Sym3::from_mat(a * glm::transpose(a) * (size * size)) + Sym3::identity(0.05 * size * size);
@@ -99,7 +99,7 @@ TEST(SplatGl, SingleGaussianFarMatchesAnalytic) {
     g.power = {2, 1, 0.5};
     Eigen3 eig(g.cov);
     double dist = 100 * std::sqrt(eig.values[2]);
-    Camera cam(g.mean + dist * glm::normalize(dvec3(0.3, 0.4, 1)), g.mean, {0, 1, 0}, 3.0, 64, 48);
+    Camera cam(g.mean + dist * glm::normalize(glm::dvec3(0.3, 0.4, 1)), g.mean, {0, 1, 0}, 3.0, 64, 48);
     SplatMedium m;
     m.sigma_t = {0.05, 0.1, 0.0};
     SplatSettings s;

@@ -54,8 +54,8 @@ size_t SplatSource::count(int level) const {
     return n;
 }
 
-dvec3 SplatSource::total_power(int level) const {
-    dvec3 p(0.0);
+glm::dvec3 SplatSource::total_power(int level) const {
+    glm::dvec3 p(0.0);
     for (const Gaussian &g : gaussians(level)) p += g.power;
     return p;
 }

@@ -25,7 +25,7 @@ public:
     std::vector<Gaussian> gaussians(int level = -1) const;
     size_t count(int level = -1) const;
     // Total RGB power of what gaussians(level) returns (a depth cut keeps the leaves' power).
-    dvec3 total_power(int level = -1) const;
+    glm::dvec3 total_power(int level = -1) const;
 
 private:
     std::string path_;

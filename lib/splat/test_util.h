@@ -15,7 +15,7 @@ namespace vp::test {
 // A box of medium for the quadrature reference (none: the medium fills space).
 struct TestBox {
     bool on = false;
-    dvec3 lo{0.0}, hi{0.0};
+    glm::dvec3 lo{0.0}, hi{0.0};
 };
 
 // The ray's parameter interval inside the box, t >= 0 (its own slab clipping); false if none.
@@ -38,7 +38,7 @@ inline bool inside_interval(const Ray &ray, const TestBox &box, double &a, doubl
 // f c ∫ N(o + t d) exp(-sigma (t - t_in)) dt over the ray's interval [t_in, t_out] inside the
 // medium, by composite Simpson over that interval clipped to ±8 standard deviations of the
 // Gaussian's largest axis around the ray's closest approach (the integrand is smooth there).
-inline dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const dvec3 &sigma,
+inline glm::dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const glm::dvec3 &sigma,
                                  const TestBox &box = {}) {
     dmat3 cov = g.cov.mat();
     dmat3 inv = glm::inverse(cov);
@@ -46,15 +46,15 @@ inline dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const dvec3 
     double reach = 8 * std::sqrt(cov[0][0] + cov[1][1] + cov[2][2]);
     double tc = glm::dot(g.mean - ray.o, ray.d);
     double t_in, t_out;
-    if (!inside_interval(ray, box, t_in, t_out)) return dvec3(0.0);
+    if (!inside_interval(ray, box, t_in, t_out)) return glm::dvec3(0.0);
     double t0 = std::max(t_in, tc - reach), t1 = std::min(t_out, tc + reach);
-    if (t1 <= t0) return dvec3(0.0);
+    if (t1 <= t0) return glm::dvec3(0.0);
     const int n = 4000;
     double h = (t1 - t0) / n;
-    dvec3 sum(0.0);
+    glm::dvec3 sum(0.0);
     for (int i = 0; i <= n; ++i) {
         double t = t0 + i * h;
-        dvec3 r = ray.o + t * ray.d - g.mean;
+        glm::dvec3 r = ray.o + t * ray.d - g.mean;
         double dens = norm * std::exp(-0.5 * glm::dot(r, inv * r));
         double w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
         sum += w * dens * glm::exp(-sigma * (t - t_in));
@@ -63,12 +63,12 @@ inline dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const dvec3 
 }
 
 inline Image quadrature_image(const Camera &cam, const std::vector<Gaussian> &gs,
-                              const dvec3 &sigma, const TestBox &box = {}) {
+                              const glm::dvec3 &sigma, const TestBox &box = {}) {
     Image img(cam.width, cam.height);
     for (int y = 0; y < cam.height; ++y)
         for (int x = 0; x < cam.width; ++x) {
             Ray r = cam.ray(x + 0.5, y + 0.5);
-            dvec3 v(0.0);
+            glm::dvec3 v(0.0);
             for (const Gaussian &g : gs) v += quadrature_radiance(g, r, sigma, box);
             for (int c = 0; c < 3; ++c) img.at(x, y)[c] = float(v[c]);
         }

@@ -117,7 +117,7 @@ Viewer::Viewer(const SplatJob &job, const WindowOptions &w)
     if (job_.inputs.empty()) fail("no input files");
     // Orbit about the point of the view axis nearest to the power-weighted centre.
     SplatSource &first = source(0);
-    dvec3 centre(0.0);
+    glm::dvec3 centre(0.0);
     double total = 0;
     for (const Gaussian &g : first.gaussians(-1)) {
         double p = g.power.x + g.power.y + g.power.z;

@@ -20,7 +20,7 @@ double trace_product(const Sym3 &a, const Sym3 &b) {
     return a.xx * b.xx + a.yy * b.yy + a.zz * b.zz + 2 * (a.xy * b.xy + a.xz * b.xz + a.yz * b.yz);
 }
 
-double channel_mean(const dvec3 &v) { return (v.x + v.y + v.z) / 3.0; }
+double channel_mean(const glm::dvec3 &v) { return (v.x + v.y + v.z) / 3.0; }
 
 Sym3 inverse_or_fail(const Sym3 &cov, const char *what, size_t index) {
     Cholesky c(cov);
@@ -30,7 +30,7 @@ Sym3 inverse_or_fail(const Sym3 &cov, const char *what, size_t index) {
 
 // Symmetric KL from precomputed inverses.
 double symmetric_kl(const Gaussian &g0, const Sym3 &p0, const Gaussian &g1, const Sym3 &p1) {
-    dvec3 d = g1.mean - g0.mean;
+    glm::dvec3 d = g1.mean - g0.mean;
     return 0.5 * (trace_product(p1, g0.cov) + trace_product(p0, g1.cov) + (p0 + p1).quad(d)) - 3.0;
 }
 
@@ -57,7 +57,7 @@ double kl_divergence(const Gaussian &g0, const Gaussian &g1) {
     Cholesky c0(g0.cov), c1(g1.cov);
     if (!c0.ok || !c1.ok) fail("KL divergence of a Gaussian whose covariance is not positive definite");
     Sym3 p1 = c1.inverse();
-    dvec3 d = g1.mean - g0.mean;
+    glm::dvec3 d = g1.mean - g0.mean;
     return 0.5 * (trace_product(p1, g0.cov) + p1.quad(d) - 3.0 + c1.log_det() - c0.log_det());
 }
 
@@ -82,12 +82,12 @@ Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b) {
     m.power = a.power + b.power;
     m.weight = a.weight + b.weight;
     m.mean = fa * a.mean + fb * b.mean;
-    dvec3 d = a.mean - b.mean;
+    glm::dvec3 d = a.mean - b.mean;
     m.cov = a.cov * fa + b.cov * fb + Sym3::outer(d) * (fa * fb);
     return m;
 }
 
-double box_sigmas(const dvec3 &power, const Sym3 &cov, double eps, double min_s, double max_s) {
+double box_sigmas(const glm::dvec3 &power, const Sym3 &cov, double eps, double min_s, double max_s) {
     if (!(eps > 0)) return max_s;
     double peak = max_channel(power) * kIsotropicPhase * line_integral_peak_bound(cov);
     if (!(peak > eps)) return min_s;
@@ -96,15 +96,15 @@ double box_sigmas(const dvec3 &power, const Sym3 &cov, double eps, double min_s,
 }
 
 double reference_radiance(const Gmm &gmm) {
-    dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
     double power = 0;
     for (const auto &g : gmm.components) {
-        dvec3 r = 2.0 * glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
+        glm::dvec3 r = 2.0 * glm::sqrt(glm::dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
         lo = glm::min(lo, g.mean - r);
         hi = glm::max(hi, g.mean + r);
         power += channel_mean(g.power);
     }
-    dvec3 e = hi - lo;
+    glm::dvec3 e = hi - lo;
     double area = 2 * (e.x * e.y + e.y * e.z + e.z * e.x);
     if (!(area > 0) || !(power > 0)) return 0;
     // Cauchy: the mean chord of a convex body is 4V/S, so a uniform density P/V gives a
@@ -116,7 +116,7 @@ void compute_boxes(GmmTree &tree, double eps, double min_s, double max_s) {
     for (size_t i = 0; i < tree.nodes.size(); ++i) {
         TreeNode &n = tree.nodes[i];
         double s = box_sigmas(n.g.power, n.g.cov, eps, min_s, max_s);
-        dvec3 r = s * glm::sqrt(dvec3(n.g.cov.xx, n.g.cov.yy, n.g.cov.zz));
+        glm::dvec3 r = s * glm::sqrt(glm::dvec3(n.g.cov.xx, n.g.cov.yy, n.g.cov.zz));
         for (int a = 0; a < 3; ++a) {
             n.box_min[a] = round_down(n.g.mean[a] - r[a]);
             n.box_max[a] = round_up(n.g.mean[a] + r[a]);

@@ -51,7 +51,7 @@ GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchySt
 
 // The box radius, in standard deviations, that bounds what a Gaussian of RGB power `power`
 // and covariance `cov` gives any ray missing its box by eps_radiance (docs/method.md §9.4).
-double box_sigmas(const dvec3 &power, const Sym3 &cov, double eps_radiance, double min_sigmas,
+double box_sigmas(const glm::dvec3 &power, const Sym3 &cov, double eps_radiance, double min_sigmas,
                   double max_sigmas);
 
 // Recomputes every node's box for a radiance threshold (leaves from their ellipsoids, inner

@@ -16,7 +16,7 @@ namespace {
 Gaussian random_gaussian(std::mt19937_64 &rng, double spread = 1.0) {
     std::uniform_real_distribution<double> u(-1, 1), pos(0.05, 1);
     Gaussian g;
-    g.mean = dvec3(u(rng), u(rng), u(rng)) * spread;
+    g.mean = glm::dvec3(u(rng), u(rng), u(rng)) * spread;
     dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
     g.cov = Sym3::from_mat(a * glm::transpose(a)) * 0.01 + Sym3::identity(1e-4);
     g.power = {pos(rng), pos(rng), pos(rng)};
@@ -49,7 +49,7 @@ TEST(Hierarchy, SymmetricKlIsTheSumOfBothDirectionsAndZeroOnItself) {
     Gaussian a, b;
     a.cov = Sym3::identity(2.0);
     b.cov = Sym3::identity(0.5);
-    b.mean = dvec3(1, 0, 0);
+    b.mean = glm::dvec3(1, 0, 0);
     EXPECT_NEAR(kl_divergence(a, b), 1.5 * (4 - 1 - std::log(4.0)) + 1.0, 1e-12);
 }
 
@@ -60,7 +60,7 @@ TEST(Hierarchy, MergePreservesPowerAndTwoMoments) {
     double wa = a.weight, wb = b.weight;
     EXPECT_NEAR(m.power.x, a.power.x + b.power.x, 1e-15);
     EXPECT_NEAR(m.weight, a.weight + b.weight, 1e-15);
-    dvec3 mean = (wa * a.mean + wb * b.mean) / (wa + wb);
+    glm::dvec3 mean = (wa * a.mean + wb * b.mean) / (wa + wb);
     EXPECT_NEAR(glm::length(m.mean - mean), 0.0, 1e-14);
     // E[x xᵀ] of the mixture.
     Sym3 second = ((a.cov + Sym3::outer(a.mean)) * wa + (b.cov + Sym3::outer(b.mean)) * wb) * (1 / (wa + wb));
@@ -76,7 +76,7 @@ TEST(Hierarchy, EveryNodePreservesPowerAndMomentsOfItsLeaves) {
     check_tree_structure(t, "tree");
     for (size_t i = 0; i < 700; ++i) EXPECT_EQ(t.nodes[i].g.mean, gmm.components[i].mean);
     // Accumulate the leaves' power, weight, first and second moments bottom-up directly.
-    struct Acc { dvec3 power{0.0}; double w = 0, em = 0; dvec3 m1{0.0}; Sym3 m2; };
+    struct Acc { glm::dvec3 power{0.0}; double w = 0, em = 0; glm::dvec3 m1{0.0}; Sym3 m2; };
     std::vector<Acc> acc(t.nodes.size());
     for (size_t i = 0; i < t.nodes.size(); ++i) {
         const TreeNode &n = t.nodes[i];
@@ -96,7 +96,7 @@ TEST(Hierarchy, EveryNodePreservesPowerAndMomentsOfItsLeaves) {
         expect_sym_near(g.cov + Sym3::outer(g.mean), a.m2 * (1 / a.w), 1e-9);
     }
     // Power of the root is the total power.
-    dvec3 total(0.0);
+    glm::dvec3 total(0.0);
     for (const auto &g : gmm.components) total += g.power;
     EXPECT_NEAR(glm::length(t.nodes.back().g.power - total), 0.0, 1e-9 * glm::length(total));
     // Rounds roughly halve the level: depth stays logarithmic.
@@ -112,9 +112,9 @@ TEST(Hierarchy, PairsNearbySimilarGaussiansFirst) {
     for (int c = 0; c < 2; ++c)
         for (int i = 0; i < 8; ++i) {
             Gaussian g;
-            g.mean = dvec3(c * 10 + n(rng), n(rng), n(rng));
+            g.mean = glm::dvec3(c * 10 + n(rng), n(rng), n(rng));
             g.cov = Sym3::identity(1e-4);
-            g.power = dvec3(1.0);
+            g.power = glm::dvec3(1.0);
             g.weight = 1;
             gmm.components.push_back(g);
         }
@@ -134,8 +134,8 @@ TEST(Hierarchy, BoxesAreConservativeForTheRadianceThreshold) {
     std::uniform_real_distribution<double> u(-1, 1);
     int missed = 0;
     for (int r = 0; r < 4000; ++r) {
-        dvec3 o = dvec3(u(rng), u(rng), u(rng)) * 6.0;
-        dvec3 d = glm::normalize(dvec3(u(rng), u(rng), u(rng)));
+        glm::dvec3 o = glm::dvec3(u(rng), u(rng), u(rng)) * 6.0;
+        glm::dvec3 d = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
         for (size_t i = 0; i < t.nodes.size(); i += 7) {
             const TreeNode &n = t.nodes[i];
             // A full line that misses the box (both directions).

@@ -8,7 +8,7 @@ namespace vp {
 
 double erfcx(double x) { return ::erfcx(x); }
 
-bool RayGaussian::prepare(const dvec3 &m, const Sym3 &cov) {
+bool RayGaussian::prepare(const glm::dvec3 &m, const Sym3 &cov) {
     Cholesky c(cov);
     if (!c.ok) return false;
     mean = m;
@@ -17,10 +17,10 @@ bool RayGaussian::prepare(const dvec3 &m, const Sym3 &cov) {
     return true;
 }
 
-RayQuadratic ray_quadratic(const RayGaussian &g, const dvec3 &o, const dvec3 &d) {
+RayQuadratic ray_quadratic(const RayGaussian &g, const glm::dvec3 &o, const glm::dvec3 &d) {
     RayQuadratic q;
-    dvec3 pd = g.precision.mul(d);
-    dvec3 delta = g.mean - o;
+    glm::dvec3 pd = g.precision.mul(d);
+    glm::dvec3 delta = g.mean - o;
     q.a = glm::dot(d, pd);
     q.tc = glm::dot(delta, pd) / q.a;
     // The offset of the closest approach, not c - b²/a: no cancellation when the ray passes
@@ -58,9 +58,9 @@ double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigm
     return k * std::exp(log_peak) * (2.0 - tail1 - tail0);
 }
 
-dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const dvec3 &sigma_t,
+glm::dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const glm::dvec3 &sigma_t,
                            double t0, double t1) {
-    dvec3 r;
+    glm::dvec3 r;
     r.x = segment_integral(g, q, sigma_t.x, t0, t1);
     r.y = sigma_t.y == sigma_t.x ? r.x : segment_integral(g, q, sigma_t.y, t0, t1);
     r.z = sigma_t.z == sigma_t.x ? r.x

@@ -14,11 +14,11 @@ namespace vp {
 
 // A Gaussian prepared for ray integrals.
 struct RayGaussian {
-    dvec3 mean{0.0};
+    glm::dvec3 mean{0.0};
     Sym3 precision;     // Sigma^-1
     double norm = 0;    // (2 pi)^-3/2 |Sigma|^-1/2
     // From a covariance; false if it is not positive definite.
-    bool prepare(const dvec3 &mean, const Sym3 &cov);
+    bool prepare(const glm::dvec3 &mean, const Sym3 &cov);
 };
 
 // The quadratic form of one Gaussian along one ray: the exponent is
@@ -28,14 +28,14 @@ struct RayQuadratic {
     double tc = 0;  // ray parameter of the closest approach (in the Mahalanobis metric)
     double m2 = 0;  // squared Mahalanobis distance of the line from the mean
 };
-RayQuadratic ray_quadratic(const RayGaussian &g, const dvec3 &o, const dvec3 &d);
+RayQuadratic ray_quadratic(const RayGaussian &g, const glm::dvec3 &o, const glm::dvec3 &d);
 
 // ∫_{t0}^{t1} exp(-sigma t) N(o + t d) dt for one attenuation coefficient sigma >= 0.
 // Requires 0 <= t0 <= t1; t1 may be +infinity.
 double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigma, double t0,
                         double t1);
 // Per RGB channel of sigma_t (channels with equal sigma share the work).
-dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const dvec3 &sigma_t,
+glm::dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const glm::dvec3 &sigma_t,
                            double t0, double t1);
 
 // Upper bound on the integral of N along any line whose minimum squared Mahalanobis

@@ -30,12 +30,12 @@ double adaptive(const std::function<double(double)> &f, double a, double b, doub
 // The integrand evaluated directly from the covariance (Cholesky), independent of the
 // closed form's quadratic.
 struct Direct {
-    dvec3 mean, o, d;
+    glm::dvec3 mean, o, d;
     Sym3 cov;
     double sigma;
     double operator()(double t) const {
         Cholesky c(cov);
-        dvec3 x = o + t * d - mean;
+        glm::dvec3 x = o + t * d - mean;
         return std::exp(-sigma * t - 0.5 * c.mahalanobis2(x) - 1.5 * std::log(2 * M_PI) - 0.5 * c.log_det());
     }
 };
@@ -70,9 +70,9 @@ Sym3 random_cov(std::mt19937_64 &rng, double lo_eig, double hi_eig) {
     std::uniform_real_distribution<double> u(-1, 1);
     dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
     // Random rotation from Gram-Schmidt, random eigenvalues on a log scale.
-    dvec3 c0 = glm::normalize(a[0]);
-    dvec3 c1 = glm::normalize(a[1] - glm::dot(a[1], c0) * c0);
-    dvec3 c2 = glm::cross(c0, c1);
+    glm::dvec3 c0 = glm::normalize(a[0]);
+    glm::dvec3 c1 = glm::normalize(a[1] - glm::dot(a[1], c0) * c0);
+    glm::dvec3 c2 = glm::cross(c0, c1);
     std::uniform_real_distribution<double> le(std::log(lo_eig), std::log(hi_eig));
     dmat3 r(c0, c1, c2);
     dmat3 l(0.0);
@@ -90,10 +90,10 @@ Direct random_case(std::mt19937_64 &rng, double lo_eig, double hi_eig, double si
     std::uniform_real_distribution<double> u(-1, 1);
     Direct f;
     f.cov = random_cov(rng, lo_eig, hi_eig);
-    f.mean = dvec3(u(rng), u(rng), u(rng));
-    f.o = dvec3(u(rng), u(rng), u(rng)) * 3.0;
+    f.mean = glm::dvec3(u(rng), u(rng), u(rng));
+    f.o = glm::dvec3(u(rng), u(rng), u(rng)) * 3.0;
     // Aim near the mean so the integral is not negligible.
-    f.d = glm::normalize(f.mean + 0.3 * dvec3(u(rng), u(rng), u(rng)) - f.o);
+    f.d = glm::normalize(f.mean + 0.3 * glm::dvec3(u(rng), u(rng), u(rng)) - f.o);
     f.sigma = sigma;
     return f;
 }
@@ -164,10 +164,10 @@ TEST(Integrals, NaiveFormCancelsWhereStableFormDoesNot) {
     // Far from the peak, erf(u1) - erf(u0) is the difference of two numbers near 1: the
     // naive closed form loses every digit that the erfcx form keeps.
     Direct f;
-    f.mean = dvec3(0.0);
+    f.mean = glm::dvec3(0.0);
     f.cov = Sym3::identity(0.01);
-    f.o = dvec3(0.05, 0, -1);
-    f.d = dvec3(0, 0, 1);
+    f.o = glm::dvec3(0.05, 0, -1);
+    f.d = glm::dvec3(0, 0, 1);
     f.sigma = 0;
     double t0 = 1.9, t1 = 2.2;  // 9 to 12 standard deviations past the mean
     double q = quadrature(f, t0, t1), c = closed(f, t0, t1);
@@ -182,14 +182,14 @@ TEST(Integrals, ZeroExtinctionWholeLineIsTheMarginal) {
     for (int i = 0; i < 50; ++i) {
         Direct f = random_case(rng, 0.01, 1.0, 0.0);
         // Put the origin far behind so [0, inf) covers the whole Gaussian.
-        f.o = f.mean - 40.0 * f.d + 0.2 * dvec3(0.3, -0.1, 0.2);
+        f.o = f.mean - 40.0 * f.d + 0.2 * glm::dvec3(0.3, -0.1, 0.2);
         // The 2D marginal on the plane normal to d at the line's crossing point.
-        dvec3 e1 = glm::normalize(glm::cross(f.d, std::fabs(f.d.x) < 0.9 ? dvec3(1, 0, 0) : dvec3(0, 1, 0)));
-        dvec3 e2 = glm::cross(f.d, e1);
+        glm::dvec3 e1 = glm::normalize(glm::cross(f.d, std::fabs(f.d.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0)));
+        glm::dvec3 e2 = glm::cross(f.d, e1);
         dmat3 sm = f.cov.mat();
         double s11 = glm::dot(e1, sm * e1), s12 = glm::dot(e1, sm * e2), s22 = glm::dot(e2, sm * e2);
         double det = s11 * s22 - s12 * s12;
-        dvec3 off = f.o - f.mean;
+        glm::dvec3 off = f.o - f.mean;
         double r1 = glm::dot(off, e1), r2 = glm::dot(off, e2);
         double m2 = (s22 * r1 * r1 - 2 * s12 * r1 * r2 + s11 * r2 * r2) / det;
         double marginal = std::exp(-0.5 * m2) / (2 * M_PI * std::sqrt(det));
@@ -225,10 +225,10 @@ TEST(Integrals, VeryThinCovariances) {
     }
     // A needle along the ray: its whole mass in a 1e-5 wide window.
     Direct f;
-    f.mean = dvec3(0, 0, 2);
+    f.mean = glm::dvec3(0, 0, 2);
     f.cov = {1e-6, 0, 0, 1e-6, 0, 1e-10};
-    f.o = dvec3(1e-4, 0, 0);
-    f.d = dvec3(0, 0, 1);
+    f.o = glm::dvec3(1e-4, 0, 0);
+    f.d = glm::dvec3(0, 0, 1);
     f.sigma = 0.25;
     double q = quadrature(f, 0, 5), c = closed(f, 0, 5);
     EXPECT_NEAR(c / q, 1.0, 1e-9);
@@ -240,19 +240,19 @@ TEST(Integrals, RgbChannelsAreIndependent) {
     RayGaussian g;
     ASSERT_TRUE(g.prepare(f.mean, f.cov));
     RayQuadratic q = ray_quadratic(g, f.o, f.d);
-    dvec3 sig(0.1, 0.7, 0.1);
-    dvec3 r = segment_integral_rgb(g, q, sig, 0.5, 4.0);
+    glm::dvec3 sig(0.1, 0.7, 0.1);
+    glm::dvec3 r = segment_integral_rgb(g, q, sig, 0.5, 4.0);
     for (int c = 0; c < 3; ++c) EXPECT_DOUBLE_EQ(r[c], segment_integral(g, q, sig[c], 0.5, 4.0));
     EXPECT_GT(r.x, r.y);
 }
 
 TEST(Integrals, EmptyAndReversedSegmentsAreZero) {
     RayGaussian g;
-    ASSERT_TRUE(g.prepare(dvec3(0.0), Sym3::identity()));
-    RayQuadratic q = ray_quadratic(g, dvec3(0, 0, -3), dvec3(0, 0, 1));
+    ASSERT_TRUE(g.prepare(glm::dvec3(0.0), Sym3::identity()));
+    RayQuadratic q = ray_quadratic(g, glm::dvec3(0, 0, -3), glm::dvec3(0, 0, 1));
     EXPECT_EQ(segment_integral(g, q, 0.1, 2.0, 2.0), 0.0);
     EXPECT_EQ(segment_integral(g, q, 0.1, 3.0, 2.0), 0.0);
-    EXPECT_FALSE(g.prepare(dvec3(0.0), Sym3{1, 2, 0, 1, 0, 1}));
+    EXPECT_FALSE(g.prepare(glm::dvec3(0.0), Sym3{1, 2, 0, 1, 0, 1}));
 }
 
 // Inner LOD nodes are wide Gaussians in media where sigma_t times the width reaches 40 and
@@ -261,10 +261,10 @@ TEST(Integrals, EmptyAndReversedSegmentsAreZero) {
 // exp(log_peak) (erfc(u0) - erfc(u1)) gives inf or NaN here and agrees everywhere else.)
 TEST(Integrals, WideGaussianInAThickMediumStaysFinite) {
     Direct f;
-    f.mean = dvec3(0.0);
+    f.mean = glm::dvec3(0.0);
     f.cov = Sym3::identity(1.0);
-    f.o = dvec3(0.0);
-    f.d = dvec3(1, 0, 0);
+    f.o = glm::dvec3(0.0);
+    f.d = glm::dvec3(1, 0, 0);
     f.sigma = 40;
     double v = closed(f, 0.0, 1.0);
     ASSERT_TRUE(std::isfinite(v));

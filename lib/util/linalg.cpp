@@ -35,15 +35,15 @@ Cholesky::Cholesky(const Sym3 &s) {
 
 double Cholesky::log_det() const { return 2.0 * (std::log(l00) + std::log(l11) + std::log(l22)); }
 
-dvec3 Cholesky::solve_lower(const dvec3 &b) const {
+glm::dvec3 Cholesky::solve_lower(const glm::dvec3 &b) const {
     double y0 = b.x / l00;
     double y1 = (b.y - l10 * y0) / l11;
     double y2 = (b.z - l20 * y0 - l21 * y1) / l22;
     return {y0, y1, y2};
 }
 
-double Cholesky::mahalanobis2(const dvec3 &d) const {
-    dvec3 y = solve_lower(d);
+double Cholesky::mahalanobis2(const glm::dvec3 &d) const {
+    glm::dvec3 y = solve_lower(d);
     return glm::dot(y, y);
 }
 

@@ -24,7 +24,7 @@ TEST(Linalg, CholeskyInverseAndLogDet) {
         dmat3 id = s.mat() * c.inverse().mat();
         for (int i = 0; i < 3; ++i)
             for (int j = 0; j < 3; ++j) EXPECT_NEAR(id[i][j], i == j ? 1.0 : 0.0, 1e-8);
-        dvec3 d(0.3, -0.2, 0.9);
+        glm::dvec3 d(0.3, -0.2, 0.9);
         EXPECT_NEAR(c.mahalanobis2(d), glm::dot(d, c.inverse().mul(d)), 1e-8);
     }
 }

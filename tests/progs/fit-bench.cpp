@@ -38,7 +38,7 @@ double mean_loglik(const Gmm &g, const PhotonSet &ph) {
             for (size_t i = b.begin(); i != b.end(); ++i) {
                 double w = photon_weight(ph.photons[i]);
                 if (!(w > 0)) continue;
-                acc.first += w * mix.log_density(dvec3(ph.photons[i].pos));
+                acc.first += w * mix.log_density(glm::dvec3(ph.photons[i].pos));
                 acc.second += w;
             }
             return acc;
@@ -164,7 +164,7 @@ int main(int argc, char **argv) {
             em.cull_sigma = cull_sigma;
             em.cull_nats = cull_nats;
             Mixture mix = Mixture::from_gaussians(g.components);
-            mix.origin = 0.5 * (dvec3(tree.root().lo) + dvec3(tree.root().hi));
+            mix.origin = 0.5 * (glm::dvec3(tree.root().lo) + glm::dvec3(tree.root().hi));
             mix.prepare(em);
             double W = tree.root().s.W, F_old = -1e300, F = 0;
             int it = 0;

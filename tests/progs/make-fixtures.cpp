@@ -28,7 +28,7 @@ Gaussian merge(const Gaussian &a, const Gaussian &b) {
     m.weight = a.weight + b.weight;
     m.power = a.power + b.power;
     m.mean = (a.mean * a.weight + b.mean * b.weight) / m.weight;
-    dvec3 d = a.mean - b.mean;
+    glm::dvec3 d = a.mean - b.mean;
     m.cov = (a.cov * a.weight + b.cov * b.weight) * (1 / m.weight) +
             Sym3::outer(d) * (a.weight * b.weight / (m.weight * m.weight));
     return m;
@@ -95,8 +95,8 @@ int main(int argc, char **argv) {
                 for (auto &p : ph) {
                     p.pos = {float(u(rng)), float(u(rng)), float(u(rng))};
                     p.power = {float(pos(rng)), float(pos(rng)), float(pos(rng))};
-                    dvec3 d(u(rng), u(rng), u(rng));
-                    p.dir = glm::vec3(glm::normalize(d + dvec3(0, 0, 1e-3)));
+                    glm::dvec3 d(u(rng), u(rng), u(rng));
+                    p.dir = glm::vec3(glm::normalize(d + glm::dvec3(0, 0, 1e-3)));
                     p.depth = uint16_t(rng() % 5);
                     p.flags = uint16_t(rng() % 4);
                 }
@@ -116,7 +116,7 @@ int main(int argc, char **argv) {
         for (int i = 0; i < 5; ++i) {
             TreeNode n;
             n.g = gmm.components[size_t(i)];
-            dvec3 r = glm::sqrt(dvec3(n.g.cov.xx, n.g.cov.yy, n.g.cov.zz)) * 3.0;
+            glm::dvec3 r = glm::sqrt(glm::dvec3(n.g.cov.xx, n.g.cov.yy, n.g.cov.zz)) * 3.0;
             n.box_min = glm::vec3(n.g.mean - r);
             n.box_max = glm::vec3(n.g.mean + r);
             t.nodes.push_back(n);

@@ -35,14 +35,14 @@ Gaussian merge(const Gaussian &a, const Gaussian &b) {
     m.weight = a.weight + b.weight;
     m.power = a.power + b.power;
     m.mean = (a.mean * a.weight + b.mean * b.weight) / m.weight;
-    dvec3 d = a.mean - b.mean;
+    glm::dvec3 d = a.mean - b.mean;
     m.cov = (a.cov * a.weight + b.cov * b.weight) * (1 / m.weight) +
             Sym3::outer(d) * (a.weight * b.weight / (m.weight * m.weight));
     return m;
 }
 
 void box_of(const Gaussian &g, glm::vec3 &lo, glm::vec3 &hi) {
-    dvec3 r = 4.0 * glm::sqrt(dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
+    glm::dvec3 r = 4.0 * glm::sqrt(glm::dvec3(g.cov.xx, g.cov.yy, g.cov.zz));
     lo = glm::vec3(g.mean - r);
     hi = glm::vec3(g.mean + r);
 }
@@ -60,12 +60,12 @@ GmmTree build_tree(const Gmm &gmm) {
     std::function<uint32_t(std::vector<uint32_t>)> build =
         [&](std::vector<uint32_t> idx) -> uint32_t {
         if (idx.size() == 1) return idx[0];
-        dvec3 lo(1e300), hi(-1e300);
+        glm::dvec3 lo(1e300), hi(-1e300);
         for (uint32_t i : idx) {
             lo = glm::min(lo, t.nodes[i].g.mean);
             hi = glm::max(hi, t.nodes[i].g.mean);
         }
-        dvec3 ext = hi - lo;
+        glm::dvec3 ext = hi - lo;
         int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
         size_t half = idx.size() / 2;
         std::nth_element(idx.begin(), idx.begin() + long(half), idx.end(),
@@ -118,7 +118,7 @@ int main(int argc, char **argv) {
         double fog_sd = 0.5 * std::cbrt(8.0 / double(k - beam));
         for (size_t i = 0; i < k; ++i) {
             Gaussian g;
-            dvec3 sd;
+            glm::dvec3 sd;
             if (i < beam) {  // a focused caustic: a narrowing beam along -y
                 double t = u01(rng);
                 double r = 0.25 * (1 - 0.8 * t) * std::sqrt(u01(rng));
@@ -126,15 +126,15 @@ int main(int argc, char **argv) {
                 g.mean = {r * std::cos(phi), 1 - 2 * t, r * std::sin(phi)};
                 double s = 0.4 * fog_sd;
                 sd = {s, 3 * s, s};
-                g.power = dvec3(4.0, 3.5, 2.0) / double(beam);
+                g.power = glm::dvec3(4.0, 3.5, 2.0) / double(beam);
             } else {
                 g.mean = {u(rng), u(rng), u(rng)};
                 sd = fog_sd *
-                     dvec3(0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng));
+                     glm::dvec3(0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng));
                 sd.x *= 1.0 + 2.0 * u01(rng);
-                g.power = dvec3(0.8, 0.9, 1.0) * (2.0 * u01(rng)) / double(k - beam);
+                g.power = glm::dvec3(0.8, 0.9, 1.0) * (2.0 * u01(rng)) / double(k - beam);
             }
-            g.mean += dvec3(sh[0], sh[1], sh[2]);
+            g.mean += glm::dvec3(sh[0], sh[1], sh[2]);
             dmat3 rot = i < beam ? dmat3(1.0) : random_rotation(rng);
             dmat3 d(0.0);
             for (int a = 0; a < 3; ++a) d[a][a] = sd[a] * sd[a];
