@@ -45,13 +45,15 @@ int main(int argc, char **argv) {
             s->add_option("inputs", in, "Input EXRs")->required();
         }
 
-        auto *mont = app.add_subcommand("montage", "The images side by side as a PNG (or EXR), one exposure for all");
+        auto *mont =
+            app.add_subcommand("montage", "The images side by side as a PNG (or EXR), one exposure for all");
         mont->add_option("output", out, "Output PNG or EXR")->required();
         mont->add_option("inputs", in, "Input EXRs, left to right")->required();
         mont->add_option("--exposure", exposure, "Stops on top of the auto exposure of the first image");
         mont->add_option("--gap", gap, "Pixels between images")->check(CLI::NonNegativeNumber);
 
-        auto *flick = app.add_subcommand("flicker", "Mean frame-to-frame relative change of luminance over a static region");
+        auto *flick = app.add_subcommand(
+            "flicker", "Mean frame-to-frame relative change of luminance over a static region");
         flick->add_option("frames", in, "Frames in order")->required();
         flick->add_option("--region", region, "x0,y0,x1,y1 (default: the whole image)");
 
@@ -79,8 +81,10 @@ int main(int argc, char **argv) {
             auto imgs = read_all(in);
             double e = exposure + std::log2(auto_exposure(imgs[0]));
             Image m = montage(imgs, gap);
-            if (out.size() > 4 && out.substr(out.size() - 4) == ".exr") write_exr(out, m);
-            else write_png(out, m, e);
+            if (out.size() > 4 && out.substr(out.size() - 4) == ".exr")
+                write_exr(out, m);
+            else
+                write_png(out, m, e);
         } else if (flick->parsed()) {
             auto frames = read_all(in);
             std::printf("%.6g\n", flicker(frames, rect_of(region, frames[0])));
@@ -92,7 +96,8 @@ int main(int argc, char **argv) {
             std::printf("%s\n", v->c_str());
         } else if (pixel->parsed()) {
             Image a = read_exr(out);
-            if (px < 0 || py < 0 || px >= a.width || py >= a.height) fail("%s: pixel %d,%d outside the image", out.c_str(), px, py);
+            if (px < 0 || py < 0 || px >= a.width || py >= a.height)
+                fail("%s: pixel %d,%d outside the image", out.c_str(), px, py);
             const float *p = a.at(px, py);
             std::printf("%.9g %.9g %.9g\n", p[0], p[1], p[2]);
         } else if (sum->parsed()) {

@@ -12,14 +12,15 @@
 
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-fit", argc, argv, [&]() {
-        vp::Cli cli("gmm-fit",
-                    "Fit a Gaussian mixture to photons by progressive accelerated EM. The photons are binned\n"
-                    "into a kd-tree of cells and EM runs on a cut of cells, refined where that raises the\n"
-                    "bound on the log-likelihood; when the refinements wanted lack photons, further batches\n"
-                    "are read from the input (a file or a pipe such as 'photon-shoot --stream'). EM weight:\n"
-                    "the mean of the RGB photon power; each Gaussian's RGB flux follows from the\n"
-                    "responsibilities, so the power of every channel is conserved. Prints one line per\n"
-                    "iteration on stderr. Ctrl-C writes the best model so far and exits with 130.");
+        vp::Cli cli(
+            "gmm-fit",
+            "Fit a Gaussian mixture to photons by progressive accelerated EM. The photons are binned\n"
+            "into a kd-tree of cells and EM runs on a cut of cells, refined where that raises the\n"
+            "bound on the log-likelihood; when the refinements wanted lack photons, further batches\n"
+            "are read from the input (a file or a pipe such as 'photon-shoot --stream'). EM weight:\n"
+            "the mean of the RGB photon power; each Gaussian's RGB flux follows from the\n"
+            "responsibilities, so the power of every channel is conserved. Prints one line per\n"
+            "iteration on stderr. Ctrl-C writes the best model so far and exits with 130.");
         std::string input, init_path, output = "-";
         uint64_t max_photons = 0, initial = 0;
         double time_limit = 0;
@@ -29,24 +30,31 @@ int main(int argc, char **argv) {
         double temporal_prior = 0;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file or stream ('-': stdin)")->required();
-        app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")->required();
+        app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")
+            ->required();
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
-        app.add_option("--max-photons", max_photons, "Read at most this many photons, in whole batches (0: no limit)");
+        app.add_option("--max-photons", max_photons,
+                       "Read at most this many photons, in whole batches (0: no limit)");
         // Default: 64 leaves per Gaussian, so that the tree can hold cuts finer than the
         // Gaussians' own scale (why, and what was measured: docs/method.md §8.6).
-        auto *initial_opt = app.add_option(
-            "--initial-photons", initial,
-            "Photons the kd-tree is built from before EM starts; more are read only when needed "
-            "(0: all of the input; default: 64 leaves per Gaussian, at least 2^20)")
-            ->default_str("max(1048576, 64*K*LEAF)");
-        app.add_option("--time", time_limit, "Stop after this many seconds (counted from the start, at least one iteration) and write the model (0: no limit)")
+        auto *initial_opt =
+            app.add_option(
+                   "--initial-photons", initial,
+                   "Photons the kd-tree is built from before EM starts; more are read only when needed "
+                   "(0: all of the input; default: 64 leaves per Gaussian, at least 2^20)")
+                ->default_str("max(1048576, 64*K*LEAF)");
+        app.add_option("--time", time_limit,
+                       "Stop after this many seconds (counted from the start, at least one iteration) and "
+                       "write the model (0: no limit)")
             ->check(CLI::Range(0.0, 1e9));
-        app.add_option("--max-iterations", fo.max_iterations, "EM iterations at most")->check(CLI::Range(1, 1 << 30));
+        app.add_option("--max-iterations", fo.max_iterations, "EM iterations at most")
+            ->check(CLI::Range(1, 1 << 30));
         app.add_option("--min-cell-photons", fo.min_cell_photons,
                        "Split a cell only if both halves hold this many effective photons")
             ->check(CLI::Range(1.0, 1e9));
         app.add_option("--beta", fo.beta, "The first EM cut has beta*K cells")->check(CLI::Range(1.0, 1e6));
-        app.add_option("--refine-fraction", fo.refine_fraction, "Split at most this fraction of the cut per round")
+        app.add_option("--refine-fraction", fo.refine_fraction,
+                       "Split at most this fraction of the cut per round")
             ->check(CLI::Range(0.0, 1.0));
         app.add_option("--max-cells-per-gaussian", fo.max_cells_per_component,
                        "Refine the cut to at most this many cells per Gaussian, the cells of largest gain "
@@ -55,11 +63,13 @@ int main(int argc, char **argv) {
         app.add_option("--refine-gain-share", fo.refine_gain_share,
                        "Split the cells of largest gain that together carry this share of the total gain")
             ->check(CLI::Range(0.0, 1.0));
-        app.add_option("--eps", fo.eps_em, "EM on a cut has converged when the bound per unit weight rises less "
-                                           "than this [nats]")
+        app.add_option("--eps", fo.eps_em,
+                       "EM on a cut has converged when the bound per unit weight rises less "
+                       "than this [nats]")
             ->check(vp::non_negative());
-        app.add_option("--eps-refine", fo.eps_refine, "Refine, or read photons, only for a total gain above "
-                                                      "this [nats per unit weight]")
+        app.add_option("--eps-refine", fo.eps_refine,
+                       "Refine, or read photons, only for a total gain above "
+                       "this [nats per unit weight]")
             ->check(vp::non_negative());
         app.add_option("--eps-photons", fo.eps_photons,
                        "After convergence, read more photons while the last read moved the bound per unit "
@@ -70,12 +80,15 @@ int main(int argc, char **argv) {
             ->check(CLI::Range(1, 1 << 30));
         app.add_option("--cull-sigma", fo.em.cull_sigma, "Influence box half-extent in standard deviations")
             ->check(CLI::Range(1.0, 100.0));
-        app.add_option("--cull-nats", fo.em.cull_nats, "Drop cell-Gaussian pairs this far below a cell's best")
+        app.add_option("--cull-nats", fo.em.cull_nats,
+                       "Drop cell-Gaussian pairs this far below a cell's best")
             ->check(CLI::Range(1.0, 1000.0));
-        app.add_option("--relax", fo.relax_growth,
-                       "Over-relaxed EM: growth of the step factor after each accepted step (1: plain EM steps)")
+        app.add_option(
+               "--relax", fo.relax_growth,
+               "Over-relaxed EM: growth of the step factor after each accepted step (1: plain EM steps)")
             ->check(CLI::Range(1.0, 10.0));
-        app.add_option("--relax-max", fo.relax_max, "Largest over-relaxation step factor")->check(CLI::Range(1.0, 100.0));
+        app.add_option("--relax-max", fo.relax_max, "Largest over-relaxation step factor")
+            ->check(CLI::Range(1.0, 100.0));
         app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
         app.add_option("--temporal-prior", temporal_prior,
                        "Pull the fit towards the --init model (the previous frame's fit) as if it were this "
@@ -119,18 +132,21 @@ int main(int argc, char **argv) {
             fo.em.prior = &prior;
         }
         size_t K = init.components.size();
-        vp::FitResult r = vp::fit_progressive(
-            tree, &feed, 0.0, std::move(start), fo, [&](const vp::FitProgress &p) {
-                std::string prior_note = temporal_prior > 0 ? vp::strprintf("  prior %+.6f", p.prior_per_weight) : "";
-                vp::info("iter %4d  cells %8zu  bound %+.6f%s  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
-                         p.cut_cells, p.bound_per_weight, prior_note.c_str(), p.live, K, (unsigned long long)p.photons,
-                         p.elapsed, p.note.empty() ? "" : "  ", p.note.c_str());
+        vp::FitResult r =
+            vp::fit_progressive(tree, &feed, 0.0, std::move(start), fo, [&](const vp::FitProgress &p) {
+                std::string prior_note =
+                    temporal_prior > 0 ? vp::strprintf("  prior %+.6f", p.prior_per_weight) : "";
+                vp::info("iter %4d  cells %8zu  bound %+.6f%s  live %zu/%zu  photons %llu  %.2f s%s%s",
+                         p.iteration, p.cut_cells, p.bound_per_weight, prior_note.c_str(), p.live, K,
+                         (unsigned long long)p.photons, p.elapsed, p.note.empty() ? "" : "  ",
+                         p.note.c_str());
                 if (verbose)
-                    vp::info("           pairs kept %zu, evaluated %zu; isolated cells %zu", p.pairs, p.evaluated,
-                             p.isolated);
+                    vp::info("           pairs kept %zu, evaluated %zu; isolated cells %zu", p.pairs,
+                             p.evaluated, p.isolated);
             });
         if (r.iterations == 0) {
-            std::fprintf(stderr, "gmm-fit: %s before the first iteration; nothing written\n", vp::fit_stop_name(r.stop));
+            std::fprintf(stderr, "gmm-fit: %s before the first iteration; nothing written\n",
+                         vp::fit_stop_name(r.stop));
             return r.stop == vp::FitStop::Interrupted ? 128 + vp::interrupt_signal() : 1;
         }
         vp::Gmm out;
@@ -148,10 +164,12 @@ int main(int argc, char **argv) {
             out.meta.set("temporal_prior", vp::strprintf("%g", temporal_prior));
         }
         vp::write_gmm(output, out, cli.common.force);
-        vp::info("%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: bound %+.6f nats per unit weight, "
-                 "%zu cells, %llu photons, %.2f s",
-                 vp::fit_stop_name(r.stop), r.iterations, r.rejected_steps, r.refinements, r.photon_rounds, r.bound_per_weight,
-                 r.cut_cells, (unsigned long long)r.photons, vp::now_seconds() - fo.start);
+        vp::info(
+            "%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: "
+            "bound %+.6f nats per unit weight, "
+            "%zu cells, %llu photons, %.2f s",
+            vp::fit_stop_name(r.stop), r.iterations, r.rejected_steps, r.refinements, r.photon_rounds,
+            r.bound_per_weight, r.cut_cells, (unsigned long long)r.photons, vp::now_seconds() - fo.start);
         if (r.stop == vp::FitStop::Interrupted) return 128 + vp::interrupt_signal();
         return 0;
     });

@@ -24,16 +24,19 @@ int main(int argc, char **argv) {
         app.add_option("--dump", dump, "Write the records to stdout as csv or json")
             ->check(CLI::IsMember({"csv", "json"}));
         app.add_option("-n,--head", head, "With --dump: at most this many records (0: all)");
-        app.add_option("--ply", ply, "Export a PLY: photons as points, a GMM (or a tree's leaves) as a "
-                                     "3D Gaussian Splatting PLY");
-        app.add_option("--ply-frame", frame, "PLY axes: ydown rotates 180 degrees about z for viewers "
-                                             "in the COLMAP frame (SuperSplat); yup writes them as they are")
+        app.add_option("--ply", ply,
+                       "Export a PLY: photons as points, a GMM (or a tree's leaves) as a "
+                       "3D Gaussian Splatting PLY");
+        app.add_option("--ply-frame", frame,
+                       "PLY axes: ydown rotates 180 degrees about z for viewers "
+                       "in the COLMAP frame (SuperSplat); yup writes them as they are")
             ->check(CLI::IsMember({"ydown", "yup"}));
         cli.parse(argc, argv);
         vp::refuse_aliasing(files, {ply});
         if (files.empty()) {
             if (isatty(STDIN_FILENO)) {
-                std::fprintf(stderr, "gmm-info: no input files\nTry 'gmm-info --help' for more information.\n");
+                std::fprintf(stderr,
+                             "gmm-info: no input files\nTry 'gmm-info --help' for more information.\n");
                 return 2;
             }
             files.push_back("-");
@@ -59,7 +62,8 @@ int main(int argc, char **argv) {
         }
         for (size_t i = 0; i < files.size(); ++i) {
             if (!dump.empty()) {
-                vp::dump_file(files[i], dump == "csv" ? vp::DumpFormat::Csv : vp::DumpFormat::Json, head, stdout);
+                vp::dump_file(files[i], dump == "csv" ? vp::DumpFormat::Csv : vp::DumpFormat::Json, head,
+                              stdout);
             } else {
                 if (i) std::printf("\n");
                 vp::print_summary(files[i], stdout);

@@ -21,7 +21,9 @@ int main(int argc, char **argv) {
         uint32_t leaf = 0;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file ('-': stdin)")->required();
-        app.add_option("-k,--components", k, "Number of Gaussians")->required()->check(CLI::Range(size_t(1), size_t(1) << 26));
+        app.add_option("-k,--components", k, "Number of Gaussians")
+            ->required()
+            ->check(CLI::Range(size_t(1), size_t(1) << 26));
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
         app.add_option("--max-photons", max_photons,
                        "Read at most this many photons, in whole batches (0: all)");
@@ -51,8 +53,8 @@ int main(int argc, char **argv) {
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
         vp::check_fit_input(feed, tree);
         vp::Gmm gmm;
-        gmm.components = vp::initial_guess(tree, k, vp::default_cov_floor(feed.lo(), feed.hi()),
-                                           feed.inv_paths());
+        gmm.components =
+            vp::initial_guess(tree, k, vp::default_cov_floor(feed.lo(), feed.hi()), feed.inv_paths());
         for (auto &g : gmm.components) g.cov = vp::writable_covariance(g.cov);
         gmm.meta = vp::output_metadata(feed.meta(), nullptr);
         gmm.meta.set("photons_fitted", std::to_string(feed.volume_photons()));

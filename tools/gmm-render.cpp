@@ -13,7 +13,6 @@
 #include "render/render.h"
 #include "scene/scene.h"
 
-
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-render", argc, argv, [&]() {
         vp::Cli cli("gmm-render",
@@ -21,7 +20,8 @@ int main(int argc, char **argv) {
                     "whose kind (magic bytes) chooses the estimator: a GMM tree renders with level of\n"
                     "detail, a plain GMM by brute force, a photon file with the beam radiance estimate.\n"
                     "Everything else is shared: eye rays through mirror and glass chains, diffuse surfaces\n"
-                    "with direct light (and indirect light from --surface-photons), area lights seen. Writes a linear float EXR\n"
+                    "with direct light (and indirect light from --surface-photons), area lights seen. Writes "
+                    "a linear float EXR\n"
                     "('-': stdout) with the estimator, inputs and timings in its header.");
         std::string scene_path, input, output = "-", png, time_map, crop, lod = "on", bre_radius = "mitsuba";
         std::string surface_path, resolution;
@@ -33,9 +33,11 @@ int main(int argc, char **argv) {
         auto &app = cli.app();
         app.add_option("scene", scene_path, "Scene file (JSON)")->required();
         std::string estimator = "input";
-        app.add_option("input", input, "GMM tree, GMM or photon file ('-': stdin); none with --estimator path");
-        app.add_option("--estimator", estimator, "input: the volume estimator INPUT's kind chooses; path: the "
-                                                 "reference volumetric path tracer (no INPUT; unbiased, slow)")
+        app.add_option("input", input,
+                       "GMM tree, GMM or photon file ('-': stdin); none with --estimator path");
+        app.add_option("--estimator", estimator,
+                       "input: the volume estimator INPUT's kind chooses; path: the "
+                       "reference volumetric path tracer (no INPUT; unbiased, slow)")
             ->check(CLI::IsMember({"input", "path"}));
         app.add_option("--path-max-depth", ro.path_max_depth, "Path tracer: interactions per path")
             ->check(CLI::Range(1, 100000));
@@ -43,39 +45,50 @@ int main(int argc, char **argv) {
         app.add_option("--png", png, "Also write a tone-mapped PNG preview (auto exposure)");
         app.add_option("--exposure", exposure, "PNG exposure in stops, on top of the auto exposure");
         app.add_option("--time-map", time_map, "Write the render time of every pixel [s] (.exr or .png)");
-        app.add_option("--crop", crop, "Render only pixels x0 <= x < x1, y0 <= y < y1 (x0,y0,x1,y1); the "
-                                       "rest stays 0, so crops of one image add up to the whole");
-        app.add_option("--resolution", resolution, "Override the camera's resolution (W,H; same field of view)");
+        app.add_option("--crop", crop,
+                       "Render only pixels x0 <= x < x1, y0 <= y < y1 (x0,y0,x1,y1); the "
+                       "rest stays 0, so crops of one image add up to the whole");
+        app.add_option("--resolution", resolution,
+                       "Override the camera's resolution (W,H; same field of view)");
         app.add_option("-s,--spp", ro.spp, "Samples per pixel (1: pixel centres; n^2: stratified)")
             ->check(CLI::Range(1, 1 << 16));
-        app.add_option("--max-depth", ro.max_depth, "Specular bounces per eye path")->check(CLI::Range(0, 1000));
+        app.add_option("--max-depth", ro.max_depth, "Specular bounces per eye path")
+            ->check(CLI::Range(0, 1000));
         app.add_option("--light-samples", ro.light_samples, "Samples per shading point for area lights")
             ->check(CLI::Range(1, 1 << 16));
         app.add_option("--frame", frame, "Animation frame of the scene");
         app.add_option("--lod", lod, "GMM tree: on (level of detail) or off (every leaf, no culling)")
             ->check(CLI::IsMember({"on", "off"}));
-        app.add_option("--kappa", ec.lod.kappa, "LOD: use a node's Gaussian when its solid angle is below "
-                                                "kappa times a pixel's (0: never)")
+        app.add_option("--kappa", ec.lod.kappa,
+                       "LOD: use a node's Gaussian when its solid angle is below "
+                       "kappa times a pixel's (0: never)")
             ->check(CLI::NonNegativeNumber);
-        app.add_option("--tau", ec.lod.tau_t, "LOD: use a node's Gaussian when the throughput to its box "
-                                              "is below tau (0: never)")
+        app.add_option("--tau", ec.lod.tau_t,
+                       "LOD: use a node's Gaussian when the throughput to its box "
+                       "is below tau (0: never)")
             ->check(CLI::Range(0.0, 1.0));
         app.add_flag("--no-boxes", no_boxes, "LOD: do not skip nodes whose box the ray misses");
-        app.add_option("--bre-lookup", ec.bre.lookup, "BRE: photons per radius estimate (Mitsuba's volumeLookupSize)")
+        app.add_option("--bre-lookup", ec.bre.lookup,
+                       "BRE: photons per radius estimate (Mitsuba's volumeLookupSize)")
             ->check(CLI::Range(1, 100000));
-        app.add_option("--bre-radius", bre_radius, "BRE: radius extrapolation from the sqrt(k)-th neighbour: "
-                                                   "mitsuba (r^2 ~ k) or volume (r^3 ~ k)")
+        app.add_option("--bre-radius", bre_radius,
+                       "BRE: radius extrapolation from the sqrt(k)-th neighbour: "
+                       "mitsuba (r^2 ~ k) or volume (r^3 ~ k)")
             ->check(CLI::IsMember({"mitsuba", "volume"}));
-        app.add_option("--surface-photons", surface_path, "Photon file (photon-shoot --surface-photons) whose surface "
-                                                          "photons give the indirect light on diffuse surfaces: caustics "
-                                                          "and the light the media and other surfaces send");
-        app.add_option("--final-gather", ro.final_gather, "Gather rays at the first diffuse hit, which see the medium "
-                                                         "through the estimator, instead of the global photon estimate "
-                                                         "there (0: none; needs --surface-photons)")
+        app.add_option("--surface-photons", surface_path,
+                       "Photon file (photon-shoot --surface-photons) whose surface "
+                       "photons give the indirect light on diffuse surfaces: caustics "
+                       "and the light the media and other surfaces send");
+        app.add_option("--final-gather", ro.final_gather,
+                       "Gather rays at the first diffuse hit, which see the medium "
+                       "through the estimator, instead of the global photon estimate "
+                       "there (0: none; needs --surface-photons)")
             ->check(CLI::Range(0, 1 << 16));
-        app.add_option("--surface-k", so.k, "Caustic surface photons per estimate")->check(CLI::Range(1, 100000));
-        app.add_option("--global-k", so.global_k, "Global surface photons per estimate (Mitsuba's globalLookupSize; "
-                                                  "0: leave them out)")
+        app.add_option("--surface-k", so.k, "Caustic surface photons per estimate")
+            ->check(CLI::Range(1, 100000));
+        app.add_option("--global-k", so.global_k,
+                       "Global surface photons per estimate (Mitsuba's globalLookupSize; "
+                       "0: leave them out)")
             ->check(CLI::Range(0, 100000));
         app.add_option("--surface-max-radius", so.max_radius, "Largest caustic lookup radius (0: none)")
             ->check(CLI::NonNegativeNumber);
@@ -98,7 +111,9 @@ int main(int argc, char **argv) {
 
         const bool path = estimator == "path";
         if (path && (!input.empty() || !surface_path.empty()))
-            throw vp::UsageError("--estimator path renders without photons or Gaussians: give no INPUT and no --surface-photons");
+            throw vp::UsageError(
+                "--estimator path renders without photons or Gaussians: give no INPUT and no "
+                "--surface-photons");
         if (!path && input.empty()) throw vp::UsageError("input is required (or --estimator path)");
         ro.path_trace = path;
         if (path) ro.light_samples = 1;
@@ -107,7 +122,8 @@ int main(int argc, char **argv) {
         vp::Camera cam = scene.require_camera();
         if (!resolution.empty()) {
             auto r = vp::parse_number_list(resolution, 2, "--resolution");
-            cam = vp::Camera(cam.position, cam.position + cam.forward, cam.up, cam.vfov_degrees, int(r[0]), int(r[1]));
+            cam = vp::Camera(cam.position, cam.position + cam.forward, cam.up, cam.vfov_degrees, int(r[0]),
+                             int(r[1]));
             scene.camera = cam;
         }
         ec.lod.pixel_solid_angle = cam.pixel_solid_angle();
@@ -123,9 +139,11 @@ int main(int argc, char **argv) {
         }
         const std::string est_name = path ? "path tracer" : est.estimator->name();
         cpu_est = vp::process_cpu_seconds() - cpu_est;
-        if (!path && est.kind == vp::FileKind::Gmm && lod == "off") vp::info("a plain GMM always renders by brute force");
+        if (!path && est.kind == vp::FileKind::Gmm && lod == "off")
+            vp::info("a plain GMM always renders by brute force");
         if (ro.final_gather > 0 && surface_path.empty())
-            throw vp::UsageError("--final-gather needs --surface-photons (the gather rays read them where they land)");
+            throw vp::UsageError(
+                "--final-gather needs --surface-photons (the gather rays read them where they land)");
         std::unique_ptr<vp::SurfacePhotonMap> surface;
         double t_surface = 0;
         if (!surface_path.empty()) {
@@ -133,12 +151,16 @@ int main(int argc, char **argv) {
             so.pure_caustics = ro.final_gather > 0;
             surface = std::make_unique<vp::SurfacePhotonMap>(vp::read_photons(surface_path), so);
             t_surface = vp::now_seconds() - ts;
-            if (surface->size() == 0) vp::warn("%s: has no surface photons", surface_path.c_str());
+            if (surface->size() == 0)
+                vp::warn("%s: has no surface photons", surface_path.c_str());
             else if (surface->global_size() == 0)
-                vp::info("%s: caustic photons only (written before global surface photons, or no medium and no "
-                         "diffuse interreflection)", surface_path.c_str());
+                vp::info(
+                    "%s: caustic photons only (written before global surface photons, or no medium and no "
+                    "diffuse interreflection)",
+                    surface_path.c_str());
         }
-        if (path) vp::info("estimator: path tracer (reference)");
+        if (path)
+            vp::info("estimator: path tracer (reference)");
         else
             vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
                      vp::kind_name(est.kind), est.count,
@@ -165,8 +187,9 @@ int main(int argc, char **argv) {
         meta.set("frame", vp::strprintf("%g", frame));
         if (!surface_path.empty()) {
             meta.set("surface_photons", surface_path);
-            meta.set("surface", vp::strprintf("caustic=%zu k=%u global=%zu global_k=%u", surface->caustic_size(), so.k,
-                                            surface->global_size(), so.global_k));
+            meta.set("surface",
+                     vp::strprintf("caustic=%zu k=%u global=%zu global_k=%u", surface->caustic_size(), so.k,
+                                   surface->global_size(), so.global_k));
         }
         meta.set("spp", std::to_string(ro.spp));
         meta.set("seed", std::to_string(ro.seed));
@@ -175,8 +198,8 @@ int main(int argc, char **argv) {
         if (!crop.empty()) meta.set("crop", crop);
         if (!path && est.kind == vp::FileKind::GmmTree)
             meta.set("lod", ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,
-                                                         ec.lod.tau_t, no_boxes ? "no" : "yes")
-                                         : "off");
+                                                           ec.lod.tau_t, no_boxes ? "no" : "yes")
+                                           : "off");
         if (!path && est.kind == vp::FileKind::Photons)
             meta.set("bre", vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, bre_radius.c_str()));
         meta.set("time_scene_s", vp::strprintf("%.3f", t_scene));

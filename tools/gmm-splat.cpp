@@ -21,8 +21,8 @@ glm::dvec3 vec3_option(const std::string &s, const char *what) {
 
 void parse_size(const std::string &s, int &w, int &h) {
     char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') ||
-        w <= 0 || h <= 0 || w > 16384 || h > 16384)
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 ||
+        h <= 0 || w > 16384 || h > 16384)
         vp::fail("--size: '%s' is not WIDTHxHEIGHT (1 to 16384 each)", s.c_str());
 }
 
@@ -30,17 +30,16 @@ void parse_size(const std::string &s, int &w, int &h) {
 
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-splat", argc, argv, [&]() {
-        vp::Cli cli(
-            "gmm-splat",
-            "Draw a GMM (or a GMM tree cut at a depth) as anisotropic Gaussian splats with "
-            "OpenGL:\n"
-            "each Gaussian's in-scattered radiance f * power * (line integral along the view "
-            "ray),\n"
-            "attenuated by the medium, EWA-projected onto the image. Headless through EGL with "
-            "-o,\n"
-            "or interactive with --window. Same camera conventions as gmm-render (lib/camera.h).\n"
-            "Several inputs (or one printf pattern such as frame%04d.gmm) make an animation: one\n"
-            "output per frame, numbered like the inputs through an output pattern (out%04d.png).");
+        vp::Cli cli("gmm-splat",
+                    "Draw a GMM (or a GMM tree cut at a depth) as anisotropic Gaussian splats with "
+                    "OpenGL:\n"
+                    "each Gaussian's in-scattered radiance f * power * (line integral along the view "
+                    "ray),\n"
+                    "attenuated by the medium, EWA-projected onto the image. Headless through EGL with "
+                    "-o,\n"
+                    "or interactive with --window. Same camera conventions as gmm-render (lib/camera.h).\n"
+                    "Several inputs (or one printf pattern such as frame%04d.gmm) make an animation: one\n"
+                    "output per frame, numbered like the inputs through an output pattern (out%04d.png).");
         std::vector<std::string> inputs;
         std::string output, frames, scene, size = "512x512", camera_pos, look_at, up = "0,1,0";
         std::string sigma_t = "0", medium_box, egl = "auto", projection = "auto";
@@ -52,13 +51,11 @@ int main(int argc, char **argv) {
         cli.add_threads();
         cli.add_force();
         auto &app = cli.app();
-        app.add_option("inputs", inputs,
-                       "GMM or GMM-tree files, one per frame, or one frame pattern")
+        app.add_option("inputs", inputs, "GMM or GMM-tree files, one per frame, or one frame pattern")
             ->required();
-        app.add_option(
-            "-o,--output", output,
-            "Image to write: .png (tone-mapped) or .exr (linear float, '-' for stdout); a frame "
-            "pattern for several frames. With --window: the last frame when --exit-after ends it");
+        app.add_option("-o,--output", output,
+                       "Image to write: .png (tone-mapped) or .exr (linear float, '-' for stdout); a frame "
+                       "pattern for several frames. With --window: the last frame when --exit-after ends it");
         app.add_option("--frames", frames,
                        "FIRST:LAST frame numbers of an input pattern [the consecutive "
                        "existing files from the first of 0..4]");
@@ -69,15 +66,13 @@ int main(int argc, char **argv) {
         app.add_option("--camera-pos", camera_pos,
                        "Camera position X,Y,Z [the scene's, else "
                        "framing the first frame's Gaussians]");
-        app.add_option("--look-at", look_at,
-                       "Point the camera looks at [the centre of the Gaussians]");
+        app.add_option("--look-at", look_at, "Point the camera looks at [the centre of the Gaussians]");
         auto *o_up = app.add_option("--up", up, "Camera up direction");
         auto *o_fov =
-            app.add_option("--fov", fov,
-                           "Vertical field of view in degrees [the scene camera's, else 40]")
+            app.add_option("--fov", fov, "Vertical field of view in degrees [the scene camera's, else 40]")
                 ->check(CLI::Range(0.001, 179.0));
-        auto *o_size = app.add_option("--size", size,
-                                      "Image size WIDTHxHEIGHT [the scene camera's, else 512x512]");
+        auto *o_size =
+            app.add_option("--size", size, "Image size WIDTHxHEIGHT [the scene camera's, else 512x512]");
         auto *o_sigma = app.add_option("--sigma-t", sigma_t,
                                        "Medium extinction per unit length: S or R,G,B [the "
                                        "scene's default medium, else 0]");
@@ -95,27 +90,24 @@ int main(int argc, char **argv) {
                        "Screen-space blur variance in pixels² (0.3 smooths "
                        "sub-pixel Gaussians; it keeps each splat's integral)")
             ->check(CLI::Range(0.0, 100.0));
-        app.add_option(
-               "--exact-within", job.settings.exact_within,
-               "Camera Mahalanobis distance under which a Gaussian is drawn by the exact per-pixel "
-               "integral instead of EWA ('inf': every Gaussian)")
+        app.add_option("--exact-within", job.settings.exact_within,
+                       "Camera Mahalanobis distance under which a Gaussian is drawn by the exact per-pixel "
+                       "integral instead of EWA ('inf': every Gaussian)")
             ->check(CLI::Range(0.0, double(INFINITY)));
         app.add_option("--tail", job.settings.tail,
                        "Window, PNG frames after the first, --bench: shrink each EWA splat's quad "
                        "to where it falls below this fraction of the white shown (the first "
                        "frame's exposure), keeping its integral (0: off; EXR: never)")
             ->check(CLI::Range(0.0, 0.1));
-        app.add_option(
-               "--multires", job.settings.multires,
-               "Draw an EWA splat at 1/2, 1/4 or 1/8 resolution, less the blur of the B-spline "
-               "upsampling that adds it back, when its minor standard deviation still spans this "
-               "many coarse texels there: 4^L times fewer fragments, error about "
-               "6/(2 pi M)^4 of the narrowest such splat's peak (0: everything at full "
-               "resolution)")
+        app.add_option("--multires", job.settings.multires,
+                       "Draw an EWA splat at 1/2, 1/4 or 1/8 resolution, less the blur of the B-spline "
+                       "upsampling that adds it back, when its minor standard deviation still spans this "
+                       "many coarse texels there: 4^L times fewer fragments, error about "
+                       "6/(2 pi M)^4 of the narrowest such splat's peak (0: everything at full "
+                       "resolution)")
             ->check(CLI::Range(0.0, 1000.0));
-        app.add_flag(
-            "--half", half,
-            "Accumulate in RGBA16F (half the memory, 11-bit precision) instead of RGBA32F");
+        app.add_flag("--half", half,
+                     "Accumulate in RGBA16F (half the memory, 11-bit precision) instead of RGBA32F");
         app.add_option("--exposure", exposure,
                        "Exposure in stops for PNG and the window, added to auto exposure");
         app.add_flag("--no-auto-exposure", no_auto,
@@ -124,23 +116,18 @@ int main(int argc, char **argv) {
                        "Where footprints are computed: gpu (vertex shader), cpu "
                        "(TBB; faster on llvmpipe), auto (cpu for software renderers)")
             ->check(CLI::IsMember({"auto", "gpu", "cpu"}));
-        app.add_option(
-               "--egl", egl,
-               "Headless EGL platform: auto (device, then surfaceless), device, surfaceless")
+        app.add_option("--egl", egl,
+                       "Headless EGL platform: auto (device, then surfaceless), device, surfaceless")
             ->check(CLI::IsMember({"auto", "device", "surfaceless"}));
-        app.add_option("--egl-device", device,
-                       "EGL device index [the first hardware device, else software]");
-        app.add_option("--bench", job.bench_frames,
-                       "Headless: time N frames per input, print fps on stdout")
+        app.add_option("--egl-device", device, "EGL device index [the first hardware device, else software]");
+        app.add_option("--bench", job.bench_frames, "Headless: time N frames per input, print fps on stdout")
             ->check(CLI::Range(0, 100000));
-        app.add_flag("--window", window,
-                     "Open the interactive window (press H there for the controls)");
+        app.add_flag("--window", window, "Open the interactive window (press H there for the controls)");
         app.add_option("--play-fps", wopt.play_fps, "Window: animation playback rate")
             ->check(CLI::Range(0.01, 1000.0));
         app.add_flag("--continuous", wopt.continuous,
                      "Window: redraw every frame without vsync (measures fps)");
-        app.add_option("--exit-after", wopt.exit_after,
-                       "Window: close after N frames (scripted runs)")
+        app.add_option("--exit-after", wopt.exit_after, "Window: close after N frames (scripted runs)")
             ->check(CLI::Range(0, 1 << 30));
         app.add_option("--keys", wopt.keys,
                        "Window: scripted events, one per frame: key names (Right, PageUp, "
@@ -157,8 +144,7 @@ int main(int argc, char **argv) {
                 numbers.push_back(f.number);
             }
         } else {
-            if (!frames.empty())
-                vp::fail("--frames needs a single input pattern such as frame%%04d.gmm");
+            if (!frames.empty()) vp::fail("--frames needs a single input pattern such as frame%%04d.gmm");
             job.inputs = inputs;
             for (size_t i = 0; i < inputs.size(); ++i) numbers.push_back(long(i));
         }
@@ -176,8 +162,7 @@ int main(int argc, char **argv) {
         }
         for (const std::string &o : job.outputs) {
             if (o != "-" && !vp::has_extension(o, ".png") && !vp::has_extension(o, ".exr"))
-                vp::fail("%s: unknown image type (use .exr or .png, or '-' for EXR on stdout)",
-                         o.c_str());
+                vp::fail("%s: unknown image type (use .exr or .png, or '-' for EXR on stdout)", o.c_str());
         }
         std::vector<std::string> all_inputs = job.inputs;
         all_inputs.push_back(scene);
@@ -202,26 +187,25 @@ int main(int argc, char **argv) {
         if (!look_at.empty() && camera_pos.empty()) vp::fail("--look-at needs --camera-pos");
         if (sc && sc->camera && !o_fov->count()) fov = sc->camera->vfov_degrees;
         if (!camera_pos.empty()) {
-            glm::dvec3 target = look_at.empty()
-                                    ? vp::gaussians_centre(
-                                          vp::SplatSource::load(job.inputs[0]).gaussians(job.level))
-                                    : vec3_option(look_at, "--look-at");
-            job.camera = vp::Camera(vec3_option(camera_pos, "--camera-pos"), target,
-                                    vec3_option(up, "--up"), fov, w, h);
+            glm::dvec3 target =
+                look_at.empty()
+                    ? vp::gaussians_centre(vp::SplatSource::load(job.inputs[0]).gaussians(job.level))
+                    : vec3_option(look_at, "--look-at");
+            job.camera = vp::Camera(vec3_option(camera_pos, "--camera-pos"), target, vec3_option(up, "--up"),
+                                    fov, w, h);
         } else if (sc && sc->camera) {
             const vp::Camera &c = *sc->camera;
             job.camera = vp::Camera(c.position, c.position + c.forward,
                                     o_up->count() ? vec3_option(up, "--up") : c.up, fov, w, h);
         } else {
-            job.camera = vp::frame_gaussians(
-                vp::SplatSource::load(job.inputs[0]).gaussians(job.level), fov, w, h);
+            job.camera =
+                vp::frame_gaussians(vp::SplatSource::load(job.inputs[0]).gaussians(job.level), fov, w, h);
         }
         if (sc) job.medium = vp::splat_medium_of(*sc);
         if (o_sigma->count() || !sc) {
-            auto st = vp::parse_number_list(sigma_t, sigma_t.find(',') == std::string::npos ? 1 : 3,
-                                            "--sigma-t");
-            job.medium.sigma_t =
-                st.size() == 1 ? glm::dvec3(st[0]) : glm::dvec3(st[0], st[1], st[2]);
+            auto st =
+                vp::parse_number_list(sigma_t, sigma_t.find(',') == std::string::npos ? 1 : 3, "--sigma-t");
+            job.medium.sigma_t = st.size() == 1 ? glm::dvec3(st[0]) : glm::dvec3(st[0], st[1], st[2]);
         }
         if (glm::any(glm::lessThan(job.medium.sigma_t, glm::dvec3(0.0))))
             vp::fail("--sigma-t: extinction must be >= 0 (got %s)", sigma_t.c_str());

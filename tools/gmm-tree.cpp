@@ -24,8 +24,9 @@ int main(int argc, char **argv) {
         app.add_option("-k,--neighbours", opt.neighbours,
                        "Candidate partners per node and round: its nearest means")
             ->check(CLI::Range(1, 256));
-        app.add_option("--cost", cost, "Pairing cost: kl (symmetric KL divergence) or weighted-kl "
-                                       "(times w1 w2 / (w1 + w2), w = EM weight)")
+        app.add_option("--cost", cost,
+                       "Pairing cost: kl (symmetric KL divergence) or weighted-kl "
+                       "(times w1 w2 / (w1 + w2), w = EM weight)")
             ->check(CLI::IsMember({"kl", "weighted-kl"}));
         app.add_option("--eps-radiance", opt.eps_radiance,
                        "Radiance threshold of the boxes [W m^-2 sr^-1]; 0: --eps-relative times the "

@@ -27,15 +27,16 @@ int main(int argc, char **argv) {
         app.add_option("scene", scene_path, "Scene file (JSON)")->required();
         auto *n_opt = app.add_option("-n,--photons", photons, "Stop after this many stored medium photons");
         auto *p_opt = app.add_option("--paths", paths, "Stop after this many emitted light paths instead");
-        auto *s_opt = app.add_flag("--stream", stream,
-                                   "Write batches until the reader closes the pipe (then exit 0)");
+        auto *s_opt =
+            app.add_flag("--stream", stream, "Write batches until the reader closes the pipe (then exit 0)");
         n_opt->excludes(p_opt)->excludes(s_opt);
         p_opt->excludes(s_opt);
         app.add_option("-o,--output", out, "Photon file ('-': standard output)");
         app.add_option("--frame", frame, "Animation frame at which to evaluate the scene");
-        app.add_option("--surface-photons", surface_out,
-                       "Also write surface photons to this file: hits on diffuse surfaces after a specular bounce "
-                       "(caustic) or after a medium scattering or diffuse bounce (global); not the direct light");
+        app.add_option(
+            "--surface-photons", surface_out,
+            "Also write surface photons to this file: hits on diffuse surfaces after a specular bounce "
+            "(caustic) or after a medium scattering or diffuse bounce (global); not the direct light");
         app.add_option("--max-depth", max_depth, "Interactions per path before it is cut")
             ->check(CLI::Range(1, 65535));
         cli.add_threads();
@@ -60,9 +61,12 @@ int main(int argc, char **argv) {
         vp::PhotonTracer tracer(scene, accel, topt);
 
         vp::ShootOptions sopt;
-        if (stream) sopt.stop = vp::ShootStop::Stream;
-        else if (p_opt->count() > 0) sopt.stop = vp::ShootStop::Paths, sopt.count = paths;
-        else sopt.count = photons;
+        if (stream)
+            sopt.stop = vp::ShootStop::Stream;
+        else if (p_opt->count() > 0)
+            sopt.stop = vp::ShootStop::Paths, sopt.count = paths;
+        else
+            sopt.count = photons;
         sopt.progress = !vp::quiet();
 
         vp::Metadata meta;
@@ -91,7 +95,8 @@ int main(int argc, char **argv) {
             swriter = std::make_unique<vp::PhotonWriter>(*sfile, surface_meta);
         }
         vp::ShootStats st = vp::shoot_photons(
-            tracer, sopt, [&](const std::vector<vp::Photon> &m, const std::vector<vp::Photon> &s, uint64_t np) {
+            tracer, sopt,
+            [&](const std::vector<vp::Photon> &m, const std::vector<vp::Photon> &s, uint64_t np) {
                 writer.write_batch(m, np);
                 if (swriter) swriter->write_batch(s, np);
                 if (file.is_stdout()) file.flush();  // a streaming reader sees each batch at once

@@ -46,7 +46,8 @@ std::string check_unsigned(std::string &s) {
     errno = 0;
     char *end = nullptr;
     std::strtoull(s.c_str(), &end, 0);
-    if (end != s.c_str() && errno == ERANGE) return "'" + s + "' is out of range (at most 18446744073709551615)";
+    if (end != s.c_str() && errno == ERANGE)
+        return "'" + s + "' is out of range (at most 18446744073709551615)";
     return "";
 }
 
@@ -62,8 +63,10 @@ void add_number_checks(CLI::App &app) {
         // The type name carries the descriptions of the checks after a ':'.
         std::string t = o->get_type_name();
         t = t.substr(0, t.find(':'));
-        if (t == "FLOAT") o->check(CLI::Validator(check_number, "", "number"));
-        else if (t == "UINT") o->check(CLI::Validator(check_unsigned, "", "unsigned"));
+        if (t == "FLOAT")
+            o->check(CLI::Validator(check_number, "", "number"));
+        else if (t == "UINT")
+            o->check(CLI::Validator(check_unsigned, "", "unsigned"));
     }
     for (CLI::App *sub : app.get_subcommands({})) add_number_checks(*sub);
 }
@@ -84,10 +87,10 @@ Cli::Cli(const std::string &tool, const std::string &description) : app_(descrip
     app_.formatter(std::make_shared<Formatter>());
     app_.option_defaults()->always_capture_default();
     app_.set_version_flag("--version", std::string(tool) + " " + kVersion + " (formats: photons " +
+                                           std::to_string(kMajor) + "." + std::to_string(kMinor) + ", gmm " +
                                            std::to_string(kMajor) + "." + std::to_string(kMinor) +
-                                           ", gmm " + std::to_string(kMajor) + "." +
-                                           std::to_string(kMinor) + ", gmm-tree " +
-                                           std::to_string(kMajor) + "." + std::to_string(kMinor) + ")");
+                                           ", gmm-tree " + std::to_string(kMajor) + "." +
+                                           std::to_string(kMinor) + ")");
     app_.add_flag("-q,--quiet", common.quiet, "No progress or informational messages on stderr");
 }
 
@@ -103,9 +106,7 @@ void Cli::add_seed(uint64_t default_seed) {
     app_.add_option("--seed", common.seed, "Random seed");
 }
 
-void Cli::add_force() {
-    app_.add_flag("-f,--force", common.force, "Write binary output even to a terminal");
-}
+void Cli::add_force() { app_.add_flag("-f,--force", common.force, "Write binary output even to a terminal"); }
 
 void Cli::parse(int argc, char **argv) {
     add_number_checks(app_);
@@ -162,7 +163,8 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
         // The reader stopped listening: that ends a stream (photon-shoot --stream), but any
         // other output is incomplete.
         if (g_closed_pipe_ends_output) return 0;
-        std::fprintf(stderr, "%s: (stdout): output pipe closed by the reader before the output was complete\n", tool);
+        std::fprintf(stderr,
+                     "%s: (stdout): output pipe closed by the reader before the output was complete\n", tool);
         return 1;
     } catch (const UsageError &e) {
         std::fflush(stdout);
@@ -195,7 +197,8 @@ std::vector<double> parse_number_list(const std::string &s, size_t expected, con
         pos = comma + 1;
     }
     if (v.size() != expected)
-        throw UsageError(strprintf("%s: expected %zu comma-separated numbers, got %zu", what, expected, v.size()));
+        throw UsageError(
+            strprintf("%s: expected %zu comma-separated numbers, got %zu", what, expected, v.size()));
     return v;
 }
 

@@ -15,10 +15,10 @@
 namespace vp {
 
 struct CommonOptions {
-    int threads = 0;      // 0: all cores
+    int threads = 0;  // 0: all cores
     uint64_t seed = 1;
     bool quiet = false;
-    bool force = false;   // allow binary output to a terminal
+    bool force = false;  // allow binary output to a terminal
 };
 
 // Every number option is checked by Cli::parse: a FLOAT must not be NaN nor overflow (1e999),

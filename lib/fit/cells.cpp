@@ -37,7 +37,6 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     return r;
 }
 
-
 CellStats direct_stats(const WeightedPoint *p, size_t n) {
     CellStats s;
     glm::dvec3 sum(0.0);
@@ -69,19 +68,19 @@ void bounds_of(const WeightedPoint *p, size_t n, glm::vec3 &lo, glm::vec3 &hi) {
 namespace {
 // Splits p[0, n) at the median of the widest axis of its bounds: returns the size of the left
 // part (x[axis] < split), or 0 if the node must be a leaf.
-size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi, uint32_t leaf_photons,
-                    int &axis, float &split) {
+size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi,
+                    uint32_t leaf_photons, int &axis, float &split) {
     glm::vec3 ext = hi - lo;
     axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
     if (n <= leaf_photons || !(ext[axis] > 0)) return 0;
     size_t mid = n / 2;
     const int ax = axis;
-    std::nth_element(p, p + mid, p + n, [ax](const WeightedPoint &a, const WeightedPoint &b) {
-        return a.pos[ax] < b.pos[ax];
-    });
+    std::nth_element(p, p + mid, p + n,
+                     [ax](const WeightedPoint &a, const WeightedPoint &b) { return a.pos[ax] < b.pos[ax]; });
     split = p[mid].pos[ax];
     float s = split;
-    size_t nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
+    size_t nl =
+        size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
     if (nl == 0) {  // the median is the minimum: put its ties on the left instead
         split = s = std::nextafter(split, std::numeric_limits<float>::infinity());
         nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
@@ -149,8 +148,8 @@ void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions 
     nodes_.clear();
     leaves_ = 0;
     max_depth_ = 0;
-    auto end = std::remove_if(points.begin(), points.end(),
-                              [](const WeightedPoint &p) { return !(p.w > 0); });
+    auto end =
+        std::remove_if(points.begin(), points.end(), [](const WeightedPoint &p) { return !(p.w > 0); });
     points.erase(end, points.end());
     if (!points.empty()) {
         nodes_.reserve(4 * (points.size() / opt_.leaf_photons + 1));

@@ -27,12 +27,12 @@ inline WeightedPoint weighted_point(const Photon &p) { return {p.pos, photon_wei
 
 // Weighted statistics of a set of points.
 struct CellStats {
-    double W = 0;      // Σ w
-    double Q = 0;      // Σ w², for the effective sample count W²/Q
-    uint64_t n = 0;    // raw count
-    glm::dvec3 m{0.0};      // weighted mean
-    Sym3 M2;           // Σ w (x − m)(x − m)ᵀ
-    glm::dvec3 phi{0.0};    // Σ RGB power
+    double W = 0;         // Σ w
+    double Q = 0;         // Σ w², for the effective sample count W²/Q
+    uint64_t n = 0;       // raw count
+    glm::dvec3 m{0.0};    // weighted mean
+    Sym3 M2;              // Σ w (x − m)(x − m)ᵀ
+    glm::dvec3 phi{0.0};  // Σ RGB power
 
     double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
@@ -48,7 +48,7 @@ struct CellNode {
     int32_t right = -1;          // inner nodes: the left child is the next node (preorder)
     int32_t parent = -1;
     uint8_t axis = 0;
-    float split = 0;             // x[axis] < split goes left
+    float split = 0;  // x[axis] < split goes left
     uint16_t depth = 0;
     bool leaf() const { return right < 0; }
     int32_t left(int32_t self) const { return self + 1; }

@@ -233,7 +233,8 @@ TEST(CellTree, DegenerateInputs) {
     }
     // Many ties on the split axis still give non-empty children.
     std::vector<WeightedPoint> ties;
-    for (int i = 0; i < 200; ++i) ties.push_back({glm::vec3(i < 150 ? 0.f : float(i), 0.f, 0.f), 1.f, glm::vec3(1.f)});
+    for (int i = 0; i < 200; ++i)
+        ties.push_back({glm::vec3(i < 150 ? 0.f : float(i), 0.f, 0.f), 1.f, glm::vec3(1.f)});
     CellTree c;
     c.build(std::move(ties), CellTreeOptions{4});
     for (const auto &n : c.nodes()) EXPECT_GE(n.s.n, 1u);

@@ -50,8 +50,10 @@ public:
         if (!cull_) return;
         int32_t a = first, b = last;
         while (a != b) {
-            if (tree.node(a).depth >= tree.node(b).depth) a = tree.node(a).parent;
-            else b = tree.node(b).parent;
+            if (tree.node(a).depth >= tree.node(b).depth)
+                a = tree.node(a).parent;
+            else
+                b = tree.node(b).parent;
         }
         Level &l = level(0);
         l.node = a;
@@ -104,7 +106,8 @@ private:
         __m128 qlo = _mm_setr_ps(b.lo.x, b.lo.y, b.lo.z, 0.f), qhi = _mm_setr_ps(b.hi.x, b.hi.y, b.hi.z, 0.f);
         for (uint32_t s : in) {
             const PaddedBox &g = boxes[s];
-            __m128 ok = _mm_and_ps(_mm_cmple_ps(_mm_load_ps(g.lo), qhi), _mm_cmple_ps(qlo, _mm_load_ps(g.hi)));
+            __m128 ok =
+                _mm_and_ps(_mm_cmple_ps(_mm_load_ps(g.lo), qhi), _mm_cmple_ps(qlo, _mm_load_ps(g.hi)));
             out[n] = s;
             n += _mm_movemask_ps(ok) == 0xF;
         }
@@ -194,8 +197,8 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
         glm::dvec3 axis = e.vectors[2];
         glm::dvec3 off = axis * (0.5 * std::sqrt(std::max(l1, 0.0)));
         // The two halves keep the parent's first two moments: each loses ¼λ₁ along the axis.
-        Sym3 cov = regularise_covariance(a.cov - Sym3::outer(axis) * (0.25 * l1), opt.cov_floor,
-                                         opt.max_condition);
+        Sym3 cov =
+            regularise_covariance(a.cov - Sym3::outer(axis) * (0.25 * l1), opt.cov_floor, opt.max_condition);
         glm::dvec3 power = (a.power + b.power) * 0.5;
         b = a;
         a.mean += off;
@@ -213,8 +216,8 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
 // The prior's pseudo-cells (TemporalPrior) into the accumulators, about the old means like the
 // cells, and their term into the bound F at the incoming parameters. blended[s]: component s
 // got a pseudo-cell. Returns the pseudo-cells' weight.
-double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc,
-                 double &F, std::vector<uint8_t> &blended) {
+double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc, double &F,
+                 std::vector<uint8_t> &blended) {
     double added = 0;
     blended.assign(acc.size(), 0);
     for (size_t s = 0; s < std::min(acc.size(), p.c.size()); ++s) {
@@ -395,14 +398,15 @@ template <class Body>
 void for_each_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const Mixture &mix,
                     const EmOptions &opt, const Body &body) {
     tbb::enumerable_thread_specific<Scratch> scratch;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, chunk_count(cut.size()), 1), [&](const tbb::blocked_range<size_t> &r) {
-        Scratch &sc = scratch.local();
-        for (size_t ch = r.begin(); ch != r.end(); ++ch) {
-            const size_t begin = ch * kChunkCells, end = std::min(cut.size(), begin + kChunkCells);
-            sc.walker.begin(tree, mix, opt, cut[begin], cut[end - 1]);
-            body(ch, begin, end, sc);
-        }
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, chunk_count(cut.size()), 1), [&](const tbb::blocked_range<size_t> &r) {
+            Scratch &sc = scratch.local();
+            for (size_t ch = r.begin(); ch != r.end(); ++ch) {
+                const size_t begin = ch * kChunkCells, end = std::min(cut.size(), begin + kChunkCells);
+                sc.walker.begin(tree, mix, opt, cut[begin], cut[end - 1]);
+                body(ch, begin, end, sc);
+            }
+        });
 }
 
 // E-step of one chunk: each cut cell's responsibilities, accumulated per component into
@@ -526,8 +530,8 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
         }
         glm::dvec3 delta = a.S1 / a.R;
         g.mean += delta;
-        g.cov = regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor,
-                                      opt.max_condition);
+        g.cov =
+            regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor, opt.max_condition);
         g.weight = a.R / W_norm;
         g.power = flux[s];
         g.alive = true;
@@ -585,7 +589,9 @@ std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int
             // The children's bounds lie inside the parent's: its list covers theirs.
             const CellStats &l = tree.node(cell.left(a)).s, &rr = tree.node(cell.right).s;
             // No culling window: the optimal bound of each side over every candidate.
-            auto lse = [&](const CellStats &c) { return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell); };
+            auto lse = [&](const CellStats &c) {
+                return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell);
+            };
             double fa = cell.s.W * lse(cell.s);
             double fl = l.W > 0 ? l.W * lse(l) : 0.0;
             double fr = rr.W > 0 ? rr.W * lse(rr) : 0.0;

@@ -17,21 +17,21 @@ namespace vp {
 struct TemporalPrior;
 
 struct EmOptions {
-    bool cull = true;             // false: every cell sees every Gaussian (exact, O(M k))
-    double cull_sigma = 3;        // influence box half-extent r_c, in standard deviations
-    double cull_nats = 8;          // drop a pair whose log term is this far below the cell's best
-    double cov_floor = 0;         // smallest covariance eigenvalue allowed (absolute, length²)
-    double max_condition = 1e6;   // largest eigenvalue ratio allowed (float32 files stay SPD)
-    double dead_fraction = 1e-9;  // R_s below this fraction of the total weight: dead
-    bool reseed = true;           // re-seed dead components by splitting a heavy broad one
+    bool cull = true;                      // false: every cell sees every Gaussian (exact, O(M k))
+    double cull_sigma = 3;                 // influence box half-extent r_c, in standard deviations
+    double cull_nats = 8;                  // drop a pair whose log term is this far below the cell's best
+    double cov_floor = 0;                  // smallest covariance eigenvalue allowed (absolute, length²)
+    double max_condition = 1e6;            // largest eigenvalue ratio allowed (float32 files stay SPD)
+    double dead_fraction = 1e-9;           // R_s below this fraction of the total weight: dead
+    bool reseed = true;                    // re-seed dead components by splitting a heavy broad one
     const TemporalPrior *prior = nullptr;  // MAP EM towards a previous frame's fit (docs/method.md §14.2)
 };
 
 struct EmComponent {
     glm::dvec3 mean{0.0};
     Sym3 cov = Sym3::identity();
-    double weight = 0;   // π_s
-    glm::dvec3 power{0.0};    // RGB flux [W] from the last M-step's responsibilities
+    double weight = 0;      // π_s
+    glm::dvec3 power{0.0};  // RGB flux [W] from the last M-step's responsibilities
     bool alive = true;
     // Derived by Mixture::prepare().
     Sym3 prec;
@@ -65,9 +65,9 @@ struct alignas(16) PaddedBox {
 class Mixture {
 public:
     std::vector<EmComponent> c;
-    std::vector<EvalTerm> eval;  // per component, by prepare()
-    glm::dvec3 origin{0.0};           // coordinates of eval terms are relative to this
-    BoxBvh bvh;              // over the influence boxes of the live components
+    std::vector<EvalTerm> eval;      // per component, by prepare()
+    glm::dvec3 origin{0.0};          // coordinates of eval terms are relative to this
+    BoxBvh bvh;                      // over the influence boxes of the live components
     std::vector<uint32_t> live_ids;  // the live components, ascending (what isolated cells see)
     std::vector<PaddedBox> padded;
 
@@ -110,12 +110,12 @@ struct TemporalPrior {
 };
 
 struct IterationStats {
-    double F = 0;          // the bound at the incoming parameters (E-step), with prior_term
-    double prior_term = 0; // the temporal prior's part of F (0 without one)
-    size_t pairs = 0;      // cell-Gaussian pairs kept after culling
-    size_t evaluated = 0;  // pairs evaluated (the influence boxes overlapped)
-    size_t isolated = 0;   // cells no influence box reached (they saw every Gaussian)
-    size_t dead = 0;       // components with no weight after the M-step
+    double F = 0;           // the bound at the incoming parameters (E-step), with prior_term
+    double prior_term = 0;  // the temporal prior's part of F (0 without one)
+    size_t pairs = 0;       // cell-Gaussian pairs kept after culling
+    size_t evaluated = 0;   // pairs evaluated (the influence boxes overlapped)
+    size_t isolated = 0;    // cells no influence box reached (they saw every Gaussian)
+    size_t dead = 0;        // components with no weight after the M-step
     size_t reseeded = 0;
 };
 

@@ -139,7 +139,8 @@ void plain_em_step(const std::vector<WeightedPoint> &p, std::vector<EmComponent>
     for (size_t s = 0; s < K; ++s) {
         glm::dvec3 mu = S1[s] / R[s];
         Sym3 S;
-        for (size_t i = 0; i < p.size(); ++i) S += Sym3::outer(glm::dvec3(p[i].pos) - mu) * (p[i].w * q[i][s]);
+        for (size_t i = 0; i < p.size(); ++i)
+            S += Sym3::outer(glm::dvec3(p[i].pos) - mu) * (p[i].w * q[i][s]);
         c[s].mean = mu;
         c[s].cov = S * (1.0 / R[s]);
         c[s].weight = R[s] / W;

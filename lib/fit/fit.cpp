@@ -58,9 +58,10 @@ std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_f
     if (tree.empty()) fail("no photon carries any power: nothing to fit");
     std::vector<int32_t> cut = weight_cut(tree, k);
     if (cut.size() < k)
-        fail("%llu photons in %zu distinct cells cannot seed %zu Gaussians (use -k %zu or fewer, "
-             "or more photons)",
-             (unsigned long long)tree.root().s.n, cut.size(), k, cut.size());
+        fail(
+            "%llu photons in %zu distinct cells cannot seed %zu Gaussians (use -k %zu or fewer, "
+            "or more photons)",
+            (unsigned long long)tree.root().s.n, cut.size(), k, cut.size());
     double W = tree.root().s.W;
     std::vector<Gaussian> g(k);
     for (size_t i = 0; i < k; ++i) {
@@ -110,7 +111,8 @@ RefineDecision decide_refinement(const CellTree &tree, const std::vector<int32_t
         return a.first > b.first || (a.first == b.first && a.second < b.second);
     });
     // The cells carrying the given share of the total gain, at most refine_fraction of the cut.
-    size_t n = std::min(ok.size(), std::max<size_t>(1, size_t(std::ceil(opt.refine_fraction * double(cut.size())))));
+    size_t n =
+        std::min(ok.size(), std::max<size_t>(1, size_t(std::ceil(opt.refine_fraction * double(cut.size())))));
     if (budget > 0) n = std::min(n, budget > cut.size() ? budget - cut.size() : 0);
     double taken = 0;
     for (size_t j = 0; j < n && taken < opt.refine_gain_share * d.eligible_gain; ++j) {
@@ -149,7 +151,12 @@ class ProgressiveFit {
 public:
     ProgressiveFit(CellTree &tree, PhotonFeed *feed, double inv_paths, Mixture mix, const FitOptions &opt,
                    const std::function<void(const FitProgress &)> &on_iteration)
-        : tree_(tree), feed_(feed), opt_(opt), em_(opt.em), on_iteration_(on_iteration), mix_(std::move(mix)) {
+        : tree_(tree),
+          feed_(feed),
+          opt_(opt),
+          em_(opt.em),
+          on_iteration_(on_iteration),
+          mix_(std::move(mix)) {
         if (tree.empty()) fail("no photon carries any power: nothing to fit");
         K_ = mix_.c.size();
         if (K_ == 0) fail("the initial model has no components");
@@ -186,10 +193,14 @@ private:
     bool out_of_time() const { return opt_.time_limit > 0 && now_seconds() - opt_.start >= opt_.time_limit; }
 
     bool should_stop() {
-        if (interrupted()) res_.stop = FitStop::Interrupted;
-        else if (res_.iterations > 0 && out_of_time()) res_.stop = FitStop::TimeLimit;  // one runs anyway
-        else if (res_.iterations >= opt_.max_iterations) res_.stop = FitStop::IterationLimit;
-        else return false;
+        if (interrupted())
+            res_.stop = FitStop::Interrupted;
+        else if (res_.iterations > 0 && out_of_time())
+            res_.stop = FitStop::TimeLimit;  // one runs anyway
+        else if (res_.iterations >= opt_.max_iterations)
+            res_.stop = FitStop::IterationLimit;
+        else
+            return false;
         return true;
     }
 
@@ -341,8 +352,8 @@ void check_fit_input(const PhotonFeed &feed, const CellTree &tree) {
     if (feed.volume_photons() == 0)
         fail("%s: only surface photons; the model is of scattering events in media", name.c_str());
     if (feed.surface_photons())
-        warn("%s: %llu surface photons skipped (the model is of scattering events in media)",
-             name.c_str(), (unsigned long long)feed.surface_photons());
+        warn("%s: %llu surface photons skipped (the model is of scattering events in media)", name.c_str(),
+             (unsigned long long)feed.surface_photons());
     if (tree.empty()) fail("%s: no photon carries any power", name.c_str());
 }
 

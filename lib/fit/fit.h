@@ -27,26 +27,25 @@ std::vector<int32_t> weight_cut(const CellTree &tree, size_t target, double min_
 // Exactly k Gaussians moment-matched to a k-cell weight cut: π = W_A / W, μ = m_A,
 // Σ = V_A regularised, power = Φ_A · inv_paths. Throws Error if the tree has fewer than k
 // distinct cells (too few photons, or too few distinct positions).
-std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_floor,
-                                    double inv_paths);
+std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_floor, double inv_paths);
 
 struct FitOptions {
     EmOptions em;
-    double beta = 16;               // the first EM cut has beta·k cells
-    size_t start_cut = 0;           // or this many (a previous frame's final cut), if larger
-    double min_cell_photons = 2;    // n_min: a cell is split only if both children have this n_eff
-    double refine_fraction = 1.0;   // refine at most this fraction of the cut in one round
-    double refine_gain_share = 1.0; // the best cells carrying this share of the total gain
+    double beta = 16;                    // the first EM cut has beta·k cells
+    size_t start_cut = 0;                // or this many (a previous frame's final cut), if larger
+    double min_cell_photons = 2;         // n_min: a cell is split only if both children have this n_eff
+    double refine_fraction = 1.0;        // refine at most this fraction of the cut in one round
+    double refine_gain_share = 1.0;      // the best cells carrying this share of the total gain
     double max_cells_per_component = 0;  // cut at most this many cells per Gaussian (0: no limit)
-    double eps_em = 1e-3;           // EM on a cut stops when F/W rises less than this (nats)
-    double eps_refine = 1e-4;       // refine (or read photons) only for a total gain above this
-    double eps_photons = 1e-3;      // read more photons while the last read moved F/W this much
-    int max_iterations_per_cut = 5; // before trying to refine (the final cut is not capped)
+    double eps_em = 1e-3;                // EM on a cut stops when F/W rises less than this (nats)
+    double eps_refine = 1e-4;            // refine (or read photons) only for a total gain above this
+    double eps_photons = 1e-3;           // read more photons while the last read moved F/W this much
+    int max_iterations_per_cut = 5;      // before trying to refine (the final cut is not capped)
     int max_iterations = 2000;
-    double relax_growth = 2;        // over-relaxed EM: step factor growth per accepted step (1: off)
-    double relax_max = 8;           // largest step factor
-    double time_limit = 0;          // seconds since `start` (0: none); one iteration runs anyway
-    double start = 0;               // now_seconds() when the tool started
+    double relax_growth = 2;  // over-relaxed EM: step factor growth per accepted step (1: off)
+    double relax_max = 8;     // largest step factor
+    double time_limit = 0;    // seconds since `start` (0: none); one iteration runs anyway
+    double start = 0;         // now_seconds() when the tool started
 };
 
 struct FitProgress {
@@ -71,9 +70,9 @@ struct FitResult {
     double bound_per_weight = 0;  // at the final parameters
     double weight = 0;            // W, the total EM weight fitted
     size_t cut_cells = 0;
-    size_t refinements = 0;       // cut refinement rounds
-    size_t photon_rounds = 0;     // times more photons were read
-    size_t rejected_steps = 0;    // over-relaxed steps that lowered the bound and were undone
+    size_t refinements = 0;     // cut refinement rounds
+    size_t photon_rounds = 0;   // times more photons were read
+    size_t rejected_steps = 0;  // over-relaxed steps that lowered the bound and were undone
     uint64_t photons = 0, paths = 0;
 };
 

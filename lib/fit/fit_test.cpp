@@ -84,7 +84,8 @@ TEST(Fit, RecoversAKnownMixture) {
         SCOPED_TRACE(s);
         size_t best = 0;
         for (size_t j = 1; j < 3; ++j)
-            if (glm::length(f.r.mix.c[j].mean - t.mean[s]) < glm::length(f.r.mix.c[best].mean - t.mean[s])) best = j;
+            if (glm::length(f.r.mix.c[j].mean - t.mean[s]) < glm::length(f.r.mix.c[best].mean - t.mean[s]))
+                best = j;
         const EmComponent &g = f.r.mix.c[best];
         // Sampling error of a mean is about σ/sqrt(n) ≈ 0.3/100; allow 0.02.
         EXPECT_LT(glm::length(g.mean - t.mean[s]), 0.02);
@@ -165,7 +166,8 @@ TEST(Fit, PreviousFrameAsInitialGuessConvergesFaster) {
     FitOptions fo;
     fo.em.cov_floor = default_cov_floor(feed.lo(), feed.hi());
     fo.start_cut = first.r.cut_cells;
-    FitResult warm = fit_progressive(tree, &feed, 0.0, Mixture::from_gaussians(first.r.mix.to_gaussians()), fo);
+    FitResult warm =
+        fit_progressive(tree, &feed, 0.0, Mixture::from_gaussians(first.r.mix.to_gaussians()), fo);
     EXPECT_LT(warm.iterations, cold.r.iterations);
     EXPECT_GT(warm.bound_per_weight, cold.r.bound_per_weight - 2e-3);
 }
@@ -175,7 +177,8 @@ void expect_valid(const std::vector<Gaussian> &g) {
         EXPECT_TRUE(std::isfinite(x.mean.x + x.mean.y + x.mean.z));
         EXPECT_TRUE(std::isfinite(x.weight) && x.weight >= 0);
         EXPECT_TRUE(std::isfinite(x.power.x + x.power.y + x.power.z));
-        Sym3 f{float(x.cov.xx), float(x.cov.xy), float(x.cov.xz), float(x.cov.yy), float(x.cov.yz), float(x.cov.zz)};
+        Sym3 f{float(x.cov.xx), float(x.cov.xy), float(x.cov.xz),
+               float(x.cov.yy), float(x.cov.yz), float(x.cov.zz)};
         EXPECT_TRUE(is_positive_definite(f));
     }
 }

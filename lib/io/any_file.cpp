@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <string>
 
-
 namespace vp {
 
 FileKind open_any(InputStream &in, std::initializer_list<FileKind> accepted) {

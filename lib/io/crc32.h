@@ -7,4 +7,4 @@
 namespace vp {
 // Continue a running CRC: crc32(b, n2, crc32(a, n1)) == crc32(a ++ b).
 uint32_t crc32(const void *data, size_t n, uint32_t crc = 0);
-}
+}  // namespace vp

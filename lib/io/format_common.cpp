@@ -112,15 +112,13 @@ UnitHeader read_unit_header(InputStream &in, FileKind expected, uint32_t min_rec
     if (kind == FileKind::Unknown) {
         // Tell apart text-mode damage from a foreign file: same letters, mangled bytes.
         bool mangled = fixed[1] == 'V' && (fixed[2] == 'P' || fixed[2] == 'G');
-        throw FormatError(Fault::Magic,
-                          what + (mangled ? ": magic bytes damaged (text-mode transfer?)"
-                                          : ": not a vpgmm file (bad magic)"));
+        throw FormatError(Fault::Magic, what + (mangled ? ": magic bytes damaged (text-mode transfer?)"
+                                                        : ": not a vpgmm file (bad magic)"));
     }
     if (kind != expected)
-        throw FormatError(Fault::Magic, what + ": is a " + kind_name(kind) + " file, expected " +
-                                            kind_name(expected));
-    if (got < kFixedHeaderBytes)
-        throw FormatError(Fault::Truncated, what + ": file ends inside the header");
+        throw FormatError(Fault::Magic,
+                          what + ": is a " + kind_name(kind) + " file, expected " + kind_name(expected));
+    if (got < kFixedHeaderBytes) throw FormatError(Fault::Truncated, what + ": file ends inside the header");
     h.kind = kind;
     h.major = le::get_u16(&fixed[8]);
     h.minor = le::get_u16(&fixed[10]);
@@ -136,8 +134,7 @@ UnitHeader read_unit_header(InputStream &in, FileKind expected, uint32_t min_rec
     h.flags = le::get_u32(&fixed[28]);
     h.record_count = le::get_u64(&fixed[32]);
     h.aux = le::get_u64(&fixed[40]);
-    if (h.header_bytes < kFixedHeaderBytes + 4 || h.header_bytes > kMaxHeaderBytes ||
-        h.header_bytes % 8 != 0)
+    if (h.header_bytes < kFixedHeaderBytes + 4 || h.header_bytes > kMaxHeaderBytes || h.header_bytes % 8 != 0)
         throw FormatError(Fault::Header, what + strprintf(": impossible header length %u", h.header_bytes));
     if (h.meta_offset < kFixedHeaderBytes || uint64_t(h.meta_offset) + h.meta_bytes > h.header_bytes - 4)
         throw FormatError(Fault::Header, what + strprintf(": metadata (offset %u, %u bytes) lies "

@@ -70,8 +70,7 @@ UnitHeader read_unit_header(InputStream &in, FileKind expected, uint32_t min_rec
 // never the claimed count), checks the trailer and its CRC, and calls `decode` for each
 // record with its bytes. decode throws FormatError(Fault::Record) for bad values.
 template <class Decode>
-void read_unit_records(InputStream &in, const UnitHeader &h, const std::string &what,
-                       Decode &&decode);
+void read_unit_records(InputStream &in, const UnitHeader &h, const std::string &what, Decode &&decode);
 
 // Writes payload bytes and the trailer for one unit.
 void write_unit(OutputFile &out, const UnitHeader &h, const unsigned char *records,
@@ -82,14 +81,11 @@ bool all_finite(const float *v, int n);
 
 // ---- implementation of the template ---------------------------------------------------
 void read_unit_chunk(InputStream &in, const UnitHeader &h, const std::string &what,
-                     std::vector<unsigned char> &buf, uint64_t first, uint64_t n,
-                     uint32_t &crc);
-void read_unit_trailer(InputStream &in, const UnitHeader &h, const std::string &what,
-                       uint32_t crc);
+                     std::vector<unsigned char> &buf, uint64_t first, uint64_t n, uint32_t &crc);
+void read_unit_trailer(InputStream &in, const UnitHeader &h, const std::string &what, uint32_t crc);
 
 template <class Decode>
-void read_unit_records(InputStream &in, const UnitHeader &h, const std::string &what,
-                       Decode &&decode) {
+void read_unit_records(InputStream &in, const UnitHeader &h, const std::string &what, Decode &&decode) {
     // Chunks of at most 4 MiB: memory follows the bytes present, not the count claimed.
     const uint64_t kChunk = std::max<uint64_t>(1, (4u << 20) / h.record_bytes);
     std::vector<unsigned char> buf;

@@ -85,8 +85,8 @@ std::vector<size_t> write_batches(const std::string &path, const std::vector<siz
         offsets.push_back(off);
         w.write_batch(ph, 1000 + i);
         out.flush();
-        off += encode_header({FileKind::Photons, kMajor, kMinor, 0, kFixedHeaderBytes, 0, kPhotonRecordBytes, 0,
-                              sizes[i], 1000 + i, m, 0})
+        off += encode_header({FileKind::Photons, kMajor, kMinor, 0, kFixedHeaderBytes, 0, kPhotonRecordBytes,
+                              0, sizes[i], 1000 + i, m, 0})
                    .size() +
                sizes[i] * kPhotonRecordBytes + kTrailerBytes;
     }
@@ -145,10 +145,10 @@ TEST(Metadata, RoundTripAndStrictParse) {
     EXPECT_THROW(Metadata::parse("k=1", "t"), Error);  // unterminated
     // formats/README.md: metadata is UTF-8.
     EXPECT_THROW(Metadata::parse("k=\xff\xfe\n", "t"), Error);
-    EXPECT_THROW(Metadata::parse("k=\xc0\xaf\n", "t"), Error);      // overlong '/'
-    EXPECT_THROW(Metadata::parse("k=\xed\xa0\x80\n", "t"), Error);  // a surrogate
+    EXPECT_THROW(Metadata::parse("k=\xc0\xaf\n", "t"), Error);          // overlong '/'
+    EXPECT_THROW(Metadata::parse("k=\xed\xa0\x80\n", "t"), Error);      // a surrogate
     EXPECT_THROW(Metadata::parse("k=\xf4\x90\x80\x80\n", "t"), Error);  // above U+10FFFF
-    EXPECT_THROW(Metadata::parse("k=\xe2\x82\n", "t"), Error);      // cut short
+    EXPECT_THROW(Metadata::parse("k=\xe2\x82\n", "t"), Error);          // cut short
     EXPECT_EQ(Metadata::parse("k=\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80\n", "t").get("k"),
               std::string("\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80"));
     // A writer turns bytes that are not UTF-8 (a Latin-1 file name) into U+FFFD.

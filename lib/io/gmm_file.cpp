@@ -34,8 +34,7 @@ void encode_gaussian(const Gaussian &g, unsigned char *o, size_t index) {
     for (int i = 0; i < 13; ++i) le::put_f32(o + 4 * i, v[i]);
 }
 
-Gaussian decode_gaussian(const unsigned char *b, uint64_t index, const std::string &what,
-                         const char *noun) {
+Gaussian decode_gaussian(const unsigned char *b, uint64_t index, const std::string &what, const char *noun) {
     float v[13];
     for (int i = 0; i < 13; ++i) v[i] = le::get_f32(b + 4 * i);
     if (const char *why = check_floats(v))

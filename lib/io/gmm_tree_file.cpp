@@ -22,8 +22,8 @@ TreeNode decode_node(const unsigned char *b, uint64_t index, const std::string &
     float box[6];
     for (int i = 0; i < 6; ++i) box[i] = le::get_f32(b + 52 + 4 * i);
     if (!all_finite(box, 6))
-        throw FormatError(Fault::Record, what + strprintf(": node %llu: box is not finite",
-                                                          (unsigned long long)index));
+        throw FormatError(Fault::Record,
+                          what + strprintf(": node %llu: box is not finite", (unsigned long long)index));
     n.box_min = {box[0], box[1], box[2]};
     n.box_max = {box[3], box[4], box[5]};
     n.left = le::get_u32(b + 76);
@@ -64,8 +64,10 @@ void check_tree_structure(const GmmTree &t, const std::string &what) {
         for (uint32_t c : {nd.left, nd.right}) {
             if (parent_seen[c] != kNoNode) bad(c, "has two parents");
             parent_seen[c] = uint32_t(i);
-            if (t.nodes[c].parent != i) bad(c, strprintf("parent link %u disagrees with node %zu", t.nodes[c].parent, i));
-            if (!box_contains(nd, t.nodes[c])) bad(i, strprintf("box does not contain the box of child %u", c));
+            if (t.nodes[c].parent != i)
+                bad(c, strprintf("parent link %u disagrees with node %zu", t.nodes[c].parent, i));
+            if (!box_contains(nd, t.nodes[c]))
+                bad(i, strprintf("box does not contain the box of child %u", c));
         }
     }
     for (size_t i = 0; i + 1 < n; ++i)
@@ -77,9 +79,10 @@ GmmTree read_gmm_tree(InputStream &in, UnitHeader *header) {
     UnitHeader h = read_unit_header(in, FileKind::GmmTree, kTreeNodeRecordBytes, in.name());
     if (header) *header = h;
     if (h.aux > h.record_count || h.aux > 0xFFFFFFFFull)
-        throw FormatError(Fault::Header, in.name() + strprintf(": leaf count %llu exceeds the node count %llu",
-                                                               (unsigned long long)h.aux,
-                                                               (unsigned long long)h.record_count));
+        throw FormatError(
+            Fault::Header,
+            in.name() + strprintf(": leaf count %llu exceeds the node count %llu", (unsigned long long)h.aux,
+                                  (unsigned long long)h.record_count));
     GmmTree t;
     t.meta = h.meta;
     t.leaf_count = uint32_t(h.aux);

@@ -41,7 +41,9 @@ private:
     uint64_t pos_ = 0;
 };
 
-void stb_sink(void *ctx, void *data, int size) { static_cast<std::string *>(ctx)->append((const char *)data, size_t(size)); }
+void stb_sink(void *ctx, void *data, int size) {
+    static_cast<std::string *>(ctx)->append((const char *)data, size_t(size));
+}
 
 float srgb(float v) {
     v = std::clamp(v, 0.f, 1.f);
@@ -96,7 +98,8 @@ Image read_exr(const std::string &path, Metadata *meta) {
         size_t xs = 3 * sizeof(float), ys = xs * size_t(w);
         char *base = (char *)img.rgb.data() - (dw.min.x * long(xs)) - (dw.min.y * long(ys));
         const char *names[] = {"R", "G", "B"};
-        for (int c = 0; c < 3; ++c) fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + 4 * c, xs, ys, 1, 1, 0.0));
+        for (int c = 0; c < 3; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + 4 * c, xs, ys, 1, 1, 0.0));
         f.setFrameBuffer(fb);
         f.readPixels(dw.min.y, dw.max.y);
         if (meta) {

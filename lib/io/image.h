@@ -20,7 +20,6 @@ struct Image {
     const float *at(int x, int y) const { return &rgb[(size_t(y) * size_t(width) + size_t(x)) * 3]; }
 };
 
-
 // Atomic (temporary file + rename); "-" writes to stdout.
 void write_exr(const std::string &path, const Image &img, const Metadata &meta = {});
 Image read_exr(const std::string &path, Metadata *meta = nullptr);
@@ -31,7 +30,6 @@ double auto_exposure(const Image &img, double percentile = 0.99);
 // Whether path ends in ext (lower case), ignoring case: "OUT.PNG" has ".png".
 bool has_extension(const std::string &path, const std::string &ext);
 // By extension: .exr writes EXR, .png writes PNG (auto exposure plus `exposure` stops).
-void write_image(const std::string &path, const Image &img, const Metadata &meta = {},
-                 double exposure = 0.0);
+void write_image(const std::string &path, const Image &img, const Metadata &meta = {}, double exposure = 0.0);
 
 }  // namespace vp

@@ -17,7 +17,9 @@ void require_same_size(const Image &a, const Image &b, const std::string &what) 
 namespace {
 PixelRect clip(const PixelRect &r, const Image &img) {
     PixelRect c{std::max(0, r.x0), std::max(0, r.y0), std::min(img.width, r.x1), std::min(img.height, r.y1)};
-    if (c.x0 >= c.x1 || c.y0 >= c.y1) fail("the region %d,%d,%d,%d holds no pixel of the %dx%d image", r.x0, r.y0, r.x1, r.y1, img.width, img.height);
+    if (c.x0 >= c.x1 || c.y0 >= c.y1)
+        fail("the region %d,%d,%d,%d holds no pixel of the %dx%d image", r.x0, r.y0, r.x1, r.y1, img.width,
+             img.height);
     return c;
 }
 }  // namespace
@@ -60,8 +62,7 @@ Image montage(const std::vector<Image> &imgs, int gap) {
     Image out(w + gap * int(imgs.size() - 1), h);
     int x0 = 0;
     for (const auto &im : imgs) {
-        for (int y = 0; y < im.height; ++y)
-            std::copy(im.at(0, y), im.at(0, y) + 3 * im.width, out.at(x0, y));
+        for (int y = 0; y < im.height; ++y) std::copy(im.at(0, y), im.at(0, y) + 3 * im.width, out.at(x0, y));
         x0 += im.width + gap;
     }
     return out;

@@ -16,7 +16,6 @@ namespace vp {
 
 namespace {
 
-
 struct Bounds {
     glm::dvec3 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
     void add(const glm::dvec3 &p) {
@@ -55,17 +54,20 @@ void print_metadata(const Metadata &m, FILE *out) {
         std::string v;
         for (char c : e.second) {
             unsigned char u = (unsigned char)c;
-            if (c == '\t') v += ' ';
-            else if (u < 0x20 || u == 0x7F) v += strprintf("\\x%02x", u);
-            else v += c;
+            if (c == '\t')
+                v += ' ';
+            else if (u < 0x20 || u == 0x7F)
+                v += strprintf("\\x%02x", u);
+            else
+                v += c;
         }
         std::fprintf(out, "  %s=%s\n", e.first.c_str(), v.c_str());
     }
 }
 
 void print_header_line(const std::string &path, FileKind k, const UnitHeader &h, FILE *out) {
-    std::fprintf(out, "file: %s\nkind: %s\nversion: %u.%u\nrecord bytes: %u\n", path.c_str(),
-                 kind_name(k), h.major, h.minor, h.record_bytes);
+    std::fprintf(out, "file: %s\nkind: %s\nversion: %u.%u\nrecord bytes: %u\n", path.c_str(), kind_name(k),
+                 h.major, h.minor, h.record_bytes);
 }
 
 void summary_photons(InputStream &in, const std::string &path, FILE *out) {
@@ -90,13 +92,15 @@ void summary_photons(InputStream &in, const std::string &path, FILE *out) {
         }
     }
     print_header_line(path, FileKind::Photons, reader.last_header(), out);
-    std::fprintf(out, "batches: %zu\nphotons: %" PRIu64 " (volume %" PRIu64 ", surface %" PRIu64
-                      ", caustic %" PRIu64 ")\n",
+    std::fprintf(out,
+                 "batches: %zu\nphotons: %" PRIu64 " (volume %" PRIu64 ", surface %" PRIu64
+                 ", caustic %" PRIu64 ")\n",
                  reader.batches(), n, n - surface, surface, caustic);
     std::fprintf(out, "emitted paths: %" PRIu64 "\n", paths);
     std::fprintf(out, "bounds: %s\n", box.str().c_str());
     std::fprintf(out, "stored power (sum, RGB): %s\n", rgb(power).c_str());
-    std::fprintf(out, "flux (sum / paths) [W]: %s\n", rgb(paths ? power / double(paths) : glm::dvec3(0.0)).c_str());
+    std::fprintf(out, "flux (sum / paths) [W]: %s\n",
+                 rgb(paths ? power / double(paths) : glm::dvec3(0.0)).c_str());
     std::fprintf(out, "power per photon (min/mean/max of RGB mean): %s\n", pw.str().c_str());
     std::fprintf(out, "depth (min/mean/max): %s\n", depth.str("%.3g").c_str());
     std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
@@ -163,10 +167,14 @@ void summary_tree(InputStream &in, const std::string &path, FILE *out) {
 std::string jstr(const std::string &s) {
     std::string o = "\"";
     for (char c : s) {
-        if (c == '"' || c == '\\') o += '\\', o += c;
-        else if (c == '\t') o += "\\t";
-        else if ((unsigned char)c < 0x20) o += strprintf("\\u%04x", c);
-        else o += c;
+        if (c == '"' || c == '\\')
+            o += '\\', o += c;
+        else if (c == '\t')
+            o += "\\t";
+        else if ((unsigned char)c < 0x20)
+            o += strprintf("\\u%04x", c);
+        else
+            o += c;
     }
     return o + "\"";
 }
@@ -198,7 +206,8 @@ std::string gaussian_csv(const Gaussian &g) {
     for (int i = 0; i < 6; ++i) s += "," + f9(g.cov.data()[i]);
     return s + "," + f9(g.weight);
 }
-const char *kGaussCsvHeader = "power_r,power_g,power_b,mean_x,mean_y,mean_z,cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz,weight";
+const char *kGaussCsvHeader =
+    "power_r,power_g,power_b,mean_x,mean_y,mean_z,cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz,weight";
 
 void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
     PhotonReader reader(in);
@@ -218,12 +227,14 @@ void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
             if (limit && written >= limit) break;
             ++written;
             if (fmt == DumpFormat::Csv) {
-                std::fprintf(out, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u\n", bi, p.pos.x, p.pos.y,
-                             p.pos.z, p.power.x, p.power.y, p.power.z, p.dir.x, p.dir.y, p.dir.z, p.depth, p.flags);
+                std::fprintf(out, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u\n", bi, p.pos.x,
+                             p.pos.y, p.pos.z, p.power.x, p.power.y, p.power.z, p.dir.x, p.dir.y, p.dir.z,
+                             p.depth, p.flags);
             } else {
-                std::fprintf(out, "%s\n{\"pos\":%s,\"power\":%s,\"dir\":%s,\"depth\":%u,\"flags\":%u}", first ? "" : ",",
-                             vec_json(glm::dvec3(p.pos)).c_str(), vec_json(glm::dvec3(p.power)).c_str(),
-                             vec_json(glm::dvec3(p.dir)).c_str(), p.depth, p.flags);
+                std::fprintf(out, "%s\n{\"pos\":%s,\"power\":%s,\"dir\":%s,\"depth\":%u,\"flags\":%u}",
+                             first ? "" : ",", vec_json(glm::dvec3(p.pos)).c_str(),
+                             vec_json(glm::dvec3(p.power)).c_str(), vec_json(glm::dvec3(p.dir)).c_str(),
+                             p.depth, p.flags);
                 first = false;
             }
         }
@@ -240,30 +251,34 @@ void dump_gaussians(const std::string &kind, const Metadata &meta, const std::ve
         for (uint64_t i = 0; i < n; ++i) std::fprintf(out, "%s\n", gaussian_csv(gs[i]).c_str());
         return;
     }
-    std::fprintf(out, "{\"kind\":%s,\"metadata\":%s,\"components\":[", jstr(kind).c_str(), meta_json(meta).c_str());
-    for (uint64_t i = 0; i < n; ++i) std::fprintf(out, "%s\n{%s}", i ? "," : "", gaussian_json(gs[i]).c_str());
+    std::fprintf(out, "{\"kind\":%s,\"metadata\":%s,\"components\":[", jstr(kind).c_str(),
+                 meta_json(meta).c_str());
+    for (uint64_t i = 0; i < n; ++i)
+        std::fprintf(out, "%s\n{%s}", i ? "," : "", gaussian_json(gs[i]).c_str());
     std::fprintf(out, "]}\n");
 }
 
 void dump_tree(const GmmTree &t, DumpFormat fmt, uint64_t limit, FILE *out) {
     uint64_t n = limit ? std::min<uint64_t>(limit, t.nodes.size()) : t.nodes.size();
     if (fmt == DumpFormat::Csv) {
-        std::fprintf(out, "node,%s,box_min_x,box_min_y,box_min_z,box_max_x,box_max_y,box_max_z,left,right,parent\n",
-                     kGaussCsvHeader);
+        std::fprintf(
+            out, "node,%s,box_min_x,box_min_y,box_min_z,box_max_x,box_max_y,box_max_z,left,right,parent\n",
+            kGaussCsvHeader);
         for (uint64_t i = 0; i < n; ++i) {
             const TreeNode &d = t.nodes[i];
-            std::fprintf(out, "%" PRIu64 ",%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%s,%s,%s\n", i, gaussian_csv(d.g).c_str(),
-                         d.box_min.x, d.box_min.y, d.box_min.z, d.box_max.x, d.box_max.y, d.box_max.z,
-                         link(d.left).c_str(), link(d.right).c_str(), link(d.parent).c_str());
+            std::fprintf(out, "%" PRIu64 ",%s,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%s,%s,%s\n", i,
+                         gaussian_csv(d.g).c_str(), d.box_min.x, d.box_min.y, d.box_min.z, d.box_max.x,
+                         d.box_max.y, d.box_max.z, link(d.left).c_str(), link(d.right).c_str(),
+                         link(d.parent).c_str());
         }
         return;
     }
-    std::fprintf(out, "{\"kind\":\"gmm-tree\",\"metadata\":%s,\"leaf_count\":%u,\"nodes\":[", meta_json(t.meta).c_str(),
-                 t.leaf_count);
+    std::fprintf(out, "{\"kind\":\"gmm-tree\",\"metadata\":%s,\"leaf_count\":%u,\"nodes\":[",
+                 meta_json(t.meta).c_str(), t.leaf_count);
     for (uint64_t i = 0; i < n; ++i) {
         const TreeNode &d = t.nodes[i];
-        std::fprintf(out, "%s\n{%s,\"box_min\":%s,\"box_max\":%s,\"left\":%s,\"right\":%s,\"parent\":%s}", i ? "," : "",
-                     gaussian_json(d.g).c_str(), vec_json(glm::dvec3(d.box_min)).c_str(),
+        std::fprintf(out, "%s\n{%s,\"box_min\":%s,\"box_max\":%s,\"left\":%s,\"right\":%s,\"parent\":%s}",
+                     i ? "," : "", gaussian_json(d.g).c_str(), vec_json(glm::dvec3(d.box_min)).c_str(),
                      vec_json(glm::dvec3(d.box_max)).c_str(), link(d.left).c_str(), link(d.right).c_str(),
                      link(d.parent).c_str());
     }

@@ -12,8 +12,7 @@ const char *const kVersion = "0.1.0";
 bool Metadata::valid_key(const std::string &key) {
     if (key.empty() || key.size() > 64) return false;
     for (char c : key) {
-        bool ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
-                  c == '-';
+        bool ok = (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-';
         if (!ok) return false;
     }
     return true;
@@ -45,10 +44,10 @@ size_t utf8_sequence(const std::string &s, size_t i) {
     for (size_t k = 1; k < n; ++k)
         if ((b(i + k) & 0xC0) != 0x80) return 0;
     unsigned char c1 = b(i + 1);
-    if (c == 0xE0 && c1 < 0xA0) return 0;   // overlong
-    if (c == 0xED && c1 > 0x9F) return 0;   // UTF-16 surrogates
-    if (c == 0xF0 && c1 < 0x90) return 0;   // overlong
-    if (c == 0xF4 && c1 > 0x8F) return 0;   // above U+10FFFF
+    if (c == 0xE0 && c1 < 0xA0) return 0;  // overlong
+    if (c == 0xED && c1 > 0x9F) return 0;  // UTF-16 surrogates
+    if (c == 0xF0 && c1 < 0x90) return 0;  // overlong
+    if (c == 0xF4 && c1 > 0x8F) return 0;  // above U+10FFFF
     return n;
 }
 }  // namespace
@@ -75,8 +74,10 @@ void Metadata::add(const std::string &key, const std::string &value) {
             continue;
         }
         char c = value[i];
-        if (c == '\n' || c == '\r' || c == '\0') v += ' ';
-        else v.append(value, i, n);
+        if (c == '\n' || c == '\r' || c == '\0')
+            v += ' ';
+        else
+            v.append(value, i, n);
         i += n;
     }
     entries_.emplace_back(key, v);
@@ -108,8 +109,8 @@ std::string quote_command_line(int argc, const char *const *argv) {
         std::string w = argv[i];
         bool plain = !w.empty();
         for (char c : w)
-            if (!(isalnum(static_cast<unsigned char>(c)) || std::string("-_./=:,+@%").find(c) !=
-                                                                 std::string::npos))
+            if (!(isalnum(static_cast<unsigned char>(c)) ||
+                  std::string("-_./=:,+@%").find(c) != std::string::npos))
                 plain = false;
         if (i) out += ' ';
         if (plain) {
@@ -142,7 +143,9 @@ void Metadata::append_provenance_of(const Metadata &other) {
         if (std::find(have.begin(), have.end(), v) == have.end()) add("pg", v);
 }
 
-void Metadata::add_foreign(const std::string &key, const std::string &value) { entries_.emplace_back(key, value); }
+void Metadata::add_foreign(const std::string &key, const std::string &value) {
+    entries_.emplace_back(key, value);
+}
 
 std::string Metadata::joined(const std::string &key) const {
     std::string s;
@@ -168,15 +171,12 @@ Metadata Metadata::parse(const std::string &text, const std::string &what) {
             fail("%s: metadata line %zu is not terminated by a newline", what.c_str(), line);
         std::string l = text.substr(pos, nl - pos);
         size_t eq = l.find('=');
-        if (eq == std::string::npos)
-            fail("%s: metadata line %zu has no '='", what.c_str(), line);
+        if (eq == std::string::npos) fail("%s: metadata line %zu has no '='", what.c_str(), line);
         std::string key = l.substr(0, eq), value = l.substr(eq + 1);
-        if (!valid_key(key))
-            fail("%s: metadata line %zu: invalid key '%s'", what.c_str(), line, key.c_str());
+        if (!valid_key(key)) fail("%s: metadata line %zu: invalid key '%s'", what.c_str(), line, key.c_str());
         if (!valid_value(value) || value.find('\0') != std::string::npos)
             fail("%s: metadata line %zu: invalid characters in value", what.c_str(), line);
-        if (!valid_utf8(value))
-            fail("%s: metadata line %zu: value is not valid UTF-8", what.c_str(), line);
+        if (!valid_utf8(value)) fail("%s: metadata line %zu: value is not valid UTF-8", what.c_str(), line);
         m.entries_.emplace_back(key, value);
         pos = nl + 1;
         ++line;

@@ -22,9 +22,9 @@ enum PhotonFlags : uint16_t {
 
 struct Photon {
     glm::vec3 pos{0.f};
-    glm::vec3 power{0.f};  // RGB, un-normalised path throughput [W per emitted path]
+    glm::vec3 power{0.f};          // RGB, un-normalised path throughput [W per emitted path]
     glm::vec3 dir{0.f, 0.f, 1.f};  // unit direction of travel on arrival
-    uint16_t depth = 0;   // interactions before this one (0 = first event after the light)
+    uint16_t depth = 0;            // interactions before this one (0 = first event after the light)
     uint16_t flags = 0;
 };
 

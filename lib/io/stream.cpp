@@ -31,8 +31,7 @@ InputStream::InputStream(const std::string &path) {
     }
 }
 
-InputStream::InputStream(const void *data, size_t n, const std::string &name, bool known_size)
-    : name_(name) {
+InputStream::InputStream(const void *data, size_t n, const std::string &name, bool known_size) : name_(name) {
     // fmemopen rejects a zero-length buffer; a one-byte buffer read with limit 0 is the same.
     static const char empty = 0;
     f_ = fmemopen(const_cast<void *>(n ? data : &empty), n ? n : 1, "rb");

@@ -21,7 +21,6 @@ ImageDensity load_image_density(const std::string &path);
 // n photons distributed as the luminance, on the plane z = 0, the image spanning
 // [-extent/2, extent/2] horizontally (x right, y up) with square pixels. Each photon stores
 // power 1 and the file records n paths, so the total flux is 1 W. Deterministic for a seed.
-std::vector<Photon> sample_image_photons(const ImageDensity &img, size_t n, double extent,
-                                         uint64_t seed);
+std::vector<Photon> sample_image_photons(const ImageDensity &img, size_t n, double extent, uint64_t seed);
 
 }  // namespace vp

@@ -19,8 +19,8 @@ namespace {
 struct Chunk {
     uint64_t first = 0;
     uint32_t count = 0;
-    std::vector<Photon> photons;   // in path order, medium and surface interleaved
-    std::vector<uint32_t> ends;    // photons.size() after each path
+    std::vector<Photon> photons;  // in path order, medium and surface interleaved
+    std::vector<uint32_t> ends;   // photons.size() after each path
 };
 
 // Owns every chunk, so that chunks in flight when a stage throws are freed; released chunks
@@ -68,7 +68,9 @@ public:
                 if (++seen == want) {
                     take = i + 1;
                     // The path holding photon i: the first whose end lies beyond i.
-                    paths = uint64_t(std::upper_bound(c.ends.begin(), c.ends.end(), uint32_t(i)) - c.ends.begin()) + 1;
+                    paths = uint64_t(std::upper_bound(c.ends.begin(), c.ends.end(), uint32_t(i)) -
+                                     c.ends.begin()) +
+                            1;
                     finished = true;
                     break;
                 }
@@ -93,7 +95,8 @@ public:
         stats_.photons += added;
         if (opt_.stop == ShootStop::Paths && stats_.paths >= opt_.count) finished = true;
         if (progress_) progress_->add(opt_.stop == ShootStop::Paths ? paths : added);
-        if (finished || medium_.size() >= opt_.batch_photons || pending_paths_ >= opt_.batch_max_paths) flush();
+        if (finished || medium_.size() >= opt_.batch_photons || pending_paths_ >= opt_.batch_max_paths)
+            flush();
         if (!finished && stats_.photons == 0 && stats_.paths >= 10000000 && opt_.stop != ShootStop::Paths)
             fail("no photon stored after %llu light paths: does light reach a scattering medium?",
                  (unsigned long long)stats_.paths);
@@ -126,7 +129,8 @@ ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, co
     uint64_t total = opt.stop == ShootStop::Stream ? 0 : opt.count;
     std::unique_ptr<Progress> progress;
     if (opt.progress)
-        progress = std::make_unique<Progress>("tracing", total, opt.stop == ShootStop::Paths ? "paths" : "photons");
+        progress =
+            std::make_unique<Progress>("tracing", total, opt.stop == ShootStop::Paths ? "paths" : "photons");
     Collector collector(opt, sink, progress.get());
     std::atomic<bool> done{false};
     ChunkPool pool;

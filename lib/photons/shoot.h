@@ -20,9 +20,9 @@ enum class ShootStop {
 struct ShootOptions {
     ShootStop stop = ShootStop::Photons;
     uint64_t count = 1000000;
-    uint32_t chunk_paths = 1024;                // part of the output's identity: keep fixed
+    uint32_t chunk_paths = 1024;                  // part of the output's identity: keep fixed
     size_t batch_photons = kDefaultBatchPhotons;  // a batch closes at the first chunk end after this
-    uint64_t batch_max_paths = 1u << 22;        // ...or after this many paths (sparse media)
+    uint64_t batch_max_paths = 1u << 22;          // ...or after this many paths (sparse media)
     bool progress = true;
 };
 
@@ -33,8 +33,8 @@ struct ShootStats {
 
 // Receives each batch: medium photons, surface photons (empty unless enabled), and the
 // number of paths emitted to produce both.
-using BatchSink = std::function<void(const std::vector<Photon> &medium,
-                                     const std::vector<Photon> &surface, uint64_t paths)>;
+using BatchSink = std::function<void(const std::vector<Photon> &medium, const std::vector<Photon> &surface,
+                                     uint64_t paths)>;
 
 ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, const BatchSink &sink);
 

@@ -26,7 +26,7 @@ struct Shot {
 };
 
 Shot shoot(const Scene &scene, ShootStop stop, uint64_t count, uint64_t seed = 7, bool surface = false,
-          size_t batch_photons = kDefaultBatchPhotons) {
+           size_t batch_photons = kDefaultBatchPhotons) {
     Accel accel(scene);
     TraceOptions to;
     to.seed = seed;
@@ -76,7 +76,8 @@ std::string slab_scene(const std::string &sigma_s, const std::string &sigma_a,
                        const std::string &more_shapes = "") {
     return R"({"media": {"slab": {"sigma_s": )" + sigma_s + R"(, "sigma_a": )" + sigma_a + R"(}},
       "shapes": [{"type": "box", "min": [0, -5, -5], "max": [2, 5, 5], "interior": "slab",
-                  "exterior": "vacuum", "material": {"type": "interface"}})" + more_shapes + R"(],
+                  "exterior": "vacuum", "material": {"type": "interface"}})" +
+           more_shapes + R"(],
       "lights": [{"type": "directional", "center": [-1, 0, 0], "direction": [1, 0, 0],
                   "radius": 0.01, "power": [1, 2, 3]}]})";
 }
@@ -115,8 +116,9 @@ TEST(PhotonTracer, ChromaticSlabMatchesSingleScatteringPower) {
     const double L = 2;
     const Rgb ss(0.2, 0.9, 2.0), sa(0.1, 0.3, 0.5), power(1, 2, 3);
     // A second slab 3 < x < 4 behind a vacuum gap sees the beam transmitted by the first.
-    Scene scene = scene_from(slab_scene("[0.2, 0.9, 2.0]", "[0.1, 0.3, 0.5]",
-        R"(, {"type": "box", "min": [3, -5, -5], "max": [4, 5, 5], "interior": "slab",
+    Scene scene =
+        scene_from(slab_scene("[0.2, 0.9, 2.0]", "[0.1, 0.3, 0.5]",
+                              R"(, {"type": "box", "min": [3, -5, -5], "max": [4, 5, 5], "interior": "slab",
               "exterior": "vacuum", "material": {"type": "interface"}})"));
     ASSERT_EQ(scene.shapes.size(), 2u);
     const uint64_t paths = 200000;
@@ -188,7 +190,8 @@ TEST(PhotonTracer, PointLightInInfiniteMediumConservesEnergy) {
     double r2 = 0, r4 = 0, n = 0;
     for (const Photon &p : g.medium)
         if (p.depth == 0) {
-            double d2 = glm::dot(glm::dvec3(p.pos) - glm::dvec3(1, 2, 3), glm::dvec3(p.pos) - glm::dvec3(1, 2, 3));
+            double d2 =
+                glm::dot(glm::dvec3(p.pos) - glm::dvec3(1, 2, 3), glm::dvec3(p.pos) - glm::dvec3(1, 2, 3));
             r2 += d2;
             r4 += d2 * d2;
             ++n;
@@ -295,8 +298,10 @@ TEST(PhotonTracer, LightsEmitInProportionToPower) {
     EXPECT_NEAR(left / n, p, 5 * se);
     // Photon powers: light power / selection probability, times the roulette-kept albedo.
     for (const Photon &ph : r.medium) {
-        if (ph.pos.x < 0) ASSERT_NEAR(ph.power.x, 1 / 0.25, 1e-4);
-        else ASSERT_NEAR(ph.power.y, 3 / 0.75, 1e-4);
+        if (ph.pos.x < 0)
+            ASSERT_NEAR(ph.power.x, 1 / 0.25, 1e-4);
+        else
+            ASSERT_NEAR(ph.power.y, 3 / 0.75, 1e-4);
     }
 }
 

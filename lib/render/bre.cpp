@@ -54,7 +54,8 @@ BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOption
     boxes_.resize(nodes.size());
     for (size_t j = nodes.size(); j-- > 0;) {
         const auto &nd = nodes[j];
-        Box b{glm::vec3(std::numeric_limits<float>::infinity()), glm::vec3(-std::numeric_limits<float>::infinity())};
+        Box b{glm::vec3(std::numeric_limits<float>::infinity()),
+              glm::vec3(-std::numeric_limits<float>::infinity())};
         if (nd.is_leaf()) {
             for (uint32_t i = nd.begin; i < nd.end; ++i) {
                 b.lo = glm::min(b.lo, pos_[i] - glm::vec3(radius_[i]));

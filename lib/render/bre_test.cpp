@@ -103,7 +103,7 @@ TEST(Bre, AgreesWithTheGaussianItsPhotonsWereDrawnFrom) {
         for (size_t i = 0; i < n / 2; ++i) {
             glm::dvec3 z(nd(rng), nd(rng), nd(rng));
             glm::dvec3 x = mix[size_t(c)].mean + glm::dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y,
-                                                  ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
+                                                            ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
             Photon p;
             p.pos = glm::vec3(x);
             p.power = glm::vec3(mix[size_t(c)].power * 2.0);  // n/2 photons carry the component's power

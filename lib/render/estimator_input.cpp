@@ -7,8 +7,8 @@
 namespace vp {
 
 namespace {
-void make_estimator(AnyFile &f, const EstimatorConfig &cfg, const std::function<void(uint64_t, uint64_t)> &progress,
-                    LoadedEstimator &r) {
+void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
+                    const std::function<void(uint64_t, uint64_t)> &progress, LoadedEstimator &r) {
     switch (f.kind) {
     case FileKind::GmmTree:
         r.count = f.tree.leaf_count;

@@ -20,9 +20,9 @@ struct EstimatorConfig {
 struct LoadedEstimator {
     std::unique_ptr<VolumeEstimator> estimator;
     FileKind kind = FileKind::Unknown;
-    Metadata meta;             // the input's metadata (provenance chain included)
-    size_t count = 0;          // Gaussians (leaves) or volume photons
-    double load_seconds = 0;   // reading the file
+    Metadata meta;               // the input's metadata (provenance chain included)
+    size_t count = 0;            // Gaussians (leaves) or volume photons
+    double load_seconds = 0;     // reading the file
     double prepare_seconds = 0;  // BRE radii and BVH, or preparing the Gaussians
 };
 

@@ -40,8 +40,10 @@ TEST(AreaLights, SeenRectangleShowsRadianceTimesTransmittanceFrontOnly) {
     // of sigma_t 0.3; the eye 4 units away on the emitting side.
     const std::string light = R"({"type": "rectangle", "center": [0, 0, 0], "edge_u": [0.5, 0, 0],
         "edge_v": [0, 0.8, 0], "power": [2, 3, 4]})";
-    Scene front = parse(R"({"camera": {"position": [0.1, 0.05, 4], "look_at": [0.1, 0.05, 0], "fov": 1, "resolution": [3, 3]},
-        "media": {"fog": {"sigma_s": 0.2, "sigma_a": 0.1}}, "default_medium": "fog", "lights": [)" + light + "]}");
+    Scene front = parse(
+        R"({"camera": {"position": [0.1, 0.05, 4], "look_at": [0.1, 0.05, 0], "fov": 1, "resolution": [3, 3]},
+        "media": {"fog": {"sigma_s": 0.2, "sigma_a": 0.1}}, "default_medium": "fog", "lights": [)" +
+        light + "]}");
     Accel fa(front);
     Renderer fr(front, fa, nullptr, nullptr, RenderOptions());
     Rng rng(1, 1);
@@ -51,7 +53,8 @@ TEST(AreaLights, SeenRectangleShowsRadianceTimesTransmittanceFrontOnly) {
     const glm::dvec3 expect = glm::dvec3(2, 3, 4) / (M_PI * 0.4) * std::exp(-0.3 * 4);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(l[c], expect[c], 1e-5 * expect[c]);
     // A sphere light seen from outside: the same formula with area 4 pi r^2.
-    Scene sph = parse(R"({"camera": {"position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 1, "resolution": [3, 3]},
+    Scene sph =
+        parse(R"({"camera": {"position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 1, "resolution": [3, 3]},
         "media": {"fog": {"sigma_s": 0.2, "sigma_a": 0.1}}, "default_medium": "fog",
         "lights": [{"type": "sphere", "center": [0, 0, 0], "radius": 0.5, "power": 6}]})");
     Accel sa(sph);
@@ -60,10 +63,12 @@ TEST(AreaLights, SeenRectangleShowsRadianceTimesTransmittanceFrontOnly) {
     EXPECT_NEAR(ls.x, 6 / (M_PI * 4 * M_PI * 0.25) * std::exp(-0.3 * 2.5), 1e-5 * ls.x);
     // From behind, the light is black and hides the lit diffuse wall beyond it (which an eye
     // ray passing through the light would see).
-    Scene back = parse(R"({"camera": {"position": [0, 0, -4], "look_at": [0, 0, 0], "fov": 1, "resolution": [3, 3]},
+    Scene back =
+        parse(R"({"camera": {"position": [0, 0, -4], "look_at": [0, 0, 0], "fov": 1, "resolution": [3, 3]},
         "materials": {"white": {"type": "diffuse", "albedo": 0.8}},
         "shapes": [{"type": "rectangle", "center": [0, 0, 1], "edge_u": [4, 0, 0], "edge_v": [0, 4, 0], "material": "white"}],
-        "lights": [)" + light + R"(, {"type": "point", "position": [0, 0, 0.5], "power": 10}]})");
+        "lights": [)" +
+              light + R"(, {"type": "point", "position": [0, 0, 0.5], "power": 10}]})");
     Accel ba(back);
     Renderer br(back, ba, nullptr, nullptr, RenderOptions());
     EXPECT_EQ(br.radiance(back.camera->ray(1.5, 1.5), rng, st, seg), glm::dvec3(0.0));
@@ -83,7 +88,8 @@ TEST(AreaLights, PhotonsAndShadowRaysStopAtALight) {
     ASSERT_GT(ph.size(), 5000u);
     for (const Photon &p : ph) ASSERT_LT(glm::length(glm::dvec3(p.pos)), 1.0);
     // A rectangle light between a point light and a floor shadows the floor below it.
-    Scene sh = parse(R"({"camera": {"position": [0, 5, 5], "look_at": [0, 0, 0], "fov": 40, "resolution": [4, 4]},
+    Scene sh =
+        parse(R"({"camera": {"position": [0, 5, 5], "look_at": [0, 0, 0], "fov": 40, "resolution": [4, 4]},
         "materials": {"white": {"type": "diffuse", "albedo": 0.8}},
         "shapes": [{"type": "rectangle", "center": [0, 0, 0], "edge_u": [10, 0, 0], "edge_v": [0, 0, -10], "material": "white"}],
         "lights": [{"type": "point", "position": [0, 2, 0], "power": 10},
@@ -154,7 +160,8 @@ TEST(GlobalSurfacePhotons, MediumScatteredIrradianceMatchesQuadrature) {
     size_t n = 0;
     const double r = 0.15;
     for (const Photon &p : single.photons)
-        if (p.pos.x * p.pos.x + p.pos.z * p.pos.z < r * r) disc += p.power.x, disc2 += double(p.power.x) * p.power.x, ++n;
+        if (p.pos.x * p.pos.x + p.pos.z * p.pos.z < r * r)
+            disc += p.power.x, disc2 += double(p.power.x) * p.power.x, ++n;
     const double rel_se = std::sqrt(disc2) / disc;
     disc /= double(paths) * M_PI * r * r;
     EXPECT_GT(n, 2000u);
@@ -172,8 +179,8 @@ TEST(GlobalSurfacePhotons, MediumScatteredIrradianceMatchesQuadrature) {
     SurfacePhotonMap every(all, so);
     EXPECT_GT(every.irradiance({0, 0, 0}, {0, 1, 0}).x, 1.05 * est);
     EXPECT_EQ(every.irradiance({0, 0, 0}, {0, -1, 0}).x, 0.0);
-    std::printf("single-scattering irradiance: quadrature %.6g, photons in a disc %.6g (%zu), k-NN %.6g\n", quad,
-                disc, n, est);
+    std::printf("single-scattering irradiance: quadrature %.6g, photons in a disc %.6g (%zu), k-NN %.6g\n",
+                quad, disc, n, est);
 }
 
 namespace {
@@ -182,7 +189,8 @@ namespace {
 // of the light it sends back a fraction 1 - (r/R)^2 reaches the wall again (the form factor
 // of the inner sphere seen from the outer is (r/R)^2; the light's surface is black), so its
 // radiosity is B = rho E_d / (1 - rho (1 - (r/R)^2)) and its radiance B / pi everywhere.
-const char *kFurnace = R"({"camera": {"position": [0, 0.6, 0], "look_at": [1, 0.6, 0], "fov": 30, "resolution": [8, 8]},
+const char *kFurnace =
+    R"({"camera": {"position": [0, 0.6, 0], "look_at": [1, 0.6, 0], "fov": 30, "resolution": [8, 8]},
     "materials": {"wall": {"type": "diffuse", "albedo": 0.5}},
     "shapes": [{"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "wall"}],
     "lights": [{"type": "sphere", "center": [0, 0, 0], "radius": 0.3, "power": 12.566370614359172}]})";

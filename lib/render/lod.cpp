@@ -9,9 +9,7 @@
 
 namespace vp {
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index) {
     PreparedGaussian p;

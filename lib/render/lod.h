@@ -14,10 +14,10 @@
 namespace vp {
 
 struct LodOptions {
-    bool enabled = true;        // false: load_estimator renders the tree's leaves by brute force
-    bool use_boxes = true;      // criterion 1
-    double kappa = 0.25;        // criterion 2: node solid angle < kappa * pixel solid angle
-    double tau_t = 0.02;        // criterion 3: throughput to the box entry < tau_t
+    bool enabled = true;           // false: load_estimator renders the tree's leaves by brute force
+    bool use_boxes = true;         // criterion 1
+    double kappa = 0.25;           // criterion 2: node solid angle < kappa * pixel solid angle
+    double tau_t = 0.02;           // criterion 3: throughput to the box entry < tau_t
     double pixel_solid_angle = 0;  // from the camera (0 disables criterion 2)
 };
 

@@ -21,7 +21,8 @@ Gmm clustered_gmm(size_t k, uint64_t seed) {
         Gaussian g;
         double s = u(rng);
         int f = int(i % 4);
-        g.mean = glm::dvec3(s, 0.3 * std::sin(3 * s + f), 0.25 * f - 0.4) + 0.03 * glm::dvec3(n(rng), n(rng), n(rng));
+        g.mean = glm::dvec3(s, 0.3 * std::sin(3 * s + f), 0.25 * f - 0.4) +
+                 0.03 * glm::dvec3(n(rng), n(rng), n(rng));
         dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
         g.cov = Sym3::from_mat(a * glm::transpose(a)) * 2e-4 + Sym3::identity(2e-5);
         g.power = glm::dvec3(pos(rng), pos(rng), pos(rng)) / double(k);
@@ -38,14 +39,14 @@ std::vector<MediumSegment> camera_segments(const Camera &cam, const glm::dvec3 &
     for (int y = 0; y < cam.height; ++y)
         for (int x = 0; x < cam.width; ++x)
             for (int j = 0; j < sub * sub; ++j) {
-            Ray r = cam.ray(x + (j % sub + 0.5) / sub, y + (j / sub + 0.5) / sub);
-            MediumSegment s;
-            s.o = r.o;
-            s.d = r.d;
-            s.length = length;
-            s.sigma_t = sigma;
-            v.push_back(s);
-        }
+                Ray r = cam.ray(x + (j % sub + 0.5) / sub, y + (j / sub + 0.5) / sub);
+                MediumSegment s;
+                s.o = r.o;
+                s.d = r.d;
+                s.length = length;
+                s.sigma_t = sigma;
+                v.push_back(s);
+            }
     return v;
 }
 

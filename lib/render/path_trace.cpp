@@ -64,7 +64,8 @@ glm::dvec3 Renderer::next_event(const glm::dvec3 &p, const SurfaceHit *hit, cons
         } else {
             f = pdf_dir = kInvFourPi;
         }
-        const glm::dvec3 tr = transmittance_to(hit ? hit->spawn(li.wi) : p, p + li.dist * li.wi, l.is_area(), medium);
+        const glm::dvec3 tr =
+            transmittance_to(hit ? hit->spawn(li.wi) : p, p + li.dist * li.wi, l.is_area(), medium);
         if (max_channel(tr) <= 0) continue;
         double w = 1;
         if (l.is_area()) w = power_heuristic(light_pdf(l, p + li.dist * li.wi, li.wi, li.dist), pdf_dir);
@@ -124,7 +125,8 @@ glm::dvec3 Renderer::path_radiance(const Ray &ray_in, Rng &rng) const {
             case MaterialType::Diffuse: {
                 const glm::dvec3 n = hit.ns_facing();
                 L += beta * mat.albedo * next_event(hit.p, &hit, n, medium, rng);
-                const glm::dvec3 d = Frame(n).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+                const glm::dvec3 d =
+                    Frame(n).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
                 if (glm::dot(d, hit.ng_facing()) <= 0) return L;  // below the true surface
                 beta *= mat.albedo;
                 pdf_dir = glm::dot(d, n) / kPi;

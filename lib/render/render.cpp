@@ -6,7 +6,6 @@
 #include <cmath>
 #include <mutex>
 
-
 #include <tbb/parallel_for.h>
 
 #include "util/error.h"
@@ -22,7 +21,11 @@ constexpr int kMaxInterfaceCrossings = 64;
 
 Renderer::Renderer(const Scene &scene, const Accel &accel, const VolumeEstimator *estimator,
                    const SurfacePhotonMap *surface, const RenderOptions &opt)
-    : scene_(scene), accel_(accel), estimator_(estimator), surface_(surface), opt_(opt),
+    : scene_(scene),
+      accel_(accel),
+      estimator_(estimator),
+      surface_(surface),
+      opt_(opt),
       camera_(scene.require_camera()) {
     if (opt_.spp < 1) fail("samples per pixel must be at least 1 (got %d)", opt_.spp);
     if (opt_.x1 < 0) {
@@ -32,8 +35,8 @@ Renderer::Renderer(const Scene &scene, const Accel &accel, const VolumeEstimator
     }
     if (opt_.x0 < 0 || opt_.y0 < 0 || opt_.x1 > camera_.width || opt_.y1 > camera_.height ||
         opt_.x0 >= opt_.x1 || opt_.y0 >= opt_.y1)
-        fail("crop %d,%d,%d,%d does not lie inside the %dx%d image or is empty", opt_.x0, opt_.y0,
-             opt_.x1, opt_.y1, camera_.width, camera_.height);
+        fail("crop %d,%d,%d,%d does not lie inside the %dx%d image or is empty", opt_.x0, opt_.y0, opt_.x1,
+             opt_.y1, camera_.width, camera_.height);
     camera_medium_ = accel_.medium_at(camera_.position);
 }
 
@@ -77,7 +80,8 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
             const LightIncidence li = sample_incidence(l, hit.p, rng);
             const double cos_s = glm::dot(n, li.wi);
             if (cos_s <= 0 || max_channel(li.irradiance) <= 0) continue;
-            sum += li.irradiance * cos_s * transmittance_to(hit.spawn(li.wi), hit.p + li.dist * li.wi, area, medium);
+            sum += li.irradiance * cos_s *
+                   transmittance_to(hit.spawn(li.wi), hit.p + li.dist * li.wi, area, medium);
         }
         e += sum / double(ns);
     }
@@ -85,7 +89,8 @@ glm::dvec3 Renderer::direct_irradiance(const SurfaceHit &hit, const glm::dvec3 &
 }
 
 void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, double distance, int depth,
-                     Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather) const {
+                     Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out,
+                     bool gather) const {
     Ray ray = ray_in;
     for (int crossings = 0; crossings < kMaxInterfaceCrossings; ++crossings) {
         SurfaceHit hit;
@@ -116,7 +121,8 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Emitter:
             // Seen from its emitting side (a sphere from outside, a rectangle along u x v) an
             // area light shows its radiance; its surface reflects nothing.
-            if (hit.front && hit.light >= 0 && !gather) out += throughput * scene_.lights[size_t(hit.light)].radiance();
+            if (hit.front && hit.light >= 0 && !gather)
+                out += throughput * scene_.lights[size_t(hit.light)].radiance();
             return;
         case MaterialType::Interface:
             medium = hit.medium_after(medium);
@@ -133,10 +139,11 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
                 glm::dvec3 g(0.0);
                 const Frame frame(n);
                 for (int i = 0; i < opt_.final_gather; ++i) {
-                    const glm::dvec3 d = frame.to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+                    const glm::dvec3 d =
+                        frame.to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
                     if (glm::dot(d, hit.ng_facing()) <= 0) continue;
-                    trace({hit.spawn(d), d}, medium, throughput * mat.albedo, distance, depth, rng, stats, segments, g,
-                          true);
+                    trace({hit.spawn(d), d}, medium, throughput * mat.albedo, distance, depth, rng, stats,
+                          segments, g, true);
                 }
                 out += g / double(opt_.final_gather);
                 return;
@@ -148,7 +155,8 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Mirror: {
             if (depth >= opt_.max_depth) return;
             glm::dvec3 d = reflect(ray.d, hit.ns_facing());
-            trace({hit.spawn(d), d}, medium, throughput * mat.tint, distance, depth + 1, rng, stats, segments, out, gather);
+            trace({hit.spawn(d), d}, medium, throughput * mat.tint, distance, depth + 1, rng, stats, segments,
+                  out, gather);
             return;
         }
         case MaterialType::Dielectric: {
@@ -163,7 +171,8 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
             glm::dvec3 tr = throughput * mat.tint;
             if (f * max_channel(tr) >= opt_.min_throughput) {
                 glm::dvec3 d = reflect(ray.d, n);
-                trace({hit.spawn(d), d}, medium, tr * f, distance, depth + 1, rng, stats, segments, out, gather);
+                trace({hit.spawn(d), d}, medium, tr * f, distance, depth + 1, rng, stats, segments, out,
+                      gather);
             }
             if (can_refract && (1 - f) * max_channel(tr) >= opt_.min_throughput)
                 trace({hit.spawn(t), t}, hit.medium_after(medium), tr * (1 - f), distance, depth + 1, rng,
@@ -223,12 +232,14 @@ RenderResult Renderer::render(const std::function<void(uint64_t, uint64_t)> &pro
                     px[1] = float(v.y);
                     px[2] = float(v.z);
                     if (opt_.time_map) {
-                        float secs = float(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+                        float secs = float(
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
                         float *tp = res.time_map.at(x, y);
                         tp[0] = tp[1] = tp[2] = secs;
                     }
                 }
-            uint64_t d = done.fetch_add(uint64_t(xb - xa) * uint64_t(yb - ya)) + uint64_t(xb - xa) * uint64_t(yb - ya);
+            uint64_t d =
+                done.fetch_add(uint64_t(xb - xa) * uint64_t(yb - ya)) + uint64_t(xb - xa) * uint64_t(yb - ya);
             if (progress) progress(d, total);
         }
         std::lock_guard<std::mutex> lock(mu);

@@ -18,9 +18,9 @@
 namespace vp {
 
 struct RenderOptions {
-    int spp = 1;              // 1: the pixel centre; n^2: stratified jitter; else uniform jitter
-    int max_depth = 8;        // specular interactions per eye path
-    int light_samples = 4;    // per shading point, for area lights
+    int spp = 1;            // 1: the pixel centre; n^2: stratified jitter; else uniform jitter
+    int max_depth = 8;      // specular interactions per eye path
+    int light_samples = 4;  // per shading point, for area lights
     uint64_t seed = 1;
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // crop [x0, x1) x [y0, y1); x1 < 0: whole image
     bool time_map = false;
@@ -29,8 +29,8 @@ struct RenderOptions {
     // Reference estimator (lib/render/path_trace.cpp): volumetric path tracing instead of the
     // volume estimator and surface photons, which are then unused (may be null).
     bool path_trace = false;
-    int path_max_depth = 1000;     // interactions per path (interface crossings not counted)
-    int path_rr_depth = 3;         // Russian roulette from this many interactions on
+    int path_max_depth = 1000;  // interactions per path (interface crossings not counted)
+    int path_rr_depth = 3;      // Russian roulette from this many interactions on
     // Final gathering: at the first diffuse hit of an eye path, this many cosine-distributed
     // gather rays (0: none) replace the global surface-photon estimate; they see the medium
     // through the volume estimator and, where they land, the direct light and every photon
@@ -43,7 +43,7 @@ struct RenderResult {
     Image time_map;  // seconds per pixel (when asked for)
     EstimatorStats stats;
     uint64_t samples = 0, segments = 0;  // eye samples, medium segments queried
-    double seconds = 0;      // wall clock
+    double seconds = 0;                  // wall clock
     double cpu_seconds = 0;  // CPU time of the process over all threads (robust on a busy machine)
 };
 
@@ -77,8 +77,8 @@ private:
     // surface (n, albedo) when n != 0, else the isotropic phase function.
     glm::dvec3 next_event(const glm::dvec3 &p, const SurfaceHit *hit, const glm::dvec3 &n, int medium,
                           Rng &rng) const;
-    void trace(const Ray &ray, int medium, glm::dvec3 throughput, double distance, int depth,
-               Rng &rng, EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather = false) const;
+    void trace(const Ray &ray, int medium, glm::dvec3 throughput, double distance, int depth, Rng &rng,
+               EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather = false) const;
     const Scene &scene_;
     const Accel &accel_;
     const VolumeEstimator *estimator_;

@@ -20,7 +20,8 @@ Scene parse(const std::string &text) { return parse_scene(text, "t.json", ""); }
 // The 2D marginal of N(mean, cov) on the plane normal to d at the crossing point of the
 // line o + t d: the integral of N along the whole line.
 double line_marginal(const Gaussian &g, const glm::dvec3 &o, const glm::dvec3 &d) {
-    glm::dvec3 e1 = glm::normalize(glm::cross(d, std::fabs(d.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0)));
+    glm::dvec3 e1 =
+        glm::normalize(glm::cross(d, std::fabs(d.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0)));
     glm::dvec3 e2 = glm::cross(d, e1);
     dmat3 sm = g.cov.mat();
     double s11 = glm::dot(e1, sm * e1), s12 = glm::dot(e1, sm * e2), s22 = glm::dot(e2, sm * e2);
@@ -44,7 +45,8 @@ Gaussian test_gaussian() {
 TEST(Render, SingleGaussianRendersToItsAnalyticImage) {
     // Space filled with an all but transparent medium (transmittance > 1 - 1e-7 over the
     // scene); no surfaces. The image is f c times the line integral of N per pixel centre.
-    Scene scene = parse(R"({"camera": {"position": [0, 0, 30], "look_at": [0, 0, 0], "fov": 4, "resolution": [24, 18]},
+    Scene scene =
+        parse(R"({"camera": {"position": [0, 0, 30], "look_at": [0, 0, 0], "fov": 4, "resolution": [24, 18]},
         "media": {"air": {"sigma_s": 1e-9, "sigma_a": 0}}, "default_medium": "air",
         "lights": [{"type": "point", "position": [0, 50, 0], "power": 1}]})");
     Accel accel(scene);
@@ -78,7 +80,8 @@ TEST(Render, SingleGaussianRendersToItsAnalyticImage) {
 TEST(Render, MirrorShowsTheReflectedGaussian) {
     // A mirror plane z = 0 facing +z; the camera at z = 30 looks at it past a Gaussian at
     // z = 10. Each pixel sees the Gaussian twice: directly, and along the reflected ray.
-    Scene scene = parse(R"({"camera": {"position": [0, 0, 30], "look_at": [0, 0, 0], "fov": 4, "resolution": [16, 12]},
+    Scene scene =
+        parse(R"({"camera": {"position": [0, 0, 30], "look_at": [0, 0, 0], "fov": 4, "resolution": [16, 12]},
         "media": {"air": {"sigma_s": 1e-9, "sigma_a": 0}}, "default_medium": "air",
         "materials": {"m": {"type": "mirror", "tint": [0.5, 0.5, 0.5]}},
         "shapes": [{"type": "rectangle", "center": [0, 0, 0], "edge_u": [20, 0, 0], "edge_v": [0, 20, 0], "material": "m"}],
@@ -103,7 +106,8 @@ TEST(Render, MirrorShowsTheReflectedGaussian) {
 TEST(Render, DirectLightThroughFogOnADiffuseFloor) {
     // A point light above a diffuse floor inside homogeneous fog, no volume estimator: the
     // pixel is albedo/pi I cos / d^2 exp(-sigma_t d).
-    Scene scene = parse(R"({"camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov": 30, "resolution": [9, 7]},
+    Scene scene =
+        parse(R"({"camera": {"position": [0, 1, 3], "look_at": [0, 0, 0], "fov": 30, "resolution": [9, 7]},
         "media": {"fog": {"sigma_s": [0.2, 0.3, 0.4], "sigma_a": 0.1}}, "default_medium": "fog",
         "materials": {"floor": {"type": "diffuse", "albedo": [0.5, 0.6, 0.7]}},
         "shapes": [{"type": "rectangle", "edge_u": [40, 0, 0], "edge_v": [0, 0, -40], "material": "floor"}],
@@ -118,8 +122,8 @@ TEST(Render, DirectLightThroughFogOnADiffuseFloor) {
             double t = -ray.o.y / ray.d.y;
             glm::dvec3 p = ray.o + t * ray.d, l = glm::dvec3(0.3, 2, -0.2) - p;
             double d = glm::length(l), cos = l.y / d;
-            glm::dvec3 want = glm::dvec3(0.5, 0.6, 0.7) / M_PI * glm::dvec3(10, 20, 30) / (4 * M_PI) * cos / (d * d) *
-                         fog.transmittance(d) * fog.transmittance(t);
+            glm::dvec3 want = glm::dvec3(0.5, 0.6, 0.7) / M_PI * glm::dvec3(10, 20, 30) / (4 * M_PI) * cos /
+                              (d * d) * fog.transmittance(d) * fog.transmittance(t);
             // 1e-4: the shadow ray starts a surface offset (2e-5 scene scale) off the floor.
             for (int c = 0; c < 3; ++c) EXPECT_NEAR(res.image.at(x, y)[c], want[c], 1e-4 * want[c]);
         }
@@ -128,7 +132,8 @@ TEST(Render, DirectLightThroughFogOnADiffuseFloor) {
 TEST(Render, GlassSheetTransmitsFresnelSeries) {
     // A thin glass box between the camera and a lit wall, normal incidence: the split
     // specular paths sum the internal reflections, T = (1 - F)/(1 + F).
-    Scene scene = parse(R"({"camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 2, "resolution": [3, 3]},
+    Scene scene =
+        parse(R"({"camera": {"position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 2, "resolution": [3, 3]},
         "materials": {"glass": {"type": "dielectric", "ior": 1.5}, "wall": {"type": "diffuse", "albedo": 0.8}},
         "shapes": [{"type": "box", "min": [-5, -5, 2], "max": [5, 5, 2.1], "material": "glass"},
                    {"type": "rectangle", "edge_u": [20, 0, 0], "edge_v": [0, 20, 0], "material": "wall"}],
@@ -146,7 +151,8 @@ TEST(Render, GlassSheetTransmitsFresnelSeries) {
 }
 
 TEST(Render, CropsAddUpToTheWholeImageWhateverTheThreads) {
-    Scene scene = parse(R"({"camera": {"position": [0, 1, 4], "look_at": [0, 0.5, 0], "fov": 40, "resolution": [40, 30]},
+    Scene scene = parse(
+        R"({"camera": {"position": [0, 1, 4], "look_at": [0, 0.5, 0], "fov": 40, "resolution": [40, 30]},
         "media": {"fog": {"sigma_s": 0.3, "sigma_a": 0.05}}, "default_medium": "fog",
         "materials": {"floor": {"type": "diffuse", "albedo": 0.5}, "glass": {"type": "dielectric", "ior": 1.33}},
         "shapes": [{"type": "rectangle", "edge_u": [40, 0, 0], "edge_v": [0, 0, -40], "material": "floor"},
@@ -185,7 +191,8 @@ TEST(Render, GmmAndBreOfTheSamePhotonsAgreeOnASmoothScene) {
     // with one component (sample mean and covariance). A floor and a glass ball are in view
     // too, identical in both renders. The renders must agree within 4% relative RMS over the
     // pixels where the volume term is significant (BRE noise plus its kernel blur).
-    Scene scene = parse(R"({"camera": {"position": [0, 0.8, 4], "look_at": [0, 0.6, 0], "fov": 35, "resolution": [48, 36]},
+    Scene scene = parse(
+        R"({"camera": {"position": [0, 0.8, 4], "look_at": [0, 0.6, 0], "fov": 35, "resolution": [48, 36]},
         "media": {"fog": {"sigma_s": 0.2, "sigma_a": 0.05}}, "default_medium": {"medium": "fog", "region": {"min": [-3, -0.01, -3], "max": [3, 3, 3]}},
         "materials": {"floor": {"type": "diffuse", "albedo": 0.5}, "glass": {"type": "dielectric", "ior": 1.5}},
         "shapes": [{"type": "rectangle", "edge_u": [40, 0, 0], "edge_v": [0, 0, -40], "material": "floor"},
@@ -205,7 +212,8 @@ TEST(Render, GmmAndBreOfTheSamePhotonsAgreeOnASmoothScene) {
     std::vector<glm::dvec3> xs;
     for (size_t i = 0; i < n; ++i) {
         glm::dvec3 z(nd(rng), nd(rng), nd(rng));
-        glm::dvec3 x = truth.mean + glm::dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y, ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
+        glm::dvec3 x = truth.mean + glm::dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y,
+                                               ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
         Photon p;
         p.pos = glm::vec3(x);
         p.power = glm::vec3(truth.power);
@@ -242,14 +250,21 @@ TEST(Render, GmmAndBreOfTheSamePhotonsAgreeOnASmoothScene) {
 namespace {
 // The diffuse floor y = 0 seen through homogeneous fog (or clear air), lit by one area light.
 std::string area_light_scene(const std::string &light, bool fog, const std::string &more_shapes = "") {
-    std::string media = fog ? R"("media": {"fog": {"sigma_s": [0.1, 0.15, 0.2], "sigma_a": 0.05}}, "default_medium": "fog",)" : "";
-    return R"({"camera": {"position": [0, 2.5, 1.5], "look_at": [0, 0, 0], "fov": 20, "resolution": [27, 21]},)" + media +
+    std::string media =
+        fog ? R"("media": {"fog": {"sigma_s": [0.1, 0.15, 0.2], "sigma_a": 0.05}}, "default_medium": "fog",)"
+            : "";
+    return R"({"camera": {"position": [0, 2.5, 1.5], "look_at": [0, 0, 0], "fov": 20, "resolution": [27, 21]},)" +
+           media +
            R"("materials": {"floor": {"type": "diffuse", "albedo": [0.5, 0.6, 0.7]}, "block": {"type": "diffuse", "albedo": 0.5}},
-        "shapes": [{"type": "rectangle", "edge_u": [40, 0, 0], "edge_v": [0, 0, -40], "material": "floor"})" + more_shapes + R"(],
-        "lights": [)" + light + "]}";
+        "shapes": [{"type": "rectangle", "edge_u": [40, 0, 0], "edge_v": [0, 0, -40], "material": "floor"})" +
+           more_shapes + R"(],
+        "lights": [)" +
+           light + "]}";
 }
-const char *kRectLight = R"({"type": "rectangle", "center": [0.2, 2, -0.1], "edge_u": [0.02, 0, 0], "edge_v": [0, 0, 0.02], "power": [10, 20, 30]})";
-const char *kSphereLight = R"({"type": "sphere", "center": [0.2, 2, -0.1], "radius": 0.01, "power": [10, 20, 30]})";
+const char *kRectLight =
+    R"({"type": "rectangle", "center": [0.2, 2, -0.1], "edge_u": [0.02, 0, 0], "edge_v": [0, 0, 0.02], "power": [10, 20, 30]})";
+const char *kSphereLight =
+    R"({"type": "sphere", "center": [0.2, 2, -0.1], "radius": 0.01, "power": [10, 20, 30]})";
 }  // namespace
 
 // Area lights' shadow rays cross the fog too: per pixel, fog over clear air is the
@@ -287,7 +302,8 @@ TEST(Render, AreaLightsThroughFogAreAttenuatedAlongTheShadowRay) {
 // A floor point whose every line to the light is blocked is black, with or without fog;
 // next to the blocker it is lit.
 TEST(Render, AreaLightsCastShadowsBehindAnOccluder) {
-    const std::string block = R"(, {"type": "box", "min": [-0.6, 0.9, -0.6], "max": [0.6, 1.0, 0.6], "material": "block"})";
+    const std::string block =
+        R"(, {"type": "box", "min": [-0.6, 0.9, -0.6], "max": [0.6, 1.0, 0.6], "material": "block"})";
     for (const char *light : {kRectLight, kSphereLight})
         for (bool fog : {false, true}) {
             SCOPED_TRACE(testing::Message() << light << (fog ? " fog" : " clear"));

@@ -39,8 +39,8 @@ void sphere_bounds(const RTCBoundsFunctionArguments *args) {
 }
 
 // Nearest root of |o + t d - c| = r with t in [tnear, tfar], in double precision.
-bool sphere_hit(const SphereData &s, const glm::dvec3 &o, const glm::dvec3 &d, double tnear,
-                double tfar, double &t) {
+bool sphere_hit(const SphereData &s, const glm::dvec3 &o, const glm::dvec3 &d, double tnear, double tfar,
+                double &t) {
     glm::dvec3 oc = o - s.c;
     double a = glm::dot(d, d), b = glm::dot(oc, d);
     // Discriminant via the closest-approach vector (Ray Tracing Gems ch. 7): avoids the
@@ -52,8 +52,14 @@ bool sphere_hit(const SphereData &s, const glm::dvec3 &o, const glm::dvec3 &d, d
     double t0 = q / a, t1 = glm::dot(oc, oc) - s.r * s.r;
     t1 = q != 0 ? t1 / q : t0;
     if (t0 > t1) std::swap(t0, t1);
-    if (t0 >= tnear && t0 <= tfar) { t = t0; return true; }
-    if (t1 >= tnear && t1 <= tfar) { t = t1; return true; }
+    if (t0 >= tnear && t0 <= tfar) {
+        t = t0;
+        return true;
+    }
+    if (t1 >= tnear && t1 <= tfar) {
+        t = t1;
+        return true;
+    }
     return false;
 }
 
@@ -151,8 +157,9 @@ Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()
             g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
             float *v = static_cast<float *>(rtcSetNewGeometryBuffer(
                 g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), s.mesh.positions.size()));
-            unsigned *ix = static_cast<unsigned *>(rtcSetNewGeometryBuffer(
-                g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), s.mesh.triangles.size()));
+            unsigned *ix = static_cast<unsigned *>(
+                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                        s.mesh.triangles.size()));
             if (!v || !ix) fail("Embree: cannot allocate the buffers of shape '%s'", s.name.c_str());
             for (size_t k = 0; k < s.mesh.positions.size(); ++k)
                 for (int c = 0; c < 3; ++c) v[3 * k + size_t(c)] = s.mesh.positions[k][c];

@@ -16,14 +16,14 @@
 namespace vp {
 
 struct SurfaceHit {
-    double t = 0;             // distance along the (unit) ray direction
-    glm::dvec3 p{0.0};        // position
-    glm::dvec3 ng{0.0};       // unit geometric normal, pointing to the shape's outside
-    glm::dvec3 ns{0.0};       // unit shading normal (interpolated / analytic), same side as ng
-    bool front = true;        // the ray arrived from the outside: dot(d, ng) < 0
+    double t = 0;        // distance along the (unit) ray direction
+    glm::dvec3 p{0.0};   // position
+    glm::dvec3 ng{0.0};  // unit geometric normal, pointing to the shape's outside
+    glm::dvec3 ns{0.0};  // unit shading normal (interpolated / analytic), same side as ng
+    bool front = true;   // the ray arrived from the outside: dot(d, ng) < 0
     int shape = -1, prim = -1;
-    int material = -1;        // index into Scene::materials
-    int light = -1;           // the area light whose surface this is (material Emitter), or -1
+    int material = -1;  // index into Scene::materials
+    int light = -1;     // the area light whose surface this is (material Emitter), or -1
     // Medium interface of the shape (lib/medium.h): when transition, interior/exterior.
     bool transition = false;
     int interior = kVacuum, exterior = kVacuum;

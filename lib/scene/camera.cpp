@@ -6,8 +6,8 @@
 
 namespace vp {
 
-Camera::Camera(const glm::dvec3 &pos, const glm::dvec3 &look_at, const glm::dvec3 &up_hint,
-               double vfov, int w, int h)
+Camera::Camera(const glm::dvec3 &pos, const glm::dvec3 &look_at, const glm::dvec3 &up_hint, double vfov,
+               int w, int h)
     : position(pos), vfov_degrees(vfov), width(w), height(h) {
     if (w <= 0 || h <= 0) fail("camera resolution must be positive (got %dx%d)", w, h);
     if (!(vfov > 0 && vfov < 180)) fail("camera fov must lie in (0, 180) degrees (got %g)", vfov);

@@ -17,8 +17,8 @@ struct Ray {
 class Camera {
 public:
     Camera() = default;
-    Camera(const glm::dvec3 &position, const glm::dvec3 &look_at, const glm::dvec3 &up,
-           double vfov_degrees, int width, int height);
+    Camera(const glm::dvec3 &position, const glm::dvec3 &look_at, const glm::dvec3 &up, double vfov_degrees,
+           int width, int height);
 
     // Ray through image point (x, y) in pixel units (x right, y down; pixel centres at +0.5).
     Ray ray(double x, double y) const;

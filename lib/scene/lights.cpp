@@ -49,8 +49,7 @@ double Light::spot_falloff(double cos_theta) const {
 Rgb Light::intensity(const glm::dvec3 &w) const {
     if (type == LightType::Point) return power / (4.0 * kPi);
     if (type == LightType::Spot)
-        return power / (2.0 * kPi * spot_profile_integral(*this)) *
-               spot_falloff(glm::dot(w, direction));
+        return power / (2.0 * kPi * spot_profile_integral(*this)) * spot_falloff(glm::dot(w, direction));
     return Rgb(0.0);
 }
 

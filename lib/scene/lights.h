@@ -32,7 +32,7 @@ struct Light {
     // zero at cone_angle (pbrt-v4's spot light). Degrees, 0 < falloff_start <= cone_angle < 180.
     double cone_angle = 30, falloff_start = 25;
     glm::dvec3 edge_u{1, 0, 0}, edge_v{0, 0, 1};  // rectangle: full edges; emits along u x v
-    double radius = 1;               // sphere radius; directional beam radius
+    double radius = 1;                            // sphere radius; directional beam radius
 
     // Radiant intensity [W/sr] of a point or spot light towards unit direction w.
     Rgb intensity(const glm::dvec3 &w) const;

@@ -110,7 +110,7 @@ TEST(Lights, IncidenceMatchesAnalyticIrradiance) {
     rect.type = LightType::Rectangle;
     rect.position = {0, 1, 0};
     rect.edge_u = {2, 0, 0};
-    rect.edge_v = {0, 0, 2};  // u x v = -y
+    rect.edge_v = {0, 0, 2};    // u x v = -y
     rect.power = Rgb(kPi * 4);  // radiance 1
     double e = 0, e2 = 0;
     const int n = 200000;

@@ -16,9 +16,7 @@ double fresnel_dielectric(double cos_i, double eta) {
     return 0.5 * (rs * rs + rp * rp);
 }
 
-glm::dvec3 reflect(const glm::dvec3 &d, const glm::dvec3 &n) {
-    return d - 2.0 * glm::dot(d, n) * n;
-}
+glm::dvec3 reflect(const glm::dvec3 &d, const glm::dvec3 &n) { return d - 2.0 * glm::dot(d, n) * n; }
 
 bool refract(const glm::dvec3 &d, const glm::dvec3 &n, double eta, glm::dvec3 &t) {
     double cos_i = -glm::dot(d, n);

@@ -25,8 +25,8 @@ enum class MaterialType {
 struct Material {
     std::string name;
     MaterialType type = MaterialType::Diffuse;
-    Rgb albedo{0.8};  // Diffuse: reflectance
-    Rgb tint{1.0};    // Mirror, Dielectric: multiplies specularly reflected/refracted power
+    Rgb albedo{0.8};            // Diffuse: reflectance
+    Rgb tint{1.0};              // Mirror, Dielectric: multiplies specularly reflected/refracted power
     double ior = 1.5;           // Dielectric: index of refraction on the inside...
     double exterior_ior = 1.0;  // ...and on the outside
 

@@ -30,16 +30,20 @@ struct Medium {
     // Single-scattering albedo sigma_s / sigma_t per channel (0 where sigma_t = 0).
     Rgb albedo() const {
         Rgb t = sigma_t();
-        return {t.x > 0 ? sigma_s.x / t.x : 0, t.y > 0 ? sigma_s.y / t.y : 0,
-                t.z > 0 ? sigma_s.z / t.z : 0};
+        return {t.x > 0 ? sigma_s.x / t.x : 0, t.y > 0 ? sigma_s.y / t.y : 0, t.z > 0 ? sigma_s.z / t.z : 0};
     }
     Rgb transmittance(double dist) const {
         Rgb t = sigma_t();
         return {std::exp(-t.x * dist), std::exp(-t.y * dist), std::exp(-t.z * dist)};
     }
-    bool grey() const { return sigma_s.x == sigma_s.y && sigma_s.y == sigma_s.z &&
-                               sigma_a.x == sigma_a.y && sigma_a.y == sigma_a.z; }
-    bool empty() const { Rgb t = sigma_t(); return t.x == 0 && t.y == 0 && t.z == 0; }
+    bool grey() const {
+        return sigma_s.x == sigma_s.y && sigma_s.y == sigma_s.z && sigma_a.x == sigma_a.y &&
+               sigma_a.y == sigma_a.z;
+    }
+    bool empty() const {
+        Rgb t = sigma_t();
+        return t.x == 0 && t.y == 0 && t.z == 0;
+    }
 };
 
 // The isotropic phase function, 1/(4 pi) per steradian.

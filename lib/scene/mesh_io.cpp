@@ -48,7 +48,8 @@ TriangleMesh load_obj(const std::string &path) {
     auto vertex = [&](const tinyobj::index_t &ix) -> uint32_t {
         int vi = ix.vertex_index, ni = use_normals ? ix.normal_index : -1;
         if (vi < 0 || size_t(vi) >= nv) fail("%s: face refers to vertex %d of %zu", path.c_str(), vi + 1, nv);
-        if (use_normals && size_t(ni) >= nn) fail("%s: face refers to normal %d of %zu", path.c_str(), ni + 1, nn);
+        if (use_normals && size_t(ni) >= nn)
+            fail("%s: face refers to normal %d of %zu", path.c_str(), ni + 1, nn);
         auto key = std::make_pair(vi, ni);
         auto it = vid.find(key);
         if (it != vid.end()) return it->second;
@@ -111,9 +112,13 @@ bool parse_ply_type(const std::string &s, PlyType &t) {
 
 size_t ply_type_size(PlyType t) {
     switch (t) {
-    case PlyType::I8: case PlyType::U8: return 1;
-    case PlyType::I16: case PlyType::U16: return 2;
-    case PlyType::I32: case PlyType::U32: case PlyType::F32: return 4;
+    case PlyType::I8:
+    case PlyType::U8: return 1;
+    case PlyType::I16:
+    case PlyType::U16: return 2;
+    case PlyType::I32:
+    case PlyType::U32:
+    case PlyType::F32: return 4;
     case PlyType::F64: return 8;
     }
     return 4;
@@ -131,7 +136,8 @@ public:
     // Ascii bodies: the rest of the current line must be empty after each element.
     void end_element(const char *what, uint64_t index) {
         if (format_ != 0) return;
-        while (pos_ < data_.size() && (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\r')) ++pos_;
+        while (pos_ < data_.size() && (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\r'))
+            ++pos_;
         if (pos_ < data_.size() && data_[pos_] != '\n')
             fail("%s: %s %llu: extra values on the line", path_.c_str(), what, (unsigned long long)index + 1);
         if (pos_ < data_.size()) ++pos_;
@@ -140,13 +146,15 @@ public:
 
 private:
     double ascii(const char *what, uint64_t index) {
-        while (pos_ < data_.size() && (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\r')) ++pos_;
+        while (pos_ < data_.size() && (data_[pos_] == ' ' || data_[pos_] == '\t' || data_[pos_] == '\r'))
+            ++pos_;
         if (pos_ >= data_.size() || data_[pos_] == '\n')
             fail("%s: %s %llu: too few values", path_.c_str(), what, (unsigned long long)index + 1);
         const char *start = data_.c_str() + pos_;
         char *end = nullptr;
         double v = std::strtod(start, &end);
-        if (end == start) fail("%s: %s %llu: not a number", path_.c_str(), what, (unsigned long long)index + 1);
+        if (end == start)
+            fail("%s: %s %llu: not a number", path_.c_str(), what, (unsigned long long)index + 1);
         pos_ += size_t(end - start);
         return v;
     }
@@ -162,12 +170,36 @@ private:
         switch (t) {
         case PlyType::I8: return double(int8_t(b[0]));
         case PlyType::U8: return double(b[0]);
-        case PlyType::I16: { int16_t v; std::memcpy(&v, b, 2); return v; }
-        case PlyType::U16: { uint16_t v; std::memcpy(&v, b, 2); return v; }
-        case PlyType::I32: { int32_t v; std::memcpy(&v, b, 4); return v; }
-        case PlyType::U32: { uint32_t v; std::memcpy(&v, b, 4); return v; }
-        case PlyType::F32: { float v; std::memcpy(&v, b, 4); return v; }
-        case PlyType::F64: { double v; std::memcpy(&v, b, 8); return v; }
+        case PlyType::I16: {
+            int16_t v;
+            std::memcpy(&v, b, 2);
+            return v;
+        }
+        case PlyType::U16: {
+            uint16_t v;
+            std::memcpy(&v, b, 2);
+            return v;
+        }
+        case PlyType::I32: {
+            int32_t v;
+            std::memcpy(&v, b, 4);
+            return v;
+        }
+        case PlyType::U32: {
+            uint32_t v;
+            std::memcpy(&v, b, 4);
+            return v;
+        }
+        case PlyType::F32: {
+            float v;
+            std::memcpy(&v, b, 4);
+            return v;
+        }
+        case PlyType::F64: {
+            double v;
+            std::memcpy(&v, b, 8);
+            return v;
+        }
         }
         return 0;
     }
@@ -209,10 +241,14 @@ TriangleMesh load_ply(const std::string &path) {
             std::string f, ver;
             ls >> f >> ver;
             if (ver != "1.0") bad("unsupported PLY version (expected 1.0)");
-            if (f == "ascii") format = 0;
-            else if (f == "binary_little_endian") format = 1;
-            else if (f == "binary_big_endian") format = 2;
-            else bad("unknown format");
+            if (f == "ascii")
+                format = 0;
+            else if (f == "binary_little_endian")
+                format = 1;
+            else if (f == "binary_big_endian")
+                format = 2;
+            else
+                bad("unknown format");
         } else if (kw == "element") {
             PlyElement e;
             long long count = -1;
@@ -228,7 +264,8 @@ TriangleMesh load_ply(const std::string &path) {
                 std::string ct, it;
                 ls >> ct >> it >> p.name;
                 p.list = true;
-                if (!parse_ply_type(ct, p.count_type) || !parse_ply_type(it, p.type)) bad("unknown property type");
+                if (!parse_ply_type(ct, p.count_type) || !parse_ply_type(it, p.type))
+                    bad("unknown property type");
             } else {
                 ls >> p.name;
                 if (!parse_ply_type(t, p.type)) bad("unknown property type");
@@ -265,8 +302,9 @@ TriangleMesh load_ply(const std::string &path) {
         if (is_face && iface < 0) fail("%s: element face lacks a vertex_indices list", path.c_str());
         bool normals = is_vertex && inx >= 0 && iny >= 0 && inz >= 0;
         // A count larger than the bytes left cannot be real: refuse before allocating.
-        if (e.count > body.remaining()) fail("%s: element %s claims %llu entries, more than the file holds",
-                                            path.c_str(), e.name.c_str(), (unsigned long long)e.count);
+        if (e.count > body.remaining())
+            fail("%s: element %s claims %llu entries, more than the file holds", path.c_str(), e.name.c_str(),
+                 (unsigned long long)e.count);
         if (is_vertex) {
             m.positions.reserve(e.count);
             if (normals) m.normals.reserve(e.count);
@@ -310,8 +348,10 @@ TriangleMesh load_ply(const std::string &path) {
                     m.normals.push_back(len > 0 ? n / len : glm::vec3(0.f));
                 }
             } else if (is_face) {
-                if (poly.size() < 3) fail("%s: face %llu has fewer than 3 vertices", path.c_str(), (unsigned long long)i + 1);
-                for (size_t j = 1; j + 1 < poly.size(); ++j) m.triangles.push_back({poly[0], poly[j], poly[j + 1]});
+                if (poly.size() < 3)
+                    fail("%s: face %llu has fewer than 3 vertices", path.c_str(), (unsigned long long)i + 1);
+                for (size_t j = 1; j + 1 < poly.size(); ++j)
+                    m.triangles.push_back({poly[0], poly[j], poly[j + 1]});
             }
         }
         have_vertices |= is_vertex;
@@ -326,7 +366,10 @@ TriangleMesh load_ply(const std::string &path) {
                      m.positions.size());
     // Zero-length normals make smooth shading meaningless: fall back to flat.
     for (const glm::vec3 &n : m.normals)
-        if (n == glm::vec3(0.f)) { m.normals.clear(); break; }
+        if (n == glm::vec3(0.f)) {
+            m.normals.clear();
+            break;
+        }
     return m;
 }
 
@@ -334,7 +377,8 @@ TriangleMesh load_mesh(const std::string &path) {
     std::string ext;
     size_t dot = path.rfind('.');
     if (dot != std::string::npos) ext = path.substr(dot + 1);
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     if (ext == "obj") return load_obj(path);
     if (ext == "ply") return load_ply(path);
     fail("%s: unknown mesh format (expected .obj or .ply)", path.c_str());

@@ -34,8 +34,10 @@ bool Scene::bounds(glm::dvec3 &lo, glm::dvec3 &hi) const {
     };
     for (const Shape &s : shapes) {
         glm::dvec3 a, b;
-        if (s.is_sphere()) grow(s.center - glm::dvec3(s.radius), s.center + glm::dvec3(s.radius));
-        else if (s.mesh.bounds(a, b)) grow(a, b);
+        if (s.is_sphere())
+            grow(s.center - glm::dvec3(s.radius), s.center + glm::dvec3(s.radius));
+        else if (s.mesh.bounds(a, b))
+            grow(a, b);
     }
     return any;
 }
@@ -82,9 +84,12 @@ struct Ctx {
 std::string pointer_token(const std::string &key) {
     std::string out;
     for (char c : key) {
-        if (c == '~') out += "~0";
-        else if (c == '/') out += "~1";
-        else out += c;
+        if (c == '~')
+            out += "~0";
+        else if (c == '/')
+            out += "~1";
+        else
+            out += c;
     }
     return out;
 }
@@ -130,9 +135,11 @@ struct Node {
         if (!is_keyframed()) return read(*this);
         for (auto it = j->begin(); it != j->end(); ++it)
             if (it.key() != "keyframes" && it.key() != "comment")
-                error("unknown key \"%s\" in a keyframed value (known: keyframes, comment)", it.key().c_str());
+                error("unknown key \"%s\" in a keyframed value (known: keyframes, comment)",
+                      it.key().c_str());
         Node keys{ctx, &(*j)["keyframes"], ptr + "/keyframes"};
-        if (!keys.j->is_array() || keys.j->empty()) keys.error("expected a non-empty array of {frame, value}");
+        if (!keys.j->is_array() || keys.j->empty())
+            keys.error("expected a non-empty array of {frame, value}");
         std::vector<double> frames;
         std::vector<T> values;
         for (size_t i = 0; i < keys.j->size(); ++i) {
@@ -141,7 +148,8 @@ struct Node {
             for (auto it = k.j->begin(); it != k.j->end(); ++it)
                 if (it.key() != "frame" && it.key() != "value" && it.key() != "comment")
                     k.error("unknown key \"%s\" (known: frame, value, comment)", it.key().c_str());
-            if (!k.j->contains("frame") || !k.j->contains("value")) k.error("a keyframe needs \"frame\" and \"value\"");
+            if (!k.j->contains("frame") || !k.j->contains("value"))
+                k.error("a keyframe needs \"frame\" and \"value\"");
             Node f{ctx, &(*k.j)["frame"], k.ptr + "/frame"};
             double fr = f.plain_number();
             if (!frames.empty() && !(fr > frames.back())) f.error("keyframes must have increasing frames");
@@ -161,13 +169,15 @@ struct Node {
     }
     glm::dvec3 vec3() const {
         return animated<glm::dvec3>([](const Node &n) {
-            if (!n.j->is_array() || n.j->size() != 3) n.error("expected an array of 3 numbers, got %s", json_type(*n.j));
+            if (!n.j->is_array() || n.j->size() != 3)
+                n.error("expected an array of 3 numbers, got %s", json_type(*n.j));
             return glm::dvec3(n.at(0).plain_number(), n.at(1).plain_number(), n.at(2).plain_number());
         });
     }
     glm::dvec2 vec2() const {
         return animated<glm::dvec2>([](const Node &n) {
-            if (!n.j->is_array() || n.j->size() != 2) n.error("expected an array of 2 numbers, got %s", json_type(*n.j));
+            if (!n.j->is_array() || n.j->size() != 2)
+                n.error("expected an array of 2 numbers, got %s", json_type(*n.j));
             return glm::dvec2(n.at(0).plain_number(), n.at(1).plain_number());
         });
     }
@@ -185,7 +195,8 @@ struct Node {
         return j->get<std::string>();
     }
     long long integer(long long lo, long long hi) const {
-        if (!j->is_number_integer()) error("expected an integer, got %s", j->is_number() ? "a fraction" : json_type(*j));
+        if (!j->is_number_integer())
+            error("expected an integer, got %s", j->is_number() ? "a fraction" : json_type(*j));
         long long v = j->get<long long>();
         if (j->is_number_unsigned() && j->get<unsigned long long>() > (unsigned long long)hi) v = hi + 1;
         if (v < lo || v > hi) error("must lie in [%lld, %lld] (got %s)", lo, hi, j->dump().c_str());
@@ -220,7 +231,8 @@ public:
         if (def && !has(key)) return *def;
         Node n = get(key);
         double v = n.number();
-        if (open_lo ? !(v > lo) : !(v >= lo)) n.error("must be %s %s (got %s)", open_lo ? ">" : ">=", fmt_num(lo).c_str(), fmt_num(v).c_str());
+        if (open_lo ? !(v > lo) : !(v >= lo))
+            n.error("must be %s %s (got %s)", open_lo ? ">" : ">=", fmt_num(lo).c_str(), fmt_num(v).c_str());
         if (!(v <= hi)) n.error("must be <= %s (got %s)", fmt_num(hi).c_str(), fmt_num(v).c_str());
         return v;
     }
@@ -260,7 +272,8 @@ public:
             if (std::find(known_.begin(), known_.end(), it.key()) == known_.end()) {
                 std::string list;
                 for (const auto &k : known_) list += (list.empty() ? "" : ", ") + k;
-                n_.error("unknown key \"%s\" for %s (known: %s)", it.key().c_str(), what_.c_str(), list.c_str());
+                n_.error("unknown key \"%s\" for %s (known: %s)", it.key().c_str(), what_.c_str(),
+                         list.c_str());
             }
     }
 
@@ -368,7 +381,8 @@ void parse_media(Scene &scene, Obj &root) {
     for (auto it = n.j->begin(); it != n.j->end(); ++it) {
         if (it.key() == "comment") continue;
         Node mn{n.ctx, &it.value(), n.ptr + "/" + pointer_token(it.key())};
-        if (it.key() == "vacuum" || it.key().empty()) mn.error("\"%s\" cannot name a medium", it.key().c_str());
+        if (it.key() == "vacuum" || it.key().empty())
+            mn.error("\"%s\" cannot name a medium", it.key().c_str());
         Obj o(mn, "a medium");
         Medium m;
         m.name = it.key();
@@ -401,8 +415,9 @@ Material parse_material(Obj &o, const std::string &name) {
     } else if (type == "interface") {
         m.type = MaterialType::Interface;
     } else {
-        o.get("type").error("unknown material type \"%s\" (known: diffuse, mirror, dielectric, absorber, interface)",
-                            type.c_str());
+        o.get("type").error(
+            "unknown material type \"%s\" (known: diffuse, mirror, dielectric, absorber, interface)",
+            type.c_str());
     }
     o.finish();
     return m;
@@ -428,7 +443,8 @@ int medium_ref(const Scene &scene, const Node &n) {
     if (m < 0) {
         std::string list;
         for (const auto &md : scene.media) list += (list.empty() ? "" : ", ") + md.name;
-        n.error("unknown medium \"%s\" (defined: %s)", name.c_str(), list.empty() ? "none; use \"vacuum\"" : list.c_str());
+        n.error("unknown medium \"%s\" (defined: %s)", name.c_str(),
+                list.empty() ? "none; use \"vacuum\"" : list.c_str());
     }
     return m;
 }
@@ -528,8 +544,10 @@ int default_exterior(const Scene &scene, const Shape &s, const Node &n) {
     } else {
         s.mesh.bounds(lo, hi);
     }
-    bool inside = glm::all(glm::greaterThanEqual(lo, scene.region_lo)) && glm::all(glm::lessThanEqual(hi, scene.region_hi));
-    bool outside = glm::any(glm::greaterThan(lo, scene.region_hi)) || glm::any(glm::lessThan(hi, scene.region_lo));
+    bool inside = glm::all(glm::greaterThanEqual(lo, scene.region_lo)) &&
+                  glm::all(glm::lessThanEqual(hi, scene.region_hi));
+    bool outside =
+        glm::any(glm::greaterThan(lo, scene.region_hi)) || glm::any(glm::lessThan(hi, scene.region_lo));
     if (inside) return scene.default_medium;
     if (outside) return kVacuum;
     n.error("the shape crosses the boundary of the default medium's region: give its \"exterior\" medium");
@@ -548,20 +566,23 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         s.center = o.vec3("center", glm::dvec3(0.0));
         s.radius = o.number_in("radius", std::nullopt, 0, HUGE_VAL, true);
         double k = x.uniform_scale();
-        if (k < 0) o.get("transform").error("a sphere allows only uniform scaling (use a mesh or bumpy_sphere)");
+        if (k < 0)
+            o.get("transform").error("a sphere allows only uniform scaling (use a mesh or bumpy_sphere)");
         s.center = x.point(s.center);
         s.radius *= k;
         s.closed = true;
     } else if (type == "rectangle") {
         s.type = ShapeType::Rectangle;
         glm::dvec3 c = o.vec3("center", glm::dvec3(0.0)), u = o.vec3("edge_u"), v = o.vec3("edge_v");
-        if (!(glm::length(glm::cross(u, v)) > 0)) o.get("edge_v").error("edge_u and edge_v must span a rectangle");
+        if (!(glm::length(glm::cross(u, v)) > 0))
+            o.get("edge_v").error("edge_u and edge_v must span a rectangle");
         s.mesh = make_rectangle(c, u, v);
         can_bound = false;
     } else if (type == "box") {
         s.type = ShapeType::Box;
         glm::dvec3 lo = o.vec3("min"), hi = o.vec3("max");
-        if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z)) o.get("max").error("max must exceed min on every axis");
+        if (!(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z))
+            o.get("max").error("max must exceed min on every axis");
         s.mesh = make_box(lo, hi);
         s.closed = true;
     } else if (type == "mesh") {
@@ -573,7 +594,8 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         } catch (const Error &e) {
             f.error("%s", e.what());
         }
-        if (o.has("smooth") && !o.get("smooth").j->is_boolean()) o.get("smooth").error("expected true or false");
+        if (o.has("smooth") && !o.get("smooth").j->is_boolean())
+            o.get("smooth").error("expected true or false");
         if (o.has("smooth") && !o.get("smooth").j->get<bool>()) s.mesh.normals.clear();
         s.closed = s.mesh.open_edges() == 0;
     } else if (type == "bumpy_sphere") {
@@ -615,8 +637,9 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         s.mesh = make_heightfield(p);
         s.closed = p.closed;
     } else {
-        o.get("type").error("unknown shape type \"%s\" (known: sphere, rectangle, box, mesh, bumpy_sphere, heightfield)",
-                            type.c_str());
+        o.get("type").error(
+            "unknown shape type \"%s\" (known: sphere, rectangle, box, mesh, bumpy_sphere, heightfield)",
+            type.c_str());
     }
     transform_mesh(s.mesh, x);
 
@@ -672,7 +695,8 @@ void parse_light(Scene &scene, const Node &n, size_t index) {
         l.position = o.vec3("center");
         l.edge_u = o.vec3("edge_u");
         l.edge_v = o.vec3("edge_v");
-        if (!(glm::length(glm::cross(l.edge_u, l.edge_v)) > 0)) o.get("edge_v").error("edge_u and edge_v must span a rectangle");
+        if (!(glm::length(glm::cross(l.edge_u, l.edge_v)) > 0))
+            o.get("edge_v").error("edge_u and edge_v must span a rectangle");
     } else if (type == "sphere") {
         l.type = LightType::Sphere;
         l.position = o.vec3("center");
@@ -683,7 +707,8 @@ void parse_light(Scene &scene, const Node &n, size_t index) {
         l.direction = direction_or_look_at(l.position);
         l.radius = o.number_in("radius", std::nullopt, 0, HUGE_VAL, true);
     } else {
-        o.get("type").error("unknown light type \"%s\" (known: point, spot, rectangle, sphere, directional)", type.c_str());
+        o.get("type").error("unknown light type \"%s\" (known: point, spot, rectangle, sphere, directional)",
+                            type.c_str());
     }
     if (!x.identity()) {
         double k = x.uniform_scale();
@@ -713,8 +738,10 @@ json parse_json_strict(const std::string &text, const std::string &name) {
     std::string dup;
     auto cb = [&](int depth, json::parse_event_t ev, json &parsed) {
         (void)depth;
-        if (ev == json::parse_event_t::object_start) keys.emplace_back();
-        else if (ev == json::parse_event_t::object_end) keys.pop_back();
+        if (ev == json::parse_event_t::object_start)
+            keys.emplace_back();
+        else if (ev == json::parse_event_t::object_end)
+            keys.pop_back();
         else if (ev == json::parse_event_t::key && !keys.empty() && dup.empty()) {
             std::string k = parsed.get<std::string>();
             if (!keys.back().insert(k).second) dup = k;
@@ -730,7 +757,8 @@ json parse_json_strict(const std::string &text, const std::string &name) {
         if (msg.rfind("[json.exception", 0) == 0 && close != std::string::npos) msg = msg.substr(close + 2);
         fail("%s: invalid JSON: %s", name.c_str(), msg.c_str());
     }
-    if (!dup.empty()) fail("%s: invalid JSON: the key \"%s\" appears twice in one object", name.c_str(), dup.c_str());
+    if (!dup.empty())
+        fail("%s: invalid JSON: the key \"%s\" appears twice in one object", name.c_str(), dup.c_str());
     return j;
 }
 

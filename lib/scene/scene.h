@@ -25,9 +25,9 @@
 namespace vp {
 
 struct Scene {
-    std::string path;        // the scene file as given ("" when parsed from a string)
-    double frame = 0;        // the animation frame this scene was evaluated at
-    std::string units = "m"; // length unit of positions and 1/sigma (recorded in outputs)
+    std::string path;         // the scene file as given ("" when parsed from a string)
+    double frame = 0;         // the animation frame this scene was evaluated at
+    std::string units = "m";  // length unit of positions and 1/sigma (recorded in outputs)
 
     std::optional<Camera> camera;
     std::vector<Material> materials;
@@ -35,8 +35,8 @@ struct Scene {
     std::vector<Shape> shapes;  // the default medium's region, if any, is the last shape
     std::vector<Light> lights;
 
-    int default_medium = kVacuum;     // fills space outside every shape interior...
-    bool default_region = false;      // ...or only the box [region_lo, region_hi]
+    int default_medium = kVacuum;  // fills space outside every shape interior...
+    bool default_region = false;   // ...or only the box [region_lo, region_hi]
     glm::dvec3 region_lo{0.0}, region_hi{0.0};
 
     // The camera, or Error("FILE: the scene has no camera").
@@ -56,7 +56,7 @@ struct Scene {
 // relative to the scene file's folder.
 Scene load_scene(const std::string &path, double frame = 0);
 // The same from JSON text; `name` is used in messages, `base_dir` resolves mesh paths.
-Scene parse_scene(const std::string &json_text, const std::string &name,
-                  const std::string &base_dir, double frame = 0);
+Scene parse_scene(const std::string &json_text, const std::string &name, const std::string &base_dir,
+                  double frame = 0);
 
 }  // namespace vp

@@ -86,7 +86,8 @@ TEST(Scene, KeyframesInterpolateAndHold) {
 }
 
 TEST(Scene, TransformRotatesAndScales) {
-    Scene s = parse(R"({"shapes": [{"type": "sphere", "radius": 1, "center": [1, 0, 0], "material": {"type": "absorber"},
+    Scene s = parse(
+        R"({"shapes": [{"type": "sphere", "radius": 1, "center": [1, 0, 0], "material": {"type": "absorber"},
         "transform": {"rotate": {"axis": [0, 0, 1], "angle": 90}, "scale": 2, "translate": [0, 0, 5]}}],
         "lights": [{"type": "point", "position": [0, 0, 0], "power": 1}]})");
     EXPECT_NEAR(s.shapes[0].center.x, 0.0, 1e-12);
@@ -97,30 +98,48 @@ TEST(Scene, TransformRotatesAndScales) {
 
 TEST(Scene, ErrorsNameThePathAndTheProblem) {
     const std::string light = R"("lights": [{"type": "point", "position": [0, 0, 0], "power": 1}])";
-    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "sphere", "raduis": 1, "radius": 1, "material": {"type": "absorber"}}], )" + light + "}"),
-              "t.json: /shapes/0: unknown key \"raduis\" for a shape (known: comment, type, name, transform, "
-              "material, center, radius, interior, exterior)");
+    EXPECT_EQ(
+        parse_error(
+            R"({"shapes": [{"type": "sphere", "raduis": 1, "radius": 1, "material": {"type": "absorber"}}], )" +
+            light + "}"),
+        "t.json: /shapes/0: unknown key \"raduis\" for a shape (known: comment, type, name, transform, "
+        "material, center, radius, interior, exterior)");
     EXPECT_EQ(parse_error(R"({"media": {"fog": {"sigma_s": [1, -0.5, 1], "sigma_a": 0}}, )" + light + "}"),
               "t.json: /media/fog/sigma_s: every channel must lie in [0, inf] (got -0.5)");
-    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "sphere", "radius": -1, "material": {"type": "absorber"}}], )" + light + "}"),
-              "t.json: /shapes/0/radius: must be > 0 (got -1)");
-    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "mesh", "file": "no/such.obj", "material": {"type": "absorber"}}], )" + light + "}"),
-              "t.json: /shapes/0/file: no/such.obj: No such file or directory");
-    EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": [0, NaN, 0], "power": 1}]})").substr(0, 21),
-              "t.json: invalid JSON:");
-    EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": [0, 1e999, 0], "power": 1}]})").substr(0, 21),
+    EXPECT_EQ(
+        parse_error(R"({"shapes": [{"type": "sphere", "radius": -1, "material": {"type": "absorber"}}], )" +
+                    light + "}"),
+        "t.json: /shapes/0/radius: must be > 0 (got -1)");
+    EXPECT_EQ(
+        parse_error(
+            R"({"shapes": [{"type": "mesh", "file": "no/such.obj", "material": {"type": "absorber"}}], )" +
+            light + "}"),
+        "t.json: /shapes/0/file: no/such.obj: No such file or directory");
+    EXPECT_EQ(
+        parse_error(R"({"lights": [{"type": "point", "position": [0, NaN, 0], "power": 1}]})").substr(0, 21),
+        "t.json: invalid JSON:");
+    EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": [0, 1e999, 0], "power": 1}]})")
+                  .substr(0, 21),
               "t.json: invalid JSON:");
     EXPECT_EQ(parse_error(R"({"units": "m", "units": "cm", )" + light + "}"),
               "t.json: invalid JSON: the key \"units\" appears twice in one object");
-    EXPECT_EQ(parse_error(R"({"lights": [{"type": "spot", "position": [0, 0, 0], "direction": [0, 0, 0], "cone_angle": 10, "power": 1}]})"),
-              "t.json: /lights/0/direction: must be a non-zero vector");
-    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "sphere", "radius": 1, "material": "steel"}], )" + light + "}"),
-              "t.json: /shapes/0/material: unknown material \"steel\" (defined: none)");
-    EXPECT_EQ(parse_error(R"({"shapes": [{"type": "rectangle", "edge_u": [1,0,0], "edge_v": [0,1,0], "interior": "vacuum", "material": {"type": "absorber"}}], )" + light + "}"),
-              "t.json: /shapes/0: a rectangle is not closed and cannot bound a medium");
+    EXPECT_EQ(
+        parse_error(
+            R"({"lights": [{"type": "spot", "position": [0, 0, 0], "direction": [0, 0, 0], "cone_angle": 10, "power": 1}]})"),
+        "t.json: /lights/0/direction: must be a non-zero vector");
+    EXPECT_EQ(
+        parse_error(R"({"shapes": [{"type": "sphere", "radius": 1, "material": "steel"}], )" + light + "}"),
+        "t.json: /shapes/0/material: unknown material \"steel\" (defined: none)");
+    EXPECT_EQ(
+        parse_error(
+            R"({"shapes": [{"type": "rectangle", "edge_u": [1,0,0], "edge_v": [0,1,0], "interior": "vacuum", "material": {"type": "absorber"}}], )" +
+            light + "}"),
+        "t.json: /shapes/0: a rectangle is not closed and cannot bound a medium");
     EXPECT_EQ(parse_error("{}"), "t.json: /: the scene has no lights");
-    EXPECT_EQ(parse_error(R"({"lights": [{"type": "point", "position": {"keyframes": [{"frame": 1, "value": [0,0,0]}, {"frame": 1, "value": [1,1,1]}]}, "power": 1}]})"),
-              "t.json: /lights/0/position/keyframes/1/frame: keyframes must have increasing frames");
+    EXPECT_EQ(
+        parse_error(
+            R"({"lights": [{"type": "point", "position": {"keyframes": [{"frame": 1, "value": [0,0,0]}, {"frame": 1, "value": [1,1,1]}]}, "power": 1}]})"),
+        "t.json: /lights/0/position/keyframes/1/frame: keyframes must have increasing frames");
 }
 
 TEST(Scene, DamagedInputsFailCleanly) {
@@ -178,8 +197,8 @@ TEST(Scene, LoadsMeshFilesRelativeToTheScene) {
     EXPECT_FALSE(s.shapes[1].closed);
 
     Accel accel(s);
-    EXPECT_EQ(accel.medium_at({0.1, 0.1, 0.1}), 0);       // inside the tetrahedron
-    EXPECT_EQ(accel.medium_at({2, 2, 2}), kVacuum);       // outside
+    EXPECT_EQ(accel.medium_at({0.1, 0.1, 0.1}), 0);  // inside the tetrahedron
+    EXPECT_EQ(accel.medium_at({2, 2, 2}), kVacuum);  // outside
     SurfaceHit h;
     ASSERT_TRUE(accel.intersect({{0.25, 0.25, -1}, {0, 0, 1}}, h));
     EXPECT_EQ(h.shape, 0);  // the tetrahedron's z = 0 face, before the quad's

@@ -75,11 +75,15 @@ TriangleMesh make_box(const glm::dvec3 &lo, const glm::dvec3 &hi, bool inward) {
     TriangleMesh m;
     // Each face as (centre, u, v) with u x v pointing out.
     const std::array<std::array<glm::dvec3, 3>, 6> faces = {{
-        {c + 0.5 * X, Y, Z}, {c - 0.5 * X, Z, Y}, {c + 0.5 * Y, Z, X},
-        {c - 0.5 * Y, X, Z}, {c + 0.5 * Z, X, Y}, {c - 0.5 * Z, Y, X},
+        {c + 0.5 * X, Y, Z},
+        {c - 0.5 * X, Z, Y},
+        {c + 0.5 * Y, Z, X},
+        {c - 0.5 * Y, X, Z},
+        {c + 0.5 * Z, X, Y},
+        {c - 0.5 * Z, Y, X},
     }};
-    for (const auto &f : faces) m.append(inward ? make_rectangle(f[0], f[2], f[1])
-                                                : make_rectangle(f[0], f[1], f[2]));
+    for (const auto &f : faces)
+        m.append(inward ? make_rectangle(f[0], f[2], f[1]) : make_rectangle(f[0], f[1], f[2]));
     return m;
 }
 
@@ -87,12 +91,12 @@ namespace {
 // Unit icosphere: vertices on the unit sphere, triangles wound outward.
 void unit_icosphere(int subdivisions, std::vector<glm::dvec3> &v, std::vector<glm::uvec3> &f) {
     const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-    v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-         {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+         {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
     for (auto &p : v) p = glm::normalize(p);
-    f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-         {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-         {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+    f = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+         {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+         {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
     for (int s = 0; s < subdivisions; ++s) {
         std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
         auto midpoint = [&](uint32_t a, uint32_t b) {
@@ -105,8 +109,7 @@ void unit_icosphere(int subdivisions, std::vector<glm::dvec3> &v, std::vector<gl
         std::vector<glm::uvec3> g;
         g.reserve(f.size() * 4);
         for (const auto &tri : f) {
-            uint32_t a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]),
-                     c = midpoint(tri[2], tri[0]);
+            uint32_t a = midpoint(tri[0], tri[1]), b = midpoint(tri[1], tri[2]), c = midpoint(tri[2], tri[0]);
             g.push_back({tri[0], a, c});
             g.push_back({tri[1], b, a});
             g.push_back({tri[2], c, b});
@@ -117,8 +120,7 @@ void unit_icosphere(int subdivisions, std::vector<glm::dvec3> &v, std::vector<gl
 }
 
 // Area-weighted vertex normals from the faces.
-std::vector<glm::vec3> vertex_normals(const std::vector<glm::dvec3> &p,
-                                      const std::vector<glm::uvec3> &f) {
+std::vector<glm::vec3> vertex_normals(const std::vector<glm::dvec3> &p, const std::vector<glm::uvec3> &f) {
     std::vector<glm::dvec3> n(p.size(), glm::dvec3(0.0));
     for (const auto &t : f) {
         glm::dvec3 fn = glm::cross(p[t[1]] - p[t[0]], p[t[2]] - p[t[0]]);
@@ -146,11 +148,13 @@ public:
         int A = perm_[X] + Y, AA = perm_[A] + Z, AB = perm_[A + 1] + Z;
         int B = perm_[X + 1] + Y, BA = perm_[B] + Z, BB = perm_[B + 1] + Z;
         auto L = [](double t, double a, double b) { return a + t * (b - a); };
-        return L(w, L(v, L(u, grad(perm_[AA], p.x, p.y, p.z), grad(perm_[BA], p.x - 1, p.y, p.z)),
-                      L(u, grad(perm_[AB], p.x, p.y - 1, p.z), grad(perm_[BB], p.x - 1, p.y - 1, p.z))),
-                 L(v, L(u, grad(perm_[AA + 1], p.x, p.y, p.z - 1), grad(perm_[BA + 1], p.x - 1, p.y, p.z - 1)),
-                      L(u, grad(perm_[AB + 1], p.x, p.y - 1, p.z - 1),
-                        grad(perm_[BB + 1], p.x - 1, p.y - 1, p.z - 1))));
+        return L(
+            w,
+            L(v, L(u, grad(perm_[AA], p.x, p.y, p.z), grad(perm_[BA], p.x - 1, p.y, p.z)),
+              L(u, grad(perm_[AB], p.x, p.y - 1, p.z), grad(perm_[BB], p.x - 1, p.y - 1, p.z))),
+            L(v, L(u, grad(perm_[AA + 1], p.x, p.y, p.z - 1), grad(perm_[BA + 1], p.x - 1, p.y, p.z - 1)),
+              L(u, grad(perm_[AB + 1], p.x, p.y - 1, p.z - 1),
+                grad(perm_[BB + 1], p.x - 1, p.y - 1, p.z - 1))));
     }
 
 private:
@@ -191,7 +195,8 @@ TriangleMesh make_icosphere(const glm::dvec3 &center, double radius, int subdivi
 double bumpy_sphere_radius(const BumpySphereParams &p, const glm::dvec3 &w) {
     GradientNoise noise(p.seed);
     // The offset keeps the sphere away from the noise lattice's zero at the origin.
-    return p.radius * (1.0 + p.amplitude * fbm(noise, w * p.frequency + glm::dvec3(17.3, 5.1, 9.7), p.octaves));
+    return p.radius *
+           (1.0 + p.amplitude * fbm(noise, w * p.frequency + glm::dvec3(17.3, 5.1, 9.7), p.octaves));
 }
 
 TriangleMesh make_bumpy_sphere(const BumpySphereParams &p) {
@@ -201,8 +206,8 @@ TriangleMesh make_bumpy_sphere(const BumpySphereParams &p) {
     GradientNoise noise(p.seed);
     std::vector<glm::dvec3> pos(v.size());
     for (size_t i = 0; i < v.size(); ++i) {
-        double r = p.radius *
-                   (1.0 + p.amplitude * fbm(noise, v[i] * p.frequency + glm::dvec3(17.3, 5.1, 9.7), p.octaves));
+        double r = p.radius * (1.0 + p.amplitude * fbm(noise, v[i] * p.frequency + glm::dvec3(17.3, 5.1, 9.7),
+                                                       p.octaves));
         pos[i] = p.center + r * v[i];
     }
     TriangleMesh m;
@@ -214,8 +219,7 @@ TriangleMesh make_bumpy_sphere(const BumpySphereParams &p) {
 
 namespace {
 // Height above center.y and its x/z derivatives.
-void heightfield_eval(const HeightfieldParams &p, double x, double z, double &h, double &hx,
-                      double &hz) {
+void heightfield_eval(const HeightfieldParams &p, double x, double z, double &h, double &hx, double &hz) {
     h = hx = hz = 0;
     for (const Wave &w : p.waves) {
         double k = 2.0 * kPi / w.wavelength, omega = std::sqrt(p.gravity * k);

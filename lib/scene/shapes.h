@@ -30,14 +30,14 @@ struct TriangleMesh {
 enum class ShapeType { Sphere, Rectangle, Box, Mesh, BumpySphere, Heightfield, Region };
 
 struct Shape {
-    std::string name;       // from the scene ("name") or "shapes[i]"
+    std::string name;  // from the scene ("name") or "shapes[i]"
     ShapeType type = ShapeType::Mesh;
-    int material = -1;      // index into Scene::materials
+    int material = -1;  // index into Scene::materials
     // Medium interface (lib/medium.h). transition false: crossing keeps the ray's medium.
     bool transition = false;
     int interior = -1, exterior = -1;  // medium indices or kVacuum, when transition
-    bool closed = false;    // bounds a volume (sphere, box, bumpy sphere, closed mesh)
-    int light = -1;         // the area light (index into Scene::lights) this shape is the surface of
+    bool closed = false;               // bounds a volume (sphere, box, bumpy sphere, closed mesh)
+    int light = -1;  // the area light (index into Scene::lights) this shape is the surface of
 
     // Sphere only: analytic geometry.
     glm::dvec3 center{0.0};
@@ -54,8 +54,7 @@ TriangleMesh tessellate(const Shape &s, int sphere_subdivisions = 5);
 
 // The parallelogram center +- edge_u/2 +- edge_v/2 (full edge vectors); one-sided normal
 // along edge_u x edge_v.
-TriangleMesh make_rectangle(const glm::dvec3 &center, const glm::dvec3 &edge_u,
-                            const glm::dvec3 &edge_v);
+TriangleMesh make_rectangle(const glm::dvec3 &center, const glm::dvec3 &edge_u, const glm::dvec3 &edge_v);
 // Axis-aligned box [lo, hi], normals out (or in, for `inward`).
 TriangleMesh make_box(const glm::dvec3 &lo, const glm::dvec3 &hi, bool inward = false);
 // Icosphere with `subdivisions` levels (20 * 4^s triangles), vertex normals.

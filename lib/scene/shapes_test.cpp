@@ -20,7 +20,8 @@ double signed_volume(const TriangleMesh &m) {
     double v = 0;
     for (const auto &t : m.triangles)
         v += glm::dot(glm::dvec3(m.positions[t[0]]),
-                      glm::cross(glm::dvec3(m.positions[t[1]]), glm::dvec3(m.positions[t[2]]))) / 6.0;
+                      glm::cross(glm::dvec3(m.positions[t[1]]), glm::dvec3(m.positions[t[2]]))) /
+             6.0;
     return v;
 }
 
@@ -72,7 +73,8 @@ TEST(Shapes, HeightfieldMatchesItsWaves) {
         glm::dvec2 kd = k * p.waves[0].direction;
         double arg = kd.x * q.x + kd.y * q.z - w * p.time + 0.3;
         EXPECT_NEAR(q.y, -2 + 0.1 * std::sin(arg), 1e-5);
-        glm::dvec3 n = glm::normalize(glm::dvec3(-0.1 * std::cos(arg) * kd.x, 1, -0.1 * std::cos(arg) * kd.y));
+        glm::dvec3 n =
+            glm::normalize(glm::dvec3(-0.1 * std::cos(arg) * kd.x, 1, -0.1 * std::cos(arg) * kd.y));
         EXPECT_NEAR(glm::dot(n, glm::dvec3(m.normals[i])), 1.0, 1e-6);
     }
     for (const auto &t : m.triangles) {
@@ -114,12 +116,14 @@ std::string load_error(const std::string &path) {
 }
 
 TEST(MeshIo, PlyAsciiAndBinaryAgree) {
-    std::string header = "element vertex 3\nproperty float x\nproperty float y\nproperty double z\n"
-                         "property uchar red\nelement face 1\nproperty list uchar uint vertex_indices\n"
-                         "end_header\n";
+    std::string header =
+        "element vertex 3\nproperty float x\nproperty float y\nproperty double z\n"
+        "property uchar red\nelement face 1\nproperty list uchar uint vertex_indices\n"
+        "end_header\n";
     std::string a = write_file("a.ply", "ply\nformat ascii 1.0\ncomment test\n" + header +
                                             "0 0 0 255\n1 0 0 0\n0 1 0.5 7\n3 0 1 2\n");
-    std::string le = "ply\nformat binary_little_endian 1.0\n" + header, be = "ply\nformat binary_big_endian 1.0\n" + header;
+    std::string le = "ply\nformat binary_little_endian 1.0\n" + header,
+                be = "ply\nformat binary_big_endian 1.0\n" + header;
     auto put = [](std::string &s, const void *p, size_t n, bool big) {
         std::string b(static_cast<const char *>(p), n);
         if (big) std::reverse(b.begin(), b.end());
@@ -146,13 +150,15 @@ TEST(MeshIo, PlyAsciiAndBinaryAgree) {
         EXPECT_EQ(m.positions[2], glm::vec3(0, 1, 0.5f)) << p;
         EXPECT_EQ(m.triangles[0], glm::uvec3(0, 1, 2));
     }
-    std::string bad = write_file("bad.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
-                                            "property float y\nproperty float z\nelement face 1\n"
-                                            "property list uchar int vertex_indices\nend_header\n0 0 0\n3 0 1 2\n");
+    std::string bad = write_file("bad.ply",
+                                 "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                 "property float y\nproperty float z\nelement face 1\n"
+                                 "property list uchar int vertex_indices\nend_header\n0 0 0\n3 0 1 2\n");
     EXPECT_EQ(load_error(bad), bad + ": face refers to vertex 2 but there are 1");
     std::string trunc = write_file("trunc.ply", le.substr(0, le.size() - 3));
     EXPECT_EQ(load_error(trunc), trunc + ": truncated in face 1");
-    std::string obj = write_file("q.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 2\nf 1//1 2//1 3//1 4//1\n");
+    std::string obj =
+        write_file("q.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 2\nf 1//1 2//1 3//1 4//1\n");
     TriangleMesh q = load_mesh(obj);
     EXPECT_EQ(q.triangles.size(), 2u);
     ASSERT_EQ(q.normals.size(), 4u);
@@ -166,8 +172,10 @@ TEST(MeshIo, PlyAsciiAndBinaryAgree) {
                                      : (i % 3 == 1 ? le : be);
         for (int k = 0; k < 1 + int(rng.next_u32() % 3); ++k) {
             size_t at = rng.next_u32() % t.size();
-            if (rng.next_u32() % 2) t[at] = char(rng.next_u32());
-            else t.erase(at, 1 + rng.next_u32() % 4);
+            if (rng.next_u32() % 2)
+                t[at] = char(rng.next_u32());
+            else
+                t.erase(at, 1 + rng.next_u32() % 4);
             if (t.empty()) t = "p";
         }
         std::string path = write_file("fuzz.ply", t);

@@ -16,12 +16,9 @@ namespace vp {
 
 namespace {
 
-std::string rgb_string(const glm::dvec3 &v) {
-    return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z);
-}
+std::string rgb_string(const glm::dvec3 &v) { return strprintf("%.9g,%.9g,%.9g", v.x, v.y, v.z); }
 
-Metadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
-                           const GlInfo &gl) {
+Metadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count, const GlInfo &gl) {
     Metadata m;
     m.set("software", std::string("gmm-splat ") + kVersion);
     m.set("command", run_command());
@@ -29,8 +26,8 @@ Metadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
     m.set("input", src.path());
     m.set("gaussians", std::to_string(count));
     if (src.is_tree())
-        m.set("level", std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level()
-                                                                                 : job.level));
+        m.set("level",
+              std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level() : job.level));
     m.set("camera", camera_options(job.camera, job.camera.position + job.camera.forward));
     m.set("sigma_t", rgb_string(job.medium.sigma_t));
     if (job.medium.bounded)
@@ -42,7 +39,6 @@ Metadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
     if (auto u = src.meta().get("units")) m.set("units", *u);
     return m;
 }
-
 
 // The radiance a PNG or the window shows as white: its exposure scale's inverse.
 double display_white(const SplatJob &job, double scale) {
@@ -56,8 +52,7 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
     SplatSettings s = job.settings;
     if (s.tail > 0) {
         r.render(job.camera, job.medium, s);
-        s.reference =
-            display_white(job, job.auto_exposure ? auto_exposure(r.read_image()) : 1.0);
+        s.reference = display_white(job, job.auto_exposure ? auto_exposure(r.read_image()) : 1.0);
     }
     for (int i = 0; i < 2; ++i) r.render(job.camera, job.medium, s);
     r.finish();
@@ -69,8 +64,7 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
         r.finish();
     }
     double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
-        frames;
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / frames;
     double cpu_ms = 1e3 * (process_cpu_seconds() - cpu0) / frames;
     // cpu_ms: CPU time of all threads a frame (llvmpipe renders on the CPU); with ms it shows
     // how much of the wall time other processes took.

@@ -24,7 +24,7 @@ struct SplatJob {
     bool auto_exposure = true;  // from the first frame, then fixed for the whole sequence
     EglPlatform platform = EglPlatform::Auto;
     int device = -1;
-    int bench_frames = 0;      // headless: time this many frames per input and print fps
+    int bench_frames = 0;  // headless: time this many frames per input and print fps
 };
 
 // Renders every input to its output; with bench_frames, prints one timing line per input on

@@ -18,9 +18,7 @@ EglPlatform parse_egl_platform(const std::string &name) {
     fail("unknown EGL platform '%s' (auto, device, surfaceless)", name.c_str());
 }
 
-std::string GlInfo::summary() const {
-    return renderer + " | OpenGL " + version + " | " + platform;
-}
+std::string GlInfo::summary() const { return renderer + " | OpenGL " + version + " | " + platform; }
 
 GlInfo query_gl_info(const std::string &platform) {
     auto str = [](GLenum e) {
@@ -48,26 +46,16 @@ bool has_extension(const char *list, const char *name) {
 
 std::string egl_error_name(EGLint e) {
     switch (e) {
-        case EGL_NOT_INITIALIZED:
-            return "EGL_NOT_INITIALIZED";
-        case EGL_BAD_ACCESS:
-            return "EGL_BAD_ACCESS";
-        case EGL_BAD_ALLOC:
-            return "EGL_BAD_ALLOC";
-        case EGL_BAD_ATTRIBUTE:
-            return "EGL_BAD_ATTRIBUTE";
-        case EGL_BAD_CONFIG:
-            return "EGL_BAD_CONFIG";
-        case EGL_BAD_CONTEXT:
-            return "EGL_BAD_CONTEXT";
-        case EGL_BAD_DISPLAY:
-            return "EGL_BAD_DISPLAY";
-        case EGL_BAD_MATCH:
-            return "EGL_BAD_MATCH";
-        case EGL_BAD_PARAMETER:
-            return "EGL_BAD_PARAMETER";
-        default:
-            return strprintf("EGL error 0x%04x", unsigned(e));
+    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
+    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
+    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
+    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
+    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
+    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
+    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
+    default: return strprintf("EGL error 0x%04x", unsigned(e));
     }
 }
 
@@ -79,8 +67,7 @@ struct Device {
 std::vector<Device> query_devices() {
     std::vector<Device> out;
     const char *client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-    if (!has_extension(client, "EGL_EXT_device_enumeration") &&
-        !has_extension(client, "EGL_EXT_device_base"))
+    if (!has_extension(client, "EGL_EXT_device_enumeration") && !has_extension(client, "EGL_EXT_device_base"))
         return out;
     EGLint n = 0;
     if (!eglQueryDevicesEXT(0, nullptr, &n) || n <= 0) return out;
@@ -108,8 +95,8 @@ bool HeadlessGl::try_display(void *display, const std::string &name, std::string
         why += "\n  " + name + ": eglInitialize failed (" + egl_error_name(eglGetError()) + ")";
         return false;
     }
-    const EGLint config_attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE,
-                                     EGL_OPENGL_BIT, EGL_NONE};
+    const EGLint config_attribs[] = {EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
+                                     EGL_NONE};
     EGLConfig config = nullptr;
     EGLint count = 0;
     bool have_config = eglChooseConfig(dpy, config_attribs, &config, 1, &count) && count > 0;
@@ -129,8 +116,7 @@ bool HeadlessGl::try_display(void *display, const std::string &name, std::string
                                       EGL_CONTEXT_OPENGL_PROFILE_MASK,
                                       EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
                                       EGL_NONE};
-        ctx = eglCreateContext(dpy, have_config ? config : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT,
-                               ctx_attribs);
+        ctx = eglCreateContext(dpy, have_config ? config : EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, ctx_attribs);
         if (ctx != EGL_NO_CONTEXT) break;
     }
     if (ctx == EGL_NO_CONTEXT) {
@@ -139,8 +125,8 @@ bool HeadlessGl::try_display(void *display, const std::string &name, std::string
         return false;
     }
     if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx)) {
-        why += "\n  " + name + ": eglMakeCurrent without a surface failed (" +
-               egl_error_name(eglGetError()) + ")";
+        why += "\n  " + name + ": eglMakeCurrent without a surface failed (" + egl_error_name(eglGetError()) +
+               ")";
         eglDestroyContext(dpy, ctx);
         eglTerminate(dpy);
         return false;
@@ -174,8 +160,7 @@ HeadlessGl::HeadlessGl(EglPlatform platform, int device) {
             for (size_t i : order) {
                 std::string name =
                     strprintf("EGL device %zu (%s)", i, devs[i].software ? "software" : "hardware");
-                EGLDisplay d =
-                    eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devs[i].handle, nullptr);
+                EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devs[i].handle, nullptr);
                 if (try_display(d, name, why)) return;
             }
         }
@@ -184,8 +169,8 @@ HeadlessGl::HeadlessGl(EglPlatform platform, int device) {
         if (!has_extension(client, "EGL_MESA_platform_surfaceless")) {
             why += "\n  surfaceless platform: EGL_MESA_platform_surfaceless not offered";
         } else {
-            EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA,
-                                                    EGL_DEFAULT_DISPLAY, nullptr);
+            EGLDisplay d =
+                eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
             if (try_display(d, "EGL surfaceless", why)) return;
         }
     }

@@ -8,9 +8,7 @@
 using namespace vp;
 
 namespace {
-Camera start() {
-    return Camera({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0, 64, 48);
-}
+Camera start() { return Camera({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0, 64, 48); }
 
 void expect_target_centred(const CameraControl &c) {
     double x, y, depth;
@@ -77,12 +75,11 @@ TEST(SplatControls, OptionsReproduceTheView) {
     std::string o = c.options();
     double p[3], l[3], u[3], fov;
     int w, h;
-    ASSERT_EQ(
-        std::sscanf(o.c_str(),
-                    "--camera-pos %lf,%lf,%lf --look-at %lf,%lf,%lf --up %lf,%lf,%lf --fov %lf "
-                    "--size %dx%d",
-                    &p[0], &p[1], &p[2], &l[0], &l[1], &l[2], &u[0], &u[1], &u[2], &fov, &w, &h),
-        12)
+    ASSERT_EQ(std::sscanf(o.c_str(),
+                          "--camera-pos %lf,%lf,%lf --look-at %lf,%lf,%lf --up %lf,%lf,%lf --fov %lf "
+                          "--size %dx%d",
+                          &p[0], &p[1], &p[2], &l[0], &l[1], &l[2], &u[0], &u[1], &u[2], &fov, &w, &h),
+              12)
         << o;
     Camera again({p[0], p[1], p[2]}, {l[0], l[1], l[2]}, {u[0], u[1], u[2]}, fov, w, h);
     Camera now = c.camera();

@@ -15,9 +15,7 @@ namespace {
 
 constexpr double kTwoPi = 6.283185307179586;
 
-Sym3 sym_of(const float *v) {
-    return {v[0], v[1], v[2], v[3], v[4], v[5]};
-}
+Sym3 sym_of(const float *v) { return {v[0], v[1], v[2], v[3], v[4], v[5]}; }
 
 // log Q(x), Q = 1 - Phi the standard normal upper tail, without underflow.
 double log_upper_tail(double x) {
@@ -29,9 +27,8 @@ double log_upper_tail(double x) {
 
 // log(Phi(b) - Phi(a)) for a < b (b may be +infinity), stable in both tails.
 double log_normal_mass(double a, double b) {
-    if (a < -8 && b > 8)
-        return 0;  // the usual case, a segment around the whole Gaussian: 1 - 1e-15
-    if (a >= 0) {  // both in the upper tail: Q(a) - Q(b)
+    if (a < -8 && b > 8) return 0;  // the usual case, a segment around the whole Gaussian: 1 - 1e-15
+    if (a >= 0) {                   // both in the upper tail: Q(a) - Q(b)
         double la = log_upper_tail(a), lb = log_upper_tail(b);
         return la + std::log1p(-std::exp(lb - la));
     }
@@ -100,17 +97,15 @@ std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs) {
     return out;
 }
 
-SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const glm::dvec3 &mu,
-                      const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
-                      double &t_out) {
+SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const glm::dvec3 &mu, const Sym3 &cov,
+                      const Sym3 &prec, const SplatSettings &s, double &t_in, double &t_out) {
     t_in = 0;
     t_out = INFINITY;
     const glm::dvec3 delta = mu - cam.position;
     const double z = glm::dot(delta, cam.forward);
     const double z_ext = s.cutoff * std::sqrt(cov.quad(cam.forward));
     if (z + z_ext <= 0) return SplatPath::Culled;  // the cutoff ellipsoid lies behind the camera
-    if (prec.quad(delta) < s.exact_within * s.exact_within || z - z_ext <= 0)
-        return SplatPath::Exact;
+    if (prec.quad(delta) < s.exact_within * s.exact_within || z - z_ext <= 0) return SplatPath::Exact;
     if (medium.bounded) {
         glm::dvec3 r = s.cutoff * glm::sqrt(glm::dvec3(cov.xx, cov.yy, cov.zz));
         if (glm::any(glm::lessThan(mu + r, medium.box_min)) ||
@@ -138,8 +133,8 @@ double trimmed_cutoff(double peak, const SplatSettings &s) {
 
 // The exact path's pixel rectangle: the ellipsoid's tangent range on screen, or where it
 // reaches behind the camera plane, a bound of the part in front of it. Culled if empty.
-static void exact_footprint(const Camera &cam, const Sym3 &cov, double x, double y, double z, const SplatSettings &s,
-                            SplatFootprint &fp) {
+static void exact_footprint(const Camera &cam, const Sym3 &cov, double x, double y, double z,
+                            const SplatSettings &s, SplatFootprint &fp) {
     const double k2 = s.cutoff * s.cutoff;
     const double s_ff = cov.quad(cam.forward);
     const double z_ext = s.cutoff * std::sqrt(s_ff);
@@ -151,27 +146,20 @@ static void exact_footprint(const Camera &cam, const Sym3 &cov, double x, double
         const double ex = s.cutoff * std::sqrt(cov.quad(cam.right));
         const double ey = s.cutoff * std::sqrt(cov.quad(cam.up));
         const double z1 = z + z_ext, z0 = std::max(z - z_ext, 1e-6 * (std::fabs(z) + z_ext));
-        const double xl = std::min((x - ex) / z0, (x - ex) / z1),
-                     xh = std::max((x + ex) / z0, (x + ex) / z1);
-        const double yl = std::min((y - ey) / z0, (y - ey) / z1),
-                     yh = std::max((y + ey) / z0, (y + ey) / z1);
-        fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W),
-                       std::clamp(0.5 * H - yh / pa, 0.0, H)};
-        fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W),
-                       std::clamp(0.5 * H - yl / pa, 0.0, H)};
+        const double xl = std::min((x - ex) / z0, (x - ex) / z1), xh = std::max((x + ex) / z0, (x + ex) / z1);
+        const double yl = std::min((y - ey) / z0, (y - ey) / z1), yh = std::max((y + ey) / z0, (y + ey) / z1);
+        fp.rect_min = {std::clamp(0.5 * W + xl / pa, 0.0, W), std::clamp(0.5 * H - yh / pa, 0.0, H)};
+        fp.rect_max = {std::clamp(0.5 * W + xh / pa, 0.0, W), std::clamp(0.5 * H - yl / pa, 0.0, H)};
     } else {
         double lo, hi;
-        tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)),
-                      s_ff, k2, lo, hi);
+        tangent_range(x, z, cov.quad(cam.right), glm::dot(cam.right, cov.mul(cam.forward)), s_ff, k2, lo, hi);
         fp.rect_min.x = std::max(0.0, 0.5 * W + lo / pa);
         fp.rect_max.x = std::min(W, 0.5 * W + hi / pa);
-        tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff, k2,
-                      lo, hi);
+        tangent_range(y, z, cov.quad(cam.up), glm::dot(cam.up, cov.mul(cam.forward)), s_ff, k2, lo, hi);
         fp.rect_min.y = std::max(0.0, 0.5 * H - hi / pa);
         fp.rect_max.y = std::min(H, 0.5 * H - lo / pa);
     }
-    if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y)
-        fp.path = SplatPath::Culled;
+    if (fp.rect_min.x >= fp.rect_max.x || fp.rect_min.y >= fp.rect_max.y) fp.path = SplatPath::Culled;
 }
 
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
@@ -211,8 +199,7 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     for (int ch = 0; ch < 3; ++ch) {
         double sg = medium.sigma_t[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
         log_amp[ch] = 0.5 * sg * sg * s_rr;  // EwaCut: the fragments do the segment's part
-        if (!cut)
-            log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
+        if (!cut) log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
     }
     const double det = a * c - b * b;
     a += s.blur;
@@ -268,9 +255,8 @@ glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const Spla
 int multires_level(double minor_variance, double multires) {
     int level = 0;
     if (multires > 0)
-        while (level < kMaxSplatLevel &&
-               minor_variance >= upsampling_variance(level + 1) +
-                                     double(4 << 2 * level) * multires * multires)
+        while (level < kMaxSplatLevel && minor_variance >= upsampling_variance(level + 1) +
+                                                               double(4 << 2 * level) * multires * multires)
             ++level;
     return level;
 }
@@ -280,7 +266,7 @@ int splat_level(const SplatFootprint &fp) {
 }
 
 glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                     const SplatFootprint &fp, const SplatSettings &, double x, double y) {
+                          const SplatFootprint &fp, const SplatSettings &, double x, double y) {
     if (fp.path == SplatPath::Exact) {
         if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
             return glm::dvec3(0.0);
@@ -317,8 +303,8 @@ glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const Sp
     return out;
 }
 
-Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
-                        const std::vector<SplatInstance> &gs, const SplatSettings &settings) {
+Image render_splats_cpu(const Camera &cam, const SplatMedium &medium, const std::vector<SplatInstance> &gs,
+                        const SplatSettings &settings) {
     SplatSettings s = settings;
     s.multires = 0;  // every splat at full resolution: no upsampling blur to take out
     Image img(cam.width, cam.height);
@@ -330,17 +316,15 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
             lo = glm::dvec2(1e300);
             hi = glm::dvec2(-1e300);
             for (int corner = 0; corner < 4; ++corner) {
-                glm::dvec2 p = fp.quad_centre +
-                               fp.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+                glm::dvec2 p =
+                    fp.quad_centre + fp.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
                 glm::dvec2 q = fp.centre + p.x * fp.axis_x + p.y * fp.axis_y;
                 lo = glm::min(lo, q);
                 hi = glm::max(hi, q);
             }
         }
-        int x0 = std::max(0, int(std::floor(lo.x))),
-            x1 = std::min(cam.width - 1, int(std::ceil(hi.x)));
-        int y0 = std::max(0, int(std::floor(lo.y))),
-            y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
+        int x0 = std::max(0, int(std::floor(lo.x))), x1 = std::min(cam.width - 1, int(std::ceil(hi.x)));
+        int y0 = std::max(0, int(std::floor(lo.y))), y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
         for (int py = y0; py <= y1; ++py)
             for (int px = x0; px <= x1; ++px) {
                 glm::dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5);

@@ -90,9 +90,7 @@ constexpr int kMaxSplatLevel = 3;
 int multires_level(double minor_variance, double multires);
 // The variance (px², per image axis) that the upsampling cascade from level L to the image
 // adds: cubic B-splines of (2^l)² / 3 for l = L..1.
-inline double upsampling_variance(int level) {
-    return 4.0 * double((1 << 2 * level) - 1) / 9.0;
-}
+inline double upsampling_variance(int level) { return 4.0 * double((1 << 2 * level) - 1) / 9.0; }
 
 // One Gaussian as the GPU receives it (std430-free plain floats, 72 bytes).
 struct SplatInstance {
@@ -137,9 +135,8 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
 // project_splat's choice: culled (behind the camera, or wholly outside a box medium), exact
 // (near the camera, or reaching behind it), EWA cut (a box face cuts it along the view), else
 // EWA. Sets the medium segment of the ray through mu for EWA.
-SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const glm::dvec3 &mu,
-                      const Sym3 &cov, const Sym3 &prec, const SplatSettings &s, double &t_in,
-                      double &t_out);
+SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const glm::dvec3 &mu, const Sym3 &cov,
+                      const Sym3 &prec, const SplatSettings &s, double &t_in, double &t_out);
 
 // The resolution level an EWA footprint is drawn at (0: full resolution).
 int splat_level(const SplatFootprint &fp);
@@ -147,7 +144,7 @@ int splat_level(const SplatFootprint &fp);
 // Radiance of one footprint at image point (x, y) (pixel units, centres at +0.5); 0 outside
 // its quad or rectangle. Exact footprints evaluate the closed form along the pixel's ray.
 glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                     const SplatFootprint &fp, const SplatSettings &s, double x, double y);
+                          const SplatFootprint &fp, const SplatSettings &s, double x, double y);
 
 // The exact-path integral f c ∫ N(o + t d) exp(-sigma (t - t_in)) dt over the ray's medium
 // segment, in its stable erfcx form.
@@ -155,8 +152,8 @@ glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const Spla
 
 // The CPU reference of the whole image at full resolution (multires is ignored; the GL
 // renderer must match it with multires = 0).
-Image render_splats_cpu(const Camera &cam, const SplatMedium &medium,
-                        const std::vector<SplatInstance> &gs, const SplatSettings &s);
+Image render_splats_cpu(const Camera &cam, const SplatMedium &medium, const std::vector<SplatInstance> &gs,
+                        const SplatSettings &s);
 
 // The centre of the Gaussians' 2-sigma bounding box.
 glm::dvec3 gaussians_centre(const std::vector<Gaussian> &gs);

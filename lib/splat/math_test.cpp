@@ -37,8 +37,7 @@ dmat3 rotation(double ax, double ay, double az) {
 TEST(SplatMath, ExactRayMatchesQuadrature) {
     // Peak in front of, around and behind the camera; with and without extinction; in an
     // unbounded medium and in boxes the ray enters, leaves, or lies in.
-    Gaussian g =
-        make_gaussian({0.1, -0.2, -2}, rotation(0.3, 0.7, -0.4), {0.3, 0.1, 0.05}, {1, 2, 3});
+    Gaussian g = make_gaussian({0.1, -0.2, -2}, rotation(0.3, 0.7, -0.4), {0.3, 0.1, 0.05}, {1, 2, 3});
     SplatInstance in = make_instance(g);
     vp::test::TestBox boxes[3];
     boxes[1] = {true, {-1, -1, -2.1}, {1, 1, -1.8}};  // a slab through the Gaussian
@@ -56,8 +55,7 @@ TEST(SplatMath, ExactRayMatchesQuadrature) {
                 glm::dvec3 got = exact_ray_radiance(in, r, m);
                 for (int c = 0; c < 3; ++c)
                     EXPECT_NEAR(got[c], want[c], 2e-5 * std::fabs(want[c]) + 1e-9)
-                        << "box " << &box - boxes << " oz=" << oz << " sigma=" << sig << " channel "
-                        << c;
+                        << "box " << &box - boxes << " oz=" << oz << " sigma=" << sig << " channel " << c;
             }
 }
 
@@ -66,8 +64,7 @@ TEST(SplatMath, ExactRayMatchesQuadrature) {
 // extent / distance (about 1% of the peak at 1/50, measured), so we state < 1% at 1/100 and check
 // the order of convergence: doubling the distance must halve the error.
 TEST(SplatMath, EwaSingleGaussianFarMatchesAnalytic) {
-    Gaussian g =
-        make_gaussian({0.3, -0.2, 0}, rotation(0.5, 1.1, 0.3), {0.1, 0.04, 0.02}, {2, 1, 0.5});
+    Gaussian g = make_gaussian({0.3, -0.2, 0}, rotation(0.5, 1.1, 0.3), {0.1, 0.04, 0.02}, {2, 1, 0.5});
     glm::dvec3 dir = glm::normalize(glm::dvec3(0.2, 0.5, 4));
     double err[2];
     for (int i = 0; i < 2; ++i) {
@@ -118,9 +115,9 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
     for (int trial = 0; trial < 16; ++trial) {
         Gaussian g = make_gaussian({u(rng), u(rng), u(rng) - 1}, rotation(u(rng), u(rng), u(rng)),
                                    {0.3 + 0.2 * u(rng), 0.1, 0.05}, {1, 1, 1});
-        Camera cam = trial % 2 ? Camera({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50.0, 40, 30)
-                               : Camera({0.2 * u(rng), 0.2 * u(rng), -1}, {0, 0, -3}, {0, 1, 0},
-                                        50.0, 40, 30);
+        Camera cam = trial % 2
+                         ? Camera({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50.0, 40, 30)
+                         : Camera({0.2 * u(rng), 0.2 * u(rng), -1}, {0, 0, -3}, {0, 1, 0}, 50.0, 40, 30);
         SplatSettings s;
         s.cutoff = 3;
         s.exact_within = 1e9;  // force the exact path
@@ -129,9 +126,8 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
         double z = glm::dot(g.mean - cam.position, cam.forward);
         bool behind = z - s.cutoff * std::sqrt(g.cov.quad(cam.forward)) <= 0;
         straddling += behind && z + s.cutoff * std::sqrt(g.cov.quad(cam.forward)) > 0;
-        partial +=
-            behind && fp.path == SplatPath::Exact &&
-            (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
+        partial += behind && fp.path == SplatPath::Exact &&
+                   (fp.rect_max.x - fp.rect_min.x) * (fp.rect_max.y - fp.rect_min.y) < 0.9 * 40 * 30;
         Image want = quadrature_image(cam, {g}, glm::dvec3(0.0));
         // docs/method.md §10.4: a ray that misses the cutoff ellipsoid integrates less than
         // e^{-k²/2} / (2 pi sqrt(lambda2 lambda3)) of the normalised Gaussian.
@@ -144,8 +140,7 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
                               x + 0.5 <= fp.rect_max.x && y + 0.5 >= fp.rect_min.y &&
                               y + 0.5 <= fp.rect_max.y;
                 if (!inside) {
-                    EXPECT_LT(want.at(x, y)[0], bound)
-                        << "trial " << trial << " pixel " << x << "," << y;
+                    EXPECT_LT(want.at(x, y)[0], bound) << "trial " << trial << " pixel " << x << "," << y;
                 }
             }
     }
@@ -169,7 +164,7 @@ TEST(SplatMath, MediumSegments) {
     EXPECT_EQ(a, 0);
     EXPECT_NEAR(b, std::sqrt(2.0), 1e-12);
     EXPECT_FALSE(m.segment({{2, 2, 2}, glm::normalize(glm::dvec3(1, 1, 1))}, a, b));  // leaving
-    EXPECT_FALSE(m.segment({{2, 0, 0}, {0, 1, 0}}, a, b));                       // beside
+    EXPECT_FALSE(m.segment({{2, 0, 0}, {0, 1, 0}}, a, b));                            // beside
 }
 
 // A box medium the camera looks into, its front face cutting through the Gaussians: they take
@@ -179,8 +174,7 @@ TEST(SplatMath, BoxMediumMatchesAnalytic) {
     std::vector<Gaussian> gs = {
         make_gaussian({0, 0, 0}, rotation(0.2, 0.4, 0.1), {0.05, 0.03, 0.02}, {1, 1, 1}),
         make_gaussian({0.06, 0.02, 0.04}, rotation(0.9, 0.1, 0.4), {0.04, 0.02, 0.02}, {2, 1, 1}),
-        make_gaussian({-0.05, -0.03, -0.5}, rotation(0.3, 0.3, 0.3), {0.03, 0.02, 0.01},
-                      {1, 2, 1})};
+        make_gaussian({-0.05, -0.03, -0.5}, rotation(0.3, 0.3, 0.3), {0.03, 0.02, 0.01}, {1, 2, 1})};
     SplatMedium med;
     med.sigma_t = {0.3, 0.6, 1.2};
     med.bounded = true;
@@ -195,8 +189,7 @@ TEST(SplatMath, BoxMediumMatchesAnalytic) {
     EXPECT_EQ(project_splat(far, med, ins[0], s).path, SplatPath::EwaCut);
     EXPECT_EQ(project_splat(far, med, ins[1], s).path, SplatPath::EwaCut);
     EXPECT_EQ(project_splat(far, med, ins[2], s).path, SplatPath::Ewa);
-    auto e = image_error(render_splats_cpu(far, med, ins, s),
-                         quadrature_image(far, gs, med.sigma_t, box));
+    auto e = image_error(render_splats_cpu(far, med, ins, s), quadrature_image(far, gs, med.sigma_t, box));
     EXPECT_LT(e.max_rel_peak, 0.003);  // EWA's first-order error on the third
     EXPECT_LT(e.rel_l1, 0.003);
     s.exact_within = INFINITY;

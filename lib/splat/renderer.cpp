@@ -23,7 +23,6 @@ constexpr int kLevelMargin = 3;
 
 using namespace glsl;
 
-
 GLuint compile(GLenum type, const std::string &src, const char *name) {
     GLuint sh = glCreateShader(type);
     const char *p = src.c_str();
@@ -64,9 +63,7 @@ void set_uniforms(GLuint prog, const Camera &cam, const SplatMedium &m, const Sp
     auto v3 = [&](const char *n, const glm::dvec3 &v) {
         glUniform3f(glGetUniformLocation(prog, n), float(v.x), float(v.y), float(v.z));
     };
-    auto f1 = [&](const char *n, double v) {
-        glUniform1f(glGetUniformLocation(prog, n), float(v));
-    };
+    auto f1 = [&](const char *n, double v) { glUniform1f(glGetUniformLocation(prog, n), float(v)); };
     v3("u_pos", cam.position);
     v3("u_right", cam.right);
     v3("u_up", cam.up);
@@ -98,32 +95,15 @@ constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kCutTexels = 8, kExactTexe
 
 // project_splat's output as the record shaders read it (kEwaRecordVertex, kExactRecordVertex).
 void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
-    const double v[20] = {f.centre.x,
-                          f.centre.y,
-                          f.axis_x.x,
-                          f.axis_x.y,
-                          f.axis_y.x,
-                          f.axis_y.y,
-                          f.quad_centre.x,
-                          f.quad_centre.y,
-                          f.amp.x,
-                          f.amp.y,
-                          f.amp.z,
-                          f.gx.x,
-                          f.gx.y,
-                          f.gx.z,
-                          f.gy.x,
-                          f.gy.y,
-                          f.gy.z,
-                          f.cutoff,
-                          0,
-                          0};
+    const double v[20] = {f.centre.x, f.centre.y,      f.axis_x.x,      f.axis_x.y, f.axis_y.x,
+                          f.axis_y.y, f.quad_centre.x, f.quad_centre.y, f.amp.x,    f.amp.y,
+                          f.amp.z,    f.gx.x,          f.gx.y,          f.gx.z,     f.gy.x,
+                          f.gy.y,     f.gy.z,          f.cutoff,        0,          0};
     for (double x : v) out.push_back(float(x));
 }
 
 // An EWA-cut record: the EWA record, then what the fragments need for their own segments.
-void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
-              std::vector<float> &out) {
+void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, std::vector<float> &out) {
     pack_ewa(f, out);
     glm::dvec3 delta = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
     const double v[12] = {delta.x,   delta.y,   delta.z,   f.s0,      g.prec[0], g.prec[1],
@@ -131,12 +111,10 @@ void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam
     for (double x : v) out.push_back(float(x));
 }
 
-void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam,
-                std::vector<float> &out) {
+void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, std::vector<float> &out) {
     glm::dvec3 delta = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
-    const double v[16] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y,
-                          delta.x,      delta.y,      delta.z,      g.prec[0],
-                          g.prec[1],    g.prec[2],    g.prec[3],    g.prec[4],
+    const double v[16] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y, delta.x,   delta.y,
+                          delta.z,      g.prec[0],    g.prec[1],    g.prec[2],    g.prec[3], g.prec[4],
                           g.prec[5],    g.colour[0],  g.colour[1],  g.colour[2]};
     for (double x : v) out.push_back(float(x));
 }
@@ -145,8 +123,7 @@ void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &c
 bool on_screen(const SplatFootprint &f, int w, int h, glm::dvec4 &box) {
     glm::dvec2 lo(1e300), hi(-1e300);
     for (int corner = 0; corner < 4; ++corner) {
-        glm::dvec2 p =
-            f.quad_centre + f.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
+        glm::dvec2 p = f.quad_centre + f.cutoff * glm::dvec2(corner & 1 ? 1 : -1, corner & 2 ? 1 : -1);
         glm::dvec2 q = f.centre + p.x * f.axis_x + p.y * f.axis_y;
         lo = glm::min(lo, q);
         hi = glm::max(hi, q);
@@ -203,12 +180,10 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
     for (int p = 0; p < 2; ++p) {
         const char *e = ewa_vs[p].c_str();
         programs_[p][kEwaColour] = link(with(pre, "", e), with(pre, "", kEwaFragment), "EWA splat");
-        programs_[p][kEwaGrey] =
-            link(with(pre, "", e), with(pre, grey, kEwaFragment), "EWA splat (grey)");
+        programs_[p][kEwaGrey] = link(with(pre, "", e), with(pre, grey, kEwaFragment), "EWA splat (grey)");
         programs_[p][kExact] =
             link(with(pre, "", exact_vs[p].c_str()), with(pre, "", kExactFragment), "exact splat");
-        programs_[p][kCutColour] =
-            link(with(pre, cut, e), with(pre, cut, kEwaFragment), "EWA-cut splat");
+        programs_[p][kCutColour] = link(with(pre, cut, e), with(pre, cut, kEwaFragment), "EWA-cut splat");
         programs_[p][kCutGrey] =
             link(with(pre, cut, e), with(pre, cut + grey, kEwaFragment), "EWA-cut splat (grey)");
     }
@@ -256,14 +231,12 @@ SplatRenderer::~SplatRenderer() {
 
 void SplatRenderer::upload(Records &r, const std::vector<float> &data) {
     if (data.size() / 4 > size_t(max_texels_))
-        fail("GL: %zu texels exceed the driver's buffer-texture limit (%d)", data.size() / 4,
-             max_texels_);
+        fail("GL: %zu texels exceed the driver's buffer-texture limit (%d)", data.size() / 4, max_texels_);
     glBindBuffer(GL_TEXTURE_BUFFER, r.buffer);
     // Reallocate only to grow: fresh storage every frame costs page faults on llvmpipe.
     if (data.size() > r.capacity || r.capacity == 0) {
         r.capacity = std::max<size_t>({data.size(), 2 * r.capacity, 4});
-        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(r.capacity * sizeof(float)), nullptr,
-                     GL_DYNAMIC_DRAW);
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(r.capacity * sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
         glBindTexture(GL_TEXTURE_BUFFER, r.texture);
         glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, r.buffer);
     }
@@ -302,8 +275,7 @@ void SplatRenderer::set_gaussians(const std::vector<SplatInstance> &gs) {
         upload(gaussian_records_, packed);
     }
     ensure_indices(gs.size());
-    if (GLenum e = glGetError())
-        fail("GL: uploading %zu Gaussians failed (error 0x%04x)", gs.size(), e);
+    if (GLenum e = glGetError()) fail("GL: uploading %zu Gaussians failed (error 0x%04x)", gs.size(), e);
 }
 
 void SplatRenderer::resize(int w, int h, SplatTarget target) {
@@ -311,8 +283,7 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
     if (w <= 0 || h <= 0) fail("GL: bad target size %dx%d", w, h);
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
-    if (w > max_size || h > max_size)
-        fail("GL: %dx%d exceeds the driver's limit %d", w, h, int(max_size));
+    if (w > max_size || h > max_size) fail("GL: %dx%d exceeds the driver's limit %d", w, h, int(max_size));
     for (int level = 0; level < kLevels; ++level) {
         Target &t = levels_[level];
         // Coarse levels cover the image plus kLevelMargin texels on each side: the cascade's
@@ -323,8 +294,8 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
         if (!t.fbo) glGenFramebuffers(1, &t.fbo);
         if (!t.texture) glGenTextures(1, &t.texture);
         glBindTexture(GL_TEXTURE_2D, t.texture);
-        glTexImage2D(GL_TEXTURE_2D, 0, target == SplatTarget::Float32 ? GL_RGBA32F : GL_RGBA16F,
-                     t.width, t.height, 0, GL_RGBA, GL_FLOAT, nullptr);
+        glTexImage2D(GL_TEXTURE_2D, 0, target == SplatTarget::Float32 ? GL_RGBA32F : GL_RGBA16F, t.width,
+                     t.height, 0, GL_RGBA, GL_FLOAT, nullptr);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
@@ -332,8 +303,7 @@ void SplatRenderer::resize(int w, int h, SplatTarget target) {
         glBindFramebuffer(GL_FRAMEBUFFER, t.fbo);
         glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.texture, 0);
         GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-        if (status != GL_FRAMEBUFFER_COMPLETE)
-            fail("GL: float render target incomplete (0x%04x)", status);
+        if (status != GL_FRAMEBUFFER_COMPLETE) fail("GL: float render target incomplete (0x%04x)", status);
     }
     width_ = w;
     height_ = h;
@@ -345,8 +315,8 @@ void SplatRenderer::bind_level(int level) {
     glViewport(0, 0, levels_[level].width, levels_[level].height);
 }
 
-void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, int level,
-                         const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
+void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, int level, const Camera &cam,
+                         const SplatMedium &medium, const SplatSettings &s) {
     if (quads == 0) return;
     bind_level(level);
     set_uniforms(program, cam, medium, s);
@@ -377,18 +347,16 @@ void SplatRenderer::upsample_levels(const bool used[], const glm::dvec4 *boxes) 
     glm::dvec4 region = kEmptyBox;
     if (boxes)
         for (int level = 1; level <= top; ++level)
-            region = glm::dvec4(glm::min(glm::dvec2(region), glm::dvec2(boxes[level])),
-                                glm::max(glm::dvec2(region.z, region.w),
-                                         glm::dvec2(boxes[level].z, boxes[level].w)));
+            region = glm::dvec4(
+                glm::min(glm::dvec2(region), glm::dvec2(boxes[level])),
+                glm::max(glm::dvec2(region.z, region.w), glm::dvec2(boxes[level].z, boxes[level].w)));
     region += glm::dvec4(-1, -1, 1, 1) * double(4 << top);
     if (boxes) glEnable(GL_SCISSOR_TEST);
     glUseProgram(upsample_);
     glBindVertexArray(empty_vao_);
     glActiveTexture(GL_TEXTURE0);
     glUniform1i(glGetUniformLocation(upsample_, "u_image"), 0);
-    auto f1 = [&](const char *n, double v) {
-        glUniform1f(glGetUniformLocation(upsample_, n), float(v));
-    };
+    auto f1 = [&](const char *n, double v) { glUniform1f(glGetUniformLocation(upsample_, n), float(v)); };
     // A cascade, coarsest first: each level reaches the image through every finer one.
     for (int level = top; level >= 1; --level) {
         const Target &src = levels_[level], &dst = levels_[level - 1];
@@ -397,10 +365,8 @@ void SplatRenderer::upsample_levels(const bool used[], const glm::dvec4 *boxes) 
         f1("u_src_offset", kLevelMargin);
         f1("u_dst_scale", 1.0 / double(1 << (level - 1)));
         f1("u_dst_offset", level - 1 ? kLevelMargin : 0);
-        glUniform2f(glGetUniformLocation(upsample_, "u_src_size"), float(src.width),
-                    float(src.height));
-        glUniform2f(glGetUniformLocation(upsample_, "u_dst_size"), float(dst.width),
-                    float(dst.height));
+        glUniform2f(glGetUniformLocation(upsample_, "u_src_size"), float(src.width), float(src.height));
+        glUniform2f(glGetUniformLocation(upsample_, "u_dst_size"), float(dst.width), float(dst.height));
         if (boxes) {
             // The region in the destination's texels, GL's rows counted from the bottom.
             const double scale = 1.0 / double(1 << (level - 1)), off = level - 1 ? kLevelMargin : 0;
@@ -421,8 +387,7 @@ void SplatRenderer::upsample_levels(const bool used[], const glm::dvec4 *boxes) 
     glBindVertexArray(vao_);
 }
 
-void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium,
-                               const SplatSettings &s) {
+void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     const glm::dvec3 &st = medium.sigma_t;
     bool grey = st.x == st.y && st.y == st.z;
     // Each level's pass draws every Gaussian; the vertex shader keeps its own level's splats.
@@ -430,18 +395,17 @@ void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium,
     int levels = s.multires > 0 ? kLevels : 1;
     for (int level = 0; level < levels; ++level) {
         used[level] = true;
-        draw(programs_[0][grey ? kEwaGrey : kEwaColour], gaussian_records_, gaussians_.size(),
-             level, cam, medium, s);
+        draw(programs_[0][grey ? kEwaGrey : kEwaColour], gaussian_records_, gaussians_.size(), level, cam,
+             medium, s);
         if (medium.bounded)
-            draw(programs_[0][grey ? kCutGrey : kCutColour], gaussian_records_, gaussians_.size(),
-                 level, cam, medium, s);
+            draw(programs_[0][grey ? kCutGrey : kCutColour], gaussian_records_, gaussians_.size(), level, cam,
+                 medium, s);
     }
     draw(programs_[0][kExact], gaussian_records_, gaussians_.size(), 0, cam, medium, s);
     upsample_levels(used);
 }
 
-void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
-                               const SplatSettings &s) {
+void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     // Fixed chunks, concatenated in order: the draw order (and so the float sums of the
     // blending) does not depend on the thread count.
     constexpr size_t kChunk = 1024;
@@ -497,19 +461,19 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
     ensure_indices(std::max(most, last_exact_));
     glBindVertexArray(vao_);
     for (int level = 0; level < kLevels; ++level) {
-        draw(programs_[1][grey ? kEwaGrey : kEwaColour], ewa_records_[level], ewa[level], level,
-             cam, medium, s);
-        draw(programs_[1][grey ? kCutGrey : kCutColour], cut_records_[level], cuts[level], level,
-             cam, medium, s);
+        draw(programs_[1][grey ? kEwaGrey : kEwaColour], ewa_records_[level], ewa[level], level, cam, medium,
+             s);
+        draw(programs_[1][grey ? kCutGrey : kCutColour], cut_records_[level], cuts[level], level, cam, medium,
+             s);
     }
     draw(programs_[1][kExact], exact_records_, last_exact_, 0, cam, medium, s);
     glm::dvec4 boxes[kLevels];
     for (int level = 0; level < kLevels; ++level) {
         boxes[level] = kEmptyBox;
         for (const auto &b : boxes_) {
-            boxes[level] = glm::dvec4(glm::min(glm::dvec2(boxes[level]), glm::dvec2(b[level])),
-                                      glm::max(glm::dvec2(boxes[level].z, boxes[level].w),
-                                               glm::dvec2(b[level].z, b[level].w)));
+            boxes[level] = glm::dvec4(
+                glm::min(glm::dvec2(boxes[level]), glm::dvec2(b[level])),
+                glm::max(glm::dvec2(boxes[level].z, boxes[level].w), glm::dvec2(b[level].z, b[level].w)));
         }
     }
     upsample_levels(used, boxes);
@@ -517,8 +481,7 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium,
 
 void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
     if (cam.width != width_ || cam.height != height_)
-        fail("GL: camera %dx%d does not match the target %dx%d", cam.width, cam.height, width_,
-             height_);
+        fail("GL: camera %dx%d does not match the target %dx%d", cam.width, cam.height, width_, height_);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
     glClearColor(0, 0, 0, 0);
@@ -549,8 +512,7 @@ Image SplatRenderer::read_image() const {
     glReadPixels(0, 0, width_, height_, GL_RGBA, GL_FLOAT, rgba.data());
     Image img(width_, height_);
     for (int y = 0; y < height_; ++y) {
-        const float *src =
-            &rgba[size_t(height_ - 1 - y) * size_t(width_) * 4];  // GL: bottom row first
+        const float *src = &rgba[size_t(height_ - 1 - y) * size_t(width_) * 4];  // GL: bottom row first
         for (int x = 0; x < width_; ++x)
             for (int c = 0; c < 3; ++c) img.at(x, y)[c] = src[size_t(x) * 4 + size_t(c)];
     }
@@ -569,9 +531,7 @@ double SplatRenderer::read_fragment_count() const {
     return n;
 }
 
-void SplatRenderer::finish() const {
-    glFinish();
-}
+void SplatRenderer::finish() const { glFinish(); }
 
 void SplatRenderer::display(double scale, int fb_width, int fb_height) {
     glBindFramebuffer(GL_FRAMEBUFFER, 0);

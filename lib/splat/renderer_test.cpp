@@ -27,8 +27,7 @@ Gaussian random_gaussian(std::mt19937 &rng, double spread, double size) {
     Gaussian g;
     g.mean = spread * glm::dvec3(u(rng), u(rng), u(rng));
     dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
-    g.cov =
-        Sym3::from_mat(a * glm::transpose(a) * (size * size)) + Sym3::identity(0.05 * size * size);
+    g.cov = Sym3::from_mat(a * glm::transpose(a) * (size * size)) + Sym3::identity(0.05 * size * size);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = 1;
     return g;
@@ -83,8 +82,7 @@ TEST(SplatGl, MatchesCpuMirrorOnBothPaths) {
     for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
         Image got = render_gl(cam, m, gs, s, SplatTarget::Float32, p);
         auto e = image_error(got, want);
-        EXPECT_LT(e.max_rel_peak, 5e-5)
-            << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
+        EXPECT_LT(e.max_rel_peak, 5e-5) << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
         EXPECT_LT(e.rel_l1, 1e-4) << (p == SplatProjection::Gpu ? "GPU" : "CPU") << " projection";
     }
 }

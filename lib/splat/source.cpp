@@ -113,8 +113,7 @@ std::string format_frame(const std::string &pattern, long n) {
     int w;
     bool z;
     if (!find_conversion(pattern, a, b, w, z))
-        fail("'%s' is not a frame pattern (it needs exactly one %%d, %%4d or %%04d)",
-             pattern.c_str());
+        fail("'%s' is not a frame pattern (it needs exactly one %%d, %%4d or %%04d)", pattern.c_str());
     char num[64];
     std::snprintf(num, sizeof num, z ? "%0*ld" : "%*ld", w, n);
     return unescape_percent(pattern.substr(0, a)) + num + unescape_percent(pattern.substr(b));
@@ -142,16 +141,14 @@ FrameRange parse_frame_range(const std::string &s) {
 std::vector<FrameFile> expand_frames(const std::string &pattern, std::optional<FrameRange> range) {
     std::vector<FrameFile> out;
     if (range) {
-        for (long n = range->first; n <= range->last; ++n)
-            out.push_back({n, format_frame(pattern, n)});
+        for (long n = range->first; n <= range->last; ++n) out.push_back({n, format_frame(pattern, n)});
         return out;
     }
     long first = -1;
     for (long n = 0; n <= 4 && first < 0; ++n)
         if (exists(format_frame(pattern, n))) first = n;
     if (first < 0) fail("%s: no such files (looked for frames 0 to 4)", pattern.c_str());
-    for (long n = first; exists(format_frame(pattern, n)); ++n)
-        out.push_back({n, format_frame(pattern, n)});
+    for (long n = first; exists(format_frame(pattern, n)); ++n) out.push_back({n, format_frame(pattern, n)});
     return out;
 }
 

@@ -39,7 +39,7 @@ inline bool inside_interval(const Ray &ray, const TestBox &box, double &a, doubl
 // medium, by composite Simpson over that interval clipped to ±8 standard deviations of the
 // Gaussian's largest axis around the ray's closest approach (the integrand is smooth there).
 inline glm::dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const glm::dvec3 &sigma,
-                                 const TestBox &box = {}) {
+                                      const TestBox &box = {}) {
     dmat3 cov = g.cov.mat();
     dmat3 inv = glm::inverse(cov);
     double norm = 1.0 / std::sqrt(std::pow(2 * M_PI, 3) * glm::determinant(cov));
@@ -62,8 +62,8 @@ inline glm::dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const g
     return sum * (h / 3) * g.power / (4 * M_PI);
 }
 
-inline Image quadrature_image(const Camera &cam, const std::vector<Gaussian> &gs,
-                              const glm::dvec3 &sigma, const TestBox &box = {}) {
+inline Image quadrature_image(const Camera &cam, const std::vector<Gaussian> &gs, const glm::dvec3 &sigma,
+                              const TestBox &box = {}) {
     Image img(cam.width, cam.height);
     for (int y = 0; y < cam.height; ++y)
         for (int x = 0; x < cam.width; ++x) {

@@ -42,9 +42,7 @@ const char *kHelp =
     "  R                  reset the camera;   H  this help;   Esc  quit\n";
 
 std::string g_glfw_error;
-void on_glfw_error(int code, const char *msg) {
-    g_glfw_error = strprintf("%s (GLFW error %d)", msg, code);
-}
+void on_glfw_error(int code, const char *msg) { g_glfw_error = strprintf("%s (GLFW error %d)", msg, code); }
 
 class Viewer {
 public:
@@ -143,15 +141,13 @@ Viewer::Viewer(const SplatJob &job, const WindowOptions &w)
     win_ = glfwCreateWindow(c.width, c.height, "gmm-splat", nullptr, nullptr);
     if (!win_) {
         glfwTerminate();
-        fail("cannot open a %dx%d OpenGL 3.3 core window: %s", c.width, c.height,
-             g_glfw_error.c_str());
+        fail("cannot open a %dx%d OpenGL 3.3 core window: %s", c.width, c.height, g_glfw_error.c_str());
     }
     glfwMakeContextCurrent(win_);
     glfwSwapInterval(continuous_ ? 0 : 1);
     glfwSetWindowUserPointer(win_, this);
     glfwSetKeyCallback(win_, [](GLFWwindow *w, int key, int, int action, int mods) {
-        if (action != GLFW_RELEASE)
-            static_cast<Viewer *>(glfwGetWindowUserPointer(w))->on_key(key, mods);
+        if (action != GLFW_RELEASE) static_cast<Viewer *>(glfwGetWindowUserPointer(w))->on_key(key, mods);
     });
     glfwSetMouseButtonCallback(win_, [](GLFWwindow *w, int b, int a, int m) {
         static_cast<Viewer *>(glfwGetWindowUserPointer(w))->on_button(b, a, m);
@@ -204,10 +200,9 @@ void Viewer::update_title() {
     std::string t = "gmm-splat: " + src.path();
     if (job_.inputs.size() > 1) t += strprintf(" [frame %zu/%zu]", frame_ + 1, job_.inputs.size());
     if (src.is_tree()) t += strprintf(" | level %d/%d", uploaded_level_, src.max_level());
-    t +=
-        strprintf(" | %zu Gaussians | %s | exposure %+.1f | %.1f ms (%.1f fps)", renderer_->count(),
-                  control_.mode() == CameraControl::Mode::Orbit ? "orbit" : "fly", exposure_,
-                  avg_ms_, avg_ms_ > 0 ? 1000.0 / avg_ms_ : 0.0);
+    t += strprintf(" | %zu Gaussians | %s | exposure %+.1f | %.1f ms (%.1f fps)", renderer_->count(),
+                   control_.mode() == CameraControl::Mode::Orbit ? "orbit" : "fly", exposure_, avg_ms_,
+                   avg_ms_ > 0 ? 1000.0 / avg_ms_ : 0.0);
     if (settings_.exact_within > 1e14) t += " | exact";
     if (last_was_preview_) t += " | preview 1/2";
     glfwSetWindowTitle(win_, t.c_str());
@@ -232,8 +227,7 @@ void Viewer::draw_frame() {
     if (scale_ < 0) scale_ = job_.auto_exposure ? auto_exposure(renderer_->read_image()) : 1.0;
     renderer_->display(scale_ * std::pow(2.0, exposure_), fb_w_, fb_h_);
     renderer_->finish();
-    frame_ms_ =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    frame_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     avg_ms_ = avg_ms_ == 0 ? frame_ms_ : 0.8 * avg_ms_ + 0.2 * frame_ms_;
     ++frames_drawn_;
 }
@@ -263,109 +257,74 @@ bool Viewer::view_key(int key) {
     const int max_level = source(frame_).max_level();
     const int level = level_ < 0 ? max_level : level_;
     switch (key) {
-        case GLFW_KEY_EQUAL:  // '+' shares the key with '=' on US layouts
-        case GLFW_KEY_KP_ADD:
-            exposure_ += 0.5;
-            return true;
-        case GLFW_KEY_MINUS:
-        case GLFW_KEY_KP_SUBTRACT:
-            exposure_ -= 0.5;
-            return true;
-        case GLFW_KEY_0:
-            scale_ = auto_exposure(renderer_->read_image());
-            exposure_ = 0;
-            return true;
-        case GLFW_KEY_RIGHT_BRACKET:
-        case GLFW_KEY_PAGE_UP:
-            level_ = std::min(level + 1, max_level);
-            return true;
-        case GLFW_KEY_LEFT_BRACKET:
-        case GLFW_KEY_PAGE_DOWN:
-            level_ = std::max(level - 1, 0);
-            return true;
-        case GLFW_KEY_L:
-            level_ = -1;
-            return true;
-        default:
-            return false;
+    case GLFW_KEY_EQUAL:  // '+' shares the key with '=' on US layouts
+    case GLFW_KEY_KP_ADD: exposure_ += 0.5; return true;
+    case GLFW_KEY_MINUS:
+    case GLFW_KEY_KP_SUBTRACT: exposure_ -= 0.5; return true;
+    case GLFW_KEY_0:
+        scale_ = auto_exposure(renderer_->read_image());
+        exposure_ = 0;
+        return true;
+    case GLFW_KEY_RIGHT_BRACKET:
+    case GLFW_KEY_PAGE_UP: level_ = std::min(level + 1, max_level); return true;
+    case GLFW_KEY_LEFT_BRACKET:
+    case GLFW_KEY_PAGE_DOWN: level_ = std::max(level - 1, 0); return true;
+    case GLFW_KEY_L: level_ = -1; return true;
+    default: return false;
     }
 }
 
 // Moving through an animation's frames. Returns false for a key it does not handle.
 bool Viewer::frame_key(int key) {
     switch (key) {
-        case GLFW_KEY_RIGHT:
-            frame_ = (frame_ + 1) % job_.inputs.size();
-            return true;
-        case GLFW_KEY_LEFT:
-            frame_ = (frame_ + job_.inputs.size() - 1) % job_.inputs.size();
-            return true;
-        case GLFW_KEY_HOME:
-            frame_ = 0;
-            return true;
-        case GLFW_KEY_END:
-            frame_ = job_.inputs.size() - 1;
-            return true;
-        case GLFW_KEY_SPACE:
-            playing_ = !playing_;
-            last_play_ = std::chrono::steady_clock::now();
-            return true;
-        default:
-            return false;
+    case GLFW_KEY_RIGHT: frame_ = (frame_ + 1) % job_.inputs.size(); return true;
+    case GLFW_KEY_LEFT: frame_ = (frame_ + job_.inputs.size() - 1) % job_.inputs.size(); return true;
+    case GLFW_KEY_HOME: frame_ = 0; return true;
+    case GLFW_KEY_END: frame_ = job_.inputs.size() - 1; return true;
+    case GLFW_KEY_SPACE:
+        playing_ = !playing_;
+        last_play_ = std::chrono::steady_clock::now();
+        return true;
+    default: return false;
     }
 }
 
 // Camera mode and drawing switches. Returns false for a key it does not handle.
 bool Viewer::toggle_key(int key) {
     switch (key) {
-        case GLFW_KEY_TAB:
-        case GLFW_KEY_F:
-            control_.set_mode(control_.mode() == CameraControl::Mode::Orbit
-                                  ? CameraControl::Mode::Fly
-                                  : CameraControl::Mode::Orbit);
-            return true;
-        case GLFW_KEY_B:
-            settings_.blur =
-                settings_.blur > 0 ? 0 : (job_.settings.blur > 0 ? job_.settings.blur : 0.3);
-            return true;
-        case GLFW_KEY_X:
-            settings_.exact_within =
-                settings_.exact_within > 1e14 ? job_.settings.exact_within : INFINITY;
-            return true;
-        case GLFW_KEY_C:
-            continuous_ = !continuous_;
-            glfwSwapInterval(continuous_ ? 0 : 1);
-            return true;
-        case GLFW_KEY_V:
-            preview_ = !preview_;
-            return true;
-        default:
-            return false;
+    case GLFW_KEY_TAB:
+    case GLFW_KEY_F:
+        control_.set_mode(control_.mode() == CameraControl::Mode::Orbit ? CameraControl::Mode::Fly
+                                                                        : CameraControl::Mode::Orbit);
+        return true;
+    case GLFW_KEY_B:
+        settings_.blur = settings_.blur > 0 ? 0 : (job_.settings.blur > 0 ? job_.settings.blur : 0.3);
+        return true;
+    case GLFW_KEY_X:
+        settings_.exact_within = settings_.exact_within > 1e14 ? job_.settings.exact_within : INFINITY;
+        return true;
+    case GLFW_KEY_C:
+        continuous_ = !continuous_;
+        glfwSwapInterval(continuous_ ? 0 : 1);
+        return true;
+    case GLFW_KEY_V: preview_ = !preview_; return true;
+    default: return false;
     }
 }
 
 // Quitting, printing, saving, resetting, help. Returns false for a key it does not handle.
 bool Viewer::tool_key(int key) {
     switch (key) {
-        case GLFW_KEY_ESCAPE:
-            quit_ = true;
-            return true;
-        case GLFW_KEY_K:
-            std::printf("%s\n", control_.options().c_str());
-            std::fflush(stdout);
-            return true;
-        case GLFW_KEY_P:
-            save(strprintf("gmm-splat-%03d", shots_++));
-            return true;
-        case GLFW_KEY_R:
-            control_.reset();
-            return true;
-        case GLFW_KEY_H:
-        case GLFW_KEY_F1:
-            std::fputs(kHelp, stderr);
-            return true;
-        default:
-            return false;
+    case GLFW_KEY_ESCAPE: quit_ = true; return true;
+    case GLFW_KEY_K:
+        std::printf("%s\n", control_.options().c_str());
+        std::fflush(stdout);
+        return true;
+    case GLFW_KEY_P: save(strprintf("gmm-splat-%03d", shots_++)); return true;
+    case GLFW_KEY_R: control_.reset(); return true;
+    case GLFW_KEY_H:
+    case GLFW_KEY_F1: std::fputs(kHelp, stderr); return true;
+    default: return false;
     }
 }
 
@@ -448,8 +407,7 @@ int Viewer::run() {
         fly(std::chrono::duration<double>(now - last_fly_).count());
         if (!moving_ && last_was_preview_) dirty_ = true;  // the view stopped: full resolution
         last_fly_ = now;
-        if (playing_ &&
-            std::chrono::duration<double>(now - last_play_).count() >= 1.0 / opt_.play_fps) {
+        if (playing_ && std::chrono::duration<double>(now - last_play_).count() >= 1.0 / opt_.play_fps) {
             frame_ = (frame_ + 1) % job_.inputs.size();
             last_play_ = now;
             dirty_ = true;
@@ -473,11 +431,11 @@ int Viewer::run() {
                 for (int y = 0; y < fb_h_; ++y)
                     for (int x = 0; x < fb_w_; ++x)
                         for (int c = 0; c < 3; ++c) {
-                            double v = px[(size_t(fb_h_ - 1 - y) * size_t(fb_w_) + size_t(x)) * 3 +
-                                          size_t(c)] /
-                                       255.0;
-                            last.at(x, y)[c] = float(
-                                v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+                            double v =
+                                px[(size_t(fb_h_ - 1 - y) * size_t(fb_w_) + size_t(x)) * 3 + size_t(c)] /
+                                255.0;
+                            last.at(x, y)[c] =
+                                float(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
                         }
                 write_png(out, last, 0.0);
             } else {

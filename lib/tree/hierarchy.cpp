@@ -176,7 +176,8 @@ GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchySt
                         double wi = merge_weight(ni.g), wj = merge_weight(nj.g);
                         c *= wi + wj > 0 ? wi * wj / (wi + wj) : 0.0;
                     }
-                    uint32_t a = uint32_t(std::min<size_t>(i, x.index)), b = uint32_t(std::max<size_t>(i, x.index));
+                    uint32_t a = uint32_t(std::min<size_t>(i, x.index)),
+                             b = uint32_t(std::max<size_t>(i, x.index));
                     per[i].push_back({c, a, b});
                 }
             }
@@ -199,7 +200,8 @@ GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchySt
             uint32_t id = uint32_t(tree.nodes.size());
             tree.nodes[ia].parent = tree.nodes[ib].parent = id;
             Cholesky c(m.g.cov);
-            if (!c.ok) fail("merging nodes %u and %u gave a covariance that is not positive definite", ia, ib);
+            if (!c.ok)
+                fail("merging nodes %u and %u gave a covariance that is not positive definite", ia, ib);
             precision.push_back(c.inverse());
             tree.nodes.push_back(m);
             next.push_back(id);

@@ -40,7 +40,8 @@ TEST(Hierarchy, SymmetricKlIsTheSumOfBothDirectionsAndZeroOnItself) {
     std::mt19937_64 rng(5);
     for (int i = 0; i < 50; ++i) {
         Gaussian a = random_gaussian(rng), b = random_gaussian(rng);
-        EXPECT_NEAR(symmetric_kl(a, b), kl_divergence(a, b) + kl_divergence(b, a), 1e-9 * (1 + symmetric_kl(a, b)));
+        EXPECT_NEAR(symmetric_kl(a, b), kl_divergence(a, b) + kl_divergence(b, a),
+                    1e-9 * (1 + symmetric_kl(a, b)));
         EXPECT_NEAR(symmetric_kl(a, a), 0.0, 1e-9);
         EXPECT_GT(kl_divergence(a, b), 0.0);
         EXPECT_NEAR(symmetric_kl(a, b), symmetric_kl(b, a), 1e-9 * symmetric_kl(a, b));
@@ -76,7 +77,12 @@ TEST(Hierarchy, EveryNodePreservesPowerAndMomentsOfItsLeaves) {
     check_tree_structure(t, "tree");
     for (size_t i = 0; i < 700; ++i) EXPECT_EQ(t.nodes[i].g.mean, gmm.components[i].mean);
     // Accumulate the leaves' power, weight, first and second moments bottom-up directly.
-    struct Acc { glm::dvec3 power{0.0}; double w = 0, em = 0; glm::dvec3 m1{0.0}; Sym3 m2; };
+    struct Acc {
+        glm::dvec3 power{0.0};
+        double w = 0, em = 0;
+        glm::dvec3 m1{0.0};
+        Sym3 m2;
+    };
     std::vector<Acc> acc(t.nodes.size());
     for (size_t i = 0; i < t.nodes.size(); ++i) {
         const TreeNode &n = t.nodes[i];
@@ -188,7 +194,9 @@ TEST(Hierarchy, DeterministicAcrossThreadCountsAndFileRoundTrip) {
     // too), the Gaussians to the precision of the file's numbers.
     ASSERT_EQ(r.nodes.size(), a.nodes.size());
     EXPECT_EQ(r.leaf_count, a.leaf_count);
-    auto near = [](double x, double y) { return std::fabs(x - y) <= 1e-6 * std::max(std::fabs(y), 1e-30) + 1e-30; };
+    auto near = [](double x, double y) {
+        return std::fabs(x - y) <= 1e-6 * std::max(std::fabs(y), 1e-30) + 1e-30;
+    };
     for (size_t i = 0; i < a.nodes.size(); ++i) {
         SCOPED_TRACE(i);
         const TreeNode &x = r.nodes[i], &y = a.nodes[i];

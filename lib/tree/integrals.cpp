@@ -29,8 +29,7 @@ RayQuadratic ray_quadratic(const RayGaussian &g, const glm::dvec3 &o, const glm:
     return q;
 }
 
-double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigma, double t0,
-                        double t1) {
+double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigma, double t0, double t1) {
     if (!(t1 > t0)) return 0.0;
     const double a = q.a;
     // exp(-sigma t) folds into the quadratic: the peak moves to ts = tc - sigma/a.
@@ -48,8 +47,7 @@ double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigm
         return k * std::exp(log_integrand(t0)) * (erfcx(u0) - tail);
     }
     if (u1 <= 0) {  // peak after the segment: integrand increasing
-        return k * std::exp(log_integrand(t1)) *
-               (erfcx(-u1) - erfcx(-u0) * std::exp((u1 - u0) * (u1 + u0)));
+        return k * std::exp(log_integrand(t1)) * (erfcx(-u1) - erfcx(-u0) * std::exp((u1 - u0) * (u1 + u0)));
     }
     // Peak inside: erf(u1) - erf(u0) = 2 - erfc(u1) - erfc(-u0), both terms in [0, 1].
     // erfc(6) = 2e-17 is below half an ulp of 2: far tails cost no special function.
@@ -59,11 +57,11 @@ double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigm
 }
 
 glm::dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const glm::dvec3 &sigma_t,
-                           double t0, double t1) {
+                                double t0, double t1) {
     glm::dvec3 r;
     r.x = segment_integral(g, q, sigma_t.x, t0, t1);
     r.y = sigma_t.y == sigma_t.x ? r.x : segment_integral(g, q, sigma_t.y, t0, t1);
-    r.z = sigma_t.z == sigma_t.x ? r.x
+    r.z = sigma_t.z == sigma_t.x   ? r.x
           : sigma_t.z == sigma_t.y ? r.y
                                    : segment_integral(g, q, sigma_t.z, t0, t1);
     return r;

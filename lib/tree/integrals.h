@@ -15,8 +15,8 @@ namespace vp {
 // A Gaussian prepared for ray integrals.
 struct RayGaussian {
     glm::dvec3 mean{0.0};
-    Sym3 precision;     // Sigma^-1
-    double norm = 0;    // (2 pi)^-3/2 |Sigma|^-1/2
+    Sym3 precision;   // Sigma^-1
+    double norm = 0;  // (2 pi)^-3/2 |Sigma|^-1/2
     // From a covariance; false if it is not positive definite.
     bool prepare(const glm::dvec3 &mean, const Sym3 &cov);
 };
@@ -32,11 +32,10 @@ RayQuadratic ray_quadratic(const RayGaussian &g, const glm::dvec3 &o, const glm:
 
 // ∫_{t0}^{t1} exp(-sigma t) N(o + t d) dt for one attenuation coefficient sigma >= 0.
 // Requires 0 <= t0 <= t1; t1 may be +infinity.
-double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigma, double t0,
-                        double t1);
+double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigma, double t0, double t1);
 // Per RGB channel of sigma_t (channels with equal sigma share the work).
 glm::dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const glm::dvec3 &sigma_t,
-                           double t0, double t1);
+                                double t0, double t1);
 
 // Upper bound on the integral of N along any line whose minimum squared Mahalanobis
 // distance is m2 (docs/method.md §10.4): exp(-m2/2) / (2 pi sqrt(lambda2 lambda3)), lambda2 <= lambda3 the

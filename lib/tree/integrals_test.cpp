@@ -12,8 +12,8 @@ using namespace vp;
 
 namespace {
 // Adaptive Simpson on [a, b] with the absolute tolerance tol.
-double simpson(const std::function<double(double)> &f, double a, double b, double fa, double fm,
-               double fb, double whole, double tol, int depth) {
+double simpson(const std::function<double(double)> &f, double a, double b, double fa, double fm, double fb,
+               double whole, double tol, int depth) {
     double m = 0.5 * (a + b), lm = 0.5 * (a + m), rm = 0.5 * (m + b);
     double flm = f(lm), frm = f(rm);
     double left = (m - a) / 6 * (fa + 4 * flm + fm), right = (b - m) / 6 * (fm + 4 * frm + fb);
@@ -173,7 +173,8 @@ TEST(Integrals, NaiveFormCancelsWhereStableFormDoesNot) {
     double q = quadrature(f, t0, t1), c = closed(f, t0, t1);
     EXPECT_NEAR(c / q, 1.0, 1e-9);
     double s = 0.1 * std::sqrt(2.0);
-    double naive = std::exp(-0.5 * 0.25) / (2 * M_PI * 0.01) * 0.5 * (std::erf((t1 - 1) / s) - std::erf((t0 - 1) / s));
+    double naive =
+        std::exp(-0.5 * 0.25) / (2 * M_PI * 0.01) * 0.5 * (std::erf((t1 - 1) / s) - std::erf((t0 - 1) / s));
     EXPECT_GT(std::fabs(naive / q - 1.0), 1e-3);
 }
 
@@ -184,7 +185,8 @@ TEST(Integrals, ZeroExtinctionWholeLineIsTheMarginal) {
         // Put the origin far behind so [0, inf) covers the whole Gaussian.
         f.o = f.mean - 40.0 * f.d + 0.2 * glm::dvec3(0.3, -0.1, 0.2);
         // The 2D marginal on the plane normal to d at the line's crossing point.
-        glm::dvec3 e1 = glm::normalize(glm::cross(f.d, std::fabs(f.d.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0)));
+        glm::dvec3 e1 = glm::normalize(
+            glm::cross(f.d, std::fabs(f.d.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0)));
         glm::dvec3 e2 = glm::cross(f.d, e1);
         dmat3 sm = f.cov.mat();
         double s11 = glm::dot(e1, sm * e1), s12 = glm::dot(e1, sm * e2), s22 = glm::dot(e2, sm * e2);

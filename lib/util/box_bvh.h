@@ -13,8 +13,8 @@ namespace vp {
 struct Box {
     glm::vec3 lo{0.f}, hi{0.f};
     bool overlaps(const Box &o) const {
-        return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y &&
-               lo.z <= o.hi.z && o.lo.z <= hi.z;
+        return lo.x <= o.hi.x && o.lo.x <= hi.x && lo.y <= o.hi.y && o.lo.y <= hi.y && lo.z <= o.hi.z &&
+               o.lo.z <= hi.z;
     }
 };
 
@@ -39,8 +39,8 @@ public:
                 for (uint32_t i = n.first; i < n.first + n.count; ++i)
                     if (boxes_[i].overlaps(q)) f(items_[i]);
             } else {
-                stack[top++] = n.first;                                    // right child
-                stack[top++] = uint32_t(&n - nodes_.data()) + 1;           // left child first
+                stack[top++] = n.first;                           // right child
+                stack[top++] = uint32_t(&n - nodes_.data()) + 1;  // left child first
             }
         }
     }

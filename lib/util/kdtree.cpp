@@ -83,8 +83,7 @@ PointKdTree::PointKdTree(const std::vector<glm::vec3> &points, uint32_t leaf_siz
     depth_ = D{nodes_}.go(0);
 }
 
-void PointKdTree::knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &out,
-                      float max_dist2) const {
+void PointKdTree::knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &out, float max_dist2) const {
     out.clear();
     if (k == 0 || nodes_.empty()) return;
     // The best k so far, sorted by (dist2, index).

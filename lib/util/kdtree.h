@@ -15,8 +15,8 @@ namespace vp {
 class PointKdTree {
 public:
     struct Node {
-        uint32_t begin = 0, end = 0;  // range in order()
-        uint32_t left = 0, right = 0; // child node indices; 0 for a leaf (the root is 0)
+        uint32_t begin = 0, end = 0;   // range in order()
+        uint32_t left = 0, right = 0;  // child node indices; 0 for a leaf (the root is 0)
         float split = 0;
         uint8_t axis = 0;
         bool is_leaf() const { return left == 0; }

@@ -7,8 +7,8 @@ namespace vp {
 
 Sym3 Sym3::from_mat(const dmat3 &m) {
     // glm is column-major: m[col][row].
-    return {m[0][0], 0.5 * (m[1][0] + m[0][1]), 0.5 * (m[2][0] + m[0][2]), m[1][1],
-            0.5 * (m[2][1] + m[1][2]), m[2][2]};
+    return {m[0][0], 0.5 * (m[1][0] + m[0][1]), 0.5 * (m[2][0] + m[0][2]),
+            m[1][1], 0.5 * (m[2][1] + m[1][2]), m[2][2]};
 }
 
 dmat3 Sym3::mat() const { return dmat3(xx, xy, xz, xy, yy, yz, xz, yz, zz); }

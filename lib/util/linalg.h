@@ -49,9 +49,9 @@ struct Cholesky {
     bool ok = false;
     double l00 = 0, l10 = 0, l11 = 0, l20 = 0, l21 = 0, l22 = 0;
     explicit Cholesky(const Sym3 &s);
-    double log_det() const;               // log|S|
+    double log_det() const;                             // log|S|
     glm::dvec3 solve_lower(const glm::dvec3 &b) const;  // L⁻¹ b
-    double mahalanobis2(const glm::dvec3 &d) const;  // dᵀ S⁻¹ d
+    double mahalanobis2(const glm::dvec3 &d) const;     // dᵀ S⁻¹ d
     Sym3 inverse() const;
 };
 

@@ -53,9 +53,15 @@ TEST(Linalg, EigenReconstructsAndQuaternionMatches) {
         glm::dvec4 q = quaternion_from_rotation(e.vectors);
         double w = q[0], x = q[1], y = q[2], z = q[3];
         dmat3 R;  // R[col][row]
-        R[0][0] = 1 - 2 * (y * y + z * z); R[1][0] = 2 * (x * y - w * z); R[2][0] = 2 * (x * z + w * y);
-        R[0][1] = 2 * (x * y + w * z); R[1][1] = 1 - 2 * (x * x + z * z); R[2][1] = 2 * (y * z - w * x);
-        R[0][2] = 2 * (x * z - w * y); R[1][2] = 2 * (y * z + w * x); R[2][2] = 1 - 2 * (x * x + y * y);
+        R[0][0] = 1 - 2 * (y * y + z * z);
+        R[1][0] = 2 * (x * y - w * z);
+        R[2][0] = 2 * (x * z + w * y);
+        R[0][1] = 2 * (x * y + w * z);
+        R[1][1] = 1 - 2 * (x * x + z * z);
+        R[2][1] = 2 * (y * z - w * x);
+        R[0][2] = 2 * (x * z - w * y);
+        R[1][2] = 2 * (y * z + w * x);
+        R[2][2] = 1 - 2 * (x * x + y * y);
         for (int i = 0; i < 3; ++i)
             for (int j = 0; j < 3; ++j) EXPECT_NEAR(R[i][j], e.vectors[i][j], 1e-9);
     }

@@ -52,7 +52,8 @@ void Progress::add(uint64_t n, const std::string &status) {
 
 void Progress::set(uint64_t d, const std::string &status) {
     uint64_t old = done_.load();
-    if (d >= old) add(d - old, status);
+    if (d >= old)
+        add(d - old, status);
     else {
         done_.store(d);
         add(0, status);
@@ -89,9 +90,12 @@ void Progress::draw(uint64_t d, const std::string &status, bool final) {
         std::snprintf(head, sizeof head, "%s %llu%s%s", label_.c_str(), (unsigned long long)d,
                       unit_.empty() ? "" : " ", unit_.c_str());
     }
-    std::string line = tool_name() + ": " + head + strprintf("  %.1f s", t) + (status.empty() ? "" : "  " + status);
-    if (tty_) std::fprintf(stderr, "\r\033[K%s%s", line.c_str(), final ? "\n" : "");
-    else std::fprintf(stderr, "%s\n", line.c_str());
+    std::string line =
+        tool_name() + ": " + head + strprintf("  %.1f s", t) + (status.empty() ? "" : "  " + status);
+    if (tty_)
+        std::fprintf(stderr, "\r\033[K%s%s", line.c_str(), final ? "\n" : "");
+    else
+        std::fprintf(stderr, "%s\n", line.c_str());
 }
 
 }  // namespace vp

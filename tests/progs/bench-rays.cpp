@@ -23,7 +23,8 @@ int main(int argc, char **argv) {
     int threads = argc == 4 ? std::atoi(argv[3]) : 0;
     std::unique_ptr<tbb::global_control> limit;
     if (threads > 0)
-        limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
+        limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                      size_t(threads));
     try {
         vp::Scene scene = vp::load_scene(argv[1]);
         vp::Accel accel(scene);

@@ -66,7 +66,8 @@ void write_npy(const std::string &path, const std::vector<double> &v, size_t row
 std::vector<double> read_npy(const std::string &path, size_t expect) {
     std::ifstream f(path, std::ios::binary);
     char magic[10];
-    if (!f.read(magic, 10) || std::memcmp(magic, "\x93NUMPY", 6) != 0) fail("%s: not a .npy file", path.c_str());
+    if (!f.read(magic, 10) || std::memcmp(magic, "\x93NUMPY", 6) != 0)
+        fail("%s: not a .npy file", path.c_str());
     uint16_t hl;
     std::memcpy(&hl, magic + 8, 2);
     std::string header(hl, ' ');
@@ -116,7 +117,8 @@ int main(int argc, char **argv) {
         if (cmd == "from-npy" && argc == 5) {
             std::string pre = argv[3];
             size_t k = std::strtoull(argv[4], nullptr, 10);
-            std::vector<double> w = read_npy(pre + ".weights.npy", k), m = read_npy(pre + ".means.npy", 3 * k),
+            std::vector<double> w = read_npy(pre + ".weights.npy", k),
+                                m = read_npy(pre + ".means.npy", 3 * k),
                                 c = read_npy(pre + ".covs.npy", 9 * k);
             Gmm g;
             g.meta.set("source", "from-npy");
@@ -174,7 +176,8 @@ int main(int argc, char **argv) {
                 IterationStats st = em_iteration(tree, cut, mix, feed.inv_paths(), em);
                 F = st.F / W;
                 if (!quiet())
-                    std::fprintf(stderr, "plain-em: iter %d bound %.6f %.2f s\n", it + 1, F, now_seconds() - t0);
+                    std::fprintf(stderr, "plain-em: iter %d bound %.6f %.2f s\n", it + 1, F,
+                                 now_seconds() - t0);
                 if (F - F_old < eps && it > 0) {
                     ++it;
                     break;
@@ -186,10 +189,12 @@ int main(int argc, char **argv) {
             out.meta.set("iterations", std::to_string(it));
             out.components = mix.to_gaussians();
             write_gmm(output, out);
-            std::printf("iterations=%d\nbound=%.6f\nbuild_s=%.3f\nem_s=%.3f\ntotal_s=%.3f\nper_iteration_s=%.5f\n",
-                        it, F, t_build, t_em, now_seconds() - t0, it ? t_em / it : 0.0);
+            std::printf(
+                "iterations=%d\nbound=%.6f\nbuild_s=%.3f\nem_s=%.3f\ntotal_s=%.3f\nper_iteration_s=%.5f\n",
+                it, F, t_build, t_em, now_seconds() - t0, it ? t_em / it : 0.0);
             return 0;
         }
-        fail("usage: fit-bench loglik|plain-em|npy|gmm-npy|from-npy ... (bad arguments for '%s')", cmd.c_str());
+        fail("usage: fit-bench loglik|plain-em|npy|gmm-npy|from-npy ... (bad arguments for '%s')",
+             cmd.c_str());
     });
 }

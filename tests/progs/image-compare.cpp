@@ -25,16 +25,13 @@ int main(int argc, char **argv) {
         cli.parse(argc, argv);
         vp::Image got = vp::read_exr(got_path), want = vp::read_exr(want_path);
         if (got.width != want.width || got.height != want.height) {
-            std::printf("size mismatch: %dx%d vs %dx%d\n", got.width, got.height, want.width,
-                        want.height);
+            std::printf("size mismatch: %dx%d vs %dx%d\n", got.width, got.height, want.width, want.height);
             return 2;
         }
         for (float &v : got.rgb) v = float(v * scale);
         auto e = vp::test::image_error(got, want);
-        std::printf("max_rel=%.6g rel_l1=%.6g sum_ratio=%.6g\n", e.max_rel_peak, e.rel_l1,
-                    e.sum_ratio);
-        bool bad = (max_rel >= 0 && !(e.max_rel_peak <= max_rel)) ||
-                   (rel_l1 >= 0 && !(e.rel_l1 <= rel_l1)) ||
+        std::printf("max_rel=%.6g rel_l1=%.6g sum_ratio=%.6g\n", e.max_rel_peak, e.rel_l1, e.sum_ratio);
+        bool bad = (max_rel >= 0 && !(e.max_rel_peak <= max_rel)) || (rel_l1 >= 0 && !(e.rel_l1 <= rel_l1)) ||
                    (sum >= 0 && !(std::fabs(e.sum_ratio - 1) <= sum));
         return bad ? 1 : 0;
     });

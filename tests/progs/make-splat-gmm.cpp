@@ -25,9 +25,9 @@ dmat3 random_rotation(std::mt19937_64 &rng) {
     glm::dvec4 q(n(rng), n(rng), n(rng), n(rng));
     q = glm::normalize(q);
     double w = q.x, x = q.y, y = q.z, z = q.w;
-    return dmat3(1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y),
-                 2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x),
-                 2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y));
+    return dmat3(1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y), 2 * (x * y - w * z),
+                 1 - 2 * (x * x + z * z), 2 * (y * z + w * x), 2 * (x * z + w * y), 2 * (y * z - w * x),
+                 1 - 2 * (x * x + y * y));
 }
 
 Gaussian merge(const Gaussian &a, const Gaussian &b) {
@@ -57,8 +57,7 @@ GmmTree build_tree(const Gmm &gmm) {
         box_of(g, n.box_min, n.box_max);
         t.nodes.push_back(n);
     }
-    std::function<uint32_t(std::vector<uint32_t>)> build =
-        [&](std::vector<uint32_t> idx) -> uint32_t {
+    std::function<uint32_t(std::vector<uint32_t>)> build = [&](std::vector<uint32_t> idx) -> uint32_t {
         if (idx.size() == 1) return idx[0];
         glm::dvec3 lo(1e300), hi(-1e300);
         for (uint32_t i : idx) {
@@ -68,10 +67,9 @@ GmmTree build_tree(const Gmm &gmm) {
         glm::dvec3 ext = hi - lo;
         int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
         size_t half = idx.size() / 2;
-        std::nth_element(idx.begin(), idx.begin() + long(half), idx.end(),
-                         [&](uint32_t a, uint32_t b) {
-                             return t.nodes[a].g.mean[axis] < t.nodes[b].g.mean[axis];
-                         });
+        std::nth_element(idx.begin(), idx.begin() + long(half), idx.end(), [&](uint32_t a, uint32_t b) {
+            return t.nodes[a].g.mean[axis] < t.nodes[b].g.mean[axis];
+        });
         uint32_t l = build(std::vector<uint32_t>(idx.begin(), idx.begin() + long(half)));
         uint32_t r = build(std::vector<uint32_t>(idx.begin() + long(half), idx.end()));
         TreeNode n;
@@ -95,15 +93,13 @@ GmmTree build_tree(const Gmm &gmm) {
 
 int main(int argc, char **argv) {
     return run_tool("make-splat-gmm", argc, argv, [&]() {
-        Cli cli("make-splat-gmm",
-                "Write a synthetic caustic-like GMM (and optionally a GMM tree over it).");
+        Cli cli("make-splat-gmm", "Write a synthetic caustic-like GMM (and optionally a GMM tree over it).");
         std::string out, tree, shift = "0,0,0";
         size_t k = 4096;
         cli.add_seed(1);
         auto &app = cli.app();
         app.add_option("output", out, "GMM file to write")->required();
-        app.add_option("-k", k, "Number of components")
-            ->check(CLI::Range(size_t(1), size_t(1) << 26));
+        app.add_option("-k", k, "Number of components")->check(CLI::Range(size_t(1), size_t(1) << 26));
         app.add_option("--shift", shift, "Offset added to every mean (animation frames)");
         app.add_option("--tree", tree, "Also write a GMM tree over the components");
         cli.parse(argc, argv);
@@ -129,8 +125,7 @@ int main(int argc, char **argv) {
                 g.power = glm::dvec3(4.0, 3.5, 2.0) / double(beam);
             } else {
                 g.mean = {u(rng), u(rng), u(rng)};
-                sd = fog_sd *
-                     glm::dvec3(0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng));
+                sd = fog_sd * glm::dvec3(0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng), 0.6 + 0.8 * u01(rng));
                 sd.x *= 1.0 + 2.0 * u01(rng);
                 g.power = glm::dvec3(0.8, 0.9, 1.0) * (2.0 * u01(rng)) / double(k - beam);
             }

@@ -48,8 +48,10 @@ struct Synth {
             p.power = glm::vec3(1.f);
             p.depth = uint16_t(rng() % 4);
         }
-        if (unit) p.power = glm::vec3(1.f);
-        else p.power *= float(0.8 + 0.4 * u(rng));
+        if (unit)
+            p.power = glm::vec3(1.f);
+        else
+            p.power *= float(0.8 + 0.4 * u(rng));
         double ct = 2 * u(rng) - 1, st = std::sqrt(std::max(0.0, 1 - ct * ct)), ph = 2 * M_PI * u(rng);
         p.dir = glm::vec3(float(st * std::cos(ph)), float(st * std::sin(ph)), float(ct));
         return p;
@@ -69,7 +71,8 @@ int main(int argc, char **argv) {
         app.add_option("-n,--photons", n, "Photons to write");
         app.add_option("--caustic", caustic, "Fraction of caustic photons")->check(CLI::Range(0.0, 1.0));
         app.add_flag("--unit-power", unit, "Every photon has power (1,1,1)");
-        app.add_option("--batch", batch, "Photons per batch")->check(CLI::Range(uint64_t(1), uint64_t(1) << 24));
+        app.add_option("--batch", batch, "Photons per batch")
+            ->check(CLI::Range(uint64_t(1), uint64_t(1) << 24));
         app.add_option("--skip", skip, "Draw and drop this many photons first");
         cli.add_seed(1);
         cli.add_force();
