@@ -113,7 +113,7 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             diffuse_before = true;
             if (++depth >= opt_.max_depth) return;
             o = x;
-            d = sample_sphere(rng.uniform(), rng.uniform());
+            d = sample_sphere(rng);
             continue;
         }
         if (scattering) beta *= FreeFlight(*med).pass_weight(beta, h.t);
@@ -139,7 +139,7 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             Rgb beta_new = beta * mat.albedo;
             if (!roulette(beta, beta_new, rng)) return;
             beta = beta_new;
-            d = Frame(ns).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+            d = Frame(ns).to_world(sample_cosine_hemisphere(rng));
             if (glm::dot(d, ng) <= 0) return;  // below the true surface (shading normal)
             break;
         }

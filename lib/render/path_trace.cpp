@@ -92,7 +92,7 @@ glm::dvec3 Renderer::path_radiance(const Ray &ray_in, Rng &rng) const {
                 const glm::dvec3 p = ray.o + t * ray.d;
                 beta *= med->sigma_s * med->transmittance(t) / flight_pdf(*med, beta, t, true);
                 L += beta * next_event(p, nullptr, glm::dvec3(0.0), medium, rng);
-                const glm::dvec3 d = sample_sphere(rng.uniform(), rng.uniform());
+                const glm::dvec3 d = sample_sphere(rng);
                 pdf_dir = kInvFourPi;
                 specular = false;
                 prev_p = p;
@@ -125,8 +125,7 @@ glm::dvec3 Renderer::path_radiance(const Ray &ray_in, Rng &rng) const {
             case MaterialType::Diffuse: {
                 const glm::dvec3 n = hit.ns_facing();
                 L += beta * mat.albedo * next_event(hit.p, &hit, n, medium, rng);
-                const glm::dvec3 d =
-                    Frame(n).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+                const glm::dvec3 d = Frame(n).to_world(sample_cosine_hemisphere(rng));
                 if (glm::dot(d, hit.ng_facing()) <= 0) return L;  // below the true surface
                 beta *= mat.albedo;
                 pdf_dir = glm::dot(d, n) / kPi;

@@ -139,8 +139,7 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
                 glm::dvec3 g(0.0);
                 const Frame frame(n);
                 for (int i = 0; i < opt_.final_gather; ++i) {
-                    const glm::dvec3 d =
-                        frame.to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+                    const glm::dvec3 d = frame.to_world(sample_cosine_hemisphere(rng));
                     if (glm::dot(d, hit.ng_facing()) <= 0) continue;
                     trace({hit.spawn(d), d}, medium, throughput * mat.albedo, distance, depth, rng, stats,
                           segments, g, true);

@@ -79,7 +79,7 @@ Emission sample_light(const Light &l, Rng &rng) {
     switch (l.type) {
     case LightType::Point:
         e.origin = l.position;
-        e.dir = sample_sphere(rng.uniform(), rng.uniform());
+        e.dir = sample_sphere(rng);
         break;
     case LightType::Spot: {
         double c = sample_spot_cos(l, rng), s = std::sqrt(std::max(0.0, 1.0 - c * c));
@@ -92,18 +92,18 @@ Emission sample_light(const Light &l, Rng &rng) {
         double a = rng.uniform() - 0.5, b = rng.uniform() - 0.5;
         glm::dvec3 n = glm::normalize(glm::cross(l.edge_u, l.edge_v));
         e.origin = off_surface(l.position + a * l.edge_u + b * l.edge_v, n);
-        e.dir = Frame(n).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+        e.dir = Frame(n).to_world(sample_cosine_hemisphere(rng));
         break;
     }
     case LightType::Sphere: {
         const double u1 = rng.uniform(), u2 = rng.uniform();
         glm::dvec3 n = sample_sphere(u2, u1);
         e.origin = off_surface(l.position + l.radius * n, n);
-        e.dir = Frame(n).to_world(sample_cosine_hemisphere(rng.uniform(), rng.uniform()));
+        e.dir = Frame(n).to_world(sample_cosine_hemisphere(rng));
         break;
     }
     case LightType::Directional: {
-        glm::dvec2 q = sample_disc(rng.uniform(), rng.uniform()) * l.radius;
+        glm::dvec2 q = sample_disc(rng) * l.radius;
         Frame f(l.direction);
         e.origin = l.position + q.x * f.t + q.y * f.b;
         e.dir = l.direction;

@@ -41,6 +41,13 @@ public:
         uint64_t hi = next_u32(), lo = next_u32();
         return double(((hi << 32) | lo) >> 11) * 0x1.0p-53;
     }
+    // Two draws for a 2D sample, the second one as the first coordinate: the order GCC
+    // evaluated f(rng.uniform(), rng.uniform()) in, which every output so far was made with,
+    // spelt out so that every compiler draws the same numbers.
+    void uniform2(double &u1, double &u2) {
+        u2 = uniform();
+        u1 = uniform();
+    }
     // Uniform in (0, 1]: safe under log().
     double uniform_open0() { return 1.0 - uniform(); }
 

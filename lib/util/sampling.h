@@ -5,6 +5,8 @@
 
 #include <glm/glm.hpp>
 
+#include "util/rng.h"
+
 namespace vp {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -47,6 +49,23 @@ inline glm::dvec2 sample_disc(double u1, double u2) {
         phi = kPi / 2 - (kPi / 4) * (a / b);
     }
     return {r * std::cos(phi), r * std::sin(phi)};
+}
+
+// The samplers above from two draws of rng, in Rng::uniform2's order.
+inline glm::dvec3 sample_sphere(Rng &rng) {
+    double u1, u2;
+    rng.uniform2(u1, u2);
+    return sample_sphere(u1, u2);
+}
+inline glm::dvec3 sample_cosine_hemisphere(Rng &rng) {
+    double u1, u2;
+    rng.uniform2(u1, u2);
+    return sample_cosine_hemisphere(u1, u2);
+}
+inline glm::dvec2 sample_disc(Rng &rng) {
+    double u1, u2;
+    rng.uniform2(u1, u2);
+    return sample_disc(u1, u2);
 }
 
 }  // namespace vp

@@ -40,7 +40,7 @@ int main(int argc, char **argv) {
             for (uint64_t i = c * chunk; i < std::min(n, (c + 1) * chunk); ++i) {
                 glm::dvec3 o = lo + (hi - lo) * glm::dvec3(rng.uniform(), rng.uniform(), rng.uniform());
                 vp::SurfaceHit hit;
-                h += accel.intersect({o, vp::sample_sphere(rng.uniform(), rng.uniform())}, hit);
+                h += accel.intersect({o, vp::sample_sphere(rng)}, hit);
             }
         });
         double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
