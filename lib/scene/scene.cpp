@@ -553,31 +553,85 @@ int default_exterior(const Scene &scene, const Shape &s, const Node &n) {
     n.error("the shape crosses the boundary of the default medium's region: give its \"exterior\" medium");
 }
 
-void parse_shape(Scene &scene, const Node &n, size_t index) {
-    Obj o(n, "a shape");
-    Shape s;
-    std::string type = o.string("type");
-    s.name = o.string("name", "shapes[" + std::to_string(index) + "]");
-    Xform x = parse_transform(o);
-    s.material = material_ref(scene, o, s.name);
-    bool can_bound = true;  // may have an interior medium
+void parse_sphere(Obj &o, const Xform &x, Shape &s) {
+    s.type = ShapeType::Sphere;
+    s.center = o.vec3("center", glm::dvec3(0.0));
+    s.radius = o.number_in("radius", std::nullopt, 0, HUGE_VAL, true);
+    double k = x.uniform_scale();
+    if (k < 0) o.get("transform").error("a sphere allows only uniform scaling (use a mesh or bumpy_sphere)");
+    s.center = x.point(s.center);
+    s.radius *= k;
+    s.closed = true;
+}
+
+void parse_mesh_shape(Obj &o, const Node &n, Shape &s) {
+    s.type = ShapeType::Mesh;
+    Node f = o.get("file");
+    std::string file = join_path(n.ctx->base_dir, f.string());
+    try {
+        s.mesh = load_mesh(file);
+    } catch (const Error &e) {
+        f.error("%s", e.what());
+    }
+    if (o.has("smooth") && !o.get("smooth").j->is_boolean()) o.get("smooth").error("expected true or false");
+    if (o.has("smooth") && !o.get("smooth").j->get<bool>()) s.mesh.normals.clear();
+    s.closed = s.mesh.open_edges() == 0;
+}
+
+void parse_bumpy_sphere(Obj &o, Shape &s) {
+    s.type = ShapeType::BumpySphere;
+    BumpySphereParams p;
+    p.center = o.vec3("center", glm::dvec3(0.0));
+    p.radius = o.number_in("radius", std::nullopt, 0, HUGE_VAL, true);
+    p.amplitude = o.number_in("amplitude", 0.1, 0, 0.9);
+    p.frequency = o.number_in("frequency", 3.0, 0, 1e4, true);
+    p.octaves = int(o.integer("octaves", 2, 1, 16));
+    p.seed = uint64_t(o.integer("seed", 1, 0, (1ll << 53)));
+    p.subdivisions = int(o.integer("subdivisions", 6, 0, 8));
+    s.mesh = make_bumpy_sphere(p);
+    s.closed = true;
+}
+
+void parse_heightfield(Obj &o, Shape &s) {
+    s.type = ShapeType::Heightfield;
+    HeightfieldParams p;
+    p.center = o.vec3("center", glm::dvec3(0.0));
+    Node sz = o.get("size");
+    p.size = sz.vec2();
+    if (!(p.size.x > 0 && p.size.y > 0)) sz.error("both sizes must be > 0");
+    if (o.has("resolution")) {
+        Node r = o.get("resolution");
+        if (!r.j->is_array() || r.j->size() != 2) r.error("expected [nx, nz]");
+        p.nx = int(r.at(0).integer(1, 8192));
+        p.nz = int(r.at(1).integer(1, 8192));
+        if (double(p.nx) * p.nz > 4.2e6) r.error("at most 4.2 million cells (2048 x 2048)");
+    }
+    p.time = o.number("time", 0.0);
+    p.gravity = o.number_in("gravity", 9.81, 0, HUGE_VAL);
+    parse_waves(o, p);
+    if (o.has("bottom")) {
+        Node b = o.get("bottom");
+        p.bottom = b.number();
+        p.closed = true;
+        if (!(p.bottom < heightfield_min(p)))
+            b.error("must lie below the lowest possible trough, y = %g", heightfield_min(p));
+    }
+    s.mesh = make_heightfield(p);
+    s.closed = p.closed;
+}
+
+// The shape's geometry by its type (transformed by x); false when it is open by construction
+// and cannot bound a medium.
+bool parse_geometry(const std::string &type, Obj &o, const Node &n, const Xform &x, Shape &s) {
     if (type == "sphere") {
-        s.type = ShapeType::Sphere;
-        s.center = o.vec3("center", glm::dvec3(0.0));
-        s.radius = o.number_in("radius", std::nullopt, 0, HUGE_VAL, true);
-        double k = x.uniform_scale();
-        if (k < 0)
-            o.get("transform").error("a sphere allows only uniform scaling (use a mesh or bumpy_sphere)");
-        s.center = x.point(s.center);
-        s.radius *= k;
-        s.closed = true;
+        parse_sphere(o, x, s);
     } else if (type == "rectangle") {
         s.type = ShapeType::Rectangle;
         glm::dvec3 c = o.vec3("center", glm::dvec3(0.0)), u = o.vec3("edge_u"), v = o.vec3("edge_v");
         if (!(glm::length(glm::cross(u, v)) > 0))
             o.get("edge_v").error("edge_u and edge_v must span a rectangle");
         s.mesh = make_rectangle(c, u, v);
-        can_bound = false;
+        return false;
     } else if (type == "box") {
         s.type = ShapeType::Box;
         glm::dvec3 lo = o.vec3("min"), hi = o.vec3("max");
@@ -586,63 +640,21 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         s.mesh = make_box(lo, hi);
         s.closed = true;
     } else if (type == "mesh") {
-        s.type = ShapeType::Mesh;
-        Node f = o.get("file");
-        std::string file = join_path(n.ctx->base_dir, f.string());
-        try {
-            s.mesh = load_mesh(file);
-        } catch (const Error &e) {
-            f.error("%s", e.what());
-        }
-        if (o.has("smooth") && !o.get("smooth").j->is_boolean())
-            o.get("smooth").error("expected true or false");
-        if (o.has("smooth") && !o.get("smooth").j->get<bool>()) s.mesh.normals.clear();
-        s.closed = s.mesh.open_edges() == 0;
+        parse_mesh_shape(o, n, s);
     } else if (type == "bumpy_sphere") {
-        s.type = ShapeType::BumpySphere;
-        BumpySphereParams p;
-        p.center = o.vec3("center", glm::dvec3(0.0));
-        p.radius = o.number_in("radius", std::nullopt, 0, HUGE_VAL, true);
-        p.amplitude = o.number_in("amplitude", 0.1, 0, 0.9);
-        p.frequency = o.number_in("frequency", 3.0, 0, 1e4, true);
-        p.octaves = int(o.integer("octaves", 2, 1, 16));
-        p.seed = uint64_t(o.integer("seed", 1, 0, (1ll << 53)));
-        p.subdivisions = int(o.integer("subdivisions", 6, 0, 8));
-        s.mesh = make_bumpy_sphere(p);
-        s.closed = true;
+        parse_bumpy_sphere(o, s);
     } else if (type == "heightfield") {
-        s.type = ShapeType::Heightfield;
-        HeightfieldParams p;
-        p.center = o.vec3("center", glm::dvec3(0.0));
-        Node sz = o.get("size");
-        p.size = sz.vec2();
-        if (!(p.size.x > 0 && p.size.y > 0)) sz.error("both sizes must be > 0");
-        if (o.has("resolution")) {
-            Node r = o.get("resolution");
-            if (!r.j->is_array() || r.j->size() != 2) r.error("expected [nx, nz]");
-            p.nx = int(r.at(0).integer(1, 8192));
-            p.nz = int(r.at(1).integer(1, 8192));
-            if (double(p.nx) * p.nz > 4.2e6) r.error("at most 4.2 million cells (2048 x 2048)");
-        }
-        p.time = o.number("time", 0.0);
-        p.gravity = o.number_in("gravity", 9.81, 0, HUGE_VAL);
-        parse_waves(o, p);
-        if (o.has("bottom")) {
-            Node b = o.get("bottom");
-            p.bottom = b.number();
-            p.closed = true;
-            if (!(p.bottom < heightfield_min(p)))
-                b.error("must lie below the lowest possible trough, y = %g", heightfield_min(p));
-        }
-        s.mesh = make_heightfield(p);
-        s.closed = p.closed;
+        parse_heightfield(o, s);
     } else {
         o.get("type").error(
             "unknown shape type \"%s\" (known: sphere, rectangle, box, mesh, bumpy_sphere, heightfield)",
             type.c_str());
     }
-    transform_mesh(s.mesh, x);
+    return true;
+}
 
+// Which media the shape separates: given, or implied by a closed dielectric.
+void parse_shape_media(Scene &scene, Obj &o, const std::string &type, bool can_bound, Shape &s) {
     const Material &mat = scene.materials[size_t(s.material)];
     bool has_in = o.has("interior"), has_out = o.has("exterior");
     if (has_in || has_out) {
@@ -659,6 +671,18 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
         s.interior = kVacuum;
         s.exterior = default_exterior(scene, s, o.node());
     }
+}
+
+void parse_shape(Scene &scene, const Node &n, size_t index) {
+    Obj o(n, "a shape");
+    Shape s;
+    std::string type = o.string("type");
+    s.name = o.string("name", "shapes[" + std::to_string(index) + "]");
+    Xform x = parse_transform(o);
+    s.material = material_ref(scene, o, s.name);
+    const bool can_bound = parse_geometry(type, o, n, x, s);
+    transform_mesh(s.mesh, x);
+    parse_shape_media(scene, o, type, can_bound, s);
     o.finish();
     if (!s.is_sphere() && s.mesh.triangles.empty()) o.node().error("the shape has no triangles");
     scene.shapes.push_back(std::move(s));
