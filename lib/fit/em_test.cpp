@@ -6,17 +6,14 @@
 #include <gtest/gtest.h>
 
 #include "fit/fit.h"
+#include "fit/test_mixture.h"
 
 namespace vp {
 namespace {
 
 constexpr double kLog2Pi = 1.8378770664093453;
 
-struct Truth {
-    std::vector<glm::dvec3> mean;
-    std::vector<Sym3> cov;
-    std::vector<double> weight;
-};
+using Truth = test::Mixture3;
 
 Truth three_clusters() {
     Truth t;
@@ -29,19 +26,13 @@ Truth three_clusters() {
 
 // Samples with RGB power drawn per photon, so EM weights vary.
 std::vector<WeightedPoint> sample(const Truth &t, size_t n, uint64_t seed) {
-    std::mt19937_64 rng(seed);
-    std::normal_distribution<double> g(0.0, 1.0);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
+    test::MixtureSampler rng(seed);
     std::vector<WeightedPoint> p(n);
     for (auto &x : p) {
-        double r = u(rng);
-        size_t s = 0;
-        while (s + 1 < t.weight.size() && r > t.weight[s]) r -= t.weight[s++];
-        Cholesky L(t.cov[s]);
-        glm::dvec3 z(g(rng), g(rng), g(rng));
-        glm::dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
-        x.pos = glm::vec3(t.mean[s] + v);
-        x.phi = glm::vec3(float(0.5 + u(rng)), float(0.5 + u(rng)), float(s == 0 ? 2.0 : 0.1));
+        size_t s;
+        x.pos = glm::vec3(rng.draw(t, s));
+        const float r = float(0.5 + rng.uniform()), g = float(0.5 + rng.uniform());
+        x.phi = glm::vec3(r, g, float(s == 0 ? 2.0 : 0.1));
         x.w = (x.phi.x + x.phi.y + x.phi.z) / 3.f;
     }
     return p;

@@ -1,5 +1,7 @@
 #include "fit/fit.h"
 
+#include "fit/test_mixture.h"
+
 #include <cmath>
 #include <random>
 
@@ -10,26 +12,21 @@ namespace vp {
 namespace {
 
 // A known mixture: three anisotropic Gaussians, one of them thin like a caustic sheet.
-struct Truth {
-    std::vector<glm::dvec3> mean{{0, 0, 0}, {1.5, 0.5, 0}, {-1, 1.5, 1}};
-    std::vector<Sym3> cov{Sym3{0.09, 0.03, 0.0, 0.04, 0.01, 0.02}, Sym3{0.01, 0.0, 0.0, 0.16, 0.0, 0.0004},
-                          Sym3{0.04, -0.02, 0.0, 0.03, 0.0, 0.09}};
-    std::vector<double> weight{0.5, 0.3, 0.2};
+struct Truth : test::Mixture3 {
+    Truth() {
+        mean = {{0, 0, 0}, {1.5, 0.5, 0}, {-1, 1.5, 1}};
+        cov = {Sym3{0.09, 0.03, 0.0, 0.04, 0.01, 0.02}, Sym3{0.01, 0.0, 0.0, 0.16, 0.0, 0.0004},
+               Sym3{0.04, -0.02, 0.0, 0.03, 0.0, 0.09}};
+        weight = {0.5, 0.3, 0.2};
+    }
 };
 
 std::vector<Photon> sample_photons(const Truth &t, size_t n, uint64_t seed) {
-    std::mt19937_64 rng(seed);
-    std::normal_distribution<double> g(0.0, 1.0);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
+    test::MixtureSampler rng(seed);
     std::vector<Photon> p(n);
     for (auto &x : p) {
-        double r = u(rng);
-        size_t s = 0;
-        while (s + 1 < t.weight.size() && r > t.weight[s]) r -= t.weight[s++];
-        Cholesky L(t.cov[s]);
-        glm::dvec3 z(g(rng), g(rng), g(rng));
-        glm::dvec3 v(L.l00 * z.x, L.l10 * z.x + L.l11 * z.y, L.l20 * z.x + L.l21 * z.y + L.l22 * z.z);
-        x.pos = glm::vec3(t.mean[s] + v);
+        size_t s;
+        x.pos = glm::vec3(rng.draw(t, s));
         x.power = s == 1 ? glm::vec3(0.2f, 0.4f, 1.2f) : glm::vec3(1.f);
     }
     return p;
