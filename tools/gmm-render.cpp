@@ -18,7 +18,8 @@ int main(int argc, char **argv) {
         vp::Cli cli("gmm-render",
                     "Render SCENE (JSON) with the in-scattered radiance of its media estimated from INPUT,\n"
                     "whose kind (magic bytes) chooses the estimator: a GMM tree renders with level of\n"
-                    "detail, a plain GMM by brute force, a photon file with the beam radiance estimate.\n"
+                    "detail, a plain GMM by brute force, a photon file with the beam radiance estimate, a\n"
+                    "beams file (photon-shoot --beams) with the beam x beam 1D estimator.\n"
                     "Everything else is shared: eye rays through mirror and glass chains, diffuse surfaces\n"
                     "with direct light (and indirect light from --surface-photons), area lights seen. Writes "
                     "a linear float EXR\n"
@@ -34,7 +35,7 @@ int main(int argc, char **argv) {
         app.add_option("scene", scene_path, "Scene file (JSON)")->required();
         std::string estimator = "input";
         app.add_option("input", input,
-                       "GMM tree, GMM or photon file ('-': stdin); none with --estimator path");
+                       "GMM tree, GMM, photon or beams file ('-': stdin); none with --estimator path");
         app.add_option("--estimator", estimator,
                        "input: the volume estimator INPUT's kind chooses; path: the "
                        "reference volumetric path tracer (no INPUT; unbiased, slow)")
@@ -75,6 +76,14 @@ int main(int argc, char **argv) {
                        "BRE: radius extrapolation from the sqrt(k)-th neighbour: "
                        "mitsuba (r^2 ~ k) or volume (r^3 ~ k)")
             ->check(CLI::IsMember({"mitsuba", "volume"}));
+        app.add_option("--beam-radius", ec.beams.radius,
+                       "Beams: one blur radius for every beam [scene units]; 0: per beam, the distance "
+                       "to the --beam-lookup-th nearest beam start")
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--beam-lookup", ec.beams.lookup, "Beams: neighbours for the per-beam radius")
+            ->check(CLI::Range(2, 100000));
+        app.add_option("--beam-radius-scale", ec.beams.radius_scale, "Beams: factor on every radius")
+            ->check(CLI::PositiveNumber);
         app.add_option("--surface-photons", surface_path,
                        "Photon file (photon-shoot --surface-photons) whose surface "
                        "photons give the indirect light on diffuse surfaces: caustics "
@@ -164,7 +173,10 @@ int main(int argc, char **argv) {
         else
             vp::info("%s: %s, %zu %s; estimator %s", input == "-" ? "(stdin)" : input.c_str(),
                      vp::kind_name(est.kind), est.count,
-                     est.kind == vp::FileKind::Photons ? "volume photons" : "Gaussians", est_name.c_str());
+                     est.kind == vp::FileKind::Photons ? "volume photons"
+                     : est.kind == vp::FileKind::Beams ? "beams"
+                                                       : "Gaussians",
+                     est_name.c_str());
 
         vp::Renderer renderer(scene, accel, path ? nullptr : est.estimator.get(), surface.get(), ro);
         vp::RenderResult res;
@@ -202,6 +214,14 @@ int main(int argc, char **argv) {
                                            : "off");
         if (!path && est.kind == vp::FileKind::Photons)
             meta.set("bre", vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, bre_radius.c_str()));
+        if (!path && est.kind == vp::FileKind::Beams) {
+            auto *b = static_cast<const vp::PhotonBeams *>(est.estimator.get());
+            meta.set("beams",
+                     ec.beams.radius > 0
+                         ? vp::strprintf("radius=%g scale=%g", ec.beams.radius, ec.beams.radius_scale)
+                         : vp::strprintf("lookup=%u scale=%g mean_radius=%g", ec.beams.lookup,
+                                         ec.beams.radius_scale, b->mean_radius()));
+        }
         meta.set("time_scene_s", vp::strprintf("%.3f", t_scene));
         meta.set("time_load_s", vp::strprintf("%.3f", est.load_seconds + t_surface));
         meta.set("time_prepare_s", vp::strprintf("%.3f", est.prepare_seconds));

@@ -6,6 +6,7 @@
 #include "cli/tool.h"
 #include "io/crc32.h"
 #include "util/error.h"
+#include "io/beam_file.h"
 #include "io/photon_file.h"
 #include "photons/shoot.h"
 #include "util/progress.h"
@@ -18,7 +19,7 @@ int main(int argc, char **argv) {
                     "Trace light paths through a JSON scene (formats/scene.md) and write the photons stored\n"
                     "at every scattering event in a medium (formats/photons.md). Output is identical for a\n"
                     "given scene, frame and seed whatever the thread count.");
-        std::string scene_path, out = "-", surface_out;
+        std::string scene_path, out = "-", surface_out, beams_out;
         uint64_t photons = 1000000, paths = 0;
         bool stream = false;
         double frame = 0;
@@ -37,16 +38,20 @@ int main(int argc, char **argv) {
             "--surface-photons", surface_out,
             "Also write surface photons to this file: hits on diffuse surfaces after a specular bounce "
             "(caustic) or after a medium scattering or diffuse bounce (global); not the direct light");
+        app.add_option("--beams", beams_out,
+                       "Also write photon beams to this file (formats/beams.md): every segment of a light "
+                       "path inside a scattering medium, for gmm-render's beam x beam estimator");
         app.add_option("--max-depth", max_depth, "Interactions per path before it is cut")
             ->check(CLI::Range(1, 65535));
         cli.add_threads();
         cli.add_seed(1);
         cli.add_force();
         cli.parse(argc, argv);
-        vp::refuse_aliasing({scene_path}, {out, surface_out});
+        vp::refuse_aliasing({scene_path}, {out, surface_out, beams_out});
         if (stream && out != "-") vp::fail("--stream writes to standard output: use -o - and a pipe");
         if (stream) vp::closed_pipe_ends_output();
         if (stream && !surface_out.empty()) vp::fail("--stream cannot be combined with --surface-photons");
+        if (stream && !beams_out.empty()) vp::fail("--stream cannot be combined with --beams");
 
         vp::Scene scene = vp::load_scene(scene_path, frame);
         std::string text = vp::read_text_file(scene_path);
@@ -80,11 +85,12 @@ int main(int argc, char **argv) {
         vp::Rgb power(0.0);
         for (const auto &l : scene.lights) power += l.power;
         meta.set("light_power", vp::strprintf("%.9g %.9g %.9g", power.x, power.y, power.z));
-        vp::Metadata surface_meta = meta;
+        vp::Metadata surface_meta = meta, beam_meta = meta;
         meta.set("photons", "medium");
         surface_meta.set("photons", "surface");
         meta.add_provenance();
         surface_meta.add_provenance();
+        beam_meta.add_provenance();
 
         vp::OutputFile file(out, cli.common.force);
         vp::PhotonWriter writer(file, meta);
@@ -94,15 +100,25 @@ int main(int argc, char **argv) {
             sfile = std::make_unique<vp::OutputFile>(surface_out, cli.common.force);
             swriter = std::make_unique<vp::PhotonWriter>(*sfile, surface_meta);
         }
+        std::unique_ptr<vp::OutputFile> bfile;
+        std::unique_ptr<vp::BeamWriter> bwriter;
+        vp::BeamSink beam_sink;
+        if (!beams_out.empty()) {
+            bfile = std::make_unique<vp::OutputFile>(beams_out, cli.common.force);
+            bwriter = std::make_unique<vp::BeamWriter>(*bfile, beam_meta);
+            beam_sink = [&](const std::vector<vp::Beam> &b, uint64_t np) { bwriter->write_batch(b, np); };
+        }
         vp::ShootStats st = vp::shoot_photons(
             tracer, sopt,
             [&](const std::vector<vp::Photon> &m, const std::vector<vp::Photon> &s, uint64_t np) {
                 writer.write_batch(m, np);
                 if (swriter) swriter->write_batch(s, np);
                 if (file.is_stdout()) file.flush();  // a streaming reader sees each batch at once
-            });
+            },
+            beam_sink);
         file.commit();
         if (sfile) sfile->commit();
+        if (bfile) bfile->commit();
         if (st.seconds > 0)
             vp::info("%llu photons (%llu surface) from %llu paths in %.2f s: %.3g photons/s",
                      (unsigned long long)st.photons, (unsigned long long)st.surface_photons,

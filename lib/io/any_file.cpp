@@ -22,6 +22,7 @@ const Metadata &AnyFile::meta() const {
     switch (kind) {
     case FileKind::Photons: return photons.meta;
     case FileKind::Gmm: return gmm.meta;
+    case FileKind::Beams: return beams.meta;
     default: return tree.meta;
     }
 }
@@ -32,6 +33,7 @@ AnyFile read_any(InputStream &in, std::initializer_list<FileKind> accepted) {
     switch (f.kind) {
     case FileKind::Photons: f.photons = read_photons(in); break;
     case FileKind::Gmm: f.gmm = read_gmm(in); break;
+    case FileKind::Beams: f.beams = read_beams(in); break;
     default: f.tree = read_gmm_tree(in); break;
     }
     return f;

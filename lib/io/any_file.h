@@ -4,6 +4,7 @@
 #pragma once
 #include <initializer_list>
 
+#include "io/beam_file.h"
 #include "io/gmm_file.h"
 #include "io/gmm_tree_file.h"
 #include "io/photon_file.h"
@@ -15,12 +16,13 @@ namespace vp {
 // (empty input, damaged magic, foreign file).
 FileKind open_any(InputStream &in, std::initializer_list<FileKind> accepted);
 
-// The whole file, read by its kind's reader: exactly one of photons, gmm, tree is filled.
+// The whole file, read by its kind's reader: exactly one of photons, gmm, tree, beams is filled.
 struct AnyFile {
     FileKind kind = FileKind::Unknown;
     PhotonSet photons;
     Gmm gmm;
     GmmTree tree;
+    BeamSet beams;
     const Metadata &meta() const;
 };
 AnyFile read_any(InputStream &in, std::initializer_list<FileKind> accepted);

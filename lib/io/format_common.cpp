@@ -11,10 +11,11 @@ namespace vp {
 namespace {
 // PNG-style: a high-bit byte (7-bit transfers), CR LF (line-ending conversion), ^Z (DOS
 // type), LF (LF->CRLF). The three letters name the kind.
-const unsigned char kMagic[3][8] = {
+const unsigned char kMagic[4][8] = {
     {0x89, 'V', 'P', 'H', '\r', '\n', 0x1A, '\n'},  // photons
     {0x89, 'V', 'G', 'M', '\r', '\n', 0x1A, '\n'},  // GMM
     {0x89, 'V', 'G', 'T', '\r', '\n', 0x1A, '\n'},  // GMM tree
+    {0x89, 'V', 'B', 'M', '\r', '\n', 0x1A, '\n'},  // photon beams
 };
 
 std::string hex32(uint32_t v) { return strprintf("0x%08x", v); }
@@ -35,6 +36,7 @@ const char *kind_name(FileKind k) {
     case FileKind::Photons: return "photons";
     case FileKind::Gmm: return "gmm";
     case FileKind::GmmTree: return "gmm-tree";
+    case FileKind::Beams: return "beams";
     default: return "unknown";
     }
 }
@@ -57,6 +59,7 @@ const unsigned char *magic_of(FileKind k) {
     case FileKind::Photons: return kMagic[0];
     case FileKind::Gmm: return kMagic[1];
     case FileKind::GmmTree: return kMagic[2];
+    case FileKind::Beams: return kMagic[3];
     default: return nullptr;
     }
 }
@@ -64,7 +67,7 @@ const unsigned char *magic_of(FileKind k) {
 FileKind detect_kind(InputStream &in) {
     unsigned char m[8];
     if (in.peek(m, 8) < 8) return FileKind::Unknown;
-    for (FileKind k : {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree})
+    for (FileKind k : {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree, FileKind::Beams})
         if (std::memcmp(m, magic_of(k), 8) == 0) return k;
     return FileKind::Unknown;
 }
@@ -107,11 +110,11 @@ UnitHeader read_unit_header(InputStream &in, FileKind expected, uint32_t min_rec
         throw FormatError(Fault::Truncated, what + ": file ends inside the magic bytes");
     }
     FileKind kind = FileKind::Unknown;
-    for (FileKind k : {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree})
+    for (FileKind k : {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree, FileKind::Beams})
         if (std::memcmp(fixed, magic_of(k), 8) == 0) kind = k;
     if (kind == FileKind::Unknown) {
         // Tell apart text-mode damage from a foreign file: same letters, mangled bytes.
-        bool mangled = fixed[1] == 'V' && (fixed[2] == 'P' || fixed[2] == 'G');
+        bool mangled = fixed[1] == 'V' && (fixed[2] == 'P' || fixed[2] == 'G' || fixed[2] == 'B');
         throw FormatError(Fault::Magic, what + (mangled ? ": magic bytes damaged (text-mode transfer?)"
                                                         : ": not a vpgmm file (bad magic)"));
     }

@@ -14,7 +14,7 @@
 
 namespace vp {
 
-enum class FileKind { Unknown = 0, Photons, Gmm, GmmTree };
+enum class FileKind { Unknown = 0, Photons, Gmm, GmmTree, Beams };
 const char *kind_name(FileKind k);
 
 // Fault kinds; gmm-info --validate exits with these numbers (formats/README.md §Exit codes).
@@ -52,7 +52,7 @@ struct UnitHeader {
     uint32_t header_bytes = 0, meta_offset = kFixedHeaderBytes, meta_bytes = 0;
     uint32_t record_bytes = 0, flags = 0;
     uint64_t record_count = 0;
-    uint64_t aux = 0;  // photons: emitted paths; tree: leaf count; GMM: 0
+    uint64_t aux = 0;  // photons, beams: emitted paths; tree: leaf count; GMM: 0
     Metadata meta;
     uint64_t file_offset = 0;  // where this unit starts in its stream
 };

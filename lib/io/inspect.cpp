@@ -10,6 +10,7 @@
 
 #include "io/gmm_file.h"
 #include "io/gmm_tree_file.h"
+#include "io/beam_file.h"
 #include "io/photon_file.h"
 
 namespace vp {
@@ -107,6 +108,40 @@ void summary_photons(InputStream &in, const std::string &path, FILE *out) {
     print_metadata(first, out);
 }
 
+void summary_beams(InputStream &in, const std::string &path, FILE *out) {
+    BeamReader reader(in);
+    BeamBatch b;
+    Metadata first;
+    uint64_t paths = 0, n = 0, caustic = 0;
+    glm::dvec3 power(0.0);
+    Bounds box;
+    Running len, depth;
+    while (reader.next(b)) {
+        if (reader.batches() == 1) first = b.meta;
+        paths += b.paths;
+        for (const Beam &e : b.beams) {
+            ++n;
+            power += glm::dvec3(e.power);
+            box.add(glm::dvec3(e.start));
+            box.add(glm::dvec3(e.start) + double(e.length) * glm::dvec3(e.dir));
+            len.add(e.length);
+            depth.add(e.depth);
+            if (e.flags & kBeamCaustic) ++caustic;
+        }
+    }
+    print_header_line(path, FileKind::Beams, reader.last_header(), out);
+    std::fprintf(out, "batches: %zu\nbeams: %" PRIu64 " (caustic %" PRIu64 ")\n", reader.batches(), n,
+                 caustic);
+    std::fprintf(out, "emitted paths: %" PRIu64 "\n", paths);
+    std::fprintf(out, "bounds: %s\n", box.str().c_str());
+    std::fprintf(out, "power at the starts (sum / paths) [W]: %s\n",
+                 rgb(paths ? power / double(paths) : glm::dvec3(0.0)).c_str());
+    std::fprintf(out, "length (min/mean/max): %s\n", len.str().c_str());
+    std::fprintf(out, "depth (min/mean/max): %s\n", depth.str("%.3g").c_str());
+    std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
+    print_metadata(first, out);
+}
+
 void summarise_gaussians(const std::vector<Gaussian> &gs, FILE *out, const char *noun) {
     glm::dvec3 power(0.0);
     double wsum = 0;
@@ -182,6 +217,7 @@ std::string jstr(const std::string &s) {
 // %.9g round-trips any float32 exactly.
 std::string f9(double v) { return strprintf("%.9g", v); }
 std::string vec_json(const glm::dvec3 &v) { return "[" + f9(v.x) + "," + f9(v.y) + "," + f9(v.z) + "]"; }
+std::string csv3(const glm::dvec3 &v) { return f9(v.x) + "," + f9(v.y) + "," + f9(v.z); }
 std::string link(uint32_t v) { return v == kNoNode ? "-1" : std::to_string(v); }
 
 std::string meta_json(const Metadata &m) {
@@ -243,6 +279,47 @@ void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
     if (fmt == DumpFormat::Json) std::fprintf(out, "]}\n");
 }
 
+void dump_beams(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
+    BeamReader reader(in);
+    BeamBatch b;
+    uint64_t written = 0;
+    if (fmt == DumpFormat::Csv)
+        std::fprintf(out,
+                     "batch,x,y,z,dir_x,dir_y,dir_z,length,power_r,power_g,power_b,sigma_s_r,sigma_s_g,"
+                     "sigma_s_b,sigma_t_r,sigma_t_g,sigma_t_b,depth,flags,medium\n");
+    else
+        std::fprintf(out, "{\"kind\":\"beams\",\"batches\":[");
+    while (reader.next(b)) {
+        size_t bi = reader.batches();
+        if (fmt == DumpFormat::Json)
+            std::fprintf(out, "%s\n{\"paths\":%" PRIu64 ",\"metadata\":%s,\"beams\":[", bi > 1 ? "," : "",
+                         b.paths, meta_json(b.meta).c_str());
+        bool first = true;
+        for (const Beam &e : b.beams) {
+            if (limit && written >= limit) break;
+            ++written;
+            auto v = [](const glm::vec3 &x) { return glm::dvec3(x); };
+            if (fmt == DumpFormat::Csv) {
+                std::fprintf(out, "%zu,%s,%s,%s,%s,%s,%s,%u,%u,%u\n", bi, csv3(v(e.start)).c_str(),
+                             csv3(v(e.dir)).c_str(), f9(e.length).c_str(), csv3(v(e.power)).c_str(),
+                             csv3(v(e.sigma_s)).c_str(), csv3(v(e.sigma_t)).c_str(), e.depth, e.flags,
+                             e.medium);
+            } else {
+                std::fprintf(out,
+                             "%s\n{\"start\":%s,\"dir\":%s,\"length\":%s,\"power\":%s,\"sigma_s\":%s,"
+                             "\"sigma_t\":%s,\"depth\":%u,\"flags\":%u,\"medium\":%u}",
+                             first ? "" : ",", vec_json(v(e.start)).c_str(), vec_json(v(e.dir)).c_str(),
+                             f9(e.length).c_str(), vec_json(v(e.power)).c_str(),
+                             vec_json(v(e.sigma_s)).c_str(), vec_json(v(e.sigma_t)).c_str(), e.depth, e.flags,
+                             e.medium);
+                first = false;
+            }
+        }
+        if (fmt == DumpFormat::Json) std::fprintf(out, "]}");
+    }
+    if (fmt == DumpFormat::Json) std::fprintf(out, "]}\n");
+}
+
 void dump_gaussians(const std::string &kind, const Metadata &meta, const std::vector<Gaussian> &gs,
                     DumpFormat fmt, uint64_t limit, FILE *out) {
     uint64_t n = limit ? std::min<uint64_t>(limit, gs.size()) : gs.size();
@@ -286,7 +363,7 @@ void dump_tree(const GmmTree &t, DumpFormat fmt, uint64_t limit, FILE *out) {
 }
 
 FileKind require_kind(InputStream &in) {
-    return open_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree});
+    return open_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree, FileKind::Beams});
 }
 
 }  // namespace
@@ -295,6 +372,7 @@ void print_summary(const std::string &path, FILE *out) {
     InputStream in(path);
     switch (require_kind(in)) {
     case FileKind::Photons: summary_photons(in, path, out); break;
+    case FileKind::Beams: summary_beams(in, path, out); break;
     case FileKind::Gmm: summary_gmm(in, path, out); break;
     default: summary_tree(in, path, out); break;
     }
@@ -307,6 +385,7 @@ int validate_file(const std::string &path, std::string &message) {
         switch (k) {
         case FileKind::Gmm: read_gmm(in); break;
         case FileKind::GmmTree: read_gmm_tree(in); break;
+        case FileKind::Beams: read_beams(in); break;
         default: read_photons(in); break;
         }
         message = path + ": ok (" + kind_name(k) + ")";
@@ -324,6 +403,7 @@ void dump_file(const std::string &path, DumpFormat fmt, uint64_t limit, FILE *ou
     InputStream in(path);
     switch (require_kind(in)) {
     case FileKind::Photons: dump_photons(in, fmt, limit, out); break;
+    case FileKind::Beams: dump_beams(in, fmt, limit, out); break;
     case FileKind::Gmm: {
         Gmm g = read_gmm(in);
         dump_gaussians("gmm", g.meta, g.components, fmt, limit, out);
@@ -335,7 +415,8 @@ void dump_file(const std::string &path, DumpFormat fmt, uint64_t limit, FILE *ou
 
 void export_ply(const std::string &path, const std::string &ply_path, PlyFrame frame) {
     InputStream in(path);
-    switch (require_kind(in)) {
+    // No PLY form for beams: a point cloud would misstate segments.
+    switch (open_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree})) {
     case FileKind::Photons: {
         PhotonSet s = read_photons(in);
         write_photon_ply(ply_path, s.photons, s.flux_scale(), frame);

@@ -21,6 +21,8 @@ struct Chunk {
     uint32_t count = 0;
     std::vector<Photon> photons;  // in path order, medium and surface interleaved
     std::vector<uint32_t> ends;   // photons.size() after each path
+    std::vector<Beam> beams;      // in path order, when beams are wanted
+    std::vector<uint32_t> beam_ends;
 };
 
 // Owns every chunk, so that chunks in flight when a stage throws are freed; released chunks
@@ -40,6 +42,8 @@ public:
     void release(Chunk *c) {
         c->photons.clear();
         c->ends.clear();
+        c->beams.clear();
+        c->beam_ends.clear();
         std::lock_guard<std::mutex> lock(mu_);
         free_.push_back(c);
     }
@@ -53,8 +57,8 @@ private:
 // Consumes chunks in path order, cuts batches and applies the stop rule.
 class Collector {
 public:
-    Collector(const ShootOptions &opt, const BatchSink &sink, Progress *progress)
-        : opt_(opt), sink_(sink), progress_(progress) {}
+    Collector(const ShootOptions &opt, const BatchSink &sink, const BeamSink &beam_sink, Progress *progress)
+        : opt_(opt), sink_(sink), beam_sink_(beam_sink), progress_(progress) {}
 
     // Returns true when the stop rule is met (nothing more is wanted).
     bool consume(const Chunk &c) {
@@ -90,6 +94,8 @@ public:
                 ++added;
             }
         }
+        if (beam_sink_ && paths > 0)
+            beams_.insert(beams_.end(), c.beams.begin(), c.beams.begin() + c.beam_ends[size_t(paths) - 1]);
         pending_paths_ += paths;
         stats_.paths += paths;
         stats_.photons += added;
@@ -104,6 +110,9 @@ public:
     }
     void flush() {
         if (pending_paths_ == 0 && medium_.empty() && surface_.empty()) return;
+        if (beam_sink_) beam_sink_(beams_, pending_paths_);
+        stats_.beams += beams_.size();
+        beams_.clear();
         sink_(medium_, surface_, pending_paths_);
         stats_.surface_photons += surface_.size();
         ++stats_.batches;
@@ -116,28 +125,32 @@ public:
 private:
     const ShootOptions &opt_;
     const BatchSink &sink_;
+    const BeamSink &beam_sink_;
     Progress *progress_;
     ShootStats stats_;
     std::vector<Photon> medium_, surface_;
+    std::vector<Beam> beams_;
     uint64_t pending_paths_ = 0;
 };
 
 }  // namespace
 
-ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, const BatchSink &sink) {
+ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, const BatchSink &sink,
+                         const BeamSink &beam_sink) {
     if (opt.chunk_paths == 0) fail("chunk size must be positive");
     uint64_t total = opt.stop == ShootStop::Stream ? 0 : opt.count;
     std::unique_ptr<Progress> progress;
     if (opt.progress)
         progress =
             std::make_unique<Progress>("tracing", total, opt.stop == ShootStop::Paths ? "paths" : "photons");
-    Collector collector(opt, sink, progress.get());
+    Collector collector(opt, sink, beam_sink, progress.get());
     std::atomic<bool> done{false};
     ChunkPool pool;
     uint64_t next_path = 0;
     bool finished_early = opt.stop == ShootStop::Photons && opt.count == 0;
 
     if (finished_early) {
+        if (beam_sink) beam_sink({}, 0);
         sink({}, {}, 0);
         collector.stats().batches = 1;
     } else {
@@ -170,8 +183,10 @@ ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, co
                                                        set_flush_denormals();
                                                        c->ends.reserve(c->count);
                                                        for (uint32_t i = 0; i < c->count; ++i) {
-                                                           tracer.trace_path(c->first + i, c->photons);
+                                                           tracer.trace_path(c->first + i, c->photons,
+                                                                             beam_sink ? &c->beams : nullptr);
                                                            c->ends.push_back(uint32_t(c->photons.size()));
+                                                           c->beam_ends.push_back(uint32_t(c->beams.size()));
                                                        }
                                                        return c;
                                                    }) &

@@ -27,7 +27,7 @@ struct ShootOptions {
 };
 
 struct ShootStats {
-    uint64_t paths = 0, photons = 0, surface_photons = 0, batches = 0;
+    uint64_t paths = 0, photons = 0, surface_photons = 0, beams = 0, batches = 0;
     double seconds = 0;
 };
 
@@ -36,6 +36,12 @@ struct ShootStats {
 using BatchSink = std::function<void(const std::vector<Photon> &medium, const std::vector<Photon> &surface,
                                      uint64_t paths)>;
 
-ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, const BatchSink &sink);
+// Receives, just before each batch's BatchSink call, the photon beams of the same paths.
+using BeamSink = std::function<void(const std::vector<Beam> &beams, uint64_t paths)>;
+
+// With a beam sink, the tracer also keeps beams; a batch's beams are those of every path it
+// counts (with --photons, the whole last path, though its photons after the count are cut).
+ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, const BatchSink &sink,
+                         const BeamSink &beam_sink = {});
 
 }  // namespace vp

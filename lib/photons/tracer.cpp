@@ -83,7 +83,7 @@ PhotonTracer::PhotonTracer(const Scene &scene, const Accel &accel, const TraceOp
     for (const Light &l : scene.lights) light_medium_.push_back(accel.medium_at(l.position));
 }
 
-void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
+void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vector<Beam> *beams) const {
     Rng rng(opt_.seed, path);
     Emission e = lights_.sample(rng);
     glm::dvec3 o = e.origin, d = e.dir;
@@ -101,6 +101,19 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
         if (scattering) t_coll = FreeFlight(*med).sample_distance(beta, rng);
         SurfaceHit h;
         bool hit = accel_.intersect({o, d}, h, t_coll);
+        if (beams && scattering && max_channel(med->sigma_s) > 0 && (hit || t_coll < kInf)) {
+            Beam b;
+            b.start = glm::vec3(o);
+            b.dir = glm::vec3(d);
+            b.length = float(hit ? h.t : t_coll);
+            b.power = glm::vec3(beta);
+            b.sigma_s = glm::vec3(med->sigma_s);
+            b.sigma_t = glm::vec3(med->sigma_t());
+            b.depth = uint16_t(depth);
+            b.flags = caustic ? kBeamCaustic : 0;
+            b.medium = uint32_t(medium);
+            beams->push_back(b);
+        }
         if (!hit) {
             if (t_coll == kInf) return;  // escaped
             // A collision in the medium.

@@ -21,13 +21,19 @@
 //    kPhotonCaustic marks those after a specular interaction (caustic photons), the others
 //    are global photons; first hits straight from a light are not stored (renderers compute
 //    direct light by next-event estimation);
-//  * the surface of an area light (material Emitter) ends a path: it is black.
+//  * the surface of an area light (material Emitter) ends a path: it is black;
+//  * optionally (beams) every segment of the path inside a scattering medium is also kept
+//    as a photon beam (formats/beams.md): start, direction, length to the collision or the
+//    surface, throughput at the start (before that segment's weights), the medium's
+//    coefficients. A segment that escapes to infinity (a chromatic medium with a clear
+//    channel) is not kept: it stores no photon either.
 #pragma once
 #include <cstdint>
 #include <vector>
 
 #include "scene/accel.h"
 #include "scene/lights.h"
+#include "io/beam_file.h"
 #include "io/photon_file.h"
 #include "scene/scene.h"
 
@@ -45,7 +51,8 @@ public:
     PhotonTracer(const Scene &scene, const Accel &accel, const TraceOptions &opt);
     // Appends the photons of light path `path` in the order they occurred (medium and, when
     // enabled, surface photons interleaved; tell them apart by kPhotonSurface).
-    void trace_path(uint64_t path, std::vector<Photon> &out) const;
+    // When beams is given, the path's medium segments are appended to it in order.
+    void trace_path(uint64_t path, std::vector<Photon> &out, std::vector<Beam> *beams = nullptr) const;
     const TraceOptions &options() const { return opt_; }
     const Scene &scene() const { return scene_; }
     // The medium each light sits in (its position or centre), found once.

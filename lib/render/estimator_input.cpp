@@ -23,6 +23,12 @@ void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
         r.count = f.gmm.components.size();
         r.estimator = std::make_unique<BruteForceGmm>(f.gmm.components);
         break;
+    case FileKind::Beams: {
+        auto beams = std::make_unique<PhotonBeams>(f.beams, cfg.beams);
+        r.count = beams->beam_count();
+        r.estimator = std::move(beams);
+        break;
+    }
     default: {
         auto bre = std::make_unique<BeamRadianceEstimate>(f.photons, cfg.bre, progress);
         r.count = bre->photon_count();
@@ -39,7 +45,7 @@ LoadedEstimator load_estimator(const std::string &path, const EstimatorConfig &c
     double t0 = now_seconds();
     InputStream in(path);
     try {
-        AnyFile f = read_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree});
+        AnyFile f = read_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree, FileKind::Beams});
         r.load_seconds = now_seconds() - t0;
         r.kind = f.kind;
         r.meta = f.meta();

@@ -1,11 +1,12 @@
 // gmm-render's input: the volume estimator chosen by the file's kind (its magic bytes):
 // a GMM tree renders with level of detail, a plain GMM by brute force, photons with the
-// beam radiance estimate.
+// beam radiance estimate, photon beams with the beam x beam 1D estimator.
 #pragma once
 #include <functional>
 #include <memory>
 #include <string>
 
+#include "render/beams.h"
 #include "render/bre.h"
 #include "io/format_common.h"
 #include "render/lod.h"
@@ -15,13 +16,14 @@ namespace vp {
 struct EstimatorConfig {
     LodOptions lod;
     BreOptions bre;
+    BeamOptions beams;
 };
 
 struct LoadedEstimator {
     std::unique_ptr<VolumeEstimator> estimator;
     FileKind kind = FileKind::Unknown;
     Metadata meta;               // the input's metadata (provenance chain included)
-    size_t count = 0;            // Gaussians (leaves) or volume photons
+    size_t count = 0;            // Gaussians (leaves), volume photons or beams
     double load_seconds = 0;     // reading the file
     double prepare_seconds = 0;  // BRE radii and BVH, or preparing the Gaussians
 };
