@@ -123,7 +123,7 @@ bench: deps
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD   := build/fuzz
 FUZZ_LIBSRC  := lib/io/crc32.cpp lib/io/metadata.cpp lib/util/error.cpp lib/io/stream.cpp lib/util/signals.cpp \
-                lib/io/format_common.cpp lib/io/photon_file.cpp lib/io/gmm_file.cpp lib/io/gmm_tree_file.cpp lib/util/linalg.cpp
+                lib/io/format_common.cpp lib/io/photon_file.cpp lib/io/beam_file.cpp lib/io/gmm_file.cpp lib/io/gmm_tree_file.cpp lib/util/linalg.cpp
 FUZZ_SRC     := $(wildcard tests/fuzz/fuzz_*.cpp)
 FUZZ_BINS    := $(FUZZ_SRC:tests/fuzz/%.cpp=$(FUZZ_BUILD)/%)
 FUZZ_FLAGS   := -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION \

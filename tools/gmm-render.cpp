@@ -78,7 +78,7 @@ int main(int argc, char **argv) {
             ->check(CLI::IsMember({"mitsuba", "volume"}));
         app.add_option("--beam-radius", ec.beams.radius,
                        "Beams: one blur radius for every beam [scene units]; 0: per beam, the distance "
-                       "to the --beam-lookup-th nearest beam start")
+                       "to the --beam-lookup-th nearest beam midpoint")
             ->check(CLI::NonNegativeNumber);
         app.add_option("--beam-lookup", ec.beams.lookup, "Beams: neighbours for the per-beam radius")
             ->check(CLI::Range(2, 100000));

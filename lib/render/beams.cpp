@@ -24,14 +24,15 @@ PhotonBeams::PhotonBeams(const BeamSet &set, const BeamOptions &opt) {
     radius_.assign(n, float(opt.radius * opt.radius_scale));
     if (n == 0) return;
     if (!(opt.radius > 0)) {
-        std::vector<glm::vec3> starts(n);
-        for (size_t i = 0; i < n; ++i) starts[i] = beams_[i].start;
-        PointKdTree kd(starts, 8);
+        // Midpoints, not starts: every beam leaving a point light starts at the same place.
+        std::vector<glm::vec3> mids(n);
+        for (size_t i = 0; i < n; ++i) mids[i] = beams_[i].start + 0.5f * beams_[i].length * beams_[i].dir;
+        PointKdTree kd(mids, 8);
         const uint32_t k = std::max<uint32_t>(2, opt.lookup);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t> &r) {
             std::vector<PointKdTree::Neighbour> nb;
             for (size_t i = r.begin(); i != r.end(); ++i) {
-                kd.knn(starts[i], k, nb);
+                kd.knn(mids[i], k, nb);
                 radius_[i] = float(std::sqrt(double(nb.back().dist2)) * opt.radius_scale);
             }
         });

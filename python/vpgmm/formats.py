@@ -1,4 +1,4 @@
-"""The three vpgmm formats (formats/README.md: the unit; photons.md, gmm.md, gmm-tree.md)."""
+"""The vpgmm formats (formats/README.md: the unit; photons.md, gmm.md, gmm-tree.md, beams.md)."""
 import os
 import shlex
 import sys
@@ -10,6 +10,7 @@ MAGIC = {
     b"\x89VPH\r\n\x1a\n": "photons",
     b"\x89VGM\r\n\x1a\n": "gmm",
     b"\x89VGT\r\n\x1a\n": "gmm-tree",
+    b"\x89VBM\r\n\x1a\n": "beams",
 }
 MAGIC_OF = {kind: magic for magic, kind in MAGIC.items()}
 NONE = 0xFFFFFFFF  # a tree leaf's child links, the root's parent link
@@ -22,7 +23,10 @@ PHOTON_DTYPE = np.dtype([("pos", "<f4", 3), ("power", "<f4", 3), ("dir", "<f4", 
 GMM_DTYPE = np.dtype(_GAUSS)
 TREE_DTYPE = np.dtype(_GAUSS + [("box_min", "<f4", 3), ("box_max", "<f4", 3),
                                 ("left", "<u4"), ("right", "<u4"), ("parent", "<u4")])
-DTYPES = {"photons": PHOTON_DTYPE, "gmm": GMM_DTYPE, "gmm-tree": TREE_DTYPE}
+BEAM_DTYPE = np.dtype([("start", "<f4", 3), ("dir", "<f4", 3), ("length", "<f4"), ("power", "<f4", 3),
+                       ("sigma_s", "<f4", 3), ("sigma_t", "<f4", 3), ("depth", "<u2"), ("flags", "<u2"),
+                       ("medium", "<u4")])
+DTYPES = {"photons": PHOTON_DTYPE, "gmm": GMM_DTYPE, "gmm-tree": TREE_DTYPE, "beams": BEAM_DTYPE}
 _KEY_CHARS = frozenset(b"abcdefghijklmnopqrstuvwxyz0123456789_.-")
 
 
@@ -91,6 +95,39 @@ class Photons(_Data):
 
     def _summary(self):
         return "%d photons, %d batches, %d paths" % (len(self.photons), len(self.batches), self.paths)
+
+
+class Beams(_Data):
+    """A photon-beams file: .beams (structured array, BEAM_DTYPE), .paths, .batches."""
+    kind = "beams"
+
+    def __init__(self, batches):
+        super().__init__(batches[0].meta if batches else [], batches[0].version if batches else (1, 0))
+        self.batches = batches
+        self.beams = np.concatenate([b.photons for b in batches]) if batches else np.zeros(0, BEAM_DTYPE)
+        self.paths = sum(b.paths for b in batches)
+
+    def flux(self):
+        """Power at each beam's start in W (stored power / emitted paths), (n, 3) float64."""
+        return self.beams["power"].astype(np.float64) / max(self.paths, 1)
+
+    def _summary(self):
+        return "%d beams, %d batches, %d paths" % (len(self.beams), len(self.batches), self.paths)
+
+
+def _check_beams(b, paths):
+    f = np.concatenate([b["start"], b["dir"], b["length"][:, None], b["power"], b["sigma_s"], b["sigma_t"]],
+                       axis=1)
+    if not np.all(np.isfinite(f)):
+        raise FormatError("bad beam: non-finite value")
+    if np.any(b["length"] < 0) or np.any(b["power"] < 0) or np.any(b["sigma_s"] < 0):
+        raise FormatError("bad beam: negative length, power or scattering")
+    if np.any(b["sigma_t"] < b["sigma_s"]):
+        raise FormatError("bad beam: extinction below scattering")
+    if np.any(np.abs(np.linalg.norm(b["dir"].astype(np.float64), axis=1) - 1) > 1e-3):
+        raise FormatError("direction not unit")
+    if len(b) and paths == 0:
+        raise FormatError("beams without paths")
 
 
 class GMM(_Data):
@@ -238,7 +275,7 @@ def read(source):
         units.append(unit)
         if off == len(data):
             break
-        if unit[0] != "photons":
+        if unit[0] not in ("photons", "beams"):
             raise FormatError("data after the end")
     kinds = {u[0] for u in units}
     if len(kinds) != 1:
@@ -249,6 +286,13 @@ def read(source):
         p = Photons(batches)
         _check_photons(p.photons, p.paths)
         return p
+    if kind == "beams":
+        for _, ver, aux, meta, rec in units:
+            if len(rec) and aux == 0:
+                raise FormatError("beams stored but 0 emitted paths")
+        b = Beams([Batch(rec, aux, meta, ver) for _, ver, aux, meta, rec in units])
+        _check_beams(b.beams, b.paths)
+        return b
     ((_, ver, aux, meta, rec),) = units
     _check_gaussians(rec)
     if kind == "gmm":
@@ -266,6 +310,10 @@ def _read_kind(source, cls):
 
 def read_photons(source):
     return _read_kind(source, Photons)
+
+
+def read_beams(source):
+    return _read_kind(source, Beams)
 
 
 def read_gmm(source):
