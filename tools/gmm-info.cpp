@@ -1,4 +1,4 @@
-// gmm-info: inspect, validate, dump and export any vpgmm file (photons, GMM, GMM tree).
+// gmm-info: inspect, validate, dump and export any vpgmm file (photons, GMM, GMM tree, beams).
 #include <cstdio>
 #include <unistd.h>
 

@@ -20,7 +20,7 @@ namespace vp {
 
 struct BeamOptions {
     double radius = 0;     // > 0: one radius for every beam; 0: per beam, from the k-NN below
-    uint32_t lookup = 16;  // per-beam radius: distance to the lookup-th nearest beam start
+    uint32_t lookup = 16;  // per-beam radius: distance to the lookup-th nearest beam midpoint
     double radius_scale = 1.0;
     // A beam is cut into pieces at most this many radii long, so that the boxes of the BVH
     // stay tight around long beams.
