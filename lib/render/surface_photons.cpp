@@ -1,6 +1,10 @@
 #include "render/surface_photons.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <utility>
 
 #include "render/bre.h"
 
@@ -16,24 +20,84 @@ SurfacePhotonMap::SurfacePhotonMap(const PhotonSet &set, const SurfacePhotonOpti
             m.power.push_back(p.power * scale);
             m.dir.push_back(p.dir);
         }
-    caustic_.kd = PointKdTree(caustic_.pos, 8);
-    global_.kd = PointKdTree(global_.pos, 8);
+    caustic_.build();
+    global_.build();
 }
+
+void SurfacePhotonMap::Map::build() {
+    kd = PointKdTree(pos, 8);
+    std::vector<glm::vec3> p(power.size()), d(dir.size());
+    for (size_t i = 0; i < kd.order().size(); ++i) {
+        p[i] = power[kd.order()[i]];
+        d[i] = dir[kd.order()[i]];
+    }
+    power.swap(p);
+    dir.swap(d);
+}
+
+namespace {
+// The k-th squared distance of the calling thread's last lookup in each map. A stale entry
+// (a map freed and another built at its address) costs time, never a different estimate.
+float &radius_hint(const void *map) {
+    constexpr int kSlots = 4;
+    thread_local std::array<std::pair<const void *, float>, kSlots> cache{};
+    thread_local unsigned next = 0;
+    for (auto &c : cache)
+        if (c.first == map) return c.second;
+    auto &c = cache[next++ % kSlots];
+    c = {map, 0.f};
+    return c.second;
+}
+}  // namespace
 
 glm::dvec3 SurfacePhotonMap::Map::irradiance(const glm::dvec3 &p, const glm::dvec3 &n, uint32_t k,
                                              double max_radius) const {
     if (pos.empty() || k == 0) return glm::dvec3(0.0);
+    thread_local std::vector<PointKdTree::Hit> hits;
     thread_local std::vector<PointKdTree::Neighbour> nb;
-    float max2 = max_radius > 0 ? float(max_radius * max_radius) : std::numeric_limits<float>::infinity();
-    kd.knn(glm::vec3(p), k, nb, max2);
-    if (nb.empty()) return glm::dvec3(0.0);
+    const float max2 =
+        max_radius > 0 ? float(max_radius * max_radius) : std::numeric_limits<float>::infinity();
+    const glm::vec3 q(p);
+    float &hint = radius_hint(this);
+    bool found = false;
+    if (hint > 0) {
+        // Twice the area of the last disc holds k photons unless the density drops by half;
+        // more than 16 k photons in it means the guess came from a much sparser region.
+        const float bound = std::min(2 * hint, max2);
+        found = kd.within(q, bound, hits, size_t(16) * k) && (hits.size() >= k || bound == max2);
+    }
+    if (!found) {
+        kd.knn(q, k, nb, max2);
+        if (nb.empty()) return glm::dvec3(0.0);
+        if (nb.size() < k && std::isinf(max2)) return glm::dvec3(0.0);
+        // Everything up to the k-th distance, ties at it included (the selection drops them).
+        kd.within(q, nb.size() == k ? std::nextafter(nb.back().dist2, max2) : max2, hits);
+        if (nb.size() == k && hits.size() < k) kd.within(q, max2, hits);  // nextafter rounded onto max2
+    }
+    if (hits.empty()) return glm::dvec3(0.0);
+    const auto closer = [](const PointKdTree::Hit &a, const PointKdTree::Hit &b) {
+        return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+    };
+    // The k-th photon by (distance, index) from a copy, then the photons up to it summed in
+    // the order kd.within found them: that order depends on q alone (the search's depth-first
+    // order, whatever its radius), so the sum does not depend on the guess either, without
+    // the cost of sorting.
+    PointKdTree::Hit kth = hits.front();
+    if (hits.size() >= k) {
+        thread_local std::vector<PointKdTree::Hit> sel;
+        sel.assign(hits.begin(), hits.end());
+        std::nth_element(sel.begin(), sel.begin() + (k - 1), sel.end(), closer);
+        kth = sel[k - 1];
+    }
     // The radius is the k-th distance (or the limit); photons at the rim weigh nothing.
-    double r2 = nb.size() == k ? double(nb.back().dist2) : double(max2);
+    const double r2 = hits.size() >= k ? double(kth.dist2) : double(max2);
     if (!(r2 > 0) || std::isinf(r2)) return glm::dvec3(0.0);
+    hint = float(r2);
     glm::dvec3 e(0.0);
-    for (const auto &x : nb) {
-        if (glm::dot(glm::dvec3(dir[x.index]), n) >= 0) continue;  // arrived from the other side
-        e += glm::dvec3(power[x.index]) * biweight_2d(double(x.dist2) / r2);
+    for (const auto &x : hits) {
+        if (hits.size() > k && closer(kth, x)) continue;          // beyond the k-th
+        if (glm::dot(glm::dvec3(dir[x.slot]), n) >= 0) continue;  // arrived from the other side
+        e += glm::dvec3(power[x.slot]) * biweight_2d(double(x.dist2) / r2);
     }
     return e / r2;
 }

@@ -41,11 +41,21 @@ public:
     size_t caustic_size() const { return caustic_.pos.size(); }
     size_t global_size() const { return global_.pos.size(); }
 
-    // One k-nearest-neighbour map.
+    // One k-nearest-neighbour map. A lookup first gathers every photon within a radius
+    // guessed from the thread's previous lookup in this map (twice its k-th squared
+    // distance; neighbouring pixels see similar densities) and keeps the k nearest by
+    // (distance, index); only when that disc holds fewer than k photons, or far more than
+    // needed, does it fall back to the full k-nearest-neighbour search. Both paths select
+    // the same k photons and sum them in the same order (the search's, fixed by the lookup
+    // point), so the estimate does not depend on the guess, the thread or the pixel order. It
+    // is the plain k-NN estimate up to the rounding of a sum in another order (relative
+    // differences ~1e-15; surface_photons_test.cpp checks 1e-9 against brute force).
     struct Map {
         PointKdTree kd;
-        std::vector<glm::vec3> pos, power, dir;  // original order of the photons
+        std::vector<glm::vec3> pos;         // original order of the photons (builds kd)
+        std::vector<glm::vec3> power, dir;  // tree order (kd.order()), read where kd.within finds them
         glm::dvec3 irradiance(const glm::dvec3 &p, const glm::dvec3 &n, uint32_t k, double max_radius) const;
+        void build();
     };
 
 private:

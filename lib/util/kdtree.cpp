@@ -124,4 +124,33 @@ void PointKdTree::knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &ou
     }
 }
 
+bool PointKdTree::within(const glm::vec3 &q, float max_dist2, std::vector<Hit> &out, size_t limit) const {
+    out.clear();
+    if (nodes_.empty()) return true;
+    struct Item {
+        uint32_t node;
+        float d2;  // lower bound on the distance to anything in the node
+    };
+    Item stack[128];
+    int sp = 0;
+    stack[sp++] = {0, 0.f};
+    while (sp > 0) {
+        const Item it = stack[--sp];
+        const Node *nd = &nodes_[it.node];
+        while (!nd->is_leaf()) {
+            const float diff = q[nd->axis] - nd->split;
+            const float fd2 = std::max(it.d2, diff * diff);
+            if (fd2 < max_dist2) stack[sp++] = {diff < 0 ? nd->right : nd->left, fd2};
+            nd = &nodes_[diff < 0 ? nd->left : nd->right];
+        }
+        for (uint32_t i = nd->begin; i < nd->end; ++i) {
+            const glm::vec3 d = sorted_[i] - q;
+            const float d2 = glm::dot(d, d);
+            if (d2 < max_dist2) out.push_back({d2, order_[i], i});
+        }
+        if (out.size() > limit) return false;
+    }
+    return true;
+}
+
 }  // namespace vp

@@ -29,6 +29,12 @@ public:
         }
     };
 
+    struct Hit {
+        float dist2;
+        uint32_t index;  // into the points given to build()
+        uint32_t slot;   // position in order(): callers keep per-point data in tree order
+    };
+
     PointKdTree() = default;
     // Median split on the widest axis of each node's bounds; leaves hold <= leaf_size points.
     // The points are copied (in tree order) so queries touch contiguous memory.
@@ -38,6 +44,12 @@ public:
     // index) so ties resolve deterministically. `out` is reused between calls.
     void knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &out,
              float max_dist2 = std::numeric_limits<float>::infinity()) const;
+
+    // Every point with squared distance < max_dist2, unordered. Returns false, with `out`
+    // incomplete, as soon as more than `limit` points are found (a bounded search gives up
+    // early when its radius guess was far too large). `out` is reused between calls.
+    bool within(const glm::vec3 &q, float max_dist2, std::vector<Hit> &out,
+                size_t limit = std::numeric_limits<size_t>::max()) const;
 
     size_t size() const { return order_.size(); }
     const std::vector<Node> &nodes() const { return nodes_; }

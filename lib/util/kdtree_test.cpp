@@ -56,3 +56,33 @@ TEST(KdTree, RadiusLimitAndSmallSets) {
             EXPECT_EQ(kd.nodes()[n.left].end, kd.nodes()[n.right].begin);
         }
 }
+
+TEST(KdTree, WithinMatchesBruteForceAndGivesUpPastTheLimit) {
+    std::mt19937_64 rng(4);
+    std::uniform_real_distribution<float> u(-1, 1);
+    std::vector<glm::vec3> pts(3000);
+    for (auto &p : pts) p = {u(rng), u(rng), 0.2f * u(rng)};
+    PointKdTree kd(pts, 5);
+    std::vector<PointKdTree::Hit> got;
+    for (int q = 0; q < 100; ++q) {
+        const glm::vec3 x(u(rng), u(rng), u(rng));
+        const float r2 = 0.002f * float(q + 1);
+        ASSERT_TRUE(kd.within(x, r2, got));
+        std::vector<uint32_t> want, have;
+        for (uint32_t i = 0; i < pts.size(); ++i) {
+            const glm::vec3 d = pts[i] - x;
+            if (glm::dot(d, d) < r2) want.push_back(i);
+        }
+        for (const auto &h : got) {
+            have.push_back(h.index);
+            ASSERT_EQ(kd.order()[h.slot], h.index);
+            const glm::vec3 d = pts[h.index] - x;
+            EXPECT_EQ(h.dist2, glm::dot(d, d));
+        }
+        std::sort(have.begin(), have.end());
+        EXPECT_EQ(have, want) << "query " << q;
+        if (want.size() > 10) {
+            EXPECT_FALSE(kd.within(x, r2, got, 10));
+        }
+    }
+}
