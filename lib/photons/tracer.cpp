@@ -16,13 +16,21 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Russian roulette on the new throughput against the old one. Returns false when the path
 // ends; otherwise beta_new has been divided by the survival probability.
-bool roulette(const Rgb &beta_old, Rgb &beta_new, Rng &rng) {
+bool roulette(const Rgb &beta_old, Rgb &beta_new, Rng &rng, TraceTally *tally) {
     double ref = max_channel(beta_old), now = max_channel(beta_new);
-    if (!(now > 0) || !(ref > 0)) return false;
+    if (!(now > 0) || !(ref > 0)) {
+        if (tally) tally->roulette_killed += beta_new;
+        return false;
+    }
     double q = std::min(1.0, now / ref);
     if (q < 1.0) {
-        if (rng.uniform() >= q) return false;
+        if (rng.uniform() >= q) {
+            if (tally) tally->roulette_killed += beta_new;
+            return false;
+        }
+        const Rgb before = beta_new;
         beta_new /= q;
+        if (tally) tally->roulette_gain += beta_new - before;
     }
     return true;
 }
@@ -54,6 +62,14 @@ struct FreeFlight {
         for (int c = 0; c < 3; ++c) pdf += beta[c] / sum * sigma_t[c] * tr[c];
         return m.sigma_s * tr / pdf;
     }
+    // The absorbed share of a collision at distance t (sigma_a T / pdf), for the tally.
+    Rgb absorption_weight(const Rgb &beta, double t) const {
+        if (grey) return m.sigma_a / sigma_t;
+        Rgb tr = m.transmittance(t);
+        double sum = beta.x + beta.y + beta.z, pdf = 0;
+        for (int c = 0; c < 3; ++c) pdf += beta[c] / sum * sigma_t[c] * tr[c];
+        return m.sigma_a * tr / pdf;
+    }
     // Throughput factor for passing distance s without a collision (T / P(no collision)).
     Rgb pass_weight(const Rgb &beta, double s) const {
         if (grey) return Rgb(1.0);
@@ -76,6 +92,19 @@ Photon make_photon(const glm::dvec3 &x, const Rgb &power, const glm::dvec3 &d, i
 
 }  // namespace
 
+TraceTally &TraceTally::operator+=(const TraceTally &o) {
+    paths += o.paths;
+    emitted += o.emitted;
+    absorbed_surface += o.absorbed_surface;
+    absorbed_medium += o.absorbed_medium;
+    escaped += o.escaped;
+    roulette_killed += o.roulette_killed;
+    roulette_gain += o.roulette_gain;
+    reweight += o.reweight;
+    cut += o.cut;
+    return *this;
+}
+
 PhotonTracer::PhotonTracer(const Scene &scene, const Accel &accel, const TraceOptions &opt)
     : scene_(scene), accel_(accel), opt_(opt), lights_(scene.lights) {
     if (lights_.empty()) fail("%s: every light has zero power", scene.path.c_str());
@@ -83,11 +112,19 @@ PhotonTracer::PhotonTracer(const Scene &scene, const Accel &accel, const TraceOp
     for (const Light &l : scene.lights) light_medium_.push_back(accel.medium_at(l.position));
 }
 
-void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
+void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, TraceTally *tally) const {
     Rng rng(opt_.seed, path);
     Emission e = lights_.sample(rng);
     glm::dvec3 o = e.origin, d = e.dir;
     Rgb beta = e.power;
+    // Books the live throughput to an account where the path ends.
+    const auto end = [&](Rgb TraceTally::*account) {
+        if (tally) tally->*account += beta;
+    };
+    if (tally) {
+        ++tally->paths;
+        tally->emitted += beta;
+    }
     int medium = light_medium_[size_t(e.light)];
     int depth = 0;
     bool caustic = false;
@@ -102,21 +139,30 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
         SurfaceHit h;
         bool hit = accel_.intersect({o, d}, h, t_coll);
         if (!hit) {
-            if (t_coll == kInf) return;  // escaped
+            if (t_coll == kInf) return end(&TraceTally::escaped);
             // A collision in the medium.
             FreeFlight ff(*med);
             glm::dvec3 x = o + t_coll * d;
             Rgb beta_new = beta * ff.collision_weight(beta, t_coll);
-            if (!roulette(beta, beta_new, rng)) return;
+            if (tally) {
+                const Rgb absorbed = beta * ff.absorption_weight(beta, t_coll);
+                tally->absorbed_medium += absorbed;
+                tally->reweight += beta_new + absorbed - beta;
+            }
+            if (!roulette(beta, beta_new, rng, tally)) return;
             out.push_back(make_photon(x, beta_new, d, depth, caustic ? kPhotonCaustic : 0));
             beta = beta_new;
             diffuse_before = true;
-            if (++depth >= opt_.max_depth) return;
+            if (++depth >= opt_.max_depth) return end(&TraceTally::cut);
             o = x;
             d = sample_sphere(rng);
             continue;
         }
-        if (scattering) beta *= FreeFlight(*med).pass_weight(beta, h.t);
+        if (scattering) {
+            const Rgb passed = beta * FreeFlight(*med).pass_weight(beta, h.t);
+            if (tally) tally->reweight += passed - beta;
+            beta = passed;
+        }
 
         const Material &mat = scene_.materials[size_t(h.material)];
         glm::dvec3 ng = h.ng_facing(), ns = h.ns_facing();
@@ -127,7 +173,7 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             continue;
         case MaterialType::Absorber:
         case MaterialType::Emitter:  // a light's surface is black
-            return;
+            return end(&TraceTally::absorbed_surface);
         case MaterialType::Diffuse: {
             // Direct light (depth 0, no specular bounce) is left to next-event estimation in
             // the renderers; every later arrival is a caustic or a global surface photon.
@@ -137,24 +183,28 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
                                               (caustic && !diffuse_before ? kPhotonPureCaustic : 0)));
             diffuse_before = true;
             Rgb beta_new = beta * mat.albedo;
-            if (!roulette(beta, beta_new, rng)) return;
+            if (tally) tally->absorbed_surface += beta - beta_new;
+            if (!roulette(beta, beta_new, rng, tally)) return;
             beta = beta_new;
             d = Frame(ns).to_world(sample_cosine_hemisphere(rng));
-            if (glm::dot(d, ng) <= 0) return;  // below the true surface (shading normal)
+            if (glm::dot(d, ng) <= 0)
+                return end(&TraceTally::cut);  // below the true surface (shading normal)
             break;
         }
         case MaterialType::Mirror: {
             Rgb beta_new = beta * mat.tint;
-            if (!roulette(beta, beta_new, rng)) return;
+            if (tally) tally->absorbed_surface += beta - beta_new;
+            if (!roulette(beta, beta_new, rng, tally)) return;
             beta = beta_new;
             d = reflect(d, ns);
-            if (glm::dot(d, ng) <= 0) return;
+            if (glm::dot(d, ng) <= 0) return end(&TraceTally::cut);
             caustic = true;
             break;
         }
         case MaterialType::Dielectric: {
             Rgb beta_new = beta * mat.tint;
-            if (!roulette(beta, beta_new, rng)) return;
+            if (tally) tally->absorbed_surface += beta - beta_new;
+            if (!roulette(beta, beta_new, rng, tally)) return;
             beta = beta_new;
             double eta = h.front ? mat.exterior_ior / mat.ior : mat.ior / mat.exterior_ior;
             double cos_i = -glm::dot(d, ns);
@@ -162,10 +212,10 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             glm::dvec3 t;
             if (rng.uniform() < f || !refract(d, ns, eta, t)) {
                 d = reflect(d, ns);
-                if (glm::dot(d, ng) <= 0) return;
+                if (glm::dot(d, ng) <= 0) return end(&TraceTally::cut);
             } else {
                 d = t;
-                if (glm::dot(d, ng) >= 0) return;
+                if (glm::dot(d, ng) >= 0) return end(&TraceTally::cut);
                 medium = h.medium_after(medium);
             }
             caustic = true;
@@ -173,8 +223,9 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
         }
         }
         o = h.spawn(d);
-        if (++depth >= opt_.max_depth) return;
+        if (++depth >= opt_.max_depth) return end(&TraceTally::cut);
     }
+    end(&TraceTally::cut);
 }
 
 }  // namespace vp

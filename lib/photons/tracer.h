@@ -39,13 +39,39 @@ struct TraceOptions {
     bool surface_photons = false;  // also store caustic and global photons on diffuse surfaces
 };
 
+// Where the power of traced paths went (debug statistics; trace_path fills one when given a
+// pointer, at the cost of a predictable branch per event, and draws the same random numbers
+// either way). For every path, up to rounding,
+//   emitted + roulette_gain + reweight
+//     = absorbed_surface + absorbed_medium + escaped + roulette_killed + cut,
+// where roulette_killed is the throughput of paths Russian roulette ended and roulette_gain
+// what it added to the survivors (divided by q), equal in expectation, and reweight what the
+// spectral-MIS free-flight weights added (zero in expectation; zero in grey media). So in
+// expectation power in = absorbed + escaped + cut; cut (the depth limit, directions below the
+// true surface from shading normals) is zero in simple scenes, and escaped is zero in a
+// closed box. All in W, summed over paths (divide by the paths for flux).
+struct TraceTally {
+    uint64_t paths = 0;
+    Rgb emitted{0.0};
+    Rgb absorbed_surface{0.0};  // diffuse albedo and specular tint losses, absorbers, light surfaces
+    Rgb absorbed_medium{0.0};   // sigma_a at medium collisions
+    Rgb escaped{0.0};           // left the scene
+    Rgb roulette_killed{0.0}, roulette_gain{0.0}, reweight{0.0}, cut{0.0};
+    TraceTally &operator+=(const TraceTally &o);
+    Rgb absorbed() const { return absorbed_surface + absorbed_medium; }
+    // The two sides of the identity above.
+    Rgb in() const { return emitted + roulette_gain + reweight; }
+    Rgb out() const { return absorbed() + escaped + roulette_killed + cut; }
+};
+
 class PhotonTracer {
 public:
     // The scene and accel must outlive the tracer. Throws Error if the scene emits nothing.
     PhotonTracer(const Scene &scene, const Accel &accel, const TraceOptions &opt);
     // Appends the photons of light path `path` in the order they occurred (medium and, when
     // enabled, surface photons interleaved; tell them apart by kPhotonSurface).
-    void trace_path(uint64_t path, std::vector<Photon> &out) const;
+    // With a tally, adds the path's power accounts to it (TraceTally).
+    void trace_path(uint64_t path, std::vector<Photon> &out, TraceTally *tally = nullptr) const;
     const TraceOptions &options() const { return opt_; }
     const Scene &scene() const { return scene_; }
     // The medium each light sits in (its position or centre), found once.

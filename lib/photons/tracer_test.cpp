@@ -335,5 +335,67 @@ TEST(PhotonTracer, ObliqueBeamOnGlassReflectsTheFresnelFraction) {
     EXPECT_GT(got.mean, 0.05);
 }
 
+// Issue 11 (d): energy bookkeeping on a closed box (diffuse walls, albedo < 1, chromatic fog,
+// a mirror ball, a point and a sphere light): nothing escapes, every path's accounts balance
+// exactly (TraceTally), and power in = absorbed + escaped in expectation: the residual
+// (roulette gain + spectral reweighting - roulette kills, per path) sums to zero within 5
+// standard errors (~0.25% of the emitted power with these paths; asserted below 0.3%), and
+// within 1% of the emitted power.
+TEST(PhotonTracer, ClosedBoxPowerInEqualsPowerAbsorbed) {
+    Scene scene = scene_from(R"({"media": {"fog": {"sigma_s": [0.5, 0.8, 0.3], "sigma_a": [0.2, 0.1, 0.3]}},
+        "default_medium": "fog",
+        "materials": {"wall": {"type": "diffuse", "albedo": [0.7, 0.5, 0.6]},
+                      "chrome": {"type": "mirror", "tint": [0.9, 0.8, 0.7]}},
+        "shapes": [{"type": "box", "min": [-2, -1, -1.5], "max": [2, 1.5, 1.5], "material": "wall"},
+                   {"type": "sphere", "center": [0.8, -0.5, 0.3], "radius": 0.4, "material": "chrome"}],
+        "lights": [{"type": "point", "position": [-0.5, 0.5, 0], "power": [3, 4, 5]},
+                   {"type": "sphere", "center": [1, 1, -0.8], "radius": 0.15, "power": [2, 2, 1]}]})");
+    Accel accel(scene);
+    TraceOptions to;
+    to.surface_photons = true;
+    PhotonTracer tracer(scene, accel, to);
+    const uint64_t paths = 120000;
+    TraceTally all;
+    Rgb residual2(0.0);
+    std::vector<Photon> out;
+    for (uint64_t i = 0; i < paths; ++i) {
+        TraceTally t;
+        out.clear();
+        tracer.trace_path(i, out, &t);
+        for (int c = 0; c < 3; ++c) {
+            ASSERT_NEAR(t.in()[c], t.out()[c], 1e-9 * t.in()[c]) << "path " << i << " channel " << c;
+            const double r = t.absorbed()[c] + t.escaped[c] + t.cut[c] - t.emitted[c];
+            residual2[c] += r * r;
+        }
+        all += t;
+    }
+    EXPECT_EQ(all.paths, paths);
+    EXPECT_EQ(max_channel(all.escaped), 0.0);  // closed
+    EXPECT_LT(max_channel(all.cut), 1e-9 * max_channel(all.emitted));
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_GT(all.absorbed_medium[c], 0.1 * all.emitted[c]);
+        EXPECT_GT(all.absorbed_surface[c], 0.1 * all.emitted[c]);
+        EXPECT_GT(all.roulette_killed[c], 0.1 * all.emitted[c]);  // roulette does the work here
+        const double residual = all.absorbed()[c] + all.escaped[c] + all.cut[c] - all.emitted[c];
+        const double se = std::sqrt(residual2[c]);
+        EXPECT_LT(se, 0.003 * all.emitted[c]) << "channel " << c;
+        EXPECT_LT(std::fabs(residual), 5 * se)
+            << "channel " << c << ": absorbed " << all.absorbed()[c] << ", emitted " << all.emitted[c];
+        EXPECT_LT(std::fabs(residual), 0.01 * all.emitted[c]);
+    }
+    // The same photons as without a tally.
+    std::vector<Photon> plain, tallied;
+    TraceTally t;
+    for (uint64_t i = 0; i < 200; ++i) {
+        tracer.trace_path(i, plain);
+        tracer.trace_path(i, tallied, &t);
+    }
+    ASSERT_EQ(plain.size(), tallied.size());
+    EXPECT_EQ(std::memcmp(plain.data(), tallied.data(), plain.size() * sizeof(Photon)), 0);
+    std::printf("closed box: emitted %.4g W per path, absorbed in media %.1f%%, at surfaces %.1f%%\n",
+                all.emitted.x / double(paths), 100 * all.absorbed_medium.x / all.emitted.x,
+                100 * all.absorbed_surface.x / all.emitted.x);
+}
+
 }  // namespace
 }  // namespace vp
