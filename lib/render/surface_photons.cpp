@@ -70,32 +70,31 @@ glm::dvec3 SurfacePhotonMap::Map::irradiance(const glm::dvec3 &p, const glm::dve
         kd.knn(q, k, nb, max2);
         if (nb.empty()) return glm::dvec3(0.0);
         if (nb.size() < k && std::isinf(max2)) return glm::dvec3(0.0);
-        // Everything up to the k-th distance, ties at it included (the selection drops them).
+        // Everything up to the k-th distance, ties at it included.
         kd.within(q, nb.size() == k ? std::nextafter(nb.back().dist2, max2) : max2, hits);
         if (nb.size() == k && hits.size() < k) kd.within(q, max2, hits);  // nextafter rounded onto max2
     }
     if (hits.empty()) return glm::dvec3(0.0);
-    const auto closer = [](const PointKdTree::Hit &a, const PointKdTree::Hit &b) {
-        return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
-    };
-    // The k-th photon by (distance, index) from a copy, then the photons up to it summed in
+    // The k-th distance from a copy of the distances, then the photons inside it summed in
     // the order kd.within found them: that order depends on q alone (the search's depth-first
     // order, whatever its radius), so the sum does not depend on the guess either, without
-    // the cost of sorting.
-    PointKdTree::Hit kth = hits.front();
+    // the cost of sorting. Which of several photons tied at the k-th distance counts does not
+    // matter: photons at the rim weigh nothing.
+    float kth = 0;
     if (hits.size() >= k) {
-        thread_local std::vector<PointKdTree::Hit> sel;
-        sel.assign(hits.begin(), hits.end());
-        std::nth_element(sel.begin(), sel.begin() + (k - 1), sel.end(), closer);
-        kth = sel[k - 1];
+        thread_local std::vector<float> d2;
+        d2.resize(hits.size());
+        for (size_t i = 0; i < hits.size(); ++i) d2[i] = hits[i].dist2;
+        std::nth_element(d2.begin(), d2.begin() + (k - 1), d2.end());
+        kth = d2[k - 1];
     }
-    // The radius is the k-th distance (or the limit); photons at the rim weigh nothing.
-    const double r2 = hits.size() >= k ? double(kth.dist2) : double(max2);
+    // The radius is the k-th distance (or the limit).
+    const double r2 = hits.size() >= k ? double(kth) : double(max2);
     if (!(r2 > 0) || std::isinf(r2)) return glm::dvec3(0.0);
     hint = float(r2);
     glm::dvec3 e(0.0);
     for (const auto &x : hits) {
-        if (hits.size() > k && closer(kth, x)) continue;          // beyond the k-th
+        if (!(double(x.dist2) < r2)) continue;                    // beyond the k-th, or on the rim
         if (glm::dot(glm::dvec3(dir[x.slot]), n) >= 0) continue;  // arrived from the other side
         e += glm::dvec3(power[x.slot]) * biweight_2d(double(x.dist2) / r2);
     }
