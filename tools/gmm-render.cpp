@@ -127,6 +127,7 @@ int main(int argc, char **argv) {
             scene.camera = cam;
         }
         ec.lod.pixel_solid_angle = cam.pixel_solid_angle();
+        ec.bre.directions = scene.anisotropic();
         vp::Accel accel(scene);
         double t_scene = vp::now_seconds() - t0;
 
@@ -139,6 +140,10 @@ int main(int argc, char **argv) {
         }
         const std::string est_name = path ? "path tracer" : est.estimator->name();
         cpu_est = vp::process_cpu_seconds() - cpu_est;
+        if (!path && est.kind != vp::FileKind::Photons && scene.anisotropic())
+            vp::warn(
+                "the scene has an anisotropic (HG) medium, but Gaussians carry no directions: "
+                "it renders as if isotropic (the BRE and --estimator path render the phase function)");
         if (!path && est.kind == vp::FileKind::Gmm && lod == "off")
             vp::info("a plain GMM always renders by brute force");
         if (ro.final_gather > 0 && surface_path.empty())

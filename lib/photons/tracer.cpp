@@ -113,7 +113,7 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out) const {
             diffuse_before = true;
             if (++depth >= opt_.max_depth) return;
             o = x;
-            d = sample_sphere(rng);
+            d = med->sample_phase(d, rng);  // phase / pdf = 1: the throughput is unchanged
             continue;
         }
         if (scattering) beta *= FreeFlight(*med).pass_weight(beta, h.t);

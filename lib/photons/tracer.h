@@ -11,7 +11,8 @@
 //    in W after the scattering weight and roulette (light power / selection probability x
 //    weights; flux = power / emitted paths), direction of travel on arrival, depth = number
 //    of interactions before this one, kPhotonCaustic if an earlier interaction was specular;
-//  * the phase function is isotropic; surfaces: diffuse (cosine reflection), mirror,
+//  * the new direction after a medium scattering is drawn from the medium's phase function
+//    (isotropic, or Henyey-Greenstein sampled exactly), so no weight changes; surfaces: diffuse (cosine reflection), mirror,
 //    dielectric (Fresnel choice of reflection or refraction), absorber (ends the path),
 //    interface (passes straight through into the next medium); every surface bounce except
 //    an interface crossing counts as an interaction;

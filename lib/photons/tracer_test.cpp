@@ -203,6 +203,41 @@ TEST(PhotonTracer, PointLightInInfiniteMediumConservesEnergy) {
     for (const Photon &p : g.medium) ASSERT_FLOAT_EQ(p.power.x, 1.0f);
 }
 
+TEST(PhotonTracer, HgMediumSamplesThePhaseFunctionAndConservesEnergy) {
+    // In an infinite grey medium nothing depends on direction (no escape, roulette by albedo),
+    // so the cosine between the arrival directions of consecutive photons of a path is exactly
+    // the sampled scattering cosine: chi-square against HG(g) in 30 equiprobable bins.
+    const double g = 0.7;
+    Scene scene =
+        scene_from(R"({"media": {"m": {"sigma_s": 0.8, "sigma_a": 0.2, "phase": {"type": "hg", "g": 0.7}}},
+        "default_medium": "m", "lights": [{"type": "point", "position": [0, 0, 0], "power": 3}]})");
+    const uint64_t paths = 40000;
+    Shot r = shoot(scene, ShootStop::Paths, paths);
+    const int bins = 30;
+    std::vector<double> count(bins, 0.0);
+    double pairs = 0, mean_cos = 0;
+    for (size_t i = 1; i < r.medium.size(); ++i) {
+        const Photon &a = r.medium[i - 1], &b = r.medium[i];
+        if (b.depth != a.depth + 1) continue;  // b starts another path
+        double mu = std::clamp(double(glm::dot(a.dir, b.dir)), -1.0, 1.0);
+        double u = (1 - g * g) / (2 * g) * (1 / std::sqrt(1 + g * g - 2 * g * mu) - 1 / (1 + g));
+        count[std::min(bins - 1, std::max(0, int(u * bins)))] += 1;
+        mean_cos += mu;
+        ++pairs;
+    }
+    ASSERT_GT(pairs, 100000);
+    double chi2 = 0, e = pairs / bins;
+    for (double c : count) chi2 += (c - e) * (c - e) / e;
+    EXPECT_LT(chi2, 67) << "29 degrees of freedom: P(chi2 > 67) ~ 1e-4";
+    EXPECT_NEAR(mean_cos / pairs, g, 0.01);
+    // Energy: the scattered power per path is P a / (1 - a) = 3 * 4 whatever the phase; grey
+    // roulette keeps every photon at the light's power, so the photon count carries it.
+    double per_path = double(r.medium.size()) * 3 / double(paths);
+    // Photons per path are geometric with mean a / (1 - a) = 4, variance a / (1 - a)^2 = 20.
+    EXPECT_NEAR(per_path, 12, 5 * 3 * std::sqrt(20.0 / double(paths)));
+    for (const Photon &p : r.medium) ASSERT_FLOAT_EQ(p.power.x, 3.0f);
+}
+
 TEST(PhotonTracer, GlassSphereFocusesAtBallLensFocalDistance) {
     // A narrow parallel beam along -y through a glass ball (n = 1.5, R = 1) in thin fog.
     // After two refractions the rays cross the axis at f = n R / (2 (n - 1)) = 1.5 below the

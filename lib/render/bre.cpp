@@ -27,11 +27,13 @@ BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOption
     pos_.resize(n);
     power_.resize(n);
     radius_.assign(n, 0.f);
+    if (opt.directions) dir_.resize(n);
     const float scale = float(set.flux_scale());
     for (size_t i = 0; i < n; ++i) {
         const Photon &p = set.photons[src[kd_.order()[i]]];
         pos_[i] = p.pos;
         power_[i] = p.power * scale;
+        if (opt.directions) dir_[i] = p.dir;
     }
     if (n == 0) return;
     const uint32_t k = std::max<uint32_t>(1, opt.lookup);
@@ -77,6 +79,8 @@ glm::dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats
     const glm::vec3 inv(1.f / d.x, 1.f / d.y, 1.f / d.z);
     const float tmax = float(std::min(s.length, 3e38));
     const bool grey = s.sigma_t.x == s.sigma_t.y && s.sigma_t.y == s.sigma_t.z;
+    const bool hg = s.g != 0;
+    if (hg && dir_.empty()) fail("the BRE of an anisotropic medium needs photon directions (BreOptions)");
     uint32_t stack[128];
     int sp = 0;
     stack[sp++] = 0;
@@ -116,7 +120,9 @@ glm::dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats
             } else {
                 tr = glm::exp(-s.sigma_t * double(tp));
             }
-            l += tr * glm::dvec3(power_[i]) * (kIsotropicPhase * w);
+            // A photon arrived travelling along dir_[i]; the eye sees what leaves along -d.
+            const double f = hg ? hg_phase(s.g, -double(glm::dot(dir_[i], d))) : kIsotropicPhase;
+            l += tr * glm::dvec3(power_[i]) * (f * w);
         }
     }
     return l;

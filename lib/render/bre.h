@@ -21,6 +21,10 @@ struct BreOptions {
     uint32_t lookup = 120;  // Mitsuba's volumeLookupSize
     BreRadius radius = BreRadius::Mitsuba;
     double radius_scale = 1.0;
+    // Keep each photon's direction of travel so that segments of anisotropic media
+    // (MediumSegment::g != 0) weight photons by the phase function toward the eye; 12 bytes a
+    // photon, so only when the scene needs it.
+    bool directions = false;
 };
 
 // The 2D biweight kernel on the unit disc, u = d^2/r^2 in [0, 1): integrates to 1.
@@ -43,6 +47,7 @@ private:
     };
     PointKdTree kd_;
     std::vector<glm::vec3> pos_, power_;  // kd order; power already in flux
+    std::vector<glm::vec3> dir_;          // kd order; empty unless BreOptions::directions
     std::vector<float> radius_;
     std::vector<Box> boxes_;  // per kd node
 };

@@ -14,8 +14,6 @@
 namespace vp {
 
 namespace {
-constexpr double kInvFourPi = 1.0 / (4.0 * kPi);
-
 // Solid-angle density of sampling the point q (unit direction wi from p, at distance dist)
 // of an area light by sample_incidence, which draws points uniformly over the area.
 double light_pdf(const Light &l, const glm::dvec3 &q, const glm::dvec3 &wi, double dist) {
@@ -50,7 +48,7 @@ double flight_pdf(const Medium &m, const glm::dvec3 &beta, double t, bool collis
 }  // namespace
 
 glm::dvec3 Renderer::next_event(const glm::dvec3 &p, const SurfaceHit *hit, const glm::dvec3 &n, int medium,
-                                Rng &rng) const {
+                                const glm::dvec3 &d_in, Rng &rng) const {
     glm::dvec3 sum(0.0);
     for (const Light &l : scene_.lights) {
         const LightIncidence li = sample_incidence(l, p, rng);
@@ -62,7 +60,8 @@ glm::dvec3 Renderer::next_event(const glm::dvec3 &p, const SurfaceHit *hit, cons
             f = c / kPi;  // times the albedo, applied by the caller
             pdf_dir = c / kPi;
         } else {
-            f = pdf_dir = kInvFourPi;
+            // Light travels from the light along -wi, then on along -d_in to the eye.
+            f = pdf_dir = scene_.media[size_t(medium)].phase(-li.wi, -d_in);
         }
         const glm::dvec3 tr =
             transmittance_to(hit ? hit->spawn(li.wi) : p, p + li.dist * li.wi, l.is_area(), medium);
@@ -91,9 +90,11 @@ glm::dvec3 Renderer::path_radiance(const Ray &ray_in, Rng &rng) const {
             if (t < tmax) {
                 const glm::dvec3 p = ray.o + t * ray.d;
                 beta *= med->sigma_s * med->transmittance(t) / flight_pdf(*med, beta, t, true);
-                L += beta * next_event(p, nullptr, glm::dvec3(0.0), medium, rng);
-                const glm::dvec3 d = sample_sphere(rng);
-                pdf_dir = kInvFourPi;
+                L += beta * next_event(p, nullptr, glm::dvec3(0.0), medium, ray.d, rng);
+                // Light arriving along -d leaves along -ray.d: cos(-d, -ray.d) = cos(d, ray.d),
+                // so the phase function sampled around ray.d draws d by its exact density.
+                const glm::dvec3 d = med->sample_phase(ray.d, rng);
+                pdf_dir = med->phase(ray.d, d);
                 specular = false;
                 prev_p = p;
                 ray = {p, d};
@@ -124,7 +125,7 @@ glm::dvec3 Renderer::path_radiance(const Ray &ray_in, Rng &rng) const {
                 continue;
             case MaterialType::Diffuse: {
                 const glm::dvec3 n = hit.ns_facing();
-                L += beta * mat.albedo * next_event(hit.p, &hit, n, medium, rng);
+                L += beta * mat.albedo * next_event(hit.p, &hit, n, medium, ray.d, rng);
                 const glm::dvec3 d = Frame(n).to_world(sample_cosine_hemisphere(rng));
                 if (glm::dot(d, hit.ng_facing()) <= 0) return L;  // below the true surface
                 beta *= mat.albedo;

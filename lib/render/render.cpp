@@ -105,6 +105,7 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
                     s.d = ray.d;
                     s.length = tmax;
                     s.sigma_t = m.sigma_t();
+                    s.g = m.g;
                     s.distance = distance;
                     s.throughput = max_channel(throughput);
                     out += throughput * estimator_->radiance(s, stats);

@@ -74,9 +74,10 @@ public:
 
 private:
     // Next-event estimate at p towards every light: sum of L_e f G / pdf with MIS weights;
-    // surface (n, albedo) when n != 0, else the isotropic phase function.
+    // surface (n, albedo) when hit, else the medium's phase function between the light's
+    // direction and d_in, the eye path's direction of travel arriving at p.
     glm::dvec3 next_event(const glm::dvec3 &p, const SurfaceHit *hit, const glm::dvec3 &n, int medium,
-                          Rng &rng) const;
+                          const glm::dvec3 &d_in, Rng &rng) const;
     void trace(const Ray &ray, int medium, glm::dvec3 throughput, double distance, int depth, Rng &rng,
                EstimatorStats &stats, uint64_t &segments, glm::dvec3 &out, bool gather = false) const;
     const Scene &scene_;

@@ -17,6 +17,7 @@ struct MediumSegment {
     glm::dvec3 o{0.0}, d{0, 0, 1};  // segment start and unit direction (toward the scene)
     double length = 0;              // may be +infinity
     glm::dvec3 sigma_t{0.0};        // extinction per RGB channel [1/m]
+    double g = 0;                   // the medium's HG asymmetry (0: isotropic phase function)
     // For level of detail: eye-path length from the camera to o (the pixel footprint grows
     // with it) and the max-channel throughput from the camera to o.
     double distance = 0;

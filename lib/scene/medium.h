@@ -1,4 +1,4 @@
-// Homogeneous participating media with an isotropic phase function, and the medium
+// Homogeneous participating media with an isotropic or Henyey-Greenstein phase function, and the medium
 // interface convention shared by every tool (as in pbrt and Mitsuba):
 //  * a medium is referred to by its index in Scene::media; kVacuum (-1) is empty space;
 //  * a closed shape (or a heightfield: "inside" is below it) may bound an interior medium;
@@ -10,21 +10,61 @@
 //    represented as an invisible shape (material Interface) whose interior is the default
 //    medium and whose exterior is vacuum.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include <glm/glm.hpp>
 
 #include "util/linalg.h"
+#include "util/rng.h"
+#include "util/sampling.h"
 
 namespace vp {
 
 constexpr int kVacuum = -1;
 
+// The isotropic phase function, 1/(4 pi) per steradian.
+constexpr double kIsotropicPhase = 0.07957747154594767;
+
+// The Henyey-Greenstein phase function per steradian, with cos_theta the cosine between the
+// directions of travel before and after scattering (g > 0 scatters forward).
+inline double hg_phase(double g, double cos_theta) {
+    const double den = 1 + g * g - 2 * g * cos_theta;
+    return kIsotropicPhase * (1 - g * g) / (den * std::sqrt(den));
+}
+
+// The cosine of an HG-distributed scattering angle from a uniform u by inverting its CDF. The
+// textbook form (1 + g^2 - s^2) / (2g), s = (1 - g^2) / (1 + g - 2gu), cancels catastrophically
+// for small |g|; expanded over the common denominator it needs no division by g, so every g
+// in (-1, 1), 0 included, samples the exact density.
+inline double sample_hg_cos(double g, double u) {
+    const double v = 1 - 2 * u, a = 1 + g * v;
+    const double num = v * (1 + g * g) + 0.5 * g * (v * v + 3) + 0.5 * g * g * g * (v * v - 1);
+    return std::clamp(num / (a * a), -1.0, 1.0);
+}
+
 struct Medium {
     std::string name;
     Rgb sigma_s{0.0};  // scattering coefficient per unit length (scene units)
     Rgb sigma_a{0.0};  // absorption coefficient per unit length
+    double g = 0;      // HG asymmetry in (-1, 1); 0 is the isotropic phase function
+
+    bool isotropic() const { return g == 0; }
+    // The phase function for unit directions of travel d_in (arriving) and d_out (leaving).
+    double phase(const glm::dvec3 &d_in, const glm::dvec3 &d_out) const {
+        return isotropic() ? kIsotropicPhase : hg_phase(g, glm::dot(d_in, d_out));
+    }
+    // A direction of travel after scattering, drawn from the phase function (pdf = phase()).
+    // Isotropic media draw exactly what they drew before HG existed (same numbers, same order).
+    glm::dvec3 sample_phase(const glm::dvec3 &d_in, Rng &rng) const {
+        if (isotropic()) return sample_sphere(rng);
+        double u1, u2;
+        rng.uniform2(u1, u2);
+        const double c = sample_hg_cos(g, u1), s = std::sqrt(std::max(0.0, 1 - c * c));
+        const double phi = 2 * kPi * u2;
+        return glm::normalize(Frame(d_in).to_world({s * std::cos(phi), s * std::sin(phi), c}));
+    }
 
     Rgb sigma_t() const { return sigma_s + sigma_a; }
     // Single-scattering albedo sigma_s / sigma_t per channel (0 where sigma_t = 0).
@@ -45,8 +85,5 @@ struct Medium {
         return t.x == 0 && t.y == 0 && t.z == 0;
     }
 };
-
-// The isotropic phase function, 1/(4 pi) per steradian.
-constexpr double kIsotropicPhase = 0.07957747154594767;
 
 }  // namespace vp

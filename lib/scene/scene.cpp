@@ -42,6 +42,12 @@ bool Scene::bounds(glm::dvec3 &lo, glm::dvec3 &hi) const {
     return any;
 }
 
+bool Scene::anisotropic() const {
+    for (const Medium &m : media)
+        if (!m.isotropic()) return true;
+    return false;
+}
+
 bool Scene::has_scattering_medium() const {
     auto scatters = [&](int m) {
         if (m < 0) return false;
@@ -374,6 +380,31 @@ void parse_camera(Scene &scene, Obj &root) {
     }
 }
 
+// "isotropic", {"type": "isotropic"} or {"type": "hg", "g": g}; returns the HG asymmetry
+// (0 for isotropic). g = +-1 is refused: a delta phase function has no density to evaluate.
+double parse_phase(const Node &n) {
+    if (n.j->is_string()) {
+        if (n.string() != "isotropic")
+            n.error(
+                "unknown phase function \"%s\" (known: isotropic, or an object {\"type\": \"hg\", "
+                "\"g\": g})",
+                n.string().c_str());
+        return 0.0;
+    }
+    Obj o(n, "a phase function");
+    const std::string type = o.string("type");
+    double g = 0;
+    if (type == "hg") {
+        Node gn = o.get("g");
+        g = gn.number();
+        if (!(g > -1 && g < 1)) gn.error("must lie in (-1, 1) (got %s)", fmt_num(g).c_str());
+    } else if (type != "isotropic") {
+        o.get("type").error("unknown phase function type \"%s\" (known: isotropic, hg)", type.c_str());
+    }
+    o.finish();
+    return g;
+}
+
 void parse_media(Scene &scene, Obj &root) {
     if (!root.has("media")) return;
     Node n = root.get("media");
@@ -388,8 +419,7 @@ void parse_media(Scene &scene, Obj &root) {
         m.name = it.key();
         m.sigma_s = o.rgb_in("sigma_s", std::nullopt, 0, HUGE_VAL);
         m.sigma_a = o.rgb_in("sigma_a", std::nullopt, 0, HUGE_VAL);
-        if (o.has("phase") && o.string("phase") != "isotropic")
-            o.get("phase").error("only \"isotropic\" is supported");
+        if (o.has("phase")) m.g = parse_phase(o.get("phase"));
         o.finish();
         scene.media.push_back(m);
     }

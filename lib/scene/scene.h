@@ -46,6 +46,8 @@ struct Scene {
     // Whether some medium with sigma_s > 0 in a channel fills a part of space (the default
     // medium or a shape's interior or exterior).
     bool has_scattering_medium() const;
+    // Whether some medium has an anisotropic (HG, g != 0) phase function.
+    bool anisotropic() const;
     int find_medium(const std::string &name) const;    // -1 if absent
     int find_material(const std::string &name) const;  // -1 if absent
     // "name" of a medium index ("vacuum" for kVacuum).

@@ -142,6 +142,36 @@ TEST(Scene, ErrorsNameThePathAndTheProblem) {
         "t.json: /lights/0/position/keyframes/1/frame: keyframes must have increasing frames");
 }
 
+TEST(Scene, MediaTakeAnIsotropicOrHgPhaseFunction) {
+    const std::string light = R"("lights": [{"type": "point", "position": [0, 0, 0], "power": 1}])";
+    auto medium = [&](const std::string &phase) {
+        return R"({"media": {"fog": {"sigma_s": 1, "sigma_a": 0)" + phase + "}}, " + light + "}";
+    };
+    Scene s = parse(medium(R"(, "phase": {"type": "hg", "g": -0.4})"));
+    EXPECT_EQ(s.media[0].g, -0.4);
+    EXPECT_TRUE(s.anisotropic());
+    for (const char *iso : {"", R"(, "phase": "isotropic")", R"(, "phase": {"type": "isotropic"})",
+                            R"(, "phase": {"type": "hg", "g": 0})"}) {
+        Scene t = parse(medium(iso));
+        EXPECT_TRUE(t.media[0].isotropic()) << iso;
+        EXPECT_FALSE(t.anisotropic()) << iso;
+    }
+    EXPECT_EQ(parse_error(medium(R"(, "phase": {"type": "hg", "g": 1})")),
+              "t.json: /media/fog/phase/g: must lie in (-1, 1) (got 1)");
+    EXPECT_EQ(parse_error(medium(R"(, "phase": {"type": "hg", "g": -1})")),
+              "t.json: /media/fog/phase/g: must lie in (-1, 1) (got -1)");
+    EXPECT_EQ(parse_error(medium(R"(, "phase": {"type": "hg"})")),
+              "t.json: /media/fog/phase: missing key \"g\" (a phase function)");
+    EXPECT_EQ(
+        parse_error(medium(R"(, "phase": {"type": "rayleigh"})")),
+        "t.json: /media/fog/phase/type: unknown phase function type \"rayleigh\" (known: isotropic, hg)");
+    EXPECT_EQ(parse_error(medium(R"(, "phase": "hg")")),
+              "t.json: /media/fog/phase: unknown phase function \"hg\" (known: isotropic, or an object "
+              "{\"type\": \"hg\", \"g\": g})");
+    EXPECT_EQ(parse_error(medium(R"(, "phase": {"type": "isotropic", "g": 0.5})")),
+              "t.json: /media/fog/phase: unknown key \"g\" for a phase function (known: comment, type)");
+}
+
 TEST(Scene, DamagedInputsFailCleanly) {
     // Random byte edits of a valid scene must give vp::Error (or a valid scene), never
     // another exception, a crash or a hang; run under ASan/UBSan by `make test SANITIZE=1`.

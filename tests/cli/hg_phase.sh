@@ -1,0 +1,62 @@
+# Henyey-Greenstein media (formats/scene.md, Media): g = 0 is the isotropic code path bit for bit
+# (photons, BRE and path-traced images), and a collimated beam through an HG slab (g = 0.7)
+# seen from the front (against the beam), the side and the back renders the same light by the
+# BRE (the phase function per photon against the eye) and by the path tracer (phase sampling
+# and next-event estimation), while the three views differ by the factors the phase sets.
+source "$(dirname "$0")/common.bash"
+EXR=exr-tool
+slab() {  # slab PHASE CAMERA_POSITION
+    cat <<JSON
+{
+  "camera": {"position": $2, "look_at": [1, 0, 0], "fov": 40, "resolution": [24, 24]},
+  "media": {"slab": {"sigma_s": 1, "sigma_a": 0.25 $1}},
+  "shapes": [{"type": "box", "min": [0, -1, -1], "max": [2, 1, 1], "interior": "slab",
+              "exterior": "vacuum", "material": {"type": "interface"}}],
+  "lights": [{"type": "directional", "center": [-1, 0, 0], "direction": [1, 0, 0],
+              "radius": 0.25, "power": 1}]
+}
+JSON
+}
+# g = 0 is the isotropic path: the same photons and the same images, bit for bit.
+slab "" "[1, 0.5, 5]" > scene.json
+photon-shoot scene.json -n 20000 --seed 2 -q > iso.vph
+gmm-render scene.json iso.vph -q -o iso.exr
+gmm-render scene.json --estimator path -s 2 -q -o iso-path.exr
+slab ', "phase": {"type": "hg", "g": 0}' "[1, 0.5, 5]" > scene.json
+photon-shoot scene.json -n 20000 --seed 2 -q > g0.vph
+gmm-render scene.json g0.vph -q -o g0.exr
+gmm-render scene.json --estimator path -s 2 -q -o g0-path.exr
+cmp -s <(gmm-info iso.vph --dump csv) <(gmm-info g0.vph --dump csv) || fail "g = 0 shoots other photons"
+[ "$("$EXR" relmse iso.exr g0.exr)" = 0 ] || fail "g = 0 changes the BRE image"
+[ "$("$EXR" relmse iso-path.exr g0-path.exr)" = 0 ] || fail "g = 0 changes the path-traced image"
+
+# Front (camera beyond the slab, facing the oncoming beam, just off it), side, back (beside
+# the light, looking along the beam).
+declare -A bre path
+for view in "front [5, 0.6, 0]" "side [1, 0, 6]" "back [-3, 0.6, 0]"; do
+    set -- $view
+    name=$1; shift
+    slab ', "phase": {"type": "hg", "g": 0.7}' "$*" > $name.json
+    photon-shoot $name.json -n 400000 --seed 3 -q -o $name.vph
+    gmm-render $name.json $name.vph -q -o $name-bre.exr
+    gmm-render $name.json --estimator path -s 256 -q -o $name-path.exr
+    read -r b _ < <("$EXR" sum $name-bre.exr)
+    read -r p _ < <("$EXR" sum $name-path.exr)
+    bre[$name]=$b
+    path[$name]=$p
+    echo "$name: bre $b path $p"
+done
+# BRE and path tracer agree per view within 8% (the BRE's kernel blur at the slab's edges and
+# the path tracer's noise, a few % at 256 samples per pixel).
+for v in front side back; do
+    awk -v b="${bre[$v]}" -v p="${path[$v]}" 'BEGIN { exit !(b > 0.92 * p && b < 1.08 * p) }' \
+        || fail "$v: BRE ${bre[$v]} and path tracer ${path[$v]} disagree"
+done
+# Forward scattering: the front view is several times brighter than the back view in both;
+# an estimator that ignored the phase (isotropic) would see the two alike.
+for est in bre path; do
+    declare -n m=$est
+    awk -v f="${m[front]}" -v b="${m[back]}" 'BEGIN { exit !(f > 3 * b) }' \
+        || fail "$est: front ${m[front]} is not brighter than back ${m[back]} by the HG factor"
+done
+echo OK
