@@ -177,6 +177,11 @@ int main(int argc, char **argv) {
             sc = vp::load_scene(scene, scene_frame);
             std::string caveat = vp::splat_scene_caveat(*sc);
             if (!caveat.empty()) vp::info("%s", caveat.c_str());
+            if (sc->anisotropic())
+                vp::warn(
+                    "%s: the splats show an anisotropic (HG) medium as if it were isotropic "
+                    "(Gaussians carry no directions)",
+                    scene.c_str());
         }
         int w = 512, h = 512;
         if (sc && sc->camera) {

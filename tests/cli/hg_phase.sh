@@ -59,4 +59,8 @@ for est in bre path; do
     awk -v f="${m[front]}" -v b="${m[back]}" 'BEGIN { exit !(f > 3 * b) }' \
         || fail "$est: front ${m[front]} is not brighter than back ${m[back]} by the HG factor"
 done
+# Gaussians carry no directions yet: rendering one in an HG medium says so.
+gmm-init front.vph -k 4 -q -o front.gmm
+gmm-render front.json front.gmm -o gmm.exr 2>err.txt
+expect_grep "anisotropic \(HG\) medium" err.txt
 echo OK
