@@ -8,14 +8,22 @@
 #include "io/stream.h"
 #include "util/error.h"
 #include "io/metadata.h"
+#include "scene/scene.h"
 #include "splat/app.h"
 #include "splat/scene_view.h"
 #include "splat/source.h"
 
 namespace {
 
+// Held to the scene's coordinate limit: at x = 1e30, position + 1 == position and the camera
+// would be said to coincide with what it looks at.
 glm::dvec3 vec3_option(const std::string &s, const char *what) {
     auto v = vp::parse_number_list(s, 3, what);
+    for (double x : v)
+        if (!(std::fabs(x) <= vp::kMaxSceneCoordinate))
+            throw vp::UsageError(
+                vp::strprintf("%s: '%s': every coordinate must lie within +-%g (formats/scene.md)", what,
+                              s.c_str(), vp::kMaxSceneCoordinate));
     return {v[0], v[1], v[2]};
 }
 

@@ -49,7 +49,7 @@ int main(int argc, char **argv) {
         if (stream && !surface_out.empty()) vp::fail("--stream cannot be combined with --surface-photons");
 
         vp::Scene scene = vp::load_scene(scene_path, frame);
-        std::string text = vp::read_text_file(scene_path);
+        std::string text = vp::read_text_file(scene_path, vp::kMaxSceneFileBytes, "a scene file");
         if (!stream && p_opt->count() == 0 && photons > 0 && !scene.has_scattering_medium())
             vp::fail("%s: no medium scatters light (sigma_s = 0 everywhere): no photon would ever be stored",
                      scene_path.c_str());

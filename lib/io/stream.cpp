@@ -331,12 +331,19 @@ void refuse_aliasing(const std::vector<std::string> &inputs, const std::vector<s
     }
 }
 
-std::string read_text_file(const std::string &path) {
+std::string read_text_file(const std::string &path, size_t max_bytes, const char *what) {
     InputStream in(path);
     std::string s;
     char buf[65536];
     size_t got;
-    while ((got = in.read(buf, sizeof buf)) > 0) s.append(buf, got);
+    while ((got = in.read(buf, sizeof buf)) > 0) {
+        if (got > max_bytes - s.size()) {
+            std::string limit = max_bytes % (1u << 20) == 0 ? strprintf("%zu MiB", max_bytes >> 20)
+                                                            : strprintf("%zu bytes", max_bytes);
+            fail("%s: larger than %s, the limit for %s", path.c_str(), limit.c_str(), what);
+        }
+        s.append(buf, got);
+    }
     return s;
 }
 

@@ -114,7 +114,9 @@ void refuse_aliasing(const std::vector<std::string> &inputs, const std::vector<s
 void set_force_binary(bool force);
 bool force_binary();
 
-// Whole-file helpers for small text files (scenes, meshes are read by their own loaders).
-std::string read_text_file(const std::string &path);
+// A whole file (scene, mesh), at most max_bytes of it: a larger file, or a device that never
+// ends (a link to /dev/zero), is refused with "PATH: larger than N MiB, the limit for WHAT"
+// before it fills the memory.
+std::string read_text_file(const std::string &path, size_t max_bytes, const char *what);
 
 }  // namespace vp

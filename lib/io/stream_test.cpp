@@ -161,3 +161,19 @@ TEST(Stream, AliasingOfInputsAndOutputsIsRefused) {
     EXPECT_NO_THROW(refuse_aliasing({d + "/in"}, {"/dev/null", "/dev/null"}));
     EXPECT_NO_THROW(refuse_aliasing({d + "/in"}, {d + "/no-such-dir/x"}));
 }
+
+TEST(Stream, ReadTextFileStopsAtItsLimitAndNamesTheFile) {
+    std::string dir = temp_dir(), p = dir + "/scene.json";
+    std::ofstream(p) << std::string(100, 'x');
+    EXPECT_EQ(read_text_file(p, 100, "a scene file").size(), 100u);
+    try {
+        read_text_file(p, 99, "a scene file");
+        FAIL() << "a file over its limit was read";
+    } catch (const Error &e) {
+        EXPECT_EQ(std::string(e.what()), p + ": larger than 99 bytes, the limit for a scene file");
+    }
+    // A device that never ends is cut at the limit instead of filling the memory.
+    EXPECT_THROW(read_text_file("/dev/zero", 1u << 20, "a mesh file"), Error);
+    std::remove(p.c_str());
+    rmdir(dir.c_str());
+}

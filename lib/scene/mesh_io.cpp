@@ -21,10 +21,38 @@ void check_finite(const std::string &path, const char *what, size_t i, const glm
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
         fail("%s: %s %zu is not finite", path.c_str(), what, i + 1);
 }
+// tinyobjloader reads face indices into an int and lets a larger one wrap (4000000000 became
+// vertex -294967292): such indices are refused here, as written in the file.
+void check_obj_indices(const std::string &path, const std::string &text) {
+    size_t line = 0;
+    for (size_t pos = 0; pos < text.size();) {
+        size_t end = std::min(text.find('\n', pos), text.size());
+        ++line;
+        size_t i = pos;
+        while (i < end && (text[i] == ' ' || text[i] == '\t')) ++i;
+        if (i + 1 < end && text[i] == 'f' && (text[i + 1] == ' ' || text[i + 1] == '\t')) {
+            for (i += 1; i < end;) {
+                if (!std::isdigit((unsigned char)text[i])) {
+                    ++i;
+                    continue;
+                }
+                size_t j = i;
+                while (j < end && std::isdigit((unsigned char)text[j])) ++j;
+                std::string digits = text.substr(i, j - i);
+                if (j - i > 10 || std::stoull(digits) > 0x7FFFFFFFull)
+                    fail("%s: line %zu: face index %s is out of range (at most 2147483647)", path.c_str(),
+                         line, digits.c_str());
+                i = j;
+            }
+        }
+        pos = end + 1;
+    }
+}
 }  // namespace
 
 TriangleMesh load_obj(const std::string &path) {
-    std::string text = read_text_file(path);
+    std::string text = read_text_file(path, kMaxMeshFileBytes, "a mesh file");
+    check_obj_indices(path, text);
     std::istringstream in(text);
     tinyobj::attrib_t attrib;
     std::vector<tinyobj::shape_t> shapes;
@@ -212,7 +240,7 @@ private:
 }  // namespace
 
 TriangleMesh load_ply(const std::string &path) {
-    std::string data = read_text_file(path);
+    std::string data = read_text_file(path, kMaxMeshFileBytes, "a mesh file");
     size_t pos = 0;
     int line_no = 0;
     auto next_line = [&](std::string &line) {

@@ -11,6 +11,9 @@
 
 namespace vp {
 
+// Larger mesh files are refused (read_text_file), so that a wrong path cannot fill the memory.
+constexpr size_t kMaxMeshFileBytes = size_t(1) << 30;
+
 TriangleMesh load_obj(const std::string &path);
 TriangleMesh load_ply(const std::string &path);
 // By extension (.obj or .ply, case-insensitive).

@@ -105,6 +105,14 @@ const char *json_type(const json &j) {
 
 std::string fmt_num(double v) { return strprintf("%g", v); }
 
+bool all_finite(double v) { return std::isfinite(v); }
+template <int N>
+bool all_finite(const glm::vec<N, double> &v) {
+    for (int i = 0; i < N; ++i)
+        if (!std::isfinite(v[i])) return false;
+    return true;
+}
+
 // A JSON value with its location. Values that may be keyframed go through number()/vec3().
 struct Node {
     const Ctx *ctx;
@@ -161,7 +169,10 @@ struct Node {
         if (t >= frames.back()) return values.back();
         size_t i = size_t(std::upper_bound(frames.begin(), frames.end(), t) - frames.begin());
         double a = (t - frames[i - 1]) / (frames[i] - frames[i - 1]);
-        return values[i - 1] + (values[i] - values[i - 1]) * a;
+        // Not v0 + (v1 - v0) a: the difference of keyframes -1e308 and 1e308 overflows.
+        T v = values[i - 1] * (1.0 - a) + values[i] * a;
+        if (!all_finite(v)) error("the value interpolated at frame %s is not finite", fmt_num(t).c_str());
+        return v;
     }
 
     double number() const {
@@ -286,6 +297,56 @@ private:
     std::vector<std::string> known_;
 };
 
+// ---- numeric limits (scene.h, formats/scene.md) -------------------------------------------
+// Checked on the values the tools will use (after transforms and keyframes), so that nothing
+// reaches Embree's float arithmetic or the estimators where it would overflow.
+
+void check_extent(const Node &n, const char *what, const glm::dvec3 &lo, const glm::dvec3 &hi) {
+    for (int a = 0; a < 3; ++a)
+        for (double v : {lo[a], hi[a]})
+            if (!(std::fabs(v) <= kMaxSceneCoordinate))
+                n.error("%s%s%c = %s%s the limit of scene coordinates (|%c| <= %s)", what,
+                        *what ? " reaches " : "", "xyz"[a], strprintf("%.10g", v).c_str(),
+                        *what ? ", beyond" : " is beyond", "xyz"[a], fmt_num(kMaxSceneCoordinate).c_str());
+}
+
+void check_shape_extent(const Node &n, const Shape &s) {
+    if (s.is_sphere()) {
+        check_extent(n, "the sphere", s.center - glm::dvec3(s.radius), s.center + glm::dvec3(s.radius));
+        return;
+    }
+    for (const glm::vec3 &p : s.mesh.positions) check_extent(n, "the shape", glm::dvec3(p), glm::dvec3(p));
+}
+
+void check_light_limits(const Node &n, const Light &l) {
+    glm::dvec3 r(0.0);
+    if (l.type == LightType::Sphere || l.type == LightType::Directional) r = glm::dvec3(l.radius);
+    if (l.type == LightType::Rectangle) r = 0.5 * (glm::abs(l.edge_u) + glm::abs(l.edge_v));
+    check_extent(n, "the light", l.position - r, l.position + r);
+    if (!l.is_area()) return;
+    Rgb radiance = l.radiance();
+    if (!(l.area() > 0) || !(std::max({radiance.x, radiance.y, radiance.z}) <= kMaxLightRadiance))
+        n.error("the light's radiance, power / (pi area) = %s, exceeds %s: make it larger or less powerful",
+                fmt_num(std::max({radiance.x, radiance.y, radiance.z})).c_str(),
+                fmt_num(kMaxLightRadiance).c_str());
+}
+
+// A separate pass over the parsed media, which keeps parse_media as it is.
+void check_medium_limits(const Scene &scene, Obj &root) {
+    if (!root.has("media")) return;
+    Node media = root.get("media");
+    for (const Medium &m : scene.media)
+        for (const char *key : {"sigma_s", "sigma_a"}) {
+            const Rgb &v = key[6] == 's' ? m.sigma_s : m.sigma_a;
+            double top = std::max({v.x, v.y, v.z});
+            if (!(top <= kMaxMediumCoefficient))
+                Node{media.ctx, &media.j->at(m.name).at(key),
+                     media.ptr + "/" + pointer_token(m.name) + "/" + key}
+                    .error("every channel must lie in [0, %s] (got %s)",
+                           fmt_num(kMaxMediumCoefficient).c_str(), fmt_num(top).c_str());
+        }
+}
+
 // ---- transforms ---------------------------------------------------------------------------
 
 struct Xform {
@@ -367,6 +428,8 @@ void parse_camera(Scene &scene, Obj &root) {
     if (!res.j->is_array() || res.j->size() != 2) res.error("expected [width, height]");
     int w = int(res.at(0).integer(1, 1 << 16)), h = int(res.at(1).integer(1, 1 << 16));
     o.finish();
+    check_extent(o.get("position"), "", pos, pos);
+    check_extent(o.get("look_at"), "", at, at);
     try {
         scene.camera = Camera(pos, at, up, fov, w, h);
     } catch (const Error &e) {
@@ -466,6 +529,7 @@ void parse_default_medium(Scene &scene, Obj &root) {
         if (!(scene.region_lo.x < scene.region_hi.x && scene.region_lo.y < scene.region_hi.y &&
               scene.region_lo.z < scene.region_hi.z))
             o.get("region").error("min must be below max on every axis");
+        check_extent(o.get("region"), "the region", scene.region_lo, scene.region_hi);
         scene.default_region = true;
     }
     o.finish();
@@ -682,6 +746,7 @@ void parse_shape(Scene &scene, const Node &n, size_t index) {
     s.material = material_ref(scene, o, s.name);
     const bool can_bound = parse_geometry(type, o, n, x, s);
     transform_mesh(s.mesh, x);
+    check_shape_extent(o.node(), s);
     parse_shape_media(scene, o, type, can_bound, s);
     o.finish();
     if (!s.is_sphere() && s.mesh.triangles.empty()) o.node().error("the shape has no triangles");
@@ -693,7 +758,7 @@ void parse_light(Scene &scene, const Node &n, size_t index) {
     Light l;
     std::string type = o.string("type");
     l.name = o.string("name", "lights[" + std::to_string(index) + "]");
-    l.power = o.rgb_in("power", std::nullopt, 0, HUGE_VAL);
+    l.power = o.rgb_in("power", std::nullopt, 0, kMaxLightPower);
     Xform x = parse_transform(o);
     auto direction_or_look_at = [&](const glm::dvec3 &from) {
         if (o.has("look_at")) {
@@ -712,7 +777,7 @@ void parse_light(Scene &scene, const Node &n, size_t index) {
         l.type = LightType::Spot;
         l.position = o.vec3("position");
         l.direction = direction_or_look_at(l.position);
-        l.cone_angle = o.number_in("cone_angle", std::nullopt, 0, 179.9, true);
+        l.cone_angle = o.number_in("cone_angle", std::nullopt, kMinSpotConeAngle, 179.9);
         l.falloff_start = o.number_in("falloff_start", std::max(0.0, l.cone_angle - 5.0), 0, l.cone_angle);
     } else if (type == "rectangle") {
         l.type = LightType::Rectangle;
@@ -745,6 +810,7 @@ void parse_light(Scene &scene, const Node &n, size_t index) {
         if (k > 0) l.radius *= k;
     }
     o.finish();
+    check_light_limits(o.node(), l);
     scene.lights.push_back(l);
 }
 
@@ -834,6 +900,7 @@ Scene parse_scene(const std::string &text, const std::string &name, const std::s
         root.get("units").error("must be a non-empty single-line string");
     parse_camera(scene, root);
     parse_media(scene, root);
+    check_medium_limits(scene, root);
     parse_default_medium(scene, root);
     parse_materials(scene, root);
     parse_array(root, "shapes", [&](const Node &n, size_t i) { parse_shape(scene, n, i); });
@@ -861,7 +928,7 @@ Scene parse_scene(const std::string &text, const std::string &name, const std::s
 }
 
 Scene load_scene(const std::string &path, double frame) {
-    std::string text = read_text_file(path);
+    std::string text = read_text_file(path, kMaxSceneFileBytes, "a scene file");
     size_t slash = path.rfind('/');
     std::string dir = slash == std::string::npos ? "" : path.substr(0, slash == 0 ? 1 : slash);
     return parse_scene(text, path, dir, frame);

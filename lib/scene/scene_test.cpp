@@ -277,5 +277,79 @@ TEST(Scene, AreaLightsAreShapesBeforeTheRegion) {
     EXPECT_EQ(a.medium_at({0, 2.5, 0}), a.medium_at({0, 3.5, 0}));
 }
 
+// Values Embree cannot take (it aborts on ray origins beyond ~1.8e18) or that overflow in the
+// estimators are refused with their JSON pointer and the limit (scene.h, formats/scene.md).
+TEST(Scene, RefusesValuesBeyondTheNumericLimits) {
+    const std::string point = R"({"type": "point", "position": [0, 0, 0], "power": 1})";
+    auto with_light = [](const std::string &light, const std::string &rest = "") {
+        return R"({)" + rest + R"("lights": [)" + light + "]}";
+    };
+    EXPECT_EQ(parse_error(with_light(R"({"type": "point", "position": [2e18, 0, 0], "power": 1})")),
+              "t.json: /lights/0: the light reaches x = 2e+18, beyond the limit of scene coordinates "
+              "(|x| <= 1e+09)");
+    EXPECT_NE(
+        parse_error(with_light(R"({"type": "sphere", "center": [0, 0, 0], "radius": 1e300, "power": 1})"))
+            .find("t.json: /lights/0: the light reaches x = -1e+300"),
+        std::string::npos);
+    EXPECT_NE(parse_error(with_light(R"({"type": "directional", "center": [0, 0, 0], "direction": [0, -1, 0],
+                                          "radius": 1e20, "power": 1})"))
+                  .find("t.json: /lights/0: "),
+              std::string::npos);
+    EXPECT_EQ(parse_error(with_light(point, R"("camera": {"position": [1e30, 0, 0], "look_at": [0, 0, 0],
+                                     "fov": 40, "resolution": [4, 4]}, )")),
+              "t.json: /camera/position: x = 1e+30 is beyond the limit of scene coordinates (|x| <= 1e+09)");
+    // Interpolation between keyframes -1e308 and 1e308 would overflow to inf; it does not, and
+    // the result is then held to the coordinate limit.
+    const std::string keyed = R"({"type": "point", "power": 1, "position": {"keyframes": [
+        {"frame": 0, "value": [-1e308, 0, 0]}, {"frame": 10, "value": [1e308, 0, 0]}]}})";
+    EXPECT_NE(parse_error(with_light(keyed)).find("t.json: /lights/0: the light reaches x = -1e+308"),
+              std::string::npos);
+    try {
+        parse_scene(with_light(keyed), "t.json", "", 3);
+        ADD_FAILURE() << "accepted";
+    } catch (const Error &e) {
+        EXPECT_NE(std::string(e.what()).find("/lights/0: the light reaches x = -4"), std::string::npos)
+            << e.what();
+    }
+    // Item 10 of issue 13: a default region wider than Embree handles changed the physics silently.
+    EXPECT_EQ(parse_error(with_light(point, R"("media": {"f": {"sigma_s": 1, "sigma_a": 0}},
+        "default_medium": {"medium": "f", "region": {"min": [-1e20, -1, -1], "max": [1, 1, 1]}}, )")),
+              "t.json: /default_medium/region: the region reaches x = -1e+20, beyond the limit of scene "
+              "coordinates (|x| <= 1e+09)");
+    EXPECT_EQ(parse_error(with_light(R"({"type": "sphere", "center": [0, 0, 0], "radius": 1, "power": 1,
+        "transform": {"translate": [0, 0, 1e9]}})")),
+              "t.json: /lights/0: the light reaches z = 1000000001, beyond the limit of scene coordinates "
+              "(|z| <= 1e+09)");
+    EXPECT_EQ(parse_error(with_light(point, R"("shapes": [{"type": "box", "min": [0, 0, 0], "max": [1, 1, 1],
+        "material": {"type": "absorber"}, "transform": {"scale": 2e9}}], )")),
+              "t.json: /shapes/0: the shape reaches x = 2000000000, beyond the limit of scene coordinates "
+              "(|x| <= 1e+09)");
+    EXPECT_NE(parse_error(with_light(point, R"("shapes": [{"type": "sphere", "radius": 2e9,
+        "material": {"type": "absorber"}}], )"))
+                  .find("t.json: /shapes/0: the sphere reaches"),
+              std::string::npos);
+    // Powers, coefficients and cone angles that gave NaN or inf pixels.
+    EXPECT_EQ(parse_error(with_light(R"({"type": "point", "position": [0, 0, 0], "power": 1e308})")),
+              "t.json: /lights/0/power: every channel must lie in [0, 1e+20] (got 1e+308)");
+    EXPECT_EQ(parse_error(with_light(R"({"type": "spot", "position": [0, 0, 0], "direction": [0, -1, 0],
+                                         "cone_angle": 1e-300, "power": 1})")),
+              "t.json: /lights/0/cone_angle: must be >= 0.01 (got 1e-300)");
+    EXPECT_EQ(parse_error(with_light(point, R"("media": {"f": {"sigma_s": [1, 1e308, 1], "sigma_a": 0}}, )")),
+              "t.json: /media/f/sigma_s: every channel must lie in [0, 1e+09] (got 1e+308)");
+    EXPECT_EQ(parse_error(with_light(point, R"("media": {"f": {"sigma_s": 1, "sigma_a": 2e9}}, )")),
+              "t.json: /media/f/sigma_a: every channel must lie in [0, 1e+09] (got 2e+09)");
+    EXPECT_NE(
+        parse_error(with_light(R"({"type": "sphere", "center": [0, 0, 0], "radius": 1e-160, "power": 1})"))
+            .find("t.json: /lights/0: the light's radiance"),
+        std::string::npos);
+    // At the limits everything parses.
+    Scene ok = parse(
+        with_light(R"({"type": "spot", "position": [0, 0, -1e9], "direction": [0, 0, 1],
+        "cone_angle": 0.01, "power": 1e20})",
+                   R"("media": {"f": {"sigma_s": 1e9, "sigma_a": 1e9}}, "camera": {"position": [1e9, 0, 0],
+        "look_at": [-1e9, 0, 0], "fov": 40, "resolution": [4, 4]}, )"));
+    EXPECT_EQ(ok.lights[0].power, Rgb(1e20));
+}
+
 }  // namespace
 }  // namespace vp

@@ -163,6 +163,10 @@ TEST(MeshIo, PlyAsciiAndBinaryAgree) {
     EXPECT_EQ(q.triangles.size(), 2u);
     ASSERT_EQ(q.normals.size(), 4u);
     EXPECT_EQ(q.normals[0], glm::vec3(0, 0, 1));
+    // An index beyond int is reported as written, not wrapped into a negative vertex number.
+    std::string big = write_file("big.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4000000000\n");
+    EXPECT_EQ(load_error(big), big + ": line 4: face index 4000000000 is out of range (at most 2147483647)");
+    std::remove(big.c_str());
     // Damaged copies of the three PLYs give vp::Error or a mesh, never a crash (ASan run).
     Rng rng(2, 9);
     int errors = 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include <tbb/parallel_for.h>
 
@@ -130,6 +131,38 @@ void compute_boxes(GmmTree &tree, double eps, double min_s, double max_s) {
     }
 }
 
+namespace {
+
+double pair_cost(const TreeNode &ni, const Sym3 &pi, const TreeNode &nj, const Sym3 &pj, PairCost cost) {
+    double c = symmetric_kl(ni.g, pi, nj.g, pj);
+    if (cost == PairCost::WeightedKl) {
+        double wi = merge_weight(ni.g), wj = merge_weight(nj.g);
+        c *= wi + wj > 0 ? wi * wj / (wi + wj) : 0.0;
+    }
+    return c;
+}
+
+std::vector<Edge> sorted_neighbour_edges(const GmmTree &tree, const std::vector<uint32_t> &level,
+                                         const std::vector<Sym3> &precision, PairCost cost) {
+    std::vector<uint32_t> order(level.size());
+    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+    auto key = [&](uint32_t i) {
+        const glm::dvec3 &m = tree.nodes[level[i]].g.mean;
+        return std::make_tuple(m.x, m.y, m.z, i);
+    };
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key(a) < key(b); });
+    std::vector<Edge> edges;
+    for (size_t k = 1; k < order.size(); ++k) {
+        uint32_t a = std::min(order[k - 1], order[k]), b = std::max(order[k - 1], order[k]);
+        edges.push_back({pair_cost(tree.nodes[level[a]], precision[level[a]], tree.nodes[level[b]],
+                                   precision[level[b]], cost),
+                         a, b});
+    }
+    return edges;
+}
+
+}  // namespace
+
 GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchyStats *stats,
                         const std::function<void(uint64_t, uint64_t)> &progress) {
     double t_start = now_seconds();
@@ -171,11 +204,7 @@ GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchySt
                 for (const auto &x : nb) {
                     if (x.index == i) continue;
                     const TreeNode &nj = tree.nodes[level[x.index]];
-                    double c = symmetric_kl(ni.g, precision[level[i]], nj.g, precision[level[x.index]]);
-                    if (opt.cost == PairCost::WeightedKl) {
-                        double wi = merge_weight(ni.g), wj = merge_weight(nj.g);
-                        c *= wi + wj > 0 ? wi * wj / (wi + wj) : 0.0;
-                    }
+                    double c = pair_cost(ni, precision[level[i]], nj, precision[level[x.index]], opt.cost);
                     uint32_t a = uint32_t(std::min<size_t>(i, x.index)),
                              b = uint32_t(std::max<size_t>(i, x.index));
                     per[i].push_back({c, a, b});
@@ -185,6 +214,11 @@ GmmTree build_hierarchy(const Gmm &gmm, const HierarchyOptions &opt, HierarchySt
         std::vector<Edge> edges;
         for (auto &v : per) edges.insert(edges.end(), v.begin(), v.end());
         per.clear();
+        // The kd-tree's float distances overflow for means beyond ~1e19 and find no pair at
+        // all; neighbours in the order of the means (x, then y, z) in double always give one.
+        if (edges.empty()) edges = sorted_neighbour_edges(tree, level, precision, opt.cost);
+        for (Edge &e : edges)
+            if (std::isnan(e.cost)) e.cost = std::numeric_limits<double>::infinity();
         std::sort(edges.begin(), edges.end());
         std::vector<char> matched(n, 0);
         std::vector<uint32_t> next;

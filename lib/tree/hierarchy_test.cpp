@@ -234,3 +234,24 @@ TEST(Hierarchy, SingleComponentAndErrors) {
     bad.components[1].cov = Sym3{1, 2, 0, 1, 0, 1};
     EXPECT_THROW(build_hierarchy(bad, HierarchyOptions()), Error);
 }
+
+// Issue 13, item 3: the kd-tree's float squared distances overflow for a mean at 3e19, no pair
+// was found and the loop never ended ("6/7 merges" forever). The callback stops a stuck build.
+TEST(Hierarchy, FarAwayMeansStillMergeIntoOneRoot) {
+    Gmm m = random_gmm(6, 11);
+    Gaussian far = m.components[0];
+    far.mean = glm::dvec3(3e19, 0, 0);
+    m.components.push_back(far);
+    uint64_t last = 0, stuck = 0;
+    auto progress = [&](uint64_t done, uint64_t) {
+        stuck = done == last ? stuck + 1 : 0;
+        last = done;
+        if (stuck > 100) throw std::runtime_error("no merge in 100 rounds");
+    };
+    GmmTree t = build_hierarchy(m, HierarchyOptions(), nullptr, progress);
+    ASSERT_EQ(t.nodes.size(), 13u);
+    glm::dvec3 total(0.0);
+    for (const auto &g : m.components) total += g.power;
+    EXPECT_NEAR(t.nodes.back().g.power.x, total.x, 1e-12);
+    EXPECT_EQ(t.nodes.back().parent, kNoNode);
+}
