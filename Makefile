@@ -124,13 +124,17 @@ FUZZ_SECONDS ?= 60
 FUZZ_BUILD   := build/fuzz
 FUZZ_LIBSRC  := lib/io/crc32.cpp lib/io/metadata.cpp lib/util/error.cpp lib/io/stream.cpp lib/util/signals.cpp \
                 lib/io/format_common.cpp lib/io/photon_file.cpp lib/io/gmm_file.cpp lib/io/gmm_tree_file.cpp lib/util/linalg.cpp
+# Sources only one target needs, as FUZZ_EXTRA_<target> (mesh files are stubbed out there).
+FUZZ_EXTRA_fuzz_scene := lib/scene/scene.cpp lib/scene/shapes.cpp lib/scene/lights.cpp lib/scene/camera.cpp \
+                lib/scene/materials.cpp
 FUZZ_SRC     := $(wildcard tests/fuzz/fuzz_*.cpp)
 FUZZ_BINS    := $(FUZZ_SRC:tests/fuzz/%.cpp=$(FUZZ_BUILD)/%)
 FUZZ_FLAGS   := -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION \
                 -Ilib -isystem /usr/include/glm
 $(FUZZ_BUILD)/%: tests/fuzz/%.cpp $(FUZZ_LIBSRC) $(wildcard lib/*/*.h) tests/fuzz/fuzz_common.h
 	@mkdir -p $(FUZZ_BUILD)
-	clang++ $(FUZZ_FLAGS) $< $(FUZZ_LIBSRC) -lz -o $@
+	clang++ $(FUZZ_FLAGS) $< $(FUZZ_LIBSRC) $(FUZZ_EXTRA_$*) -lz -o $@
+$(FUZZ_BUILD)/fuzz_scene: $(FUZZ_EXTRA_fuzz_scene)
 fuzz-build: $(FUZZ_BINS)
 fuzz: deps
 	@$(MAKE) --no-print-directory -j$(JOBS) fuzz-build
