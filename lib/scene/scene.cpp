@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
+#include <cstdlib>
 #include <map>
 #include <optional>
 #include <set>
@@ -104,6 +105,16 @@ const char *json_type(const json &j) {
 }
 
 std::string fmt_num(double v) { return strprintf("%g", v); }
+
+// The shortest decimal that reads back as v: 1e9 + 1e-6 must not print as 1e+09 beside the
+// limit 1e+09 it exceeds.
+std::string shortest_num(double v) {
+    for (int digits = 6; digits < 17; ++digits) {
+        std::string s = strprintf("%.*g", digits, v);
+        if (std::strtod(s.c_str(), nullptr) == v) return s;
+    }
+    return strprintf("%.17g", v);
+}
 
 bool all_finite(double v) { return std::isfinite(v); }
 template <int N>
@@ -306,7 +317,7 @@ void check_extent(const Node &n, const char *what, const glm::dvec3 &lo, const g
         for (double v : {lo[a], hi[a]})
             if (!(std::fabs(v) <= kMaxSceneCoordinate))
                 n.error("%s%s%c = %s%s the limit of scene coordinates (|%c| <= %s)", what,
-                        *what ? " reaches " : "", "xyz"[a], strprintf("%.10g", v).c_str(),
+                        *what ? " reaches " : "", "xyz"[a], shortest_num(v).c_str(),
                         *what ? ", beyond" : " is beyond", "xyz"[a], fmt_num(kMaxSceneCoordinate).c_str());
 }
 

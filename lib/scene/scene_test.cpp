@@ -308,8 +308,10 @@ TEST(Scene, RefusesValuesBeyondTheNumericLimits) {
         parse_scene(with_light(keyed), "t.json", "", 3);
         ADD_FAILURE() << "accepted";
     } catch (const Error &e) {
-        EXPECT_NE(std::string(e.what()).find("/lights/0: the light reaches x = -4"), std::string::npos)
+        // About -4e307 (0.7 * -1e308 + 0.3 * 1e308), finite.
+        EXPECT_NE(std::string(e.what()).find("/lights/0: the light reaches x = -3.99"), std::string::npos)
             << e.what();
+        EXPECT_NE(std::string(e.what()).find("e+307, beyond"), std::string::npos) << e.what();
     }
     // Item 10 of issue 13: a default region wider than Embree handles changed the physics silently.
     EXPECT_EQ(parse_error(with_light(point, R"("media": {"f": {"sigma_s": 1, "sigma_a": 0}},
@@ -322,12 +324,17 @@ TEST(Scene, RefusesValuesBeyondTheNumericLimits) {
               "(|z| <= 1e+09)");
     EXPECT_EQ(parse_error(with_light(point, R"("shapes": [{"type": "box", "min": [0, 0, 0], "max": [1, 1, 1],
         "material": {"type": "absorber"}, "transform": {"scale": 2e9}}], )")),
-              "t.json: /shapes/0: the shape reaches x = 2000000000, beyond the limit of scene coordinates "
+              "t.json: /shapes/0: the shape reaches x = 2e+09, beyond the limit of scene coordinates "
               "(|x| <= 1e+09)");
     EXPECT_NE(parse_error(with_light(point, R"("shapes": [{"type": "sphere", "radius": 2e9,
         "material": {"type": "absorber"}}], )"))
                   .find("t.json: /shapes/0: the sphere reaches"),
               std::string::npos);
+    // Printed so that the value differs visibly from the limit it exceeds.
+    EXPECT_EQ(
+        parse_error(with_light(R"({"type": "sphere", "center": [1e9, 0, 0], "radius": 1e-6, "power": 1})")),
+        "t.json: /lights/0: the light reaches x = 1000000000.000001, beyond the limit of scene "
+        "coordinates (|x| <= 1e+09)");
     // Powers, coefficients and cone angles that gave NaN or inf pixels.
     EXPECT_EQ(parse_error(with_light(R"({"type": "point", "position": [0, 0, 0], "power": 1e308})")),
               "t.json: /lights/0/power: every channel must lie in [0, 1e+20] (got 1e+308)");
