@@ -44,7 +44,7 @@ endif
 PKGS      := OpenEXR tbb epoxy egl glfw3
 # pkg-config's -I for OpenEXR/Imath would make their headers warn under our flags: use -isystem.
 PKG_CFLAGS = $(patsubst -I%,-isystem %,$(shell pkg-config --cflags $(PKGS) 2>/dev/null))
-PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lembree3 -lOpenImageIO -lOpenImageIO_Util -lcerf
+PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lembree3 -lcerf
 
 CXXFLAGS  += -std=c++17 $(OPT) -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib $(PKG_CFLAGS)
 LDFLAGS   += -pthread $(SANFLAGS) -Wl,--as-needed
@@ -66,7 +66,15 @@ TESTPROGS := $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/progs/%)
 .PHONY: all test bench fuzz demo deps clean help mutate
 # Keep the object files of the test programs (they are intermediate to make).
 .SECONDARY:
-all: $(TOOLS) $(LIBA)
+# OpenImageIO is linked only into this plugin, which io/image.cpp dlopens for the formats it
+# does not handle itself: linking it into a tool costs ~0.3 s at every start (§5.2).
+OIIO_PLUGIN := $(BIN)/vpgmm-oiio.so
+all: $(TOOLS) $(LIBA) $(OIIO_PLUGIN)
+
+$(OIIO_PLUGIN): lib/io/oiio/vpgmm-oiio.cpp lib/io/oiio_plugin.h
+	@mkdir -p $(BIN)
+	$(CXX) -std=c++17 $(OPT) -Wall -Wextra -fPIC -shared -fvisibility=hidden $(SANFLAGS) -Ilib $< \
+	  -o $@ -lOpenImageIO -lOpenImageIO_Util
 
 $(BUILD)/%.o: %.cpp
 	@mkdir -p $(dir $@)
@@ -190,21 +198,22 @@ DESTDIR   ?=
 D         := $(DESTDIR)$(PREFIX)
 INSTALLED := $(TOOL_NAMES:%=$(D)/bin/%) $(TOOL_NAMES:%=$(D)/share/man/man1/%.1) \
   $(TOOL_NAMES:%=$(D)/share/bash-completion/completions/%) \
-  $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%) $(D)/lib/libvpgmm.a $(D)/lib/pkgconfig/vpgmm.pc \
+  $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%) $(D)/lib/libvpgmm.a $(D)/lib/pkgconfig/vpgmm.pc $(D)/lib/vpgmm/vpgmm-oiio.so \
   $(patsubst %,$(D)/share/doc/vpgmm/formats/%,$(notdir $(wildcard formats/*.md)))
 
-install: $(TOOLS) $(LIBA) $(MAN_PAGES) $(COMPLETIONS)
+install: $(TOOLS) $(LIBA) $(OIIO_PLUGIN) $(MAN_PAGES) $(COMPLETIONS)
 	@[ -n "$(HAVE_HELP2MAN)" ] || { echo "install: help2man is missing (make deps)"; exit 1; }
 	install -d $(D)/bin $(D)/lib/pkgconfig $(D)/share/man/man1 $(D)/share/bash-completion/completions \
 	  $(D)/share/doc/vpgmm/formats $(sort $(dir $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%)))
 	install -m 755 $(TOOLS) $(D)/bin/
+	install -d $(D)/lib/vpgmm && install -m 755 $(OIIO_PLUGIN) $(D)/lib/vpgmm/
 	install -m 644 $(MAN_PAGES) $(D)/share/man/man1/
 	install -m 644 $(COMPLETIONS) $(D)/share/bash-completion/completions/
 	for h in $(PUBLIC_HEADERS:lib/%=%); do install -m 644 lib/$$h $(D)/include/vpgmm/$$h || exit 1; done
 	install -m 644 $(LIBA) $(D)/lib/libvpgmm.a
 	install -m 644 formats/*.md $(D)/share/doc/vpgmm/formats/
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' -e 's|@REQUIRES_PRIVATE@|$(PKGS)|' \
-	  -e 's|@LIBS_PRIVATE@|-lembree3 -lOpenImageIO -lOpenImageIO_Util -lcerf -ldl|' \
+	  -e 's|@LIBS_PRIVATE@|-lembree3 -lcerf -ldl|' \
 	  dist/vpgmm.pc.in > $(D)/lib/pkgconfig/vpgmm.pc
 
 # Removes exactly what install wrote, then those of its folders left empty (deepest first; never
@@ -212,7 +221,7 @@ install: $(TOOLS) $(LIBA) $(MAN_PAGES) $(COMPLETIONS)
 INSTALL_DIRS := $(sort $(dir $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%))) $(D)/include/vpgmm \
   $(D)/include $(D)/share/doc/vpgmm/formats $(D)/share/doc/vpgmm $(D)/share/doc \
   $(D)/share/bash-completion/completions $(D)/share/bash-completion $(D)/share/man/man1 \
-  $(D)/share/man $(D)/share $(D)/lib/pkgconfig $(D)/lib $(D)/bin
+  $(D)/share/man $(D)/share $(D)/lib/pkgconfig $(D)/lib/vpgmm $(D)/lib $(D)/bin
 uninstall:
 	rm -f $(INSTALLED)
 	@for d in $(INSTALL_DIRS); do [ ! -d $$d ] || rmdir --ignore-fail-on-non-empty $$d; done

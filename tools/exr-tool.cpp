@@ -1,7 +1,10 @@
 // exr-tool: compare and combine renders (relative MSE, sums and means of crops or seeds,
-// side-by-side previews, animation flicker, header attributes and single pixels).
+// side-by-side previews, animation flicker, header attributes and single pixels). Reads any
+// image format io/image.h reads, "-" for stdin.
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 
 #include "cli/tool.h"
 #include "io/stream.h"
@@ -11,10 +14,74 @@
 using namespace vp;
 
 namespace {
+// In the full display window: a crop tile compares and previews in its place.
+Image read_full(const std::string &path) { return to_display_window(read_image(path)); }
+
 std::vector<Image> read_all(const std::vector<std::string> &paths) {
     std::vector<Image> v;
-    for (const auto &p : paths) v.push_back(read_exr(p));
+    for (const auto &p : paths) v.push_back(read_full(p));
     return v;
+}
+
+// Crop tiles (or seeds) of one image: the pixels go into the union of their data windows,
+// inside their common display window. Attributes every input agrees on are kept, the
+// timings (time_*_s, cpu_*_s) summed, the rest (crop, command, ...) dropped; the tiles'
+// provenance chains are kept once each, then this run's line.
+Image merge_images(const std::vector<std::string> &paths, bool mean, Metadata *out) {
+    std::vector<Image> imgs;
+    std::vector<Metadata> metas(paths.size());
+    for (size_t i = 0; i < paths.size(); ++i) imgs.push_back(read_image(paths[i], &metas[i]));
+    const Image &first = imgs[0];
+    int fw = first.display_width(), fh = first.display_height();
+    int x0 = first.x0, y0 = first.y0, x1 = first.x0 + first.width, y1 = first.y0 + first.height;
+    for (size_t i = 1; i < imgs.size(); ++i) {
+        const Image &im = imgs[i];
+        if (im.display_width() != fw || im.display_height() != fh)
+            fail("%s and %s: image sizes differ (%dx%d and %dx%d)", paths[0].c_str(), paths[i].c_str(), fw,
+                 fh, im.display_width(), im.display_height());
+        x0 = std::min(x0, im.x0), y0 = std::min(y0, im.y0);
+        x1 = std::max(x1, im.x0 + im.width), y1 = std::max(y1, im.y0 + im.height);
+    }
+    Image acc(x1 - x0, y1 - y0);
+    for (const Image &im : imgs)
+        for (int y = 0; y < im.height; ++y)
+            for (int x = 0; x < im.width; ++x)
+                for (int c = 0; c < 3; ++c) acc.at(x + im.x0 - x0, y + im.y0 - y0)[c] += im.at(x, y)[c];
+    if (mean)
+        for (auto &v : acc.rgb) v /= float(imgs.size());
+    acc.x0 = x0, acc.y0 = y0, acc.full_width = fw, acc.full_height = fh;
+    if (!acc.is_window()) acc.full_width = acc.full_height = 0;
+
+    for (const auto &m : metas) out->append_provenance_of(m);
+    std::vector<std::string> done = {"pg", "software"};
+    for (const auto &kv : metas[0].entries()) {
+        const std::string &k = kv.first;
+        if (std::find(done.begin(), done.end(), k) != done.end()) continue;
+        done.push_back(k);
+        bool timing = (k.rfind("time_", 0) == 0 || k.rfind("cpu_", 0) == 0) && k.size() > 2 &&
+                      k.compare(k.size() - 2, 2, "_s") == 0;
+        if (timing && !mean) {
+            double t = 0;
+            bool numbers = true;
+            for (const auto &m : metas) {
+                auto v = m.get(k);
+                char *end = nullptr;
+                double x = v ? std::strtod(v->c_str(), &end) : 0;
+                if (!v || *end) numbers = false;
+                t += x;
+            }
+            if (numbers) out->set(k, strprintf("%.3f", t));
+            continue;
+        }
+        std::string v = metas[0].joined(k);
+        bool same = true;
+        for (const auto &m : metas) same = same && m.joined(k) == v;
+        if (same)
+            for (const auto &line : metas[0].get_all(k)) out->add_foreign(k, line);
+    }
+    out->set(mean ? "mean_of" : "sum_of", std::to_string(paths.size()));
+    out->add_provenance();
+    return acc;
 }
 
 PixelRect rect_of(const std::string &s, const Image &img) {
@@ -41,13 +108,13 @@ int main(int argc, char **argv) {
         auto *add = app.add_subcommand("add", "Sum of images (crops rendered separately add up)");
         auto *mean = app.add_subcommand("mean", "Mean of images (e.g. renders with different seeds)");
         for (auto *s : {add, mean}) {
-            s->add_option("output", out, "Output EXR")->required();
-            s->add_option("inputs", in, "Input EXRs")->required();
+            s->add_option("output", out, "Output image (by extension; '-': EXR to stdout)")->required();
+            s->add_option("inputs", in, "Input images ('-': stdin)")->required();
         }
 
-        auto *mont =
-            app.add_subcommand("montage", "The images side by side as a PNG (or EXR), one exposure for all");
-        mont->add_option("output", out, "Output PNG or EXR")->required();
+        auto *mont = app.add_subcommand(
+            "montage", "The images side by side (PNG, JPEG, EXR, ...), one exposure for all");
+        mont->add_option("output", out, "Output image, format by extension")->required();
         mont->add_option("inputs", in, "Input EXRs, left to right")->required();
         mont->add_option("--exposure", exposure, "Stops on top of the auto exposure of the first image");
         mont->add_option("--gap", gap, "Pixels between images")->check(CLI::NonNegativeNumber);
@@ -57,51 +124,55 @@ int main(int argc, char **argv) {
         flick->add_option("frames", in, "Frames in order")->required();
         flick->add_option("--region", region, "x0,y0,x1,y1 (default: the whole image)");
 
-        auto *meta = app.add_subcommand("meta", "Print one string attribute of the EXR header");
-        meta->add_option("file", out, "EXR")->required();
-        meta->add_option("key", key, "Attribute name")->required();
+        auto *meta = app.add_subcommand("meta", "Print one attribute of the image header");
+        meta->add_option("file", out, "Image ('-': stdin)")->required();
+        meta->add_option("key", key, "Attribute name: vpgmm:seed or seed, software, ...")->required();
 
         auto *pixel = app.add_subcommand("pixel", "Print the R G B of one pixel");
-        pixel->add_option("file", out, "EXR")->required();
+        pixel->add_option("file", out, "Image ('-': stdin)")->required();
         pixel->add_option("x", px, "Column")->required();
         pixel->add_option("y", py, "Row")->required();
 
         auto *sum = app.add_subcommand("sum", "Print the channel sums");
-        sum->add_option("file", out, "EXR")->required();
+        sum->add_option("file", out, "Image ('-': stdin)")->required();
 
         cli.add_force();
         cli.parse(argc, argv);
         if (add->parsed() || mean->parsed() || mont->parsed()) refuse_aliasing(in, {out});
         if (relmse->parsed()) {
-            Image a = read_exr(in[0]), r = read_exr(in[1]);
+            Image a = read_full(in[0]), r = read_full(in[1]);
             std::printf("%.6g\n", relative_mse(a, r, rect_of(region, a)));
         } else if (add->parsed() || mean->parsed()) {
-            write_exr(out, add_images(read_all(in), mean->parsed()));
+            Metadata md;
+            Image m = merge_images(in, mean->parsed(), &md);
+            write_image(out, m, md);
         } else if (mont->parsed()) {
             auto imgs = read_all(in);
             double e = exposure + std::log2(auto_exposure(imgs[0]));
             Image m = montage(imgs, gap);
-            if (out.size() > 4 && out.substr(out.size() - 4) == ".exr")
-                write_exr(out, m);
-            else
+            // The first image's auto exposure for every image, so that they compare.
+            if (out == "-")  // a preview on stdout is a PNG
                 write_png(out, m, e);
+            else
+                write_image(out, m, {}, e - std::log2(auto_exposure(m)));
         } else if (flick->parsed()) {
             auto frames = read_all(in);
             std::printf("%.6g\n", flicker(frames, rect_of(region, frames[0])));
         } else if (meta->parsed()) {
             Metadata md;
-            read_exr(out, &md);
-            auto v = md.get(key);
-            if (!v) fail("%s: no attribute %s", out.c_str(), key.c_str());
-            std::printf("%s\n", v->c_str());
+            read_image(out, &md);
+            // vpgmm's own attributes answer to their name with or without the namespace.
+            std::string k = key.rfind("vpgmm:", 0) == 0 ? key.substr(6) : key;
+            if (!md.get(k)) fail("%s: no attribute %s", out.c_str(), key.c_str());
+            std::printf("%s\n", md.joined(k).c_str());
         } else if (pixel->parsed()) {
-            Image a = read_exr(out);
+            Image a = read_full(out);
             if (px < 0 || py < 0 || px >= a.width || py >= a.height)
                 fail("%s: pixel %d,%d outside the image", out.c_str(), px, py);
             const float *p = a.at(px, py);
             std::printf("%.9g %.9g %.9g\n", p[0], p[1], p[2]);
         } else if (sum->parsed()) {
-            Image a = read_exr(out);
+            Image a = read_full(out);
             double s[3] = {0, 0, 0};
             for (size_t i = 0; i < a.rgb.size(); ++i) s[i % 3] += a.rgb[i];
             std::printf("%.9g %.9g %.9g\n", s[0], s[1], s[2]);

@@ -21,8 +21,10 @@ int main(int argc, char **argv) {
                     "detail, a plain GMM by brute force, a photon file with the beam radiance estimate.\n"
                     "Everything else is shared: eye rays through mirror and glass chains, diffuse surfaces\n"
                     "with direct light (and indirect light from --surface-photons), area lights seen. Writes "
-                    "a linear float EXR\n"
-                    "('-': stdout) with the estimator, inputs and timings in its header.");
+                    "an image in the\n"
+                    "format -o's extension names: linear floats with the estimator, inputs and timings "
+                    "in its header\n"
+                    "(EXR, also for '-': stdout; TIFF, HDR) or tone-mapped (PNG, JPEG, ...).");
         std::string scene_path, input, output = "-", png, time_map, crop, lod = "on", bre_radius = "mitsuba";
         std::string surface_path, resolution;
         vp::RenderOptions ro;
@@ -41,13 +43,15 @@ int main(int argc, char **argv) {
             ->check(CLI::IsMember({"input", "path"}));
         app.add_option("--path-max-depth", ro.path_max_depth, "Path tracer: interactions per path")
             ->check(CLI::Range(1, 100000));
-        app.add_option("-o,--output", output, "Output EXR ('-': stdout)");
-        app.add_option("--png", png, "Also write a tone-mapped PNG preview (auto exposure)");
-        app.add_option("--exposure", exposure, "PNG exposure in stops, on top of the auto exposure");
+        app.add_option("-o,--output", output, "Output image, format by extension ('-': EXR to stdout)");
+        app.add_option("--png", png,
+                       "Also write a tone-mapped preview (auto exposure; PNG, JPEG, ... by extension)");
+        app.add_option("--exposure", exposure, "Preview exposure in stops, on top of the auto exposure");
         app.add_option("--time-map", time_map, "Write the render time of every pixel [s] (.exr or .png)");
         app.add_option("--crop", crop,
-                       "Render only pixels x0 <= x < x1, y0 <= y < y1 (x0,y0,x1,y1); the "
-                       "rest stays 0, so crops of one image add up to the whole");
+                       "Render only pixels x0 <= x < x1, y0 <= y < y1 (x0,y0,x1,y1), written "
+                       "as that data window of the full image (EXR, TIFF; others get zeros "
+                       "around it), so crops add up to the whole (exr-tool add)");
         app.add_option("--resolution", resolution,
                        "Override the camera's resolution (W,H; same field of view)");
         app.add_option("-s,--spp", ro.spp, "Samples per pixel (1: pixel centres; n^2: stratified)")
@@ -99,6 +103,8 @@ int main(int argc, char **argv) {
         vp::refuse_aliasing({scene_path, input, surface_path}, {output, png, time_map});
         if (output == "-" && isatty(STDOUT_FILENO) && !cli.common.force)
             vp::fail("refusing to write an EXR image to a terminal (use -o FILE or --force)");
+        if (!png.empty() && png != "-" && !vp::is_display_format(png))
+            throw vp::UsageError("--png " + png + ": a preview is a display format (.png, .jpg, ...)");
         ro.seed = cli.common.seed;
         ro.time_map = !time_map.empty();
         if (!crop.empty()) {
@@ -214,12 +220,20 @@ int main(int argc, char **argv) {
         meta.set("nodes_per_sample", vp::strprintf("%.2f", double(res.stats.nodes) / samples));
         for (const auto &line : est.meta.get_all("pg")) meta.add("input_provenance", line);
         meta.set("command", vp::run_command());
-        vp::write_exr(output, res.image, meta);
-        if (!png.empty()) vp::write_png(png, res.image, exposure + std::log2(vp::auto_exposure(res.image)));
+        vp::Image image = res.image, times = res.time_map;
+        if (!crop.empty()) {
+            image = vp::data_window(res.image, ro.x0, ro.y0, ro.x1, ro.y1);
+            if (!time_map.empty()) times = vp::data_window(res.time_map, ro.x0, ro.y0, ro.x1, ro.y1);
+        }
+        vp::write_image(output, image, meta, exposure);
+        if (png == "-")  // a preview on stdout is a PNG
+            vp::write_png(png, vp::to_display_window(image), exposure + std::log2(vp::auto_exposure(image)));
+        else if (!png.empty())
+            vp::write_image(png, image, {}, exposure);
         if (!time_map.empty()) {
             vp::Metadata tm = meta;
             tm.set("content", "render time per pixel [s]");
-            vp::write_image(time_map, res.time_map, tm);
+            vp::write_image(time_map, times, tm);
         }
         vp::info("%dx%d, %d spp: prepare %.2f s, render %.2f s; %.1f integrals and %.1f nodes a sample",
                  cam.width, cam.height, ro.spp, est.prepare_seconds, res.seconds,

@@ -4,32 +4,20 @@
 #include <cmath>
 #include <random>
 
-#define STB_IMAGE_IMPLEMENTATION
-#define STBI_FAILURE_USERMSG
-#include <stb/stb_image.h>
-
+#include "io/image.h"
 #include "util/error.h"
 
 namespace vp {
 
-namespace {
-double srgb_to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
-}  // namespace
-
 ImageDensity load_image_density(const std::string &path) {
-    int w, h, ch;
-    unsigned char *px = stbi_load(path.c_str(), &w, &h, &ch, 3);
-    if (!px) fail("%s: cannot read image: %s", path.c_str(), stbi_failure_reason());
+    // Any format read_image reads, decoded to linear RGB (8-bit pixels from sRGB).
+    Image rgb = to_display_window(read_image(path));
     ImageDensity img;
-    img.width = w;
-    img.height = h;
-    img.lum.resize(size_t(w) * size_t(h));
-    for (size_t i = 0; i < img.lum.size(); ++i) {
-        double r = srgb_to_linear(px[3 * i] / 255.0), g = srgb_to_linear(px[3 * i + 1] / 255.0),
-               b = srgb_to_linear(px[3 * i + 2] / 255.0);
-        img.lum[i] = 0.2126 * r + 0.7152 * g + 0.0722 * b;
-    }
-    stbi_image_free(px);
+    img.width = rgb.width;
+    img.height = rgb.height;
+    img.lum.resize(size_t(rgb.width) * size_t(rgb.height));
+    for (size_t i = 0; i < img.lum.size(); ++i)
+        img.lum[i] = 0.2126 * rgb.rgb[3 * i] + 0.7152 * rgb.rgb[3 * i + 1] + 0.0722 * rgb.rgb[3 * i + 2];
     return img;
 }
 

@@ -15,7 +15,7 @@ struct ImageDensity {
     std::vector<double> lum;  // row-major from the top row, linear luminance
 };
 
-// Reads PNG/JPEG/... through stb_image (sRGB decoded to linear).
+// Reads any image io/image.h reads ("-": stdin; 8-bit sRGB decoded to linear).
 ImageDensity load_image_density(const std::string &path);
 
 // n photons distributed as the luminance, on the plane z = 0, the image spanning
