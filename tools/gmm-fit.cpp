@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "cli/tool.h"
+#include "io/origin.h"
 #include "io/stream.h"
 #include "fit/fit.h"
 #include "util/progress.h"
@@ -116,6 +117,8 @@ int main(int argc, char **argv) {
             std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
             return 128 + vp::interrupt_signal();
         }
+        // The previous frame's fit is a good start (animation chains), another scene's is not.
+        vp::check_same_origin({input, &feed.meta()}, {init_path, &init.meta}, false, cli.common.force);
         vp::check_fit_input(feed, tree);
         vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
                  (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),

@@ -6,6 +6,7 @@
 
 #include "scene/accel.h"
 #include "cli/tool.h"
+#include "io/origin.h"
 #include "io/stream.h"
 #include "util/error.h"
 #include "render/estimator_input.h"
@@ -143,6 +144,11 @@ int main(int argc, char **argv) {
             est = vp::load_estimator(input, ec, [&](uint64_t d, uint64_t) { bar.set(d); });
             if (est.kind == vp::FileKind::Photons) bar.done();
         }
+        // The input and the surface photons must come from this scene at this frame.
+        const vp::Metadata origin = vp::scene_origin(scene_path, frame);
+        if (!path)
+            vp::check_same_origin({scene_path, &origin}, {input == "-" ? "(stdin)" : input, &est.meta}, true,
+                                  cli.common.force);
         const std::string est_name = path ? "path tracer" : est.estimator->name();
         cpu_est = vp::process_cpu_seconds() - cpu_est;
         if (!path && est.kind == vp::FileKind::Gmm && lod == "off")
@@ -155,7 +161,9 @@ int main(int argc, char **argv) {
         if (!surface_path.empty()) {
             double ts = vp::now_seconds();
             so.pure_caustics = ro.final_gather > 0;
-            surface = std::make_unique<vp::SurfacePhotonMap>(vp::read_photons(surface_path), so);
+            vp::PhotonSet sp = vp::read_photons(surface_path);
+            vp::check_same_origin({scene_path, &origin}, {surface_path, &sp.meta}, true, cli.common.force);
+            surface = std::make_unique<vp::SurfacePhotonMap>(std::move(sp), so);
             t_surface = vp::now_seconds() - ts;
             if (surface->size() == 0)
                 vp::warn("%s: has no surface photons", surface_path.c_str());
