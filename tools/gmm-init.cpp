@@ -23,6 +23,7 @@ int main(int argc, char **argv) {
         app.add_option("photons", input, "Photon file ('-': stdin)")->required();
         app.add_option("-k,--components", k, "Number of Gaussians")
             ->required()
+            ->default_str("")
             ->check(CLI::Range(size_t(1), size_t(1) << 26));
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
         app.add_option("--max-photons", max_photons,

@@ -54,7 +54,7 @@ int main(int argc, char **argv) {
                        "as that data window of the full image (EXR, TIFF; others get zeros "
                        "around it), so crops add up to the whole (exr-tool add)");
         app.add_option("--resolution", resolution,
-                       "Override the camera's resolution (W,H; same field of view)");
+                       "Override the camera's resolution (W,H or WxH; same field of view)");
         app.add_option("-s,--spp", ro.spp, "Samples per pixel (1: pixel centres; n^2: stratified)")
             ->check(CLI::Range(1, 1 << 16));
         app.add_option("--max-depth", ro.max_depth, "Specular bounces per eye path")
@@ -128,7 +128,11 @@ int main(int argc, char **argv) {
         vp::Scene scene = vp::load_scene(scene_path, frame);
         vp::Camera cam = scene.require_camera();
         if (!resolution.empty()) {
-            auto r = vp::parse_number_list(resolution, 2, "--resolution");
+            // WxH as gmm-splat --size, or W,H.
+            std::string wh = resolution;
+            for (char &ch : wh)
+                if (ch == 'x' || ch == 'X') ch = ',';
+            auto r = vp::parse_number_list(wh, 2, "--resolution");
             cam = vp::Camera(cam.position, cam.position + cam.forward, cam.up, cam.vfov_degrees, int(r[0]),
                              int(r[1]));
             scene.camera = cam;

@@ -123,4 +123,14 @@ expect_exit 0 gmm-render -q scene.json fit1.gmm --frame 1 -o ok1.exr
 expect_exit 0 gmm-render -q other.json fit.gtree --force -o forced.exr
 # The same scene under another path is the same scene.
 mkdir sub && cp scene.json sub/ && expect_exit 0 gmm-render -q sub/scene.json fit.gtree -o ok.exr
+
+# 9. Small consistency items: one size syntax for both renderers; no default shown for a
+# required count; gmm-tree refuses a terminal before it builds the tree.
+gmm-render -q scene.json fit.gtree --resolution 20x15 -o small.exr
+oiiotool --info small.exr | grep -q ' 20 x  *15' || fail "--resolution WxH"
+gmm-render -q scene.json fit.gtree --resolution 20,15 -o small2.exr
+[ "$(exr-tool relmse small.exr small2.exr)" = 0 ] || fail "--resolution W,H and WxH differ"
+if gmm-init --help | grep -q -- '-k,--components.*=0'; then fail "gmm-init --help shows a default for -k"; fi
+script -qec "gmm-tree fit.gmm" tty.txt > /dev/null 2>&1 || true
+grep -q 'refusing to write a GMM tree to a terminal' tty.txt || { cat tty.txt; fail "gmm-tree does not refuse a terminal up front"; }
 echo ok
