@@ -21,8 +21,8 @@ glm::dvec3 vec3_option(const std::string &s, const char *what) {
 
 void parse_size(const std::string &s, int &w, int &h) {
     char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X' && x != ',') || w <= 0 ||
-        h <= 0 || w > 16384 || h > 16384)
+    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X' && x != ',') ||
+        w <= 0 || h <= 0 || w > 16384 || h > 16384)
         vp::fail("--size: '%s' is not WIDTHxHEIGHT or WIDTH,HEIGHT (1 to 16384 each)", s.c_str());
 }
 
@@ -71,8 +71,9 @@ int main(int argc, char **argv) {
         auto *o_fov =
             app.add_option("--fov", fov, "Vertical field of view in degrees [the scene camera's, else 40]")
                 ->check(CLI::Range(0.001, 179.0));
-        auto *o_size =
-            app.add_option("--size", size, "Image size WIDTHxHEIGHT or W,H (as gmm-render --resolution) [the scene camera's, else 512x512]");
+        auto *o_size = app.add_option(
+            "--size", size,
+            "Image size WIDTHxHEIGHT or W,H (as gmm-render --resolution) [the scene camera's, else 512x512]");
         auto *o_sigma = app.add_option("--sigma-t", sigma_t,
                                        "Medium extinction per unit length: S or R,G,B [the "
                                        "scene's default medium, else 0]");
