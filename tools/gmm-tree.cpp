@@ -50,7 +50,9 @@ int main(int argc, char **argv) {
         if (input == "-" && isatty(STDIN_FILENO)) throw vp::UsageError("no input file");
         // Before the build, which can take minutes, as gmm-render does.
         if (output == "-" && isatty(STDOUT_FILENO) && !cli.common.force)
-            vp::fail("refusing to write a GMM tree to a terminal (use -o FILE or --force)");
+            vp::fail(
+                "refusing to write binary data to a terminal before building the tree (use -o FILE or "
+                "--force)");
         opt.cost = cost == "kl" ? vp::PairCost::SymmetricKl : vp::PairCost::WeightedKl;
         double t0 = vp::now_seconds();
         vp::Gmm gmm = vp::read_gmm(input);

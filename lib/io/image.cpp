@@ -306,7 +306,7 @@ void write_bytes(const std::string &path, const std::string &data) {
 }
 
 // 8-bit display values: exposure, tone curve, sRGB transfer.
-std::vector<unsigned char> display_bytes(const Image &img, double exposure) {
+std::vector<unsigned char> display_bytes(const Image &img, double exposure, bool curve = true) {
     float scale = float(std::pow(2.0, exposure));
     std::vector<unsigned char> px(img.rgb.size());
     for (size_t i = 0; i + 2 < px.size(); i += 3) {
@@ -315,7 +315,7 @@ std::vector<unsigned char> display_bytes(const Image &img, double exposure) {
             float v = img.rgb[i + size_t(k)] * scale;
             c[k] = std::isfinite(v) ? v : 0.f;
         }
-        tone_map(c);
+        if (curve) tone_map(c);
         for (int k = 0; k < 3; ++k) px[i + size_t(k)] = (unsigned char)std::lround(255 * srgb(c[k]));
     }
     return px;
@@ -453,9 +453,9 @@ double auto_exposure(const Image &img, double percentile) {
     return peak[k] > 0 ? 1.0 / peak[k] : 1.0;
 }
 
-void write_png(const std::string &path, const Image &img, double exposure) {
+void write_png(const std::string &path, const Image &img, double exposure, bool curve) {
     if (img.width <= 0 || img.height <= 0) fail("%s: cannot write an empty image", path.c_str());
-    std::vector<unsigned char> px = display_bytes(img, exposure);
+    std::vector<unsigned char> px = display_bytes(img, exposure, curve);
     std::string data;
     if (!stbi_write_png_to_func(stb_sink, &data, img.width, img.height, 3, px.data(), img.width * 3))
         fail("%s: PNG encoding failed", path.c_str());

@@ -43,8 +43,9 @@ void write_exr(const std::string &path, const Image &img, const Metadata &meta =
 // meta receives the attributes: "vpgmm:KEY" as KEY, others (e.g. "software") by their names.
 Image read_image(const std::string &path, Metadata *meta = nullptr);
 inline Image read_exr(const std::string &path, Metadata *meta = nullptr) { return read_image(path, meta); }
-// exposure in stops; then tone_map() and the sRGB transfer.
-void write_png(const std::string &path, const Image &img, double exposure = 0.0);
+// exposure in stops; then tone_map() and the sRGB transfer. curve false: each channel clamped
+// to [0, 1] instead, as gmm-splat's display shader does (its window and headless PNGs match).
+void write_png(const std::string &path, const Image &img, double exposure = 0.0, bool curve = true);
 // Display values in [0, 1] (linear, before the sRGB transfer) of scaled linear RGB: values up
 // to a knee stay, brighter ones roll off smoothly towards 1 along their own hue (the largest
 // channel is compressed and the others scaled with it), and where that leaves the luminance

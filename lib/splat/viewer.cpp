@@ -247,7 +247,7 @@ void Viewer::save(const std::string &base) {
               {{"software", std::string("gmm-splat ") + kVersion},
                {"input", source(frame_).path()},
                {"camera", control_.options()}});
-    write_png(base + ".png", img, exposure_ + std::log2(scale_));
+    write_png(base + ".png", img, exposure_ + std::log2(scale_), false);
     now.commit();
     info("saved %s.exr and %s.png", base.c_str(), base.c_str());
 }
@@ -437,7 +437,7 @@ int Viewer::run() {
                             last.at(x, y)[c] =
                                 float(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
                         }
-                write_png(out, last, 0.0);
+                write_png(out, last, 0.0, false);
             } else {
                 write_exr(out, untrimmed_image(),
                           {{"software", std::string("gmm-splat ") + kVersion},

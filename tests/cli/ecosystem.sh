@@ -132,5 +132,5 @@ gmm-render -q scene.json fit.gtree --resolution 20,15 -o small2.exr
 [ "$(exr-tool relmse small.exr small2.exr)" = 0 ] || fail "--resolution W,H and WxH differ"
 if gmm-init --help | grep -q -- '-k,--components.*=0'; then fail "gmm-init --help shows a default for -k"; fi
 script -qec "gmm-tree fit.gmm" tty.txt > /dev/null 2>&1 || true
-grep -q 'refusing to write a GMM tree to a terminal' tty.txt || { cat tty.txt; fail "gmm-tree does not refuse a terminal up front"; }
+grep -q 'refusing to write binary data to a terminal before building' tty.txt || { cat tty.txt; fail "gmm-tree does not refuse a terminal up front"; }
 echo ok
