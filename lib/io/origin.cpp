@@ -33,7 +33,7 @@ void check_same_origin(const Origin &a, const Origin &b, bool frame, bool force)
 }
 
 Metadata scene_origin(const std::string &scene_path, double frame) {
-    std::string text = read_text_file(scene_path);
+    std::string text = read_text_file(scene_path, kMaxSceneFileBytes, "a scene file");
     Metadata m;
     m.set("scene", scene_path);
     m.set("scene_crc32", strprintf("%08x", crc32(text.data(), text.size())));

@@ -114,6 +114,10 @@ void refuse_aliasing(const std::vector<std::string> &inputs, const std::vector<s
 void set_force_binary(bool force);
 bool force_binary();
 
+// The largest scene file (its JSON text) that the scene reader and the tools that hash a
+// scene's text accept.
+constexpr size_t kMaxSceneFileBytes = size_t(64) << 20;
+
 // A whole file (scene, mesh), at most max_bytes of it: a larger file, or a device that never
 // ends (a link to /dev/zero), is refused with "PATH: larger than N MiB, the limit for WHAT"
 // before it fills the memory.

@@ -33,7 +33,6 @@ constexpr double kMaxLightPower = 1e20;                  // W per channel
 constexpr double kMaxLightRadiance = 1e30;               // area lights: power / (pi area) per channel
 constexpr double kMinSpotConeAngle = 0.01;               // degrees
 constexpr double kMaxMediumCoefficient = 1e9;            // sigma_s, sigma_a per channel, 1/scene unit
-constexpr size_t kMaxSceneFileBytes = size_t(64) << 20;  // the JSON text
 
 struct Scene {
     std::string path;         // the scene file as given ("" when parsed from a string)
