@@ -57,7 +57,10 @@ CPP
 export PKG_CONFIG_PATH=$P/lib/pkgconfig
 pkg-config --exists vpgmm || fail "pkg-config does not find vpgmm"
 [ "$(pkg-config --modversion vpgmm)" = "$("$P/bin/gmm-info" --version | awk '{print $2}')" ] || fail "vpgmm.pc version"
-g++ -std=c++17 -Wall -Wextra readgmm.cpp $(pkg-config --cflags --libs vpgmm) -o readgmm 2> link.err || { cat link.err; fail "compile and link with pkg-config"; }
+# An ASan build's library needs its runtime in the program that links it.
+SANFLAGS=""
+[ "${SANITIZE:-0}" = 1 ] && SANFLAGS="-fsanitize=address,undefined"
+g++ -std=c++17 -Wall -Wextra $SANFLAGS readgmm.cpp $(pkg-config --cflags --libs vpgmm) -o readgmm 2> link.err || { cat link.err; fail "compile and link with pkg-config"; }
 ./readgmm model.gmm > readgmm.txt || fail "the linked program fails"
 n=$(gmm-info --dump json model.gmm | python3 -c 'import json,sys; print(len(json.load(sys.stdin)["components"]))' 2>/dev/null \
     || gmm-info model.gmm | sed -n 's/^components: *\([0-9]*\).*/\1/p')
