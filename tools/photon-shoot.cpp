@@ -4,7 +4,7 @@
 
 #include "scene/accel.h"
 #include "cli/tool.h"
-#include "io/crc32.h"
+#include "io/origin.h"
 #include "util/error.h"
 #include "io/beam_file.h"
 #include "io/photon_file.h"
@@ -54,7 +54,6 @@ int main(int argc, char **argv) {
         if (stream && !beams_out.empty()) vp::fail("--stream cannot be combined with --beams");
 
         vp::Scene scene = vp::load_scene(scene_path, frame);
-        std::string text = vp::read_text_file(scene_path, vp::kMaxSceneFileBytes, "a scene file");
         if (!stream && p_opt->count() == 0 && photons > 0 && !scene.has_scattering_medium())
             vp::fail("%s: no medium scatters light (sigma_s = 0 everywhere): no photon would ever be stored",
                      scene_path.c_str());
@@ -74,10 +73,8 @@ int main(int argc, char **argv) {
             sopt.count = photons;
         sopt.progress = !vp::quiet();
 
-        vp::Metadata meta;
-        meta.set("scene", scene_path);
-        meta.set("scene_crc32", vp::strprintf("%08x", vp::crc32(text.data(), text.size())));
-        meta.set("frame", vp::strprintf("%.17g", frame));
+        // scene, scene_crc32, frame: the keys gmm-fit and gmm-render check inputs by.
+        vp::Metadata meta = vp::scene_origin(scene_path, frame);
         meta.set("seed", std::to_string(cli.common.seed));
         meta.set("units", scene.units);
         meta.set("max_depth", std::to_string(max_depth));
