@@ -90,7 +90,7 @@ expect_grep 'fit_status=time-limit' <(gmm-info timed.gmm)
 set +e
 gmm-fit big.vph --init big_init.gmm -o int.gmm --eps 0 --max-iterations 100000 2> int.err &
 pid=$!
-for _ in $(seq 100); do grep -q 'iter +3 ' int.err 2>/dev/null && break; sleep 0.1; done
+for _ in $(seq 100); do grep -Eq 'iter +3 ' int.err 2>/dev/null && break; sleep 0.1; done
 kill -INT $pid
 wait $pid; rc=$?
 set -e
