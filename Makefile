@@ -74,7 +74,16 @@ all: $(TOOLS) $(LIBA) $(OIIO_PLUGIN)
 $(OIIO_PLUGIN): lib/io/oiio/vpgmm-oiio.cpp lib/io/oiio_plugin.h
 	@mkdir -p $(BIN)
 	$(CXX) -std=c++17 $(OPT) -Wall -Wextra -fPIC -shared -fvisibility=hidden $(SANFLAGS) -Ilib $< \
-	  -o $@ -lOpenImageIO -lOpenImageIO_Util
+	  -Wl,-soname,vpgmm-oiio.so -o $@ -lOpenImageIO -lOpenImageIO_Util
+
+# Under SANITIZE=1 the tools load the plugin at start instead of by dlopen: GCC 12's LeakSanitizer
+# crashes at exit ("Tracer caught signal 11") scanning the dynamic TLS of a dlopened OpenImageIO;
+# loaded at start, its TLS is static. io/image.cpp's dlopen then finds it already loaded.
+ifeq ($(SANITIZE),1)
+  TOOL_PLUGIN_DEP  := $(OIIO_PLUGIN)
+  TOOL_PLUGIN_LINK := -Wl,--no-as-needed $(OIIO_PLUGIN) -Wl,--as-needed \
+    -Wl,-rpath,'$$ORIGIN' -Wl,-rpath,'$$ORIGIN/../lib/vpgmm'
+endif
 
 $(BUILD)/%.o: %.cpp
 	@mkdir -p $(dir $@)
@@ -84,9 +93,9 @@ $(LIBA): $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BIN)/%: $(BUILD)/tools/%.o $(LIBA)
+$(BIN)/%: $(BUILD)/tools/%.o $(LIBA) $(TOOL_PLUGIN_DEP)
 	@mkdir -p $(BIN)
-	$(CXX) $(LDFLAGS) $< $(LIBA) $(LDLIBS) -o $@
+	$(CXX) $(LDFLAGS) $< $(LIBA) $(LDLIBS) $(TOOL_PLUGIN_LINK) -o $@
 
 $(UNIT): $(TEST_OBJ) $(LIBA)
 	$(CXX) $(LDFLAGS) $(TEST_OBJ) $(LIBA) $(LDLIBS) -lgtest -lgtest_main -o $@
