@@ -1,179 +1,211 @@
 // gmm-fit: progressive accelerated EM of a Gaussian mixture to photons.
 #include <algorithm>
-#include <utility>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
+#include <utility>
 
 #include "cli/tool.h"
+#include "fit/fit.h"
 #include "io/origin.h"
 #include "io/stream.h"
-#include "fit/fit.h"
 #include "util/progress.h"
 #include "util/signals.h"
 
+namespace {
+
+const char *const kAbout =
+    "Fit a Gaussian mixture to photons by progressive accelerated EM. The photons are binned\n"
+    "into a kd-tree of cells and EM runs on a cut of cells, refined where that raises the\n"
+    "bound on the log-likelihood; when the refinements wanted lack photons, further batches\n"
+    "are read from the input (a file or a pipe such as 'photon-shoot --stream'). EM weight:\n"
+    "the mean of the RGB photon power; each Gaussian's RGB flux follows from the\n"
+    "responsibilities, so the power of every channel is conserved. Prints one line per\n"
+    "iteration on stderr. Ctrl-C writes the best model so far and exits with 130.";
+
+struct Args {
+    std::string input, init_path, output = "-";
+    uint64_t max_photons = 0, initial = 0;
+    double time_limit = 0, temporal_prior = 0;
+    vp::FitOptions fo;
+    uint32_t leaf = 8;
+    bool reuse_cut = true, verbose = false;
+    CLI::Option *initial_opt = nullptr;
+};
+
+// The photons, the start, the output, and what the photons are binned into.
+void add_input_options(vp::Cli &cli, Args &a) {
+    auto &app = cli.app();
+    app.add_option("photons", a.input, "Photon file or stream ('-': stdin)")->required();
+    app.add_option("--init", a.init_path, "Initial GMM: from gmm-init, or the previous frame's fit")
+        ->required();
+    app.add_option("-o,--output", a.output, "Output GMM file ('-': stdout)");
+    app.add_option("--max-photons", a.max_photons,
+                   "Read at most this many photons, in whole batches (0: no limit)");
+    // Default: 64 leaves per Gaussian, so that the tree can hold cuts finer than the
+    // Gaussians' own scale (why, and what was measured: docs/method.md §8.6).
+    a.initial_opt =
+        app.add_option("--initial-photons", a.initial,
+                       "Photons the kd-tree is built from before EM starts; more are read only when needed "
+                       "(0: all of the input; default: 64 leaves per Gaussian, at least 2^20)")
+            ->default_str("max(1048576, 64*K*LEAF)");
+    app.add_option("--leaf-photons", a.leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
+    app.add_option("--temporal-prior", a.temporal_prior,
+                   "Pull the fit towards the --init model (the previous frame's fit) as if it were this "
+                   "many times the photons (MAP EM): flicker falls, and motion lags by about this many "
+                   "frames (0: off)")
+        ->check(CLI::Range(0.0, 1e6));
+    app.add_flag("!--no-reuse-cut", a.reuse_cut,
+                 "Do not start from the init model's final cut size (metadata cut_cells)");
+    app.add_flag("-v,--verbose", a.verbose, "Also print the cell-Gaussian pairs of every iteration");
+    cli.add_threads();
+    cli.add_force();
+}
+
+// When EM stops, how the cut is refined, and the E-step's culling.
+void add_em_options(vp::Cli &cli, Args &a) {
+    auto &app = cli.app();
+    app.add_option("--time", a.time_limit,
+                   "Stop after this many seconds (counted from the start, at least one iteration) and "
+                   "write the model (0: no limit)")
+        ->check(CLI::Range(0.0, 1e9));
+    app.add_option("--max-iterations", a.fo.max_iterations, "EM iterations at most")
+        ->check(CLI::Range(1, 1 << 30));
+    app.add_option("--min-cell-photons", a.fo.min_cell_photons,
+                   "Split a cell only if both halves hold this many effective photons")
+        ->check(CLI::Range(1.0, 1e9));
+    app.add_option("--beta", a.fo.beta, "The first EM cut has beta*K cells")->check(CLI::Range(1.0, 1e6));
+    app.add_option("--refine-fraction", a.fo.refine_fraction,
+                   "Split at most this fraction of the cut per round")
+        ->check(CLI::Range(0.0, 1.0));
+    app.add_option("--max-cells-per-gaussian", a.fo.max_cells_per_component,
+                   "Refine the cut to at most this many cells per Gaussian, the cells of largest gain "
+                   "first (0: no limit)")
+        ->check(CLI::Range(0.0, 1e9));
+    app.add_option("--refine-gain-share", a.fo.refine_gain_share,
+                   "Split the cells of largest gain that together carry this share of the total gain")
+        ->check(CLI::Range(0.0, 1.0));
+    app.add_option("--eps", a.fo.eps_em,
+                   "EM on a cut has converged when the bound per unit weight rises less "
+                   "than this [nats]")
+        ->check(vp::non_negative());
+    app.add_option("--eps-refine", a.fo.eps_refine,
+                   "Refine, or read photons, only for a total gain above "
+                   "this [nats per unit weight]")
+        ->check(vp::non_negative());
+    app.add_option("--eps-photons", a.fo.eps_photons,
+                   "After convergence, read more photons while the last read moved the bound per unit "
+                   "weight more than this [nats] (0: read to the end or --max-photons)")
+        ->check(vp::non_negative());
+    app.add_option("--max-iterations-per-cut", a.fo.max_iterations_per_cut,
+                   "EM iterations on one cut before refining it (the final cut runs to convergence)")
+        ->check(CLI::Range(1, 1 << 30));
+    app.add_option("--cull-sigma", a.fo.em.cull_sigma, "Influence box half-extent in standard deviations")
+        ->check(CLI::Range(1.0, 100.0));
+    app.add_option("--cull-nats", a.fo.em.cull_nats, "Drop cell-Gaussian pairs this far below a cell's best")
+        ->check(CLI::Range(1.0, 1000.0));
+    app.add_option("--relax", a.fo.relax_growth,
+                   "Over-relaxed EM: growth of the step factor after each accepted step (1: plain EM steps)")
+        ->check(CLI::Range(1.0, 10.0));
+    app.add_option("--relax-max", a.fo.relax_max, "Largest over-relaxation step factor")
+        ->check(CLI::Range(1.0, 100.0));
+}
+
+// The initial model; --initial-photons defaults to 64 kd leaves per Gaussian.
+vp::Gmm read_init(Args &a) {
+    vp::Gmm init = vp::read_gmm(a.init_path);
+    if (init.components.empty()) vp::fail("%s: the model has no components", a.init_path.c_str());
+    if (!a.initial_opt->count())
+        a.initial = std::max<uint64_t>(uint64_t(1) << 20, uint64_t(64) * a.leaf * init.components.size());
+    return init;
+}
+
+// One line per iteration on stderr.
+std::function<void(const vp::FitProgress &)> progress_lines(const Args &a, size_t K) {
+    return [&a, K](const vp::FitProgress &p) {
+        std::string prior_note =
+            a.temporal_prior > 0 ? vp::strprintf("  prior %+.6f", p.prior_per_weight) : "";
+        vp::info("iter %4d  cells %8zu  bound %+.6f%s  live %zu/%zu  photons %llu  %.2f s%s%s", p.iteration,
+                 p.cut_cells, p.bound_per_weight, prior_note.c_str(), p.live, K,
+                 (unsigned long long)p.photons, p.elapsed, p.note.empty() ? "" : "  ", p.note.c_str());
+        if (a.verbose)
+            vp::info("           pairs kept %zu, evaluated %zu; isolated cells %zu", p.pairs, p.evaluated,
+                     p.isolated);
+    };
+}
+
+vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed &feed, const vp::Gmm &init) {
+    vp::Gmm out;
+    out.components = r.mix.to_gaussians();
+    out.meta = vp::output_metadata(feed.meta(), &init.meta);
+    out.meta.set("photons_fitted", std::to_string(r.photons));
+    out.meta.set("paths_fitted", std::to_string(r.paths));
+    out.meta.set("bound_per_weight", vp::strprintf("%.9g", r.bound_per_weight));
+    out.meta.set("iterations", std::to_string(r.iterations));
+    out.meta.set("cut_cells", std::to_string(r.cut_cells));
+    out.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
+    out.meta.set("em_weight", "rgb-mean");
+    out.meta.set("fit_status", vp::fit_stop_name(r.stop));
+    if (a.temporal_prior > 0) out.meta.set("temporal_prior", vp::strprintf("%g", a.temporal_prior));
+    return out;
+}
+
+int fit(Args &a, const vp::CommonOptions &common) {
+    vp::refuse_aliasing({a.input, a.init_path}, {a.output});
+    vp::FitOptions &fo = a.fo;
+    fo.start = vp::now_seconds();
+    fo.time_limit = a.time_limit;
+    vp::request_interrupt_flag();
+
+    vp::Gmm init = read_init(a);
+    vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(a.input), a.max_photons);
+    vp::CellTree tree = vp::build_cells(feed, a.initial, vp::CellTreeOptions{a.leaf});
+    if (vp::interrupted()) {
+        std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
+        return 128 + vp::interrupt_signal();
+    }
+    // The previous frame's fit is a good start (animation chains), another scene's is not.
+    vp::check_same_origin({a.input, &feed.meta()}, {a.init_path, &init.meta}, false, common.force);
+    vp::check_fit_input(feed, tree);
+    vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
+             (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),
+             init.components.size(), vp::now_seconds() - fo.start);
+    fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
+    if (a.reuse_cut)
+        if (auto c = init.meta.get("cut_cells")) fo.start_cut = std::strtoull(c->c_str(), nullptr, 10);
+
+    vp::Mixture start = vp::Mixture::from_gaussians(init.components);
+    vp::TemporalPrior prior;
+    if (a.temporal_prior > 0) {
+        prior.strength = a.temporal_prior;
+        prior.c = start.c;
+        fo.em.prior = &prior;
+    }
+    vp::FitResult r = vp::fit_progressive(tree, &feed, 0.0, std::move(start), fo,
+                                          progress_lines(a, init.components.size()));
+    if (r.iterations == 0) {
+        std::fprintf(stderr, "gmm-fit: %s before the first iteration; nothing written\n",
+                     vp::fit_stop_name(r.stop));
+        return r.stop == vp::FitStop::Interrupted ? 128 + vp::interrupt_signal() : 1;
+    }
+    vp::write_gmm(a.output, fitted_model(a, r, feed, init), common.force);
+    vp::info(
+        "%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: "
+        "bound %+.6f nats per unit weight, %zu cells, %llu photons, %.2f s",
+        vp::fit_stop_name(r.stop), r.iterations, r.rejected_steps, r.refinements, r.photon_rounds,
+        r.bound_per_weight, r.cut_cells, (unsigned long long)r.photons, vp::now_seconds() - fo.start);
+    return r.stop == vp::FitStop::Interrupted ? 128 + vp::interrupt_signal() : 0;
+}
+
+}  // namespace
+
 int main(int argc, char **argv) {
     return vp::run_tool("gmm-fit", argc, argv, [&]() {
-        vp::Cli cli(
-            "gmm-fit",
-            "Fit a Gaussian mixture to photons by progressive accelerated EM. The photons are binned\n"
-            "into a kd-tree of cells and EM runs on a cut of cells, refined where that raises the\n"
-            "bound on the log-likelihood; when the refinements wanted lack photons, further batches\n"
-            "are read from the input (a file or a pipe such as 'photon-shoot --stream'). EM weight:\n"
-            "the mean of the RGB photon power; each Gaussian's RGB flux follows from the\n"
-            "responsibilities, so the power of every channel is conserved. Prints one line per\n"
-            "iteration on stderr. Ctrl-C writes the best model so far and exits with 130.");
-        std::string input, init_path, output = "-";
-        uint64_t max_photons = 0, initial = 0;
-        double time_limit = 0;
-        vp::FitOptions fo;
-        uint32_t leaf = 8;
-        bool reuse_cut = true, verbose = false;
-        double temporal_prior = 0;
-        auto &app = cli.app();
-        app.add_option("photons", input, "Photon file or stream ('-': stdin)")->required();
-        app.add_option("--init", init_path, "Initial GMM: from gmm-init, or the previous frame's fit")
-            ->required();
-        app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
-        app.add_option("--max-photons", max_photons,
-                       "Read at most this many photons, in whole batches (0: no limit)");
-        // Default: 64 leaves per Gaussian, so that the tree can hold cuts finer than the
-        // Gaussians' own scale (why, and what was measured: docs/method.md §8.6).
-        auto *initial_opt =
-            app.add_option(
-                   "--initial-photons", initial,
-                   "Photons the kd-tree is built from before EM starts; more are read only when needed "
-                   "(0: all of the input; default: 64 leaves per Gaussian, at least 2^20)")
-                ->default_str("max(1048576, 64*K*LEAF)");
-        app.add_option("--time", time_limit,
-                       "Stop after this many seconds (counted from the start, at least one iteration) and "
-                       "write the model (0: no limit)")
-            ->check(CLI::Range(0.0, 1e9));
-        app.add_option("--max-iterations", fo.max_iterations, "EM iterations at most")
-            ->check(CLI::Range(1, 1 << 30));
-        app.add_option("--min-cell-photons", fo.min_cell_photons,
-                       "Split a cell only if both halves hold this many effective photons")
-            ->check(CLI::Range(1.0, 1e9));
-        app.add_option("--beta", fo.beta, "The first EM cut has beta*K cells")->check(CLI::Range(1.0, 1e6));
-        app.add_option("--refine-fraction", fo.refine_fraction,
-                       "Split at most this fraction of the cut per round")
-            ->check(CLI::Range(0.0, 1.0));
-        app.add_option("--max-cells-per-gaussian", fo.max_cells_per_component,
-                       "Refine the cut to at most this many cells per Gaussian, the cells of largest gain "
-                       "first (0: no limit)")
-            ->check(CLI::Range(0.0, 1e9));
-        app.add_option("--refine-gain-share", fo.refine_gain_share,
-                       "Split the cells of largest gain that together carry this share of the total gain")
-            ->check(CLI::Range(0.0, 1.0));
-        app.add_option("--eps", fo.eps_em,
-                       "EM on a cut has converged when the bound per unit weight rises less "
-                       "than this [nats]")
-            ->check(vp::non_negative());
-        app.add_option("--eps-refine", fo.eps_refine,
-                       "Refine, or read photons, only for a total gain above "
-                       "this [nats per unit weight]")
-            ->check(vp::non_negative());
-        app.add_option("--eps-photons", fo.eps_photons,
-                       "After convergence, read more photons while the last read moved the bound per unit "
-                       "weight more than this [nats] (0: read to the end or --max-photons)")
-            ->check(vp::non_negative());
-        app.add_option("--max-iterations-per-cut", fo.max_iterations_per_cut,
-                       "EM iterations on one cut before refining it (the final cut runs to convergence)")
-            ->check(CLI::Range(1, 1 << 30));
-        app.add_option("--cull-sigma", fo.em.cull_sigma, "Influence box half-extent in standard deviations")
-            ->check(CLI::Range(1.0, 100.0));
-        app.add_option("--cull-nats", fo.em.cull_nats,
-                       "Drop cell-Gaussian pairs this far below a cell's best")
-            ->check(CLI::Range(1.0, 1000.0));
-        app.add_option(
-               "--relax", fo.relax_growth,
-               "Over-relaxed EM: growth of the step factor after each accepted step (1: plain EM steps)")
-            ->check(CLI::Range(1.0, 10.0));
-        app.add_option("--relax-max", fo.relax_max, "Largest over-relaxation step factor")
-            ->check(CLI::Range(1.0, 100.0));
-        app.add_option("--leaf-photons", leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
-        app.add_option("--temporal-prior", temporal_prior,
-                       "Pull the fit towards the --init model (the previous frame's fit) as if it were this "
-                       "many times the photons (MAP EM): flicker falls, and motion lags by about this many "
-                       "frames (0: off)")
-            ->check(CLI::Range(0.0, 1e6));
-        app.add_flag("!--no-reuse-cut", reuse_cut,
-                     "Do not start from the init model's final cut size (metadata cut_cells)");
-        app.add_flag("-v,--verbose", verbose, "Also print the cell-Gaussian pairs of every iteration");
-        cli.add_threads();
-        cli.add_force();
+        vp::Cli cli("gmm-fit", kAbout);
+        Args a;
+        add_input_options(cli, a);
+        add_em_options(cli, a);
         cli.parse(argc, argv);
-        vp::refuse_aliasing({input, init_path}, {output});
-        fo.start = vp::now_seconds();
-        fo.time_limit = time_limit;
-        vp::request_interrupt_flag();
-
-        vp::Gmm init = vp::read_gmm(init_path);
-        if (init.components.empty()) vp::fail("%s: the model has no components", init_path.c_str());
-        if (!initial_opt->count())
-            initial = std::max<uint64_t>(uint64_t(1) << 20, uint64_t(64) * leaf * init.components.size());
-        vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(input), max_photons);
-        vp::CellTree tree = vp::build_cells(feed, initial, vp::CellTreeOptions{leaf});
-        if (vp::interrupted()) {
-            std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
-            return 128 + vp::interrupt_signal();
-        }
-        // The previous frame's fit is a good start (animation chains), another scene's is not.
-        vp::check_same_origin({input, &feed.meta()}, {init_path, &init.meta}, false, cli.common.force);
-        vp::check_fit_input(feed, tree);
-        vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
-                 (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),
-                 init.components.size(), vp::now_seconds() - fo.start);
-        fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
-        if (reuse_cut)
-            if (auto c = init.meta.get("cut_cells")) fo.start_cut = std::strtoull(c->c_str(), nullptr, 10);
-
-        vp::Mixture start = vp::Mixture::from_gaussians(init.components);
-        vp::TemporalPrior prior;
-        if (temporal_prior > 0) {
-            prior.strength = temporal_prior;
-            prior.c = start.c;
-            fo.em.prior = &prior;
-        }
-        size_t K = init.components.size();
-        vp::FitResult r =
-            vp::fit_progressive(tree, &feed, 0.0, std::move(start), fo, [&](const vp::FitProgress &p) {
-                std::string prior_note =
-                    temporal_prior > 0 ? vp::strprintf("  prior %+.6f", p.prior_per_weight) : "";
-                vp::info("iter %4d  cells %8zu  bound %+.6f%s  live %zu/%zu  photons %llu  %.2f s%s%s",
-                         p.iteration, p.cut_cells, p.bound_per_weight, prior_note.c_str(), p.live, K,
-                         (unsigned long long)p.photons, p.elapsed, p.note.empty() ? "" : "  ",
-                         p.note.c_str());
-                if (verbose)
-                    vp::info("           pairs kept %zu, evaluated %zu; isolated cells %zu", p.pairs,
-                             p.evaluated, p.isolated);
-            });
-        if (r.iterations == 0) {
-            std::fprintf(stderr, "gmm-fit: %s before the first iteration; nothing written\n",
-                         vp::fit_stop_name(r.stop));
-            return r.stop == vp::FitStop::Interrupted ? 128 + vp::interrupt_signal() : 1;
-        }
-        vp::Gmm out;
-        out.components = r.mix.to_gaussians();
-        out.meta = vp::output_metadata(feed.meta(), &init.meta);
-        out.meta.set("photons_fitted", std::to_string(r.photons));
-        out.meta.set("paths_fitted", std::to_string(r.paths));
-        out.meta.set("bound_per_weight", vp::strprintf("%.9g", r.bound_per_weight));
-        out.meta.set("iterations", std::to_string(r.iterations));
-        out.meta.set("cut_cells", std::to_string(r.cut_cells));
-        out.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
-        out.meta.set("em_weight", "rgb-mean");
-        out.meta.set("fit_status", vp::fit_stop_name(r.stop));
-        if (temporal_prior > 0) {
-            out.meta.set("temporal_prior", vp::strprintf("%g", temporal_prior));
-        }
-        vp::write_gmm(output, out, cli.common.force);
-        vp::info(
-            "%s after %d iterations (%zu over-relaxed steps undone), %zu refinements, %zu photon reads: "
-            "bound %+.6f nats per unit weight, "
-            "%zu cells, %llu photons, %.2f s",
-            vp::fit_stop_name(r.stop), r.iterations, r.rejected_steps, r.refinements, r.photon_rounds,
-            r.bound_per_weight, r.cut_cells, (unsigned long long)r.photons, vp::now_seconds() - fo.start);
-        if (r.stop == vp::FitStop::Interrupted) return 128 + vp::interrupt_signal();
-        return 0;
+        return fit(a, cli.common);
     });
 }
