@@ -23,63 +23,13 @@ std::vector<Image> read_all(const std::vector<std::string> &paths) {
     return v;
 }
 
-// Crop tiles (or seeds) of one image: the pixels go into the union of their data windows,
-// inside their common display window. Attributes every input agrees on are kept, the
-// timings (time_*_s, cpu_*_s) summed, the rest (crop, command, ...) dropped; the tiles'
-// provenance chains are kept once each, then this run's line.
+// Crop tiles (or seeds) of one image, and their headers.
 Image merge_images(const std::vector<std::string> &paths, bool mean, Metadata *out) {
     std::vector<Image> imgs;
     std::vector<Metadata> metas(paths.size());
     for (size_t i = 0; i < paths.size(); ++i) imgs.push_back(read_image(paths[i], &metas[i]));
-    const Image &first = imgs[0];
-    int fw = first.display_width(), fh = first.display_height();
-    int x0 = first.x0, y0 = first.y0, x1 = first.x0 + first.width, y1 = first.y0 + first.height;
-    for (size_t i = 1; i < imgs.size(); ++i) {
-        const Image &im = imgs[i];
-        if (im.display_width() != fw || im.display_height() != fh)
-            fail("%s and %s: image sizes differ (%dx%d and %dx%d)", paths[0].c_str(), paths[i].c_str(), fw,
-                 fh, im.display_width(), im.display_height());
-        x0 = std::min(x0, im.x0), y0 = std::min(y0, im.y0);
-        x1 = std::max(x1, im.x0 + im.width), y1 = std::max(y1, im.y0 + im.height);
-    }
-    Image acc(x1 - x0, y1 - y0);
-    for (const Image &im : imgs)
-        for (int y = 0; y < im.height; ++y)
-            for (int x = 0; x < im.width; ++x)
-                for (int c = 0; c < 3; ++c) acc.at(x + im.x0 - x0, y + im.y0 - y0)[c] += im.at(x, y)[c];
-    if (mean)
-        for (auto &v : acc.rgb) v /= float(imgs.size());
-    acc.x0 = x0, acc.y0 = y0, acc.full_width = fw, acc.full_height = fh;
-    if (!acc.is_window()) acc.full_width = acc.full_height = 0;
-
-    for (const auto &m : metas) out->append_provenance_of(m);
-    std::vector<std::string> done = {"pg", "software"};
-    for (const auto &kv : metas[0].entries()) {
-        const std::string &k = kv.first;
-        if (std::find(done.begin(), done.end(), k) != done.end()) continue;
-        done.push_back(k);
-        bool timing = (k.rfind("time_", 0) == 0 || k.rfind("cpu_", 0) == 0) && k.size() > 2 &&
-                      k.compare(k.size() - 2, 2, "_s") == 0;
-        if (timing && !mean) {
-            double t = 0;
-            bool numbers = true;
-            for (const auto &m : metas) {
-                auto v = m.get(k);
-                char *end = nullptr;
-                double x = v ? std::strtod(v->c_str(), &end) : 0;
-                if (!v || *end) numbers = false;
-                t += x;
-            }
-            if (numbers) out->set(k, strprintf("%.3f", t));
-            continue;
-        }
-        std::string v = metas[0].joined(k);
-        bool same = true;
-        for (const auto &m : metas) same = same && m.joined(k) == v;
-        if (same)
-            for (const auto &line : metas[0].get_all(k)) out->add_foreign(k, line);
-    }
-    out->set(mean ? "mean_of" : "sum_of", std::to_string(paths.size()));
+    Image acc = add_images(imgs, mean, paths);
+    *out = merged_metadata(metas, mean);
     out->add_provenance();
     return acc;
 }

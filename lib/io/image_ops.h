@@ -19,8 +19,14 @@ void require_same_size(const Image &a, const Image &b, const std::string &what);
 double relative_mse(const Image &a, const Image &ref, const PixelRect &r);
 double relative_mse(const Image &a, const Image &ref);
 
-// Sum, or mean, of images of one size.
-Image add_images(const std::vector<Image> &imgs, bool mean);
+// Sum, or mean, of crop tiles (or seeds) of one image: the pixels go into the union of their data
+// windows, inside their common display window (Error naming names[i] when those differ).
+Image add_images(const std::vector<Image> &imgs, bool mean, const std::vector<std::string> &names = {});
+
+// The header of such a sum: attributes every input agrees on are kept, the timings (time_*_s,
+// cpu_*_s) summed for a sum, the rest (crop, command, ...) dropped; the inputs' provenance
+// chains are kept once each. The caller adds its own provenance line.
+Metadata merged_metadata(const std::vector<Metadata> &metas, bool mean);
 
 // The images in a row, gap pixels apart, each scaled by 2^exposure times `scale`.
 Image montage(const std::vector<Image> &imgs, int gap);

@@ -43,3 +43,38 @@ TEST(ImageOps, AddMeanAndMontage) {
     EXPECT_EQ(row.at(3, 1)[0], 2.f);
     EXPECT_EQ(row.at(3, 2)[0], 0.f);  // below the shorter image
 }
+
+TEST(ImageOps, TilesAddIntoTheUnionOfTheirWindows) {
+    // Two tiles of a 4x3 image: rows 0-1 and row 2, the second shifted to its place.
+    Image top = constant(4, 2, 1), bottom = constant(4, 1, 2);
+    top.full_width = bottom.full_width = 4, top.full_height = bottom.full_height = 3;
+    bottom.y0 = 2;
+    Image whole = add_images({top, bottom}, false, {"top.exr", "bottom.exr"});
+    EXPECT_EQ(whole.width, 4);
+    EXPECT_EQ(whole.height, 3);
+    EXPECT_FALSE(whole.is_window());
+    EXPECT_EQ(whole.at(3, 1)[0], 1.f);
+    EXPECT_EQ(whole.at(0, 2)[2], 2.f);
+    Image other = constant(5, 3, 1);
+    try {
+        add_images({top, other}, false, {"top.exr", "other.exr"});
+        FAIL() << "sizes differ";
+    } catch (const Error &e) {
+        EXPECT_NE(std::string(e.what()).find("top.exr and other.exr: image sizes differ"), std::string::npos);
+    }
+}
+
+TEST(ImageOps, MergedHeadersKeepWhatTheTilesAgreeOnAndSumTheirTimes) {
+    Metadata a, b;
+    a.set("seed", "1"), b.set("seed", "1");
+    a.set("crop", "0,0,4,2"), b.set("crop", "0,2,4,3");
+    a.set("time_render_s", "1.5"), b.set("time_render_s", "2.25");
+    Metadata sum = merged_metadata({a, b}, false);
+    EXPECT_EQ(sum.joined("seed"), "1");
+    EXPECT_FALSE(sum.get("crop"));
+    EXPECT_EQ(sum.joined("time_render_s"), "3.750");
+    EXPECT_EQ(sum.joined("sum_of"), "2");
+    Metadata mean = merged_metadata({a, b}, true);
+    EXPECT_FALSE(mean.get("time_render_s"));  // timings differ, and a mean of runs is not a run
+    EXPECT_EQ(mean.joined("mean_of"), "2");
+}
