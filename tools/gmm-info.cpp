@@ -13,7 +13,7 @@ int main(int argc, char **argv) {
                     "(photons, GMM or GMM tree, detected by their magic bytes). '-' reads stdin.");
         std::vector<std::string> files;
         bool validate = false;
-        std::string dump, ply, frame = "ydown";
+        std::string dump, ply, frame = "auto";
         uint64_t head = 0;
         auto &app = cli.app();
         app.add_option("files", files, "Input files ('-' for stdin)");
@@ -28,9 +28,10 @@ int main(int argc, char **argv) {
                        "Export a PLY: photons as points, a GMM (or a tree's leaves) as a "
                        "3D Gaussian Splatting PLY");
         app.add_option("--ply-frame", frame,
-                       "PLY axes: ydown rotates 180 degrees about z for viewers "
-                       "in the COLMAP frame (SuperSplat); yup writes them as they are")
-            ->check(CLI::IsMember({"ydown", "yup"}));
+                       "PLY axes: ydown rotates 180 degrees about z for viewers in the COLMAP frame "
+                       "(SuperSplat); yup writes them as they are; auto: ydown for Gaussians, yup (the "
+                       "scene's frame) for photon point clouds")
+            ->check(CLI::IsMember({"auto", "ydown", "yup"}));
         cli.parse(argc, argv);
         vp::refuse_aliasing(files, {ply});
         if (files.empty()) {
@@ -50,14 +51,17 @@ int main(int argc, char **argv) {
                 if (code == 0) {
                     if (!vp::quiet()) std::printf("%s\n", msg.c_str());
                 } else {
-                    std::printf("%s: %s: %s\n", f.c_str(), vp::fault_name(vp::Fault(code)), msg.c_str());
+                    std::printf("%s\n", msg.c_str());
                     if (rc == 0) rc = code;
                 }
             }
             return rc;
         }
         if (!ply.empty()) {
-            vp::export_ply(files[0], ply, frame == "yup" ? vp::PlyFrame::YUp : vp::PlyFrame::YDown);
+            vp::export_ply(files[0], ply,
+                           frame == "yup"     ? vp::PlyFrame::YUp
+                           : frame == "ydown" ? vp::PlyFrame::YDown
+                                              : vp::PlyFrame::Auto);
             return 0;
         }
         for (size_t i = 0; i < files.size(); ++i) {

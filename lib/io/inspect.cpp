@@ -66,6 +66,29 @@ void print_metadata(const Metadata &m, FILE *out) {
     }
 }
 
+// A concatenation of files (cat a b > c) is valid, and each part keeps its own metadata: the
+// first batch's is the file's; a batch whose metadata differs from the batch before starts a
+// part, shown after it.
+class BatchMetadata {
+public:
+    void add(size_t batch, const Metadata &m) {
+        if (parts_.empty() || parts_.back().second.entries() != m.entries()) parts_.push_back({batch, m});
+    }
+    void print(FILE *out) const {
+        if (parts_.empty()) return;
+        print_metadata(parts_[0].second, out);
+        if (parts_.size() > 1)
+            std::fprintf(out, "parts (batches whose metadata differs): %zu\n", parts_.size());
+        for (size_t i = 1; i < parts_.size(); ++i) {
+            std::fprintf(out, "from batch %zu on:\n", parts_[i].first);
+            print_metadata(parts_[i].second, out);
+        }
+    }
+
+private:
+    std::vector<std::pair<size_t, Metadata>> parts_;
+};
+
 void print_header_line(const std::string &path, FileKind k, const UnitHeader &h, FILE *out) {
     std::fprintf(out, "file: %s\nkind: %s\nversion: %u.%u\nrecord bytes: %u\n", path.c_str(), kind_name(k),
                  h.major, h.minor, h.record_bytes);
@@ -74,13 +97,13 @@ void print_header_line(const std::string &path, FileKind k, const UnitHeader &h,
 void summary_photons(InputStream &in, const std::string &path, FILE *out) {
     PhotonReader reader(in);
     PhotonBatch b;
-    Metadata first;
+    BatchMetadata metas;
     uint64_t paths = 0, n = 0, surface = 0, caustic = 0;
     glm::dvec3 power(0.0);
     Bounds box;
     Running pw, depth;
     while (reader.next(b)) {
-        if (reader.batches() == 1) first = b.meta;
+        metas.add(reader.batches(), b.meta);
         paths += b.paths;
         for (const Photon &p : b.photons) {
             ++n;
@@ -105,19 +128,19 @@ void summary_photons(InputStream &in, const std::string &path, FILE *out) {
     std::fprintf(out, "power per photon (min/mean/max of RGB mean): %s\n", pw.str().c_str());
     std::fprintf(out, "depth (min/mean/max): %s\n", depth.str("%.3g").c_str());
     std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
-    print_metadata(first, out);
+    metas.print(out);
 }
 
 void summary_beams(InputStream &in, const std::string &path, FILE *out) {
     BeamReader reader(in);
     BeamBatch b;
-    Metadata first;
+    BatchMetadata metas;
     uint64_t paths = 0, n = 0, caustic = 0;
     glm::dvec3 power(0.0);
     Bounds box;
     Running len, depth;
     while (reader.next(b)) {
-        if (reader.batches() == 1) first = b.meta;
+        metas.add(reader.batches(), b.meta);
         paths += b.paths;
         for (const Beam &e : b.beams) {
             ++n;
@@ -139,7 +162,7 @@ void summary_beams(InputStream &in, const std::string &path, FILE *out) {
     std::fprintf(out, "length (min/mean/max): %s\n", len.str().c_str());
     std::fprintf(out, "depth (min/mean/max): %s\n", depth.str("%.3g").c_str());
     std::fprintf(out, "size: %" PRIu64 " bytes\n", in.offset());
-    print_metadata(first, out);
+    metas.print(out);
 }
 
 void summarise_gaussians(const std::vector<Gaussian> &gs, FILE *out, const char *noun) {
@@ -250,7 +273,7 @@ void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
     PhotonBatch b;
     uint64_t written = 0;
     if (fmt == DumpFormat::Csv)
-        std::fprintf(out, "batch,x,y,z,power_r,power_g,power_b,dir_x,dir_y,dir_z,depth,flags\n");
+        std::fprintf(out, "batch,x,y,z,power_r,power_g,power_b,dir_x,dir_y,dir_z,depth,flags,batch_paths\n");
     else
         std::fprintf(out, "{\"kind\":\"photons\",\"batches\":[");
     while (reader.next(b)) {
@@ -263,9 +286,9 @@ void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
             if (limit && written >= limit) break;
             ++written;
             if (fmt == DumpFormat::Csv) {
-                std::fprintf(out, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u\n", bi, p.pos.x,
-                             p.pos.y, p.pos.z, p.power.x, p.power.y, p.power.z, p.dir.x, p.dir.y, p.dir.z,
-                             p.depth, p.flags);
+                std::fprintf(out, "%zu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%u,%" PRIu64 "\n", bi,
+                             p.pos.x, p.pos.y, p.pos.z, p.power.x, p.power.y, p.power.z, p.dir.x, p.dir.y,
+                             p.dir.z, p.depth, p.flags, b.paths);
             } else {
                 std::fprintf(out, "%s\n{\"pos\":%s,\"power\":%s,\"dir\":%s,\"depth\":%u,\"flags\":%u}",
                              first ? "" : ",", vec_json(glm::dvec3(p.pos)).c_str(),
@@ -286,7 +309,7 @@ void dump_beams(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
     if (fmt == DumpFormat::Csv)
         std::fprintf(out,
                      "batch,x,y,z,dir_x,dir_y,dir_z,length,power_r,power_g,power_b,sigma_s_r,sigma_s_g,"
-                     "sigma_s_b,sigma_t_r,sigma_t_g,sigma_t_b,depth,flags,medium\n");
+                     "sigma_s_b,sigma_t_r,sigma_t_g,sigma_t_b,depth,flags,medium,batch_paths\n");
     else
         std::fprintf(out, "{\"kind\":\"beams\",\"batches\":[");
     while (reader.next(b)) {
@@ -300,10 +323,10 @@ void dump_beams(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
             ++written;
             auto v = [](const glm::vec3 &x) { return glm::dvec3(x); };
             if (fmt == DumpFormat::Csv) {
-                std::fprintf(out, "%zu,%s,%s,%s,%s,%s,%s,%u,%u,%u\n", bi, csv3(v(e.start)).c_str(),
-                             csv3(v(e.dir)).c_str(), f9(e.length).c_str(), csv3(v(e.power)).c_str(),
-                             csv3(v(e.sigma_s)).c_str(), csv3(v(e.sigma_t)).c_str(), e.depth, e.flags,
-                             e.medium);
+                std::fprintf(out, "%zu,%s,%s,%s,%s,%s,%s,%u,%u,%u,%" PRIu64 "\n", bi,
+                             csv3(v(e.start)).c_str(), csv3(v(e.dir)).c_str(), f9(e.length).c_str(),
+                             csv3(v(e.power)).c_str(), csv3(v(e.sigma_s)).c_str(), csv3(v(e.sigma_t)).c_str(),
+                             e.depth, e.flags, e.medium, b.paths);
             } else {
                 std::fprintf(out,
                              "%s\n{\"start\":%s,\"dir\":%s,\"length\":%s,\"power\":%s,\"sigma_s\":%s,"
@@ -378,6 +401,15 @@ void print_summary(const std::string &path, FILE *out) {
     }
 }
 
+namespace {
+// "PATH: FAULT: problem", the file named once although the reader's message names it too.
+std::string fault_line(const std::string &path, Fault fault, std::string what) {
+    const std::string prefix = (path == "-" ? "(stdin)" : path) + ": ";
+    if (what.compare(0, prefix.size(), prefix) == 0) what.erase(0, prefix.size());
+    return prefix + fault_name(fault) + ": " + what;
+}
+}  // namespace
+
 int validate_file(const std::string &path, std::string &message) {
     try {
         InputStream in(path);
@@ -388,13 +420,13 @@ int validate_file(const std::string &path, std::string &message) {
         case FileKind::Beams: read_beams(in); break;
         default: read_photons(in); break;
         }
-        message = path + ": ok (" + kind_name(k) + ")";
+        message = (path == "-" ? "(stdin)" : path) + ": ok (" + kind_name(k) + ")";
         return 0;
     } catch (const FormatError &e) {
-        message = e.what();
+        message = fault_line(path, e.fault, e.what());
         return int(e.fault);
     } catch (const Error &e) {
-        message = e.what();
+        message = fault_line(path, Fault::Io, e.what());
         return int(Fault::Io);
     }
 }
@@ -416,7 +448,9 @@ void dump_file(const std::string &path, DumpFormat fmt, uint64_t limit, FILE *ou
 void export_ply(const std::string &path, const std::string &ply_path, PlyFrame frame) {
     InputStream in(path);
     // No PLY form for beams: a point cloud would misstate segments.
-    switch (open_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree})) {
+    FileKind kind = open_any(in, {FileKind::Photons, FileKind::Gmm, FileKind::GmmTree});
+    if (frame == PlyFrame::Auto) frame = kind == FileKind::Photons ? PlyFrame::YUp : PlyFrame::YDown;
+    switch (kind) {
     case FileKind::Photons: {
         PhotonSet s = read_photons(in);
         write_photon_ply(ply_path, s.photons, s.flux_scale(), frame);

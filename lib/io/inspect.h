@@ -13,8 +13,8 @@ namespace vp {
 // Human-readable summary: header, metadata, counts, bounds, power totals, statistics.
 void print_summary(const std::string &path, FILE *out);
 
-// Reads the whole file with every check. Returns 0 if valid, else the Fault number, with a
-// message naming the file and the problem.
+// Reads the whole file with every check. Returns 0 if valid, else the Fault number, with the
+// message "PATH: FAULT: problem" (the file named once).
 int validate_file(const std::string &path, std::string &message);
 
 enum class DumpFormat { Csv, Json };
