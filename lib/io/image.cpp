@@ -418,6 +418,7 @@ Image read_image(const std::string &path, Metadata *meta) {
     return read_oiio(path, data, meta);
 }
 
+// lib/splat/shaders.cpp's display shader mirrors this in GLSL: keep them in step.
 void tone_map(float c[3]) {
     // Linear up to the knee, then an exponential shoulder with slope 1 at the knee that
     // approaches 1: f(x) = k + (1 - k) (1 - exp(-(x - k) / (1 - k))).

@@ -110,7 +110,7 @@ int run_headless(const SplatJob &job) {
             const std::string &out = job.outputs[i];
             if (png) {
                 if (scale < 0) scale = job.auto_exposure ? auto_exposure(img) : 1.0;
-                write_png(out, img, job.exposure + std::log2(scale), false);
+                write_png(out, img, job.exposure + std::log2(scale));
             } else {
                 write_exr(out, img, exr_metadata(job, src, gs.size(), gl.info()));
             }

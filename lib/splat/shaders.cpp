@@ -438,10 +438,26 @@ float srgb(float v) {
     v = clamp(v, 0.0, 1.0);
     return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
 }
+// The float mirror of io/image.cpp's tone_map (keep them in step): linear to the knee, then a
+// shoulder applied to the largest channel, the others scaled with it (the hue is kept), and the
+// luminance that leaves short given back as white. The window then shows what the PNGs hold.
+const float kKnee = 0.8;
+float shoulder(float x) { return x <= kKnee ? x : kKnee + (1.0 - kKnee) * (1.0 - exp(-(x - kKnee) / (1.0 - kKnee))); }
+vec3 tone_map(vec3 c) {
+    const vec3 kLum = vec3(0.2126, 0.7152, 0.0722);
+    c = max(c, vec3(0.0));
+    float m = max(c.r, max(c.g, c.b));
+    if (m <= kKnee) return c;
+    float lum = dot(kLum, c);
+    c *= shoulder(m) / m;
+    float have = dot(kLum, c), want = shoulder(lum);
+    if (want > have && have < 1.0) c += min(1.0, (want - have) / (1.0 - have)) * (vec3(1.0) - c);
+    return c;
+}
 void main() {
     // Same size: exact texel centres. A smaller target (the window's preview while the view
     // moves) is stretched with bilinear filtering.
-    vec3 c = texture(u_image, gl_FragCoord.xy / u_view).rgb * u_scale;
+    vec3 c = tone_map(texture(u_image, gl_FragCoord.xy / u_view).rgb * u_scale);
     o_colour = vec4(srgb(c.r), srgb(c.g), srgb(c.b), 1.0);
 }
 )";

@@ -247,7 +247,7 @@ void Viewer::save(const std::string &base) {
               {{"software", std::string("gmm-splat ") + kVersion},
                {"input", source(frame_).path()},
                {"camera", control_.options()}});
-    write_png(base + ".png", img, exposure_ + std::log2(scale_), false);
+    write_png(base + ".png", img, exposure_ + std::log2(scale_));
     now.commit();
     info("saved %s.exr and %s.png", base.c_str(), base.c_str());
 }

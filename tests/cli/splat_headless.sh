@@ -13,6 +13,10 @@ gmm-splat a.gmm $CAM -o a.exr -q
 gmm-splat a.gmm $CAM -o a.png -q
 [ -s a.png ] || fail "no PNG written"
 [ "$(head -c 4 a.png | tail -c 3)" = PNG ] || fail "a.png is not a PNG"
+# The PNG has the tone curve of every other preview (hue kept where a channel saturates):
+# exr-tool's preview of the EXR is the same picture.
+exr-tool montage m.png a.exr
+[ "$(exr-tool relmse a.png m.png)" = 0 ] || fail "gmm-splat's PNG differs from exr-tool's preview: $(exr-tool relmse a.png m.png)"
 # The header read as EXR attributes (not the file's bytes grepped for words): the estimator,
 # the input, the Gaussian count and the camera as given.
 [ "$(exr-tool meta a.exr estimator)" = splat ] || fail "EXR estimator attribute: '$(exr-tool meta a.exr estimator 2>&1)'"
