@@ -30,7 +30,7 @@
 #
 # Parameters, from the environment (defaults in brackets):
 #   SCENE [examples/sphere-caustic/scene.json]  WORK [./slurm-work]  BIN [the tree's bin/]
-#   N photons a frame, over all shards [1000000]    SHARDS [4]    K Gaussians [4096]
+#   N photons a frame, over all shards [1000000]    SHARDS [4]    K Gaussians [follows N: ~N/256]
 #   RES W,H [320,240]    TILES [4]
 #   FRAMES [1]   FIRST_FRAME [0]   FRAME_STEP [1]: frame index i is the scene's frame
 #                FIRST_FRAME + i*FRAME_STEP      PRIOR: gmm-fit --temporal-prior for frames 1.. [0]
@@ -45,7 +45,10 @@ TOP=$(cd "$HERE/../.." && pwd)
 BIN=${BIN:-$TOP/bin}
 SCENE=${SCENE:-$TOP/examples/sphere-caustic/scene.json}
 WORK=${WORK:-$PWD/slurm-work}
-N=${N:-1000000}; SHARDS=${SHARDS:-4}; K=${K:-4096}
+N=${N:-1000000}; SHARDS=${SHARDS:-4}
+# K follows N as in the examples' Makefiles (examples/params.mk): the power of two nearest to
+# N/256, at least 16 (1M photons: 4096).
+[[ $N =~ ^[1-9][0-9]*$ ]] && K=${K:-$(awk -v n="$N" 'BEGIN { k = n / 256; p = 16; while (p * 2 <= k * sqrt(2)) p *= 2; print p }')}
 RES=${RES:-320,240}; TILES=${TILES:-4}
 FRAMES=${FRAMES:-1}; FIRST_FRAME=${FIRST_FRAME:-0}; FRAME_STEP=${FRAME_STEP:-1}; PRIOR=${PRIOR:-0}
 PARTITION=${PARTITION:-}; CPUS=${CPUS:-1}; TIME=${TIME:-}

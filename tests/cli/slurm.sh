@@ -17,6 +17,11 @@ EX="$BIN_ABS/../examples"
 [ -d "$EX/slurm" ] || EX="$(cd "$(dirname "$0")/../../examples" && pwd)"
 SUBMIT=$EX/slurm/submit.sh
 PATH="$PATH:/usr/sbin:/sbin"
+# K follows N unless set, as in the examples' Makefiles: 200K photons give 1024 Gaussians.
+dry_k() { env -u K BIN="$BIN_ABS" DRY_RUN=1 WORK=$PWD/dry "$@" "$SUBMIT" 2>&1 | sed -n 's/.*fit\.sbatch [^ ]* [^ ]* [0-9]* \([0-9]*\) .*/\1/p' | head -1; }
+[ "$(dry_k env N=200000)" = 1024 ] || fail "K for N=200000: '$(dry_k env N=200000)', expected 1024"
+[ "$(dry_k env N=200000 K=77)" = 77 ] || fail "K set by hand is not kept"
+rm -rf dry
 why=""
 not_tested() { why="NOT TESTED: $* (tests/cli/slurm.sh exits 77: Slurm could not be run here)"; echo "$why" >&2; exit 77; }
 for c in munged munge slurmctld slurmd sbatch squeue scontrol sinfo; do
