@@ -23,6 +23,8 @@ if [ -z "${PYTHON:-}" ]; then
 fi
 export PYTHON
 PY=$PYTHON
+# A test's time limit: sanitizer builds run several times slower (ASan, UBSan checks).
+LIMIT=600; [ "$SANITIZE" = 1 ] && LIMIT=1800
 passed=0; failed=0; failures=()
 logdir=$(mktemp -d /tmp/vpgmm-test.XXXXXX)
 
@@ -34,7 +36,7 @@ record() {  # name rc log
 # Unit tests: each GoogleTest case counts as one test.
 if [ -x "$BUILD/vpgmm_test" ]; then
     log=$logdir/unit.log
-    timeout 600 "$BUILD/vpgmm_test" --gtest_filter="*" --gtest_brief=0 >"$log" 2>&1; rc=$?
+    timeout $LIMIT "$BUILD/vpgmm_test" --gtest_filter="*" --gtest_brief=0 >"$log" 2>&1; rc=$?
     while read -r name; do passed=$((passed+1)); printf 'PASS unit %s\n' "$name"; done < <(grep -E '^\[       OK \]' "$log" | sed -E 's/^\[       OK \] ([^ ]+).*/\1/' | grep -E "$FILTER")
     while read -r name; do failed=$((failed+1)); failures+=("unit $name"); printf 'FAIL unit %s\n' "$name"; done < <(grep -E '^\[  FAILED  \] [A-Za-z0-9_]+\.[A-Za-z0-9_/]+( |$)' "$log" | sed -E 's/^\[  FAILED  \] ([^ ]+).*/\1/' | sort -u)
     if [ $rc != 0 ] && ! grep -q '^\[  FAILED  \]' "$log"; then
@@ -51,7 +53,7 @@ for t in tests/cli/*.sh; do
     name=cli/$(basename "$t" .sh)
     [[ $name =~ $FILTER ]] || continue
     log=$logdir/$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-cli.XXXXXX)
-    (cd "$scratch" && timeout 600 bash "$OLDPWD/$t") >"$log" 2>&1
+    (cd "$scratch" && timeout $LIMIT bash "$OLDPWD/$t") >"$log" 2>&1
     record "$name" $? "$log"; rm -rf "$scratch"
 done
 
@@ -61,7 +63,7 @@ for t in python/tests/test_*.py; do
     name=python/$(basename "$t" .py)
     [[ $name =~ $FILTER ]] || continue
     log=$logdir/$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-py.XXXXXX)
-    (cd "$scratch" && timeout 600 $PY "$OLDPWD/$t") >"$log" 2>&1
+    (cd "$scratch" && timeout $LIMIT $PY "$OLDPWD/$t") >"$log" 2>&1
     record "$name" $? "$log"; rm -rf "$scratch"
 done
 
