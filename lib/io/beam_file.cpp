@@ -48,36 +48,8 @@ Beam decode_beam(const unsigned char *in, uint64_t index, const std::string &wha
     return b;
 }
 
-bool BeamReader::next(BeamBatch &batch) {
-    if (batches_ > 0 && in_.at_eof()) return false;
-    std::string what = in_.name() + strprintf(": batch %zu", batches_ + 1);
-    UnitHeader h = read_unit_header(in_, FileKind::Beams, kBeamRecordBytes, what);
-    batch.meta = h.meta;
-    batch.paths = h.aux;
-    if (h.record_count > 0 && h.aux == 0)
-        throw FormatError(Fault::Header, what + ": beams stored but 0 emitted paths");
-    if (h.aux > UINT64_MAX - paths_)
-        throw FormatError(Fault::Header, what + ": emitted paths summed over the batches overflow 2^64");
-    batch.beams.clear();
-    read_unit_records(in_, h, what, [&](uint64_t i, const unsigned char *rec) {
-        batch.beams.push_back(decode_beam(rec, i, what));
-    });
-    paths_ += h.aux;
-    last_ = std::move(h);
-    ++batches_;
-    return true;
-}
-
 void BeamWriter::write_batch(const Beam *beams, size_t n, uint64_t paths) {
-    UnitHeader h;
-    h.kind = FileKind::Beams;
-    h.record_bytes = kBeamRecordBytes;
-    h.record_count = n;
-    h.aux = paths;
-    h.meta = meta_;
-    buf_.resize(n * kBeamRecordBytes);
-    for (size_t i = 0; i < n; ++i) encode_beam(beams[i], &buf_[i * kBeamRecordBytes]);
-    write_unit(out_, h, buf_.data(), buf_.size());
+    write_path_batch(out_, FileKind::Beams, kBeamRecordBytes, meta_, beams, n, paths, buf_, encode_beam);
 }
 
 BeamSet read_beams(const std::string &path) {
@@ -86,16 +58,7 @@ BeamSet read_beams(const std::string &path) {
 }
 
 BeamSet read_beams(InputStream &in) {
-    BeamReader reader(in);
-    BeamSet set;
-    BeamBatch b;
-    while (reader.next(b)) {
-        if (set.batches == 0) set.meta = b.meta;
-        set.paths += b.paths;
-        set.beams.insert(set.beams.end(), b.beams.begin(), b.beams.end());
-        ++set.batches;
-    }
-    return set;
+    return read_all_batches<BeamSet, BeamBatch, BeamReader>(in, &BeamSet::beams, &BeamBatch::beams);
 }
 
 }  // namespace vp

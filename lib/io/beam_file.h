@@ -9,6 +9,7 @@
 #include <glm/glm.hpp>
 
 #include "io/format_common.h"
+#include "io/path_batches.h"
 
 namespace vp {
 
@@ -43,16 +44,13 @@ struct BeamBatch {
 // photon batches (formats/beams.md).
 class BeamReader {
 public:
-    explicit BeamReader(InputStream &in) : in_(in) {}
-    bool next(BeamBatch &batch);
-    size_t batches() const { return batches_; }
-    const UnitHeader &last_header() const { return last_; }
+    explicit BeamReader(InputStream &in) : r_(in, FileKind::Beams, kBeamRecordBytes, "beams") {}
+    bool next(BeamBatch &batch) { return r_.next(batch.meta, batch.paths, batch.beams, decode_beam); }
+    size_t batches() const { return r_.batches(); }
+    const UnitHeader &last_header() const { return r_.last_header(); }
 
 private:
-    InputStream &in_;
-    size_t batches_ = 0;
-    uint64_t paths_ = 0;
-    UnitHeader last_;
+    PathBatchReader r_;
 };
 
 class BeamWriter {

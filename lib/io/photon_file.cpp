@@ -37,38 +37,9 @@ Photon decode_photon(const unsigned char *b, uint64_t index, const std::string &
     return p;
 }
 
-bool PhotonReader::next(PhotonBatch &batch) {
-    if (batches_ > 0 && in_.at_eof()) return false;
-    std::string what = in_.name() + strprintf(": batch %zu", batches_ + 1);
-    UnitHeader h = read_unit_header(in_, FileKind::Photons, kPhotonRecordBytes, what);
-    batch.meta = h.meta;
-    batch.paths = h.aux;
-    // Checked here, in the reader every tool uses, so no tool can divide by a wrapped or zero
-    // path count: flux is power / (paths summed over the batches).
-    if (h.record_count > 0 && h.aux == 0)
-        throw FormatError(Fault::Header, what + ": photons stored but 0 emitted paths");
-    if (h.aux > UINT64_MAX - paths_)
-        throw FormatError(Fault::Header, what + ": emitted paths summed over the batches overflow 2^64");
-    batch.photons.clear();
-    read_unit_records(in_, h, what, [&](uint64_t i, const unsigned char *rec) {
-        batch.photons.push_back(decode_photon(rec, i, what));
-    });
-    paths_ += h.aux;
-    last_ = std::move(h);
-    ++batches_;
-    return true;
-}
-
 void PhotonWriter::write_batch(const Photon *photons, size_t n, uint64_t paths) {
-    UnitHeader h;
-    h.kind = FileKind::Photons;
-    h.record_bytes = kPhotonRecordBytes;
-    h.record_count = n;
-    h.aux = paths;
-    h.meta = meta_;
-    buf_.resize(n * kPhotonRecordBytes);
-    for (size_t i = 0; i < n; ++i) encode_photon(photons[i], &buf_[i * kPhotonRecordBytes]);
-    write_unit(out_, h, buf_.data(), buf_.size());
+    write_path_batch(out_, FileKind::Photons, kPhotonRecordBytes, meta_, photons, n, paths, buf_,
+                     encode_photon);
 }
 
 PhotonSet read_photons(const std::string &path) {
@@ -77,18 +48,8 @@ PhotonSet read_photons(const std::string &path) {
 }
 
 PhotonSet read_photons(InputStream &in) {
-    PhotonReader reader(in);
-    PhotonSet set;
-    PhotonBatch b;
-    while (reader.next(b)) {
-        if (set.batches == 0) set.meta = b.meta;
-        set.paths += b.paths;
-        set.photons.insert(set.photons.end(), b.photons.begin(), b.photons.end());
-        ++set.batches;
-    }
-    if (set.paths == 0 && !set.photons.empty())
-        throw FormatError(Fault::Header, in.name() + ": photons stored but 0 emitted paths in all batches");
-    return set;
+    return read_all_batches<PhotonSet, PhotonBatch, PhotonReader>(in, &PhotonSet::photons,
+                                                                  &PhotonBatch::photons);
 }
 
 }  // namespace vp

@@ -9,6 +9,7 @@
 #include <glm/glm.hpp>
 
 #include "io/format_common.h"
+#include "io/path_batches.h"
 
 namespace vp {
 
@@ -44,19 +45,14 @@ Photon decode_photon(const unsigned char *in, uint64_t index, const std::string 
 // values, payload CRC) before next() returns it.
 class PhotonReader {
 public:
-    explicit PhotonReader(InputStream &in) : in_(in) {}
-    // false at a clean end of input (after at least one batch; an empty input throws). A
-    // batch that stores photons but records 0 paths, or paths whose sum over the batches
-    // overflows 64 bits, is a format error.
-    bool next(PhotonBatch &batch);
-    size_t batches() const { return batches_; }
-    const UnitHeader &last_header() const { return last_; }
+    explicit PhotonReader(InputStream &in) : r_(in, FileKind::Photons, kPhotonRecordBytes, "photons") {}
+    // false at a clean end of input; the path-count rules of io/path_batches.h.
+    bool next(PhotonBatch &batch) { return r_.next(batch.meta, batch.paths, batch.photons, decode_photon); }
+    size_t batches() const { return r_.batches(); }
+    const UnitHeader &last_header() const { return r_.last_header(); }
 
 private:
-    InputStream &in_;
-    size_t batches_ = 0;
-    uint64_t paths_ = 0;
-    UnitHeader last_;
+    PathBatchReader r_;
 };
 
 class PhotonWriter {

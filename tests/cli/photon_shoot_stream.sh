@@ -17,7 +17,8 @@ gmm-info --dump csv -n 5 head.bin > five.csv 2>/dev/null || true
 
 # A streamed run and a counted run agree: the stream starts with the same photons.
 photon-shoot "$SCENE" -n 1000 -q -o counted.vph
-gmm-info --dump csv -n 1000 counted.vph > a.csv
-gmm-info --dump csv -n 1000 head.bin > b.csv 2>/dev/null || true
+# (The records, not their batches' path counts: a counted run's one batch emits fewer paths.)
+gmm-info --dump csv -n 1000 counted.vph | cut -d, -f1-12 > a.csv
+{ gmm-info --dump csv -n 1000 head.bin 2>/dev/null || true; } | cut -d, -f1-12 > b.csv
 cmp a.csv b.csv || fail "the stream's first photons differ from a counted run's"
 echo OK
