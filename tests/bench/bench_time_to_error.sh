@@ -1,0 +1,133 @@
+#!/usr/bin/env bash
+# Issue 14: speed at equal error. For each scene, relMSE against a converged reference
+# (tests/bench/make_reference.sh) versus the total time of making the image, wall and CPU
+# (user + sys of every process), every tool on TTE_THREADS threads:
+#   BRE   photon-shoot -n N to a file, gmm-render of the photons (k-NN radii + beam radiance
+#         estimate), for N in TTE_BRE_NS;
+#   GMM   the streamed pipeline: `photon-shoot --stream | gmm-init -` (K Gaussians from at most
+#         min(P, 2^20) photons of seed 1), `photon-shoot --stream | gmm-fit - --max-photons P`
+#         (seed 2; the fit stops the stream when refinement no longer needs photons, or at P),
+#         gmm-tree, LOD render; for K in TTE_GMM_KS, P = TTE_PHOTONS_PER_GAUSSIAN * K (the
+#         examples' rule, examples/params.mk: about 256 photons a Gaussian).
+# Then the headline: at the relMSE BRE reaches with 300K, 1M, 4M and 16M photons, the time
+# GMM needs for the same relMSE, interpolated log-log along its curve, and the ratio BRE / GMM;
+# where GMM's cheapest point is already better the ratio is a lower bound (">="), where GMM
+# never gets that low it is "not reached". relMSE against the reference includes the
+# reference's own variance (its ref_relmse), the same additive term for both estimators, so
+# equal measured relMSE is equal true relMSE; the curves also show relMSE minus it.
+# Photons consumed by the streamed fit (its metadata photons_fitted, plus gmm-init's) are
+# interpolated the same way.
+#
+# Environment (defaults in brackets):
+#   TTE_SCENES      example folders [sphere-caustic bumpy-sphere ocean]; a scene without
+#                   examples/NAME/images/reference-RES.exr (make_reference.sh) is skipped
+#   TTE_RES         W,H [320,240]
+#   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]
+#   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]
+#   TTE_PHOTONS_PER_GAUSSIAN   [256]
+#   TTE_MAX_N       leave out BRE points above this N and GMM points whose P is above it
+#                   (a quick run: TTE_MAX_N=1000000) [no limit]
+#   TTE_FIT_FLAGS   extra gmm-fit options [none]
+#   TTE_THREADS     [2]
+#   TTE_PLOT_DIR    where time-to-error-NAME.png go; "examples" puts each into
+#                   examples/NAME/images/time-to-error.png [the work folder]. gnuplot draws
+#                   them (apt-get install gnuplot-nox), else matplotlib, else none.
+#   TTE_KEEP        keep the work folder (its path is printed) [0]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+TOP=$(pwd)
+BIN_ABS=${BIN_ABS:-$TOP/bin}
+PATH="$BIN_ABS:$PATH"
+read -r -a SCENES <<< "${TTE_SCENES:-sphere-caustic bumpy-sphere ocean}"
+RES=${TTE_RES:-320,240}
+read -r -a BRE_NS <<< "${TTE_BRE_NS:-100000 300000 1000000 4000000 16000000}"
+read -r -a GMM_KS <<< "${TTE_GMM_KS:-256 1024 4096 16384 65536}"
+PPG=${TTE_PHOTONS_PER_GAUSSIAN:-256}
+MAX_N=${TTE_MAX_N:-0}
+THREADS=${TTE_THREADS:-2}
+read -r -a FIT_FLAGS <<< "${TTE_FIT_FLAGS:-}"
+work=$(mktemp -d /tmp/vpgmm-bench-tte.XXXXXX)
+if [ "${TTE_KEEP:-0}" = 1 ]; then echo "work folder: $work"; else trap 'rm -rf "$work"' EXIT; fi
+T="--threads $THREADS"
+
+# timed VAR cmd...: runs cmd (output to the log), adds its wall seconds to VAR and its CPU
+# seconds (user + sys of all its processes, both ends of a pipe) to VAR_cpu.
+timed() {
+    local var=$1 t w u sy; shift
+    if ! t=$( { TIMEFORMAT='%R %U %S'; time "$@" >>"$work/log" 2>&1; } 2>&1 ); then
+        echo "FAILED: $*"; tail -20 "$work/log"; exit 1
+    fi
+    read -r w u sy <<< "$t"
+    local cv=${var}_cpu
+    printf -v "$var" '%s' "$(awk -v a="${!var:-0}" -v b="$w" 'BEGIN { printf "%.3f", a + b }')"
+    printf -v "$cv" '%s' "$(awk -v a="${!cv:-0}" -v b="$u" -v c="$sy" 'BEGIN { printf "%.3f", a + b + c }')"
+}
+gmminfo() { gmm-info "$1" | sed -n "s/^  $2=//p"; }
+render() { gmm-render -q $T --resolution "$RES" "$SCENE" "$@"; }
+init_stage() {  # K P OUT
+    photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
+        gmm-init - -q $T -k "$1" --max-photons "$(($2 < 1048576 ? $2 : 1048576))" -o "$3"
+}
+fit_stage() {  # INIT P OUT
+    photon-shoot -q $T --stream --seed 2 "$SCENE" -o - |
+        gmm-fit - -q $T --init "$1" --max-photons "$2" "${FIT_FLAGS[@]}" -o "$3"
+}
+
+echo "bench_time_to_error: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $THREADS threads, $RES"
+for name in "${SCENES[@]}"; do
+    SCENE=$TOP/examples/$name/scene.json
+    REF=$TOP/examples/$name/images/reference-${RES/,/x}.exr
+    if [ ! -e "$REF" ]; then
+        echo
+        echo "== $name: no reference $REF; skipped (tests/bench/make_reference.sh examples/$name/scene.json $REF)"
+        continue
+    fi
+    ref_relmse=$(sed -n 's/^ref_relmse=//p' "${REF%.exr}.txt" 2>/dev/null || true)
+    ref_relmse=${ref_relmse:-0}
+    data=$work/$name.tsv
+    printf 'method\tsize\tphotons\twall_s\tcpu_s\trelmse\tstages\n' > "$data"
+    echo
+    echo "== $name: reference $(sed -n 's/^command: //p' "${REF%.exr}.txt" 2>/dev/null), its relMSE $ref_relmse"
+    for n in "${BRE_NS[@]}"; do
+        [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
+        t_s=0 t_s_cpu=0 t_r=0 t_r_cpu=0
+        timed t_s photon-shoot -q $T --seed 1 -n "$n" "$SCENE" -o "$work/p.photons"
+        timed t_r render "$work/p.photons" -o "$work/bre.exr"
+        rm -f "$work/p.photons"
+        e=$(exr-tool relmse "$work/bre.exr" "$REF")
+        printf 'BRE\t%s\t%s\t%s\t%s\t%s\tshoot %s + render %s\n' "$n" "$n" \
+            "$(awk -v a="$t_s" -v b="$t_r" 'BEGIN { printf "%.3f", a + b }')" \
+            "$(awk -v a="$t_s_cpu" -v b="$t_r_cpu" 'BEGIN { printf "%.3f", a + b }')" "$e" \
+            "$t_s_cpu" "$t_r_cpu" >> "$data"
+        tail -1 "$data"
+    done
+    for k in "${GMM_KS[@]}"; do
+        p=$((PPG * k))
+        [ "$MAX_N" = 0 ] || [ "$p" -le "$MAX_N" ] || continue
+        t_i=0 t_i_cpu=0 t_f=0 t_f_cpu=0 t_t=0 t_t_cpu=0 t_r=0 t_r_cpu=0
+        timed t_i init_stage "$k" "$p" "$work/init.gmm"
+        timed t_f fit_stage "$work/init.gmm" "$p" "$work/fit.gmm"
+        timed t_t gmm-tree -q $T "$work/fit.gmm" -o "$work/fit.gtree"
+        timed t_r render "$work/fit.gtree" -o "$work/gmm.exr"
+        e=$(exr-tool relmse "$work/gmm.exr" "$REF")
+        fitted=$(gmminfo "$work/fit.gmm" photons_fitted)
+        used=$((fitted + (p < 1048576 ? p : 1048576)))
+        printf 'GMM\t%s\t%s\t%s\t%s\t%s\tinit %s + fit %s + tree %s + render %s; fit read %s (%s a Gaussian), %s iterations, %s cells\n' \
+            "$k" "$used" \
+            "$(awk -v a="$t_i" -v b="$t_f" -v c="$t_t" -v d="$t_r" 'BEGIN { printf "%.3f", a + b + c + d }')" \
+            "$(awk -v a="$t_i_cpu" -v b="$t_f_cpu" -v c="$t_t_cpu" -v d="$t_r_cpu" 'BEGIN { printf "%.3f", a + b + c + d }')" \
+            "$e" "$t_i_cpu" "$t_f_cpu" "$t_t_cpu" "$t_r_cpu" "$fitted" "$((fitted / k))" \
+            "$(gmminfo "$work/fit.gmm" iterations)" "$(gmminfo "$work/fit.gmm" cut_cells)" >> "$data"
+        tail -1 "$data"
+    done
+    case ${TTE_PLOT_DIR:-} in
+        "") plot=$work/time-to-error-$name.png ;;
+        examples) plot=$TOP/examples/$name/images/time-to-error.png ;;
+        *) plot=${TTE_PLOT_DIR}/time-to-error-$name.png ;;
+    esac
+    python3 "$TOP/tests/bench/time_to_error.py" "$data" "$name" "$ref_relmse" "$plot"
+done
+echo
+echo "times: wall and CPU seconds (user + sys, all processes) of shoot + everything after, per image;"
+echo "photons: shot for BRE; read by gmm-init and the streamed gmm-fit for GMM (what photon-shoot"
+echo "shot into the pipes' buffers beyond that is in the CPU time, not in the count)"

@@ -1,0 +1,148 @@
+#!/usr/bin/env python3
+"""The curves and the headline of tests/bench/bench_time_to_error.sh (issue 14).
+
+time_to_error.py DATA.tsv NAME REF_RELMSE PLOT.png
+
+DATA: one row per image (method BRE|GMM, size N|K, photons, wall_s, cpu_s, relmse, stages).
+At each error BRE reaches with 300K, 1M, 4M and 16M photons, GMM's time to the same error
+is interpolated log-log between the two GMM points that bracket it on GMM's front (the points
+better than every cheaper point). Plain Python: no numpy or matplotlib needed for the numbers.
+"""
+import math
+import shutil
+import subprocess
+import sys
+
+TARGETS = [300000, 1000000, 4000000, 16000000]
+
+
+def read(path):
+    rows = []
+    with open(path) as f:
+        next(f)
+        for line in f:
+            m, size, ph, wall, cpu, e, stages = line.rstrip("\n").split("\t")
+            rows.append(dict(method=m, size=int(size), photons=int(ph), wall=float(wall),
+                             cpu=float(cpu), e=float(e), stages=stages))
+    return rows
+
+
+def front(points, key):
+    """Points sorted by time whose error is below every cheaper point's."""
+    out = []
+    for p in sorted(points, key=lambda p: p[key]):
+        if not out or p["e"] < out[-1]["e"]:
+            out.append(p)
+    return out
+
+
+def at_error(pts, key, e):
+    """(value of key at error e, how): log-log interpolation along a front, or a bound."""
+    if not pts:
+        return None, "none"
+    if e >= pts[0]["e"]:
+        return pts[0][key], "bound"   # the cheapest point is already as good: time <= this
+    if e < pts[-1]["e"]:
+        return None, "not reached"
+    for a, b in zip(pts, pts[1:]):
+        if b["e"] <= e <= a["e"]:
+            if a["e"] == b["e"]:
+                return a[key], "interp"
+            w = math.log(e / a["e"]) / math.log(b["e"] / a["e"])
+            return math.exp(math.log(a[key]) + w * (math.log(b[key]) - math.log(a[key]))), "interp"
+    return None, "not reached"
+
+
+def fmt_n(n):
+    return f"{n / 1e6:g}M" if n >= 1000000 else f"{n / 1e3:g}K"
+
+
+def main():
+    path, name, ref_e, plot = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
+    rows = read(path)
+    bre = [r for r in rows if r["method"] == "BRE"]
+    gmm = [r for r in rows if r["method"] == "GMM"]
+    print(f"\n{name}: curves (relMSE against the reference; minus ref {ref_e:.3g} in brackets)")
+    print(f"{'method':<6} {'size':>8} {'photons':>10} {'wall s':>8} {'CPU s':>8} {'relMSE':>10} {'(-ref)':>10}  stages (CPU s)")
+    for r in bre + gmm:
+        size = fmt_n(r["size"]) if r["method"] == "BRE" else f"K={r['size']}"
+        print(f"{r['method']:<6} {size:>8} {r['photons']:>10} {r['wall']:>8.2f} {r['cpu']:>8.2f} "
+              f"{r['e']:>10.5f} {r['e'] - ref_e:>10.5f}  {r['stages']}")
+    print(f"\n{name}: time at equal relMSE, BRE / GMM (GMM interpolated log-log on its front)")
+    print(f"{'BRE N':>6} {'relMSE':>9} {'BRE CPU':>8} {'GMM CPU':>8} {'CPU x':>7} {'BRE wall':>9} "
+          f"{'GMM wall':>9} {'wall x':>7} {'GMM photons':>12} {'ph/Gaussian':>11}")
+    fc, fw = front(gmm, "cpu"), front(gmm, "wall")
+    for n in TARGETS:
+        b = [r for r in bre if r["size"] == n]
+        if not b:
+            continue
+        b = b[0]
+        tc, how = at_error(fc, "cpu", b["e"])
+        tw, how_w = at_error(fw, "wall", b["e"])
+        ph, _ = at_error(fc, "photons", b["e"])
+        # photons per Gaussian at that error: K interpolated the same way
+        kk, _ = at_error(fc, "size", b["e"])
+        if tc is None:
+            print(f"{fmt_n(n):>6} {b['e']:>9.5f} {b['cpu']:>8.2f} {'-':>8} {'not reached (GMM best ' + format(fc[-1]['e'], '.5f') + ')':>30}"
+                  if fc else f"{fmt_n(n):>6} no GMM points")
+            continue
+        pre = ">=" if how == "bound" else ""
+        prew = ">=" if how_w == "bound" else ""
+        xw = f"{prew}{b['wall'] / tw:.2f}" if tw else "-"
+        print(f"{fmt_n(n):>6} {b['e']:>9.5f} {b['cpu']:>8.2f} {tc:>8.2f} {pre + format(b['cpu'] / tc, '.2f'):>7} "
+              f"{b['wall']:>9.2f} {(tw or 0):>9.2f} {xw:>7} {('<=' if how == 'bound' else '') + format(ph, '.3g'):>12} "
+              f"{ph / kk:>11.0f}")
+    draw(plot, name, bre, gmm)
+
+
+def draw(plot, name, bre, gmm):
+    dat = plot[:-4] + ".dat"
+    with open(dat, "w") as f:
+        for group in (bre, gmm):
+            for r in sorted(group, key=lambda r: r["cpu"]):
+                label = fmt_n(r["size"]) if r["method"] == "BRE" else f"{r['size']}"
+                f.write(f"{r['cpu']} {r['e']} {label}\n")
+            f.write("\n\n")
+    if shutil.which("gnuplot"):
+        script = f"""set terminal pngcairo size 640,440 font ',10'
+set output '{plot}'
+set logscale xy
+set xlabel 'total CPU seconds (shoot + init + fit + tree + render), 2 threads'
+set ylabel 'relMSE against the reference'
+set title '{name}: time to error'
+set key top right
+set grid
+plot '{dat}' index 0 using 1:2 with linespoints pt 7 title 'BRE (N photons)', \\
+     '' index 0 using 1:2:3 with labels offset 0,-0.9 notitle, \\
+     '' index 1 using 1:2 with linespoints pt 5 title 'GMM, streamed (K Gaussians)', \\
+     '' index 1 using 1:2:3 with labels offset 0,0.9 notitle
+"""
+        r = subprocess.run(["gnuplot"], input=script, text=True, capture_output=True)
+        if r.returncode != 0:
+            # pngcairo may be missing from a minimal gnuplot build: the plain png terminal.
+            r = subprocess.run(["gnuplot"], input=script.replace("pngcairo size 640,440 font ',10'", "png size 640,440"),
+                               text=True, capture_output=True)
+        print(f"plot: {plot} (gnuplot)" if r.returncode == 0 else f"plot: gnuplot failed: {r.stderr.strip()}")
+        return
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("plot: skipped (neither gnuplot nor matplotlib)")
+        return
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for group, mark, title in ((bre, "o-", "BRE (N photons)"), (gmm, "s-", "GMM, streamed (K Gaussians)")):
+        g = sorted(group, key=lambda r: r["cpu"])
+        ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], mark, label=title)
+    ax.set_xlabel("total CPU seconds, 2 threads")
+    ax.set_ylabel("relMSE against the reference")
+    ax.set_title(f"{name}: time to error")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.savefig(plot, dpi=100)
+    print(f"plot: {plot} (matplotlib)")
+
+
+if __name__ == "__main__":
+    main()
