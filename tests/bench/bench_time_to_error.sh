@@ -24,7 +24,8 @@
 #   TTE_RES         W,H [320,240]
 #   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]
 #   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]
-#   TTE_PHOTONS_PER_GAUSSIAN   [256]
+#   TTE_PHOTONS_PER_GAUSSIAN   [256]; 0: no --max-photons, the fit alone decides when the
+#                   stream stops (--eps-photons; it may read tens of millions)
 #   TTE_MAX_N       leave out BRE points above this N and GMM points whose P is above it
 #                   (a quick run: TTE_MAX_N=1000000) [no limit]
 #   TTE_FIT_FLAGS   extra gmm-fit options [none]
@@ -64,9 +65,10 @@ timed() {
 }
 gmminfo() { gmm-info "$1" | sed -n "s/^  $2=//p"; }
 render() { gmm-render -q $T --resolution "$RES" "$SCENE" "$@"; }
+init_photons() { echo $(($1 > 0 && $1 < 1048576 ? $1 : 1048576)); }
 init_stage() {  # K P OUT
     photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
-        gmm-init - -q $T -k "$1" --max-photons "$(($2 < 1048576 ? $2 : 1048576))" -o "$3"
+        gmm-init - -q $T -k "$1" --max-photons "$(init_photons "$2")" -o "$3"
 }
 fit_stage() {  # INIT P OUT
     photon-shoot -q $T --stream --seed 2 "$SCENE" -o - |
@@ -103,7 +105,7 @@ for name in "${SCENES[@]}"; do
     done
     for k in "${GMM_KS[@]}"; do
         p=$((PPG * k))
-        [ "$MAX_N" = 0 ] || [ "$p" -le "$MAX_N" ] || continue
+        [ "$MAX_N" = 0 ] || [ "$p" -le "$MAX_N" ] || [ "$p" = 0 ] || continue
         t_i=0 t_i_cpu=0 t_f=0 t_f_cpu=0 t_t=0 t_t_cpu=0 t_r=0 t_r_cpu=0
         timed t_i init_stage "$k" "$p" "$work/init.gmm"
         timed t_f fit_stage "$work/init.gmm" "$p" "$work/fit.gmm"
@@ -111,7 +113,7 @@ for name in "${SCENES[@]}"; do
         timed t_r render "$work/fit.gtree" -o "$work/gmm.exr"
         e=$(exr-tool relmse "$work/gmm.exr" "$REF")
         fitted=$(gmminfo "$work/fit.gmm" photons_fitted)
-        used=$((fitted + (p < 1048576 ? p : 1048576)))
+        used=$((fitted + $(init_photons "$p")))
         printf 'GMM\t%s\t%s\t%s\t%s\t%s\tinit %s + fit %s + tree %s + render %s; fit read %s (%s a Gaussian), %s iterations, %s cells\n' \
             "$k" "$used" \
             "$(awk -v a="$t_i" -v b="$t_f" -v c="$t_t" -v d="$t_r" 'BEGIN { printf "%.3f", a + b + c + d }')" \
