@@ -92,10 +92,10 @@ def main():
         print(f"{fmt_n(n):>6} {b['e']:>9.5f} {b['cpu']:>8.2f} {tc:>8.2f} {pre + format(b['cpu'] / tc, '.2f'):>7} "
               f"{b['wall']:>9.2f} {(tw or 0):>9.2f} {xw:>7} {('<=' if how == 'bound' else '') + format(ph, '.3g'):>12} "
               f"{ph / kk:>11.0f}")
-    draw(plot, name, bre, gmm)
+    draw(plot, name, bre, gmm, ref_e)
 
 
-def draw(plot, name, bre, gmm):
+def draw(plot, name, bre, gmm, ref_e):
     dat = plot[:-4] + ".dat"
     with open(dat, "w") as f:
         for group in (bre, gmm):
@@ -112,10 +112,12 @@ set ylabel 'relMSE against the reference'
 set title '{name}: time to error'
 set key top right
 set grid
+set arrow from graph 0, first {ref_e} to graph 1, first {ref_e} nohead dashtype 2 lc rgb 'gray40'
+set label "the reference's own relMSE" at graph 0.02, first {ref_e * 1.15} tc rgb 'gray40'
 plot '{dat}' index 0 using 1:2 with linespoints pt 7 title 'BRE (N photons)', \\
-     '' index 0 using 1:2:3 with labels offset 0,-0.9 notitle, \\
+     '' index 0 using 1:2:3 with labels offset 2,-0.9 notitle, \\
      '' index 1 using 1:2 with linespoints pt 5 title 'GMM, streamed (K Gaussians)', \\
-     '' index 1 using 1:2:3 with labels offset 0,0.9 notitle
+     '' index 1 using 1:2:3 with labels offset -1.5,0.9 notitle
 """
         r = subprocess.run(["gnuplot"], input=script, text=True, capture_output=True)
         if r.returncode != 0:
@@ -135,6 +137,8 @@ plot '{dat}' index 0 using 1:2 with linespoints pt 7 title 'BRE (N photons)', \\
     for group, mark, title in ((bre, "o-", "BRE (N photons)"), (gmm, "s-", "GMM, streamed (K Gaussians)")):
         g = sorted(group, key=lambda r: r["cpu"])
         ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], mark, label=title)
+    if ref_e > 0:
+        ax.axhline(ref_e, ls="--", color="gray", label="the reference's own relMSE")
     ax.set_xlabel("total CPU seconds, 2 threads")
     ax.set_ylabel("relMSE against the reference")
     ax.set_title(f"{name}: time to error")
