@@ -48,8 +48,9 @@ PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lembree3 -lcerf
 
 CXXFLAGS  += -std=c++17 $(OPT) -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib $(PKG_CFLAGS)
 LDFLAGS   += -pthread $(SANFLAGS) -Wl,--as-needed
-# -lz: CRC-32 of every file (io/crc32) comes from zlib.
-LDLIBS    += $(PKG_LIBS) -lz -ldl
+# -lz: CRC-32 of every file (io/crc32) comes from zlib. OpenVDB (grid media, io/vdb_grid.cpp
+# only): --as-needed keeps it out of programs that never read a scene.
+LDLIBS    += $(PKG_LIBS) -lz -ldl -lopenvdb
 
 LIB_SRC   := $(filter-out %_test.cpp,$(wildcard lib/*/*.cpp))
 TEST_SRC  := $(wildcard lib/*/*_test.cpp)
@@ -101,7 +102,7 @@ DEB_PKGS := g++ make pkg-config libembree-dev libtbb-dev libopenexr-dev libopeni
   libepoxy-dev libglfw3-dev libxcursor1 libxi6 libxinerama1 libxrandr2 xvfb xauth \
   nlohmann-json3-dev libcli11-dev libtinyobjloader-dev libgtest-dev libbenchmark-dev libstb-dev \
   libcerf-dev clang libclang-rt-14-dev python3 python3-numpy python3-sklearn parallel time slurm-wlm munge \
-  zlib1g-dev help2man python3-setuptools python3-venv python3-pip bash-completion man-db
+  zlib1g-dev libopenvdb-dev help2man python3-setuptools python3-venv python3-pip bash-completion man-db
 deps:
 	@missing=""; for p in $(DEB_PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \

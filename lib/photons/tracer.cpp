@@ -135,10 +135,23 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
     for (int guard = 0; guard < 4 * 65536; ++guard) {
         const Medium *med = medium >= 0 ? &scene_.media[size_t(medium)] : nullptr;
         bool scattering = med && !med->empty();
-        double t_coll = kInf;
-        if (scattering) t_coll = FreeFlight(*med).sample_distance(beta, rng);
         SurfaceHit h;
-        bool hit = accel_.intersect({o, d}, h, t_coll);
+        bool hit;
+        double t_coll = kInf;
+        const bool grid = scattering && med->grid;
+        if (grid) {
+            // Delta tracking to the surface (scene/medium.h): a real collision before it wins.
+            if (beams)
+                fail("photon beams in grid media are not supported (medium \"%s\")", med->name.c_str());
+            hit = accel_.intersect({o, d}, h);
+            const Rgb beta_in = beta;
+            t_coll = delta_track(*med, o, d, hit ? h.t : kInf, beta, rng);
+            if (tally) tally->reweight += beta - beta_in;  // null-collision weights (chromatic media)
+            if (t_coll < kInf) hit = false;
+        } else {
+            if (scattering) t_coll = FreeFlight(*med).sample_distance(beta, rng);
+            hit = accel_.intersect({o, d}, h, t_coll);
+        }
         if (beams && scattering && max_channel(med->sigma_s) > 0 && (hit || t_coll < kInf)) {
             Beam b;
             b.start = glm::vec3(o);
@@ -157,9 +170,10 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
             // A collision in the medium.
             FreeFlight ff(*med);
             glm::dvec3 x = o + t_coll * d;
-            Rgb beta_new = beta * ff.collision_weight(beta, t_coll);
+            Rgb beta_new = beta * (grid ? med->grid_collision_weight() : ff.collision_weight(beta, t_coll));
             if (tally) {
-                const Rgb absorbed = beta * ff.absorption_weight(beta, t_coll);
+                const Rgb absorbed =
+                    beta * (grid ? med->grid_absorption_weight() : ff.absorption_weight(beta, t_coll));
                 tally->absorbed_medium += absorbed;
                 tally->reweight += beta_new + absorbed - beta;
             }
@@ -172,12 +186,11 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
             d = med->sample_phase(d, rng);  // phase / pdf = 1: the throughput is unchanged
             continue;
         }
-        if (scattering) {
+        if (scattering && !grid) {
             const Rgb passed = beta * FreeFlight(*med).pass_weight(beta, h.t);
             if (tally) tally->reweight += passed - beta;
             beta = passed;
         }
-
         const Material &mat = scene_.materials[size_t(h.material)];
         glm::dvec3 ng = h.ng_facing(), ns = h.ns_facing();
         switch (mat.type) {

@@ -86,10 +86,15 @@ glm::dvec3 Renderer::path_radiance(const Ray &ray_in, Rng &rng) const {
         const double tmax = found ? hit.t : std::numeric_limits<double>::infinity();
         const Medium *med = medium != kVacuum ? &scene_.media[size_t(medium)] : nullptr;
         if (med && !med->empty()) {
-            const double t = sample_flight(*med, beta, rng);
+            // Grid media: delta tracking (scene/medium.h), its weight at a real collision.
+            const double t =
+                med->grid ? delta_track(*med, ray.o, ray.d, tmax, beta, rng) : sample_flight(*med, beta, rng);
             if (t < tmax) {
                 const glm::dvec3 p = ray.o + t * ray.d;
-                beta *= med->sigma_s * med->transmittance(t) / flight_pdf(*med, beta, t, true);
+                if (med->grid)
+                    beta *= med->grid_collision_weight();
+                else
+                    beta *= med->sigma_s * med->transmittance(t) / flight_pdf(*med, beta, t, true);
                 L += beta * next_event(p, nullptr, glm::dvec3(0.0), medium, ray.d, rng);
                 // Light arriving along -d leaves along -ray.d: cos(-d, -ray.d) = cos(d, ray.d),
                 // so the phase function sampled around ray.d draws d by its exact density.
@@ -101,7 +106,7 @@ glm::dvec3 Renderer::path_radiance(const Ray &ray_in, Rng &rng) const {
                 goto next_interaction;
             }
             if (!found) return L;
-            beta *= med->transmittance(tmax) / flight_pdf(*med, beta, tmax, false);
+            if (!med->grid) beta *= med->transmittance(tmax) / flight_pdf(*med, beta, tmax, false);
         }
         if (!found) return L;
         {

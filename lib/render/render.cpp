@@ -46,7 +46,10 @@ glm::dvec3 Renderer::transmittance(glm::dvec3 o, const glm::dvec3 &d, double dis
         SurfaceHit h;
         bool hit = accel_.intersect({o, d}, h, dist);
         double seg = hit ? h.t : dist;
-        if (medium != kVacuum) tr *= scene_.media[size_t(medium)].transmittance(seg);
+        if (medium != kVacuum) {
+            const Medium &m = scene_.media[size_t(medium)];
+            tr *= m.grid ? m.transmittance(o, d, seg) : m.transmittance(seg);
+        }
         if (!hit) return tr;
         if (scene_.materials[size_t(h.material)].type != MaterialType::Interface) return glm::dvec3(0.0);
         medium = h.medium_after(medium);
@@ -98,19 +101,30 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         double tmax = found ? hit.t : std::numeric_limits<double>::infinity();
         if (medium != kVacuum) {
             const Medium &m = scene_.media[size_t(medium)];
-            if (!m.empty()) {
-                if (estimator_) {
-                    MediumSegment s;
-                    s.o = ray.o;
-                    s.d = ray.d;
-                    s.length = tmax;
-                    s.sigma_t = m.sigma_t();
-                    s.g = m.g;
-                    s.distance = distance;
-                    s.throughput = max_channel(throughput);
-                    out += throughput * estimator_->radiance(s, stats);
-                    ++segments;
-                }
+            // The estimate of one piece of constant extinction starting t0 along the ray.
+            const auto piece = [&](double t0, double length, const glm::dvec3 &sigma_t) {
+                if (!estimator_) return;
+                MediumSegment s;
+                s.o = t0 == 0 ? ray.o : ray.o + t0 * ray.d;
+                s.d = ray.d;
+                s.length = length;
+                s.sigma_t = sigma_t;
+                s.g = m.g;
+                s.distance = distance + t0;
+                s.throughput = max_channel(throughput);
+                out += throughput * estimator_->radiance(s, stats);
+                ++segments;
+            };
+            if (m.grid && !m.empty()) {
+                // One query per piece of constant density (grid_medium.h), each seen through
+                // the transmittance of the pieces before it.
+                const glm::dvec3 k = m.sigma_t();
+                m.grid->pieces(ray.o, ray.d, 0.0, tmax, [&](double t0, double t1, double rho) {
+                    if (max_channel(throughput) > 0) piece(t0, t1 - t0, k * rho);
+                    throughput *= glm::exp(-k * (rho * (t1 - t0)));
+                });
+            } else if (!m.empty()) {
+                piece(0.0, tmax, m.sigma_t());
                 throughput *= m.transmittance(tmax);
             }
         }

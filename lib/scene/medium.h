@@ -1,4 +1,4 @@
-// Homogeneous participating media with an isotropic or Henyey-Greenstein phase function, and the medium
+// Homogeneous and grid (heterogeneous, scene/grid_medium.h) participating media with an isotropic or Henyey-Greenstein phase function, and the medium
 // interface convention shared by every tool (as in pbrt and Mitsuba):
 //  * a medium is referred to by its index in Scene::media; kVacuum (-1) is empty space;
 //  * a closed shape (or a heightfield: "inside" is below it) may bound an interior medium;
@@ -12,10 +12,12 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include <glm/glm.hpp>
 
+#include "scene/grid_medium.h"
 #include "util/linalg.h"
 #include "util/rng.h"
 #include "util/sampling.h"
@@ -49,6 +51,9 @@ struct Medium {
     Rgb sigma_s{0.0};  // scattering coefficient per unit length (scene units)
     Rgb sigma_a{0.0};  // absorption coefficient per unit length
     double g = 0;      // HG asymmetry in (-1, 1); 0 is the isotropic phase function
+    // A grid medium (scene type "grid"): sigma_s and sigma_a are scaled by this density; the
+    // per-distance members below (transmittance(dist)) then do not apply. Null: homogeneous.
+    std::shared_ptr<const DensityGrid> grid;
 
     bool isotropic() const { return g == 0; }
     // The phase function for unit directions of travel d_in (arriving) and d_out (leaving).
@@ -76,14 +81,41 @@ struct Medium {
         Rgb t = sigma_t();
         return {std::exp(-t.x * dist), std::exp(-t.y * dist), std::exp(-t.z * dist)};
     }
+    // Transmittance from o along unit d over dist, for either kind of medium (a grid's by its
+    // piecewise-constant density, grid_medium.h).
+    Rgb transmittance(const glm::dvec3 &o, const glm::dvec3 &d, double dist) const {
+        if (!grid) return transmittance(dist);
+        const double tau = grid->piecewise_depth(o, d, dist);
+        Rgb t = sigma_t();
+        return {std::exp(-t.x * tau), std::exp(-t.y * tau), std::exp(-t.z * tau)};
+    }
+    // The throughput factors of a real collision in delta_track (below): scattered and absorbed.
+    Rgb grid_collision_weight() const {
+        return grey() ? sigma_s / sigma_t() : sigma_s / max_channel(sigma_t());
+    }
+    Rgb grid_absorption_weight() const {
+        return grey() ? sigma_a / sigma_t() : sigma_a / max_channel(sigma_t());
+    }
     bool grey() const {
         return sigma_s.x == sigma_s.y && sigma_s.y == sigma_s.z && sigma_a.x == sigma_a.y &&
                sigma_a.y == sigma_a.z;
     }
     bool empty() const {
+        if (grid && grid->empty()) return true;
         Rgb t = sigma_t();
         return t.x == 0 && t.y == 0 && t.z == 0;
     }
 };
+
+// Delta tracking (Woodcock) through a grid medium against its block majorants, the max-channel
+// extinction times the block's max density: the distance of the first real collision on
+// o + t d (unit d) in [0, tmax), or infinity. A tentative collision is real with probability
+// density / block max (the same for every channel), which leaves a real collision the weight
+// sigma_s / max-channel sigma_t; a null one multiplies beta per channel by
+// (majorant - sigma_t) / (majorant - max-channel sigma_t) (1 in grey media), which keeps every
+// channel's transmittance unbiased. Free flight in a grey grid of constant density draws the
+// numbers a homogeneous medium draws.
+double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, double tmax, Rgb &beta,
+                   Rng &rng);
 
 }  // namespace vp

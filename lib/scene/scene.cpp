@@ -13,6 +13,7 @@
 
 #include "util/error.h"
 #include "scene/mesh_io.h"
+#include "io/vdb_grid.h"
 #include "io/metadata.h"
 #include "util/sampling.h"
 #include "io/stream.h"
@@ -52,6 +53,7 @@ bool Scene::anisotropic() const {
 bool Scene::has_scattering_medium() const {
     auto scatters = [&](int m) {
         if (m < 0) return false;
+        if (media[size_t(m)].empty()) return false;
         const Rgb &s = media[size_t(m)].sigma_s;
         return s.x > 0 || s.y > 0 || s.z > 0;
     };
@@ -479,6 +481,29 @@ double parse_phase(const Node &n) {
     return g;
 }
 
+std::string join_path(const std::string &dir, const std::string &file);
+
+// {"type": "grid", "file": f, "grid": name (default "density"), "transform": ...}: the density
+// of a float grid of an OpenVDB file scales sigma_s and sigma_a.
+void parse_grid(Obj &o, Medium &m) {
+    Node f = o.get("file");
+    const std::string file = join_path(f.ctx->base_dir, f.string());
+    const std::string name = o.string("grid", "density");
+    if (name.empty()) o.get("grid").error("must name a grid");
+    const Xform x = parse_transform(o);
+    try {
+        m.grid = std::make_shared<const DensityGrid>(read_vdb_grid(file, name), x.m,
+                                                     file + ": grid \"" + name + "\"");
+    } catch (const Error &e) {
+        f.error("%s", e.what());
+    }
+    if (!m.grid->empty()) {
+        glm::dvec3 lo, hi;
+        m.grid->bounds(lo, hi);
+        check_extent(f, "the grid", lo, hi);
+    }
+}
+
 void parse_media(Scene &scene, Obj &root) {
     if (!root.has("media")) return;
     Node n = root.get("media");
@@ -491,9 +516,13 @@ void parse_media(Scene &scene, Obj &root) {
         Obj o(mn, "a medium");
         Medium m;
         m.name = it.key();
+        const std::string type = o.has("type") ? o.string("type") : "homogeneous";
+        if (type != "homogeneous" && type != "grid")
+            o.get("type").error("unknown medium type \"%s\" (known: homogeneous, grid)", type.c_str());
         m.sigma_s = o.rgb_in("sigma_s", std::nullopt, 0, HUGE_VAL);
         m.sigma_a = o.rgb_in("sigma_a", std::nullopt, 0, HUGE_VAL);
         if (o.has("phase")) m.g = parse_phase(o.get("phase"));
+        if (type == "grid") parse_grid(o, m);
         o.finish();
         scene.media.push_back(m);
     }

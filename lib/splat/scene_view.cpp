@@ -7,7 +7,10 @@ namespace vp {
 SplatMedium splat_medium_of(const Scene &scene) {
     SplatMedium m;
     if (scene.default_medium == kVacuum) return m;
-    m.sigma_t = scene.media.at(size_t(scene.default_medium)).sigma_t();
+    const Medium &med = scene.media.at(size_t(scene.default_medium));
+    // The splat shaders know only homogeneous media: a grid shows at its max density (the
+    // caveat below says so).
+    m.sigma_t = med.grid ? med.sigma_t() * med.grid->max_density() : med.sigma_t();
     if (scene.default_region) {
         m.bounded = true;
         m.box_min = scene.region_lo;
@@ -20,6 +23,9 @@ std::string splat_scene_caveat(const Scene &scene) {
     size_t shapes = scene.shapes.size() - (scene.default_region ? 1 : 0);
     size_t other_media = 0;
     for (size_t i = 0; i < scene.media.size(); ++i) other_media += int(i) != scene.default_medium;
+    if (scene.default_medium != kVacuum && scene.media[size_t(scene.default_medium)].grid)
+        return strprintf("%s: splats show the grid medium \"%s\" as homogeneous at its max density",
+                         scene.path.c_str(), scene.media[size_t(scene.default_medium)].name.c_str());
     if (shapes == 0 && other_media == 0) return "";
     return strprintf(
         "%s: splats show the GMM seen through the default medium only; %zu shape(s)%s "

@@ -1,0 +1,122 @@
+#include "scene/grid_medium.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "scene/medium.h"
+#include "util/error.h"
+
+namespace vp {
+
+DensityGrid::DensityGrid(const VoxelGrid &g, const glm::dmat4 &object_to_world, const std::string &what) {
+    if (g.size() == 0) return;  // no active voxel: an empty medium
+    if (g.dims.x < 2 || g.dims.y < 2 || g.dims.z < 2)
+        fail("%s: the grid is %d x %d x %d voxels: it needs at least 2 along each axis", what.c_str(),
+             g.dims.x, g.dims.y, g.dims.z);
+    if (g.values.size() != g.size()) fail("%s: the grid's values do not match its size", what.c_str());
+    n_ = g.dims;
+    v_ = g.values;
+    // Local coordinates: index space with the first lattice point at 0.
+    local_to_world_ = object_to_world * g.index_to_world * glm::translate(glm::dmat4(1.0), glm::dvec3(g.lo));
+    world_to_local_ = glm::inverse(local_to_world_);
+    nb_ = (n_ - 2) / kBlock + 1;
+    const size_t nblocks = size_t(nb_.x) * size_t(nb_.y) * size_t(nb_.z);
+    bmin_.assign(nblocks, HUGE_VALF);
+    bmax_.assign(nblocks, 0.f);
+    // A lattice point on a block face bounds the trilinear density of the blocks on both sides.
+    for (int k = 0; k < n_.z; ++k)
+        for (int j = 0; j < n_.y; ++j)
+            for (int i = 0; i < n_.x; ++i) {
+                const float v = g.at(i, j, k);
+                max_ = std::max(max_, double(v));
+                const int i0 = std::min(std::max(i - 1, 0) / kBlock, nb_.x - 1),
+                          i1 = std::min(i / kBlock, nb_.x - 1);
+                const int j0 = std::min(std::max(j - 1, 0) / kBlock, nb_.y - 1),
+                          j1 = std::min(j / kBlock, nb_.y - 1);
+                const int k0 = std::min(std::max(k - 1, 0) / kBlock, nb_.z - 1),
+                          k1 = std::min(k / kBlock, nb_.z - 1);
+                for (int bk = k0; bk <= k1; ++bk)
+                    for (int bj = j0; bj <= j1; ++bj)
+                        for (int bi = i0; bi <= i1; ++bi) {
+                            const size_t b =
+                                (size_t(bk) * size_t(nb_.y) + size_t(bj)) * size_t(nb_.x) + size_t(bi);
+                            bmin_[b] = std::min(bmin_[b], v);
+                            bmax_[b] = std::max(bmax_[b], v);
+                        }
+            }
+}
+
+void DensityGrid::bounds(glm::dvec3 &lo, glm::dvec3 &hi) const {
+    lo = glm::dvec3(HUGE_VAL);
+    hi = glm::dvec3(-HUGE_VAL);
+    const glm::dvec3 e = glm::dvec3(glm::max(n_ - 1, glm::ivec3(0)));
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 p(c & 1 ? e.x : 0, c & 2 ? e.y : 0, c & 4 ? e.z : 0);
+        const glm::dvec3 w = glm::dvec3(local_to_world_ * glm::dvec4(p, 1.0));
+        lo = glm::min(lo, w);
+        hi = glm::max(hi, w);
+    }
+}
+
+double DensityGrid::local_density(const glm::dvec3 &u) const {
+    const glm::dvec3 hi = glm::dvec3(n_ - 1);
+    if (!(u.x >= 0 && u.y >= 0 && u.z >= 0 && u.x <= hi.x && u.y <= hi.y && u.z <= hi.z)) return 0.0;
+    const int i = std::min(int(u.x), n_.x - 2), j = std::min(int(u.y), n_.y - 2),
+              k = std::min(int(u.z), n_.z - 2);
+    const double fx = u.x - i, fy = u.y - j, fz = u.z - k;
+    const size_t sx = 1, sy = size_t(n_.x), sz = size_t(n_.x) * size_t(n_.y);
+    const float *p = &v_[size_t(k) * sz + size_t(j) * sy + size_t(i)];
+    // a + f (b - a): equal corners give exactly their value (a constant grid is constant).
+    const auto lerp = [](double a, double b, double f) { return a + f * (b - a); };
+    const double c00 = lerp(p[0], p[sx], fx), c10 = lerp(p[sy], p[sy + sx], fx);
+    const double c01 = lerp(p[sz], p[sz + sx], fx), c11 = lerp(p[sz + sy], p[sz + sy + sx], fx);
+    return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
+}
+
+double DensityGrid::density(const glm::dvec3 &p) const { return empty() ? 0.0 : local_density(to_local(p)); }
+
+double DensityGrid::optical_depth(const glm::dvec3 &o, const glm::dvec3 &d, double t0, double t1) const {
+    double tau = 0;
+    walk(o, d, t0, t1, 1, [&](double a, double b, const glm::ivec3 &) {
+        tau += (b - a) * density(o + 0.5 * (a + b) * d);
+        return true;
+    });
+    return tau;
+}
+
+double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, double tmax, Rgb &beta,
+                   Rng &rng) {
+    const DensityGrid &g = *m.grid;
+    const Rgb k = m.sigma_t();
+    const double kmax = max_channel(k);
+    const bool grey = m.grey();
+    double tau = -std::log(rng.uniform_open0());  // optical depth to the next tentative collision
+    double hit = HUGE_VAL;
+    g.blocks(o, d, 0.0, tmax, [&](const DensityGrid::Block &b) {
+        const double sb = double(b.hi) * kmax;
+        if (!(sb > 0)) return true;
+        double t = b.t0;
+        for (;;) {
+            const double room = sb * (b.t1 - t);
+            if (tau >= room) {
+                tau -= room;  // memoryless: the rest carries into the next block
+                return true;
+            }
+            t += tau / sb;
+            const double rho = g.density(o + t * d);
+            // At the block's max a collision is real for sure: no draw.
+            if (rho >= double(b.hi) || rng.uniform() * double(b.hi) < rho) {
+                hit = t;
+                return false;
+            }
+            if (!grey)
+                for (int c = 0; c < 3; ++c) beta[c] *= (sb - rho * k[c]) / (sb - rho * kmax);
+            tau = -std::log(rng.uniform_open0());
+        }
+    });
+    return hit;
+}
+
+}  // namespace vp
