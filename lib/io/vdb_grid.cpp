@@ -104,7 +104,7 @@ VoxelGrid read_vdb_grid(const std::string &path, const std::string &name) {
 namespace {
 
 template <class GridT>
-typename GridT::Ptr make_grid(const std::string &name, const VoxelGrid &in) {
+typename GridT::Ptr make_grid(const std::string &name, const VoxelGrid &in, int spread) {
     typename GridT::Ptr g = GridT::create(0);
     g->setName(name);
     g->setGridClass(openvdb::GRID_FOG_VOLUME);
@@ -118,21 +118,22 @@ typename GridT::Ptr make_grid(const std::string &name, const VoxelGrid &in) {
             for (int i = 0; i < in.dims.x; ++i) {
                 const float v = in.at(i, j, k);
                 if (v != 0 || std::isnan(v))
-                    acc.setValue(openvdb::Coord(in.lo.x + i, in.lo.y + j, in.lo.z + k),
-                                 typename GridT::ValueType(v));
+                    acc.setValue(
+                        openvdb::Coord(in.lo.x + spread * i, in.lo.y + spread * j, in.lo.z + spread * k),
+                        typename GridT::ValueType(v));
             }
     return g;
 }
 
 }  // namespace
 
-std::string vdb_grid_bytes(const std::string &name, const VoxelGrid &in, bool as_double) {
+std::string vdb_grid_bytes(const std::string &name, const VoxelGrid &in, bool as_double, int spread) {
     init_vdb();
     openvdb::GridCPtrVec grids;
     if (as_double)
-        grids.push_back(make_grid<openvdb::DoubleGrid>(name, in));
+        grids.push_back(make_grid<openvdb::DoubleGrid>(name, in, spread));
     else
-        grids.push_back(make_grid<openvdb::FloatGrid>(name, in));
+        grids.push_back(make_grid<openvdb::FloatGrid>(name, in, spread));
     std::ostringstream os(std::ios::binary);
     openvdb::io::Stream(os).write(grids);
     return os.str();

@@ -37,8 +37,10 @@ VoxelGrid read_vdb_grid(const std::string &path, const std::string &grid);
 
 // The bytes of a .vdb file holding g as the float grid `grid` (values equal to 0 stay
 // inactive background; bad values are kept, for tests of the reader), for the tests and the
-// example generator to write through OutputFile. as_double writes a double grid instead (which
-// the reader refuses: the tests of its type check).
-std::string vdb_grid_bytes(const std::string &grid, const VoxelGrid &g, bool as_double = false);
+// example generator to write through OutputFile. For the tests of the reader's checks:
+// as_double writes a double grid instead, and voxel (i, j, k) goes to lo + spread (i, j, k)
+// (spread > 1: a sparse grid with a huge box).
+std::string vdb_grid_bytes(const std::string &grid, const VoxelGrid &g, bool as_double = false,
+                           int spread = 1);
 
 }  // namespace vp

@@ -77,13 +77,39 @@ double DensityGrid::local_density(const glm::dvec3 &u) const {
 
 double DensityGrid::density(const glm::dvec3 &p) const { return empty() ? 0.0 : local_density(to_local(p)); }
 
+void DensityGrid::set_piece_cells(int n) {
+    if (n < 1 || kBlock % n != 0)
+        fail("the cells per piece of a grid medium must divide %d (got %d)", kBlock, n);
+    piece_cells_ = n;
+}
+
 double DensityGrid::optical_depth(const glm::dvec3 &o, const glm::dvec3 &d, double t0, double t1) const {
     double tau = 0;
+    // Along a line the trilinear density is a cubic within each cell: Simpson's rule is exact.
+    double fa = -1;
     walk(o, d, t0, t1, 1, [&](double a, double b, const glm::ivec3 &) {
-        tau += (b - a) * density(o + 0.5 * (a + b) * d);
+        if (fa < 0) fa = density(o + a * d);
+        const double fb = density(o + b * d);
+        tau += (b - a) / 6 * (fa + 4 * density(o + 0.5 * (a + b) * d) + fb);
+        fa = fb;
         return true;
     });
     return tau;
+}
+
+double DensityGrid::mean_density(const glm::dvec3 &o, const glm::dvec3 &d, double t0, double t1) const {
+    double tau = 0, first = -1;
+    bool same = true;
+    double fa = -1;
+    walk(o, d, t0, t1, 1, [&](double a, double b, const glm::ivec3 &) {
+        if (fa < 0) fa = first = density(o + a * d);
+        const double fm = density(o + 0.5 * (a + b) * d), fb = density(o + b * d);
+        same = same && fm == first && fb == first;
+        tau += (b - a) / 6 * (fa + 4 * fm + fb);
+        fa = fb;
+        return true;
+    });
+    return same && first >= 0 ? first : tau / (t1 - t0);
 }
 
 double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, double tmax, Rgb &beta,
@@ -92,6 +118,7 @@ double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, do
     const Rgb k = m.sigma_t();
     const double kmax = max_channel(k);
     const bool grey = m.grey();
+    const double kmean = (k.x + k.y + k.z) / 3;
     double tau = -std::log(rng.uniform_open0());  // optical depth to the next tentative collision
     double hit = HUGE_VAL;
     g.blocks(o, d, 0.0, tmax, [&](const DensityGrid::Block &b) {
@@ -106,13 +133,22 @@ double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, do
             }
             t += tau / sb;
             const double rho = g.density(o + t * d);
-            // At the block's max a collision is real for sure: no draw.
-            if (rho >= double(b.hi) || rng.uniform() * double(b.hi) < rho) {
-                hit = t;
-                return false;
+            if (grey) {
+                // At the block's max a collision is real for sure: no draw.
+                if (rho >= double(b.hi) || rng.uniform() * double(b.hi) < rho) {
+                    hit = t;
+                    return false;
+                }
+            } else {
+                // Real with probability rho kmean / majorant, which keeps the null weights
+                // bounded by kmax / (kmax - kmean) (with kmax instead they diverge where the
+                // density nears the block's max: heavy tails that bias any finite run).
+                if (rng.uniform() * sb < rho * kmean) {
+                    hit = t;
+                    return false;
+                }
+                for (int c = 0; c < 3; ++c) beta[c] *= (sb - rho * k[c]) / (sb - rho * kmean);
             }
-            if (!grey)
-                for (int c = 0; c < 3; ++c) beta[c] *= (sb - rho * k[c]) / (sb - rho * kmax);
             tau = -std::log(rng.uniform_open0());
         }
     });

@@ -4,9 +4,10 @@
 // The tracers and renderers see the medium only through this class:
 //  * photon tracing and path tracing: delta tracking against the block majorants (blocks()),
 //    so empty blocks cost one DDA step and thin ones few null collisions;
-//  * eye and shadow rays: piecewise-constant extinction, one piece per block crossed (blocks
-//    whose min equals their max keep that exact value; others take the mean density over the
-//    crossing, optical_depth() / length), equal neighbouring pieces merged (pieces()).
+//  * eye and shadow rays: piecewise-constant extinction (pieces()): a block whose min equals
+//    its max (empty or constant) is one piece of that exact value; in the others each crossing
+//    of piece_cells()^3 lattice cells (2 by default) is a piece of its mean density (exact
+//    integral, mean_density()); equal neighbouring pieces are merged.
 // Outside the grid's box the density is 0.
 #pragma once
 #include <memory>
@@ -20,6 +21,7 @@ namespace vp {
 class DensityGrid {
 public:
     static constexpr int kBlock = 8;  // lattice cells per majorant block along each axis
+    static constexpr int kDefaultPieceCells = 2;
 
     // object_to_world places the grid's world (as the file gives it) in the scene. Throws
     // Error when a dimension is 1 (no cell to interpolate in) after padding.
@@ -46,30 +48,46 @@ public:
             return f(Block{t0, t1, bmin_[b], bmax_[b]});
         });
     }
-    // ∫ density along o + t d over [t0, t1] (d unit for a length in scene units): midpoint rule
-    // per lattice cell crossed.
+    // ∫ density along o + t d over [t0, t1] (d unit for a length in scene units): Simpson's
+    // rule per lattice cell crossed, exact for the trilinear density.
     double optical_depth(const glm::dvec3 &o, const glm::dvec3 &d, double t0, double t1) const;
+    // optical_depth / (t1 - t0), but exactly the common value where every sampled density is
+    // the same (a constant region inside a block that is not constant): so a
+    // constant grid gives one piece of exactly its density, as a homogeneous medium does.
+    double mean_density(const glm::dvec3 &o, const glm::dvec3 &d, double t0, double t1) const;
     // The piecewise-constant density along the ray over [tmin, tmax] (see above): calls
     // f(t0, t1, density) per piece, in order, skipping pieces of zero density.
     template <class F>
     void pieces(const glm::dvec3 &o, const glm::dvec3 &d, double tmin, double tmax, F &&f) const {
         double ps = 0, pe = 0, pv = 0;  // the pending piece
         bool pending = false;
-        blocks(o, d, tmin, tmax, [&](const Block &b) {
-            if (!(b.t1 > b.t0)) return true;
-            const double v = b.hi <= 0      ? 0.0
-                             : b.lo == b.hi ? double(b.hi)
-                                            : optical_depth(o, d, b.t0, b.t1) / (b.t1 - b.t0);
-            if (pending && v == pv && b.t0 == pe) {
-                pe = b.t1;
-                return true;
+        const auto add = [&](double t0, double t1, double v) {
+            if (pending && v == pv && t0 == pe) {
+                pe = t1;
+                return;
             }
             if (pending && pv > 0) f(ps, pe, pv);
-            ps = b.t0, pe = b.t1, pv = v, pending = true;
+            ps = t0, pe = t1, pv = v, pending = true;
+        };
+        blocks(o, d, tmin, tmax, [&](const Block &b) {
+            if (!(b.t1 > b.t0)) return true;
+            if (b.hi <= 0 || b.lo == b.hi) {
+                add(b.t0, b.t1, double(b.hi));
+            } else if (piece_cells_ >= kBlock) {
+                add(b.t0, b.t1, mean_density(o, d, b.t0, b.t1));
+            } else {
+                walk(o, d, b.t0, b.t1, piece_cells_, [&](double t0, double t1, const glm::ivec3 &) {
+                    add(t0, t1, mean_density(o, d, t0, t1));
+                    return true;
+                });
+            }
             return true;
         });
         if (pending && pv > 0) f(ps, pe, pv);
     }
+    // Lattice cells per piece inside blocks that are not constant (a divisor of kBlock).
+    int piece_cells() const { return piece_cells_; }
+    void set_piece_cells(int n);
     // The integral of density over [0, dist] along unit d as the pieces give it.
     double piecewise_depth(const glm::dvec3 &o, const glm::dvec3 &d, double dist) const {
         double tau = 0;
@@ -93,6 +111,7 @@ private:
     std::vector<float> v_;
     std::vector<float> bmin_, bmax_;
     double max_ = 0;
+    int piece_cells_ = kDefaultPieceCells;
     glm::dmat4 local_to_world_{1.0}, world_to_local_{1.0};
 };
 

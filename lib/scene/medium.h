@@ -90,11 +90,11 @@ struct Medium {
         return {std::exp(-t.x * tau), std::exp(-t.y * tau), std::exp(-t.z * tau)};
     }
     // The throughput factors of a real collision in delta_track (below): scattered and absorbed.
-    Rgb grid_collision_weight() const {
-        return grey() ? sigma_s / sigma_t() : sigma_s / max_channel(sigma_t());
-    }
-    Rgb grid_absorption_weight() const {
-        return grey() ? sigma_a / sigma_t() : sigma_a / max_channel(sigma_t());
+    Rgb grid_collision_weight() const { return grey() ? sigma_s / sigma_t() : sigma_s / mean_sigma_t(); }
+    Rgb grid_absorption_weight() const { return grey() ? sigma_a / sigma_t() : sigma_a / mean_sigma_t(); }
+    double mean_sigma_t() const {
+        const Rgb t = sigma_t();
+        return (t.x + t.y + t.z) / 3;
     }
     bool grey() const {
         return sigma_s.x == sigma_s.y && sigma_s.y == sigma_s.z && sigma_a.x == sigma_a.y &&
@@ -108,13 +108,15 @@ struct Medium {
 };
 
 // Delta tracking (Woodcock) through a grid medium against its block majorants, the max-channel
-// extinction times the block's max density: the distance of the first real collision on
-// o + t d (unit d) in [0, tmax), or infinity. A tentative collision is real with probability
-// density / block max (the same for every channel), which leaves a real collision the weight
-// sigma_s / max-channel sigma_t; a null one multiplies beta per channel by
-// (majorant - sigma_t) / (majorant - max-channel sigma_t) (1 in grey media), which keeps every
-// channel's transmittance unbiased. Free flight in a grey grid of constant density draws the
-// numbers a homogeneous medium draws.
+// extinction kmax times the block's max density: the distance of the first real collision on
+// o + t d (unit d) in [0, tmax), or infinity. Grey media: a tentative collision is real with
+// probability density / block max, the classic algorithm (no weights; a real collision then
+// has the weight sigma_s / sigma_t, grid_collision_weight()). Chromatic media (weighted delta
+// tracking): real with probability density kmean / majorant (kmean the channels' mean
+// extinction), the same for every channel, so a real collision weighs sigma_s / kmean and a
+// null one multiplies beta per channel by (majorant - density sigma_t) / (majorant - density
+// kmean): every channel's transmittance and collision density stay unbiased. Free flight in a
+// grey grid of constant density draws the numbers a homogeneous medium draws.
 double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, double tmax, Rgb &beta,
                    Rng &rng);
 

@@ -491,9 +491,15 @@ void parse_grid(Obj &o, Medium &m) {
     const std::string name = o.string("grid", "density");
     if (name.empty()) o.get("grid").error("must name a grid");
     const Xform x = parse_transform(o);
+    const int piece_cells = int(o.has("piece_cells") ? o.get("piece_cells").integer(1, DensityGrid::kBlock)
+                                                     : DensityGrid::kDefaultPieceCells);
+    if (DensityGrid::kBlock % piece_cells != 0)
+        o.get("piece_cells").error("must divide %d: 1, 2, 4 or 8 (got %d)", DensityGrid::kBlock, piece_cells);
     try {
-        m.grid = std::make_shared<const DensityGrid>(read_vdb_grid(file, name), x.m,
-                                                     file + ": grid \"" + name + "\"");
+        auto g =
+            std::make_shared<DensityGrid>(read_vdb_grid(file, name), x.m, file + ": grid \"" + name + "\"");
+        g->set_piece_cells(piece_cells);
+        m.grid = g;
     } catch (const Error &e) {
         f.error("%s", e.what());
     }

@@ -1,0 +1,214 @@
+// Grid media end to end (issue 17): a grid of constant density is the homogeneous medium for
+// photon tracing, the BRE and the GMM (same seed, round-off tolerance), a grid of zero density
+// is vacuum, and the renderer's piecewise-constant eye-ray integral stays close to fine
+// quadrature on a varying grid.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+
+#include "io/vdb_grid.h"
+#include "photons/shoot.h"
+#include "photons/tracer.h"
+#include "render/bre.h"
+#include "render/lod.h"
+#include "render/render.h"
+#include "tree/hierarchy.h"
+
+namespace vp {
+namespace {
+
+// n^3 voxel centres filling [-1, 1]^3 (tests/progs/make-smoke's layout), written to a file.
+std::string grid_file(const std::string &name, int n, const std::function<float(const glm::dvec3 &)> &f) {
+    VoxelGrid g;
+    g.dims = glm::ivec3(n);
+    const double h = 2.0 / n;
+    g.index_to_world = glm::dmat4(h);
+    g.index_to_world[3] = glm::dvec4(glm::dvec3(-1 + 0.5 * h), 1.0);
+    for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i)
+                g.values.push_back(f(glm::dvec3(-1 + (i + 0.5) * h, -1 + (j + 0.5) * h, -1 + (k + 0.5) * h)));
+    const std::string path = testing::TempDir() + "/" + name;
+    std::ofstream(path, std::ios::binary) << vdb_grid_bytes("density", g);
+    return path;
+}
+
+// A box of medium (inside the grid's constant region when the medium is a grid) over a
+// diffuse floor, lit by a spot light from above: photons, eye rays and shadow rays cross it.
+Scene box_scene(const std::string &medium) {
+    return parse_scene(
+        R"({"camera": {"position": [0, 0.4, 3.5], "look_at": [0, -0.2, 0], "fov": 45, "resolution": [40, 30]},
+        "media": {"fog": )" +
+            medium + R"(},
+        "materials": {"floor": {"type": "diffuse", "albedo": 0.5}},
+        "shapes": [{"type": "box", "min": [-0.8, -0.8, -0.8], "max": [0.8, 0.8, 0.8], "interior": "fog",
+                    "exterior": "vacuum", "material": {"type": "interface"}},
+                   {"type": "rectangle", "center": [0, -1, 0], "edge_u": [6, 0, 0], "edge_v": [0, 0, -6], "material": "floor"}],
+        "lights": [{"type": "spot", "position": [0.3, 2.5, 0.2], "look_at": [0, 0, 0], "cone_angle": 25, "power": 30}]})",
+        "t.json", "");
+}
+
+std::string grid_medium(const std::string &file, const std::string &coeffs) {
+    return R"({"type": "grid", "file": ")" + file + R"(", )" + coeffs + "}";
+}
+
+PhotonSet shoot(const Scene &scene, uint64_t paths) {
+    Accel accel(scene);
+    TraceOptions to;
+    to.seed = 5;
+    PhotonTracer tracer(scene, accel, to);
+    ShootOptions so;
+    so.stop = ShootStop::Paths;
+    so.count = paths;
+    so.progress = false;
+    PhotonSet set;
+    shoot_photons(tracer, so, [&](const std::vector<Photon> &m, const std::vector<Photon> &, uint64_t n) {
+        set.photons.insert(set.photons.end(), m.begin(), m.end());
+        set.paths += n;
+    });
+    return set;
+}
+
+double relmse(const Image &a, const Image &ref) {
+    double se = 0, r = 0;
+    for (size_t i = 0; i < a.rgb.size(); ++i) {
+        se += std::pow(double(a.rgb[i]) - double(ref.rgb[i]), 2);
+        r += double(ref.rgb[i]) * double(ref.rgb[i]);
+    }
+    return se / r;
+}
+
+Image render(const Scene &scene, const VolumeEstimator *est) {
+    Accel accel(scene);
+    RenderOptions opt;
+    return Renderer(scene, accel, est, nullptr, opt).render().image;
+}
+
+const char *kCoeffs = R"("sigma_s": 0.9, "sigma_a": 0.15)";
+
+TEST(GridRender, ConstantGridTracesTheHomogeneousMediumsPhotons) {
+    const std::string file = grid_file("const.vdb", 16, [](const glm::dvec3 &) { return 1.f; });
+    const PhotonSet h = shoot(box_scene(std::string("{") + kCoeffs + "}"), 20000);
+    const PhotonSet g = shoot(box_scene(grid_medium(file, kCoeffs)), 20000);
+    ASSERT_GT(h.photons.size(), 5000u);
+    ASSERT_EQ(h.photons.size(), g.photons.size());
+    double dpos = 0, dpow = 0;
+    size_t depth_diff = 0;
+    for (size_t i = 0; i < h.photons.size(); ++i) {
+        dpos = std::max(dpos, double(glm::length(h.photons[i].pos - g.photons[i].pos)));
+        dpow = std::max(dpow, double(glm::length(h.photons[i].power - g.photons[i].power) /
+                                     glm::length(h.photons[i].power)));
+        depth_diff += h.photons[i].depth != g.photons[i].depth;
+    }
+    // The same random numbers; distances differ by the block crossings' round-off only.
+    EXPECT_LT(dpos, 1e-5);
+    EXPECT_LT(dpow, 1e-6);
+    EXPECT_EQ(depth_diff, 0u);
+}
+
+TEST(GridRender, ConstantGridRendersAsTheHomogeneousMediumWithBreAndGmm) {
+    const std::string file = grid_file("const2.vdb", 16, [](const glm::dvec3 &) { return 1.f; });
+    const Scene hs = box_scene(std::string("{") + kCoeffs + "}"), gs = box_scene(grid_medium(file, kCoeffs));
+    PhotonSet set = shoot(hs, 20000);
+    BeamRadianceEstimate bre(set, BreOptions());
+    Gaussian a, b;
+    a.mean = {0.1, -0.2, 0.0};
+    a.cov = Sym3{0.05, 0.01, 0.0, 0.08, 0.01, 0.04};
+    a.power = {1.0, 0.8, 0.6};
+    a.weight = 0.5;
+    b = a;
+    b.mean = {-0.3, 0.3, 0.2};
+    b.cov = Sym3{0.02, 0, 0, 0.02, 0, 0.03};
+    Gmm gmm;
+    gmm.components = {a, b};
+    BruteForceGmm brute(gmm.components);
+    LodTree lod(build_hierarchy(gmm, HierarchyOptions()), LodOptions());
+    for (const VolumeEstimator *est :
+         std::initializer_list<const VolumeEstimator *>{&bre, &brute, &lod, nullptr}) {
+        const Image ih = render(hs, est), ig = render(gs, est);
+        EXPECT_LT(relmse(ig, ih), 1e-20) << (est ? est->name() : "surfaces only");
+    }
+}
+
+TEST(GridRender, ZeroDensityGridIsVacuum) {
+    const std::string file = grid_file("zero.vdb", 8, [](const glm::dvec3 &) { return 0.f; });
+    const Scene gs = box_scene(grid_medium(file, kCoeffs));
+    const Scene vs = box_scene(R"({"sigma_s": 0, "sigma_a": 0})");
+    EXPECT_FALSE(gs.has_scattering_medium());
+    EXPECT_TRUE(shoot(gs, 2000).photons.empty());
+    Gaussian a;
+    a.mean = {0.1, -0.2, 0.0};
+    a.cov = Sym3{0.05, 0.01, 0.0, 0.08, 0.01, 0.04};
+    a.power = {1.0, 0.8, 0.6};
+    a.weight = 1;
+    BruteForceGmm brute({a});
+    EXPECT_EQ(render(gs, &brute).rgb, render(vs, &brute).rgb);
+}
+
+// One eye ray through a varying grid at 32^3 and one Gaussian: the renderer's sum of closed
+// forms per piece with carried transmittance against midpoint quadrature on 20000 steps, each
+// step attenuated by the exactly integrated optical depth to its midpoint. Returns the
+// relative error per channel.
+glm::dvec3 piecewise_error(int piece_cells, uint64_t &segments) {
+    const std::string file = grid_file("wavy.vdb", 32, [](const glm::dvec3 &p) {
+        return float(1.5 + std::sin(4 * p.x + 1) * std::cos(3 * p.y) + 0.5 * std::sin(5 * p.z));
+    });
+    const Scene scene =
+        box_scene(grid_medium(file, R"("sigma_s": 1.2, "sigma_a": [0.1, 0.3, 0.6], "piece_cells": )" +
+                                        std::to_string(piece_cells)));
+    const Medium &m = scene.media[0];
+    Gaussian a;
+    a.mean = {0.05, -0.1, 0.1};
+    a.cov = Sym3{0.06, 0.01, 0.0, 0.05, 0.01, 0.08};
+    a.power = {1.0, 1.0, 1.0};
+    a.weight = 1;
+    BruteForceGmm brute({a});
+    Accel accel(scene);
+    RenderOptions opt;
+    Renderer r(scene, accel, &brute, nullptr, opt);
+    // Through the box from its -x face to its +x face (x = -+0.8); the camera is in vacuum,
+    // as is start, and past the +x face the ray meets nothing.
+    const glm::dvec3 d = glm::normalize(glm::dvec3(1, -0.1, 0.35)), start(-0.85, 0.05, -0.3);
+    const glm::dvec3 o = start + ((-0.8 - start.x) / d.x) * d;
+    const double len = 1.6 / d.x;
+    EstimatorStats stats;
+    segments = 0;
+    Rng rng(1, 0);
+    const glm::dvec3 got = r.radiance({start, d}, rng, stats, segments);
+    const glm::dvec3 k = m.sigma_t();
+    const int steps = 20000;
+    const double dt = len / steps;
+    glm::dvec3 want(0.0);
+    for (int s = 0; s < steps; ++s) {
+        const glm::dvec3 a0 = o + (s * dt) * d;
+        MediumSegment seg;
+        seg.o = a0;
+        seg.d = d;
+        seg.length = dt;
+        seg.sigma_t = glm::dvec3(0.0);
+        want += glm::exp(-k * m.grid->optical_depth(o, d, 0.0, (s + 0.5) * dt)) * brute.radiance(seg, stats);
+    }
+    return got / want - 1.0;
+}
+
+TEST(GridRender, PiecewiseEyeRayIntegralIsCloseToFineQuadrature) {
+    // Measured: -3.6e-3..-5.7e-3 with the default 2 cells a piece (21 pieces), -1.0e-3..-1.5e-3
+    // with 1 (41): second order in the piece length, as piecewise-constant extinction with exact
+    // piece integrals is. Dropping the carried transmittance or misplacing a piece costs
+    // tens of percent.
+    uint64_t n2 = 0, n1 = 0;
+    const glm::dvec3 e2 = piecewise_error(2, n2), e1 = piecewise_error(1, n1);
+    for (int c = 0; c < 3; ++c) {
+        std::printf(
+            "piecewise vs fine quadrature, channel %d: %.2e (2 cells a piece, %llu pieces), %.2e (1, %llu)\n",
+            c, e2[c], (unsigned long long)n2, e1[c], (unsigned long long)n1);
+        EXPECT_LT(std::fabs(e2[c]), 8e-3) << "channel " << c;
+        EXPECT_LT(std::fabs(e1[c]), 0.4 * std::fabs(e2[c])) << "channel " << c;
+    }
+    EXPECT_GT(n1, n2);
+}
+
+}  // namespace
+}  // namespace vp
