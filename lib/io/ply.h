@@ -1,5 +1,5 @@
 // PLY export for viewers: photons as a coloured point cloud, a GMM as a 3D Gaussian
-// Splatting PLY in the INRIA layout (docs/method.md §13.9), which SuperSplat-style viewers open.
+// Splatting PLY in the INRIA layout (docs/method.md §20.9), which SuperSplat-style viewers open.
 #pragma once
 #include <string>
 #include <vector>

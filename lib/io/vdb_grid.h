@@ -1,4 +1,4 @@
-// A float voxel grid read from an OpenVDB file (docs/method.md §13), as the project's own
+// A float voxel grid read from an OpenVDB file (docs/method.md §20), as the project's own
 // dense type: OpenVDB's headers cost ~15 s of compile time per file and its API would
 // otherwise spread, so io/vdb_grid.cpp is the only file that includes them.
 #pragma once

@@ -1,4 +1,4 @@
-// The density of a grid medium (docs/method.md §13): a dense voxel grid (io/vdb_grid.h) with
+// The density of a grid medium (docs/method.md §20): a dense voxel grid (io/vdb_grid.h) with
 // trilinear lookup, placed in the scene by an affine transform, and a coarse majorant grid
 // (the max and min density over each block of kBlock^3 lattice cells) traversed by 3D-DDA.
 // The tracers and renderers see the medium only through this class:

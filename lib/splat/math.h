@@ -1,4 +1,4 @@
-// The maths of gmm-splat (docs/method.md §13), in double precision on the CPU. The GLSL in
+// The maths of gmm-splat (docs/method.md §20), in double precision on the CPU. The GLSL in
 // splat_renderer.cpp mirrors project_splat() and the exact path line by line; the CPU versions
 // here are the reference the GL output is tested against, and the documentation of what the
 // shaders compute.
@@ -66,7 +66,7 @@ struct SplatSettings {
     // there. The splat drawn there is the sharp one minus the cascade's variance
     // (4 (4^L - 1) / 9 px² per axis), so the upsampled splat has the right covariance; what
     // is left is the kernel's higher cumulants, a peak error of about 6 / (2 pi multires)^4:
-    // 0.4% at 1 (docs/method.md §13.6), for the narrowest splats of a level only (overlapping
+    // 0.4% at 1 (docs/method.md §20.6), for the narrowest splats of a level only (overlapping
     // splats err far less). 4^L times fewer fragments. 0 draws everything at full size.
     double multires = 1;
     // Tail trimming (EWA splats): a splat's quad shrinks to where its peak amp has fallen to

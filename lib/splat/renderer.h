@@ -1,4 +1,4 @@
-// The OpenGL 3.3 core splat renderer (docs/method.md §13, the renderer §13.8; the maths is documented, and
+// The OpenGL 3.3 core splat renderer (docs/method.md §20, the renderer §13.8; the maths is documented, and
 // mirrored on the CPU, in splat_math.h). Needs a current context: HeadlessGl or a GLFW window.
 //
 // Every splat is a quad (4 vertices, 2 triangles of one shared element buffer) that reads its

@@ -1,7 +1,7 @@
 // The GLSL of the splat renderer (splat/renderer.cpp), kept out of its C++: the programs are
 // assembled there from these pieces (prelude + inputs + corner + stage), with #defines for the
 // grey and EWA-cut variants. The formulas are the float mirror of splat/math.cpp
-// (docs/method.md §13).
+// (docs/method.md §20).
 #pragma once
 
 namespace vp {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "io/vdb_grid.h"
 #include "scene/mesh_io.h"
 #include "scene/scene.h"
 #include "util/error.h"
@@ -13,6 +14,12 @@
 // FIFO that blocks). The mesh readers are tested on their own (lib/scene/shapes_test.cpp).
 vp::TriangleMesh vp::load_mesh(const std::string &path) {
     vp::fail("%s: mesh files are not read while fuzzing", path.c_str());
+}
+
+// Nor grid files (the same reason; and OpenVDB is not linked here). The reader is tested in
+// lib/scene/grid_medium_test.cpp.
+vp::VoxelGrid vp::read_vdb_grid(const std::string &path, const std::string &) {
+    vp::fail("%s: grid files are not read while fuzzing", path.c_str());
 }
 
 namespace {
