@@ -228,7 +228,7 @@ install: $(TOOLS) $(LIBA) $(OIIO_PLUGIN) $(MAN_PAGES) $(COMPLETIONS)
 	install -m 644 $(LIBA) $(D)/lib/libvpgmm.a
 	install -m 644 formats/*.md $(D)/share/doc/vpgmm/formats/
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' -e 's|@REQUIRES_PRIVATE@|$(PKGS)|' \
-	  -e 's|@LIBS_PRIVATE@|-lembree3 -lcerf -ldl|' \
+	  -e 's|@LIBS_PRIVATE@|-lembree3 -lcerf -lopenvdb -ldl|' \
 	  dist/vpgmm.pc.in > $(D)/lib/pkgconfig/vpgmm.pc
 
 # Removes exactly what install wrote, then those of its folders left empty (deepest first; never
