@@ -39,19 +39,7 @@ if [ "${BENCH_KEEP:-0}" = 1 ]; then echo "work folder: $work"; else trap 'rm -rf
 have_fit=1
 for t in gmm-init gmm-fit; do command -v $t >/dev/null || have_fit=0; done
 
-# timed VAR cmd...: runs cmd (output to the log) and adds its wall seconds to VAR and its
-# CPU seconds (user + sys, all threads) to VAR_cpu. On a machine shared with other jobs the
-# CPU time is the steadier measure; the table reports both.
-timed() {
-    local var=$1 t w u sy; shift
-    if ! t=$( { TIMEFORMAT='%R %U %S'; time "$@" >>"$work/log" 2>&1; } 2>&1 ); then
-        echo "FAILED: $*"; tail -20 "$work/log"; exit 1
-    fi
-    read -r w u sy <<< "$t"
-    local cv=${var}_cpu
-    printf -v "$var" '%s' "$(awk -v a="${!var:-0}" -v b="$w" 'BEGIN { printf "%.3f", a + b }')"
-    printf -v "$cv" '%s' "$(awk -v a="${!cv:-0}" -v b="$u" -v c="$sy" 'BEGIN { printf "%.3f", a + b + c }')"
-}
+source tests/bench/timed.bash  # (cwd: the repository root)
 meta() { "$EXR" meta "$1" "$2"; }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", (b > 0 ? a / b : 0) }'; }
 render() { gmm-render -q --resolution "$RES" "$SCENE" "$@"; }

@@ -51,18 +51,7 @@ work=$(mktemp -d /tmp/vpgmm-bench-tte.XXXXXX)
 if [ "${TTE_KEEP:-0}" = 1 ]; then echo "work folder: $work"; else trap 'rm -rf "$work"' EXIT; fi
 T="--threads $THREADS"
 
-# timed VAR cmd...: runs cmd (output to the log), adds its wall seconds to VAR and its CPU
-# seconds (user + sys of all its processes, both ends of a pipe) to VAR_cpu.
-timed() {
-    local var=$1 t w u sy; shift
-    if ! t=$( { TIMEFORMAT='%R %U %S'; time "$@" >>"$work/log" 2>&1; } 2>&1 ); then
-        echo "FAILED: $*"; tail -20 "$work/log"; exit 1
-    fi
-    read -r w u sy <<< "$t"
-    local cv=${var}_cpu
-    printf -v "$var" '%s' "$(awk -v a="${!var:-0}" -v b="$w" 'BEGIN { printf "%.3f", a + b }')"
-    printf -v "$cv" '%s' "$(awk -v a="${!cv:-0}" -v b="$u" -v c="$sy" 'BEGIN { printf "%.3f", a + b + c }')"
-}
+source tests/bench/timed.bash  # (cwd: the repository root)
 gmminfo() { gmm-info "$1" | sed -n "s/^  $2=//p"; }
 render() { gmm-render -q $T --resolution "$RES" "$SCENE" "$@"; }
 init_photons() { echo $(($1 > 0 && $1 < 1048576 ? $1 : 1048576)); }
