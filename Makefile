@@ -141,7 +141,7 @@ bench: deps
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD   := build/fuzz
 FUZZ_LIBSRC  := lib/io/crc32.cpp lib/io/metadata.cpp lib/util/error.cpp lib/io/stream.cpp lib/util/signals.cpp \
-                lib/io/format_common.cpp lib/io/photon_file.cpp lib/io/beam_file.cpp lib/io/gmm_file.cpp \
+                lib/io/format_common.cpp lib/io/path_batches.cpp lib/io/photon_file.cpp lib/io/beam_file.cpp lib/io/gmm_file.cpp \
                 lib/io/gmm_tree_file.cpp lib/util/linalg.cpp
 # Sources only one target needs, as FUZZ_EXTRA_<target> (mesh and grid files are stubbed out there).
 FUZZ_EXTRA_fuzz_scene := lib/scene/scene.cpp lib/scene/shapes.cpp lib/scene/lights.cpp lib/scene/camera.cpp \
