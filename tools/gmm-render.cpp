@@ -300,7 +300,7 @@ int render(Args &a, const vp::CommonOptions &common) {
     const vp::Scene scene = load_scene_at(a);
     const vp::Accel accel(scene);
     t.scene = vp::now_seconds() - t0;
-    const vp::Metadata origin = vp::scene_origin(a.scene_path, a.frame);
+    const vp::Metadata origin = vp::scene_origin(a.scene_path, a.frame, scene.file_crc32);
     vp::LoadedEstimator est = load_volume(a, scene, origin, common, &t.cpu_estimator);
     if (a.path()) vp::info("estimator: path tracer (reference)");
     double ts = vp::now_seconds();

@@ -77,7 +77,7 @@ vp::ShootOptions shoot_options(const Args &a) {
 // check inputs by), then how the photons were traced.
 vp::Metadata shoot_metadata(const Args &a, const vp::Scene &scene, uint64_t seed,
                             const vp::ShootOptions &sopt) {
-    vp::Metadata meta = vp::scene_origin(a.scene_path, a.frame);
+    vp::Metadata meta = vp::scene_origin(a.scene_path, a.frame, scene.file_crc32);
     meta.set("seed", std::to_string(seed));
     meta.set("units", scene.units);
     meta.set("max_depth", std::to_string(a.max_depth));

@@ -2,8 +2,6 @@
 
 #include <cstdlib>
 
-#include "io/crc32.h"
-#include "io/stream.h"
 #include "util/error.h"
 #include "util/log.h"
 
@@ -32,11 +30,10 @@ void check_same_origin(const Origin &a, const Origin &b, bool frame, bool force)
     }
 }
 
-Metadata scene_origin(const std::string &scene_path, double frame) {
-    std::string text = read_text_file(scene_path, kMaxSceneFileBytes, "a scene file");
+Metadata scene_origin(const std::string &scene_path, double frame, uint32_t scene_crc32) {
     Metadata m;
     m.set("scene", scene_path);
-    m.set("scene_crc32", strprintf("%08x", crc32(text.data(), text.size())));
+    m.set("scene_crc32", strprintf("%08x", scene_crc32));
     m.set("frame", strprintf("%.17g", frame));
     return m;
 }

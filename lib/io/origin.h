@@ -3,6 +3,7 @@
 // one scene rendered in another, or photons fitted from another scene's initial guess, are
 // refused instead of giving a plausible wrong picture.
 #pragma once
+#include <cstdint>
 #include <string>
 
 #include "io/metadata.h"
@@ -19,7 +20,8 @@ struct Origin {
 // lacks are not compared. force: a warning instead.
 void check_same_origin(const Origin &a, const Origin &b, bool frame, bool force);
 
-// The origin keys of a scene file given on the command line at this frame.
-Metadata scene_origin(const std::string &scene_path, double frame);
+// The origin keys of a scene file given on the command line at this frame, from the CRC-32 of
+// its bytes as the scene reader computed it (Scene::file_crc32), so the file is read once.
+Metadata scene_origin(const std::string &scene_path, double frame, uint32_t scene_crc32);
 
 }  // namespace vp

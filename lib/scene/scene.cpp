@@ -14,6 +14,7 @@
 #include "util/error.h"
 #include "scene/mesh_io.h"
 #include "io/vdb_grid.h"
+#include "io/crc32.h"
 #include "io/metadata.h"
 #include "util/sampling.h"
 #include "io/stream.h"
@@ -1007,7 +1008,9 @@ Scene load_scene(const std::string &path, double frame) {
     std::string text = read_text_file(path, kMaxSceneFileBytes, "a scene file");
     size_t slash = path.rfind('/');
     std::string dir = slash == std::string::npos ? "" : path.substr(0, slash == 0 ? 1 : slash);
-    return parse_scene(text, path, dir, frame);
+    Scene scene = parse_scene(text, path, dir, frame);
+    scene.file_crc32 = crc32(text.data(), text.size());
+    return scene;
 }
 
 }  // namespace vp

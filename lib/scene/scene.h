@@ -28,16 +28,17 @@ namespace vp {
 // Embree (which works in float and asserts on ray origins beyond ~1.8e18) or the estimators
 // where it would overflow to inf or NaN. Coordinates are those of every point of geometry,
 // lights, camera and default region after transforms and keyframe interpolation.
-constexpr double kMaxSceneCoordinate = 1e9;              // |x|, |y|, |z| in scene units
-constexpr double kMaxLightPower = 1e20;                  // W per channel
-constexpr double kMaxLightRadiance = 1e30;               // area lights: power / (pi area) per channel
-constexpr double kMinSpotConeAngle = 0.01;               // degrees
-constexpr double kMaxMediumCoefficient = 1e9;            // sigma_s, sigma_a per channel, 1/scene unit
+constexpr double kMaxSceneCoordinate = 1e9;    // |x|, |y|, |z| in scene units
+constexpr double kMaxLightPower = 1e20;        // W per channel
+constexpr double kMaxLightRadiance = 1e30;     // area lights: power / (pi area) per channel
+constexpr double kMinSpotConeAngle = 0.01;     // degrees
+constexpr double kMaxMediumCoefficient = 1e9;  // sigma_s, sigma_a per channel, 1/scene unit
 
 struct Scene {
     std::string path;         // the scene file as given ("" when parsed from a string)
     double frame = 0;         // the animation frame this scene was evaluated at
     std::string units = "m";  // length unit of positions and 1/sigma (recorded in outputs)
+    uint32_t file_crc32 = 0;  // CRC-32 of the scene file's bytes (load_scene), its outputs' scene_crc32
 
     std::optional<Camera> camera;
     std::vector<Material> materials;
