@@ -46,10 +46,7 @@ glm::dvec3 Renderer::transmittance(glm::dvec3 o, const glm::dvec3 &d, double dis
         SurfaceHit h;
         bool hit = accel_.intersect({o, d}, h, dist);
         double seg = hit ? h.t : dist;
-        if (medium != kVacuum) {
-            const Medium &m = scene_.media[size_t(medium)];
-            tr *= m.grid ? m.transmittance(o, d, seg) : m.transmittance(seg);
-        }
+        if (medium != kVacuum) tr *= scene_.media[size_t(medium)].transmittance(o, d, seg);
         if (!hit) return tr;
         if (scene_.materials[size_t(h.material)].type != MaterialType::Interface) return glm::dvec3(0.0);
         medium = h.medium_after(medium);

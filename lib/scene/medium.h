@@ -83,11 +83,10 @@ struct Medium {
     }
     // Transmittance from o along unit d over dist, for either kind of medium (a grid's by its
     // piecewise-constant density, grid_medium.h).
+    // A grid's optical depth is sigma_t times the density integrated along the ray, so it is
+    // the homogeneous transmittance of that density-weighted length.
     Rgb transmittance(const glm::dvec3 &o, const glm::dvec3 &d, double dist) const {
-        if (!grid) return transmittance(dist);
-        const double tau = grid->piecewise_depth(o, d, dist);
-        Rgb t = sigma_t();
-        return {std::exp(-t.x * tau), std::exp(-t.y * tau), std::exp(-t.z * tau)};
+        return transmittance(grid ? grid->piecewise_depth(o, d, dist) : dist);
     }
     // The throughput factors of a real collision in delta_track (below): scattered and absorbed.
     Rgb grid_collision_weight() const { return grey() ? sigma_s / sigma_t() : sigma_s / mean_sigma_t(); }
