@@ -33,6 +33,7 @@ void SurfacePhotonMap::Map::build() {
     }
     power.swap(p);
     dir.swap(d);
+    std::vector<glm::vec3>().swap(pos);  // kd holds its own copy, in tree order
 }
 
 namespace {
@@ -52,7 +53,7 @@ float &radius_hint(const void *map) {
 
 glm::dvec3 SurfacePhotonMap::Map::irradiance(const glm::dvec3 &p, const glm::dvec3 &n, uint32_t k,
                                              double max_radius) const {
-    if (pos.empty() || k == 0) return glm::dvec3(0.0);
+    if (kd.size() == 0 || k == 0) return glm::dvec3(0.0);
     thread_local std::vector<PointKdTree::Hit> hits;
     thread_local std::vector<PointKdTree::Neighbour> nb;
     const float max2 =

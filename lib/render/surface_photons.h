@@ -37,9 +37,9 @@ public:
     glm::dvec3 caustic_irradiance(const glm::dvec3 &p, const glm::dvec3 &n) const {
         return caustic_.irradiance(p, n, opt_.k, opt_.max_radius);
     }
-    size_t size() const { return caustic_.pos.size() + global_.pos.size(); }
-    size_t caustic_size() const { return caustic_.pos.size(); }
-    size_t global_size() const { return global_.pos.size(); }
+    size_t size() const { return caustic_.kd.size() + global_.kd.size(); }
+    size_t caustic_size() const { return caustic_.kd.size(); }
+    size_t global_size() const { return global_.kd.size(); }
 
     // One k-nearest-neighbour map. A lookup first gathers every photon within a radius
     // guessed from the thread's previous lookup in this map (twice its k-th squared
@@ -52,7 +52,7 @@ public:
     // differences ~1e-15; surface_photons_test.cpp checks 1e-9 against brute force).
     struct Map {
         PointKdTree kd;
-        std::vector<glm::vec3> pos;         // original order of the photons (builds kd)
+        std::vector<glm::vec3> pos;         // original order of the photons; build() moves them into kd
         std::vector<glm::vec3> power, dir;  // tree order (kd.order()), read where kd.within finds them
         glm::dvec3 irradiance(const glm::dvec3 &p, const glm::dvec3 &n, uint32_t k, double max_radius) const;
         void build();
