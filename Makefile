@@ -2,8 +2,9 @@
 # lib/WING/foo.cpp, lib/WING/foo_test.cpp or tools/bar.cpp needs no edit here.
 #
 #   make            library + tools into bin/, their man pages and bash completion into build/
-#   make test       unit, CLI, Python-package and brief fuzz tests (SANITIZE=1: ASan+UBSan;
-#                   CXX=clang++: built with clang into build/clang)
+#   make test       unit, CLI, Python-package, Slurm and brief fuzz tests (SANITIZE=1:
+#                   ASan+UBSan; CXX=clang++: built with clang into build/clang)
+#   make test-slurm the examples/slurm jobs on a private single-node Slurm (root)
 #   make bench      benchmarks in tests/bench/
 #   make mutate     mutation testing: each tests/mutations/*.mut bug must fail the tests
 #   make fuzz       longer fuzzing of every reader (FUZZ_SECONDS per target)
@@ -17,8 +18,9 @@ CXX       ?= g++
 SANITIZE  ?= 0
 OPT       ?= -O2
 JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
-# Parallel by default; an explicit -jN on the command line wins.
-ifeq ($(filter -j%,$(MAKEFLAGS)),)
+# Parallel by default; an explicit -jN on the command line wins. Sub-makes (make test's build
+# step) share the top make's jobserver: setting -j again there would reset it, with a warning.
+ifeq ($(MAKELEVEL)$(filter -j%,$(MAKEFLAGS)),0)
   MAKEFLAGS += -j$(JOBS)
 endif
 
@@ -64,7 +66,7 @@ UNIT      := $(BUILD)/vpgmm_test
 TESTPROG_SRC := $(wildcard tests/progs/*.cpp)
 TESTPROGS := $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/progs/%)
 
-.PHONY: all test bench fuzz demo deps clean help mutate
+.PHONY: all test test-slurm bench fuzz demo deps clean help mutate
 # Keep the object files of the test programs (they are intermediate to make).
 .SECONDARY:
 # OpenImageIO is linked only into this plugin, which io/image.cpp dlopens for the formats it
@@ -125,16 +127,21 @@ deps:
 # ---- tests ----------------------------------------------------------------------------
 # deps runs first and alone: the build needs the headers it installs.
 test: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all $(UNIT) $(TESTPROGS)
+	@$(MAKE) --no-print-directory all $(UNIT) $(TESTPROGS)
 	@BIN=$(BIN) BUILD=$(BUILD) SANITIZE=$(SANITIZE) tests/run.sh
+
+# The Slurm stage alone, where a Slurm that cannot start (not root) fails instead of skipping.
+test-slurm: deps
+	@$(MAKE) --no-print-directory all
+	@BIN=$(BIN) BUILD=$(BUILD) STAGES=slurm SLURM_REQUIRED=1 tests/run.sh
 
 # Not part of test: plants each listed bug in a copy of the sources (build/mutate) in turn.
 mutate: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all $(UNIT) $(TESTPROGS)
+	@$(MAKE) --no-print-directory all $(UNIT) $(TESTPROGS)
 	@tests/mutate.sh $(MUTATIONS)
 
 bench: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all $(TESTPROGS)
+	@$(MAKE) --no-print-directory all $(TESTPROGS)
 	@BIN=$(BIN) BUILD=$(BUILD) tests/bench/run.sh
 
 # ---- fuzzing (clang + libFuzzer) ------------------------------------------------------
@@ -156,7 +163,7 @@ $(FUZZ_BUILD)/%: tests/fuzz/%.cpp $(FUZZ_LIBSRC) $(wildcard lib/*/*.h) tests/fuz
 $(FUZZ_BUILD)/fuzz_scene: $(FUZZ_EXTRA_fuzz_scene)
 fuzz-build: $(FUZZ_BINS)
 fuzz: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) fuzz-build
+	@$(MAKE) --no-print-directory fuzz-build
 	@for f in $(FUZZ_BINS); do echo "fuzz: $$f for $(FUZZ_SECONDS) s"; \
 	  mkdir -p build/fuzz/corpus/$$(basename $$f); \
 	  $$f -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 build/fuzz/corpus/$$(basename $$f) tests/fuzz/seeds/$$(basename $$f | sed 's/fuzz_//') || exit 1; done
@@ -243,14 +250,14 @@ uninstall:
 
 # ---- demo -----------------------------------------------------------------------------
 demo: deps
-	@$(MAKE) --no-print-directory -j$(JOBS) all
+	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory -C examples/sphere-caustic demo
 
 clean:
 	rm -rf build bin out python/build python/*.egg-info
 
 help:
-	@sed -n '2,13p' Makefile
+	@sed -n '2,14p' Makefile
 
 -include $(LIB_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(TOOL_SRC:tools/%.cpp=$(BUILD)/tools/%.d) \
          $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/tests/progs/%.d)

@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # The test runner behind `make test`: unit tests (GoogleTest, lib/*_test.cpp), CLI tests
-# (tests/cli/*.sh), the Python package's tests (python/tests/test_*.py) and a brief
-# fuzz run of every reader. Ends with "N passed, N failed" (", N skipped" when a stage was
-# skipped on purpose); zero tests is a failure.
+# (tests/cli/*.sh), the Python package's tests (python/tests/test_*.py), the pipeline on a
+# private single-node Slurm (tests/slurm/*.sh) and a brief fuzz run of every reader. Ends with
+# "N passed, N failed" (", N skipped" when a stage was skipped: on purpose, or because it
+# cannot run here, with the reason); zero tests is a failure.
 #
 # Environment: BIN (tools), BUILD (build dir), SANITIZE, FUZZ_SECONDS (default 8),
-# TEST_FILTER (regexp on test names), PYTHON (default: the first python3 on PATH with numpy).
+# TEST_FILTER (regexp on test names), PYTHON (default: the first python3 on PATH with numpy),
+# STAGES (default "unit cli python slurm fuzz"), SLURM_REQUIRED=1 (a Slurm that cannot start
+# here is a failure, not a skip: make test-slurm).
 set -u
 cd "$(dirname "$0")/.."
 BIN=${BIN:-bin}; BUILD=${BUILD:-build/release}; SANITIZE=${SANITIZE:-0}
@@ -25,7 +28,11 @@ export PYTHON
 PY=$PYTHON
 # A test's time limit: sanitizer builds run several times slower (ASan, UBSan checks).
 LIMIT=600; [ "$SANITIZE" = 1 ] && LIMIT=1800
-passed=0; failed=0; failures=()
+STAGES=${STAGES:-unit cli python slurm fuzz}
+stage() { [[ " $STAGES " == *" $1 "* ]]; }
+passed=0; failed=0; failures=(); skipped=0; skips=()
+skip() { skipped=$((skipped+1)); skips+=("$1"); echo "SKIP $1"; }
+[ "$STAGES" = "unit cli python slurm fuzz" ] || echo "stages: $STAGES (of unit cli python slurm fuzz)"
 logdir=$(mktemp -d /tmp/vpgmm-test.XXXXXX)
 
 record() {  # name rc log
@@ -34,7 +41,8 @@ record() {  # name rc log
 }
 
 # Unit tests: each GoogleTest case counts as one test.
-if [ -x "$BUILD/vpgmm_test" ]; then
+if ! stage unit; then :
+elif [ -x "$BUILD/vpgmm_test" ]; then
     log=$logdir/unit.log
     timeout $LIMIT "$BUILD/vpgmm_test" --gtest_filter="*" --gtest_brief=0 >"$log" 2>&1; rc=$?
     while read -r name; do passed=$((passed+1)); printf 'PASS unit %s\n' "$name"; done < <(grep -E '^\[       OK \]' "$log" | sed -E 's/^\[       OK \] ([^ ]+).*/\1/' | grep -E "$FILTER")
@@ -49,6 +57,7 @@ fi
 
 # CLI tests: one script, one test, in a fresh scratch folder.
 for t in tests/cli/*.sh; do
+    stage cli || break
     [ -e "$t" ] || continue
     name=cli/$(basename "$t" .sh)
     [[ $name =~ $FILTER ]] || continue
@@ -59,6 +68,7 @@ done
 
 # The Python package (python/, numpy, written from formats/ alone), from the source tree.
 for t in python/tests/test_*.py; do
+    stage python || break
     [ -e "$t" ] || continue
     name=python/$(basename "$t" .py)
     [[ $name =~ $FILTER ]] || continue
@@ -67,11 +77,29 @@ for t in python/tests/test_*.py; do
     record "$name" $? "$log"; rm -rf "$scratch"
 done
 
+# The Slurm examples on a private cluster the test starts and stops. Exit 77 says the daemons
+# cannot start here (not root, no slurm-wlm): a skip that names the reason, or a failure where
+# SLURM_REQUIRED=1 asks for the cluster.
+for t in tests/slurm/*.sh; do
+    stage slurm || break
+    [ -e "$t" ] || continue
+    name=slurm/$(basename "$t" .sh)
+    [[ $name =~ $FILTER ]] || continue
+    log=$logdir/slurm-$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-slurm-test.XXXXXX)
+    (cd "$scratch" && timeout $LIMIT bash "$OLDPWD/$t") >"$log" 2>&1; rc=$?
+    if [ $rc = 77 ] && [ "${SLURM_REQUIRED:-0}" != 1 ]; then
+        skip "$name (not run: $(grep -m1 -o 'NOT TESTED: [^(]*' "$log" | sed 's/^NOT TESTED: //; s/ *$//'))"
+    else
+        record "$name" $rc "$log"
+    fi
+    rm -rf "$scratch"
+done
+
 # Brief fuzzing of every reader (longer: make fuzz). Without clang++ the stage cannot run:
 # that is a failure, not a silent pass; FUZZ_SECONDS=0 skips it on purpose, counted as such.
-skipped=0; skips=()
-if [ "$FUZZ_SECONDS" = 0 ]; then
-    [[ fuzz =~ $FILTER ]] && { skipped=$((skipped+1)); skips+=("fuzz (FUZZ_SECONDS=0)"); echo "SKIP fuzz (FUZZ_SECONDS=0)"; }
+if ! stage fuzz; then :
+elif [ "$FUZZ_SECONDS" = 0 ]; then
+    [[ fuzz =~ $FILTER ]] && skip "fuzz (FUZZ_SECONDS=0)"
 elif ! command -v clang++ >/dev/null; then
     if [[ fuzz =~ $FILTER ]]; then
         echo "clang++ not found: the fuzz stage needs clang and libFuzzer (make deps)" >"$logdir/fuzz-missing.log"

@@ -10,9 +10,10 @@
 #     deleted tile redoes only that tile and its merge, a newer shard redoes its frame's fit and
 #     every later fit, tile and merge but no shard;
 #   - a failing job cancels its dependents and WAIT=1 reports the missing image.
-# Exit 77 (reported by tests/run.sh as a failure, on purpose) when Slurm is not installed or
-# its daemons cannot start here: that says so and is not taken for a pass.
-source "$(dirname "$0")/common.bash"
+# Exit 77 when Slurm is not installed or its daemons cannot start here (no root, a container
+# without the privileges): it says why, and tests/run.sh reports the stage as not run (a
+# failure under SLURM_REQUIRED=1), never as a pass.
+source "$(dirname "$0")/../cli/common.bash"
 EX="$BIN_ABS/../examples"
 [ -d "$EX/slurm" ] || EX="$(cd "$(dirname "$0")/../../examples" && pwd)"
 SUBMIT=$EX/slurm/submit.sh
@@ -23,7 +24,7 @@ dry_k() { env -u K BIN="$BIN_ABS" DRY_RUN=1 WORK=$PWD/dry "$@" "$SUBMIT" 2>&1 | 
 [ "$(dry_k env N=200000 K=77)" = 77 ] || fail "K set by hand is not kept"
 rm -rf dry
 why=""
-not_tested() { why="NOT TESTED: $* (tests/cli/slurm.sh exits 77: Slurm could not be run here)"; echo "$why" >&2; exit 77; }
+not_tested() { why="NOT TESTED: $* (tests/slurm/slurm.sh exits 77: Slurm could not be run here)"; echo "$why" >&2; exit 77; }
 for c in munged munge slurmctld slurmd sbatch squeue scontrol sinfo; do
     command -v $c > /dev/null || not_tested "$c not found; make deps installs slurm-wlm and munge"
 done
