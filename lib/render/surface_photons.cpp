@@ -10,29 +10,41 @@
 
 namespace vp {
 
+namespace {
+// Leaves of 32 photons: a lookup finds 60-250 photons, which whole leaves cover with less
+// traversal than leaves of 8, and the build has two levels fewer (measured 12% faster
+// lookups, 20% faster build on fogroom's 1.4M global photons).
+constexpr uint32_t kLeafPhotons = 32;
+constexpr float kGuessArea = 1.3f;
+}  // namespace
+
 SurfacePhotonMap::SurfacePhotonMap(const PhotonSet &set, const SurfacePhotonOptions &opt) : opt_(opt) {
     const float scale = float(set.flux_scale());
+    const uint16_t bit = opt.pure_caustics ? kPhotonPureCaustic : kPhotonCaustic;
+    size_t caustics = 0, all = 0;
+    for (const Photon &p : set.photons) {
+        all += (p.flags & kPhotonSurface) != 0;
+        caustics += (p.flags & kPhotonSurface) && (p.flags & bit);
+    }
+    caustic_.pos.reserve(caustics);
+    caustic_.arrivals.reserve(caustics);
+    global_.pos.reserve(all - caustics);
+    global_.arrivals.reserve(all - caustics);
     for (const Photon &p : set.photons)
         if (p.flags & kPhotonSurface) {
-            const uint16_t bit = opt.pure_caustics ? kPhotonPureCaustic : kPhotonCaustic;
             Map &m = (p.flags & bit) ? caustic_ : global_;
             m.pos.push_back(p.pos);
-            m.power.push_back(p.power * scale);
-            m.dir.push_back(p.dir);
+            m.arrivals.push_back({p.power * scale, p.dir});
         }
     caustic_.build();
     global_.build();
 }
 
 void SurfacePhotonMap::Map::build() {
-    kd = PointKdTree(pos, 8);
-    std::vector<glm::vec3> p(power.size()), d(dir.size());
-    for (size_t i = 0; i < kd.order().size(); ++i) {
-        p[i] = power[kd.order()[i]];
-        d[i] = dir[kd.order()[i]];
-    }
-    power.swap(p);
-    dir.swap(d);
+    kd = PointKdTree(pos, kLeafPhotons);
+    std::vector<Arrival> a(arrivals.size());
+    for (size_t i = 0; i < kd.order().size(); ++i) a[i] = arrivals[kd.order()[i]];
+    arrivals.swap(a);
     std::vector<glm::vec3>().swap(pos);  // kd holds its own copy, in tree order
 }
 
@@ -62,9 +74,10 @@ glm::dvec3 SurfacePhotonMap::Map::irradiance(const glm::dvec3 &p, const glm::dve
     float &hint = radius_hint(this);
     bool found = false;
     if (hint > 0) {
-        // Twice the area of the last disc holds k photons unless the density drops by half;
-        // more than 16 k photons in it means the guess came from a much sparser region.
-        const float bound = std::min(2 * hint, max2);
+        // 1.3 times the area of the last disc holds k photons unless the density drops by a
+        // quarter; more than 16 k photons in it means the guess came from a much sparser region.
+        // (Twice the area found 2k photons a lookup for 1.3% fewer fallbacks: 15% slower.)
+        const float bound = std::min(kGuessArea * hint, max2);
         found = kd.within(q, bound, hits, size_t(16) * k) && (hits.size() >= k || bound == max2);
     }
     if (!found) {
@@ -93,13 +106,16 @@ glm::dvec3 SurfacePhotonMap::Map::irradiance(const glm::dvec3 &p, const glm::dve
     const double r2 = hits.size() >= k ? double(kth) : double(max2);
     if (!(r2 > 0) || std::isinf(r2)) return glm::dvec3(0.0);
     hint = float(r2);
+    const double inv_r2 = 1 / r2;
+    const glm::vec3 nf(n);
     glm::dvec3 e(0.0);
     for (const auto &x : hits) {
-        if (!(double(x.dist2) < r2)) continue;                    // beyond the k-th, or on the rim
-        if (glm::dot(glm::dvec3(dir[x.slot]), n) >= 0) continue;  // arrived from the other side
-        e += glm::dvec3(power[x.slot]) * biweight_2d(double(x.dist2) / r2);
+        if (!(double(x.dist2) < r2)) continue;  // beyond the k-th, or on the rim
+        const Arrival &a = arrivals[x.slot];
+        if (glm::dot(a.dir, nf) >= 0) continue;  // arrived from the other side
+        e += glm::dvec3(a.power) * biweight_2d(double(x.dist2) * inv_r2);
     }
-    return e / r2;
+    return e * inv_r2;
 }
 
 glm::dvec3 SurfacePhotonMap::irradiance(const glm::dvec3 &p, const glm::dvec3 &n) const {

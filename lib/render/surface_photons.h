@@ -51,9 +51,12 @@ public:
     // is the plain k-NN estimate up to the rounding of a sum in another order (relative
     // differences ~1e-15; surface_photons_test.cpp checks 1e-9 against brute force).
     struct Map {
+        struct Arrival {
+            glm::vec3 power, dir;  // together: a lookup reads both of every photon it finds
+        };
         PointKdTree kd;
-        std::vector<glm::vec3> pos;         // original order of the photons; build() moves them into kd
-        std::vector<glm::vec3> power, dir;  // tree order (kd.order()), read where kd.within finds them
+        std::vector<glm::vec3> pos;     // original order of the photons; build() moves them into kd
+        std::vector<Arrival> arrivals;  // original order, then tree order (kd.order()) after build()
         glm::dvec3 irradiance(const glm::dvec3 &p, const glm::dvec3 &n, uint32_t k, double max_radius) const;
         void build();
     };

@@ -86,7 +86,7 @@ PointKdTree::PointKdTree(const std::vector<glm::vec3> &points, uint32_t leaf_siz
 void PointKdTree::knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &out, float max_dist2) const {
     out.clear();
     if (k == 0 || nodes_.empty()) return;
-    // The best k so far, sorted by (dist2, index).
+    // The best k so far: a max-heap on (dist2, index), sorted at the end.
     float worst = max_dist2;
     struct Item {
         uint32_t node;
@@ -110,18 +110,20 @@ void PointKdTree::knn(const glm::vec3 &q, uint32_t k, std::vector<Neighbour> &ou
         for (uint32_t i = nd->begin; i < nd->end; ++i) {
             glm::vec3 d = sorted_[i] - q;
             Neighbour nb{glm::dot(d, d), order_[i]};
-            // `out` stays sorted; k is small, so insertion beats a heap.
             if (out.size() == k) {
-                if (!(nb < out.back())) continue;
-                out.pop_back();
+                if (!(nb < out.front())) continue;
+                std::pop_heap(out.begin(), out.end());
+                out.back() = nb;
             } else if (!(nb.dist2 < max_dist2)) {
                 continue;
+            } else {
+                out.push_back(nb);
             }
-            auto pos = std::upper_bound(out.begin(), out.end(), nb);
-            out.insert(pos, nb);
-            if (out.size() == k) worst = out.back().dist2;
+            std::push_heap(out.begin(), out.end());
+            if (out.size() == k) worst = out.front().dist2;
         }
     }
+    std::sort_heap(out.begin(), out.end());
 }
 
 bool PointKdTree::within(const glm::vec3 &q, float max_dist2, std::vector<Hit> &out, size_t limit) const {
@@ -143,12 +145,18 @@ bool PointKdTree::within(const glm::vec3 &q, float max_dist2, std::vector<Hit> &
             if (fd2 < max_dist2) stack[sp++] = {diff < 0 ? nd->right : nd->left, fd2};
             nd = &nodes_[diff < 0 ? nd->left : nd->right];
         }
+        // Written unconditionally and kept by the test's outcome: whether a point is inside
+        // is a coin toss near the rim, and a branch on it mispredicts.
+        size_t n = out.size();
+        out.resize(n + (nd->end - nd->begin));
         for (uint32_t i = nd->begin; i < nd->end; ++i) {
             const glm::vec3 d = sorted_[i] - q;
             const float d2 = glm::dot(d, d);
-            if (d2 < max_dist2) out.push_back({d2, order_[i], i});
+            out[n] = {d2, order_[i], i};
+            n += d2 < max_dist2;
         }
-        if (out.size() > limit) return false;
+        out.resize(n);
+        if (n > limit) return false;
     }
     return true;
 }

@@ -30,6 +30,10 @@ public:
     };
 
     struct Hit {
+        // Left uninitialised: within() grows its output by whole leaves before it knows which
+        // points are inside, and zeroing them first cost 6% of a surface-photon lookup.
+        Hit() {}
+        Hit(float d2, uint32_t i, uint32_t s) : dist2(d2), index(i), slot(s) {}
         float dist2;
         uint32_t index;  // into the points given to build()
         uint32_t slot;   // position in order(): callers keep per-point data in tree order
