@@ -1,4 +1,5 @@
 // photon-shoot: trace light paths through a scene and store volume photons (formats/photons.md).
+#include <cstdlib>
 #include <cstdio>
 #include <memory>
 
@@ -26,6 +27,7 @@ struct Args {
     bool stream = false;
     double frame = 0;
     int max_depth = 10000;
+    double global_fraction = 0.25;
     CLI::Option *p_opt = nullptr;
 };
 
@@ -44,6 +46,17 @@ void add_options(vp::Cli &cli, Args &a) {
         "--surface-photons", a.surface_out,
         "Also write surface photons to this file: hits on diffuse surfaces after a specular bounce "
         "(caustic) or after a medium scattering or diffuse bounce (global); not the direct light");
+    app.add_option("--global-fraction", a.global_fraction,
+                   "Store each global surface photon with this probability, its power divided by it "
+                   "(caustic photons are all stored): global light is smooth, and a quarter keeps "
+                   "the map near Mitsuba's default size at a fraction of gmm-render's load and lookup time")
+        ->check(CLI::Validator(
+            [](std::string &v) {
+                const double f = std::strtod(v.c_str(), nullptr);
+                return f > 0 && f <= 1 ? std::string() : "Value " + v + " not in (0, 1]";
+            },
+            "in (0, 1]"))
+        ->capture_default_str();
     app.add_option("--beams", a.beams_out,
                    "Also write photon beams to this file (formats/beams.md): every segment of a light "
                    "path inside a scattering medium, for gmm-render's beam x beam estimator");
@@ -98,6 +111,7 @@ struct Outputs {
         vp::Metadata m = meta, s = meta, b = meta;
         m.set("photons", "medium");
         s.set("photons", "surface");
+        s.set("global_fraction", vp::strprintf("%.9g", a.global_fraction));
         for (vp::Metadata *x : {&m, &s, &b}) x->add_provenance();
         file = std::make_unique<vp::OutputFile>(a.out, force);
         writer = std::make_unique<vp::PhotonWriter>(*file, m);
@@ -140,6 +154,7 @@ int shoot(const Args &a, const vp::CommonOptions &common) {
     topt.seed = common.seed;
     topt.max_depth = a.max_depth;
     topt.surface_photons = !a.surface_out.empty();
+    topt.global_fraction = a.global_fraction;
     vp::PhotonTracer tracer(scene, accel, topt);
 
     const vp::ShootOptions sopt = shoot_options(a);

@@ -109,7 +109,15 @@ PhotonTracer::PhotonTracer(const Scene &scene, const Accel &accel, const TraceOp
     : scene_(scene), accel_(accel), opt_(opt), lights_(scene.lights) {
     if (lights_.empty()) fail("%s: every light has zero power", scene.path.c_str());
     if (opt_.max_depth < 1 || opt_.max_depth > 65535) fail("max depth must lie in [1, 65535]");
+    if (!(opt_.global_fraction > 0 && opt_.global_fraction <= 1))
+        fail("the global photon fraction must lie in (0, 1]");
     for (const Light &l : scene.lights) light_medium_.push_back(accel.medium_at(l.position));
+}
+
+bool PhotonTracer::keep_global(uint64_t path, int depth) const {
+    if (opt_.global_fraction >= 1) return true;
+    const uint64_t h = mix64(opt_.seed ^ mix64(path * 0x9e3779b97f4a7c15ull + uint64_t(depth)));
+    return double(h >> 11) * 0x1p-53 < opt_.global_fraction;
 }
 
 void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vector<Beam> *beams,
@@ -204,8 +212,8 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
         case MaterialType::Diffuse: {
             // Direct light (depth 0, no specular bounce) is left to next-event estimation in
             // the renderers; every later arrival is a caustic or a global surface photon.
-            if (opt_.surface_photons && (caustic || depth > 0))
-                out.push_back(make_photon(h.p, beta, d, depth,
+            if (opt_.surface_photons && (caustic || (depth > 0 && keep_global(path, depth))))
+                out.push_back(make_photon(h.p, caustic ? beta : beta / opt_.global_fraction, d, depth,
                                           kPhotonSurface | (caustic ? kPhotonCaustic : 0) |
                                               (caustic && !diffuse_before ? kPhotonPureCaustic : 0)));
             diffuse_before = true;

@@ -44,6 +44,10 @@ struct TraceOptions {
     uint64_t seed = 1;
     int max_depth = 10000;         // interactions per path before it is cut (<= 65535)
     bool surface_photons = false;  // also store caustic and global photons on diffuse surfaces
+    // Each global surface photon is stored with this probability, its power divided by it
+    // (caustic photons are all stored). The draw is a hash of (seed, path, depth), not the
+    // path's random stream, so the paths and every other photon are the same for any value.
+    double global_fraction = 1;
 };
 
 // Where the power of traced paths went (debug statistics; trace_path fills one when given a
@@ -87,6 +91,7 @@ public:
     int light_medium(int light) const { return light_medium_[size_t(light)]; }
 
 private:
+    bool keep_global(uint64_t path, int depth) const;  // TraceOptions::global_fraction's draw
     const Scene &scene_;
     const Accel &accel_;
     TraceOptions opt_;

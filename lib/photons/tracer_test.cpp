@@ -432,5 +432,54 @@ TEST(PhotonTracer, ClosedBoxPowerInEqualsPowerAbsorbed) {
                 100 * all.absorbed_surface.x / all.emitted.x);
 }
 
+// TraceOptions::global_fraction keeps a quarter of the global surface photons, each four times
+// as strong, chosen by a hash and not the path's random stream: the kept photons are exactly
+// the full run's (scaled), the caustic and medium photons are untouched, and the count and the
+// total global power match the full run's within their statistical error.
+TEST(PhotonTracer, GlobalFractionThinsGlobalSurfacePhotonsOnly) {
+    Scene scene = scene_from(R"({"media": {"fog": {"sigma_s": 0.4, "sigma_a": 0.1}},
+        "default_medium": "fog",
+        "materials": {"wall": {"type": "diffuse", "albedo": 0.7}, "glass": {"type": "dielectric", "ior": 1.5}},
+        "shapes": [{"type": "box", "min": [-2, -1, -1.5], "max": [2, 1.5, 1.5], "material": "wall"},
+                   {"type": "sphere", "center": [0.3, 0.2, 0], "radius": 0.4, "material": "glass"}],
+        "lights": [{"type": "point", "position": [0, 1.2, 0], "power": 5}]})");
+    Accel accel(scene);
+    TraceOptions all_opt, quarter_opt;
+    all_opt.surface_photons = quarter_opt.surface_photons = true;
+    quarter_opt.global_fraction = 0.25;
+    PhotonTracer all(scene, accel, all_opt), quarter(scene, accel, quarter_opt);
+    std::vector<Photon> a, q, kept;
+    size_t globals = 0;
+    double power_all = 0, power_quarter = 0;
+    for (uint64_t i = 0; i < 20000; ++i) {
+        a.clear();
+        q.clear();
+        all.trace_path(i, a);
+        quarter.trace_path(i, q);
+        // q is a in order, less some global surface photons.
+        size_t j = 0;
+        for (const Photon &p : a) {
+            const bool global = (p.flags & kPhotonSurface) && !(p.flags & kPhotonCaustic);
+            globals += global;
+            if (global) power_all += p.power.x;
+            if (j < q.size() && q[j].pos == p.pos && q[j].depth == p.depth) {
+                ASSERT_EQ(q[j].flags, p.flags);
+                ASSERT_EQ(q[j].power, global ? p.power * 4.f : p.power) << "path " << i;
+                if (global) power_quarter += q[j].power.x, kept.push_back(q[j]);
+                ++j;
+            } else {
+                ASSERT_TRUE(global) << "path " << i << ": a medium or caustic photon was dropped";
+            }
+        }
+        ASSERT_EQ(j, q.size()) << "path " << i;
+    }
+    ASSERT_GT(globals, 20000u);
+    const double n = double(globals), sd = std::sqrt(n * 0.25 * 0.75);
+    EXPECT_NEAR(double(kept.size()), 0.25 * n, 4 * sd);
+    // Each global photon's power is kept with probability 1/4 and scaled by 4: the variance of
+    // the kept sum is 3 times the sum of squares, so 4 standard errors are below 10% here.
+    EXPECT_NEAR(power_quarter, power_all, 0.1 * power_all);
+}
+
 }  // namespace
 }  // namespace vp

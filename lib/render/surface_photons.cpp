@@ -73,12 +73,14 @@ glm::dvec3 SurfacePhotonMap::Map::irradiance(const glm::dvec3 &p, const glm::dve
     const glm::vec3 q(p);
     float &hint = radius_hint(this);
     bool found = false;
-    if (hint > 0) {
-        // 1.3 times the area of the last disc holds k photons unless the density drops by a
-        // quarter; more than 16 k photons in it means the guess came from a much sparser region.
-        // (Twice the area found 2k photons a lookup for 1.3% fewer fallbacks: 15% slower.)
-        const float bound = std::min(kGuessArea * hint, max2);
-        found = kd.within(q, bound, hits, size_t(16) * k) && (hits.size() >= k || bound == max2);
+    // 1.3 times the area of the last disc holds k photons unless the density drops by a
+    // quarter (twice the area found 2k photons a lookup for 1.3% fewer misses: 15% slower); a
+    // miss retries with 4 times the area, twice, before the full search. More than 16 k photons
+    // in a disc means the guess came from a much sparser region: the full search then.
+    float bound = std::min(kGuessArea * hint, max2);
+    for (int attempt = 0; hint > 0 && attempt < 3 && !found; ++attempt, bound = std::min(4 * bound, max2)) {
+        if (!kd.within(q, bound, hits, size_t(16) * k)) break;
+        found = hits.size() >= k || bound == max2;
     }
     if (!found) {
         kd.knn(q, k, nb, max2);

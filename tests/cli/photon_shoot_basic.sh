@@ -60,6 +60,7 @@ photon-shoot "$SCENE" -n 20000 -q -o vol.vph --surface-photons surf.vph
 gmm-info --validate surf.vph >/dev/null
 gmm-info surf.vph > sinfo.txt
 expect_grep '^  photons=surface$' sinfo.txt
+expect_grep '^  global_fraction=0.25$' sinfo.txt
 gmm-info vol.vph | grep '^emitted paths' > pv.txt
 grep '^emitted paths' sinfo.txt > ps.txt
 cmp pv.txt ps.txt || fail "the two files record different emitted paths"

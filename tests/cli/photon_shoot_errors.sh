@@ -39,6 +39,10 @@ expect_grep '^photon-shoot: nosuch.json: No such file or directory$' err.txt
 printf '%s\n' "{\"media\": {\"f\": {\"sigma_s\": 1, \"sigma_a\": 1}}, \"default_medium\": \"f\", $light}" > ok.json
 expect_exit 2 photon-shoot ok.json -n 10 --paths 10 -o out.vph
 expect_exit 2 photon-shoot ok.json --max-depth 0 -o out.vph
+for f in 0 -0.5 1.01 nan; do
+    expect_exit 2 photon-shoot ok.json --global-fraction $f --surface-photons s.vph -o out.vph
+    expect_grep 'global-fraction.*not in \(0, 1\]' err.txt
+done
 expect_exit 1 photon-shoot ok.json --stream -o file.vph
 expect_grep 'stream writes to standard output' err.txt
 echo OK
