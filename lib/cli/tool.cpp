@@ -10,6 +10,7 @@
 
 #include "util/error.h"
 #include "io/format_common.h"
+#include "io/gmm_file.h"
 #include "io/metadata.h"
 #include "io/stream.h"
 #include "util/log.h"
@@ -88,9 +89,9 @@ Cli::Cli(const std::string &tool, const std::string &description) : app_(descrip
     app_.option_defaults()->always_capture_default();
     app_.set_version_flag("--version", std::string(tool) + " " + kVersion + " (formats: photons " +
                                            std::to_string(kMajor) + "." + std::to_string(kMinor) + ", gmm " +
-                                           std::to_string(kMajor) + "." + std::to_string(kMinor) +
+                                           std::to_string(kMajor) + "." + std::to_string(kGmmMinor) +
                                            ", gmm-tree " + std::to_string(kMajor) + "." +
-                                           std::to_string(kMinor) + ")");
+                                           std::to_string(kGmmMinor) + ")");
     app_.add_flag("-q,--quiet", common.quiet, "No progress or informational messages on stderr");
 }
 

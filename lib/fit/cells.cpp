@@ -8,7 +8,7 @@
 
 namespace vp {
 
-void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb) {
+void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir) {
     double W1 = W + w;
     glm::dvec3 d = x - m;
     if (W1 > 0) {
@@ -19,6 +19,7 @@ void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb) {
     Q += w * w;
     ++n;
     phi += rgb;
+    D += dir * w;
 }
 
 CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
@@ -29,6 +30,7 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     r.Q = a.Q + b.Q;
     r.n = a.n + b.n;
     r.phi = a.phi + b.phi;
+    r.D = a.D + b.D;
     if (r.W > 0) {
         glm::dvec3 d = a.m - b.m;
         r.m = (a.m * a.W + b.m * b.W) / r.W;
@@ -46,6 +48,7 @@ CellStats direct_stats(const WeightedPoint *p, size_t n) {
         s.Q += w * w;
         sum += glm::dvec3(p[i].pos) * w;
         s.phi += glm::dvec3(p[i].phi);
+        s.D += glm::dvec3(p[i].dir) * w;
     }
     s.n = n;
     if (s.W <= 0) return s;
@@ -177,7 +180,7 @@ void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
         const WeightedPoint &p = points[i];
         if (!(p.w > 0)) continue;
         CellNode &leaf = nodes_[size_t(leaf_of(p.pos))];
-        leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi));
+        leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi), glm::dvec3(p.dir));
         leaf.lo = glm::min(leaf.lo, p.pos);
         leaf.hi = glm::max(leaf.hi, p.pos);
     }

@@ -20,10 +20,11 @@ struct WeightedPoint {
     glm::vec3 pos{0.f};
     float w = 0.f;
     glm::vec3 phi{0.f};
+    glm::vec3 dir{0.f};  // unit direction of travel on arrival (0: unknown)
 };
 
 inline float photon_weight(const Photon &p) { return (p.power.x + p.power.y + p.power.z) / 3.f; }
-inline WeightedPoint weighted_point(const Photon &p) { return {p.pos, photon_weight(p), p.power}; }
+inline WeightedPoint weighted_point(const Photon &p) { return {p.pos, photon_weight(p), p.power, p.dir}; }
 
 // Weighted statistics of a set of points.
 struct CellStats {
@@ -33,11 +34,12 @@ struct CellStats {
     glm::dvec3 m{0.0};    // weighted mean
     Sym3 M2;              // Σ w (x − m)(x − m)ᵀ
     glm::dvec3 phi{0.0};  // Σ RGB power
+    glm::dvec3 D{0.0};    // Σ w d over the unit incident directions: the lobe's statistic
 
     double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
     // Weighted Welford step (docs/method.md §4.2).
-    void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb);
+    void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir);
     // Chan's parallel merge (docs/method.md §4.2): a ∪ b.
     static CellStats merged(const CellStats &a, const CellStats &b);
 };

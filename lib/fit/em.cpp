@@ -26,6 +26,7 @@ struct Acc {
     glm::dvec3 S1{0.0};
     Sym3 S2;
     glm::dvec3 phi{0.0};
+    glm::dvec3 D{0.0};  // Σ responsibility × w d: the lobe's resultant
 };
 
 struct ChunkOut {
@@ -236,6 +237,7 @@ double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::
         a.R += r0;
         a.S1 += d * r0;
         a.S2 += (q.cov + Sym3::outer(d)) * r0;
+        a.D += lobe_resultant(q.lobe) * r0;
         added += r0;
     }
     return added;
@@ -252,6 +254,7 @@ Mixture Mixture::from_gaussians(const std::vector<Gaussian> &g) {
         m.c[i].cov = g[i].cov;
         m.c[i].weight = total > 0 ? g[i].weight / total : 1.0 / double(g.size());
         m.c[i].power = g[i].power;
+        m.c[i].lobe = g[i].lobe;
     }
     return m;
 }
@@ -263,6 +266,7 @@ std::vector<Gaussian> Mixture::to_gaussians() const {
         out[i].cov = writable_covariance(c[i].cov);
         out[i].weight = c[i].alive ? c[i].weight : 0.0;
         out[i].power = glm::max(c[i].power, glm::dvec3(0.0));
+        out[i].lobe = c[i].lobe;
     }
     return out;
 }
@@ -438,7 +442,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         const double *e = sc.ell.data();
         const size_t nc = cand.size();
         const double W = st.W;
-        const glm::dvec3 m = st.m, phi = st.phi;
+        const glm::dvec3 m = st.m, phi = st.phi, D = st.D;
         const Sym3 M = st.M2;
         const EvalTerm *ev = mix.eval.data();
         Acc *dense = sc.dense.data();
@@ -464,6 +468,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             a.S2.yz += q * M.yz + u.y * d.z;
             a.S2.zz += q * M.zz + u.z * d.z;
             a.phi += phi * q;
+            a.D += D * q;
             ++pairs;
         }
     }
@@ -491,6 +496,7 @@ IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> 
             a.S1 += e.second.S1;
             a.S2 += e.second.S2;
             a.phi += e.second.phi;
+            a.D += e.second.D;
         }
     }
     return st;
@@ -534,6 +540,7 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
             regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor, opt.max_condition);
         g.weight = a.R / W_norm;
         g.power = flux[s];
+        g.lobe = lobe_from_sums(a.R, a.D);
         g.alive = true;
     }
     st.dead = dead.size();

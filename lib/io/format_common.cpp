@@ -86,7 +86,7 @@ std::vector<unsigned char> encode_header(const UnitHeader &h) {
     std::vector<unsigned char> b(size_t(hb), 0);
     std::memcpy(b.data(), magic_of(h.kind), 8);
     le::put_u16(&b[8], kMajor);
-    le::put_u16(&b[10], kMinor);
+    le::put_u16(&b[10], h.minor);
     le::put_u32(&b[12], uint32_t(hb));
     le::put_u32(&b[16], kFixedHeaderBytes);
     le::put_u32(&b[20], uint32_t(meta.size()));

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -60,7 +61,30 @@ Gaussian random_gaussian(std::mt19937_64 &rng) {
     g.cov = Sym3::from_mat(a * glm::transpose(a)) + Sym3::identity(0.01);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = pos(rng);
+    g.lobe.mu = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+    g.lobe.kappa = pos(rng) * 100;
     return g;
+}
+
+// Angle between two unit vectors, accurate for small angles.
+double angle(const glm::dvec3 &a, const glm::dvec3 &b) {
+    return 2 * std::asin(std::min(1.0, glm::length(a - b) / 2));
+}
+
+// Bytes from the rows of an xxd dump (formats/*.md worked examples).
+std::string from_hex(const std::string &rows) {
+    std::string out;
+    std::istringstream in(rows);
+    std::string tok;
+    while (in >> tok) {
+        if (tok.back() == ':') continue;
+        if (tok.size() != 2 || !isxdigit(tok[0]) || !isxdigit(tok[1])) {
+            std::getline(in, tok);  // the ASCII column
+            continue;
+        }
+        out += char(std::stoi(tok, nullptr, 16));
+    }
+    return out;
 }
 
 bool same(const Photon &a, const Photon &b) {
@@ -339,9 +363,114 @@ TEST(GmmFile, RoundTripIsExactInFloat32AndSmall) {
         }
         for (int c = 0; c < 6; ++c) EXPECT_EQ(float(a.cov.data()[c]), float(b.cov.data()[c]));
         EXPECT_EQ(float(a.weight), float(b.weight));
+        EXPECT_EQ(float(a.lobe.kappa), b.lobe.kappa);
+        EXPECT_LT(angle(a.lobe.mu, b.lobe.mu), 1e-4) << i;
     }
     EXPECT_EQ(back.meta.get("photons_fitted").value_or(""), "1000000");
     EXPECT_LE(slurp(p).size(), 256u * 1024u) << "4096 components must fit in 256 KB";
+}
+
+TEST(GmmFile, LobeDirectionsSurviveEveryOctant) {
+    // The octahedral fold of the lower hemisphere, its seams and the poles.
+    Gmm g;
+    std::vector<glm::dvec3> dirs;
+    for (int x = -1; x <= 1; ++x)
+        for (int y = -1; y <= 1; ++y)
+            for (int z = -1; z <= 1; ++z)
+                if (x || y || z) dirs.push_back(glm::normalize(glm::dvec3(x, y, z)));
+    dirs.push_back(glm::normalize(glm::dvec3(0.3, -0.2, -0.9)));
+    for (const auto &d : dirs) {
+        Gaussian c;
+        c.weight = 1;
+        c.cov = Sym3::identity();
+        c.lobe = {d, 5};
+        g.components.push_back(c);
+    }
+    write_gmm(temp_path("dirs.gmm"), g);
+    Gmm back = read_gmm(temp_path("dirs.gmm"));
+    for (size_t i = 0; i < dirs.size(); ++i) EXPECT_LT(angle(back.components[i].lobe.mu, dirs[i]), 1e-4) << i;
+}
+
+TEST(GmmFile, Version10FilesReadAsIsotropicLobes) {
+    // The worked examples of formats/gmm.md and gmm-tree.md before version 1.1.
+    spit(temp_path("v10.gmm"), from_hex(R"(
+00000000: 89 56 47 4d 0d 0a 1a 0a 01 00 00 00 40 00 00 00  .VGM........@...
+00000010: 30 00 00 00 08 00 00 00 34 00 00 00 00 00 00 00  0.......4.......
+00000020: 01 00 00 00 00 00 00 00 00 00 00 00 00 00 00 00  ................
+00000030: 75 6e 69 74 73 3d 6d 0a 00 00 00 00 5f bd 12 44  units=m....._..D
+00000040: 00 00 00 3f 00 00 80 3e 00 00 00 3e 00 00 80 3f  ...?...>...>...?
+00000050: 00 00 00 40 00 00 40 40 00 00 80 3e 00 00 00 00  ...@..@@...>....
+00000060: 00 00 00 00 00 00 80 3f 00 00 00 3f 00 00 80 3f  .......?...?...?
+00000070: 00 00 80 3f 70 4a 24 e1 56 45 4e 44              ...?pJ$.VEND
+)"));
+    Gmm g = read_gmm(temp_path("v10.gmm"));
+    ASSERT_EQ(g.components.size(), 1u);
+    EXPECT_EQ(g.components[0].mean, glm::dvec3(1, 2, 3));
+    EXPECT_EQ(g.components[0].lobe.kappa, 0.0);
+    spit(temp_path("v10.gtree"), from_hex(R"(
+00000000: 89 56 47 54 0d 0a 1a 0a 01 00 00 00 40 00 00 00  .VGT........@...
+00000010: 30 00 00 00 08 00 00 00 58 00 00 00 00 00 00 00  0.......X.......
+00000020: 01 00 00 00 00 00 00 00 01 00 00 00 00 00 00 00  ................
+00000030: 75 6e 69 74 73 3d 6d 0a 00 00 00 00 ee 49 b1 cf  units=m......I..
+00000040: 00 00 00 3f 00 00 80 3e 00 00 00 3e 00 00 80 3f  ...?...>...>...?
+00000050: 00 00 00 40 00 00 40 40 00 00 80 3e 00 00 00 00  ...@..@@...>....
+00000060: 00 00 00 00 00 00 80 3f 00 00 00 3f 00 00 80 3f  .......?...?...?
+00000070: 00 00 80 3f 00 00 80 bf 00 00 00 c0 00 00 80 bf  ...?............
+00000080: 00 00 40 40 00 00 c0 40 00 00 e0 40 ff ff ff ff  ..@@...@...@....
+00000090: ff ff ff ff ff ff ff ff 31 bf 26 5d 56 45 4e 44  ........1.&]VEND
+)"));
+    GmmTree t = read_gmm_tree(temp_path("v10.gtree"));
+    ASSERT_EQ(t.nodes.size(), 1u);
+    EXPECT_EQ(t.nodes[0].box_max, glm::vec3(3, 6, 7));
+    EXPECT_EQ(t.nodes[0].g.lobe.kappa, 0.0);
+}
+
+TEST(GmmFile, LaterMinorVersionsFieldsAreSkippedAndBadLobesRejected) {
+    std::mt19937_64 rng(3);
+    Gmm g;
+    for (int i = 0; i < 3; ++i) g.components.push_back(random_gaussian(rng));
+    // The same records with 12 bytes of a later minor version's fields after the lobe.
+    UnitHeader h;
+    h.kind = FileKind::Gmm;
+    h.minor = 7;
+    h.record_bytes = kGaussianRecordBytes + 12;
+    h.record_count = 3;
+    std::string recs;
+    for (size_t i = 0; i < 3; ++i) {
+        unsigned char r[kGaussianRecordBytes + 12] = {};
+        encode_gaussian(g.components[i], r, i);
+        encode_lobe(g.components[i].lobe, r + kGaussianBytes, i);
+        std::memset(r + kGaussianRecordBytes, 0xAB, 12);
+        recs.append(reinterpret_cast<char *>(r), sizeof r);
+    }
+    auto unit = [&](const std::string &records) {
+        std::vector<unsigned char> hdr = encode_header(h);
+        std::string out(hdr.begin(), hdr.end());
+        out += records;
+        uint32_t crc = crc32(reinterpret_cast<const unsigned char *>(records.data()), records.size());
+        for (int b = 0; b < 4; ++b) out += char(crc >> (8 * b));
+        return out + "VEND";
+    };
+    spit(temp_path("v17.gmm"), unit(recs));
+    Gmm back = read_gmm(temp_path("v17.gmm"));
+    ASSERT_EQ(back.components.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+        EXPECT_EQ(float(back.components[i].lobe.kappa), float(g.components[i].lobe.kappa));
+        EXPECT_LT(angle(back.components[i].lobe.mu, g.components[i].lobe.mu), 1e-4);
+    }
+    // A negative or NaN concentration with a valid checksum is a record fault.
+    for (float bad : {-1.f, NAN, INFINITY}) {
+        std::string r = recs;
+        unsigned char k[4];
+        std::memcpy(k, &bad, 4);
+        r.replace(size_t(h.record_bytes) + kGaussianBytes, 4, reinterpret_cast<char *>(k), 4);
+        spit(temp_path("bad-lobe.gmm"), unit(r));
+        EXPECT_EQ(fault_of(temp_path("bad-lobe.gmm")), int(Fault::Record)) << bad;
+    }
+    Gmm w;
+    w.components.push_back(g.components[0]);
+    w.components[0].lobe.kappa = -2;
+    EXPECT_THROW(write_gmm(temp_path("bad-w.gmm"), w), Error);
 }
 
 TEST(GmmFile, WriterRefusesWhatTheReaderWouldReject) {
@@ -411,6 +540,8 @@ TEST(GmmTreeFile, RoundTripAndStructureChecks) {
         EXPECT_EQ(back.nodes[i].left, t.nodes[i].left);
         EXPECT_EQ(back.nodes[i].parent, t.nodes[i].parent);
         EXPECT_EQ(back.nodes[i].box_max, t.nodes[i].box_max);
+        EXPECT_EQ(float(back.nodes[i].g.lobe.kappa), float(t.nodes[i].g.lobe.kappa));
+        EXPECT_LT(angle(back.nodes[i].g.lobe.mu, t.nodes[i].g.lobe.mu), 1e-4);
     }
     GmmTree bad = t;
     bad.nodes[4].left = 4;  // self link

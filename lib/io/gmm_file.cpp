@@ -1,5 +1,6 @@
 #include "io/gmm_file.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "io/binio.h"
@@ -48,13 +49,60 @@ Gaussian decode_gaussian(const unsigned char *b, uint64_t index, const std::stri
     return g;
 }
 
+namespace {
+// Octahedral map of the unit sphere onto [-1, 1]^2 (Cigolle et al. 2014): every pair decodes
+// to a direction, so the lobe has no invalid bit patterns besides its concentration.
+float fold(float a, float b) { return (1 - std::fabs(b)) * (a >= 0 ? 1.f : -1.f); }
+
+uint16_t oct_u16(float v) { return uint16_t(std::lround((std::clamp(v, -1.f, 1.f) * 0.5 + 0.5) * 65535.0)); }
+}  // namespace
+
+void encode_lobe(const Lobe &l, unsigned char *o, size_t index) {
+    const float kappa = float(l.kappa);
+    if (!std::isfinite(kappa) || kappa < 0)
+        fail("cannot write Gaussian %zu: lobe concentration is negative or not finite", index);
+    const double n1 = std::fabs(l.mu.x) + std::fabs(l.mu.y) + std::fabs(l.mu.z);
+    const glm::dvec3 p = n1 > 0 ? l.mu / n1 : glm::dvec3(0, 0, 1);
+    float x = float(p.x), y = float(p.y);
+    if (p.z < 0) {
+        const float fx = fold(x, y), fy = fold(y, x);
+        x = fx;
+        y = fy;
+    }
+    le::put_f32(o, kappa);
+    le::put_u16(o + 4, oct_u16(x));
+    le::put_u16(o + 6, oct_u16(y));
+}
+
+Lobe decode_lobe(const unsigned char *b, uint64_t index, const std::string &what, const char *noun) {
+    const float kappa = le::get_f32(b);
+    if (!std::isfinite(kappa) || kappa < 0)
+        throw FormatError(Fault::Record,
+                          what + strprintf(": %s %llu: lobe concentration is negative or not finite", noun,
+                                           (unsigned long long)index));
+    float x = float(le::get_u16(b + 4) / 65535.0 * 2 - 1), y = float(le::get_u16(b + 6) / 65535.0 * 2 - 1);
+    const float z = 1 - std::fabs(x) - std::fabs(y);
+    if (z < 0) {
+        const float fx = fold(x, y), fy = fold(y, x);
+        x = fx;
+        y = fy;
+    }
+    Lobe l;
+    l.mu = glm::normalize(glm::dvec3(x, y, z));
+    l.kappa = kappa;
+    return l;
+}
+
 Gmm read_gmm(InputStream &in, UnitHeader *header) {
-    UnitHeader h = read_unit_header(in, FileKind::Gmm, kGaussianRecordBytes, in.name());
+    UnitHeader h = read_unit_header(in, FileKind::Gmm, kGaussianBytes, in.name());
     if (header) *header = h;
     Gmm gmm;
     gmm.meta = h.meta;
+    // A 1.0 file's records end before the lobe: its components keep the isotropic lobe.
+    const bool lobes = h.record_bytes >= kGaussianRecordBytes;
     read_unit_records(in, h, in.name(), [&](uint64_t i, const unsigned char *rec) {
         gmm.components.push_back(decode_gaussian(rec, i, in.name()));
+        if (lobes) gmm.components.back().lobe = decode_lobe(rec + kGaussianBytes, i, in.name());
     });
     if (!in.at_eof())
         throw FormatError(Fault::Header, in.name() + ": unexpected data after the end of the GMM");
@@ -69,12 +117,15 @@ Gmm read_gmm(const std::string &path) {
 void write_gmm(const std::string &path, const Gmm &gmm, bool force) {
     UnitHeader h;
     h.kind = FileKind::Gmm;
+    h.minor = kGmmMinor;
     h.record_bytes = kGaussianRecordBytes;
     h.record_count = gmm.components.size();
     h.meta = gmm.meta;
     std::vector<unsigned char> buf(gmm.components.size() * kGaussianRecordBytes);
-    for (size_t i = 0; i < gmm.components.size(); ++i)
+    for (size_t i = 0; i < gmm.components.size(); ++i) {
         encode_gaussian(gmm.components[i], &buf[i * kGaussianRecordBytes], i);
+        encode_lobe(gmm.components[i].lobe, &buf[i * kGaussianRecordBytes + kGaussianBytes], i);
+    }
     OutputFile out(path, force);
     write_unit(out, h, buf.data(), buf.size());
     out.commit();

@@ -1,11 +1,13 @@
 // The GMM format (formats/gmm.md): k Gaussians, each with RGB power [W], mean, symmetric
-// covariance and scalar EM weight; 52 bytes a component, so 4096 fit in 213 KB.
+// covariance, scalar EM weight and (version 1.1) a vMF lobe of its photons' incident
+// directions; 60 bytes a component, so 4096 fit in 246 KB.
 #pragma once
 #include <string>
 #include <vector>
 
 #include "io/format_common.h"
 #include "util/linalg.h"
+#include "util/vmf.h"
 
 namespace vp {
 
@@ -14,6 +16,7 @@ struct Gaussian {
     glm::dvec3 mean{0.0};
     Sym3 cov;
     double weight = 0;  // EM mixing weight pi_s (sums to 1 over a fitted model)
+    Lobe lobe;          // incident directions of its photons (kappa 0: unknown, isotropic)
 };
 
 struct Gmm {
@@ -21,13 +24,23 @@ struct Gmm {
     std::vector<Gaussian> components;
 };
 
-constexpr uint32_t kGaussianRecordBytes = 52;
+// Version 1.0 records end at the weight (52 bytes); 1.1 appends the lobe (formats/gmm.md).
+constexpr uint32_t kGaussianBytes = 52;
+constexpr uint32_t kLobeBytes = 8;
+constexpr uint32_t kGaussianRecordBytes = kGaussianBytes + kLobeBytes;
+constexpr uint16_t kGmmMinor = 1;
 
-// Encodes in float32. Throws Error if the rounded covariance is not positive definite or a
-// value is not finite: a writer must never produce a file its own reader rejects.
+// The 52 bytes up to the weight, in float32. Throws Error if the rounded covariance is not
+// positive definite or a value is not finite: a writer must never produce a file its own
+// reader rejects.
 void encode_gaussian(const Gaussian &g, unsigned char *out, size_t index);
 Gaussian decode_gaussian(const unsigned char *in, uint64_t index, const std::string &what,
                          const char *noun = "component");
+// The 8 lobe bytes: concentration (f32) and mean direction (octahedral u16 pair, about
+// 5e-5 rad apart). Throws Error on a negative or non-finite concentration.
+void encode_lobe(const Lobe &l, unsigned char *out, size_t index);
+Lobe decode_lobe(const unsigned char *in, uint64_t index, const std::string &what,
+                 const char *noun = "component");
 
 Gmm read_gmm(const std::string &path);
 Gmm read_gmm(InputStream &in, UnitHeader *header = nullptr);

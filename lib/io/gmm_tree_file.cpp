@@ -14,11 +14,13 @@ void encode_node(const TreeNode &n, unsigned char *o, size_t index) {
     le::put_u32(o + 76, n.left);
     le::put_u32(o + 80, n.right);
     le::put_u32(o + 84, n.parent);
+    encode_lobe(n.g.lobe, o + kTreeNodeBytes10, index);
 }
 
-TreeNode decode_node(const unsigned char *b, uint64_t index, const std::string &what) {
+TreeNode decode_node(const unsigned char *b, uint64_t index, const std::string &what, bool lobe) {
     TreeNode n;
     n.g = decode_gaussian(b, index, what, "node");
+    if (lobe) n.g.lobe = decode_lobe(b + kTreeNodeBytes10, index, what, "node");
     float box[6];
     for (int i = 0; i < 6; ++i) box[i] = le::get_f32(b + 52 + 4 * i);
     if (!all_finite(box, 6))
@@ -76,7 +78,7 @@ void check_tree_structure(const GmmTree &t, const std::string &what) {
 }
 
 GmmTree read_gmm_tree(InputStream &in, UnitHeader *header) {
-    UnitHeader h = read_unit_header(in, FileKind::GmmTree, kTreeNodeRecordBytes, in.name());
+    UnitHeader h = read_unit_header(in, FileKind::GmmTree, kTreeNodeBytes10, in.name());
     if (header) *header = h;
     if (h.aux > h.record_count || h.aux > 0xFFFFFFFFull)
         throw FormatError(
@@ -86,8 +88,10 @@ GmmTree read_gmm_tree(InputStream &in, UnitHeader *header) {
     GmmTree t;
     t.meta = h.meta;
     t.leaf_count = uint32_t(h.aux);
+    // A 1.0 file's nodes end before the lobe: their Gaussians keep the isotropic lobe.
+    const bool lobes = h.record_bytes >= kTreeNodeRecordBytes;
     read_unit_records(in, h, in.name(), [&](uint64_t i, const unsigned char *rec) {
-        t.nodes.push_back(decode_node(rec, i, in.name()));
+        t.nodes.push_back(decode_node(rec, i, in.name(), lobes));
     });
     if (!in.at_eof())
         throw FormatError(Fault::Header, in.name() + ": unexpected data after the end of the tree");
@@ -104,6 +108,7 @@ void write_gmm_tree(const std::string &path, const GmmTree &t, bool force) {
     check_tree_structure(t, path);
     UnitHeader h;
     h.kind = FileKind::GmmTree;
+    h.minor = kGmmMinor;
     h.record_bytes = kTreeNodeRecordBytes;
     h.record_count = t.nodes.size();
     h.aux = t.leaf_count;

@@ -9,19 +9,28 @@
 
 namespace vp {
 
-namespace {}  // namespace
-
 PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index) {
     PreparedGaussian p;
     if (!p.rg.prepare(g.mean, g.cov)) fail("component %zu: covariance is not positive definite", index);
     p.power = g.power;
+    p.lobe_mu = g.lobe.mu;
+    p.lobe_row = PhaseLobeTable::row(g.lobe.kappa);
     return p;
 }
 
-glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s) {
+glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s,
+                                     const PhaseLobeTable *phase) {
     RayQuadratic q = ray_quadratic(g.rg, s.o, s.d);
-    return kIsotropicPhase * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
+    // Isotropic media skip the lobe altogether, so their renders stay what they were.
+    const double f = s.g == 0 ? kIsotropicPhase : phase->eval_row(-glm::dot(g.lobe_mu, s.d), g.lobe_row);
+    return f * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
 }
+
+namespace {
+const PhaseLobeTable *segment_phase(const MediumSegment &s) {
+    return s.g == 0 ? nullptr : &phase_lobe_table(s.g);
+}
+}  // namespace
 
 BruteForceGmm::BruteForceGmm(const std::vector<Gaussian> &components, std::string name)
     : name_(std::move(name)) {
@@ -31,7 +40,8 @@ BruteForceGmm::BruteForceGmm(const std::vector<Gaussian> &components, std::strin
 
 glm::dvec3 BruteForceGmm::radiance(const MediumSegment &s, EstimatorStats &stats) const {
     glm::dvec3 l(0.0);
-    for (const auto &g : g_) l += gaussian_segment_radiance(g, s);
+    const PhaseLobeTable *phase = segment_phase(s);
+    for (const auto &g : g_) l += gaussian_segment_radiance(g, s, phase);
     stats.integrals += g_.size();
     return l;
 }
@@ -67,6 +77,7 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
 glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
     glm::dvec3 l(0.0);
     if (nodes_.empty()) return l;
+    const PhaseLobeTable *phase = segment_phase(s);
     thread_local std::vector<uint32_t> stack;
     stack.clear();
     stack.push_back(uint32_t(nodes_.size() - 1));
@@ -110,7 +121,7 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
         }
         if (!accept) accept = double(tn) > t_tau;
         if (accept) {
-            l += gaussian_segment_radiance(gauss_[id], s);
+            l += gaussian_segment_radiance(gauss_[id], s, phase);
             ++stats.integrals;
         } else {
             stack.push_back(n.right);

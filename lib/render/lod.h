@@ -9,6 +9,7 @@
 #include "io/gmm_file.h"
 #include "io/gmm_tree_file.h"
 #include "tree/integrals.h"
+#include "render/phase_lobe.h"
 #include "render/volume_estimator.h"
 
 namespace vp {
@@ -21,16 +22,21 @@ struct LodOptions {
     double pixel_solid_angle = 0;  // from the camera (0 disables criterion 2)
 };
 
-// Power-weighted Gaussian prepared for integration.
+// Power-weighted Gaussian prepared for integration, with its lobe for anisotropic media.
 struct PreparedGaussian {
     RayGaussian rg;
     glm::dvec3 power{0.0};
+    glm::dvec3 lobe_mu{0.0, 0.0, 1.0};
+    double lobe_row = 0;  // PhaseLobeTable::row(kappa)
 };
 // Throws Error naming the component if a covariance is not positive definite.
 PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index);
 
-// f * c_s * I_s over a segment for one Gaussian (isotropic phase f = 1/4pi).
-glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s);
+// f * c_s * I_s over a segment for one Gaussian. f is the isotropic 1/4pi when the medium is
+// (s.g = 0, and `phase` is then unused), else the HG phase function averaged over the
+// Gaussian's lobe toward the eye, from phase = phase_lobe_table(s.g).
+glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s,
+                                     const PhaseLobeTable *phase = nullptr);
 
 class BruteForceGmm : public VolumeEstimator {
 public:

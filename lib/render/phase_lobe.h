@@ -1,0 +1,41 @@
+// The Henyey-Greenstein phase function averaged over a von Mises-Fisher lobe of incident
+// directions (docs/method.md §2.3):
+//
+//   F(g, kappa, c) = ∫ hg(g, w . v) vMF(w; mu, kappa) dw,   c = mu . v,
+//
+// what one Gaussian of photons with that lobe scatters toward the direction of travel v (for
+// an eye ray of direction d, v = -d). It depends on mu and v only through c. A table per g
+// holds log F on a grid bilinear in x = ((1 - c) / 2)^(1/4), which crowds the nodes into the
+// forward peak, and y = sqrt(kappa) / (1 + sqrt(kappa)), uniform in the lobe's angular width;
+// y = 1 (a delta lobe) is hg itself. Entries come from the Funk-Hecke series (exact up to a
+// truncation below 1e-12), which tests check against quadrature over the sphere.
+#pragma once
+#include <vector>
+
+namespace vp {
+
+// The exact value by the Funk-Hecke (Legendre) series: hg has coefficients g^l, the lobe
+// I_{l+1/2}(kappa) / I_{1/2}(kappa). kappa = infinity gives hg(g, c).
+double phase_lobe_series(double g, double kappa, double cos_theta);
+
+class PhaseLobeTable {
+public:
+    static constexpr int kCosCells = 256;
+    static constexpr int kKappaCells = 128;
+    explicit PhaseLobeTable(double g);
+    double g() const { return g_; }
+    // The table's row coordinate of a concentration, y * kKappaCells (kept per Gaussian).
+    static double row(double kappa);
+    // F at the cosine between the lobe's mean direction and the direction of travel out.
+    double eval_row(double cos_theta, double row) const;
+    double eval(double cos_theta, double kappa) const { return eval_row(cos_theta, row(kappa)); }
+
+private:
+    double g_;
+    std::vector<double> log_f_;  // (kKappaCells + 1) rows of kCosCells + 1
+};
+
+// One table per g, built on first use (milliseconds) and kept; thread-safe.
+const PhaseLobeTable &phase_lobe_table(double g);
+
+}  // namespace vp

@@ -1,0 +1,113 @@
+#include "render/phase_lobe.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "util/vmf.h"
+#include "scene/medium.h"
+
+using namespace vp;
+
+namespace {
+// F(g, kappa, c) by quadrature over the sphere, independent of the series: the incident
+// direction's polar cosine t about mu drawn by inverting the vMF's CDF at midpoints u (so the
+// lobe's weight is uniform in u), the azimuth of hg about mu in closed form (Gradshteyn 2.575:
+// ∫_0^pi (a - b cos phi)^{-3/2} dphi = 2 E(k) / ((a - b) sqrt(a + b)), k^2 = 2b / (a + b)).
+double quadrature(double g, double kappa, double c, int n = 20000) {
+    const double sc = std::sqrt(std::max(0.0, 1 - c * c));
+    double sum = 0;
+    for (int i = 0; i < n; ++i) {
+        // u = s^2 (3 - 2s) flattens the square-root ends of sin(t) so the midpoint rule converges.
+        const double sm = (i + 0.5) / n, u = sm * sm * (3 - 2 * sm), du = 6 * sm * (1 - sm);
+        const double t = kappa > 0 ? 1 + std::log1p((1 - u) * std::expm1(-2 * kappa)) / kappa : 2 * u - 1;
+        const double st = std::sqrt(std::max(0.0, 1 - t * t));
+        const double a = 1 + g * g - 2 * g * t * c, b = std::fabs(2 * g * st * sc);
+        const double k = a + b > 0 ? std::sqrt(2 * b / (a + b)) : 0.0;
+        const double mean_phi =
+            2 * std::comp_ellint_2(std::min(k, 1.0)) / ((a - b) * std::sqrt(a + b)) / M_PI;
+        sum += kIsotropicPhase * (1 - g * g) * mean_phi * du;
+    }
+    return sum / n;
+}
+
+// The same by a plain 2D midpoint rule over (t, phi), to check the closed-form azimuth.
+double brute_quadrature(double g, double kappa, double c, int n) {
+    const double sc = std::sqrt(1 - c * c);
+    double sum = 0;
+    for (int i = 0; i < n; ++i) {
+        const double u = (i + 0.5) / n;
+        const double t = 1 + std::log1p((1 - u) * std::expm1(-2 * kappa)) / kappa;
+        const double st = std::sqrt(std::max(0.0, 1 - t * t));
+        for (int j = 0; j < n; ++j) {
+            const double phi = M_PI * (j + 0.5) / n;
+            sum += hg_phase(g, t * c + st * sc * std::cos(phi));
+        }
+    }
+    return sum / (double(n) * n);
+}
+}  // namespace
+
+TEST(PhaseLobe, QuadratureAzimuthMatchesTwoDimensionalSum) {
+    EXPECT_NEAR(quadrature(0.7, 3, 0.3), brute_quadrature(0.7, 3, 0.3, 2000), 1e-4 * quadrature(0.7, 3, 0.3));
+}
+
+TEST(PhaseLobe, SeriesMatchesQuadratureOverTheSphere) {
+    for (double g : {0.0, 0.5, 0.9, -0.5})
+        for (double kappa : {0.0, 1.0, 10.0, 100.0})
+            for (double c : {-1.0, -0.6, 0.0, 0.5, 0.9, 0.99, 1.0}) {
+                const double q = quadrature(g, kappa, c);
+                EXPECT_NEAR(phase_lobe_series(g, kappa, c), q, 1e-6 * q) << g << " " << kappa << " " << c;
+            }
+}
+
+// The table's accuracy (docs/method.md §2.3 quotes the numbers printed here): bilinear in its
+// coordinates against the exact value, densely between the nodes.
+TEST(PhaseLobe, TableMatchesQuadratureWithinStatedError) {
+    double worst_all = 0;
+    for (double g : {0.0, 0.5, 0.9}) {
+        const PhaseLobeTable &t = phase_lobe_table(g);
+        for (double kappa : {0.0, 1.0, 10.0, 100.0}) {
+            double worst = 0;
+            for (int i = 0; i <= 400; ++i) {
+                const double x = (i + 0.37) / 401.0, c = 1 - 2 * std::pow(x, 4);
+                const double exact = phase_lobe_series(g, kappa, c);
+                worst = std::max(worst, std::fabs(t.eval(c, kappa) / exact - 1));
+            }
+            // Quadrature at a few of the points, so the table is tied to the sphere integral.
+            for (double c : {-0.5, 0.5, 0.95})
+                EXPECT_NEAR(t.eval(c, kappa), quadrature(g, kappa, c), 2e-3 * quadrature(g, kappa, c));
+            std::printf("g %.1f kappa %5.1f: max relative error %.2e\n", g, kappa, worst);
+            worst_all = std::max(worst_all, worst);
+            EXPECT_LT(worst, 2e-3) << g << " " << kappa;
+        }
+    }
+    std::printf("max relative error of the table: %.2e\n", worst_all);
+}
+
+TEST(PhaseLobe, LimitsAreIsotropicAndTheBarePhaseFunction) {
+    // A uniform lobe scatters isotropically whatever g; a delta lobe is hg itself.
+    const PhaseLobeTable &t = phase_lobe_table(0.8);
+    for (double c : {-1.0, 0.0, 0.7, 1.0}) {
+        EXPECT_NEAR(t.eval(c, 0), kIsotropicPhase, 1e-12);
+        EXPECT_NEAR(t.eval(c, INFINITY), hg_phase(0.8, c), 1e-4 * hg_phase(0.8, c));
+    }
+    // Energy: the averaged phase function still integrates to one over the sphere.
+    for (double kappa : {0.5, 5.0, 50.0}) {
+        double sum = 0;
+        const int n = 20000;
+        for (int i = 0; i < n; ++i) sum += 2 * M_PI * (2.0 / n) * t.eval(-1 + 2 * (i + 0.5) / n, kappa);
+        EXPECT_NEAR(sum, 1.0, 2e-3) << kappa;
+    }
+}
+
+TEST(Vmf, KappaInvertsTheMeanResultantLength) {
+    for (double k : {1e-4, 0.01, 0.5, 1.0, 3.0, 10.0, 100.0, 1e4}) {
+        const double r = vmf_mean_resultant(k);
+        EXPECT_NEAR(vmf_kappa(r), k, 1e-7 * k) << k;
+    }
+    EXPECT_EQ(vmf_kappa(0), 0);
+    EXPECT_EQ(vmf_kappa(1), kMaxLobeKappa);
+    EXPECT_NEAR(vmf_mean_resultant(2.0), 1 / std::tanh(2.0) - 0.5, 1e-15);
+}
