@@ -20,6 +20,7 @@ void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const 
     ++n;
     phi += rgb;
     D += dir * w;
+    DD += Sym3::outer(dir) * w;
 }
 
 CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
@@ -31,6 +32,7 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     r.n = a.n + b.n;
     r.phi = a.phi + b.phi;
     r.D = a.D + b.D;
+    r.DD = a.DD + b.DD;
     if (r.W > 0) {
         glm::dvec3 d = a.m - b.m;
         r.m = (a.m * a.W + b.m * b.W) / r.W;
@@ -49,6 +51,7 @@ CellStats direct_stats(const WeightedPoint *p, size_t n) {
         sum += glm::dvec3(p[i].pos) * w;
         s.phi += glm::dvec3(p[i].phi);
         s.D += glm::dvec3(p[i].dir) * w;
+        s.DD += Sym3::outer(glm::dvec3(p[i].dir)) * w;
     }
     s.n = n;
     if (s.W <= 0) return s;

@@ -34,7 +34,8 @@ struct CellStats {
     glm::dvec3 m{0.0};    // weighted mean
     Sym3 M2;              // Σ w (x − m)(x − m)ᵀ
     glm::dvec3 phi{0.0};  // Σ RGB power
-    glm::dvec3 D{0.0};    // Σ w d over the unit incident directions: the lobe's statistic
+    glm::dvec3 D{0.0};    // Σ w d over the unit incident directions: the lobe's statistics
+    Sym3 DD;              // Σ w d dᵀ
 
     double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W

@@ -26,7 +26,8 @@ struct Acc {
     glm::dvec3 S1{0.0};
     Sym3 S2;
     glm::dvec3 phi{0.0};
-    glm::dvec3 D{0.0};  // Σ responsibility × w d: the lobe's resultant
+    glm::dvec3 D{0.0};  // Σ responsibility × w d, and × w d dᵀ: the lobe's moments
+    Sym3 DD;
 };
 
 struct ChunkOut {
@@ -238,6 +239,7 @@ double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::
         a.S1 += d * r0;
         a.S2 += (q.cov + Sym3::outer(d)) * r0;
         a.D += lobe_resultant(q.lobe) * r0;
+        a.DD += lobe_second_moment(q.lobe) * r0;
         added += r0;
     }
     return added;
@@ -443,7 +445,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         const size_t nc = cand.size();
         const double W = st.W;
         const glm::dvec3 m = st.m, phi = st.phi, D = st.D;
-        const Sym3 M = st.M2;
+        const Sym3 M = st.M2, DD = st.DD;
         const EvalTerm *ev = mix.eval.data();
         Acc *dense = sc.dense.data();
         uint8_t *mark = sc.mark.data();
@@ -469,6 +471,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             a.S2.zz += q * M.zz + u.z * d.z;
             a.phi += phi * q;
             a.D += D * q;
+            a.DD += DD * q;
             ++pairs;
         }
     }
@@ -497,6 +500,7 @@ IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> 
             a.S2 += e.second.S2;
             a.phi += e.second.phi;
             a.D += e.second.D;
+            a.DD += e.second.DD;
         }
     }
     return st;
@@ -540,7 +544,7 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
             regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor, opt.max_condition);
         g.weight = a.R / W_norm;
         g.power = flux[s];
-        g.lobe = lobe_from_sums(a.R, a.D);
+        g.lobe = lobe_from_sums(a.R, a.D, a.DD);
         g.alive = true;
     }
     st.dead = dead.size();

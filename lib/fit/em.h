@@ -32,7 +32,7 @@ struct EmComponent {
     Sym3 cov = Sym3::identity();
     double weight = 0;      // π_s
     glm::dvec3 power{0.0};  // RGB flux [W] from the last M-step's responsibilities
-    Lobe lobe;              // incident directions, from the responsibilities' Σ w d (cells' D)
+    Lobe lobe;              // incident directions, from the responsibilities' Σ w d, Σ w d dᵀ
     bool alive = true;
     // Derived by Mixture::prepare().
     Sym3 prec;

@@ -7,6 +7,7 @@
 
 #include "fit/fit.h"
 #include "fit/test_mixture.h"
+#include "util/sampling.h"
 
 namespace vp {
 namespace {
@@ -161,6 +162,48 @@ TEST(Em, OnePhotonPerCellEqualsPlainEm) {
         for (int i = 0; i < 6; ++i) EXPECT_NEAR(mix.c[s].cov.data()[i], ref[s].cov.data()[i], 1e-9);
         EXPECT_NEAR(mix.c[s].weight, ref[s].weight, 1e-11);
     }
+}
+
+// A direction from a vMF lobe: the polar cosine by inverting its CDF, the azimuth uniform.
+glm::dvec3 sample_vmf(const Lobe &l, test::MixtureSampler &rng) {
+    const double u = rng.uniform(), phi = 2 * M_PI * rng.uniform();
+    const double t = 1 + std::log1p((1 - u) * std::expm1(-2 * l.kappa)) / l.kappa;
+    const double st = std::sqrt(std::max(0.0, 1 - t * t));
+    return Frame(l.mu).to_world({st * std::cos(phi), st * std::sin(phi), t});
+}
+
+TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
+    // Three well separated clusters, each with its own lobe of incident directions.
+    Truth t = three_clusters();
+    for (auto &m : t.mean) m *= 6.0;
+    const Lobe truth[3] = {{glm::normalize(glm::dvec3(1, 0, 0)), 2.0},
+                           {glm::normalize(glm::dvec3(0, -1, 1)), 12.0},
+                           {glm::normalize(glm::dvec3(-1, 2, -2)), 60.0}};
+    test::MixtureSampler rng(17);
+    std::vector<WeightedPoint> p(60000);
+    for (auto &x : p) {
+        size_t s;
+        x.pos = glm::vec3(rng.draw(t, s));
+        x.w = float(0.5 + rng.uniform());
+        x.phi = glm::vec3(x.w);
+        x.dir = glm::vec3(sample_vmf(truth[s], rng));
+    }
+    CellTree tree;
+    tree.build(std::move(p));
+    Mixture mix = start_mixture(t, 0.3);
+    EmOptions opt = exact_options();
+    mix.prepare(opt);
+    for (int it = 0; it < 20; ++it) em_iteration(tree, all_leaves(tree), mix, 1.0, opt);
+    for (size_t s = 0; s < 3; ++s) {
+        // About 20000 photons a lobe: kappa within a few percent, mu within a degree.
+        EXPECT_NEAR(mix.c[s].lobe.kappa, truth[s].kappa, 0.05 * truth[s].kappa) << s;
+        EXPECT_GT(glm::dot(mix.c[s].lobe.mu, truth[s].mu), std::cos(M_PI / 180)) << s;
+        EXPECT_GT(mix.c[s].lobe.alpha, 0.95) << s;
+    }
+    // The files keep them.
+    std::vector<Gaussian> g = mix.to_gaussians();
+    EXPECT_EQ(g[2].lobe, mix.c[2].lobe);
+    EXPECT_EQ(Mixture::from_gaussians(g).c[1].lobe, mix.c[1].lobe);
 }
 
 TEST(Em, BoundNeverDecreasesOnAFixedCutAndStaysBelowTheLogLikelihood) {

@@ -63,6 +63,7 @@ Gaussian random_gaussian(std::mt19937_64 &rng) {
     g.weight = pos(rng);
     g.lobe.mu = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
     g.lobe.kappa = pos(rng) * 100;
+    g.lobe.alpha = pos(rng);
     return g;
 }
 
@@ -365,6 +366,7 @@ TEST(GmmFile, RoundTripIsExactInFloat32AndSmall) {
         EXPECT_EQ(float(a.weight), float(b.weight));
         EXPECT_EQ(float(a.lobe.kappa), b.lobe.kappa);
         EXPECT_LT(angle(a.lobe.mu, b.lobe.mu), 1e-4) << i;
+        EXPECT_NEAR(a.lobe.alpha, b.lobe.alpha, 1e-5) << i;
     }
     EXPECT_EQ(back.meta.get("photons_fitted").value_or(""), "1000000");
     EXPECT_LE(slurp(p).size(), 256u * 1024u) << "4096 components must fit in 256 KB";
@@ -383,7 +385,7 @@ TEST(GmmFile, LobeDirectionsSurviveEveryOctant) {
         Gaussian c;
         c.weight = 1;
         c.cov = Sym3::identity();
-        c.lobe = {d, 5};
+        c.lobe = {d, 5, 0.5};
         g.components.push_back(c);
     }
     write_gmm(temp_path("dirs.gmm"), g);
@@ -470,6 +472,8 @@ TEST(GmmFile, LaterMinorVersionsFieldsAreSkippedAndBadLobesRejected) {
     Gmm w;
     w.components.push_back(g.components[0]);
     w.components[0].lobe.kappa = -2;
+    EXPECT_THROW(write_gmm(temp_path("bad-w.gmm"), w), Error);
+    w.components[0].lobe = {glm::dvec3(1, 0, 0), 2, 1.5};
     EXPECT_THROW(write_gmm(temp_path("bad-w.gmm"), w), Error);
 }
 

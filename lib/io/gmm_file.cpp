@@ -61,6 +61,8 @@ void encode_lobe(const Lobe &l, unsigned char *o, size_t index) {
     const float kappa = float(l.kappa);
     if (!std::isfinite(kappa) || kappa < 0)
         fail("cannot write Gaussian %zu: lobe concentration is negative or not finite", index);
+    if (!(l.alpha >= 0 && l.alpha <= 1))
+        fail("cannot write Gaussian %zu: lobe weight is not in [0, 1]", index);
     const double n1 = std::fabs(l.mu.x) + std::fabs(l.mu.y) + std::fabs(l.mu.z);
     const glm::dvec3 p = n1 > 0 ? l.mu / n1 : glm::dvec3(0, 0, 1);
     float x = float(p.x), y = float(p.y);
@@ -72,6 +74,7 @@ void encode_lobe(const Lobe &l, unsigned char *o, size_t index) {
     le::put_f32(o, kappa);
     le::put_u16(o + 4, oct_u16(x));
     le::put_u16(o + 6, oct_u16(y));
+    le::put_u16(o + 8, uint16_t(std::lround(l.alpha * 65535.0)));
 }
 
 Lobe decode_lobe(const unsigned char *b, uint64_t index, const std::string &what, const char *noun) {
@@ -90,6 +93,7 @@ Lobe decode_lobe(const unsigned char *b, uint64_t index, const std::string &what
     Lobe l;
     l.mu = glm::normalize(glm::dvec3(x, y, z));
     l.kappa = kappa;
+    l.alpha = le::get_u16(b + 8) / 65535.0;
     return l;
 }
 

@@ -1,6 +1,6 @@
 // The GMM format (formats/gmm.md): k Gaussians, each with RGB power [W], mean, symmetric
 // covariance, scalar EM weight and (version 1.1) a vMF lobe of its photons' incident
-// directions; 60 bytes a component, so 4096 fit in 246 KB.
+// directions; 62 bytes a component, so 4096 fit in 254 KB.
 #pragma once
 #include <string>
 #include <vector>
@@ -26,7 +26,7 @@ struct Gmm {
 
 // Version 1.0 records end at the weight (52 bytes); 1.1 appends the lobe (formats/gmm.md).
 constexpr uint32_t kGaussianBytes = 52;
-constexpr uint32_t kLobeBytes = 8;
+constexpr uint32_t kLobeBytes = 10;
 constexpr uint32_t kGaussianRecordBytes = kGaussianBytes + kLobeBytes;
 constexpr uint16_t kGmmMinor = 1;
 
@@ -36,8 +36,9 @@ constexpr uint16_t kGmmMinor = 1;
 void encode_gaussian(const Gaussian &g, unsigned char *out, size_t index);
 Gaussian decode_gaussian(const unsigned char *in, uint64_t index, const std::string &what,
                          const char *noun = "component");
-// The 8 lobe bytes: concentration (f32) and mean direction (octahedral u16 pair, about
-// 5e-5 rad apart). Throws Error on a negative or non-finite concentration.
+// The 10 lobe bytes: concentration (f32), mean direction (octahedral u16 pair, about 5e-5
+// rad apart) and the vMF part's weight (u16 / 65535). Throws Error on a negative or
+// non-finite concentration or a weight outside [0, 1].
 void encode_lobe(const Lobe &l, unsigned char *out, size_t index);
 Lobe decode_lobe(const unsigned char *in, uint64_t index, const std::string &what,
                  const char *noun = "component");

@@ -12,6 +12,7 @@ void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
     switch (f.kind) {
     case FileKind::GmmTree:
         r.count = f.tree.leaf_count;
+        for (const TreeNode &n : f.tree.nodes) r.lobes |= n.g.lobe.kappa > 0;
         if (cfg.lod.enabled) {
             r.estimator = std::make_unique<LodTree>(f.tree, cfg.lod);
         } else {
@@ -21,6 +22,7 @@ void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
         break;
     case FileKind::Gmm:
         r.count = f.gmm.components.size();
+        for (const Gaussian &g : f.gmm.components) r.lobes |= g.lobe.kappa > 0;
         r.estimator = std::make_unique<BruteForceGmm>(f.gmm.components);
         break;
     case FileKind::Beams: {

@@ -24,6 +24,7 @@ struct LoadedEstimator {
     FileKind kind = FileKind::Unknown;
     Metadata meta;               // the input's metadata (provenance chain included)
     size_t count = 0;            // Gaussians (leaves), volume photons or beams
+    bool lobes = false;          // some Gaussian has a directional lobe (kappa > 0)
     double load_seconds = 0;     // reading the file
     double prepare_seconds = 0;  // BRE radii and BVH, or preparing the Gaussians
 };

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 
+#include "util/sampling.h"
 #include "util/vmf.h"
 #include "scene/medium.h"
 
@@ -100,6 +102,43 @@ TEST(PhaseLobe, LimitsAreIsotropicAndTheBarePhaseFunction) {
         for (int i = 0; i < n; ++i) sum += 2 * M_PI * (2.0 / n) * t.eval(-1 + 2 * (i + 0.5) / n, kappa);
         EXPECT_NEAR(sum, 1.0, 2e-3) << kappa;
     }
+}
+
+TEST(Vmf, LobeFromSumsRecoversAVmfAndADeltaOnAUniformBase) {
+    std::mt19937_64 rng(4);
+    std::uniform_real_distribution<double> u(0, 1);
+    const glm::dvec3 mu = glm::normalize(glm::dvec3(1, 2, -2));
+    for (double kappa : {1.0, 10.0, 100.0}) {
+        double W = 0;
+        glm::dvec3 D(0.0);
+        Sym3 DD;
+        for (int i = 0; i < 200000; ++i) {
+            const double v = u(rng), phi = 2 * M_PI * u(rng);
+            const double t = 1 + std::log1p((1 - v) * std::expm1(-2 * kappa)) / kappa;
+            const double st = std::sqrt(std::max(0.0, 1 - t * t));
+            const glm::dvec3 d = Frame(mu).to_world({st * std::cos(phi), st * std::sin(phi), t});
+            W += 1;
+            D += d;
+            DD += Sym3::outer(d);
+        }
+        const Lobe l = lobe_from_sums(W, D, DD);
+        EXPECT_NEAR(l.kappa, kappa, 0.03 * kappa) << kappa;
+        EXPECT_GT(l.alpha, 0.97) << kappa;
+        EXPECT_GT(glm::dot(l.mu, mu), std::cos(0.01)) << kappa;
+    }
+    // 40 % of the directions exactly along mu, the rest uniform: a delta of weight 0.4.
+    double W = 0;
+    glm::dvec3 D(0.0);
+    Sym3 DD;
+    for (int i = 0; i < 200000; ++i) {
+        const glm::dvec3 d = u(rng) < 0.4 ? mu : sample_sphere(u(rng), u(rng));
+        W += 1;
+        D += d;
+        DD += Sym3::outer(d);
+    }
+    const Lobe l = lobe_from_sums(W, D, DD);
+    EXPECT_NEAR(l.alpha, 0.4, 0.01);
+    EXPECT_GT(l.kappa, 300);
 }
 
 TEST(Vmf, KappaInvertsTheMeanResultantLength) {

@@ -85,9 +85,10 @@ Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b) {
     m.mean = fa * a.mean + fb * b.mean;
     glm::dvec3 d = a.mean - b.mean;
     m.cov = a.cov * fa + b.cov * fb + Sym3::outer(d) * (fa * fb);
-    // Lobes merge by their first moment too: the weighted mean resultant vector, whose length
-    // shrinks where the two mean directions disagree (docs/method.md §2.3).
-    m.lobe = lobe_from_sums(1.0, fa * lobe_resultant(a.lobe) + fb * lobe_resultant(b.lobe));
+    // Lobes merge by their first two moments too (docs/method.md §2.3): the mean resultant
+    // shrinks where the two mean directions disagree.
+    m.lobe = lobe_from_sums(1.0, fa * lobe_resultant(a.lobe) + fb * lobe_resultant(b.lobe),
+                            lobe_second_moment(a.lobe) * fa + lobe_second_moment(b.lobe) * fb);
     return m;
 }
 

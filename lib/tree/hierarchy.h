@@ -21,7 +21,7 @@ double merge_weight(const Gaussian &g);
 // Moment-matched merge (Goldberger-Roweis refit of two components): the result has the
 // summed power and EM weight and the mean and covariance of the two-component mixture
 // weighted by the EM weights (by the mean RGB power if both weights are zero), and the lobe
-// of the same weights' mean resultant vector.
+// of the same weights' first two direction moments.
 Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b);
 
 enum class PairCost { SymmetricKl, WeightedKl };  // weighted: times w1 w2 / (w1 + w2), EM weights

@@ -110,6 +110,46 @@ TEST(Hierarchy, EveryNodePreservesPowerAndMomentsOfItsLeaves) {
     EXPECT_LE(st.rounds + 1, st.depth + 1);
 }
 
+TEST(Hierarchy, LobesMergeByTheirMeanResultantVectors) {
+    Gmm gmm = random_gmm(300, 8);
+    std::mt19937_64 rng(8);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (auto &g : gmm.components)
+        g.lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng) + 1.5)), 40 * (u(rng) + 1),
+                  0.5 * (u(rng) + 1)};
+    GmmTree t = build_hierarchy(gmm, HierarchyOptions());
+    // Each node's resultant alpha A(kappa) mu is the EM-weighted mean of its leaves' (exactly:
+    // the lobe keeps the first moment), and its second moment along mu that of its children's
+    // lobes (where it is not clamped to a plain vMF; axial symmetry drops the rest of it).
+    std::vector<glm::dvec3> sum(t.nodes.size());
+    std::vector<double> w(t.nodes.size());
+    for (size_t i = 0; i < t.nodes.size(); ++i) {
+        const TreeNode &n = t.nodes[i];
+        if (n.is_leaf()) {
+            w[i] = n.g.weight;
+            sum[i] = lobe_resultant(n.g.lobe) * w[i];
+        } else {
+            w[i] = w[n.left] + w[n.right];
+            sum[i] = sum[n.left] + sum[n.right];
+            const Sym3 m2 = (lobe_second_moment(t.nodes[n.left].g.lobe) * w[n.left] +
+                             lobe_second_moment(t.nodes[n.right].g.lobe) * w[n.right]) *
+                            (1 / w[i]);
+            if (n.g.lobe.alpha < 1) {
+                EXPECT_NEAR(lobe_second_moment(n.g.lobe).quad(n.g.lobe.mu), m2.quad(n.g.lobe.mu), 1e-9) << i;
+            }
+        }
+        EXPECT_NEAR(glm::length(lobe_resultant(n.g.lobe) - sum[i] / w[i]), 0.0, 1e-9) << i;
+    }
+    // Mixed directions spread the lobe: the root is wider than the average leaf.
+    EXPECT_LT(t.nodes.back().g.lobe.kappa, 10.0);
+    // Two opposite lobes of equal weight leave no preferred direction.
+    Gaussian a = gmm.components[0], b = a;
+    b.lobe.mu = -a.lobe.mu;
+    EXPECT_NEAR(merge_gaussians(a, b).lobe.kappa, 0.0, 1e-9);
+    EXPECT_NEAR(merge_gaussians(a, a).lobe.kappa, a.lobe.kappa, 1e-6 * a.lobe.kappa);
+    EXPECT_NEAR(merge_gaussians(a, a).lobe.alpha, a.lobe.alpha, 1e-6);
+}
+
 TEST(Hierarchy, PairsNearbySimilarGaussiansFirst) {
     // Two tight clusters far apart: the first merges stay inside a cluster.
     Gmm gmm;

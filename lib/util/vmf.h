@@ -1,21 +1,31 @@
-// Von Mises-Fisher lobes on the unit sphere (docs/method.md §2.3): the distribution of the
-// incident directions of a Gaussian's photons, density kappa / (4 pi sinh kappa) *
-// exp(kappa mu . w). Its mean resultant vector E[w] = A(kappa) mu is what sums and merges
-// linearly, so fits and merges keep the resultant and turn it back into (mu, kappa).
+// Direction lobes on the unit sphere (docs/method.md §2.3): the distribution of the incident
+// directions of a Gaussian's photons as a von Mises-Fisher lobe of weight alpha plus a uniform
+// part of weight 1 - alpha,
+//
+//   p(w) = alpha kappa / (4 pi sinh kappa) exp(kappa mu . w) + (1 - alpha) / (4 pi).
+//
+// One vMF alone cannot hold a beam's photons (a delta of unscattered arrivals on a broad
+// multiply-scattered base): fitted to the mean direction only it is too wide at the peak and
+// too thin in the tails. The uniform part lets the lobe match the first two moments, E[w] and
+// E[w wᵀ] projected on mu, which is what fits and merges carry (they add linearly).
 #pragma once
+#include <algorithm>
 #include <cmath>
 
 #include <glm/glm.hpp>
+
+#include "util/linalg.h"
 
 namespace vp {
 
 struct Lobe {
     glm::dvec3 mu{0.0, 0.0, 1.0};  // mean direction of travel (unit)
-    double kappa = 0;              // concentration; 0 is the uniform (isotropic) lobe
-    bool operator==(const Lobe &o) const { return mu == o.mu && kappa == o.kappa; }
+    double kappa = 0;              // concentration of the vMF part; 0: uniform (isotropic)
+    double alpha = 1;              // weight of the vMF part in [0, 1]
+    bool operator==(const Lobe &o) const { return mu == o.mu && kappa == o.kappa && alpha == o.alpha; }
 };
 
-// Mean resultant length A(kappa) = coth kappa - 1/kappa of a vMF lobe on the 2-sphere.
+// Mean resultant length A(kappa) = coth kappa - 1/kappa = E[mu . w] of a vMF lobe.
 inline double vmf_mean_resultant(double kappa) {
     if (!(kappa > 0)) return 0;
     // The series avoids the cancellation of coth - 1/kappa near 0.
@@ -24,13 +34,19 @@ inline double vmf_mean_resultant(double kappa) {
     return 1 / std::tanh(kappa) - 1 / kappa;
 }
 
+// E[P2(mu . w)] = 1 - 3 A(kappa) / kappa of a vMF lobe (P2 the Legendre polynomial).
+inline double vmf_p2(double kappa) {
+    if (!(kappa > 0)) return 0;
+    if (kappa < 1e-2) return kappa * kappa / 15 - 2 * kappa * kappa * kappa * kappa / 315;
+    return 1 - 3 * vmf_mean_resultant(kappa) / kappa;
+}
+
 // Largest concentration a fit or a merge produces: a lobe this narrow (about 0.06 degrees)
 // is a delta to every phase function the renderer tabulates, and it keeps float32 exact.
 constexpr double kMaxLobeKappa = 1e6;
 
 // The concentration whose mean resultant length is r in [0, 1): Banerjee et al.'s estimate
-// r (3 - r^2) / (1 - r^2) refined by Newton steps on A(kappa) = r, so that a lobe turned back
-// into its resultant gives the same r (merges stay exact moment matches).
+// r (3 - r^2) / (1 - r^2) refined by Newton steps on A(kappa) = r.
 inline double vmf_kappa(double r) {
     if (!(r > 0)) return 0;
     if (!(r < 1 - 1 / kMaxLobeKappa)) return kMaxLobeKappa;
@@ -46,18 +62,49 @@ inline double vmf_kappa(double r) {
     return std::min(k, kMaxLobeKappa);
 }
 
-// The lobe of a weighted set of unit directions from their sums: sum_w = sum of weights,
-// sum_d = sum of weight * direction.
-inline Lobe lobe_from_sums(double sum_w, const glm::dvec3 &sum_d) {
+// The lobe with first moment m1 = E[mu . w] and second m2 = E[P2(mu . w)] along mu. The ratio
+// m2 / m1 = P2(kappa) / A(kappa) rises from 0 to 1 with kappa, which bisection inverts; alpha
+// is then m1 / A(kappa). Where that would exceed 1 (directions more spread than any vMF of that
+// mean) the lobe is the plain vMF of the first moment.
+inline Lobe lobe_from_moments(const glm::dvec3 &mu, double m1, double m2) {
     Lobe l;
-    const double len = glm::length(sum_d);
-    if (!(sum_w > 0) || !(len > 0)) return l;
-    l.mu = sum_d / len;
-    l.kappa = vmf_kappa(std::min(len / sum_w, 1.0));
+    if (!(m1 > 0)) return l;
+    l.mu = mu;
+    m1 = std::min(m1, 1.0);
+    const double k1 = vmf_kappa(m1), rho = m2 / m1;
+    if (!(rho > vmf_p2(k1) / m1)) {
+        l.kappa = k1;
+        return l;
+    }
+    double lo = std::log(k1), hi = std::log(kMaxLobeKappa);
+    if (rho >= vmf_p2(kMaxLobeKappa) / vmf_mean_resultant(kMaxLobeKappa)) {
+        lo = hi;
+    } else {
+        for (int i = 0; i < 60; ++i) {
+            const double mid = 0.5 * (lo + hi), k = std::exp(mid);
+            (vmf_p2(k) / vmf_mean_resultant(k) < rho ? lo : hi) = mid;
+        }
+    }
+    l.kappa = std::exp(0.5 * (lo + hi));
+    l.alpha = std::min(1.0, m1 / vmf_mean_resultant(l.kappa));
     return l;
 }
 
-// The mean resultant vector A(kappa) mu of a lobe (what lobe_from_sums inverts).
-inline glm::dvec3 lobe_resultant(const Lobe &l) { return l.mu * vmf_mean_resultant(l.kappa); }
+// The lobe of a weighted set of unit directions from their sums: sum_w = Σ weights, sum_d =
+// Σ w d, sum_dd = Σ w d dᵀ.
+inline Lobe lobe_from_sums(double sum_w, const glm::dvec3 &sum_d, const Sym3 &sum_dd) {
+    const double len = glm::length(sum_d);
+    if (!(sum_w > 0) || !(len > 0)) return Lobe();
+    const glm::dvec3 mu = sum_d / len;
+    return lobe_from_moments(mu, len / sum_w, 0.5 * (3 * sum_dd.quad(mu) / sum_w - 1));
+}
+
+// E[w] and E[w wᵀ] of a lobe (what lobe_from_sums inverts, with sum_w = 1).
+inline glm::dvec3 lobe_resultant(const Lobe &l) { return l.mu * (l.alpha * vmf_mean_resultant(l.kappa)); }
+inline Sym3 lobe_second_moment(const Lobe &l) {
+    // A vMF's is (A / kappa) I + P2 mu muᵀ, i.e. (1 - P2) / 3 across and (1 + 2 P2) / 3 along.
+    const double p2 = l.alpha * vmf_p2(l.kappa);
+    return Sym3::identity((1 - p2) / 3) + Sym3::outer(l.mu) * p2;
+}
 
 }  // namespace vp
