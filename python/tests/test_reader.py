@@ -71,11 +71,19 @@ def main():
               "gmm %s matches" % field)
     check(np.array_equal(g.gaussians["weight"], np.array([c["weight"] for c in dg["components"]], np.float32)),
           "gmm weight matches")
+    check(np.array_equal(g.gaussians["lobe_kappa"], np.array([c["lobe_kappa"] for c in dg["components"]], np.float32)),
+          "gmm lobe concentration matches")
+    check(np.allclose(g.gaussians["lobe_mu"], np.array([c["lobe_mu"] for c in dg["components"]]), atol=1e-6),
+          "gmm lobe direction matches")
+    check(np.allclose(g.gaussians["lobe_alpha"], np.array([c["lobe_alpha"] for c in dg["components"]]), atol=1e-7),
+          "gmm lobe weight matches")
     t, dt = vr.read("tree.gtree"), dump("tree.gtree")
     check(t.leaf_count == dt["leaf_count"], "tree leaf count matches")
-    for field in ("box_min", "box_max", "mean"):
+    for field in ("box_min", "box_max", "mean", "lobe_kappa"):
         check(np.array_equal(t.nodes[field], np.array([c[field] for c in dt["nodes"]], np.float32)),
               "tree %s matches" % field)
+    check(np.allclose(t.nodes["lobe_mu"], np.array([c["lobe_mu"] for c in dt["nodes"]]), atol=1e-6),
+          "tree lobe direction matches")
     links = [(-1 if x == vr.NONE else int(x)) for x in t.nodes["left"]]
     check(links == [c["left"] for c in dt["nodes"]], "tree links match")
     root = t.nodes[-1]
@@ -94,14 +102,26 @@ def main():
         except vr.FormatError:
             check(True, "flip at %d detected" % pos)
 
-    # The worked examples in the specs are the writer's bytes.
+    # The worked examples in the specs (each spec's first hex dump) are the writer's bytes; the
+    # GMM and tree specs' second dump is the same record in version 1.0, read as a uniform lobe.
     for name, spec in (("tiny.photons", "photons.md"), ("tiny.gmm", "gmm.md"), ("tiny.gtree", "gmm-tree.md")):
         text = open(os.path.join(ROOT, "formats", spec)).read()
-        lines = re.findall(r"^[0-9a-f]{8}: ((?:[0-9a-f]{2} ){1,16})", text, re.M)
-        spec_bytes = bytes.fromhex("".join(lines).replace(" ", ""))
-        check(spec_bytes == open(name, "rb").read(), "%s hex example equals the writer's %s" % (spec, name))
+        dumps = [bytes.fromhex("".join(re.findall(r"^[0-9a-f]{8}: ((?:[0-9a-f]{2} ){1,16})", block, re.M))
+                               .replace(" ", ""))
+                 for block in re.findall(r"```\n((?:[0-9a-f]{8}: .*\n)+)```", text)]
+        check(dumps and dumps[0] == open(name, "rb").read(), "%s hex example equals the writer's %s" % (spec, name))
         r = vr.read(name)
         check(r.meta == [("units", "m")], "%s example metadata" % spec)
+        if spec == "photons.md":
+            continue
+        rec = r.gaussians if spec == "gmm.md" else r.nodes
+        check(r.version == (1, 1) and rec["lobe_kappa"][0] == 4 and rec["lobe_alpha"][0] == np.float32(49151 / 65535)
+              and np.allclose(rec["lobe_mu"][0], (1, 0, 0), atol=1e-4), "%s example lobe" % spec)
+        check(len(dumps) == 2, "%s has the version 1.0 example" % spec)
+        old = vr.read(dumps[-1])
+        orec = old.gaussians if spec == "gmm.md" else old.nodes
+        check(old.version == (1, 0) and orec["lobe_kappa"][0] == 0 and np.array_equal(orec["mean"], rec["mean"]),
+              "%s 1.0 example reads as a uniform lobe" % spec)
 
     # Kinds are checked, file objects and bytes read like paths.
     try:

@@ -18,11 +18,17 @@ FLAG_SURFACE = 1   # photon flags bit 0: a hit on a surface, not a scattering ev
 FLAG_CAUSTIC = 2   # bit 1: a specular bounce before this event
 
 _GAUSS = [("power", "<f4", 3), ("mean", "<f4", 3), ("cov", "<f4", 6), ("weight", "<f4")]
+_NODE = [("box_min", "<f4", 3), ("box_max", "<f4", 3), ("left", "<u4"), ("right", "<u4"), ("parent", "<u4")]
+# The lobe as stored (gmm.md 1.1: kappa, octahedral mean direction, alpha) and as read.
+_LOBE_STORED = [("lobe_kappa", "<f4"), ("lobe_oct", "<u2", 2), ("lobe_alpha_u16", "<u2")]
+_LOBE = [("lobe_kappa", "<f4"), ("lobe_mu", "<f4", 3), ("lobe_alpha", "<f4")]
 PHOTON_DTYPE = np.dtype([("pos", "<f4", 3), ("power", "<f4", 3), ("dir", "<f4", 3),
                          ("depth", "<u2"), ("flags", "<u2")])
-GMM_DTYPE = np.dtype(_GAUSS)
-TREE_DTYPE = np.dtype(_GAUSS + [("box_min", "<f4", 3), ("box_max", "<f4", 3),
-                                ("left", "<u4"), ("right", "<u4"), ("parent", "<u4")])
+GMM_DTYPE = np.dtype(_GAUSS + _LOBE)
+TREE_DTYPE = np.dtype(_GAUSS + _NODE + _LOBE)
+# Record layouts per kind: the 1.0 record, then the 1.1 record that appends the lobe.
+_STORED = {"gmm": (np.dtype(_GAUSS), np.dtype(_GAUSS + _LOBE_STORED)),
+           "gmm-tree": (np.dtype(_GAUSS + _NODE), np.dtype(_GAUSS + _NODE + _LOBE_STORED))}
 BEAM_DTYPE = np.dtype([("start", "<f4", 3), ("dir", "<f4", 3), ("length", "<f4"), ("power", "<f4", 3),
                        ("sigma_s", "<f4", 3), ("sigma_t", "<f4", 3), ("depth", "<u2"), ("flags", "<u2"),
                        ("medium", "<u4")])
@@ -180,6 +186,8 @@ def _read_unit(data, off):
     record_bytes = _u(data, off + 24, 4)
     count, aux = _u(data, off + 32, 8), _u(data, off + 40, 8)
     dt = DTYPES[kind]
+    if kind in _STORED:  # the longest layout the record holds
+        dt = _STORED[kind][1] if record_bytes >= _STORED[kind][1].itemsize else _STORED[kind][0]
     if header_bytes % 8 or not 56 <= header_bytes <= 1 << 20:
         raise FormatError("bad header length")
     if meta_offset < 48 or meta_offset + meta_bytes > header_bytes - 4:
@@ -201,7 +209,35 @@ def _read_unit(data, off):
     # Known fields are the first bytes of a record; a later minor version's tail is skipped.
     raw = np.frombuffer(rec, dtype=np.uint8).reshape(count, record_bytes)[:, :dt.itemsize]
     records = np.ascontiguousarray(raw).view(dt).reshape(count)
+    if kind in _STORED:
+        records = _with_lobes(records, DTYPES[kind])
     return (kind, (major, minor), aux, meta, records), end
+
+
+def _octahedral(e):
+    """Unit vectors (n, 3) from octahedral u16 pairs (n, 2) (gmm.md, the record's mu)."""
+    u = e.astype(np.float64) / 65535 * 2 - 1
+    x, y = u[:, 0], u[:, 1]
+    z = 1 - np.abs(x) - np.abs(y)
+    sx, sy = np.where(x >= 0, 1.0, -1.0), np.where(y >= 0, 1.0, -1.0)
+    fx, fy = (1 - np.abs(y)) * sx, (1 - np.abs(x)) * sy
+    x, y = np.where(z < 0, fx, x), np.where(z < 0, fy, y)
+    v = np.stack([x, y, z], -1)
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def _with_lobes(stored, dtype):
+    """Records in the read layout: the lobe decoded, or uniform (kappa 0) for a 1.0 record."""
+    out = np.zeros(len(stored), dtype)
+    for name in stored.dtype.names:
+        if name in dtype.names:
+            out[name] = stored[name]
+    out["lobe_mu"] = (0, 0, 1)
+    out["lobe_alpha"] = 1
+    if "lobe_oct" in stored.dtype.names and len(stored):
+        out["lobe_mu"] = _octahedral(stored["lobe_oct"])
+        out["lobe_alpha"] = stored["lobe_alpha_u16"] / 65535.0
+    return out
 
 
 def _check_gaussians(r):
@@ -210,6 +246,8 @@ def _check_gaussians(r):
         raise FormatError("non-finite value")
     if np.any(r["power"] < 0) or np.any(r["weight"] < 0):
         raise FormatError("negative power or weight")
+    if not np.all(np.isfinite(r["lobe_kappa"])) or np.any(r["lobe_kappa"] < 0):
+        raise FormatError("lobe concentration negative or not finite")
     if len(r) and np.any(np.linalg.eigvalsh(covariance_matrices(r))[:, 0] <= 0):
         raise FormatError("covariance not positive definite")
 

@@ -20,6 +20,7 @@ Gaussian random_gaussian(std::mt19937_64 &rng) {
     g.cov = Sym3::from_mat(a * glm::transpose(a)) + Sym3::identity(0.05);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = pos(rng);
+    g.lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng))), 20 * pos(rng), pos(rng)};
     return g;
 }
 
@@ -54,6 +55,7 @@ void write_tiny(const std::string &dir) {
     g.mean = {1, 2, 3};
     g.cov = {0.25, 0, 0, 1, 0.5, 1};
     g.weight = 1;
+    g.lobe = {glm::dvec3(1, 0, 0), 4, 0.75};
     Gmm gmm;
     gmm.meta = meta;
     gmm.components.push_back(g);
