@@ -194,10 +194,10 @@ std::optional<vp::Scene> load_splat_scene(const Args &a) {
         sc = vp::load_scene(a.scene, a.scene_frame);
         std::string caveat = vp::splat_scene_caveat(*sc);
         if (!caveat.empty()) vp::info("%s", caveat.c_str());
-        if (sc->anisotropic())
-            vp::warn(
-                "%s: the splats show an anisotropic (HG) medium as if it were isotropic "
-                "(Gaussians carry no directions)",
+        if (sc->anisotropic() && sc->default_medium != vp::kVacuum && sc->media[size_t(sc->default_medium)].g != 0)
+            vp::info(
+                "%s: the splats weight each Gaussian by its direction lobe toward the eye at its mean "
+                "(HG medium; Gaussians without lobes show as isotropic)",
                 a.scene.c_str());
     }
     return sc;

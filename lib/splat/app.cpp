@@ -97,7 +97,7 @@ int run_headless(const SplatJob &job) {
         SplatSource src = SplatSource::load(job.inputs[i]);
         std::vector<Gaussian> gs = src.gaussians(job.level);
         try {
-            r.set_gaussians(make_instances(gs));
+            r.set_gaussians(make_instances(gs, job.medium, job.camera.position));
         } catch (const Error &e) {
             fail("%s: %s", job.inputs[i].c_str(), e.what());
         }

@@ -5,6 +5,7 @@
 
 #include <cerf.h>
 
+#include "render/phase_lobe.h"
 #include "tree/integrals.h"
 #include "util/error.h"
 #include "util/sampling.h"
@@ -67,12 +68,20 @@ bool SplatMedium::segment(const Ray &ray, double &t_in, double &t_out) const {
     return t_out > t_in;
 }
 
-SplatInstance make_instance(const Gaussian &g) {
+SplatInstance make_instance(const Gaussian &g, const SplatMedium &medium, const glm::dvec3 &eye) {
     Cholesky ch(g.cov);
     if (!ch.ok) fail("covariance is not positive definite");
     Sym3 p = ch.inverse();
     SplatInstance s{};
-    double norm = kIsotropicPhase / kTwoPi * std::exp(-0.5 * ch.log_det());
+    double f = kIsotropicPhase;
+    if (medium.g != 0) {
+        const glm::dvec3 to = g.mean - eye;
+        const double len = glm::length(to);
+        const glm::dvec3 out = len > 0 ? -to / len : -g.lobe.mu;  // direction of travel to the eye
+        f = g.lobe.alpha * phase_lobe_table(medium.g).eval(glm::dot(g.lobe.mu, out), g.lobe.kappa) +
+            (1 - g.lobe.alpha) * kIsotropicPhase;
+    }
+    double norm = f / kTwoPi * std::exp(-0.5 * ch.log_det());
     for (int i = 0; i < 3; ++i) {
         s.mean[i] = float(g.mean[i]);
         s.colour[i] = float(g.power[i] * norm);
@@ -84,12 +93,13 @@ SplatInstance make_instance(const Gaussian &g) {
     return s;
 }
 
-std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs) {
+std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs, const SplatMedium &medium,
+                                          const glm::dvec3 &eye) {
     std::vector<SplatInstance> out;
     out.reserve(gs.size());
     for (size_t i = 0; i < gs.size(); ++i) {
         try {
-            out.push_back(make_instance(gs[i]));
+            out.push_back(make_instance(gs[i], medium, eye));
         } catch (const Error &e) {
             fail("Gaussian %zu: %s", i, e.what());
         }

@@ -48,6 +48,7 @@ namespace vp {
 // The homogeneous medium the camera looks through: unbounded, or filling an axis-aligned box.
 struct SplatMedium {
     glm::dvec3 sigma_t{0.0};  // RGB extinction per unit length
+    double g = 0;             // HG asymmetry: splats are weighted by their lobes toward the eye
     bool bounded = false;
     glm::dvec3 box_min{0.0}, box_max{0.0};
     // The ray's medium segment [t_in, t_out], t_in >= 0 (t_out = infinity when unbounded);
@@ -101,9 +102,13 @@ struct SplatInstance {
 };
 static_assert(sizeof(SplatInstance) == 72, "SplatInstance must be tightly packed");
 
-// Throws Error if the covariance is not positive definite.
-SplatInstance make_instance(const Gaussian &g);
-std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs);
+// Throws Error if the covariance is not positive definite. In an HG medium (medium.g != 0)
+// the colour's phase function f is the HG phase function averaged over the Gaussian's lobe
+// (render/phase_lobe.h) toward an eye at `eye`, taken at the direction to the mean for the
+// whole splat (what gmm-render evaluates per ray); g = 0 keeps 1/(4 pi), bit for bit.
+SplatInstance make_instance(const Gaussian &g, const SplatMedium &medium = {}, const glm::dvec3 &eye = {});
+std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs, const SplatMedium &medium = {},
+                                          const glm::dvec3 &eye = {});
 
 // EwaCut: an EWA splat a box medium's face cuts along the view. Which part of the Gaussian lies
 // in the medium then varies over the splat, so each fragment integrates the conditional

@@ -11,6 +11,7 @@ SplatMedium splat_medium_of(const Scene &scene) {
     // The splat shaders know only homogeneous media: a grid shows at its max density (the
     // caveat below says so).
     m.sigma_t = med.grid ? med.sigma_t() * med.grid->max_density() : med.sigma_t();
+    m.g = med.g;
     if (scene.default_region) {
         m.bounded = true;
         m.box_min = scene.region_lo;

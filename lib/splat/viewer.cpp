@@ -69,7 +69,7 @@ public:
 
 private:
     SplatSource &source(size_t frame);
-    void upload();
+    void upload(const glm::dvec3 &eye);
     void draw_frame();
     void update_title();
     void apply_script_token(const std::string &token);
@@ -88,6 +88,7 @@ private:
     int level_ = -1;
     size_t uploaded_frame_ = size_t(-1);
     int uploaded_level_ = -2;
+    glm::dvec3 uploaded_eye_{NAN};  // HG media: the lobes' weights are for this eye
     double exposure_, scale_ = -1;
     bool dirty_ = true, playing_ = false, continuous_;
     bool preview_ = true, moving_ = false, last_was_preview_ = false;
@@ -181,18 +182,22 @@ SplatSource &Viewer::source(size_t frame) {
     return it->second;
 }
 
-void Viewer::upload() {
+void Viewer::upload(const glm::dvec3 &eye) {
     SplatSource &src = source(frame_);
     if (level_ > src.max_level()) level_ = src.max_level();
     int level = src.is_tree() ? (level_ < 0 ? src.max_level() : level_) : -1;
-    if (uploaded_frame_ == frame_ && uploaded_level_ == level) return;
+    // In an HG medium the splats' colours depend on the eye (make_instance): a moved camera
+    // uploads them again.
+    if (uploaded_frame_ == frame_ && uploaded_level_ == level && (job_.medium.g == 0 || eye == uploaded_eye_))
+        return;
     try {
-        renderer_->set_gaussians(make_instances(src.gaussians(level)));
+        renderer_->set_gaussians(make_instances(src.gaussians(level), job_.medium, eye));
     } catch (const Error &e) {
         fail("%s: %s", src.path().c_str(), e.what());
     }
     uploaded_frame_ = frame_;
     uploaded_level_ = level;
+    uploaded_eye_ = eye;
 }
 
 void Viewer::update_title() {
@@ -209,7 +214,6 @@ void Viewer::update_title() {
 }
 
 void Viewer::draw_frame() {
-    upload();
     // While the view moves, a half-resolution preview: a quarter of the fragments.
     int div = preview_ && moving_ ? 2 : 1;
     int w = (fb_w_ + div - 1) / div, h = (fb_h_ + div - 1) / div;
@@ -217,6 +221,7 @@ void Viewer::draw_frame() {
     control_.set_viewport(w, h);
     Camera cam = control_.camera();
     control_.set_viewport(fb_w_, fb_h_);
+    upload(cam.position);
     auto t0 = std::chrono::steady_clock::now();
     renderer_->resize(w, h, job_.target);
     // Trimmed (SplatSettings::tail) against the white on screen, once the first frame,

@@ -44,6 +44,21 @@ gmm-splat a.gmm --scene near.json -o near_exact.exr -q --exact-within inf --cuto
 gmm-splat a.gmm --scene near.json -o near_mix.exr -q
 "$CMP" near_mix.exr near_ref.exr --max-rel 0.05 --rel-l1 0.05
 
+# An HG medium (g = 0.6) and Gaussians with direction lobes: a splat takes the phase function
+# averaged over its lobe toward the eye at its mean, gmm-render per ray; from afar they agree
+# as in the isotropic case, and the lobes change the image (69% more light here).
+"$GEN" lobes.gmm -k 200 --seed 3 --lobes
+sed 's/"sigma_a": 0.01}/"sigma_a": 0.01, "phase": {"type": "hg", "g": 0.6}}/' far.json > far_hg.json
+grep -q '"hg"' far_hg.json || fail "no HG scene"
+gmm-render far_hg.json lobes.gmm -o hg_ref.exr -q
+gmm-render far.json lobes.gmm -o hg_iso.exr -q
+gmm-splat lobes.gmm --scene far_hg.json -o hg_ewa.exr -q
+"$CMP" hg_ewa.exr hg_ref.exr --max-rel 0.01 --rel-l1 0.01 --sum 0.01
+gmm-splat lobes.gmm --scene far_hg.json -o hg_exact.exr -q --exact-within inf --cutoff 5
+"$CMP" hg_exact.exr hg_ref.exr --max-rel 0.005 --rel-l1 0.005
+expect_exit 1 "$CMP" hg_iso.exr hg_ref.exr --sum 0.1
+expect_exit 1 "$CMP" hg_ewa.exr hg_iso.exr --sum 0.1
+
 # Pixel for pixel: the same image shifted by one pixel column no longer matches.
 gmm-splat a.gmm --scene far.json -o shifted.exr -q --exact-within inf --cutoff 5 \
     --camera-pos 3,4,24 --look-at 0.0357,0,0 --fov 6

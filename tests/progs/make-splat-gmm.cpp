@@ -2,10 +2,12 @@
 // a fog cloud of components that tile a 2x2x2 box (standard deviations ~ (volume/k)^(1/3),
 // anisotropic up to 3:1) and a focused beam of smaller, elongated ones along -y.
 //
-//   make-splat-gmm OUT.gmm -k N [--seed S] [--shift X,Y,Z] [--tree OUT.gtree]
+//   make-splat-gmm OUT.gmm -k N [--seed S] [--shift X,Y,Z] [--tree OUT.gtree] [--lobes]
 //
 // --tree also writes a GMM tree over the same components (median kd splits, moment-matched
-// merges), so depth cuts can be tested before gmm-tree exists.
+// merges), so depth cuts can be tested before gmm-tree exists. --lobes gives the beam's
+// components a lobe along the beam and the fog's weak random lobes (for HG media), from a
+// generator of their own, so the positions stay those of the same seed without lobes.
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -95,6 +97,7 @@ int main(int argc, char **argv) {
     return run_tool("make-splat-gmm", argc, argv, [&]() {
         Cli cli("make-splat-gmm", "Write a synthetic caustic-like GMM (and optionally a GMM tree over it).");
         std::string out, tree, shift = "0,0,0";
+        bool lobes = false;
         size_t k = 4096;
         cli.add_seed(1);
         auto &app = cli.app();
@@ -102,9 +105,11 @@ int main(int argc, char **argv) {
         app.add_option("-k", k, "Number of components")->check(CLI::Range(size_t(1), size_t(1) << 26));
         app.add_option("--shift", shift, "Offset added to every mean (animation frames)");
         app.add_option("--tree", tree, "Also write a GMM tree over the components");
+        app.add_flag("--lobes", lobes, "Give the components direction lobes");
         cli.parse(argc, argv);
         auto sh = parse_number_list(shift, 3, "--shift");
-        std::mt19937_64 rng(cli.common.seed);
+        std::mt19937_64 rng(cli.common.seed), lobe_rng(cli.common.seed + 1);
+        std::uniform_real_distribution<double> lu(-1, 1);
         std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
         Gmm gmm;
         gmm.meta.set("units", "m");
@@ -135,6 +140,10 @@ int main(int argc, char **argv) {
             for (int a = 0; a < 3; ++a) d[a][a] = sd[a] * sd[a];
             g.cov = Sym3::from_mat(rot * d * glm::transpose(rot));
             g.weight = 1.0 / double(k);
+            if (lobes) {
+                const glm::dvec3 r(lu(lobe_rng), lu(lobe_rng), lu(lobe_rng));
+                g.lobe = i < beam ? Lobe{{0, -1, 0}, 30, 0.8} : Lobe{glm::normalize(r + 1e-9), 3, 0.6};
+            }
             gmm.components.push_back(g);
         }
         write_gmm(out, gmm);
