@@ -83,6 +83,8 @@ void add_estimator_options(vp::Cli &cli, Args &a) {
                    "is below tau (0: never)")
         ->check(CLI::Range(0.0, 1.0));
     app.add_flag("--no-boxes", a.no_boxes, "LOD: do not skip nodes whose box the ray misses");
+    app.add_flag("--no-lobes", a.ec.no_lobes,
+                 "GMM or tree in an HG medium: ignore the Gaussians' direction lobes (isotropic, for comparison)");
     app.add_option("--bre-lookup", a.ec.bre.lookup,
                    "BRE: photons per radius estimate (Mitsuba's volumeLookupSize)")
         ->check(CLI::Range(1, 100000));
@@ -180,7 +182,7 @@ vp::LoadedEstimator load_volume(const Args &a, const vp::Scene &scene, const vp:
     vp::check_same_origin({a.scene_path, &origin}, {input_name(a), &est.meta}, true, common.force);
     *cpu_seconds = vp::process_cpu_seconds() - cpu;
     if ((est.kind == vp::FileKind::Gmm || est.kind == vp::FileKind::GmmTree) && scene.anisotropic() &&
-        !est.lobes)
+        !est.lobes && !a.ec.no_lobes)
         vp::warn(
             "the scene has an anisotropic (HG) medium, but the Gaussians carry no direction lobes "
             "(a version 1.0 file?): it renders as if isotropic (refit, or render the photons)");
@@ -233,6 +235,8 @@ void describe_estimator(const Args &a, const vp::LoadedEstimator &est, vp::Metad
         meta.set("lod", ec.lod.enabled ? vp::strprintf("on kappa=%g tau=%g boxes=%s", ec.lod.kappa,
                                                        ec.lod.tau_t, a.no_boxes ? "no" : "yes")
                                        : "off");
+    if ((est.kind == vp::FileKind::Gmm || est.kind == vp::FileKind::GmmTree) && ec.no_lobes)
+        meta.set("lobes", "off");
     if (est.kind == vp::FileKind::Photons)
         meta.set("bre", vp::strprintf("lookup=%u radius=%s", ec.bre.lookup, a.bre_radius.c_str()));
     if (est.kind == vp::FileKind::Beams) {

@@ -7,12 +7,17 @@
 namespace vp {
 
 namespace {
+void drop_lobe(Gaussian &g) { g.lobe = Lobe(); }
+
 void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
                     const std::function<void(uint64_t, uint64_t)> &progress, LoadedEstimator &r) {
     switch (f.kind) {
     case FileKind::GmmTree:
         r.count = f.tree.leaf_count;
-        for (const TreeNode &n : f.tree.nodes) r.lobes |= n.g.lobe.kappa > 0;
+        for (TreeNode &n : f.tree.nodes) {
+            if (cfg.no_lobes) drop_lobe(n.g);
+            r.lobes |= n.g.lobe.kappa > 0;
+        }
         if (cfg.lod.enabled) {
             r.estimator = std::make_unique<LodTree>(f.tree, cfg.lod);
         } else {
@@ -22,7 +27,10 @@ void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
         break;
     case FileKind::Gmm:
         r.count = f.gmm.components.size();
-        for (const Gaussian &g : f.gmm.components) r.lobes |= g.lobe.kappa > 0;
+        for (Gaussian &g : f.gmm.components) {
+            if (cfg.no_lobes) drop_lobe(g);
+            r.lobes |= g.lobe.kappa > 0;
+        }
         r.estimator = std::make_unique<BruteForceGmm>(f.gmm.components);
         break;
     case FileKind::Beams: {

@@ -15,6 +15,7 @@ namespace vp {
 
 struct EstimatorConfig {
     LodOptions lod;
+    bool no_lobes = false;  // Gaussians: drop their direction lobes (the isotropic approximation)
     BreOptions bre;
     BeamOptions beams;
 };
