@@ -8,7 +8,8 @@
 
 namespace vp {
 
-void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir) {
+void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir,
+                    bool direct) {
     double W1 = W + w;
     glm::dvec3 d = x - m;
     if (W1 > 0) {
@@ -21,6 +22,11 @@ void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const 
     phi += rgb;
     D += dir * w;
     DD += Sym3::outer(dir) * w;
+    if (direct) {
+        W0 += w;
+        D0 += dir * w;
+        DD0 += Sym3::outer(dir) * w;
+    }
 }
 
 CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
@@ -33,6 +39,9 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     r.phi = a.phi + b.phi;
     r.D = a.D + b.D;
     r.DD = a.DD + b.DD;
+    r.W0 = a.W0 + b.W0;
+    r.D0 = a.D0 + b.D0;
+    r.DD0 = a.DD0 + b.DD0;
     if (r.W > 0) {
         glm::dvec3 d = a.m - b.m;
         r.m = (a.m * a.W + b.m * b.W) / r.W;
@@ -52,6 +61,11 @@ CellStats direct_stats(const WeightedPoint *p, size_t n) {
         s.phi += glm::dvec3(p[i].phi);
         s.D += glm::dvec3(p[i].dir) * w;
         s.DD += Sym3::outer(glm::dvec3(p[i].dir)) * w;
+        if (p[i].direct) {
+            s.W0 += w;
+            s.D0 += glm::dvec3(p[i].dir) * w;
+            s.DD0 += Sym3::outer(glm::dvec3(p[i].dir)) * w;
+        }
     }
     s.n = n;
     if (s.W <= 0) return s;
@@ -183,7 +197,7 @@ void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
         const WeightedPoint &p = points[i];
         if (!(p.w > 0)) continue;
         CellNode &leaf = nodes_[size_t(leaf_of(p.pos))];
-        leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi), glm::dvec3(p.dir));
+        leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi), glm::dvec3(p.dir), p.direct);
         leaf.lo = glm::min(leaf.lo, p.pos);
         leaf.hi = glm::max(leaf.hi, p.pos);
     }

@@ -20,11 +20,14 @@ struct WeightedPoint {
     glm::vec3 pos{0.f};
     float w = 0.f;
     glm::vec3 phi{0.f};
-    glm::vec3 dir{0.f};  // unit direction of travel on arrival (0: unknown)
+    glm::vec3 dir{0.f};   // unit direction of travel on arrival (0: unknown)
+    bool direct = false;  // arrived straight from a light (depth 0)
 };
 
 inline float photon_weight(const Photon &p) { return (p.power.x + p.power.y + p.power.z) / 3.f; }
-inline WeightedPoint weighted_point(const Photon &p) { return {p.pos, photon_weight(p), p.power, p.dir}; }
+inline WeightedPoint weighted_point(const Photon &p) {
+    return {p.pos, photon_weight(p), p.power, p.dir, p.depth == 0};
+}
 
 // Weighted statistics of a set of points.
 struct CellStats {
@@ -36,11 +39,14 @@ struct CellStats {
     glm::dvec3 phi{0.0};  // Σ RGB power
     glm::dvec3 D{0.0};    // Σ w d over the unit incident directions: the lobe's statistics
     Sym3 DD;              // Σ w d dᵀ
+    double W0 = 0;        // the same three sums over the direct photons (depth 0) alone
+    glm::dvec3 D0{0.0};
+    Sym3 DD0;
 
     double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
     // Weighted Welford step (docs/method.md §4.2).
-    void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir);
+    void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir, bool direct);
     // Chan's parallel merge (docs/method.md §4.2): a ∪ b.
     static CellStats merged(const CellStats &a, const CellStats &b);
 };

@@ -42,7 +42,8 @@ TEST(CellStats, WelfordAndChanEqualTwoPassSums) {
     auto p = random_points(1000, 1, 1000.0);  // far from the origin: centred sums matter
     CellStats direct = direct_stats(p.data(), p.size());
     CellStats welford;
-    for (const auto &x : p) welford.add(glm::dvec3(x.pos), x.w, glm::dvec3(x.phi), glm::dvec3(x.dir));
+    for (const auto &x : p)
+        welford.add(glm::dvec3(x.pos), x.w, glm::dvec3(x.phi), glm::dvec3(x.dir), x.direct);
     CellStats a = direct_stats(p.data(), 300), b = direct_stats(p.data() + 300, 700);
     CellStats chan = CellStats::merged(a, b);
     expect_stats_equal(welford, direct, 1e-10, 1.0);

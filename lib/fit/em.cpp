@@ -28,6 +28,9 @@ struct Acc {
     glm::dvec3 phi{0.0};
     glm::dvec3 D{0.0};  // Σ responsibility × w d, and × w d dᵀ: the lobe's moments
     Sym3 DD;
+    double R0 = 0;  // the same over the direct photons, R0 with the weight
+    glm::dvec3 D0{0.0};
+    Sym3 DD0;
 };
 
 struct ChunkOut {
@@ -238,8 +241,12 @@ double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::
         a.R += r0;
         a.S1 += d * r0;
         a.S2 += (q.cov + Sym3::outer(d)) * r0;
-        a.D += lobe_resultant(q.lobe) * r0;
-        a.DD += lobe_second_moment(q.lobe) * r0;
+        const double r_dir = r0 * q.direct, r_sca = r0 - r_dir;
+        a.R0 += r_dir;
+        a.D0 += lobe_resultant(q.direct_lobe) * r_dir;
+        a.DD0 += lobe_second_moment(q.direct_lobe) * r_dir;
+        a.D += lobe_resultant(q.direct_lobe) * r_dir + lobe_resultant(q.lobe) * r_sca;
+        a.DD += lobe_second_moment(q.direct_lobe) * r_dir + lobe_second_moment(q.lobe) * r_sca;
         added += r0;
     }
     return added;
@@ -257,6 +264,8 @@ Mixture Mixture::from_gaussians(const std::vector<Gaussian> &g) {
         m.c[i].weight = total > 0 ? g[i].weight / total : 1.0 / double(g.size());
         m.c[i].power = g[i].power;
         m.c[i].lobe = g[i].lobe;
+        m.c[i].direct_lobe = g[i].direct_lobe;
+        m.c[i].direct = g[i].direct;
     }
     return m;
 }
@@ -269,6 +278,8 @@ std::vector<Gaussian> Mixture::to_gaussians() const {
         out[i].weight = c[i].alive ? c[i].weight : 0.0;
         out[i].power = glm::max(c[i].power, glm::dvec3(0.0));
         out[i].lobe = c[i].lobe;
+        out[i].direct_lobe = c[i].direct_lobe;
+        out[i].direct = c[i].direct;
     }
     return out;
 }
@@ -445,7 +456,9 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         const size_t nc = cand.size();
         const double W = st.W;
         const glm::dvec3 m = st.m, phi = st.phi, D = st.D;
-        const Sym3 M = st.M2, DD = st.DD;
+        const Sym3 M = st.M2, DD = st.DD, DD0 = st.DD0;
+        const glm::dvec3 D0 = st.D0;
+        const double W0 = st.W0;
         const EvalTerm *ev = mix.eval.data();
         Acc *dense = sc.dense.data();
         uint8_t *mark = sc.mark.data();
@@ -472,6 +485,11 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             a.phi += phi * q;
             a.D += D * q;
             a.DD += DD * q;
+            if (W0 > 0) {
+                a.R0 += W0 * q;
+                a.D0 += D0 * q;
+                a.DD0 += DD0 * q;
+            }
             ++pairs;
         }
     }
@@ -501,6 +519,9 @@ IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> 
             a.phi += e.second.phi;
             a.D += e.second.D;
             a.DD += e.second.DD;
+            a.R0 += e.second.R0;
+            a.D0 += e.second.D0;
+            a.DD0 += e.second.DD0;
         }
     }
     return st;
@@ -544,7 +565,7 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
             regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor, opt.max_condition);
         g.weight = a.R / W_norm;
         g.power = flux[s];
-        g.lobe = lobe_from_sums(a.R, a.D, a.DD);
+        lobes_from_sums(a.R, a.D, a.DD, a.R0, a.D0, a.DD0, g.lobe, g.direct_lobe, g.direct);
         g.alive = true;
     }
     st.dead = dead.size();

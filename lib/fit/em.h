@@ -30,9 +30,10 @@ struct EmOptions {
 struct EmComponent {
     glm::dvec3 mean{0.0};
     Sym3 cov = Sym3::identity();
-    double weight = 0;      // π_s
-    glm::dvec3 power{0.0};  // RGB flux [W] from the last M-step's responsibilities
-    Lobe lobe;              // incident directions, from the responsibilities' Σ w d, Σ w d dᵀ
+    double weight = 0;       // π_s
+    glm::dvec3 power{0.0};   // RGB flux [W] from the last M-step's responsibilities
+    Lobe lobe, direct_lobe;  // incident directions (Gaussian), from the responsibilities'
+    double direct = 0;       // Σ w d, Σ w d dᵀ over all and over the direct photons
     bool alive = true;
     // Derived by Mixture::prepare().
     Sym3 prec;

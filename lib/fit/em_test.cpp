@@ -187,6 +187,11 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
         x.w = float(0.5 + rng.uniform());
         x.phi = glm::vec3(x.w);
         x.dir = glm::vec3(sample_vmf(truth[s], rng));
+        // 40% of the first cluster's photons arrive straight from a collimated light.
+        if (s == 0 && rng.uniform() < 0.4) {
+            x.dir = {0.f, 0.f, 1.f};
+            x.direct = true;
+        }
     }
     CellTree tree;
     tree.build(std::move(p));
@@ -199,10 +204,16 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
         EXPECT_NEAR(mix.c[s].lobe.kappa, truth[s].kappa, 0.05 * truth[s].kappa) << s;
         EXPECT_GT(glm::dot(mix.c[s].lobe.mu, truth[s].mu), std::cos(M_PI / 180)) << s;
         EXPECT_GT(mix.c[s].lobe.alpha, 0.95) << s;
+        EXPECT_NEAR(mix.c[s].direct, s == 0 ? 0.4 : 0.0, 0.02) << s;
     }
+    // The direct photons' lobe is the light's direction, a delta.
+    EXPECT_GT(mix.c[0].direct_lobe.kappa, 1e5);
+    EXPECT_GT(mix.c[0].direct_lobe.mu.z, 1 - 1e-9);
     // The files keep them.
     std::vector<Gaussian> g = mix.to_gaussians();
     EXPECT_EQ(g[2].lobe, mix.c[2].lobe);
+    EXPECT_EQ(g[0].direct_lobe, mix.c[0].direct_lobe);
+    EXPECT_EQ(g[0].direct, mix.c[0].direct);
     EXPECT_EQ(Mixture::from_gaussians(g).c[1].lobe, mix.c[1].lobe);
 }
 

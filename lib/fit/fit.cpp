@@ -70,7 +70,7 @@ std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_f
         g[i].cov = regularise_covariance(s.cov(), cov_floor, EmOptions().max_condition);
         g[i].weight = s.W / W;
         g[i].power = s.phi * inv_paths;
-        g[i].lobe = lobe_from_sums(s.W, s.D, s.DD);
+        lobes_from_sums(s.W, s.D, s.DD, s.W0, s.D0, s.DD0, g[i].lobe, g[i].direct_lobe, g[i].direct);
     }
     return g;
 }

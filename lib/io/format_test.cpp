@@ -64,6 +64,8 @@ Gaussian random_gaussian(std::mt19937_64 &rng) {
     g.lobe.mu = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
     g.lobe.kappa = pos(rng) * 100;
     g.lobe.alpha = pos(rng);
+    g.direct_lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng))), pos(rng) * 1e4, pos(rng)};
+    g.direct = pos(rng);
     return g;
 }
 
@@ -367,9 +369,14 @@ TEST(GmmFile, RoundTripIsExactInFloat32AndSmall) {
         EXPECT_EQ(float(a.lobe.kappa), b.lobe.kappa);
         EXPECT_LT(angle(a.lobe.mu, b.lobe.mu), 1e-4) << i;
         EXPECT_NEAR(a.lobe.alpha, b.lobe.alpha, 1e-5) << i;
+        EXPECT_EQ(float(a.direct_lobe.kappa), b.direct_lobe.kappa);
+        EXPECT_LT(angle(a.direct_lobe.mu, b.direct_lobe.mu), 1e-4) << i;
+        EXPECT_NEAR(a.direct_lobe.alpha, b.direct_lobe.alpha, 1e-5) << i;
+        EXPECT_NEAR(a.direct, b.direct, 1e-5) << i;
     }
     EXPECT_EQ(back.meta.get("photons_fitted").value_or(""), "1000000");
-    EXPECT_LE(slurp(p).size(), 256u * 1024u) << "4096 components must fit in 256 KB";
+    // 74 bytes a component since the lobes (1.1); the paper's 240 KB carried no directions.
+    EXPECT_LE(slurp(p).size(), 300u * 1024u) << "4096 components must fit in 300 KB";
 }
 
 TEST(GmmFile, LobeDirectionsSurviveEveryOctant) {
@@ -441,7 +448,7 @@ TEST(GmmFile, LaterMinorVersionsFieldsAreSkippedAndBadLobesRejected) {
     for (size_t i = 0; i < 3; ++i) {
         unsigned char r[kGaussianRecordBytes + 12] = {};
         encode_gaussian(g.components[i], r, i);
-        encode_lobe(g.components[i].lobe, r + kGaussianBytes, i);
+        encode_lobes(g.components[i], r + kGaussianBytes, i);
         std::memset(r + kGaussianRecordBytes, 0xAB, 12);
         recs.append(reinterpret_cast<char *>(r), sizeof r);
     }
@@ -465,7 +472,7 @@ TEST(GmmFile, LaterMinorVersionsFieldsAreSkippedAndBadLobesRejected) {
         std::string r = recs;
         unsigned char k[4];
         std::memcpy(k, &bad, 4);
-        r.replace(size_t(h.record_bytes) + kGaussianBytes, 4, reinterpret_cast<char *>(k), 4);
+        r.replace(size_t(h.record_bytes) + kGaussianBytes + 2, 4, reinterpret_cast<char *>(k), 4);
         spit(temp_path("bad-lobe.gmm"), unit(r));
         EXPECT_EQ(fault_of(temp_path("bad-lobe.gmm")), int(Fault::Record)) << bad;
     }
@@ -474,6 +481,9 @@ TEST(GmmFile, LaterMinorVersionsFieldsAreSkippedAndBadLobesRejected) {
     w.components[0].lobe.kappa = -2;
     EXPECT_THROW(write_gmm(temp_path("bad-w.gmm"), w), Error);
     w.components[0].lobe = {glm::dvec3(1, 0, 0), 2, 1.5};
+    EXPECT_THROW(write_gmm(temp_path("bad-w.gmm"), w), Error);
+    w.components[0].lobe = Lobe();
+    w.components[0].direct = -0.1;
     EXPECT_THROW(write_gmm(temp_path("bad-w.gmm"), w), Error);
 }
 

@@ -97,6 +97,21 @@ Lobe decode_lobe(const unsigned char *b, uint64_t index, const std::string &what
     return l;
 }
 
+void encode_lobes(const Gaussian &g, unsigned char *o, size_t index) {
+    if (!(g.direct >= 0 && g.direct <= 1))
+        fail("cannot write Gaussian %zu: direct fraction is not in [0, 1]", index);
+    le::put_u16(o, uint16_t(std::lround(g.direct * 65535.0)));
+    encode_lobe(g.direct_lobe, o + 2, index);
+    encode_lobe(g.lobe, o + 2 + kLobeBytes, index);
+}
+
+void decode_lobes(const unsigned char *b, Gaussian &g, uint64_t index, const std::string &what,
+                  const char *noun) {
+    g.direct = le::get_u16(b) / 65535.0;
+    g.direct_lobe = decode_lobe(b + 2, index, what, noun);
+    g.lobe = decode_lobe(b + 2 + kLobeBytes, index, what, noun);
+}
+
 Gmm read_gmm(InputStream &in, UnitHeader *header) {
     UnitHeader h = read_unit_header(in, FileKind::Gmm, kGaussianBytes, in.name());
     if (header) *header = h;
@@ -106,7 +121,7 @@ Gmm read_gmm(InputStream &in, UnitHeader *header) {
     const bool lobes = h.record_bytes >= kGaussianRecordBytes;
     read_unit_records(in, h, in.name(), [&](uint64_t i, const unsigned char *rec) {
         gmm.components.push_back(decode_gaussian(rec, i, in.name()));
-        if (lobes) gmm.components.back().lobe = decode_lobe(rec + kGaussianBytes, i, in.name());
+        if (lobes) decode_lobes(rec + kGaussianBytes, gmm.components.back(), i, in.name());
     });
     if (!in.at_eof())
         throw FormatError(Fault::Header, in.name() + ": unexpected data after the end of the GMM");
@@ -128,7 +143,7 @@ void write_gmm(const std::string &path, const Gmm &gmm, bool force) {
     std::vector<unsigned char> buf(gmm.components.size() * kGaussianRecordBytes);
     for (size_t i = 0; i < gmm.components.size(); ++i) {
         encode_gaussian(gmm.components[i], &buf[i * kGaussianRecordBytes], i);
-        encode_lobe(gmm.components[i].lobe, &buf[i * kGaussianRecordBytes + kGaussianBytes], i);
+        encode_lobes(gmm.components[i], &buf[i * kGaussianRecordBytes + kGaussianBytes], i);
     }
     OutputFile out(path, force);
     write_unit(out, h, buf.data(), buf.size());

@@ -16,7 +16,12 @@ struct Gaussian {
     glm::dvec3 mean{0.0};
     Sym3 cov;
     double weight = 0;  // EM mixing weight pi_s (sums to 1 over a fitted model)
-    Lobe lobe;          // incident directions of its photons (kappa 0: unknown, isotropic)
+    // Incident directions of its photons (docs/method.md §2.3): a fraction `direct` of the
+    // weight arrived straight from a light (depth 0) with direct_lobe, the rest with lobe.
+    // kappa 0 with direct 0: unknown, isotropic.
+    Lobe lobe;
+    Lobe direct_lobe;
+    double direct = 0;
 };
 
 struct Gmm {
@@ -24,10 +29,12 @@ struct Gmm {
     std::vector<Gaussian> components;
 };
 
-// Version 1.0 records end at the weight (52 bytes); 1.1 appends the lobe (formats/gmm.md).
+// Version 1.0 records end at the weight (52 bytes); 1.1 appends the lobes (formats/gmm.md):
+// the direct fraction (u16) and two lobes of 10 bytes.
 constexpr uint32_t kGaussianBytes = 52;
 constexpr uint32_t kLobeBytes = 10;
-constexpr uint32_t kGaussianRecordBytes = kGaussianBytes + kLobeBytes;
+constexpr uint32_t kLobesBytes = 2 + 2 * kLobeBytes;
+constexpr uint32_t kGaussianRecordBytes = kGaussianBytes + kLobesBytes;
 constexpr uint16_t kGmmMinor = 1;
 
 // The 52 bytes up to the weight, in float32. Throws Error if the rounded covariance is not
@@ -42,6 +49,10 @@ Gaussian decode_gaussian(const unsigned char *in, uint64_t index, const std::str
 void encode_lobe(const Lobe &l, unsigned char *out, size_t index);
 Lobe decode_lobe(const unsigned char *in, uint64_t index, const std::string &what,
                  const char *noun = "component");
+// The kLobesBytes of a Gaussian: direct (u16 / 65535), direct_lobe, lobe.
+void encode_lobes(const Gaussian &g, unsigned char *out, size_t index);
+void decode_lobes(const unsigned char *in, Gaussian &g, uint64_t index, const std::string &what,
+                  const char *noun = "component");
 
 Gmm read_gmm(const std::string &path);
 Gmm read_gmm(InputStream &in, UnitHeader *header = nullptr);

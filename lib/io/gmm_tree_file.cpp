@@ -14,13 +14,13 @@ void encode_node(const TreeNode &n, unsigned char *o, size_t index) {
     le::put_u32(o + 76, n.left);
     le::put_u32(o + 80, n.right);
     le::put_u32(o + 84, n.parent);
-    encode_lobe(n.g.lobe, o + kTreeNodeBytes10, index);
+    encode_lobes(n.g, o + kTreeNodeBytes10, index);
 }
 
 TreeNode decode_node(const unsigned char *b, uint64_t index, const std::string &what, bool lobe) {
     TreeNode n;
     n.g = decode_gaussian(b, index, what, "node");
-    if (lobe) n.g.lobe = decode_lobe(b + kTreeNodeBytes10, index, what, "node");
+    if (lobe) decode_lobes(b + kTreeNodeBytes10, n.g, index, what, "node");
     float box[6];
     for (int i = 0; i < 6; ++i) box[i] = le::get_f32(b + 52 + 4 * i);
     if (!all_finite(box, 6))

@@ -14,7 +14,7 @@ namespace vp {
 constexpr uint32_t kNoNode = 0xFFFFFFFFu;
 // Version 1.0 nodes end at the parent link (88 bytes); 1.1 appends the Gaussian's lobe.
 constexpr uint32_t kTreeNodeBytes10 = 88;
-constexpr uint32_t kTreeNodeRecordBytes = kTreeNodeBytes10 + kLobeBytes;
+constexpr uint32_t kTreeNodeRecordBytes = kTreeNodeBytes10 + kLobesBytes;
 
 struct TreeNode {
     Gaussian g;

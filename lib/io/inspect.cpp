@@ -256,20 +256,27 @@ std::string meta_json(const Metadata &m) {
 std::string gaussian_json(const Gaussian &g) {
     std::string s = "\"power\":" + vec_json(g.power) + ",\"mean\":" + vec_json(g.mean) + ",\"cov\":[";
     for (int i = 0; i < 6; ++i) s += (i ? "," : "") + f9(g.cov.data()[i]);
-    return s + "],\"weight\":" + f9(g.weight) + ",\"lobe_kappa\":" + f9(g.lobe.kappa) +
-           ",\"lobe_mu\":" + vec_json(g.lobe.mu) + ",\"lobe_alpha\":" + f9(g.lobe.alpha);
+    return s + "],\"weight\":" + f9(g.weight) + ",\"lobe_direct\":" + f9(g.direct) + ",\"lobe_kappa\":[" +
+           f9(g.direct_lobe.kappa) + "," + f9(g.lobe.kappa) + "],\"lobe_mu\":[" + vec_json(g.direct_lobe.mu) +
+           "," + vec_json(g.lobe.mu) + "],\"lobe_alpha\":[" + f9(g.direct_lobe.alpha) + "," +
+           f9(g.lobe.alpha) + "]";
 }
 
 std::string gaussian_csv(const Gaussian &g) {
     std::string s = f9(g.power.x) + "," + f9(g.power.y) + "," + f9(g.power.z) + "," + f9(g.mean.x) + "," +
                     f9(g.mean.y) + "," + f9(g.mean.z);
     for (int i = 0; i < 6; ++i) s += "," + f9(g.cov.data()[i]);
-    return s + "," + f9(g.weight) + "," + f9(g.lobe.kappa) + "," + f9(g.lobe.mu.x) + "," + f9(g.lobe.mu.y) + "," +
-           f9(g.lobe.mu.z) + "," + f9(g.lobe.alpha);
+    s += "," + f9(g.weight) + "," + f9(g.direct);
+    for (const Lobe *l : {&g.direct_lobe, &g.lobe})
+        s += "," + f9(l->kappa) + "," + f9(l->mu.x) + "," + f9(l->mu.y) + "," + f9(l->mu.z) + "," +
+             f9(l->alpha);
+    return s;
 }
 const char *kGaussCsvHeader =
     "power_r,power_g,power_b,mean_x,mean_y,mean_z,cov_xx,cov_xy,cov_xz,cov_yy,cov_yz,cov_zz,weight,"
-    "lobe_kappa,lobe_mu_x,lobe_mu_y,lobe_mu_z,lobe_alpha";
+    "lobe_direct,direct_kappa,direct_mu_x,direct_mu_y,direct_mu_z,direct_alpha,lobe_kappa,lobe_mu_x,lobe_mu_"
+    "y,"
+    "lobe_mu_z,lobe_alpha";
 
 void dump_photons(InputStream &in, DumpFormat fmt, uint64_t limit, FILE *out) {
     PhotonReader reader(in);

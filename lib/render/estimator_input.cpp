@@ -7,7 +7,10 @@
 namespace vp {
 
 namespace {
-void drop_lobe(Gaussian &g) { g.lobe = Lobe(); }
+void drop_lobe(Gaussian &g) {
+    g.lobe = g.direct_lobe = Lobe();
+    g.direct = 0;
+}
 
 void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
                     const std::function<void(uint64_t, uint64_t)> &progress, LoadedEstimator &r) {
@@ -16,7 +19,7 @@ void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
         r.count = f.tree.leaf_count;
         for (TreeNode &n : f.tree.nodes) {
             if (cfg.no_lobes) drop_lobe(n.g);
-            r.lobes |= n.g.lobe.kappa > 0;
+            r.lobes |= n.g.lobe.kappa > 0 || n.g.direct > 0;
         }
         if (cfg.lod.enabled) {
             r.estimator = std::make_unique<LodTree>(f.tree, cfg.lod);
@@ -29,7 +32,7 @@ void make_estimator(AnyFile &f, const EstimatorConfig &cfg,
         r.count = f.gmm.components.size();
         for (Gaussian &g : f.gmm.components) {
             if (cfg.no_lobes) drop_lobe(g);
-            r.lobes |= g.lobe.kappa > 0;
+            r.lobes |= g.lobe.kappa > 0 || g.direct > 0;
         }
         r.estimator = std::make_unique<BruteForceGmm>(f.gmm.components);
         break;

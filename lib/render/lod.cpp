@@ -13,9 +13,9 @@ PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index) {
     PreparedGaussian p;
     if (!p.rg.prepare(g.mean, g.cov)) fail("component %zu: covariance is not positive definite", index);
     p.power = g.power;
-    p.lobe_mu = g.lobe.mu;
-    p.lobe_row = PhaseLobeTable::row(g.lobe.kappa);
-    p.lobe_alpha = g.lobe.alpha;
+    p.lobe = prepare_lobe(g.lobe);
+    p.direct_lobe = prepare_lobe(g.direct_lobe);
+    p.direct = g.direct;
     return p;
 }
 
@@ -23,9 +23,7 @@ glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegm
                                      const PhaseLobeTable *phase) {
     RayQuadratic q = ray_quadratic(g.rg, s.o, s.d);
     // Isotropic media skip the lobe altogether, so their renders stay what they were.
-    const double f = s.g == 0 ? kIsotropicPhase
-                              : g.lobe_alpha * phase->eval_row(-glm::dot(g.lobe_mu, s.d), g.lobe_row) +
-                                    (1 - g.lobe_alpha) * kIsotropicPhase;
+    const double f = s.g == 0 ? kIsotropicPhase : lobes_phase(*phase, g.direct, g.direct_lobe, g.lobe, -s.d);
     return f * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
 }
 

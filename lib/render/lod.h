@@ -26,9 +26,8 @@ struct LodOptions {
 struct PreparedGaussian {
     RayGaussian rg;
     glm::dvec3 power{0.0};
-    glm::dvec3 lobe_mu{0.0, 0.0, 1.0};
-    double lobe_row = 0;    // PhaseLobeTable::row(kappa)
-    double lobe_alpha = 1;  // weight of the vMF part; the rest scatters isotropically
+    PreparedLobe lobe, direct_lobe;
+    double direct = 0;
 };
 // Throws Error naming the component if a covariance is not positive definite.
 PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index);

@@ -109,6 +109,12 @@ double PhaseLobeTable::eval_row(double cos_theta, double row) const {
     return std::exp(l0 + (l1 - l0) * fv);
 }
 
+PreparedLobe prepare_lobe(const Lobe &l) { return {l.mu, PhaseLobeTable::row(l.kappa), l.alpha}; }
+
+double lobe_phase(const PhaseLobeTable &t, const PreparedLobe &l, const glm::dvec3 &out) {
+    return l.alpha * t.eval_row(glm::dot(l.mu, out), l.row) + (1 - l.alpha) * kIsotropicPhase;
+}
+
 const PhaseLobeTable &phase_lobe_table(double g) {
     // Most renders use one g: the last table of each thread is found without the lock.
     thread_local const PhaseLobeTable *last = nullptr;

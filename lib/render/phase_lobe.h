@@ -12,6 +12,8 @@
 #pragma once
 #include <vector>
 
+#include "util/vmf.h"
+
 namespace vp {
 
 // The exact value by the Funk-Hecke (Legendre) series: hg has coefficients g^l, the lobe
@@ -34,6 +36,21 @@ private:
     double g_;
     std::vector<double> log_f_;  // (kKappaCells + 1) rows of kCosCells + 1
 };
+
+// A lobe as the renderers keep it: the table row of its concentration precomputed.
+struct PreparedLobe {
+    glm::dvec3 mu{0.0, 0.0, 1.0};
+    double row = 0, alpha = 1;
+};
+PreparedLobe prepare_lobe(const Lobe &l);
+// The phase function averaged over a lobe (vMF and uniform parts) toward direction of travel
+// `out`, and over a Gaussian's two lobes weighted by its direct fraction.
+double lobe_phase(const PhaseLobeTable &t, const PreparedLobe &l, const glm::dvec3 &out);
+inline double lobes_phase(const PhaseLobeTable &t, double direct, const PreparedLobe &direct_lobe,
+                          const PreparedLobe &lobe, const glm::dvec3 &out) {
+    return direct > 0 ? direct * lobe_phase(t, direct_lobe, out) + (1 - direct) * lobe_phase(t, lobe, out)
+                      : lobe_phase(t, lobe, out);
+}
 
 // One table per g, built on first use (milliseconds) and kept; thread-safe.
 const PhaseLobeTable &phase_lobe_table(double g);

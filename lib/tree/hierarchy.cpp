@@ -85,10 +85,15 @@ Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b) {
     m.mean = fa * a.mean + fb * b.mean;
     glm::dvec3 d = a.mean - b.mean;
     m.cov = a.cov * fa + b.cov * fb + Sym3::outer(d) * (fa * fb);
-    // Lobes merge by their first two moments too (docs/method.md §2.3): the mean resultant
-    // shrinks where the two mean directions disagree.
-    m.lobe = lobe_from_sums(1.0, fa * lobe_resultant(a.lobe) + fb * lobe_resultant(b.lobe),
-                            lobe_second_moment(a.lobe) * fa + lobe_second_moment(b.lobe) * fb);
+    // Lobes merge by their first two moments too, the direct and the scattered photons' apart
+    // (docs/method.md §2.3): the mean resultant shrinks where the mean directions disagree.
+    const double da = fa * a.direct, db = fb * b.direct, sa = fa - da, sb = fb - db;
+    m.direct = da + db;
+    m.direct_lobe =
+        lobe_from_sums(da + db, lobe_resultant(a.direct_lobe) * da + lobe_resultant(b.direct_lobe) * db,
+                       lobe_second_moment(a.direct_lobe) * da + lobe_second_moment(b.direct_lobe) * db);
+    m.lobe = lobe_from_sums(sa + sb, lobe_resultant(a.lobe) * sa + lobe_resultant(b.lobe) * sb,
+                            lobe_second_moment(a.lobe) * sa + lobe_second_moment(b.lobe) * sb);
     return m;
 }
 

@@ -114,31 +114,42 @@ TEST(Hierarchy, LobesMergeByTheirMeanResultantVectors) {
     Gmm gmm = random_gmm(300, 8);
     std::mt19937_64 rng(8);
     std::uniform_real_distribution<double> u(-1, 1);
-    for (auto &g : gmm.components)
+    for (auto &g : gmm.components) {
         g.lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng) + 1.5)), 40 * (u(rng) + 1),
                   0.5 * (u(rng) + 1)};
+        g.direct_lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), 3)), 1e4, 1};
+        g.direct = 0.5 * (u(rng) + 1);
+    }
     GmmTree t = build_hierarchy(gmm, HierarchyOptions());
     // Each node's resultant alpha A(kappa) mu is the EM-weighted mean of its leaves' (exactly:
     // the lobe keeps the first moment), and its second moment along mu that of its children's
     // lobes (where it is not clamped to a plain vMF; axial symmetry drops the rest of it).
-    std::vector<glm::dvec3> sum(t.nodes.size());
-    std::vector<double> w(t.nodes.size());
+    // The direct photons' lobe and fraction likewise, weighted by the direct weight, and the
+    // scattered lobe by the rest.
+    std::vector<glm::dvec3> sum(t.nodes.size()), sum0(t.nodes.size());
+    std::vector<double> w(t.nodes.size()), w0(t.nodes.size());
     for (size_t i = 0; i < t.nodes.size(); ++i) {
         const TreeNode &n = t.nodes[i];
         if (n.is_leaf()) {
             w[i] = n.g.weight;
-            sum[i] = lobe_resultant(n.g.lobe) * w[i];
+            w0[i] = w[i] * n.g.direct;
+            sum[i] = lobe_resultant(n.g.lobe) * (w[i] - w0[i]);
+            sum0[i] = lobe_resultant(n.g.direct_lobe) * w0[i];
         } else {
             w[i] = w[n.left] + w[n.right];
+            w0[i] = w0[n.left] + w0[n.right];
             sum[i] = sum[n.left] + sum[n.right];
-            const Sym3 m2 = (lobe_second_moment(t.nodes[n.left].g.lobe) * w[n.left] +
-                             lobe_second_moment(t.nodes[n.right].g.lobe) * w[n.right]) *
-                            (1 / w[i]);
+            sum0[i] = sum0[n.left] + sum0[n.right];
+            const Sym3 m2 = (lobe_second_moment(t.nodes[n.left].g.lobe) * (w[n.left] - w0[n.left]) +
+                             lobe_second_moment(t.nodes[n.right].g.lobe) * (w[n.right] - w0[n.right])) *
+                            (1 / (w[i] - w0[i]));
             if (n.g.lobe.alpha < 1) {
                 EXPECT_NEAR(lobe_second_moment(n.g.lobe).quad(n.g.lobe.mu), m2.quad(n.g.lobe.mu), 1e-9) << i;
             }
         }
-        EXPECT_NEAR(glm::length(lobe_resultant(n.g.lobe) - sum[i] / w[i]), 0.0, 1e-9) << i;
+        EXPECT_NEAR(glm::length(lobe_resultant(n.g.lobe) - sum[i] / (w[i] - w0[i])), 0.0, 1e-9) << i;
+        EXPECT_NEAR(n.g.direct, w0[i] / w[i], 1e-12) << i;
+        EXPECT_NEAR(glm::length(lobe_resultant(n.g.direct_lobe) - sum0[i] / w0[i]), 0.0, 1e-9) << i;
     }
     // Mixed directions spread the lobe: the root is wider than the average leaf.
     EXPECT_LT(t.nodes.back().g.lobe.kappa, 10.0);

@@ -107,4 +107,13 @@ inline Sym3 lobe_second_moment(const Lobe &l) {
     return Sym3::identity((1 - p2) / 3) + Sym3::outer(l.mu) * p2;
 }
 
+// The direct and scattered lobes of one Gaussian from the sums over all its photons (W, D,
+// DD) and over its direct ones (W0, D0, DD0); direct = W0 / W.
+inline void lobes_from_sums(double W, const glm::dvec3 &D, const Sym3 &DD, double W0, const glm::dvec3 &D0,
+                            const Sym3 &DD0, Lobe &lobe, Lobe &direct_lobe, double &direct) {
+    direct = W > 0 ? std::clamp(W0 / W, 0.0, 1.0) : 0.0;
+    direct_lobe = lobe_from_sums(W0, D0, DD0);
+    lobe = lobe_from_sums(W - W0, D - D0, DD - DD0);
+}
+
 }  // namespace vp

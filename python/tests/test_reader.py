@@ -77,6 +77,8 @@ def main():
           "gmm lobe direction matches")
     check(np.allclose(g.gaussians["lobe_alpha"], np.array([c["lobe_alpha"] for c in dg["components"]]), atol=1e-7),
           "gmm lobe weight matches")
+    check(np.allclose(g.gaussians["lobe_direct"], np.array([c["lobe_direct"] for c in dg["components"]]), atol=1e-7),
+          "gmm direct fraction matches")
     t, dt = vr.read("tree.gtree"), dump("tree.gtree")
     check(t.leaf_count == dt["leaf_count"], "tree leaf count matches")
     for field in ("box_min", "box_max", "mean", "lobe_kappa"):
@@ -115,12 +117,15 @@ def main():
         if spec == "photons.md":
             continue
         rec = r.gaussians if spec == "gmm.md" else r.nodes
-        check(r.version == (1, 1) and rec["lobe_kappa"][0] == 4 and rec["lobe_alpha"][0] == np.float32(49151 / 65535)
-              and np.allclose(rec["lobe_mu"][0], (1, 0, 0), atol=1e-4), "%s example lobe" % spec)
+        check(r.version == (1, 1) and list(rec["lobe_kappa"][0]) == [1024, 4]
+              and rec["lobe_alpha"][0][1] == np.float32(49151 / 65535) and rec["lobe_alpha"][0][0] == 1
+              and rec["lobe_direct"][0] == np.float32(16384 / 65535)
+              and np.allclose(rec["lobe_mu"][0], ((0, 0, -1), (1, 0, 0)), atol=1e-4), "%s example lobes" % spec)
         check(len(dumps) == 2, "%s has the version 1.0 example" % spec)
         old = vr.read(dumps[-1])
         orec = old.gaussians if spec == "gmm.md" else old.nodes
-        check(old.version == (1, 0) and orec["lobe_kappa"][0] == 0 and np.array_equal(orec["mean"], rec["mean"]),
+        check(old.version == (1, 0) and not orec["lobe_kappa"][0].any() and orec["lobe_direct"][0] == 0
+              and np.array_equal(orec["mean"], rec["mean"]),
               "%s 1.0 example reads as a uniform lobe" % spec)
 
     # Kinds are checked, file objects and bytes read like paths.

@@ -19,9 +19,11 @@ FLAG_CAUSTIC = 2   # bit 1: a specular bounce before this event
 
 _GAUSS = [("power", "<f4", 3), ("mean", "<f4", 3), ("cov", "<f4", 6), ("weight", "<f4")]
 _NODE = [("box_min", "<f4", 3), ("box_max", "<f4", 3), ("left", "<u4"), ("right", "<u4"), ("parent", "<u4")]
-# The lobe as stored (gmm.md 1.1: kappa, octahedral mean direction, alpha) and as read.
-_LOBE_STORED = [("lobe_kappa", "<f4"), ("lobe_oct", "<u2", 2), ("lobe_alpha_u16", "<u2")]
-_LOBE = [("lobe_kappa", "<f4"), ("lobe_mu", "<f4", 3), ("lobe_alpha", "<f4")]
+# The lobes as stored (gmm.md 1.1: the direct fraction, then the direct and the scattered lobe,
+# each kappa, octahedral mean direction, alpha) and as read (index 0 direct, 1 scattered).
+_ONE_LOBE = np.dtype([("kappa", "<f4"), ("oct", "<u2", 2), ("alpha", "<u2")])
+_LOBE_STORED = [("lobe_direct_u16", "<u2"), ("lobes", _ONE_LOBE, 2)]
+_LOBE = [("lobe_direct", "<f4"), ("lobe_kappa", "<f4", 2), ("lobe_mu", "<f4", (2, 3)), ("lobe_alpha", "<f4", 2)]
 PHOTON_DTYPE = np.dtype([("pos", "<f4", 3), ("power", "<f4", 3), ("dir", "<f4", 3),
                          ("depth", "<u2"), ("flags", "<u2")])
 GMM_DTYPE = np.dtype(_GAUSS + _LOBE)
@@ -227,16 +229,20 @@ def _octahedral(e):
 
 
 def _with_lobes(stored, dtype):
-    """Records in the read layout: the lobe decoded, or uniform (kappa 0) for a 1.0 record."""
+    """Records in the read layout: the lobes decoded, or uniform (kappa 0, direct 0) for a 1.0
+    record."""
     out = np.zeros(len(stored), dtype)
     for name in stored.dtype.names:
         if name in dtype.names:
             out[name] = stored[name]
     out["lobe_mu"] = (0, 0, 1)
     out["lobe_alpha"] = 1
-    if "lobe_oct" in stored.dtype.names and len(stored):
-        out["lobe_mu"] = _octahedral(stored["lobe_oct"])
-        out["lobe_alpha"] = stored["lobe_alpha_u16"] / 65535.0
+    if "lobes" in stored.dtype.names and len(stored):
+        lobes = stored["lobes"]
+        out["lobe_direct"] = stored["lobe_direct_u16"] / 65535.0
+        out["lobe_kappa"] = lobes["kappa"]
+        out["lobe_mu"] = _octahedral(lobes["oct"].reshape(-1, 2)).reshape(-1, 2, 3)
+        out["lobe_alpha"] = lobes["alpha"] / 65535.0
     return out
 
 

@@ -21,6 +21,8 @@ Gaussian random_gaussian(std::mt19937_64 &rng) {
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = pos(rng);
     g.lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng))), 20 * pos(rng), pos(rng)};
+    g.direct_lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng))), 1000 * pos(rng), 1};
+    g.direct = pos(rng);
     return g;
 }
 
@@ -56,6 +58,8 @@ void write_tiny(const std::string &dir) {
     g.cov = {0.25, 0, 0, 1, 0.5, 1};
     g.weight = 1;
     g.lobe = {glm::dvec3(1, 0, 0), 4, 0.75};
+    g.direct_lobe = {glm::dvec3(0, 0, -1), 1024, 1};
+    g.direct = 0.25;
     Gmm gmm;
     gmm.meta = meta;
     gmm.components.push_back(g);

@@ -143,6 +143,10 @@ int main(int argc, char **argv) {
             if (lobes) {
                 const glm::dvec3 r(lu(lobe_rng), lu(lobe_rng), lu(lobe_rng));
                 g.lobe = i < beam ? Lobe{{0, -1, 0}, 30, 0.8} : Lobe{glm::normalize(r + 1e-9), 3, 0.6};
+                if (i < beam) {  // half the beam's light arrives unscattered, from above
+                    g.direct = 0.5;
+                    g.direct_lobe = {{0.05, -1, 0.1}, 1e4, 1};
+                }
             }
             gmm.components.push_back(g);
         }
