@@ -4,6 +4,7 @@
 # BRE (the phase function per photon against the eye) and by the path tracer (phase sampling
 # and next-event estimation), while the three views differ by the factors the phase sets.
 source "$(dirname "$0")/common.bash"
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 EXR=exr-tool
 slab() {  # slab PHASE CAMERA_POSITION
     cat <<JSON
@@ -59,8 +60,37 @@ for est in bre path; do
     awk -v f="${m[front]}" -v b="${m[back]}" 'BEGIN { exit !(f > 3 * b) }' \
         || fail "$est: front ${m[front]} is not brighter than back ${m[back]} by the HG factor"
 done
-# Gaussians carry no directions yet: rendering one in an HG medium says so.
-gmm-init front.vph -k 4 -q -o front.gmm
-gmm-render front.json front.gmm -o gmm.exr 2>err.txt
-expect_grep "anisotropic \(HG\) medium" err.txt
+# Gaussians with direction lobes (docs/method.md §2.3) render the phase function too: a tree fitted
+# to each view's photons agrees with the BRE per view within 15% (measured 0.95 front, 0.90
+# side, 0.88 back at k = 256: the lobes' vMF tails are thinner than the scattered photons' HG
+# tails), while the same Gaussians without their lobes (--no-lobes, isotropic) are off by 5x
+# front and back.
+declare -A gmm iso
+for v in front side back; do
+    gmm-init $v.vph -k 256 -q -o $v-init.gmm
+    gmm-fit $v.vph --init $v-init.gmm -q -o $v.gmm
+    gmm-tree $v.gmm -q -o $v.gtree
+    gmm-render $v.json $v.gtree -q -o $v-gmm.exr
+    gmm-render $v.json $v.gtree -q --no-lobes -o $v-iso.exr
+    read -r gmm[$v] _ < <("$EXR" sum $v-gmm.exr)
+    read -r iso[$v] _ < <("$EXR" sum $v-iso.exr)
+    echo "$v: gmm ${gmm[$v]} without lobes ${iso[$v]} bre ${bre[$v]}"
+    awk -v g="${gmm[$v]}" -v b="${bre[$v]}" 'BEGIN { exit !(g > 0.85 * b && g < 1.15 * b) }' \
+        || fail "$v: GMM with lobes ${gmm[$v]} and BRE ${bre[$v]} disagree"
+done
+for v in front back; do
+    awk -v g="${iso[$v]}" -v b="${bre[$v]}" 'BEGIN { exit !(g < 0.5 * b || g > 2 * b) }' \
+        || fail "$v: Gaussians without lobes ${iso[$v]} are not measurably off the BRE ${bre[$v]}"
+done
+# g = 0: the lobes are skipped, the image is the isotropic one bit for bit.
+gmm-init g0.vph -k 16 -q -o g0.gmm
+gmm-render scene.json g0.gmm -q -o g0-gmm.exr
+gmm-render scene.json g0.gmm -q --no-lobes -o g0-nolobes.exr
+cmp -s <("$EXR" pixel g0-gmm.exr 12 12) <("$EXR" pixel g0-nolobes.exr 12 12) || fail "g = 0 reads the lobes"
+[ "$("$EXR" relmse g0-gmm.exr g0-nolobes.exr)" = 0 ] || fail "g = 0 changes the GMM image"
+# A version 1.0 GMM (no lobes) in an HG medium renders as isotropic and says so.
+sed -n '/^```$/,/^```$/p' "$ROOT/formats/gmm.md" | grep -E '^[0-9a-f]{8}:' | tail -n 8 | xxd -r > v10.gmm
+gmm-info v10.gmm | grep -q "version: 1.0" || fail "no 1.0 GMM"
+gmm-render front.json v10.gmm --force -o v10.exr 2>err.txt
+expect_grep "no direction lobes" err.txt
 echo OK
