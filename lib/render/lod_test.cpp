@@ -6,6 +6,7 @@
 #include <random>
 
 #include "scene/camera.h"
+#include "scene/medium.h"
 #include "tree/hierarchy.h"
 
 using namespace vp;
@@ -290,4 +291,40 @@ TEST(Lod, AttenuationCriterionKeepsEveryNodeInFrontOfTheThreshold) {
     a.radiance(s, sa);
     b.radiance(s, sb);
     EXPECT_LT(sb.integrals, sa.integrals);
+}
+
+TEST(Lod, LobesWeightEachGaussianByItsPhaseTowardTheEye) {
+    // One Gaussian whose photons travel along +x (a scattered lobe and a direct delta); an eye
+    // ray along -x (so light leaves toward it along +x: forward scattering) and one along +x.
+    Gaussian g;
+    g.mean = {0, 0, 0};
+    g.cov = Sym3::identity(0.01);
+    g.power = {1, 1, 1};
+    g.weight = 1;
+    g.lobe = {glm::dvec3(1, 0, 0), 5, 0.7};
+    g.direct_lobe = {glm::dvec3(1, 0, 0), 1e5, 1};
+    g.direct = 0.3;
+    Gmm gmm;
+    gmm.components = {g};
+    GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    const double hg = 0.6;
+    const PhaseLobeTable &t = phase_lobe_table(hg);
+    for (double dir : {-1.0, 1.0}) {
+        MediumSegment s;
+        s.d = {dir, 0, 0};
+        s.o = -2.0 * s.d;
+        s.length = 4;
+        s.sigma_t = glm::dvec3(0.1);
+        EstimatorStats st;
+        const glm::dvec3 iso = BruteForceGmm({g}).radiance(s, st);
+        s.g = hg;
+        const glm::dvec3 l = BruteForceGmm({g}).radiance(s, st);
+        const glm::dvec3 out(-dir, 0, 0);  // direction of travel toward the eye
+        const double f = 0.3 * t.eval(glm::dot(g.direct_lobe.mu, out), 1e5) +
+                         0.7 * (0.7 * t.eval(glm::dot(g.lobe.mu, out), 5) + 0.3 * kIsotropicPhase);
+        EXPECT_NEAR(l.x, iso.x * f / kIsotropicPhase, 1e-9 * l.x) << dir;
+        EXPECT_NEAR(LodTree(tree, LodOptions()).radiance(s, st).x, l.x, 1e-9 * l.x) << dir;
+        // Forward scattering is brighter than isotropic, backward darker.
+        EXPECT_TRUE(dir < 0 ? l.x > 3 * iso.x : l.x < 0.5 * iso.x) << dir;
+    }
 }
