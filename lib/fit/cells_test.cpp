@@ -13,11 +13,14 @@ std::vector<WeightedPoint> random_points(size_t n, uint64_t seed, double offset 
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> g(0.0, 1.0);
     std::uniform_real_distribution<double> u(0.1, 2.0);
+    std::mt19937_64 dir_rng(seed + 7);  // directions apart: the positions stay those of the seed
     std::vector<WeightedPoint> p(n);
     for (auto &x : p) {
         x.pos = glm::vec3(float(offset + g(rng)), float(offset + 0.5 * g(rng)), float(offset + 2 * g(rng)));
         x.phi = glm::vec3(float(u(rng)), float(u(rng)), float(u(rng)));
         x.w = (x.phi.x + x.phi.y + x.phi.z) / 3.f;
+        x.dir = glm::normalize(glm::vec3(float(g(dir_rng)), float(g(dir_rng)), float(g(dir_rng) + 1)));
+        x.direct = dir_rng() % 3 == 0;
     }
     return p;
 }
@@ -36,6 +39,16 @@ void expect_stats_equal(const CellStats &a, const CellStats &b, double rel, doub
         expect_close(a.phi[i], b.phi[i], rel, b.W, "phi");
     }
     for (int i = 0; i < 6; ++i) expect_close(a.M2.data()[i], b.M2.data()[i], rel, len2 * b.W, "M2");
+    // The direction sums, over all photons and over the direct ones.
+    expect_close(a.W0, b.W0, rel, b.W, "W0");
+    for (int i = 0; i < 3; ++i) {
+        expect_close(a.D[i], b.D[i], rel, b.W, "D");
+        expect_close(a.D0[i], b.D0[i], rel, b.W, "D0");
+    }
+    for (int i = 0; i < 6; ++i) {
+        expect_close(a.DD.data()[i], b.DD.data()[i], rel, b.W, "DD");
+        expect_close(a.DD0.data()[i], b.DD0.data()[i], rel, b.W, "DD0");
+    }
 }
 
 TEST(CellStats, WelfordAndChanEqualTwoPassSums) {

@@ -16,7 +16,7 @@ struct Gaussian {
     glm::dvec3 mean{0.0};
     Sym3 cov;
     double weight = 0;  // EM mixing weight pi_s (sums to 1 over a fitted model)
-    // Incident directions of its photons (docs/method.md §2.3): a fraction `direct` of the
+    // Incident directions of its photons (docs/method.md §2.4): a fraction `direct` of the
     // weight arrived straight from a light (depth 0) with direct_lobe, the rest with lobe.
     // kappa 0 with direct 0: unknown, isotropic.
     Lobe lobe;

@@ -1,5 +1,5 @@
 // The Henyey-Greenstein phase function averaged over a von Mises-Fisher lobe of incident
-// directions (docs/method.md §2.3):
+// directions (docs/method.md §2.4):
 //
 //   F(g, kappa, c) = ∫ hg(g, w . v) vMF(w; mu, kappa) dw,   c = mu . v,
 //

@@ -64,7 +64,7 @@ TEST(PhaseLobe, SeriesMatchesQuadratureOverTheSphere) {
             }
 }
 
-// The table's accuracy (docs/method.md §2.3 quotes the numbers printed here): bilinear in its
+// The table's accuracy (docs/method.md §2.4 quotes the numbers printed here): bilinear in its
 // coordinates against the exact value, densely between the nodes.
 TEST(PhaseLobe, TableMatchesQuadratureWithinStatedError) {
     double worst_all = 0;

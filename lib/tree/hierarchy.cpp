@@ -86,7 +86,7 @@ Gaussian merge_gaussians(const Gaussian &a, const Gaussian &b) {
     glm::dvec3 d = a.mean - b.mean;
     m.cov = a.cov * fa + b.cov * fb + Sym3::outer(d) * (fa * fb);
     // Lobes merge by their first two moments too, the direct and the scattered photons' apart
-    // (docs/method.md §2.3): the mean resultant shrinks where the mean directions disagree.
+    // (docs/method.md §2.4): the mean resultant shrinks where the mean directions disagree.
     const double da = fa * a.direct, db = fb * b.direct, sa = fa - da, sb = fb - db;
     m.direct = da + db;
     m.direct_lobe =

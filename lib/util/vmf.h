@@ -1,4 +1,4 @@
-// Direction lobes on the unit sphere (docs/method.md §2.3): the distribution of the incident
+// Direction lobes on the unit sphere (docs/method.md §2.4): the distribution of the incident
 // directions of a Gaussian's photons as a von Mises-Fisher lobe of weight alpha plus a uniform
 // part of weight 1 - alpha,
 //
