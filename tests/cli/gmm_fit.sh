@@ -74,7 +74,7 @@ gmm-fit p2.vph --init fit.gmm --temporal-prior 1e5 -q -o prior_strong.gmm
 gmm-info prior3.gmm | grep -qx '  temporal_prior=3' || fail "temporal_prior metadata missing"
 moved() {
     paste -d, <(gmm-info --dump csv fit.gmm) <(gmm-info --dump csv "$1") |
-        awk -F, 'NR > 1 { s += sqrt(($4-$17)^2 + ($5-$18)^2 + ($6-$19)^2) } END { print s }'
+        awk -F, 'NR > 1 { n = NF / 2; s += sqrt(($4-$(4+n))^2 + ($5-$(5+n))^2 + ($6-$(6+n))^2) } END { print s }'
 }
 free=$(moved frame2.gmm); half=$(moved prior3.gmm); held=$(moved prior_strong.gmm)
 awk -v f="$free" -v h="$half" -v s="$held" 'BEGIN { exit !(f > 0 && h < 0.6 * f && s < 1e-3 * f) }' ||

@@ -118,8 +118,9 @@ python3 - <<'PY'
 import struct, zlib
 d = bytearray(open("model.gmm", "rb").read())
 hb = struct.unpack_from("<I", d, 12)[0]; n = struct.unpack_from("<Q", d, 32)[0]
+rb = struct.unpack_from("<I", d, 24)[0]            # record bytes
 struct.pack_into("<f", d, hb + 24, -1.0)          # cov xx of component 0
-struct.pack_into("<I", d, hb + 52 * n, zlib.crc32(bytes(d[hb:hb + 52 * n])))
+struct.pack_into("<I", d, hb + rb * n, zlib.crc32(bytes(d[hb:hb + rb * n])))
 open("rec.gmm", "wb").write(d)
 PY
 expect_exit 8 gmm-info --validate rec.gmm
