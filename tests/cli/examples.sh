@@ -4,7 +4,7 @@ source "$(dirname "$0")/common.bash"
 EX="$BIN_ABS/../examples"
 [ -d "$EX" ] || EX="$(cd "$(dirname "$0")/../../examples" && pwd)"
 tiny="BIN=$BIN_ABS N=20000 K=32 RES=64,48"
-for name in sphere-caustic cars; do
+for name in sphere-caustic cars forward-fog; do
     make -s -j2 -C "$EX/$name" OUT="$PWD/$name" $tiny > "$name.log" 2>&1 || { cat "$name.log"; fail "$name pipeline"; }
     for f in photons.photons init.gmm fit.gmm fit.gtree gmm.exr bre.exr side-by-side.png times.txt; do
         [ -s "$name/$f" ] || fail "$name: $f missing"
