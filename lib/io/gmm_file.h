@@ -1,6 +1,6 @@
 // The GMM format (formats/gmm.md): k Gaussians, each with RGB power [W], mean, symmetric
-// covariance, scalar EM weight and (version 1.1) a vMF lobe of its photons' incident
-// directions; 62 bytes a component, so 4096 fit in 254 KB.
+// covariance, scalar EM weight and (version 1.1) two lobes of its photons' incident
+// directions; 74 bytes a component, so 4096 fit in 296 KiB.
 #pragma once
 #include <string>
 #include <vector>
