@@ -20,6 +20,10 @@ void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const 
     Q += w * w;
     ++n;
     phi += rgb;
+    add_direction(dir, w, direct);
+}
+
+void CellStats::add_direction(const glm::dvec3 &dir, double w, bool direct) {
     D += dir * w;
     DD += Sym3::outer(dir) * w;
     if (direct) {
@@ -59,13 +63,7 @@ CellStats direct_stats(const WeightedPoint *p, size_t n) {
         s.Q += w * w;
         sum += glm::dvec3(p[i].pos) * w;
         s.phi += glm::dvec3(p[i].phi);
-        s.D += glm::dvec3(p[i].dir) * w;
-        s.DD += Sym3::outer(glm::dvec3(p[i].dir)) * w;
-        if (p[i].direct) {
-            s.W0 += w;
-            s.D0 += glm::dvec3(p[i].dir) * w;
-            s.DD0 += Sym3::outer(glm::dvec3(p[i].dir)) * w;
-        }
+        s.add_direction(glm::dvec3(p[i].dir), w, p[i].direct);
     }
     s.n = n;
     if (s.W <= 0) return s;

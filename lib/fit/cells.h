@@ -47,6 +47,8 @@ struct CellStats {
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
     // Weighted Welford step (docs/method.md §4.2).
     void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir, bool direct);
+    // The direction sums alone (D, DD and, for a direct photon, W0, D0, DD0).
+    void add_direction(const glm::dvec3 &dir, double w, bool direct);
     // Chan's parallel merge (docs/method.md §4.2): a ∪ b.
     static CellStats merged(const CellStats &a, const CellStats &b);
 };
