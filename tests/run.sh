@@ -55,15 +55,25 @@ else
     failed=$((failed+1)); failures+=("unit binary missing"); echo "FAIL unit: $BUILD/vpgmm_test not built"
 fi
 
+# in_scratch LOG COMMAND...: runs COMMAND in a fresh scratch folder under the time limit,
+# output to LOG; returns its exit status.
+in_scratch() {
+    local log=$1 rc; shift
+    local scratch; scratch=$(mktemp -d /tmp/vpgmm-test-run.XXXXXX)
+    (cd "$scratch" && timeout $LIMIT "$@") >"$log" 2>&1; rc=$?
+    rm -rf "$scratch"
+    return $rc
+}
+
 # CLI tests: one script, one test, in a fresh scratch folder.
 for t in tests/cli/*.sh; do
     stage cli || break
     [ -e "$t" ] || continue
     name=cli/$(basename "$t" .sh)
     [[ $name =~ $FILTER ]] || continue
-    log=$logdir/$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-cli.XXXXXX)
-    (cd "$scratch" && timeout $LIMIT bash "$OLDPWD/$t") >"$log" 2>&1
-    record "$name" $? "$log"; rm -rf "$scratch"
+    log=$logdir/$(basename "$t").log
+    in_scratch "$log" bash "$PWD/$t"
+    record "$name" $? "$log"
 done
 
 # The Python package (python/, numpy, written from formats/ alone), from the source tree.
@@ -72,9 +82,9 @@ for t in python/tests/test_*.py; do
     [ -e "$t" ] || continue
     name=python/$(basename "$t" .py)
     [[ $name =~ $FILTER ]] || continue
-    log=$logdir/$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-py.XXXXXX)
-    (cd "$scratch" && timeout $LIMIT $PY "$OLDPWD/$t") >"$log" 2>&1
-    record "$name" $? "$log"; rm -rf "$scratch"
+    log=$logdir/$(basename "$t").log
+    in_scratch "$log" $PY "$PWD/$t"
+    record "$name" $? "$log"
 done
 
 # The Slurm examples on a private cluster the test starts and stops. Exit 77 says the daemons
@@ -85,14 +95,13 @@ for t in tests/slurm/*.sh; do
     [ -e "$t" ] || continue
     name=slurm/$(basename "$t" .sh)
     [[ $name =~ $FILTER ]] || continue
-    log=$logdir/slurm-$(basename "$t").log; scratch=$(mktemp -d /tmp/vpgmm-slurm-test.XXXXXX)
-    (cd "$scratch" && timeout $LIMIT bash "$OLDPWD/$t") >"$log" 2>&1; rc=$?
+    log=$logdir/slurm-$(basename "$t").log
+    in_scratch "$log" bash "$PWD/$t"; rc=$?
     if [ $rc = 77 ] && [ "${SLURM_REQUIRED:-0}" != 1 ]; then
         skip "$name (not run: $(grep -m1 -o 'NOT TESTED: [^(]*' "$log" | sed 's/^NOT TESTED: //; s/ *$//'))"
     else
         record "$name" $rc "$log"
     fi
-    rm -rf "$scratch"
 done
 
 # Brief fuzzing of every reader (longer: make fuzz). Without clang++ the stage cannot run:
