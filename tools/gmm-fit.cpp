@@ -25,6 +25,12 @@ const char *const kAbout =
 
 struct Args {
     std::string input, init_path, output = "-";
+    std::string k_spec;  // without --init: K, or "auto"
+    size_t k = 0;        // Gaussians cut from the fit's own kd-tree (chosen when auto_k)
+    bool auto_k = false;
+    uint64_t holdout = 65536;
+    vp::AutoKOptions ko;
+    std::vector<vp::KScore> ladder;
     uint64_t max_photons = 0, initial = 0;
     double time_limit = 0, temporal_prior = 0;
     vp::FitOptions fo;
@@ -37,8 +43,22 @@ struct Args {
 void add_input_options(vp::Cli &cli, Args &a) {
     auto &app = cli.app();
     app.add_option("photons", a.input, "Photon file or stream ('-': stdin)")->required();
-    app.add_option("--init", a.init_path, "Initial GMM: from gmm-init, or the previous frame's fit")
-        ->required();
+    auto *init =
+        app.add_option("--init", a.init_path, "Initial GMM: from gmm-init, or the previous frame's fit");
+    // One stream then serves both the initial guess and the fit: gmm-init's guess, cut from
+    // the kd-tree the fit builds anyway (docs/method.md §7).
+    app.add_option("-k,--components", a.k_spec,
+                   "Without --init: start from K Gaussians moment-matched to a K-cell weight cut of the "
+                   "fit's own kd-tree (what gmm-init -k K gives); 'auto': the K whose cut best predicts "
+                   "--holdout-photons the fit never sees")
+        ->excludes(init);
+    app.add_option("--holdout-photons", a.holdout,
+                   "With -k auto: photons set aside, first in the input, to choose K by")
+        ->check(CLI::Range(uint64_t(256), uint64_t(1) << 26));
+    app.add_option("--k-min", a.ko.k_min, "With -k auto: the smallest K tried (then steps of sqrt 2)")
+        ->check(CLI::Range(size_t(1), size_t(1) << 26));
+    app.add_option("--k-max", a.ko.k_max, "With -k auto: the largest K allowed")
+        ->check(CLI::Range(size_t(1), size_t(1) << 26));
     app.add_option("-o,--output", a.output, "Output GMM file ('-': stdout)");
     app.add_option("--max-photons", a.max_photons,
                    "Read at most this many photons, in whole batches (0: no limit)");
@@ -111,13 +131,50 @@ void add_em_options(vp::Cli &cli, Args &a) {
         ->check(CLI::Range(1.0, 100.0));
 }
 
-// The initial model; --initial-photons defaults to 64 kd leaves per Gaussian.
+// The initial model from --init (empty with -k: it is cut from the kd-tree once built);
+// --initial-photons defaults to 64 kd leaves per Gaussian.
 vp::Gmm read_init(Args &a) {
-    vp::Gmm init = vp::read_gmm(a.init_path);
-    if (init.components.empty()) vp::fail("%s: the model has no components", a.init_path.c_str());
-    if (!a.initial_opt->count())
-        a.initial = std::max<uint64_t>(uint64_t(1) << 20, uint64_t(64) * a.leaf * init.components.size());
+    if (a.init_path.empty() && a.k_spec.empty())
+        throw vp::UsageError("give --init MODEL (from gmm-init) or -k K");
+    a.auto_k = a.k_spec == "auto";
+    if (!a.k_spec.empty() && !a.auto_k) {
+        char *end = nullptr;
+        const unsigned long long k = std::strtoull(a.k_spec.c_str(), &end, 10);
+        if (a.k_spec[0] < '0' || a.k_spec[0] > '9' || *end || k < 1 || k > (1ull << 26))
+            throw vp::UsageError("-k " + a.k_spec + ": a number of Gaussians in [1, 2^26], or auto");
+        a.k = size_t(k);
+    }
+    vp::Gmm init;
+    if (!a.init_path.empty()) {
+        init = vp::read_gmm(a.init_path);
+        if (init.components.empty()) vp::fail("%s: the model has no components", a.init_path.c_str());
+    }
+    // -k auto chooses K from the photons in the tree: as many as --max-photons allows, within
+    // the memory a fixed K of 65536 would take anyway.
+    const uint64_t k_photons = a.auto_k ? std::min<uint64_t>(a.max_photons, uint64_t(1) << 25)
+                                        : uint64_t(64) * a.leaf * (a.k ? a.k : init.components.size());
+    if (!a.initial_opt->count()) a.initial = std::max<uint64_t>(uint64_t(1) << 20, k_photons);
     return init;
+}
+
+// -k auto: K from the held-out photons set aside before the tree was built.
+size_t auto_k(Args &a, std::vector<vp::WeightedPoint> &&held, const vp::CellTree &tree, double cov_floor) {
+    const double t0 = vp::now_seconds();
+    vp::CellTree heldout;
+    heldout.build(std::move(held), vp::CellTreeOptions{1});
+    const size_t k = vp::choose_k(tree, heldout, cov_floor, a.ko, a.ladder);
+    std::string rungs;
+    for (const vp::KScore &r : a.ladder) rungs += vp::strprintf(" %zu:%.5f", r.k, r.heldout);
+    vp::info("-k auto: K = %zu by %llu held-out photons (K:nats per unit weight%s), %.2f s", k,
+             (unsigned long long)heldout.root().s.n, rungs.c_str(), vp::now_seconds() - t0);
+    return k;
+}
+
+// -k K: gmm-init's guess from the fit's own tree, and the metadata gmm-init would give it.
+void cut_init(const Args &a, const vp::PhotonFeed &feed, const vp::CellTree &tree, double cov_floor,
+              vp::Gmm &init) {
+    init.components = vp::initial_guess(tree, a.k, cov_floor, feed.inv_paths());
+    init.meta.set("init", "weight-cut");
 }
 
 // One line per iteration on stderr.
@@ -137,7 +194,15 @@ std::function<void(const vp::FitProgress &)> progress_lines(const Args &a, size_
 vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed &feed, const vp::Gmm &init) {
     vp::Gmm out;
     out.components = r.mix.to_gaussians();
-    out.meta = vp::output_metadata(feed.meta(), &init.meta);
+    out.meta = vp::output_metadata(feed.meta(), a.k ? nullptr : &init.meta);
+    if (a.k) out.meta.set("init", "weight-cut");
+    if (a.auto_k) {
+        std::string rungs;
+        for (const vp::KScore &r : a.ladder)
+            rungs += vp::strprintf("%s%zu:%.6f", rungs.empty() ? "" : " ", r.k, r.heldout);
+        out.meta.set("k_auto", rungs);
+        out.meta.set("k_holdout_photons", std::to_string(a.holdout));
+    }
     out.meta.set("photons_fitted", std::to_string(r.photons));
     out.meta.set("paths_fitted", std::to_string(r.paths));
     out.meta.set("bound_per_weight", vp::strprintf("%.9g", r.bound_per_weight));
@@ -159,18 +224,28 @@ int fit(Args &a, const vp::CommonOptions &common) {
 
     vp::Gmm init = read_init(a);
     vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(a.input), a.max_photons);
+    std::vector<vp::WeightedPoint> held;
+    if (a.auto_k) feed.set_aside(a.holdout, held);
     vp::CellTree tree = vp::build_cells(feed, a.initial, vp::CellTreeOptions{a.leaf});
+    // Photons are set aside in whole batches: a small input may have none left.
+    if (a.auto_k && feed.photons() == 0 && !held.empty())
+        vp::fail(
+            "%s: -k auto set aside all of its %zu photons (--holdout-photons %llu, whole batches): none are "
+            "left to fit",
+            feed.name().c_str(), held.size(), (unsigned long long)a.holdout);
     if (vp::interrupted()) {
         std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
         return 128 + vp::interrupt_signal();
     }
     // The previous frame's fit is a good start (animation chains), another scene's is not.
-    vp::check_same_origin({a.input, &feed.meta()}, {a.init_path, &init.meta}, false, common.force);
+    if (!a.k) vp::check_same_origin({a.input, &feed.meta()}, {a.init_path, &init.meta}, false, common.force);
     vp::check_fit_input(feed, tree);
+    fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
+    if (a.auto_k) a.k = auto_k(a, std::move(held), tree, fo.em.cov_floor);
+    if (a.k) cut_init(a, feed, tree, fo.em.cov_floor, init);
     vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
              (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),
              init.components.size(), vp::now_seconds() - fo.start);
-    fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
     if (a.reuse_cut)
         if (auto c = init.meta.get("cut_cells")) fo.start_cut = std::strtoull(c->c_str(), nullptr, 10);
 

@@ -75,6 +75,31 @@ std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_f
     return g;
 }
 
+size_t choose_k(const CellTree &tree, const CellTree &heldout, double cov_floor, const AutoKOptions &opt,
+                std::vector<KScore> &ladder) {
+    ladder.clear();
+    if (tree.empty() || heldout.empty()) fail("-k auto: no photons to choose K by");
+    const std::vector<int32_t> points = weight_cut(heldout, std::numeric_limits<size_t>::max());
+    const double W = heldout.root().s.W;
+    const size_t k_cap = std::min(opt.k_max, size_t(double(tree.root().s.n) / opt.min_photons));
+    EmOptions em;
+    em.cov_floor = cov_floor;
+    size_t best = 0;
+    for (int rung = 0;; ++rung) {
+        const size_t k = size_t(std::llround(double(opt.k_min) * std::exp2(0.5 * rung)));
+        if (k > k_cap || weight_cut(tree, k).size() < k) break;
+        Mixture mix = Mixture::from_gaussians(initial_guess(tree, k, cov_floor, 0.0));
+        mix.prepare(em);
+        ladder.push_back({k, cut_bound(heldout, points, mix, em) / W});
+        if (ladder.back().heldout > ladder[best].heldout) best = ladder.size() - 1;
+        if (ladder.size() - 1 - best >= size_t(opt.patience)) break;
+    }
+    if (ladder.empty())
+        fail("-k auto: %llu photons support no K of at least %zu", (unsigned long long)tree.root().s.n,
+             opt.k_min);
+    return ladder[best].k;
+}
+
 const char *fit_stop_name(FitStop s) {
     switch (s) {
     case FitStop::Converged: return "converged";

@@ -29,6 +29,25 @@ std::vector<int32_t> weight_cut(const CellTree &tree, size_t target, double min_
 // distinct cells (too few photons, or too few distinct positions).
 std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_floor, double inv_paths);
 
+// -k auto (docs/method.md §7.2): the number of Gaussians chosen by photons the fit never sees.
+struct AutoKOptions {
+    size_t k_min = 64;  // the ladder's first rung
+    size_t k_max = size_t(1) << 20;
+    double min_photons = 8;  // photons per Gaussian at least: K ≤ n / min_photons
+    int patience = 2;        // rungs without a better held-out score before the climb stops
+};
+struct KScore {
+    size_t k = 0;
+    double heldout = 0;  // held-out log-likelihood bound, nats per unit EM weight
+};
+// Climbs K = k_min · 2^(i/2): at each rung the K Gaussians moment-matched to a K-cell weight
+// cut of `tree` (initial_guess) score the held-out photons (`heldout`, a tree of one-photon
+// leaves, so its bound is their log-likelihood); the climb stops `patience` rungs after the
+// best score, or where photons no longer support K. Returns the best rung's K; every rung
+// scored goes to `ladder`. Deterministic.
+size_t choose_k(const CellTree &tree, const CellTree &heldout, double cov_floor, const AutoKOptions &opt,
+                std::vector<KScore> &ladder);
+
 struct FitOptions {
     EmOptions em;
     double beta = 16;                    // the first EM cut has beta·k cells

@@ -246,5 +246,57 @@ TEST(Fit, WeightCutSplitsTheHeaviestCellsFirst) {
     EXPECT_NEAR(ws, 1.0, 1e-12);
 }
 
+// Eight separated blobs at the corners of a cube: the 8-cell cut is the truth, so the
+// photons the cut never saw score best there.
+TEST(Fit, AutoKChoosesTheTrueComponentCountByHeldOutPhotons) {
+    test::Mixture3 t;
+    for (int c = 0; c < 8; ++c) {
+        t.mean.push_back(glm::dvec3(c & 1, (c >> 1) & 1, (c >> 2) & 1) * 2.0);
+        t.cov.push_back(Sym3{0.01, 0, 0, 0.01, 0, 0.01});
+        t.weight.push_back(1.0 / 8);
+    }
+    auto draw = [&](size_t n, uint64_t seed) {
+        test::MixtureSampler rng(seed);
+        std::vector<WeightedPoint> p(n);
+        for (auto &x : p) {
+            size_t s;
+            x.pos = glm::vec3(rng.draw(t, s));
+            x.w = 1.f;
+            x.phi = glm::vec3(1.f);
+        }
+        return p;
+    };
+    CellTree tree, heldout;
+    tree.build(draw(40000, 1), CellTreeOptions{8});
+    heldout.build(draw(8000, 2), CellTreeOptions{1});
+    AutoKOptions ko;
+    ko.k_min = 2;
+    std::vector<KScore> ladder;
+    EXPECT_EQ(choose_k(tree, heldout, 1e-8, ko, ladder), 8u);
+    ASSERT_GE(ladder.size(), 5u);
+    EXPECT_EQ(ladder[0].k, 2u);
+    EXPECT_EQ(ladder[1].k, 3u);       // steps of sqrt 2
+    EXPECT_EQ(ladder.back().k, 16u);  // two rungs past the best
+}
+
+// Photons set aside are held out of the fit's normalisation, not of the photon budget.
+TEST(Fit, SetAsidePhotonsCountTowardsTheLimitButNotTheFlux) {
+    Truth t;
+    auto p = sample_photons(t, 20000, 3);
+    PhotonFeed feed(std::make_unique<PhotonMemorySource>(batches(p, 1000)), 12000);
+    std::vector<WeightedPoint> held;
+    EXPECT_EQ(feed.set_aside(3000, held), 3000u);
+    EXPECT_EQ(held.size(), 3000u);
+    EXPECT_EQ(feed.photons(), 0u);
+    EXPECT_EQ(feed.paths(), 0u);
+    CellTree tree = build_cells(feed, 0, CellTreeOptions{8});
+    EXPECT_EQ(feed.volume_photons(), 9000u);
+    EXPECT_EQ(feed.inv_paths(), 1.0 / 18000.0);
+    EXPECT_TRUE(feed.exhausted());
+    glm::dvec3 power(0.0);
+    for (size_t i = 3000; i < 12000; ++i) power += glm::dvec3(p[i].power);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(feed.power()[c], power[c], 1e-6 * power[c]);
+}
+
 }  // namespace
 }  // namespace vp

@@ -42,9 +42,20 @@ uint64_t PhotonFeed::read_points(uint64_t n, std::vector<WeightedPoint> &out) {
     // regular file, the bytes left can hold (40 bytes a photon record).
     uint64_t want = n;
     if (auto left = src_->bytes_left()) want = std::min<uint64_t>(want, *left / kPhotonRecordBytes);
-    if (max_) want = std::min<uint64_t>(want, max_ - std::min(max_, photons_));
+    if (max_) want = std::min<uint64_t>(want, max_ - std::min(max_, photons_ + aside_));
     if (want < (uint64_t(1) << 32)) out.reserve(out.size() + size_t(want) + kDefaultBatchPhotons);
     return pull(n, [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); });
+}
+
+uint64_t PhotonFeed::set_aside(uint64_t n, std::vector<WeightedPoint> &out) {
+    const uint64_t photons = photons_, paths = paths_, surface = surface_, volume = volume_;
+    const glm::vec3 lo = lo_, hi = hi_;
+    const glm::dvec3 power = power_;
+    const uint64_t got = read_points(n, out);
+    photons_ = photons, paths_ = paths, surface_ = surface, volume_ = volume;
+    lo_ = lo, hi_ = hi, power_ = power;
+    aside_ += got;
+    return got;
 }
 
 uint64_t PhotonFeed::insert(uint64_t n, CellTree &tree) {

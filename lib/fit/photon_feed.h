@@ -63,10 +63,14 @@ public:
     // Reads whole batches until at least n more photons were read (or input or limit ends);
     // appends them to `out`. Returns the number read.
     uint64_t read_points(uint64_t n, std::vector<WeightedPoint> &out);
-    // Same, binning each batch into `tree` as it arrives.
+    // Reads whole batches until at least n photons were read, for the caller alone: they
+    // count towards max_photons, but not in the paths, photons, bounds or power below, so
+    // what the fit sees is normalised as if they had never been read (held-out photons).
+    uint64_t set_aside(uint64_t n, std::vector<WeightedPoint> &out);
+    // Same as read_points, binning each batch into `tree` as it arrives.
     uint64_t insert(uint64_t n, CellTree &tree);
 
-    bool exhausted() const { return done_ || (max_ && photons_ >= max_); }
+    bool exhausted() const { return done_ || (max_ && photons_ + aside_ >= max_); }
     uint64_t photons() const { return photons_; }
     uint64_t paths() const { return paths_; }
     size_t batches() const { return batches_; }
@@ -86,7 +90,7 @@ private:
     template <class Sink>
     uint64_t pull(uint64_t n, Sink &&sink);
     std::unique_ptr<PhotonSource> src_;
-    uint64_t max_ = 0, photons_ = 0, paths_ = 0, surface_ = 0, volume_ = 0;
+    uint64_t max_ = 0, photons_ = 0, paths_ = 0, surface_ = 0, volume_ = 0, aside_ = 0;
     size_t batches_ = 0;
     bool done_ = false;
     Metadata meta_;

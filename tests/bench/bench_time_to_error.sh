@@ -4,18 +4,20 @@
 # (user + sys of every process), every tool on TTE_THREADS threads:
 #   BRE   photon-shoot -n N to a file, gmm-render of the photons (k-NN radii + beam radiance
 #         estimate), for N in TTE_BRE_NS;
-#   GMM   the streamed pipeline: `photon-shoot --stream | gmm-init -` (K Gaussians from at most
-#         min(P, 2^20) photons of seed 1), `photon-shoot --stream | gmm-fit - --max-photons P`
-#         (seed 2; the fit stops the stream when refinement no longer needs photons, or at P),
-#         gmm-tree, LOD render; for K in TTE_GMM_KS, P = TTE_PHOTONS_PER_GAUSSIAN * K (the
-#         examples' rule, examples/params.mk: about 256 photons a Gaussian).
+#   GMM   the streamed pipeline of one stream: `photon-shoot --stream | gmm-fit - -k K
+#         --max-photons P` (seed 1; the initial guess is cut from the fit's own kd-tree, and the
+#         fit stops the stream when refinement no longer needs photons, or at P), gmm-tree, LOD
+#         render; for K in TTE_GMM_KS, P = TTE_PHOTONS_PER_GAUSSIAN * K (the examples' rule,
+#         examples/params.mk: about 256 photons a Gaussian). TTE_TWO_STREAMS=1: the older
+#         pipeline, gmm-init from its own stream (seed 1, min(P, 2^20) photons), then the fit
+#         from seed 2.
 # Then the headline: at the relMSE BRE reaches with 300K, 1M, 4M and 16M photons, the time
 # GMM needs for the same relMSE, interpolated log-log along its curve, and the ratio BRE / GMM;
 # where GMM's cheapest point is already better the ratio is a lower bound (">="), where GMM
 # never gets that low it is "not reached". relMSE against the reference includes the
 # reference's own variance (its ref_relmse), the same additive term for both estimators, so
 # equal measured relMSE is equal true relMSE; the curves also show relMSE minus it.
-# Photons consumed by the streamed fit (its metadata photons_fitted, plus gmm-init's) are
+# Photons consumed by the streamed fit (its metadata photons_fitted, plus gmm-init's if any) are
 # interpolated the same way.
 #
 # Environment (defaults in brackets):
@@ -54,14 +56,21 @@ T="--threads $THREADS"
 source tests/bench/timed.bash  # (cwd: the repository root)
 gmminfo() { gmm-info "$1" | sed -n "s/^  $2=//p"; }
 render() { gmm-render -q $T --resolution "$RES" "$SCENE" "$@"; }
-init_photons() { echo $(($1 > 0 && $1 < 1048576 ? $1 : 1048576)); }
+TWO_STREAMS=${TTE_TWO_STREAMS:-0}
+init_photons() { [ "$TWO_STREAMS" = 1 ] || { echo 0; return; }; echo $(($1 > 0 && $1 < 1048576 ? $1 : 1048576)); }
 init_stage() {  # K P OUT
+    [ "$TWO_STREAMS" = 1 ] || return 0
     photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
         gmm-init - -q $T -k "$1" --max-photons "$(init_photons "$2")" -o "$3"
 }
-fit_stage() {  # INIT P OUT
-    photon-shoot -q $T --stream --seed 2 "$SCENE" -o - |
-        gmm-fit - -q $T --init "$1" --max-photons "$2" "${FIT_FLAGS[@]}" -o "$3"
+fit_stage() {  # K INIT P OUT
+    if [ "$TWO_STREAMS" = 1 ]; then
+        photon-shoot -q $T --stream --seed 2 "$SCENE" -o - |
+            gmm-fit - -q $T --init "$2" --max-photons "$3" "${FIT_FLAGS[@]}" -o "$4"
+    else
+        photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
+            gmm-fit - -q $T -k "$1" --max-photons "$3" "${FIT_FLAGS[@]}" -o "$4"
+    fi
 }
 
 echo "bench_time_to_error: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $THREADS threads, $RES"
@@ -97,7 +106,7 @@ for name in "${SCENES[@]}"; do
         [ "$MAX_N" = 0 ] || [ "$p" -le "$MAX_N" ] || [ "$p" = 0 ] || continue
         t_i=0 t_i_cpu=0 t_f=0 t_f_cpu=0 t_t=0 t_t_cpu=0 t_r=0 t_r_cpu=0
         timed t_i init_stage "$k" "$p" "$work/init.gmm"
-        timed t_f fit_stage "$work/init.gmm" "$p" "$work/fit.gmm"
+        timed t_f fit_stage "$k" "$work/init.gmm" "$p" "$work/fit.gmm"
         timed t_t gmm-tree -q $T "$work/fit.gmm" -o "$work/fit.gtree"
         timed t_r render "$work/fit.gtree" -o "$work/gmm.exr"
         e=$(exr-tool relmse "$work/gmm.exr" "$REF")

@@ -61,6 +61,39 @@ cat p.vph | gmm-fit - --init init.gmm -q > piped.gmm
 gmm-info --dump csv piped.gmm > piped.csv
 cmp t0.csv piped.csv || fail "pipe and file differ"
 
+# -k K instead of --init: gmm-init's guess cut from the fit's own tree, so one stream feeds
+# both. Same K, a bound as good, no gmm-init in the provenance, the init recorded.
+gmm-fit p.vph -k 64 -o k64.gmm -q
+gmm-info k64.gmm > k64.txt
+expect_grep '^components: 64$' k64.txt
+expect_grep '  init=weight-cut' k64.txt
+grep -q 'pg=gmm-init' k64.txt && fail "-k: gmm-init in the provenance"
+awk -v a="$(sed -n 's/^  bound_per_weight=//p' k64.txt)" -v b="$(sed -n 's/^  bound_per_weight=//p' fit.txt)" \
+    'BEGIN { exit !(a > b - 0.01 && a < b + 0.01) }' || fail "-k 64 bound $(grep bound_per k64.txt) vs --init's"
+cat p.vph | gmm-fit - -k 64 -q --threads 1 > k64_pipe.gmm
+cmp <(gmm-info --dump csv k64.gmm) <(gmm-info --dump csv k64_pipe.gmm) || fail "-k: pipe and file differ"
+expect_exit 2 gmm-fit p.vph -k 64 --init init.gmm -o never.gmm
+expect_exit 2 gmm-fit p.vph -k 0 -o never.gmm
+expect_exit 2 gmm-fit p.vph -k 12x -o never.gmm
+expect_grep 'or auto' err.txt
+
+# -k auto: K chosen by photons set aside first, the ladder in the metadata, the same bytes
+# whatever the thread count; all photons set aside is an error, not an empty fit.
+"$SYNTH" pb.vph -n 40000 --seed 5 --batch 4000
+gmm-fit pb.vph -k auto --holdout-photons 8000 --threads 1 -o kauto.gmm 2> kauto.err
+gmm-fit pb.vph -k auto --holdout-photons 8000 --threads 2 -q -o kauto2.gmm
+cmp <(gmm-info --dump csv kauto.gmm) <(gmm-info --dump csv kauto2.gmm) || fail "-k auto: threads 1 and 2 differ"
+expect_grep '^gmm-fit: -k auto: K = [0-9]+ by 8000 held-out photons \(K:nats per unit weight 64:-?[0-9.]+ 91:' kauto.err
+gmm-info kauto.gmm > kauto.txt
+chosen=$(sed -n 's/^gmm-fit: -k auto: K = \([0-9]*\) .*/\1/p' kauto.err)
+expect_grep "^components: $chosen\$" kauto.txt
+expect_grep '  k_holdout_photons=8000$' kauto.txt
+expect_grep "  k_auto=64:[-0-9.]+ 91:.* $chosen:" kauto.txt
+expect_grep '  photons_fitted=32000$' kauto.txt
+expect_exit 1 gmm-fit p.vph -k auto --holdout-photons 8000 -o never.gmm
+expect_grep 'set aside all of its 40000 photons' err.txt
+[ ! -e never.gmm ] || fail "partial output"
+
 # The previous frame's fit as --init (temporal coherence) starts from its final cut.
 "$SYNTH" p2.vph -n 40000 --seed 6
 gmm-fit p2.vph --init fit.gmm -o frame2.gmm 2> frame2.err
@@ -101,6 +134,7 @@ expect_grep 'fit_status=interrupted' <(gmm-info int.gmm)
 # Errors: clear messages, non-zero exits, no partial output.
 expect_exit 2 gmm-fit p.vph
 expect_grep 'init' err.txt
+expect_grep '\-k' err.txt
 expect_exit 1 gmm-fit missing.vph --init init.gmm -o never.gmm
 expect_grep '^gmm-fit: missing.vph' err.txt
 [ ! -e never.gmm ] || fail "partial output"
@@ -111,6 +145,9 @@ expect_exit 1 gmm-init empty.vph -k 4 -o never.gmm
 expect_grep 'no photons' err.txt
 "$SYNTH" five.vph -n 5
 expect_exit 1 gmm-init five.vph -k 8 -o never.gmm
+expect_grep 'cannot seed 8 Gaussians' err.txt
+[ ! -e never.gmm ] || fail "partial output"
+expect_exit 1 gmm-fit five.vph -k 8 -o never.gmm
 expect_grep 'cannot seed 8 Gaussians' err.txt
 [ ! -e never.gmm ] || fail "partial output"
 gmm-init five.vph -k 5 -o five.gmm -q
