@@ -157,11 +157,12 @@ vp::Gmm read_init(Args &a) {
     return init;
 }
 
-// -k auto: K from the held-out photons set aside before the tree was built.
-size_t auto_k(Args &a, std::vector<vp::WeightedPoint> &&held, const vp::CellTree &tree, double cov_floor) {
+// -k auto: K from the photons set aside before the tree was built.
+size_t auto_k(Args &a, const std::vector<vp::WeightedPoint> &held, const vp::CellTree &tree,
+              double cov_floor) {
     const double t0 = vp::now_seconds();
     vp::CellTree heldout;
-    heldout.build(std::move(held), vp::CellTreeOptions{1});
+    heldout.build(std::vector<vp::WeightedPoint>(held), vp::CellTreeOptions{1});
     const size_t k = vp::choose_k(tree, heldout, cov_floor, a.ko, a.ladder);
     std::string rungs;
     for (const vp::KScore &r : a.ladder) rungs += vp::strprintf(" %zu:%.5f", r.k, r.heldout);
@@ -238,10 +239,14 @@ int fit(Args &a, const vp::CommonOptions &common) {
         return 128 + vp::interrupt_signal();
     }
     // The previous frame's fit is a good start (animation chains), another scene's is not.
-    if (!a.k) vp::check_same_origin({a.input, &feed.meta()}, {a.init_path, &init.meta}, false, common.force);
+    if (a.k_spec.empty())
+        vp::check_same_origin({a.input, &feed.meta()}, {a.init_path, &init.meta}, false, common.force);
     vp::check_fit_input(feed, tree);
+    if (a.auto_k) {  // K chosen, the held-out photons join the fit
+        a.k = auto_k(a, held, tree, vp::default_cov_floor(feed.lo(), feed.hi()));
+        feed.give_back(held, tree);
+    }
     fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
-    if (a.auto_k) a.k = auto_k(a, std::move(held), tree, fo.em.cov_floor);
     if (a.k) cut_init(a, feed, tree, fo.em.cov_floor, init);
     vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
              (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),

@@ -279,7 +279,8 @@ TEST(Fit, AutoKChoosesTheTrueComponentCountByHeldOutPhotons) {
     EXPECT_EQ(ladder.back().k, 16u);  // two rungs past the best
 }
 
-// Photons set aside are held out of the fit's normalisation, not of the photon budget.
+// Photons set aside are held out of the fit's normalisation, not of the photon budget, until
+// given back.
 TEST(Fit, SetAsidePhotonsCountTowardsTheLimitButNotTheFlux) {
     Truth t;
     auto p = sample_photons(t, 20000, 3);
@@ -296,6 +297,16 @@ TEST(Fit, SetAsidePhotonsCountTowardsTheLimitButNotTheFlux) {
     glm::dvec3 power(0.0);
     for (size_t i = 3000; i < 12000; ++i) power += glm::dvec3(p[i].power);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(feed.power()[c], power[c], 1e-6 * power[c]);
+    // Given back, they count as if read with the rest: all 12000 photons from 24000 paths.
+    const double W = tree.root().s.W;
+    feed.give_back(held, tree);
+    EXPECT_EQ(feed.volume_photons(), 12000u);
+    EXPECT_EQ(feed.inv_paths(), 1.0 / 24000.0);
+    EXPECT_EQ(tree.root().s.n, 12000u);
+    EXPECT_GT(tree.root().s.W, W);
+    for (size_t i = 0; i < 3000; ++i) power += glm::dvec3(p[i].power);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(feed.power()[c], power[c], 1e-6 * power[c]);
+    EXPECT_TRUE(feed.exhausted());
 }
 
 }  // namespace

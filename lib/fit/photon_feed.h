@@ -63,41 +63,50 @@ public:
     // Reads whole batches until at least n more photons were read (or input or limit ends);
     // appends them to `out`. Returns the number read.
     uint64_t read_points(uint64_t n, std::vector<WeightedPoint> &out);
-    // Reads whole batches until at least n photons were read, for the caller alone: they
-    // count towards max_photons, but not in the paths, photons, bounds or power below, so
-    // what the fit sees is normalised as if they had never been read (held-out photons).
-    uint64_t set_aside(uint64_t n, std::vector<WeightedPoint> &out);
-    // Same as read_points, binning each batch into `tree` as it arrives.
+    // Same, binning each batch into `tree` as it arrives.
     uint64_t insert(uint64_t n, CellTree &tree);
+    // Same as read_points, for the caller alone (held-out photons): they count towards
+    // max_photons, but not in the paths, photons, bounds or power below, so what the fit
+    // sees is normalised as if they had never been read ...
+    uint64_t set_aside(uint64_t n, std::vector<WeightedPoint> &out);
+    // ... until they are given back: binned into `tree` and counted as if read now.
+    void give_back(const std::vector<WeightedPoint> &held, CellTree &tree);
 
-    bool exhausted() const { return done_ || (max_ && photons_ + aside_ >= max_); }
-    uint64_t photons() const { return photons_; }
-    uint64_t paths() const { return paths_; }
+    bool exhausted() const { return done_ || (max_ && read_.photons + aside_.photons >= max_); }
+    uint64_t photons() const { return read_.photons; }
+    uint64_t paths() const { return read_.paths; }
     size_t batches() const { return batches_; }
-    double inv_paths() const { return paths_ ? 1.0 / double(paths_) : 0.0; }
+    double inv_paths() const { return read_.paths ? 1.0 / double(read_.paths) : 0.0; }
     const Metadata &meta() const { return meta_; }  // of the first batch
     std::string name() const { return src_->name(); }
     // Surface photons (kPhotonSurface) are read but not fitted: the model is of scattering
     // events in media. The bounds and power below are of the volume photons.
-    uint64_t surface_photons() const { return surface_; }
-    uint64_t volume_photons() const { return volume_; }
+    uint64_t surface_photons() const { return read_.surface; }
+    uint64_t volume_photons() const { return read_.volume; }
     // Bounds of every volume photon read so far (lo > hi before the first).
-    glm::vec3 lo() const { return lo_; }
-    glm::vec3 hi() const { return hi_; }
-    glm::dvec3 power() const { return power_; }  // Σ stored RGB power of the volume photons read
+    glm::vec3 lo() const { return read_.lo; }
+    glm::vec3 hi() const { return read_.hi; }
+    glm::dvec3 power() const { return read_.power; }  // Σ stored RGB power of the volume photons read
 
 private:
+    struct Counts {
+        uint64_t photons = 0, paths = 0, surface = 0, volume = 0;
+        glm::vec3 lo{1.f}, hi{-1.f};
+        glm::dvec3 power{0.0};
+        void add_volume(const Photon &p);
+        void add(const Counts &o);
+    };
     template <class Sink>
-    uint64_t pull(uint64_t n, Sink &&sink);
+    uint64_t pull(uint64_t n, Counts &into, Sink &&sink);
+    uint64_t read_into(uint64_t n, Counts &into, std::vector<WeightedPoint> &out);
     std::unique_ptr<PhotonSource> src_;
-    uint64_t max_ = 0, photons_ = 0, paths_ = 0, surface_ = 0, volume_ = 0, aside_ = 0;
+    uint64_t max_ = 0;
+    Counts read_, aside_;
     size_t batches_ = 0;
     bool done_ = false;
     Metadata meta_;
     PhotonBatch batch_;
     std::vector<WeightedPoint> points_;
-    glm::vec3 lo_{1.f}, hi_{-1.f};
-    glm::dvec3 power_{0.0};
 };
 
 }  // namespace vp

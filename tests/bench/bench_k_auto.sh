@@ -23,13 +23,16 @@ work=$(mktemp -d /tmp/vpgmm-bench-kauto.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 source tests/bench/timed.bash
 
+fit_stage() {  # K N
+    photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
+        gmm-fit - -q $T -k "$1" --max-photons "$2" "${FIT_FLAGS[@]}" -o "$work/fit.gmm"
+}
 point() {  # K N: prints "K wall cpu relmse"
-    local t=0 t_cpu=0
-    timed t eval 'photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
-        gmm-fit - -q $T -k "$1" --max-photons "$2" "${FIT_FLAGS[@]}" -o "$work/fit.gmm"'
-    timed t gmm-tree -q $T "$work/fit.gmm" -o "$work/fit.gtree"
-    timed t gmm-render -q $T --resolution "$RES" "$SCENE" "$work/fit.gtree" -o "$work/gmm.exr"
-    echo "$(gmm-info "$work/fit.gmm" | sed -n 's/^components: //p') $t $t_cpu $(exr-tool relmse "$work/gmm.exr" "$REF")"
+    local tp=0 tp_cpu=0  # (timed keeps its own local t)
+    timed tp fit_stage "$1" "$2"
+    timed tp gmm-tree -q $T "$work/fit.gmm" -o "$work/fit.gtree"
+    timed tp gmm-render -q $T --resolution "$RES" "$SCENE" "$work/fit.gtree" -o "$work/gmm.exr"
+    echo "$(gmm-info "$work/fit.gmm" | sed -n 's/^components: //p') $tp $tp_cpu $(exr-tool relmse "$work/gmm.exr" "$REF")"
 }
 
 echo "bench_k_auto: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $RES"

@@ -77,7 +77,7 @@ expect_exit 2 gmm-fit p.vph -k 0 -o never.gmm
 expect_exit 2 gmm-fit p.vph -k 12x -o never.gmm
 expect_grep 'or auto' err.txt
 
-# -k auto: K chosen by photons set aside first, the ladder in the metadata, the same bytes
+# -k auto: K chosen by photons set aside first (then fitted too), the ladder in the metadata, the same bytes
 # whatever the thread count; all photons set aside is an error, not an empty fit.
 "$SYNTH" pb.vph -n 40000 --seed 5 --batch 4000
 gmm-fit pb.vph -k auto --holdout-photons 8000 --threads 1 -o kauto.gmm 2> kauto.err
@@ -89,7 +89,8 @@ chosen=$(sed -n 's/^gmm-fit: -k auto: K = \([0-9]*\) .*/\1/p' kauto.err)
 expect_grep "^components: $chosen\$" kauto.txt
 expect_grep '  k_holdout_photons=8000$' kauto.txt
 expect_grep "  k_auto=64:[-0-9.]+ 91:.* $chosen:" kauto.txt
-expect_grep '  photons_fitted=32000$' kauto.txt
+expect_grep '  photons_fitted=40000$' kauto.txt  # given back once K is chosen
+expect_grep '  paths_fitted=60000$' kauto.txt
 expect_exit 1 gmm-fit p.vph -k auto --holdout-photons 8000 -o never.gmm
 expect_grep 'set aside all of its 40000 photons' err.txt
 [ ! -e never.gmm ] || fail "partial output"
