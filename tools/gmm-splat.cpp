@@ -83,8 +83,8 @@ void add_view_options(vp::Cli &cli, Args &a) {
         "--size", a.size,
         "Image size WIDTHxHEIGHT or W,H (as gmm-render --resolution) [the scene camera's, else 512x512]");
     a.o_sigma = app.add_option("--sigma-t", a.sigma_t,
-                               "Medium extinction per unit length: S or R,G,B [the "
-                               "scene's default medium, else 0]");
+                               "Medium extinction per unit length: S or R,G,B, homogeneous [the "
+                               "scene's default medium (a grid's per splat), else 0]");
     app.add_option("--medium-box", a.medium_box,
                    "The medium fills only this box X0,Y0,Z0,X1,Y1,Z1 [the "
                    "scene's region, else everywhere]");
@@ -194,7 +194,8 @@ std::optional<vp::Scene> load_splat_scene(const Args &a) {
         sc = vp::load_scene(a.scene, a.scene_frame);
         std::string caveat = vp::splat_scene_caveat(*sc);
         if (!caveat.empty()) vp::info("%s", caveat.c_str());
-        if (sc->anisotropic() && sc->default_medium != vp::kVacuum && sc->media[size_t(sc->default_medium)].g != 0)
+        if (sc->anisotropic() && sc->default_medium != vp::kVacuum &&
+            sc->media[size_t(sc->default_medium)].g != 0)
             vp::info(
                 "%s: the splats weight each Gaussian by its direction lobe toward the eye at its mean "
                 "(HG medium; Gaussians without lobes show as isotropic)",
@@ -236,6 +237,7 @@ void choose_medium(Args &a, const std::optional<vp::Scene> &sc) {
         auto st =
             vp::parse_number_list(a.sigma_t, a.sigma_t.find(',') == std::string::npos ? 1 : 3, "--sigma-t");
         a.job.medium.sigma_t = st.size() == 1 ? glm::dvec3(st[0]) : glm::dvec3(st[0], st[1], st[2]);
+        a.job.medium.grid = nullptr;  // --sigma-t: a homogeneous medium in place of the scene's
     }
     if (glm::any(glm::lessThan(a.job.medium.sigma_t, glm::dvec3(0.0))))
         vp::fail("--sigma-t: extinction must be >= 0 (got %s)", a.sigma_t.c_str());

@@ -30,6 +30,7 @@ Metadata exr_metadata(const SplatJob &job, const SplatSource &src, size_t count,
               std::to_string(job.level < 0 || job.level > src.max_level() ? src.max_level() : job.level));
     m.set("camera", camera_options(job.camera, job.camera.position + job.camera.forward));
     m.set("sigma_t", rgb_string(job.medium.sigma_t));
+    if (job.medium.grid) m.set("medium", "grid (sigma_t per unit density)");
     if (job.medium.bounded)
         m.set("medium_box", rgb_string(job.medium.box_min) + "," + rgb_string(job.medium.box_max));
     m.set("splat_cutoff", strprintf("%.9g", job.settings.cutoff));
@@ -59,8 +60,10 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
     double fragments = r.read_fragment_count();
     double cpu0 = process_cpu_seconds();
     auto t0 = std::chrono::steady_clock::now();
+    double grid_ms = 0;
     for (int i = 0; i < frames; ++i) {
         r.render(job.camera, job.medium, s);
+        grid_ms += r.last_local_ms();
         r.finish();
     }
     double ms =
@@ -75,6 +78,8 @@ void bench(SplatRenderer &r, const SplatJob &job, int frames) {
         r.projection() == SplatProjection::Gpu ? "gpu" : "cpu", s.reference > 0 ? s.tail : 0.0);
     if (r.projection() == SplatProjection::Cpu)
         std::printf(" ewa=%zu exact=%zu", r.last_ewa(), r.last_exact());
+    // A grid medium: the part of ms spent on the per-splat transmittance (splat_locals).
+    if (job.medium.grid) std::printf(" grid_ms=%.3f", grid_ms / frames);
     std::printf("\n");
 }
 

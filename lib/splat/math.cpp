@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <cerf.h>
+#include <tbb/parallel_for.h>
 
 #include "render/phase_lobe.h"
 #include "tree/integrals.h"
@@ -107,6 +108,46 @@ std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs, const
     return out;
 }
 
+SplatLocal splat_local(const glm::dvec3 &eye, const SplatMedium &medium, const SplatInstance &g) {
+    SplatLocal l;
+    const DensityGrid &grid = *medium.grid;
+    const glm::dvec3 mu(g.mean[0], g.mean[1], g.mean[2]), delta = mu - eye;
+    const double s0 = glm::length(delta);
+    if (!(s0 > 0)) {  // the eye at the mean: no ray to it, nothing before it
+        l.sigma = medium.sigma_t * grid.density(mu);
+        return l;
+    }
+    const glm::dvec3 d0 = delta / s0;
+    double t_in, t_out;
+    if (!medium.segment({eye, d0}, t_in, t_out)) return l;  // no medium on the way, none to attenuate
+    const double sd = std::sqrt(sym_of(g.cov).quad(d0));
+    const double a = std::clamp(s0 - sd, t_in, t_out), b = std::clamp(s0 + sd, t_in, t_out);
+    double before = 0;
+    grid.pieces(eye, d0, t_in, a, [&](double p0, double p1, double rho) { before += rho * (p1 - p0); });
+    // mean_density is exact for a constant region, so a constant grid's sigma is the
+    // homogeneous medium's to the bit.
+    const double rho = b > a ? grid.mean_density(eye, d0, a, b) : 0.0;
+    const double m = 0.5 * (a + b), tau_m = before + rho * (m - a);
+    for (int ch = 0; ch < 3; ++ch) {
+        l.sigma[ch] = medium.sigma_t[ch] * rho;
+        l.log_att[ch] = l.sigma[ch] * (m - t_in) - medium.sigma_t[ch] * tau_m;
+    }
+    return l;
+}
+
+std::vector<SplatLocal> splat_locals(const glm::dvec3 &eye, const SplatMedium &medium,
+                                     const std::vector<SplatInstance> &gs) {
+    std::vector<SplatLocal> out;
+    if (!medium.grid) return out;
+    out.resize(gs.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, gs.size(), 256),
+                      [&](const tbb::blocked_range<size_t> &r) {
+                          for (size_t i = r.begin(); i != r.end(); ++i)
+                              out[i] = splat_local(eye, medium, gs[i]);
+                      });
+    return out;
+}
+
 SplatPath choose_path(const Camera &cam, const SplatMedium &medium, const glm::dvec3 &mu, const Sym3 &cov,
                       const Sym3 &prec, const SplatSettings &s, double &t_in, double &t_out) {
     t_in = 0;
@@ -173,7 +214,8 @@ static void exact_footprint(const Camera &cam, const Sym3 &cov, double x, double
 }
 
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                             const SplatSettings &s) {
+                             const SplatSettings &s, const SplatLocal *local) {
+    const glm::dvec3 &sigma = local ? local->sigma : medium.sigma_t;
     SplatFootprint fp;
     fp.cutoff = s.cutoff;
     const glm::dvec3 mu(g.mean[0], g.mean[1], g.mean[2]);
@@ -207,9 +249,10 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     const bool cut = fp.path == SplatPath::EwaCut;
     glm::dvec3 log_amp;
     for (int ch = 0; ch < 3; ++ch) {
-        double sg = medium.sigma_t[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
+        double sg = sigma[ch], m = s0 - sg * v3, sd = std::sqrt(v3);
         log_amp[ch] = 0.5 * sg * sg * s_rr;  // EwaCut: the fragments do the segment's part
         if (!cut) log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
+        if (local) log_amp[ch] += local->log_att[ch];
     }
     const double det = a * c - b * b;
     a += s.blur;
@@ -230,7 +273,7 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     fp.axis_y = e2 * std::sqrt(l2);
     const double scale = std::sqrt(v3 * det / det_b);
     for (int ch = 0; ch < 3; ++ch) {
-        glm::dvec2 shift = -medium.sigma_t[ch] * k;  // the peak moves towards the camera
+        glm::dvec2 shift = -sigma[ch] * k;  // the peak moves towards the camera
         fp.gx[ch] = glm::dot(e1, shift) / std::sqrt(l1);
         fp.gy[ch] = glm::dot(e2, shift) / std::sqrt(l2);
         fp.amp[ch] = g.colour[ch] * scale * std::exp(log_amp[ch]);
@@ -247,7 +290,8 @@ SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const
     return fp;
 }
 
-glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium) {
+glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium,
+                              const SplatLocal *local) {
     double t0, t1;
     if (!medium.segment(ray, t0, t1)) return glm::dvec3(0.0);
     // The segment integral of tree/integrals, from where the medium starts (attenuation is
@@ -258,7 +302,8 @@ glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const Spla
     rg.precision = sym_of(g.prec);
     rg.norm = 1.0 / std::sqrt(2 * kPi);
     const RayQuadratic q = ray_quadratic(rg, ray.o + t0 * ray.d, ray.d);
-    const glm::dvec3 v = segment_integral_rgb(rg, q, medium.sigma_t, 0.0, t1 - t0);
+    const glm::dvec3 v = segment_integral_rgb(rg, q, local ? local->sigma : medium.sigma_t, 0.0, t1 - t0);
+    if (local) return glm::dvec3(g.colour[0], g.colour[1], g.colour[2]) * glm::exp(local->log_att) * v;
     return glm::dvec3(g.colour[0], g.colour[1], g.colour[2]) * v;
 }
 
@@ -276,11 +321,12 @@ int splat_level(const SplatFootprint &fp) {
 }
 
 glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                          const SplatFootprint &fp, const SplatSettings &, double x, double y) {
+                          const SplatFootprint &fp, const SplatSettings &, double x, double y,
+                          const SplatLocal *local) {
     if (fp.path == SplatPath::Exact) {
         if (x < fp.rect_min.x || x > fp.rect_max.x || y < fp.rect_min.y || y > fp.rect_max.y)
             return glm::dvec3(0.0);
-        return exact_ray_radiance(g, cam.ray(x, y), medium);
+        return exact_ray_radiance(g, cam.ray(x, y), medium, local);
     }
     if (fp.path != SplatPath::Ewa && fp.path != SplatPath::EwaCut) return glm::dvec3(0.0);
     glm::dvec2 w = glm::dvec2(x, y) - fp.centre;
@@ -306,7 +352,7 @@ glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const Sp
         const double z_in = (t0 - tc) / fp.sd, z_out = (t1 - tc) / fp.sd;
         auto cdf = [](double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); };
         for (int ch = 0; ch < 3; ++ch) {
-            double sg = medium.sigma_t[ch], shift = sg * fp.sd;
+            double sg = local ? local->sigma[ch] : medium.sigma_t[ch], shift = sg * fp.sd;
             out[ch] *= std::exp(-sg * (fp.s0 - t0)) * (cdf(z_out + shift) - cdf(z_in + shift));
         }
     }
@@ -318,8 +364,11 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium, const std:
     SplatSettings s = settings;
     s.multires = 0;  // every splat at full resolution: no upsampling blur to take out
     Image img(cam.width, cam.height);
-    for (const SplatInstance &g : gs) {
-        SplatFootprint fp = project_splat(cam, medium, g, s);
+    const std::vector<SplatLocal> locals = splat_locals(cam.position, medium, gs);
+    for (size_t i = 0; i < gs.size(); ++i) {
+        const SplatInstance &g = gs[i];
+        const SplatLocal *local = locals.empty() ? nullptr : &locals[i];
+        SplatFootprint fp = project_splat(cam, medium, g, s, local);
         if (fp.path == SplatPath::Culled) continue;
         glm::dvec2 lo = fp.rect_min, hi = fp.rect_max;
         if (fp.path == SplatPath::Ewa || fp.path == SplatPath::EwaCut) {
@@ -337,7 +386,7 @@ Image render_splats_cpu(const Camera &cam, const SplatMedium &medium, const std:
         int y0 = std::max(0, int(std::floor(lo.y))), y1 = std::min(cam.height - 1, int(std::ceil(hi.y)));
         for (int py = y0; py <= y1; ++py)
             for (int px = x0; px <= x1; ++px) {
-                glm::dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5);
+                glm::dvec3 v = eval_footprint(cam, medium, g, fp, s, px + 0.5, py + 0.5, local);
                 float *o = img.at(px, py);
                 for (int ch = 0; ch < 3; ++ch) o[ch] += float(v[ch]);
             }

@@ -36,19 +36,24 @@
 // evaluates the closed-form integral over its own medium segment (docs/method.md §10.1–§10.2, §13.4), on a
 // quad bounding the cutoff ellipsoid's silhouette (the whole image if it reaches the camera).
 #pragma once
+#include <memory>
 #include <vector>
 
 #include "scene/camera.h"
 #include "io/gmm_file.h"
 #include "io/image.h"
+#include "scene/grid_medium.h"
 #include "scene/medium.h"
 
 namespace vp {
 
-// The homogeneous medium the camera looks through: unbounded, or filling an axis-aligned box.
+// The medium the camera looks through: unbounded, or filling an axis-aligned box; homogeneous,
+// or a density grid (scene/grid_medium.h), whose transmittance each Gaussian takes per frame
+// from its SplatLocal (below).
 struct SplatMedium {
-    glm::dvec3 sigma_t{0.0};  // RGB extinction per unit length
-    double g = 0;             // HG asymmetry: splats are weighted by their lobes toward the eye
+    glm::dvec3 sigma_t{0.0};                  // RGB extinction per unit length (a grid's: per unit density)
+    std::shared_ptr<const DensityGrid> grid;  // null: homogeneous
+    double g = 0;  // HG asymmetry: splats are weighted by their lobes toward the eye
     bool bounded = false;
     glm::dvec3 box_min{0.0}, box_max{0.0};
     // The ray's medium segment [t_in, t_out], t_in >= 0 (t_out = infinity when unbounded);
@@ -110,6 +115,26 @@ SplatInstance make_instance(const Gaussian &g, const SplatMedium &medium = {}, c
 std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs, const SplatMedium &medium = {},
                                           const glm::dvec3 &eye = {});
 
+// A grid medium as one Gaussian sees it from the eye, for one frame. Along the ray from the eye
+// to the mean mu (medium segment [t_in, t_out], s0 = |mu - eye|) the grid's optical depth is
+// taken as linear across the Gaussian: tau(t) ~ tau(m) + sigma (t - m) about the middle m of
+// [a, b] = [s0 - sd, s0 + sd] clipped to the segment, sd the Gaussian's standard deviation along
+// the ray, with tau(m) the grid's optical depth from t_in (piecewise_depth's pieces, exact for
+// the trilinear density) and sigma = sigma_t times the mean density over [a, b]. The splat's
+// closed forms then run unchanged with this sigma, measured from t_in as in a homogeneous
+// medium, times exp(log_att), log_att = sigma (m - t_in) - tau(m), which makes their
+// transmittance the grid's at m. Exact for a constant grid (log_att is round-off); what is
+// left is the density's curvature within the Gaussian, and that every pixel of a splat takes
+// the transmittance of the ray through its mean (docs/method.md §13.10).
+struct SplatLocal {
+    glm::dvec3 sigma{0.0};
+    glm::dvec3 log_att{0.0};
+};
+SplatLocal splat_local(const glm::dvec3 &eye, const SplatMedium &medium, const SplatInstance &g);
+// splat_local of every Gaussian, in parallel (TBB); empty for a homogeneous medium.
+std::vector<SplatLocal> splat_locals(const glm::dvec3 &eye, const SplatMedium &medium,
+                                     const std::vector<SplatInstance> &gs);
+
 // EwaCut: an EWA splat a box medium's face cuts along the view. Which part of the Gaussian lies
 // in the medium then varies over the splat, so each fragment integrates the conditional
 // Gaussian of s over its own ray's segment.
@@ -135,8 +160,9 @@ struct SplatFootprint {
     glm::dvec2 rect_min{0.0}, rect_max{0.0};
 };
 
+// local: the Gaussian's SplatLocal in a grid medium (null: homogeneous, medium.sigma_t).
 SplatFootprint project_splat(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                             const SplatSettings &s);
+                             const SplatSettings &s, const SplatLocal *local = nullptr);
 // project_splat's choice: culled (behind the camera, or wholly outside a box medium), exact
 // (near the camera, or reaching behind it), EWA cut (a box face cuts it along the view), else
 // EWA. Sets the medium segment of the ray through mu for EWA.
@@ -149,14 +175,16 @@ int splat_level(const SplatFootprint &fp);
 // Radiance of one footprint at image point (x, y) (pixel units, centres at +0.5); 0 outside
 // its quad or rectangle. Exact footprints evaluate the closed form along the pixel's ray.
 glm::dvec3 eval_footprint(const Camera &cam, const SplatMedium &medium, const SplatInstance &g,
-                          const SplatFootprint &fp, const SplatSettings &s, double x, double y);
+                          const SplatFootprint &fp, const SplatSettings &s, double x, double y,
+                          const SplatLocal *local = nullptr);
 
 // The exact-path integral f c ∫ N(o + t d) exp(-sigma (t - t_in)) dt over the ray's medium
 // segment, in its stable erfcx form.
-glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium);
+glm::dvec3 exact_ray_radiance(const SplatInstance &g, const Ray &ray, const SplatMedium &medium,
+                              const SplatLocal *local = nullptr);
 
 // The CPU reference of the whole image at full resolution (multires is ignored; the GL
-// renderer must match it with multires = 0).
+// renderer must match it with multires = 0). A grid medium's SplatLocals are computed here.
 Image render_splats_cpu(const Camera &cam, const SplatMedium &medium, const std::vector<SplatInstance> &gs,
                         const SplatSettings &s);
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "scene/grid_medium.h"
 #include "splat/math.h"
 #include "splat/test_util.h"
 
@@ -213,4 +214,127 @@ TEST(SplatMath, BlurPreservesTheSplatIntegral) {
     };
     double sharp = total(0), blurred = total(1.0);
     EXPECT_NEAR(blurred / sharp, 1.0, 2e-3);
+}
+
+namespace {
+
+// A grid over [-1, 1]^3 of n lattice points a side, density f(z) at each lattice point.
+std::shared_ptr<const DensityGrid> z_grid(int n, double (*f)(double)) {
+    VoxelGrid v;
+    v.dims = glm::ivec3(n);
+    const double h = 2.0 / (n - 1);
+    v.index_to_world = glm::dmat4(h);
+    v.index_to_world[3] = glm::dvec4(-1, -1, -1, 1);
+    for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) v.values.push_back(float(f(-1 + k * h)));
+    return std::make_shared<const DensityGrid>(v, glm::dmat4(1.0), "test");
+}
+
+std::vector<Gaussian> grid_gaussians() {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1, 1), a(0, 3);
+    std::vector<Gaussian> gs;
+    for (int i = 0; i < 40; ++i)
+        gs.push_back(make_gaussian(0.6 * glm::dvec3(u(rng), u(rng), u(rng)), rotation(a(rng), a(rng), a(rng)),
+                                   {0.12, 0.06, 0.03}, {1 + u(rng), 1.5, 1 - 0.5 * u(rng)}));
+    return gs;
+}
+
+double relmse(const Image &a, const Image &b) {
+    double num = 0, den = 0;
+    for (size_t i = 0; i < a.rgb.size(); ++i) {
+        num += (double(a.rgb[i]) - b.rgb[i]) * (double(a.rgb[i]) - b.rgb[i]);
+        den += double(b.rgb[i]) * b.rgb[i];
+    }
+    return num / den;
+}
+
+}  // namespace
+
+// A grid of constant density (0.75: exact in float) is the homogeneous medium of 0.75 sigma_t
+// in the grid's box: every path (EWA, EWA cut by the box, exact) splats the same image up to the
+// round-off of the grid's optical depth. Near the camera and from afar.
+TEST(SplatMath, ConstantGridSplatsLikeHomogeneous) {
+    SplatMedium grid, homo;
+    grid.grid = z_grid(9, [](double) { return 0.75; });
+    grid.sigma_t = {0.8, 1.6, 2.4};
+    homo.sigma_t = 0.75 * grid.sigma_t;
+    for (SplatMedium *m : {&grid, &homo}) {
+        m->bounded = true;
+        grid.grid->bounds(m->box_min, m->box_max);
+    }
+    const std::vector<SplatInstance> ins = make_instances(grid_gaussians());
+    SplatSettings s;
+    s.cutoff = 4;
+    s.exact_within = 3;
+    for (const Camera &cam : {Camera({0.3, 0.2, 5}, {0, 0, 0}, {0, 1, 0}, 30.0, 48, 40),
+                              Camera({0.1, -0.1, 0.5}, {0, 0, -1}, {0, 1, 0}, 80.0, 48, 40)}) {
+        int paths[4] = {0, 0, 0, 0};
+        for (const auto &in : ins) paths[int(project_splat(cam, homo, in, s).path)]++;
+        EXPECT_GT(paths[int(SplatPath::Ewa)] + paths[int(SplatPath::EwaCut)], 5);
+        const Image want = render_splats_cpu(cam, homo, ins, s);
+        EXPECT_LT(relmse(render_splats_cpu(cam, grid, ins, s), want), 1e-20);
+        // The near camera sits inside the box: the exact path draws the Gaussians around it.
+        if (cam.position.z < 1) {
+            EXPECT_GT(paths[int(SplatPath::Exact)], 3);
+        }
+    }
+}
+
+// Two slabs, density 0.2 in front (z > 0) and 2.5 behind, a one-cell linear ramp between
+// (|z| < 1/16): against quadrature of the same Gaussians through the grid's own trilinear
+// density. A splat takes the grid's transmittance at its mean and the mean density over +-1 sd
+// along the ray, linearly. Gaussians clear of the ramp see an exactly linear optical depth:
+// the exact path agrees to 3e-4 of the peak (measured; its pixels' rays enter the box at
+// other depths than the ray through the mean, and that difference is charged at the local
+// sigma), EWA within its first-order error (0.7%). Where the ramp crosses a Gaussian the
+// density's jump within it is what the linear model misses (measured on these: 1.3% of the
+// peak exact, 1.7% EWA).
+TEST(SplatMath, TwoSlabGridMatchesQuadrature) {
+    SplatMedium m;
+    m.grid = z_grid(17, [](double z) { return z > 0 ? 0.2 : 2.5; });
+    m.sigma_t = {0.6, 1.0, 1.4};
+    m.bounded = true;
+    m.grid->bounds(m.box_min, m.box_max);
+    const vp::test::TestBox box{true, m.box_min, m.box_max};
+    std::vector<Gaussian> all = grid_gaussians(), clear;
+    for (const Gaussian &g : all)
+        if (std::fabs(g.mean.z) - 4 * std::sqrt(g.cov.zz) > 1.0 / 16) clear.push_back(g);
+    ASSERT_GT(clear.size(), 8u);
+    ASSERT_LT(clear.size(), all.size() - 8);
+    const Camera cam({0.4, 0.3, 6}, {0, 0, 0}, {0, 1, 0}, 16.0, 40, 32);
+    const auto density = [&](const glm::dvec3 &p) { return m.grid->density(p); };
+    const auto quadrature = [&](const std::vector<Gaussian> &gs) {
+        Image want(cam.width, cam.height);
+        for (int y = 0; y < cam.height; ++y)
+            for (int x = 0; x < cam.width; ++x) {
+                const Ray r = cam.ray(x + 0.5, y + 0.5);
+                const auto depth = [&](double a, double b) { return m.grid->optical_depth(r.o, r.d, a, b); };
+                glm::dvec3 v(0.0);
+                for (const Gaussian &g : gs)
+                    v += vp::test::quadrature_radiance_grid(g, r, m.sigma_t, box, density, depth);
+                for (int c = 0; c < 3; ++c) want.at(x, y)[c] = float(v[c]);
+            }
+        return want;
+    };
+    const Image want_all = quadrature(all), want_clear = quadrature(clear);
+    SplatSettings s;
+    s.cutoff = 5;
+    for (double within : {0.0, double(INFINITY)}) {
+        s.exact_within = within;
+        auto e = image_error(render_splats_cpu(cam, m, make_instances(clear), s), want_clear);
+        EXPECT_LT(e.max_rel_peak, within > 0 ? 5e-4 : 0.01) << "clear of the ramp, exact within " << within;
+        e = image_error(render_splats_cpu(cam, m, make_instances(all), s), want_all);
+        EXPECT_LT(e.max_rel_peak, 0.025) << "exact within " << within;
+        EXPECT_LT(e.rel_l1, 0.02) << "exact within " << within;
+    }
+    // The grid matters: the medium at either slab's density is far off.
+    SplatMedium homo = m;
+    homo.grid = nullptr;
+    for (double rho : {0.2, 2.5}) {
+        homo.sigma_t = rho * m.sigma_t;
+        EXPECT_GT(image_error(render_splats_cpu(cam, homo, make_instances(all), s), want_all).rel_l1, 0.1)
+            << rho;
+    }
 }

@@ -4,6 +4,7 @@
 
 #include "splat/shaders.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <malloc.h>
@@ -91,7 +92,7 @@ void set_level_uniforms(GLuint prog, int level, int target_w, int target_h) {
     glUniform2f(glGetUniformLocation(prog, "u_target"), float(target_w), float(target_h));
 }
 
-constexpr size_t kGaussianTexels = 5, kEwaTexels = 5, kCutTexels = 8, kExactTexels = 4;
+constexpr size_t kGaussianTexels = 5, kLocalTexels = 2, kEwaTexels = 5, kCutTexels = 9, kExactTexels = 5;
 
 // project_splat's output as the record shaders read it (kEwaRecordVertex, kExactRecordVertex).
 void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
@@ -102,20 +103,27 @@ void pack_ewa(const SplatFootprint &f, std::vector<float> &out) {
     for (double x : v) out.push_back(float(x));
 }
 
-// An EWA-cut record: the EWA record, then what the fragments need for their own segments.
-void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, std::vector<float> &out) {
+// An EWA-cut record: the EWA record, then what the fragments need for their own segments
+// (sigma: the medium's, or the Gaussian's SplatLocal one in a grid).
+void pack_cut(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, const glm::dvec3 &sigma,
+              std::vector<float> &out) {
     pack_ewa(f, out);
     glm::dvec3 delta = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
-    const double v[12] = {delta.x,   delta.y,   delta.z,   f.s0,      g.prec[0], g.prec[1],
-                          g.prec[2], g.prec[3], g.prec[4], g.prec[5], f.sd,      0};
+    const double v[16] = {delta.x,   delta.y,   delta.z, f.s0, g.prec[0], g.prec[1], g.prec[2], g.prec[3],
+                          g.prec[4], g.prec[5], f.sd,    0,    sigma.x,   sigma.y,   sigma.z,   0};
     for (double x : v) out.push_back(float(x));
 }
 
-void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, std::vector<float> &out) {
+// In a grid medium the colour carries the SplatLocal's transmittance factor.
+void pack_exact(const SplatInstance &g, const SplatFootprint &f, const Camera &cam, const glm::dvec3 &sigma,
+                const SplatLocal *local, std::vector<float> &out) {
     glm::dvec3 delta = glm::dvec3(g.mean[0], g.mean[1], g.mean[2]) - cam.position;
-    const double v[16] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y, delta.x,   delta.y,
-                          delta.z,      g.prec[0],    g.prec[1],    g.prec[2],    g.prec[3], g.prec[4],
-                          g.prec[5],    g.colour[0],  g.colour[1],  g.colour[2]};
+    glm::dvec3 colour(g.colour[0], g.colour[1], g.colour[2]);
+    if (local) colour *= glm::exp(local->log_att);
+    const double v[20] = {f.rect_min.x, f.rect_min.y, f.rect_max.x, f.rect_max.y, delta.x,
+                          delta.y,      delta.z,      g.prec[0],    g.prec[1],    g.prec[2],
+                          g.prec[3],    g.prec[4],    g.prec[5],    colour.x,     colour.y,
+                          colour.z,     sigma.x,      sigma.y,      sigma.z,      0};
     for (double x : v) out.push_back(float(x));
 }
 
@@ -198,6 +206,7 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
         glGenTextures(1, &r.texture);
     };
     make(gaussian_records_);
+    make(local_records_);
     make(exact_records_);
     for (Records &r : ewa_records_) make(r);
     for (Records &r : cut_records_) make(r);
@@ -217,6 +226,7 @@ SplatRenderer::~SplatRenderer() {
         glDeleteTextures(1, &r.texture);
     };
     drop(gaussian_records_);
+    drop(local_records_);
     drop(exact_records_);
     for (Records &r : ewa_records_) drop(r);
     for (Records &r : cut_records_) drop(r);
@@ -324,6 +334,15 @@ void SplatRenderer::draw(unsigned program, const Records &r, size_t quads, int l
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_BUFFER, r.texture);
     glUniform1i(glGetUniformLocation(program, "u_data"), 0);
+    // GPU projection in a grid medium: the Gaussians' SplatLocals of this frame.
+    const bool grid = projection_ == SplatProjection::Gpu && medium.grid;
+    glUniform1i(glGetUniformLocation(program, "u_grid"), grid ? 1 : 0);
+    if (grid) {
+        glActiveTexture(GL_TEXTURE1);
+        glBindTexture(GL_TEXTURE_BUFFER, local_records_.texture);
+        glUniform1i(glGetUniformLocation(program, "u_local"), 1);
+        glActiveTexture(GL_TEXTURE0);
+    }
     // In batches, each flushed: llvmpipe's threads rasterise one while this thread bins the
     // next (it starts rasterising only at a flush). The draw order, and so every pixel's sum,
     // is the same.
@@ -388,6 +407,17 @@ void SplatRenderer::upsample_levels(const bool used[], const glm::dvec4 *boxes) 
 }
 
 void SplatRenderer::render_gpu(const Camera &cam, const SplatMedium &medium, const SplatSettings &s) {
+    if (medium.grid) {
+        std::vector<float> packed(locals_.size() * kLocalTexels * 4, 0.f);
+        for (size_t i = 0; i < locals_.size(); ++i) {
+            float *p = &packed[i * kLocalTexels * 4];
+            for (int c = 0; c < 3; ++c) {
+                p[c] = float(locals_[i].sigma[c]);
+                p[3 + c] = float(locals_[i].log_att[c]);
+            }
+        }
+        upload(local_records_, packed);
+    }
     const glm::dvec3 &st = medium.sigma_t;
     bool grey = st.x == st.y && st.y == st.z;
     // Each level's pass draws every Gaussian; the vertex shader keeps its own level's splats.
@@ -425,14 +455,16 @@ void SplatRenderer::render_cpu(const Camera &cam, const SplatMedium &medium, con
         std::vector<float> &exact = exact_parts_[c];
         exact.clear();
         for (size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
-            SplatFootprint f = project_splat(cam, medium, gaussians_[i], s);
+            const SplatLocal *local = locals_.empty() ? nullptr : &locals_[i];
+            const glm::dvec3 &sigma = local ? local->sigma : medium.sigma_t;
+            SplatFootprint f = project_splat(cam, medium, gaussians_[i], s, local);
             glm::dvec4 &box = boxes_[c][splat_level(f)];
             if (f.path == SplatPath::Ewa && on_screen(f, cam.width, cam.height, box))
                 pack_ewa(f, ewa_parts_[splat_level(f)][c]);
             else if (f.path == SplatPath::EwaCut && on_screen(f, cam.width, cam.height, box))
-                pack_cut(gaussians_[i], f, cam, cut_parts_[splat_level(f)][c]);
+                pack_cut(gaussians_[i], f, cam, sigma, cut_parts_[splat_level(f)][c]);
             else if (f.path == SplatPath::Exact)
-                pack_exact(gaussians_[i], f, cam, exact);
+                pack_exact(gaussians_[i], f, cam, sigma, local, exact);
         }
     });
     auto concat = [chunks](std::vector<std::vector<float>> &parts, std::vector<float> &all) {
@@ -490,7 +522,17 @@ void SplatRenderer::render(const Camera &cam, const SplatMedium &medium, const S
         glClear(GL_COLOR_BUFFER_BIT);
     }
     last_ewa_ = last_exact_ = 0;
+    last_local_ms_ = 0;
     if (gaussians_.empty()) return;
+    if (medium.grid) {
+        // The grid's transmittance to every Gaussian, for this eye (splat_local).
+        const auto t0 = std::chrono::steady_clock::now();
+        locals_ = splat_locals(cam.position, medium, gaussians_);
+        last_local_ms_ =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    } else {
+        locals_.clear();
+    }
     glEnable(GL_BLEND);
     glBlendEquation(GL_FUNC_ADD);
     glBlendFunc(GL_ONE, GL_ONE);

@@ -50,6 +50,9 @@ public:
     // Splats drawn by the last render (CPU projection only: the GPU culls in its shaders).
     size_t last_ewa() const { return last_ewa_; }
     size_t last_exact() const { return last_exact_; }
+    // Milliseconds the last render spent on the grid's per-splat transmittance (splat_locals;
+    // 0 in a homogeneous medium).
+    double last_local_ms() const { return last_local_ms_; }
     // The target as an RGB image, top row first; alpha (overdraw) dropped.
     Image read_image() const;
     // Total overdraw of the last frame (the sum of the alpha channel): fragments shaded.
@@ -89,13 +92,15 @@ private:
     unsigned show_ = 0, upsample_ = 0;
     unsigned vao_ = 0, ibo_ = 0, empty_vao_ = 0;
     Target levels_[kLevels];
-    Records gaussian_records_, ewa_records_[kLevels], cut_records_[kLevels], exact_records_;
+    Records gaussian_records_, local_records_, ewa_records_[kLevels], cut_records_[kLevels], exact_records_;
     std::vector<SplatInstance> gaussians_;
+    std::vector<SplatLocal> locals_;  // the last frame's, in a grid medium
     // CPU projection's per-chunk records and their concatenation, kept between frames.
     std::vector<std::vector<float>> ewa_parts_[kLevels], cut_parts_[kLevels], exact_parts_;
     std::vector<float> ewa_all_[kLevels], cut_all_[kLevels], exact_all_;
     std::vector<std::array<glm::dvec4, kLevels>> boxes_;  // per chunk and level: lit region
     size_t indexed_ = 0, last_ewa_ = 0, last_exact_ = 0;
+    double last_local_ms_ = 0;
     int max_texels_ = 0;
     int width_ = 0, height_ = 0;
     SplatTarget target_ = SplatTarget::Float32;

@@ -122,12 +122,21 @@ int multires_level(float minor_variance) {
 const vec4 kCulled = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume
 )";
 
-// GPU projection: the Gaussians themselves, five RGBA32F texels each (set_gaussians).
+// GPU projection: the Gaussians themselves, five RGBA32F texels each (set_gaussians), and in a
+// grid medium (u_grid != 0) their SplatLocals of the frame, two texels each (sigma, log_att).
 extern const char *const kGaussianInputs = R"(
-uniform samplerBuffer u_data;
-vec3 a_mean, a_colour;
+uniform samplerBuffer u_data, u_local;
+uniform int u_grid;
+vec3 a_mean, a_colour, a_sigma, a_att;
 mat3 a_S, a_P;
 void fetch_gaussian() {
+    a_sigma = u_sigma_t;
+    a_att = vec3(0.0);
+    if (u_grid != 0) {
+        vec4 l0 = texelFetch(u_local, (gl_VertexID >> 2) * 2), l1 = texelFetch(u_local, (gl_VertexID >> 2) * 2 + 1);
+        a_sigma = l0.xyz;
+        a_att = vec3(l0.w, l1.xy);
+    }
     int base = (gl_VertexID >> 2) * 5;
     vec4 t0 = texelFetch(u_data, base), t1 = texelFetch(u_data, base + 1);
     vec4 t2 = texelFetch(u_data, base + 2), t3 = texelFetch(u_data, base + 3);
@@ -149,7 +158,7 @@ out vec2 v_p;
 flat out vec3 v_amp, v_gx, v_gy;
 #ifdef CUT
 out vec3 v_dir;
-flat out vec3 v_delta, v_prec0, v_prec1;
+flat out vec3 v_delta, v_prec0, v_prec1, v_sigma;
 flat out float v_s0, v_sd;
 #endif
 )";
@@ -181,11 +190,12 @@ void main() {
     vec2 centre = vec2(0.5 * u_size.x + x / (z * u_pa), 0.5 * u_size.y - y / (z * u_pa));
     vec3 log_amp;
     for (int ch = 0; ch < 3; ++ch) {
-        float sg = u_sigma_t[ch], m = s0 - sg * v3, sd = sqrt(v3);
+        float sg = a_sigma[ch], m = s0 - sg * v3, sd = sqrt(v3);
         log_amp[ch] = 0.5 * sg * sg * s_rr;  // EWA cut: the fragments do the segment's part
 #ifndef CUT
         log_amp[ch] += -sg * (s0 - t_in) + log_normal_mass((t_in - m) / sd, (t_out - m) / sd);
 #endif
+        if (u_grid != 0) log_amp[ch] += a_att[ch];
     }
     float det = a * c - b * b;
     a += u_blur;
@@ -203,7 +213,7 @@ void main() {
     float det_b = l1 * l2;
     float r1 = sqrt(l1), r2 = sqrt(l2);
     for (int ch = 0; ch < 3; ++ch) {
-        vec2 shift = -u_sigma_t[ch] * k;
+        vec2 shift = -a_sigma[ch] * k;
         v_gx[ch] = dot(e1, shift) / r1;
         v_gy[ch] = dot(e2, shift) / r2;
     }
@@ -226,6 +236,7 @@ void main() {
     v_prec1 = vec3(P[1][1], P[1][2], P[2][2]);
     v_s0 = s0;
     v_sd = sqrt(v3);
+    v_sigma = a_sigma;
 #endif
 }
 )";
@@ -235,7 +246,7 @@ in vec2 v_p;
 flat in vec3 v_amp, v_gx, v_gy;
 #ifdef CUT
 in vec3 v_dir;
-flat in vec3 v_delta, v_prec0, v_prec1;
+flat in vec3 v_delta, v_prec0, v_prec1, v_sigma;
 flat in float v_s0, v_sd;
 #endif
 out vec4 o_colour;
@@ -257,12 +268,12 @@ void main() {
     float tc = dot(pd, v_delta) / dot(pd, d);
     float z_in = (t0 - tc) / v_sd, z_out = (t1 - tc) / v_sd;
 #ifdef GREY
-    float sh = u_sigma_t.x * v_sd;
-    value *= exp(-u_sigma_t.x * (v_s0 - t0)) * (normal_cdf(z_out + sh) - normal_cdf(z_in + sh));
+    float sh = v_sigma.x * v_sd;
+    value *= exp(-v_sigma.x * (v_s0 - t0)) * (normal_cdf(z_out + sh) - normal_cdf(z_in + sh));
 #else
     for (int ch = 0; ch < 3; ++ch) {
-        float sh = u_sigma_t[ch] * v_sd;
-        value[ch] *= exp(-u_sigma_t[ch] * (v_s0 - t0)) * (normal_cdf(z_out + sh) - normal_cdf(z_in + sh));
+        float sh = v_sigma[ch] * v_sd;
+        value[ch] *= exp(-v_sigma[ch] * (v_s0 - t0)) * (normal_cdf(z_out + sh) - normal_cdf(z_in + sh));
     }
 #endif
 #endif
@@ -274,7 +285,7 @@ void main() {
 extern const char *const kEwaRecordVertex = R"(
 uniform samplerBuffer u_data;
 #ifdef CUT
-const int kTexels = 8;
+const int kTexels = 9;
 #else
 const int kTexels = 5;
 #endif
@@ -291,8 +302,9 @@ void main() {
     gl_Position = to_clip(q);
 #ifdef CUT
     vec4 t5 = texelFetch(u_data, base + 5), t6 = texelFetch(u_data, base + 6);
-    vec4 t7 = texelFetch(u_data, base + 7);
+    vec4 t7 = texelFetch(u_data, base + 7), t8 = texelFetch(u_data, base + 8);
     v_dir = ray_direction(q);
+    v_sigma = t8.xyz;
     v_delta = t5.xyz;
     v_s0 = t5.w;
     v_prec0 = t6.xyz;
@@ -304,11 +316,12 @@ void main() {
 
 extern const char *const kExactRecordVertex = R"(
 uniform samplerBuffer u_data;
-flat out vec3 v_delta, v_prec0, v_prec1, v_colour;
+flat out vec3 v_delta, v_prec0, v_prec1, v_colour, v_sigma;
 void main() {
-    int base = (gl_VertexID >> 2) * 4;
+    int base = (gl_VertexID >> 2) * 5;
     vec4 t0 = texelFetch(u_data, base), t1 = texelFetch(u_data, base + 1);
     vec4 t2 = texelFetch(u_data, base + 2), t3 = texelFetch(u_data, base + 3);
+    v_sigma = texelFetch(u_data, base + 4).xyz;
     v_delta = t1.xyz;
     v_prec0 = vec3(t1.w, t2.xy);
     v_prec1 = vec3(t2.zw, t3.x);
@@ -318,7 +331,7 @@ void main() {
 )";
 
 extern const char *const kExactVertex = R"(
-flat out vec3 v_delta, v_prec0, v_prec1, v_colour;
+flat out vec3 v_delta, v_prec0, v_prec1, v_colour, v_sigma;
 // Tangents through the camera of the cutoff ellipsoid along one image axis (tangent_range).
 vec2 tangent_range(float x, float z, float sxx, float sxz, float szz, float k2) {
     float a = z * z - k2 * szz, b = x * z - k2 * sxz, c = x * x - k2 * sxx;
@@ -330,7 +343,8 @@ void main() {
     fetch_gaussian();
     mat3 S = a_S, P = a_P;
     v_delta = vec3(0.0); v_prec0 = vec3(P[0][0], P[0][1], P[0][2]);
-    v_prec1 = vec3(P[1][1], P[1][2], P[2][2]); v_colour = a_colour;
+    v_prec1 = vec3(P[1][1], P[1][2], P[2][2]); v_colour = a_colour; v_sigma = a_sigma;
+    if (u_grid != 0) v_colour *= exp(a_att);  // the grid's transmittance at the mean (SplatLocal)
     vec3 delta = a_mean - u_pos;
     float t_in, t_out;
     if (u_level != 0 || splat_path(a_mean, delta, S, P, t_in, t_out) != 2) return;
@@ -360,7 +374,7 @@ void main() {
 )";
 
 extern const char *const kExactFragment = R"(
-flat in vec3 v_delta, v_prec0, v_prec1, v_colour;
+flat in vec3 v_delta, v_prec0, v_prec1, v_colour, v_sigma;
 out vec4 o_colour;
 void main() {
     // gl_FragCoord counts rows from the bottom; camera.h's image y grows downwards.
@@ -378,7 +392,7 @@ void main() {
     float root = sqrt(0.5 * a);
     vec3 v;
     for (int ch = 0; ch < 3; ++ch) {
-        float sg = u_sigma_t[ch], ts = tb - sg / a;
+        float sg = v_sigma[ch], ts = tb - sg / a;
         float u0 = root * (t0 - ts), u1 = open ? kInf : root * (t1 - ts);
         float g0 = -0.5 * q0, g1 = -0.5 * q1 - sg * (t1 - t0);
         float gp = -0.5 * m2 - sg * (tb - t0) + sg * sg / (2.0 * a);

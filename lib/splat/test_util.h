@@ -62,6 +62,43 @@ inline glm::dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const g
     return sum * (h / 3) * g.power / (4 * M_PI);
 }
 
+// quadrature_radiance through a heterogeneous medium of extinction sigma · density: the
+// transmittance from t_in is exp(-sigma (depth(t_in, t0) + the trapezoid rule of density on
+// the quadrature's own nodes from t0)), depth the density's exact integral along the ray.
+template <class Density, class Depth>
+glm::dvec3 quadrature_radiance_grid(const Gaussian &g, const Ray &ray, const glm::dvec3 &sigma,
+                                    const TestBox &box, const Density &density, const Depth &depth) {
+    dmat3 cov = g.cov.mat();
+    dmat3 inv = glm::inverse(cov);
+    double norm = 1.0 / std::sqrt(std::pow(2 * M_PI, 3) * glm::determinant(cov));
+    double reach = 8 * std::sqrt(cov[0][0] + cov[1][1] + cov[2][2]);
+    double tc = glm::dot(g.mean - ray.o, ray.d);
+    {  // the ray's least Mahalanobis distance from the mean: beyond 8, below e^-32 of the peak
+        const glm::dvec3 delta = g.mean - ray.o, pd = inv * ray.d;
+        const double b = glm::dot(pd, delta);
+        if (glm::dot(delta, inv * delta) - b * b / glm::dot(pd, ray.d) > 64) return glm::dvec3(0.0);
+    }
+    double t_in, t_out;
+    if (!inside_interval(ray, box, t_in, t_out)) return glm::dvec3(0.0);
+    double t0 = std::max(t_in, tc - reach), t1 = std::min(t_out, tc + reach);
+    if (t1 <= t0) return glm::dvec3(0.0);
+    const int n = 4000;
+    double h = (t1 - t0) / n;
+    double tau = depth(t_in, t0), prev = density(ray.o + t0 * ray.d);
+    glm::dvec3 sum(0.0);
+    for (int i = 0; i <= n; ++i) {
+        double t = t0 + i * h;
+        glm::dvec3 p = ray.o + t * ray.d, r = p - g.mean;
+        double rho = density(p);
+        if (i > 0) tau += 0.5 * h * (prev + rho);
+        prev = rho;
+        double dens = norm * std::exp(-0.5 * glm::dot(r, inv * r));
+        double w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
+        sum += w * dens * glm::exp(-sigma * tau);
+    }
+    return sum * (h / 3) * g.power / (4 * M_PI);
+}
+
 inline Image quadrature_image(const Camera &cam, const std::vector<Gaussian> &gs, const glm::dvec3 &sigma,
                               const TestBox &box = {}) {
     Image img(cam.width, cam.height);
