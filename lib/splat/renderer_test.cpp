@@ -274,3 +274,53 @@ TEST(SplatGl, RepeatedFramesAreIdentical) {
     for (size_t i = 0; i < a.rgb.size(); i += 3) lit += a.rgb[i] > 0;
     EXPECT_GE(r.read_fragment_count(), double(lit));
 }
+
+// A grid medium on both GL projections against the CPU mirror (the SplatLocals reach the
+// shaders as the CPU uses them: per instance on the GPU projection, in the records on the CPU
+// one), and a constant grid against the homogeneous medium. Two slabs along the view
+// (density 0.3 in front of z = 0, 2 behind) and an HG-free colour medium; EWA, cut and
+// exact splats as in MatchesCpuMirrorOnBothPaths.
+TEST(SplatGl, GridMediumMatchesCpuMirrorAndConstantGridIsHomogeneous) {
+    std::mt19937 rng(11);
+    std::vector<Gaussian> gs;
+    for (int i = 0; i < 150; ++i) gs.push_back(random_gaussian(rng, 1.0, 0.12));
+    for (int i = 0; i < 4; ++i) gs.push_back(random_gaussian(rng, 0.3, 0.4));
+    const Camera cam({0.2, 0.1, 0.3}, {0, 0, -2}, {0, 1, 0}, 70.0, 96, 64);
+    SplatSettings s;
+    s.cutoff = 5;
+    s.blur = 0.25;
+    s.multires = 0;
+    const auto grid_of = [](float front, float back) {
+        VoxelGrid v;
+        v.dims = glm::ivec3(13);
+        v.index_to_world = glm::dmat4(0.25);
+        v.index_to_world[3] = glm::dvec4(-1.5, -1.5, -1.5, 1);
+        for (int k = 0; k < 13; ++k)
+            for (int j = 0; j < 13; ++j)
+                for (int i = 0; i < 13; ++i) v.values.push_back(-1.5 + 0.25 * k > 0 ? front : back);
+        return std::make_shared<const DensityGrid>(v, glm::dmat4(1.0), "test");
+    };
+    SplatMedium m;
+    m.sigma_t = {0.4, 0.8, 0.2};
+    m.bounded = true;
+    m.box_min = {-1.5, -1.5, -1.2};
+    m.box_max = {1.5, 1.5, 0.6};
+    m.grid = grid_of(0.3f, 2.0f);
+    const Image want = render_splats_cpu(cam, m, make_instances(gs), s);
+    SplatMedium homo = m;
+    homo.grid = nullptr;
+    homo.sigma_t = 0.75 * m.sigma_t;
+    SplatMedium constant = m;
+    constant.grid = grid_of(0.75f, 0.75f);
+    const Image want_homo = render_splats_cpu(cam, homo, make_instances(gs), s);
+    for (SplatProjection p : {SplatProjection::Gpu, SplatProjection::Cpu}) {
+        const char *name = p == SplatProjection::Gpu ? "GPU" : "CPU";
+        auto e = image_error(render_gl(cam, m, gs, s, SplatTarget::Float32, p), want);
+        EXPECT_LT(e.max_rel_peak, 5e-5) << name << " projection";
+        EXPECT_LT(e.rel_l1, 1e-4) << name << " projection";
+        e = image_error(render_gl(cam, constant, gs, s, SplatTarget::Float32, p), want_homo);
+        EXPECT_LT(e.max_rel_peak, 5e-5) << name << " projection, constant grid";
+        EXPECT_LT(e.rel_l1, 1e-4) << name << " projection, constant grid";
+    }
+    EXPECT_GT(image_error(want_homo, want).rel_l1, 0.1);  // the slabs differ from the constant
+}
