@@ -119,14 +119,23 @@ SplatLocal splat_local(const glm::dvec3 &eye, const SplatMedium &medium, const S
     }
     const glm::dvec3 d0 = delta / s0;
     double t_in, t_out;
-    if (!medium.segment({eye, d0}, t_in, t_out)) return l;  // no medium on the way, none to attenuate
+    if (!medium.segment({eye, d0}, t_in, t_out)) {
+        // The ray to the mean misses the box; pixels that reach the Gaussian's tails in it
+        // attenuate from their own entry at the density of the box's point nearest the mean.
+        l.sigma = medium.sigma_t * grid.density(glm::clamp(mu, medium.box_min, medium.box_max));
+        return l;
+    }
     const double sd = std::sqrt(sym_of(g.cov).quad(d0));
-    const double a = std::clamp(s0 - sd, t_in, t_out), b = std::clamp(s0 + sd, t_in, t_out);
+    // The window [a, b]: 2 sd long (the segment if shorter), as near the mean as the segment
+    // allows. A Gaussian before or beyond the segment thus takes the density where its tail
+    // enters the medium, and a constant grid stays exactly the homogeneous medium.
+    const double len = std::min(2 * sd, t_out - t_in);
+    const double a = std::clamp(s0 - sd, t_in, std::max(t_in, t_out - len)), b = a + len;
     double before = 0;
     grid.pieces(eye, d0, t_in, a, [&](double p0, double p1, double rho) { before += rho * (p1 - p0); });
     // mean_density is exact for a constant region, so a constant grid's sigma is the
     // homogeneous medium's to the bit.
-    const double rho = b > a ? grid.mean_density(eye, d0, a, b) : 0.0;
+    const double rho = len > 0 ? grid.mean_density(eye, d0, a, b) : 0.0;
     const double m = 0.5 * (a + b), tau_m = before + rho * (m - a);
     for (int ch = 0; ch < 3; ++ch) {
         l.sigma[ch] = medium.sigma_t[ch] * rho;

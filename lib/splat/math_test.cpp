@@ -253,16 +253,18 @@ double relmse(const Image &a, const Image &b) {
 }  // namespace
 
 // A grid of constant density (0.75: exact in float) is the homogeneous medium of 0.75 sigma_t
-// in the grid's box: every path (EWA, EWA cut by the box, exact) splats the same image up to the
-// round-off of the grid's optical depth. Near the camera and from afar.
+// in a box: every path (EWA, EWA cut by the box, exact) splats the same image up to the
+// round-off of the grid's optical depth, Gaussians in the box, across its faces, and in front
+// of or behind it (their tails in the box). Near the camera and from afar.
 TEST(SplatMath, ConstantGridSplatsLikeHomogeneous) {
     SplatMedium grid, homo;
     grid.grid = z_grid(9, [](double) { return 0.75; });
     grid.sigma_t = {0.8, 1.6, 2.4};
     homo.sigma_t = 0.75 * grid.sigma_t;
-    for (SplatMedium *m : {&grid, &homo}) {
+    for (SplatMedium *m : {&grid, &homo}) {  // a box smaller than the grid: some Gaussians lie outside
         m->bounded = true;
-        grid.grid->bounds(m->box_min, m->box_max);
+        m->box_min = glm::dvec3(-0.45, -0.5, -0.4);
+        m->box_max = glm::dvec3(0.5, 0.45, 0.3);
     }
     const std::vector<SplatInstance> ins = make_instances(grid_gaussians());
     SplatSettings s;
