@@ -132,7 +132,12 @@ SplatLocal splat_local(const glm::dvec3 &eye, const SplatMedium &medium, const S
     const double len = std::min(2 * sd, t_out - t_in);
     const double a = std::clamp(s0 - sd, t_in, std::max(t_in, t_out - len)), b = a + len;
     double before = 0;
-    grid.pieces(eye, d0, t_in, a, [&](double p0, double p1, double rho) { before += rho * (p1 - p0); });
+    // Block by block: an empty or constant block in one step, the others by Simpson per lattice
+    // cell (exact for the trilinear density; cheaper than the pieces' mean densities).
+    grid.blocks(eye, d0, t_in, a, [&](const DensityGrid::Block &k) {
+        before += k.lo == k.hi ? double(k.hi) * (k.t1 - k.t0) : grid.optical_depth(eye, d0, k.t0, k.t1);
+        return true;
+    });
     // mean_density is exact for a constant region, so a constant grid's sigma is the
     // homogeneous medium's to the bit.
     const double rho = len > 0 ? grid.mean_density(eye, d0, a, b) : 0.0;

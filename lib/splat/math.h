@@ -119,7 +119,7 @@ std::vector<SplatInstance> make_instances(const std::vector<Gaussian> &gs, const
 // to the mean mu (medium segment [t_in, t_out], s0 = |mu - eye|) the grid's optical depth is
 // taken as linear across the Gaussian: tau(t) ~ tau(m) + sigma (t - m) about the middle m of
 // [a, b] = [s0 - sd, s0 + sd] (sd the Gaussian's standard deviation along the ray) slid into
-// the segment (the segment if shorter), with tau(m) the grid's optical depth from t_in (piecewise_depth's pieces, exact for
+// the segment (the segment if shorter), with tau(m) the grid's optical depth from t_in (exact for
 // the trilinear density) and sigma = sigma_t times the mean density over [a, b]. The splat's
 // closed forms then run unchanged with this sigma, measured from t_in as in a homogeneous
 // medium, times exp(log_att), log_att = sigma (m - t_in) - tau(m), which makes their
