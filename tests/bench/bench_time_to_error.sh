@@ -11,6 +11,7 @@
 #         examples/params.mk: about 256 photons a Gaussian). TTE_TWO_STREAMS=1: the older
 #         pipeline, gmm-init from its own stream (seed 1, min(P, 2^20) photons), then the fit
 #         from seed 2.
+#   AUTO  the same pipeline with -k auto for each photon cap in TTE_AUTO_NS.
 # Then the headline: at the relMSE BRE reaches with 300K, 1M, 4M and 16M photons, the time
 # GMM needs for the same relMSE, interpolated log-log along its curve, and the ratio BRE / GMM;
 # where GMM's cheapest point is already better the ratio is a lower bound (">="), where GMM
@@ -21,11 +22,14 @@
 # interpolated the same way.
 #
 # Environment (defaults in brackets):
-#   TTE_SCENES      example folders [sphere-caustic bumpy-sphere ocean]; a scene without
+#   TTE_SCENES      example folders [sphere-caustic bumpy-sphere smoke]; a scene without
 #                   examples/NAME/images/reference-RES.exr (make_reference.sh) is skipped
 #   TTE_RES         W,H [320,240]
 #   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]
 #   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]
+#   TTE_AUTO_NS     photon caps N of the AUTO method, `gmm-fit - -k auto --max-photons N`
+#                   (K chosen by held-out photons, docs/method.md 7.2) [300000 1000000 4000000
+#                   16000000]; empty: none
 #   TTE_PHOTONS_PER_GAUSSIAN   [256]; 0: no --max-photons, the fit alone decides when the
 #                   stream stops (--eps-photons; it may read tens of millions)
 #   TTE_MAX_N       leave out BRE points above this N and GMM points whose P is above it
@@ -41,10 +45,11 @@ cd "$(dirname "$0")/../.."
 TOP=$(pwd)
 BIN_ABS=${BIN_ABS:-$TOP/bin}
 PATH="$BIN_ABS:$PATH"
-read -r -a SCENES <<< "${TTE_SCENES:-sphere-caustic bumpy-sphere ocean}"
+read -r -a SCENES <<< "${TTE_SCENES:-sphere-caustic bumpy-sphere smoke}"
 RES=${TTE_RES:-320,240}
 read -r -a BRE_NS <<< "${TTE_BRE_NS:-100000 300000 1000000 4000000 16000000}"
 read -r -a GMM_KS <<< "${TTE_GMM_KS:-256 1024 4096 16384 65536}"
+read -r -a AUTO_NS <<< "${TTE_AUTO_NS-300000 1000000 4000000 16000000}"
 PPG=${TTE_PHOTONS_PER_GAUSSIAN:-256}
 MAX_N=${TTE_MAX_N:-0}
 THREADS=${TTE_THREADS:-2}
@@ -59,18 +64,39 @@ render() { gmm-render -q $T --resolution "$RES" "$SCENE" "$@"; }
 TWO_STREAMS=${TTE_TWO_STREAMS:-0}
 init_photons() { [ "$TWO_STREAMS" = 1 ] || { echo 0; return; }; echo $(($1 > 0 && $1 < 1048576 ? $1 : 1048576)); }
 init_stage() {  # K P OUT
-    [ "$TWO_STREAMS" = 1 ] || return 0
+    [ "$TWO_STREAMS" = 1 ] && [ "$1" != auto ] || return 0
     photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
         gmm-init - -q $T -k "$1" --max-photons "$(init_photons "$2")" -o "$3"
 }
 fit_stage() {  # K INIT P OUT
-    if [ "$TWO_STREAMS" = 1 ]; then
+    if [ "$TWO_STREAMS" = 1 ] && [ "$1" != auto ]; then
         photon-shoot -q $T --stream --seed 2 "$SCENE" -o - |
             gmm-fit - -q $T --init "$2" --max-photons "$3" "${FIT_FLAGS[@]}" -o "$4"
     else
         photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
             gmm-fit - -q $T -k "$1" --max-photons "$3" "${FIT_FLAGS[@]}" -o "$4"
     fi
+}
+
+# One streamed GMM image (K a number or auto, P the photon cap) as a row of $data.
+gmm_point() {  # METHOD K P
+    local method=$1 k=$2 p=$3 t_i=0 t_i_cpu=0 t_f=0 t_f_cpu=0 t_t=0 t_t_cpu=0 t_r=0 t_r_cpu=0
+    timed t_i init_stage "$k" "$p" "$work/init.gmm"
+    timed t_f fit_stage "$k" "$work/init.gmm" "$p" "$work/fit.gmm"
+    timed t_t gmm-tree -q $T "$work/fit.gmm" -o "$work/fit.gtree"
+    timed t_r render "$work/fit.gtree" -o "$work/gmm.exr"
+    local e fitted used kk
+    e=$(exr-tool relmse "$work/gmm.exr" "$REF")
+    fitted=$(gmminfo "$work/fit.gmm" photons_fitted)
+    used=$((fitted + $(init_photons "$p")))
+    kk=$(gmm-info "$work/fit.gmm" | sed -n 's/^components: //p')
+    printf '%s\t%s\t%s\t%s\t%s\t%s\tinit %s + fit %s + tree %s + render %s; fit read %s of %s (%s a Gaussian), %s iterations, %s cells\n' \
+        "$method" "$kk" "$used" \
+        "$(awk -v a="$t_i" -v b="$t_f" -v c="$t_t" -v d="$t_r" 'BEGIN { printf "%.3f", a + b + c + d }')" \
+        "$(awk -v a="$t_i_cpu" -v b="$t_f_cpu" -v c="$t_t_cpu" -v d="$t_r_cpu" 'BEGIN { printf "%.3f", a + b + c + d }')" \
+        "$e" "$t_i_cpu" "$t_f_cpu" "$t_t_cpu" "$t_r_cpu" "$fitted" "$p" "$((fitted / kk))" \
+        "$(gmminfo "$work/fit.gmm" iterations)" "$(gmminfo "$work/fit.gmm" cut_cells)" >> "$data"
+    tail -1 "$data"
 }
 
 echo "bench_time_to_error: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $THREADS threads, $RES"
@@ -104,21 +130,11 @@ for name in "${SCENES[@]}"; do
     for k in "${GMM_KS[@]}"; do
         p=$((PPG * k))
         [ "$MAX_N" = 0 ] || [ "$p" -le "$MAX_N" ] || [ "$p" = 0 ] || continue
-        t_i=0 t_i_cpu=0 t_f=0 t_f_cpu=0 t_t=0 t_t_cpu=0 t_r=0 t_r_cpu=0
-        timed t_i init_stage "$k" "$p" "$work/init.gmm"
-        timed t_f fit_stage "$k" "$work/init.gmm" "$p" "$work/fit.gmm"
-        timed t_t gmm-tree -q $T "$work/fit.gmm" -o "$work/fit.gtree"
-        timed t_r render "$work/fit.gtree" -o "$work/gmm.exr"
-        e=$(exr-tool relmse "$work/gmm.exr" "$REF")
-        fitted=$(gmminfo "$work/fit.gmm" photons_fitted)
-        used=$((fitted + $(init_photons "$p")))
-        printf 'GMM\t%s\t%s\t%s\t%s\t%s\tinit %s + fit %s + tree %s + render %s; fit read %s (%s a Gaussian), %s iterations, %s cells\n' \
-            "$k" "$used" \
-            "$(awk -v a="$t_i" -v b="$t_f" -v c="$t_t" -v d="$t_r" 'BEGIN { printf "%.3f", a + b + c + d }')" \
-            "$(awk -v a="$t_i_cpu" -v b="$t_f_cpu" -v c="$t_t_cpu" -v d="$t_r_cpu" 'BEGIN { printf "%.3f", a + b + c + d }')" \
-            "$e" "$t_i_cpu" "$t_f_cpu" "$t_t_cpu" "$t_r_cpu" "$fitted" "$((fitted / k))" \
-            "$(gmminfo "$work/fit.gmm" iterations)" "$(gmminfo "$work/fit.gmm" cut_cells)" >> "$data"
-        tail -1 "$data"
+        gmm_point GMM "$k" "$p"
+    done
+    for n in "${AUTO_NS[@]}"; do
+        [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
+        gmm_point AUTO auto "$n"
     done
     case ${TTE_PLOT_DIR:-} in
         "") plot=$work/time-to-error-$name.png ;;

@@ -61,16 +61,24 @@ def main():
     path, name, ref_e, plot = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
     rows = read(path)
     bre = [r for r in rows if r["method"] == "BRE"]
-    gmm = [r for r in rows if r["method"] == "GMM"]
+    curves = [(m, [r for r in rows if r["method"] == m]) for m in ("GMM", "AUTO")]
+    curves = [(m, pts) for m, pts in curves if pts]
     print(f"\n{name}: curves (relMSE against the reference; minus ref {ref_e:.3g} in brackets)")
     print(f"{'method':<6} {'size':>8} {'photons':>10} {'wall s':>8} {'CPU s':>8} {'relMSE':>10} {'(-ref)':>10}  stages (CPU s)")
-    for r in bre + gmm:
+    for r in bre + [r for _, pts in curves for r in pts]:
         size = fmt_n(r["size"]) if r["method"] == "BRE" else f"K={r['size']}"
         print(f"{r['method']:<6} {size:>8} {r['photons']:>10} {r['wall']:>8.2f} {r['cpu']:>8.2f} "
               f"{r['e']:>10.5f} {r['e'] - ref_e:>10.5f}  {r['stages']}")
-    print(f"\n{name}: time at equal relMSE, BRE / GMM (GMM interpolated log-log on its front)")
-    print(f"{'BRE N':>6} {'relMSE':>9} {'BRE CPU':>8} {'GMM CPU':>8} {'CPU x':>7} {'BRE wall':>9} "
-          f"{'GMM wall':>9} {'wall x':>7} {'GMM photons':>12} {'ph/Gaussian':>11}")
+    for m, pts in curves:
+        ratios(name, m, bre, pts)
+    draw(plot, name, bre, curves, ref_e)
+
+
+def ratios(name, m, bre, gmm):
+    """The headline: at each BRE error, the time the curve `m` needs, and BRE's over it."""
+    print(f"\n{name}: time at equal relMSE, BRE / {m} ({m} interpolated log-log on its front)")
+    print(f"{'BRE N':>6} {'relMSE':>9} {'BRE CPU':>8} {m + ' CPU':>8} {'CPU x':>7} {'BRE wall':>9} "
+          f"{m + ' wall':>9} {'wall x':>7} {m + ' photons':>12} {'ph/Gaussian':>11}")
     fc, fw = front(gmm, "cpu"), front(gmm, "wall")
     for n in TARGETS:
         b = [r for r in bre if r["size"] == n]
@@ -83,8 +91,8 @@ def main():
         # photons per Gaussian at that error: K interpolated the same way
         kk, _ = at_error(fc, "size", b["e"])
         if tc is None:
-            print(f"{fmt_n(n):>6} {b['e']:>9.5f} {b['cpu']:>8.2f} {'-':>8} {'not reached (GMM best ' + format(fc[-1]['e'], '.5f') + ')':>30}"
-                  if fc else f"{fmt_n(n):>6} no GMM points")
+            print(f"{fmt_n(n):>6} {b['e']:>9.5f} {b['cpu']:>8.2f} {'-':>8} {'not reached (' + m + ' best ' + format(fc[-1]['e'], '.5f') + ')':>30}"
+                  if fc else f"{fmt_n(n):>6} no {m} points")
             continue
         pre = ">=" if how == "bound" else ""
         prew = ">=" if how_w == "bound" else ""
@@ -92,17 +100,29 @@ def main():
         print(f"{fmt_n(n):>6} {b['e']:>9.5f} {b['cpu']:>8.2f} {tc:>8.2f} {pre + format(b['cpu'] / tc, '.2f'):>7} "
               f"{b['wall']:>9.2f} {(tw or 0):>9.2f} {xw:>7} {('<=' if how == 'bound' else '') + format(ph, '.3g'):>12} "
               f"{ph / kk:>11.0f}")
-    draw(plot, name, bre, gmm, ref_e)
 
 
-def draw(plot, name, bre, gmm, ref_e):
+TITLES = {"BRE": "BRE (N photons)", "GMM": "GMM, streamed (K Gaussians)",
+          "AUTO": "GMM, streamed, -k auto (K chosen)"}
+
+
+def draw(plot, name, bre, curves, ref_e):
     dat = plot[:-4] + ".dat"
+    groups = [("BRE", bre)] + curves
     with open(dat, "w") as f:
-        for group in (bre, gmm):
+        for m, group in groups:
             for r in sorted(group, key=lambda r: r["cpu"]):
-                label = fmt_n(r["size"]) if r["method"] == "BRE" else f"{r['size']}"
+                label = fmt_n(r["size"]) if m == "BRE" else f"{r['size']}"
                 f.write(f"{r['cpu']} {r['e']} {label}\n")
             f.write("\n\n")
+    marks = {"BRE": 7, "GMM": 5, "AUTO": 9}
+    offsets = {"BRE": "2,-0.9", "GMM": "-1.5,0.9", "AUTO": "1.5,0.9"}
+    lines = []
+    for i, (m, _) in enumerate(groups):
+        src = f"'{dat}'" if i == 0 else "''"
+        lines.append(f"{src} index {i} using 1:2 with linespoints pt {marks[m]} title '{TITLES[m]}'")
+        lines.append(f"'' index {i} using 1:2:3 with labels offset {offsets[m]} notitle")
+    plot_cmd = "plot " + ", \\\n     ".join(lines) + "\n"
     if shutil.which("gnuplot"):
         script = f"""set terminal pngcairo size 640,440 font ',10'
 set output '{plot}'
@@ -114,11 +134,7 @@ set key top right
 set grid
 set arrow from graph 0, first {ref_e} to graph 1, first {ref_e} nohead dashtype 2 lc rgb 'gray40'
 set label "the reference's own relMSE" at graph 0.02, first {ref_e * 1.15} tc rgb 'gray40'
-plot '{dat}' index 0 using 1:2 with linespoints pt 7 title 'BRE (N photons)', \\
-     '' index 0 using 1:2:3 with labels offset 2,-0.9 notitle, \\
-     '' index 1 using 1:2 with linespoints pt 5 title 'GMM, streamed (K Gaussians)', \\
-     '' index 1 using 1:2:3 with labels offset -1.5,0.9 notitle
-"""
+{plot_cmd}"""
         r = subprocess.run(["gnuplot"], input=script, text=True, capture_output=True)
         if r.returncode != 0:
             # pngcairo may be missing from a minimal gnuplot build: the plain png terminal.
@@ -134,9 +150,10 @@ plot '{dat}' index 0 using 1:2 with linespoints pt 7 title 'BRE (N photons)', \\
         print("plot: skipped (neither gnuplot nor matplotlib)")
         return
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    for group, mark, title in ((bre, "o-", "BRE (N photons)"), (gmm, "s-", "GMM, streamed (K Gaussians)")):
+    for m, group in groups:
         g = sorted(group, key=lambda r: r["cpu"])
-        ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], mark, label=title)
+        ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], {"BRE": "o-", "GMM": "s-", "AUTO": "^-"}[m],
+                  label=TITLES[m])
     if ref_e > 0:
         ax.axhline(ref_e, ls="--", color="gray", label="the reference's own relMSE")
     ax.set_xlabel("total CPU seconds, 2 threads")
