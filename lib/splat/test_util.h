@@ -35,36 +35,12 @@ inline bool inside_interval(const Ray &ray, const TestBox &box, double &a, doubl
     return b > a;
 }
 
-// f c ∫ N(o + t d) exp(-sigma (t - t_in)) dt over the ray's interval [t_in, t_out] inside the
-// medium, by composite Simpson over that interval clipped to ±8 standard deviations of the
-// Gaussian's largest axis around the ray's closest approach (the integrand is smooth there).
-inline glm::dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const glm::dvec3 &sigma,
-                                      const TestBox &box = {}) {
-    dmat3 cov = g.cov.mat();
-    dmat3 inv = glm::inverse(cov);
-    double norm = 1.0 / std::sqrt(std::pow(2 * M_PI, 3) * glm::determinant(cov));
-    double reach = 8 * std::sqrt(cov[0][0] + cov[1][1] + cov[2][2]);
-    double tc = glm::dot(g.mean - ray.o, ray.d);
-    double t_in, t_out;
-    if (!inside_interval(ray, box, t_in, t_out)) return glm::dvec3(0.0);
-    double t0 = std::max(t_in, tc - reach), t1 = std::min(t_out, tc + reach);
-    if (t1 <= t0) return glm::dvec3(0.0);
-    const int n = 4000;
-    double h = (t1 - t0) / n;
-    glm::dvec3 sum(0.0);
-    for (int i = 0; i <= n; ++i) {
-        double t = t0 + i * h;
-        glm::dvec3 r = ray.o + t * ray.d - g.mean;
-        double dens = norm * std::exp(-0.5 * glm::dot(r, inv * r));
-        double w = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
-        sum += w * dens * glm::exp(-sigma * (t - t_in));
-    }
-    return sum * (h / 3) * g.power / (4 * M_PI);
-}
-
-// quadrature_radiance through a heterogeneous medium of extinction sigma · density: the
-// transmittance from t_in is exp(-sigma (depth(t_in, t0) + the trapezoid rule of density on
-// the quadrature's own nodes from t0)), depth the density's exact integral along the ray.
+// f c ∫ N(o + t d) T(t) dt over the ray's interval [t_in, t_out] inside the medium, by
+// composite Simpson over that interval clipped to ±8 standard deviations of the Gaussian's
+// largest axis around the ray's closest approach (the integrand is smooth there), through a
+// heterogeneous medium of extinction sigma · density: T(t) = exp(-sigma (depth(t_in, t0) +
+// the trapezoid rule of density on the quadrature's own nodes from t0)), depth the density's
+// exact integral along the ray.
 template <class Density, class Depth>
 glm::dvec3 quadrature_radiance_grid(const Gaussian &g, const Ray &ray, const glm::dvec3 &sigma,
                                     const TestBox &box, const Density &density, const Depth &depth) {
@@ -97,6 +73,13 @@ glm::dvec3 quadrature_radiance_grid(const Gaussian &g, const Ray &ray, const glm
         sum += w * dens * glm::exp(-sigma * tau);
     }
     return sum * (h / 3) * g.power / (4 * M_PI);
+}
+
+// The same in a homogeneous medium: T(t) = exp(-sigma (t - t_in)).
+inline glm::dvec3 quadrature_radiance(const Gaussian &g, const Ray &ray, const glm::dvec3 &sigma,
+                                      const TestBox &box = {}) {
+    return quadrature_radiance_grid(
+        g, ray, sigma, box, [](const glm::dvec3 &) { return 1.0; }, [](double a, double b) { return b - a; });
 }
 
 inline Image quadrature_image(const Camera &cam, const std::vector<Gaussian> &gs, const glm::dvec3 &sigma,
