@@ -83,8 +83,9 @@ void add_estimator_options(vp::Cli &cli, Args &a) {
                    "is below tau (0: never)")
         ->check(CLI::Range(0.0, 1.0));
     app.add_flag("--no-boxes", a.no_boxes, "LOD: do not skip nodes whose box the ray misses");
-    app.add_flag("--no-lobes", a.ec.no_lobes,
-                 "GMM or tree in an HG medium: ignore the Gaussians' direction lobes (isotropic, for comparison)");
+    app.add_flag(
+        "--no-lobes", a.ec.no_lobes,
+        "GMM or tree in an HG medium: ignore the Gaussians' direction lobes (isotropic, for comparison)");
     app.add_option("--bre-lookup", a.ec.bre.lookup,
                    "BRE: photons per radius estimate (Mitsuba's volumeLookupSize)")
         ->check(CLI::Range(1, 100000));
@@ -177,7 +178,9 @@ vp::LoadedEstimator load_volume(const Args &a, const vp::Scene &scene, const vp:
     if (a.path()) return est;
     double cpu = vp::process_cpu_seconds();
     vp::Progress bar("bre radii", 0, "photons");
-    est = vp::load_estimator(a.input, a.ec, [&](uint64_t d, uint64_t) { bar.set(d); });
+    vp::EstimatorConfig ec = a.ec;
+    ec.beams.media = &scene.media;
+    est = vp::load_estimator(a.input, ec, [&](uint64_t d, uint64_t) { bar.set(d); });
     if (est.kind == vp::FileKind::Photons) bar.done();
     vp::check_same_origin({a.scene_path, &origin}, {input_name(a), &est.meta}, true, common.force);
     *cpu_seconds = vp::process_cpu_seconds() - cpu;

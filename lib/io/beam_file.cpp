@@ -49,7 +49,8 @@ Beam decode_beam(const unsigned char *in, uint64_t index, const std::string &wha
 }
 
 void BeamWriter::write_batch(const Beam *beams, size_t n, uint64_t paths) {
-    write_path_batch(out_, FileKind::Beams, kBeamRecordBytes, meta_, beams, n, paths, buf_, encode_beam);
+    write_path_batch(out_, FileKind::Beams, kBeamRecordBytes, meta_, beams, n, paths, buf_, encode_beam,
+                     kBeamMinor);
 }
 
 BeamSet read_beams(const std::string &path) {

@@ -13,10 +13,13 @@
 
 namespace vp {
 
-// A segment x(t) = start + t dir, t in [0, length], of a light path in a homogeneous medium.
-// power is the path throughput at the start [W per emitted path]; the segment's length was
-// drawn from the throughput-weighted mixture of the channels' transmittances, so a consumer
-// weights the beam at distance t by T(t) / P(length > t) (formats/beams.md §Estimating).
+// A segment x(t) = start + t dir, t in [0, length], of a light path in a medium.
+// power is the path throughput at the start [W per emitted path]; in a homogeneous medium the
+// segment's length was drawn from the throughput-weighted mixture of the channels'
+// transmittances, so a consumer weights the beam at distance t by T(t) / P(length > t)
+// (formats/beams.md §Estimating). kBeamGrid: the segment is a delta-tracking flight through
+// the grid medium `medium`, sigma_s and sigma_t are its coefficients at density 1, and the
+// weights need the scene's grid (formats/beams.md §Grid media).
 struct Beam {
     glm::vec3 start{0.f};
     glm::vec3 dir{0.f, 0.f, 1.f};
@@ -24,12 +27,14 @@ struct Beam {
     glm::vec3 power{0.f};
     glm::vec3 sigma_s{0.f}, sigma_t{0.f};  // the medium's coefficients [1/scene unit]
     uint16_t depth = 0;                    // interactions before the segment starts
-    uint16_t flags = 0;                    // kPhotonCaustic's bit: a specular interaction before
+    uint16_t flags = 0;                    // kBeamCaustic, kBeamGrid
     uint32_t medium = 0;                   // index of the medium in the scene
 };
 
 constexpr uint32_t kBeamRecordBytes = 72;
-constexpr uint16_t kBeamCaustic = 1u << 1;
+constexpr uint16_t kBeamCaustic = 1u << 1;  // a specular interaction before (kPhotonCaustic's bit)
+constexpr uint16_t kBeamGrid = 1u << 2;     // drawn by delta tracking in a grid medium (1.1)
+constexpr uint16_t kBeamMinor = 1;          // the minor version beams files are written in
 
 void encode_beam(const Beam &b, unsigned char *out);
 Beam decode_beam(const unsigned char *in, uint64_t index, const std::string &what);

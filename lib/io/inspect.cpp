@@ -135,7 +135,7 @@ void summary_beams(InputStream &in, const std::string &path, FILE *out) {
     BeamReader reader(in);
     BeamBatch b;
     BatchMetadata metas;
-    uint64_t paths = 0, n = 0, caustic = 0;
+    uint64_t paths = 0, n = 0, caustic = 0, grid = 0;
     glm::dvec3 power(0.0);
     Bounds box;
     Running len, depth;
@@ -150,11 +150,12 @@ void summary_beams(InputStream &in, const std::string &path, FILE *out) {
             len.add(e.length);
             depth.add(e.depth);
             if (e.flags & kBeamCaustic) ++caustic;
+            if (e.flags & kBeamGrid) ++grid;
         }
     }
     print_header_line(path, FileKind::Beams, reader.last_header(), out);
-    std::fprintf(out, "batches: %zu\nbeams: %" PRIu64 " (caustic %" PRIu64 ")\n", reader.batches(), n,
-                 caustic);
+    std::fprintf(out, "batches: %zu\nbeams: %" PRIu64 " (caustic %" PRIu64 ", grid %" PRIu64 ")\n",
+                 reader.batches(), n, caustic, grid);
     std::fprintf(out, "emitted paths: %" PRIu64 "\n", paths);
     std::fprintf(out, "bounds: %s\n", box.str().c_str());
     std::fprintf(out, "power at the starts (sum / paths) [W]: %s\n",

@@ -52,13 +52,14 @@ private:
 };
 
 // One batch: the header (meta, the paths emitted for it) and n records of record_bytes each,
-// encoded by encode(record, out) into buf (reused between batches).
+// encoded by encode(record, out) into buf (reused between batches), in minor version minor.
 template <class Record, class Encode>
 void write_path_batch(OutputFile &out, FileKind kind, uint32_t record_bytes, const Metadata &meta,
                       const Record *records, size_t n, uint64_t paths, std::vector<unsigned char> &buf,
-                      Encode &&encode) {
+                      Encode &&encode, uint16_t minor = kMinor) {
     UnitHeader h;
     h.kind = kind;
+    h.minor = minor;
     h.record_bytes = record_bytes;
     h.record_count = n;
     h.aux = paths;

@@ -147,12 +147,11 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
         bool hit;
         double t_coll = kInf;
         const bool grid = scattering && med->grid;
+        // A beam carries the throughput before its flight's weights (null collisions' included).
+        const Rgb beta_in = beta;
         if (grid) {
             // Delta tracking to the surface (scene/medium.h): a real collision before it wins.
-            if (beams)
-                fail("photon beams in grid media are not supported (medium \"%s\")", med->name.c_str());
             hit = accel_.intersect({o, d}, h);
-            const Rgb beta_in = beta;
             t_coll = delta_track(*med, o, d, hit ? h.t : kInf, beta, rng);
             if (tally) tally->reweight += beta - beta_in;  // null-collision weights (chromatic media)
             if (t_coll < kInf) hit = false;
@@ -165,11 +164,11 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
             b.start = glm::vec3(o);
             b.dir = glm::vec3(d);
             b.length = float(hit ? h.t : t_coll);
-            b.power = glm::vec3(beta);
+            b.power = glm::vec3(beta_in);
             b.sigma_s = glm::vec3(med->sigma_s);
             b.sigma_t = glm::vec3(med->sigma_t());
             b.depth = uint16_t(depth);
-            b.flags = caustic ? kBeamCaustic : 0;
+            b.flags = uint16_t((caustic ? kBeamCaustic : 0) | (grid ? kBeamGrid : 0));
             b.medium = uint32_t(medium);
             beams->push_back(b);
         }

@@ -27,7 +27,10 @@
 //    as a photon beam (formats/beams.md): start, direction, length to the collision or the
 //    surface, throughput at the start (before that segment's weights), the medium's
 //    coefficients. A segment that escapes to infinity (a chromatic medium with a clear
-//    channel) is not kept: it stores no photon either.
+//    channel) is not kept: it stores no photon either. In a grid medium the segment is the
+//    delta-tracking flight to the real collision or the surface, flagged kBeamGrid, with the
+//    medium's coefficients at density 1 and the throughput before the flight's null-collision
+//    weights (formats/beams.md §Grid media).
 #pragma once
 #include <cstdint>
 #include <vector>

@@ -21,6 +21,21 @@ PhotonBeams::PhotonBeams(const BeamSet &set, const BeamOptions &opt) {
         }
     const size_t n = beams_.size();
     if (n > 0x0FFFFFFFu) fail("too many beams (%zu)", n);
+    for (size_t i = 0; i < n; ++i) {
+        const Beam &b = beams_[i];
+        if (!(b.flags & kBeamGrid)) continue;
+        const Medium *m = opt.media && b.medium < opt.media->size() ? &(*opt.media)[b.medium] : nullptr;
+        if (!m || !m->grid)
+            fail(
+                "beam %zu was drawn in a grid medium, but the scene's medium %u is %s (beams of another "
+                "scene?)",
+                i, b.medium,
+                !opt.media ? "unknown"
+                : !m       ? "missing"
+                           : "not a grid");
+        if (grid_.empty()) grid_.assign(n, nullptr);
+        grid_[i] = m->grid.get();
+    }
     radius_.assign(n, float(opt.radius * opt.radius_scale));
     if (n == 0) return;
     if (!(opt.radius > 0)) {
@@ -43,11 +58,19 @@ PhotonBeams::PhotonBeams(const BeamSet &set, const BeamOptions &opt) {
         if (!(r > 0)) continue;  // coincident starts: nothing to blur over
         const double piece = std::max(1e-30, opt.piece_radii * r);
         const uint32_t pieces = uint32_t(std::min(256.0, std::ceil(double(b.length) / piece)));
+        const DensityGrid *g = grid_.empty() ? nullptr : grid_[i];
+        const bool chromatic = g && !(b.sigma_t.x == b.sigma_t.y && b.sigma_t.y == b.sigma_t.z);
+        double tau = 0;
+        float prev = 0.f;
         for (uint32_t p = 0; p < std::max<uint32_t>(1, pieces); ++p) {
             Item it;
             it.beam = i;
             it.s0 = pieces > 1 ? b.length * float(p) / float(pieces) : 0.f;
             it.s1 = pieces > 1 && p + 1 < pieces ? b.length * float(p + 1) / float(pieces) : b.length;
+            // A query then walks the grid from its piece's start only.
+            if (chromatic) tau += g->optical_depth(glm::dvec3(b.start), glm::dvec3(b.dir), prev, it.s0);
+            prev = it.s0;
+            it.tau0 = float(tau);
             glm::vec3 a = b.start + it.s0 * b.dir, e = b.start + it.s1 * b.dir;
             it.lo = glm::min(a, e) - glm::vec3(r);
             it.hi = glm::max(a, e) + glm::vec3(r);
@@ -147,6 +170,20 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
             ++stats.integrals;
             const double k1 = biweight_1d(std::sqrt(u2) / r) / r;
             const glm::dvec3 pw(b.power), st(b.sigma_t);
+            const DensityGrid *g = grid_.empty() ? nullptr : grid_[it.beam];
+            if (g) {
+                const glm::dvec3 sb0(b.start);
+                const double rho = g->density(sb0 + sb * db);
+                if (!(rho > 0)) continue;
+                glm::dvec3 w(1.0);
+                if (!(st.x == st.y && st.y == st.z)) {
+                    const double tau = it.tau0 + g->optical_depth(sb0, db, it.s0, sb);
+                    w = glm::exp(-(st - (st.x + st.y + st.z) / 3) * tau);
+                }
+                const glm::dvec3 te = glm::exp(-s.sigma_t * t);
+                l += k1 * rho * glm::dvec3(b.sigma_s) * pw * w * te * (kIsotropicPhase / std::sqrt(sin2));
+                continue;
+            }
             const glm::dvec3 tb = glm::exp(-st * sb);
             // P(length > sb): the tracer's mixture of the channels, weighted by the power.
             const double psum = pw.x + pw.y + pw.z;

@@ -9,12 +9,18 @@
 // K1 the 1D biweight, Phi the beam's flux at its start, T_b / P_b the transmittance along the
 // beam over the probability that the tracer's sampled length reached s (formats/beams.md),
 // T_e the eye ray's transmittance, f the isotropic phase and theta the angle of the two lines.
+// A beam in a grid medium (kBeamGrid) takes sigma_s times the grid's density at the point on
+// the beam, and T_b / P_b = exp(-(sigma_t - mean sigma_t) tau(s)), tau the density integrated
+// along the beam (1 in grey media): delta tracking reaches s with probability
+// exp(-mean sigma_t tau(s)) (formats/beams.md §Grid media). The eye side needs nothing more:
+// the renderer hands over grid media piece by piece of constant density.
 #pragma once
 #include <cstdint>
 #include <vector>
 
 #include "io/beam_file.h"
 #include "render/volume_estimator.h"
+#include "scene/medium.h"
 
 namespace vp {
 
@@ -25,6 +31,9 @@ struct BeamOptions {
     // A beam is cut into pieces at most this many radii long, so that the boxes of the BVH
     // stay tight around long beams.
     double piece_radii = 8.0;
+    // The scene's media, which beams in grid media (kBeamGrid) need for the density; must
+    // outlive the estimator.
+    const std::vector<Medium> *media = nullptr;
 };
 
 // The 1D biweight on [-1, 1], x = u / r: integrates to 1.
@@ -46,6 +55,7 @@ private:
         glm::vec3 lo, hi;  // box of the piece's capsule
         uint32_t beam;
         float s0, s1;  // the piece: the closest point on the beam must lie in [s0, s1)
+        float tau0;    // chromatic grid beams: the density integrated along the beam to s0
     };
     struct Node {
         glm::vec3 lo, hi;
@@ -55,6 +65,7 @@ private:
     uint32_t build(uint32_t begin, uint32_t end);
     std::vector<Beam> beams_;  // power already in flux
     std::vector<float> radius_;
+    std::vector<const DensityGrid *> grid_;  // per beam, null outside grid media; empty if none
     std::vector<Item> items_;
     std::vector<Node> nodes_;
 };

@@ -1,7 +1,8 @@
 // Grid media end to end (issue 17): a grid of constant density is the homogeneous medium for
-// photon tracing, the BRE and the GMM (same seed, round-off tolerance), a grid of zero density
-// is vacuum, and the renderer's piecewise-constant eye-ray integral stays close to fine
-// quadrature on a varying grid.
+// photon tracing, the BRE, the GMM and photon beams (same seed, round-off tolerance; beams in
+// chromatic media statistically), a grid of zero density is vacuum, the renderer's
+// piecewise-constant eye-ray integral stays close to fine quadrature on a varying grid, and
+// beams agree with the BRE of the same paths there (issue 18).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "io/vdb_grid.h"
 #include "photons/shoot.h"
 #include "photons/tracer.h"
+#include "render/beams.h"
 #include "render/bre.h"
 #include "render/lod.h"
 #include "render/render.h"
@@ -69,6 +71,34 @@ PhotonSet shoot(const Scene &scene, uint64_t paths) {
         set.paths += n;
     });
     return set;
+}
+
+// The photons and the beams of the same paths.
+struct Shot {
+    PhotonSet photons;
+    BeamSet beams;
+};
+Shot shoot_with_beams(const Scene &scene, uint64_t paths, uint64_t seed = 5) {
+    Accel accel(scene);
+    TraceOptions to;
+    to.seed = seed;
+    PhotonTracer tracer(scene, accel, to);
+    ShootOptions so;
+    so.stop = ShootStop::Paths;
+    so.count = paths;
+    so.progress = false;
+    Shot r;
+    shoot_photons(
+        tracer, so,
+        [&](const std::vector<Photon> &m, const std::vector<Photon> &, uint64_t n) {
+            r.photons.photons.insert(r.photons.photons.end(), m.begin(), m.end());
+            r.photons.paths += n;
+        },
+        [&](const std::vector<Beam> &b, uint64_t n) {
+            r.beams.beams.insert(r.beams.beams.end(), b.begin(), b.end());
+            r.beams.paths += n;
+        });
+    return r;
 }
 
 double relmse(const Image &a, const Image &ref) {
@@ -132,6 +162,69 @@ TEST(GridRender, ConstantGridRendersAsTheHomogeneousMediumWithBreAndGmm) {
     }
 }
 
+// Beams rendered with a constant radius in their own scene (the grid's density comes from it).
+Image render_beams(const Scene &scene, const BeamSet &set, double piece_radii = 8.0) {
+    BeamOptions opt;
+    opt.radius = 0.05;
+    opt.piece_radii = piece_radii;
+    opt.media = &scene.media;
+    const PhotonBeams pb(set, opt);
+    return render(scene, &pb);
+}
+
+glm::dvec3 channel_sums(const Image &im) {
+    glm::dvec3 s(0.0);
+    for (size_t i = 0; i < im.rgb.size(); ++i) s[int(i % 3)] += double(im.rgb[i]);
+    return s;
+}
+
+// A grid of constant density 0.5 with twice the coefficients is the homogeneous medium: the
+// same random numbers give the same beams (flagged as grid beams, coefficients at density 1),
+// which render the same image once the density is looked up.
+TEST(GridRender, ConstantGridBeamsRenderAsTheHomogeneousMediumsBeams) {
+    const std::string file = grid_file("half.vdb", 16, [](const glm::dvec3 &) { return 0.5f; });
+    const Scene hs = box_scene(std::string("{") + kCoeffs + "}");
+    const Scene gs = box_scene(grid_medium(file, R"("sigma_s": 1.8, "sigma_a": 0.3)"));
+    const Shot h = shoot_with_beams(hs, 5000), g = shoot_with_beams(gs, 5000);
+    ASSERT_GT(h.beams.beams.size(), 2000u);
+    ASSERT_EQ(h.beams.beams.size(), g.beams.beams.size());
+    for (size_t i = 0; i < g.beams.beams.size(); ++i) {
+        ASSERT_EQ(g.beams.beams[i].flags & kBeamGrid, kBeamGrid);
+        ASSERT_EQ(h.beams.beams[i].flags & kBeamGrid, 0);
+        ASSERT_NEAR(g.beams.beams[i].length, h.beams.beams[i].length, 1e-5);
+    }
+    const Image ih = render_beams(hs, h.beams), ig = render_beams(gs, g.beams);
+    const double e = relmse(ig, ih);
+    std::printf("constant grid beams vs homogeneous beams: relMSE %.3g\n", e);
+    EXPECT_LT(e, 1e-8);
+    EXPECT_GT(channel_sums(ih).x, 0);
+    // Beams of another scene: a grid beam needs the scene's grid.
+    BeamOptions opt;
+    opt.media = &hs.media;
+    EXPECT_THROW(PhotonBeams(g.beams, opt), Error);
+}
+
+// Chromatic: delta tracking against the max channel draws other numbers than the homogeneous
+// medium's spectral MIS, so the two agree in expectation only. Without the per-channel weight
+// exp(-(sigma_t - mean sigma_t) tau) the red and blue sums move by about +-15%.
+TEST(GridRender, ConstantChromaticGridBeamsAgreeWithTheHomogeneousMedium) {
+    const std::string file = grid_file("half2.vdb", 16, [](const glm::dvec3 &) { return 0.5f; });
+    const Scene hs = box_scene(R"({"sigma_s": [0.9, 0.7, 0.45], "sigma_a": 0.15})");
+    const Scene gs = box_scene(grid_medium(file, R"("sigma_s": [1.8, 1.4, 0.9], "sigma_a": 0.3)"));
+    const Shot h = shoot_with_beams(hs, 40000, 7), g = shoot_with_beams(gs, 40000, 8);
+    // Small pieces: the weight's optical depth is carried from piece to piece.
+    const Image ih = render_beams(hs, h.beams), ig = render_beams(gs, g.beams, 2.0);
+    const glm::dvec3 sh = channel_sums(ih), sg = channel_sums(ig), empty = channel_sums(render(hs, nullptr));
+    const double e = relmse(ig, ih);
+    for (int c = 0; c < 3; ++c) {
+        const double r = (sg[c] - empty[c]) / (sh[c] - empty[c]);
+        std::printf("chromatic constant grid vs homogeneous, channel %d: medium's share %.4f\n", c, r);
+        EXPECT_NEAR(r, 1.0, 0.03) << "channel " << c;
+    }
+    std::printf("relMSE %.3g\n", e);
+    EXPECT_LT(e, 5e-3);
+}
+
 TEST(GridRender, ZeroDensityGridIsVacuum) {
     const std::string file = grid_file("zero.vdb", 8, [](const glm::dvec3 &) { return 0.f; });
     const Scene gs = box_scene(grid_medium(file, kCoeffs));
@@ -191,6 +284,31 @@ glm::dvec3 piecewise_error(int piece_cells, uint64_t &segments) {
         want += glm::exp(-k * m.grid->optical_depth(o, d, 0.0, (s + 0.5) * dt)) * brute.radiance(seg, stats);
     }
     return got / want - 1.0;
+}
+
+// In a varying chromatic grid, beams and the BRE of the same light paths see the same medium.
+// The BRE's photon spheres lose light across the box's faces (eye rays meet no medium beyond
+// them), which the beams' 1D blur of radius 0.05 hardly does: measured beams / BRE 1.052 at
+// 30000 paths, 1.035 at 120000, and 1.06 in a constant grid, the same in every channel (a
+// smaller BRE lookup brings it to 1.00-1.03 with more noise). So the medium's share is checked
+// loosely, and the channels against each other tightly: the chromatic weights are what differ.
+TEST(GridRender, BeamsAgreeWithTheBreInAVaryingChromaticGrid) {
+    const std::string file = grid_file("wavy2.vdb", 32, [](const glm::dvec3 &p) {
+        return float(1.6 + std::sin(4 * p.x + 1) * std::cos(3 * p.y) + 0.5 * std::sin(5 * p.z));
+    });
+    const Scene scene =
+        box_scene(grid_medium(file, R"("sigma_s": [1.0, 0.8, 0.5], "sigma_a": [0.1, 0.2, 0.4])"));
+    const Shot shot = shoot_with_beams(scene, 30000);
+    const BeamRadianceEstimate bre(shot.photons, BreOptions());
+    const Image ib = render_beams(scene, shot.beams, 2.0), ip = render(scene, &bre);
+    const glm::dvec3 sb = channel_sums(ib), sp = channel_sums(ip),
+                     empty = channel_sums(render(scene, nullptr));
+    const glm::dvec3 r = (sb - empty) / (sp - empty);
+    for (int c = 0; c < 3; ++c) {
+        std::printf("varying chromatic grid, beams / BRE, channel %d: medium's share %.4f\n", c, r[c]);
+        EXPECT_NEAR(r[c], 1.0, 0.08) << "channel " << c;
+        EXPECT_NEAR(r[c] / r.y, 1.0, 0.01) << "channel " << c << " against green";
+    }
 }
 
 TEST(GridRender, PiecewiseEyeRayIntegralIsCloseToFineQuadrature) {

@@ -12,7 +12,7 @@ C++ writer is the test that the specs are complete.
 """
 from .formats import (  # noqa: F401
     FormatError, GMM, GMMTree, Photons, Beams, Batch, BEAM_DTYPE, NONE, PHOTON_DTYPE, GMM_DTYPE, TREE_DTYPE,
-    FLAG_SURFACE, FLAG_CAUSTIC, read, read_photons, read_beams, read_gmm, read_tree, write_photons,
+    FLAG_SURFACE, FLAG_CAUSTIC, BEAM_FLAG_GRID, read, read_photons, read_beams, read_gmm, read_tree, write_photons,
     photons_array, covariance_matrices, density, parse_metadata,
 )
 

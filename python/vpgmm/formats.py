@@ -16,6 +16,7 @@ MAGIC_OF = {kind: magic for magic, kind in MAGIC.items()}
 NONE = 0xFFFFFFFF  # a tree leaf's child links, the root's parent link
 FLAG_SURFACE = 1   # photon flags bit 0: a hit on a surface, not a scattering event in a medium
 FLAG_CAUSTIC = 2   # bit 1: a specular bounce before this event
+BEAM_FLAG_GRID = 4  # beams flags bit 2 (beams 1.1): in a grid medium, coefficients at density 1 (beams.md)
 
 _GAUSS = [("power", "<f4", 3), ("mean", "<f4", 3), ("cov", "<f4", 6), ("weight", "<f4")]
 _NODE = [("box_min", "<f4", 3), ("box_max", "<f4", 3), ("left", "<u4"), ("right", "<u4"), ("parent", "<u4")]

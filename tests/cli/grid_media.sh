@@ -1,6 +1,6 @@
 # Grid media from OpenVDB files (formats/scene.md, Grid media): bad grids are refused with the
 # file and grid named, and a procedural plume goes through the whole pipeline (shoot, init,
-# fit, tree, GMM and BRE renders, the path tracer), the same bytes whatever the thread count.
+# fit, tree, GMM, BRE and beam renders, the path tracer), the same bytes whatever the thread count.
 source "$(dirname "$0")/common.bash"
 SMOKE="$BUILD_ABS/progs/make-smoke"
 EXR=exr-tool
@@ -36,9 +36,6 @@ scene plume.vdb > scene.json
 sed 's/"sigma_a": 0.25,/"sigma_a": 0.25, "piece_cells": 3,/' scene.json > bad.json
 expect_exit 1 photon-shoot bad.json -n 100 -q -o out.vph
 expect_grep '/media/smoke/piece_cells: must divide 8: 1, 2, 4 or 8 \(got 3\)' err.txt
-# Beams carry one medium's coefficients: refused in a grid.
-expect_exit 1 photon-shoot scene.json -n 100 -q --beams b.vbm -o out.vph
-expect_grep 'photon beams in grid media are not supported \(medium "smoke"\)' err.txt
 
 # The pipeline, and determinism across thread counts.
 photon-shoot scene.json -n 20000 --seed 3 --threads 1 -q -o p1.vph
@@ -58,6 +55,16 @@ r=$("$EXR" relmse gmm1.exr bre.exr)
 awk -v r="$r" 'BEGIN { exit !(r > 0 && r < 0.2) }' || fail "GMM vs BRE relMSE $r"
 r=$("$EXR" relmse bre.exr path.exr)
 awk -v r="$r" 'BEGIN { exit !(r > 0 && r < 1) }' || fail "BRE vs path tracer relMSE $r"
+# Photon beams in the grid (format 1.1, flagged grid beams) render it too, near the BRE of
+# the same paths (measured relMSE 0.02 at 20000 paths and 32 x 24 pixels).
+photon-shoot scene.json -n 20000 --seed 3 --threads 2 -q -o pb.vph --beams pb.vbm
+gmm-info pb.vbm > binfo.txt
+expect_grep '^version: 1.1' binfo.txt
+expect_grep '^beams: [0-9]+ \(caustic 0, grid [1-9]' binfo.txt
+gmm-render scene.json pb.vbm -q -o beams.exr
+[ "$("$EXR" meta beams.exr estimator)" = beams ] || fail "the beams did not render with beams"
+r=$("$EXR" relmse beams.exr bre.exr)
+awk -v r="$r" 'BEGIN { exit !(r > 0 && r < 0.1) }' || fail "beams vs BRE relMSE $r"
 # A grid of zero density is vacuum: nothing scatters.
 "$SMOKE" zero.vdb --kind zero --res 8
 scene zero.vdb > zero.json
