@@ -168,7 +168,9 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
             const double r = radius_[it.beam], u2 = glm::dot(gap, gap);
             if (!(u2 < r * r)) continue;
             ++stats.integrals;
-            const double k1 = biweight_1d(std::sqrt(u2) / r) / r;
+            // The beam's light travels along db and leaves toward the eye along -s.d.
+            const double k1 = biweight_1d(std::sqrt(u2) / r) / r *
+                              (s.g != 0 ? hg_phase(s.g, -c) : kIsotropicPhase) / std::sqrt(sin2);
             const glm::dvec3 pw(b.power), st(b.sigma_t);
             const DensityGrid *g = grid_.empty() ? nullptr : grid_[it.beam];
             if (g) {
@@ -181,7 +183,7 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
                     w = glm::exp(-(st - (st.x + st.y + st.z) / 3) * tau);
                 }
                 const glm::dvec3 te = glm::exp(-s.sigma_t * t);
-                l += k1 * rho * glm::dvec3(b.sigma_s) * pw * w * te * (kIsotropicPhase / std::sqrt(sin2));
+                l += k1 * rho * glm::dvec3(b.sigma_s) * pw * w * te;
                 continue;
             }
             const glm::dvec3 tb = glm::exp(-st * sb);
@@ -190,7 +192,7 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
             const double pass = glm::dot(pw, tb) / psum;
             if (!(pass > 0)) continue;
             const glm::dvec3 te = glm::exp(-s.sigma_t * t);
-            l += k1 * glm::dvec3(b.sigma_s) * pw * tb / pass * te * (kIsotropicPhase / std::sqrt(sin2));
+            l += k1 * glm::dvec3(b.sigma_s) * pw * tb / pass * te;
         }
     }
     return l;

@@ -8,7 +8,9 @@
 //
 // K1 the 1D biweight, Phi the beam's flux at its start, T_b / P_b the transmittance along the
 // beam over the probability that the tracer's sampled length reached s (formats/beams.md),
-// T_e the eye ray's transmittance, f the isotropic phase and theta the angle of the two lines.
+// T_e the eye ray's transmittance, f the phase function (the eye segment's medium's HG, or
+// isotropic) at the angle between the beam's direction and the way to the eye, and theta the
+// angle of the two lines.
 // A beam in a grid medium (kBeamGrid) takes sigma_s times the grid's density at the point on
 // the beam, and T_b / P_b = exp(-(sigma_t - mean sigma_t) tau(s)), tau the density integrated
 // along the beam (1 in grey media): delta tracking reaches s with probability

@@ -62,6 +62,16 @@ TEST(Beams, SingleBeamMatchesItsAnalyticContribution) {
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 1e-5 * want[c]) << "angle " << a;
     }
     EXPECT_EQ(st.integrals, 3u);
+    // An HG medium: the phase at the angle from the beam's direction to the way back to the eye
+    // (forward scattering, g > 0, is brightest for the eye ray meeting the beam head-on: a = 2.5).
+    for (double a : {M_PI / 3, 2.5}) {
+        MediumSegment s = eye(a);
+        const glm::dvec3 iso = pb.radiance(s, st);
+        s.g = 0.6;
+        const glm::dvec3 got = pb.radiance(s, st);
+        const double ratio = hg_phase(0.6, -std::cos(a)) / kIsotropicPhase;
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], iso[c] * ratio, 1e-9 * iso[c]) << "angle " << a;
+    }
     // The eye segment ends before the closest point; a wider gap than the radius.
     MediumSegment s = eye();
     s.length = 1.4;

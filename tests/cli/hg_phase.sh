@@ -1,8 +1,9 @@
 # Henyey-Greenstein media (formats/scene.md, Media): g = 0 is the isotropic code path bit for bit
 # (photons, BRE and path-traced images), and a collimated beam through an HG slab (g = 0.7)
 # seen from the front (against the beam), the side and the back renders the same light by the
-# BRE (the phase function per photon against the eye) and by the path tracer (phase sampling
-# and next-event estimation), while the three views differ by the factors the phase sets.
+# BRE (the phase function per photon against the eye), by photon beams and by the path tracer
+# (phase sampling and next-event estimation), while the three views differ by the factors the
+# phase sets.
 source "$(dirname "$0")/common.bash"
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 EXR=exr-tool
@@ -52,6 +53,17 @@ done
 for v in front side back; do
     awk -v b="${bre[$v]}" -v p="${path[$v]}" 'BEGIN { exit !(b > 0.92 * p && b < 1.08 * p) }' \
         || fail "$v: BRE ${bre[$v]} and path tracer ${path[$v]} disagree"
+done
+# Photon beams render the phase function too (the angle from each beam to the way back to the
+# eye): 20000 paths of beams against the BRE of 400000 paths per view within 10% (measured
+# 1.005 front, 1.054 side, 0.970 back); isotropic beams would be 5x off front and back.
+for v in front side back; do
+    photon-shoot $v.json -n 20000 --seed 3 -q -o $v-b.vph --beams $v.vbm
+    gmm-render $v.json $v.vbm -q -o $v-beams.exr
+    read -r b _ < <("$EXR" sum $v-beams.exr)
+    echo "$v: beams $b bre ${bre[$v]}"
+    awk -v b="$b" -v r="${bre[$v]}" 'BEGIN { exit !(b > 0.9 * r && b < 1.1 * r) }' \
+        || fail "$v: beams $b and BRE ${bre[$v]} disagree"
 done
 # Forward scattering: the front view is several times brighter than the back view in both;
 # an estimator that ignored the phase (isotropic) would see the two alike.
