@@ -16,9 +16,16 @@ int main(int argc, char **argv) {
         app.add_option("-n,--photons", n, "Photons to sample")->check(CLI::PositiveNumber);
         app.add_option("--extent", extent, "Width of the image in scene units")->check(CLI::PositiveNumber);
         app.add_option("-o,--output", out, "Output photon file ('-': stdout)");
+        // photon-shoot's --beams, hidden: asked of the 2D demo it gets a reason, not a parse error.
+        std::string beams;
+        app.add_option("--beams", beams)->group("");
         cli.add_seed();
         cli.add_force();
         cli.parse(argc, argv);
+        if (!beams.empty())
+            vp::fail(
+                "--beams: an image's photons come from no light path, so there are no beams to draw "
+                "(render the photons with the BRE, or fit Gaussians)");
         vp::refuse_aliasing({image}, {out});
         vp::ImageDensity img = vp::load_image_density(image);
         auto photons = vp::sample_image_photons(img, n, extent, cli.common.seed);
