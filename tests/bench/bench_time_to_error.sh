@@ -12,6 +12,9 @@
 #         pipeline, gmm-init from its own stream (seed 1, min(P, 2^20) photons), then the fit
 #         from seed 2.
 #   AUTO  the same pipeline with -k auto for each photon cap in TTE_AUTO_NS.
+#   beams photon-shoot -n N --beams to a file (the light paths of the BRE's N photons, the
+#         same seed), gmm-render of the beams (per-beam k-NN radii + beam x beam 1D), for N
+#         in TTE_BEAM_NS (smaller counts: a beam costs more to render than a photon).
 # Then the headline: at the relMSE BRE reaches with 300K, 1M, 4M and 16M photons, the time
 # GMM needs for the same relMSE, interpolated log-log along its curve, and the ratio BRE / GMM;
 # where GMM's cheapest point is already better the ratio is a lower bound (">="), where GMM
@@ -27,12 +30,14 @@
 #   TTE_RES         W,H [320,240]
 #   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]
 #   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]
+#   TTE_BEAM_NS     photon counts whose light paths give the beams [3000 10000 30000 100000];
+#                   "" for none
 #   TTE_AUTO_NS     photon caps N of the AUTO method, `gmm-fit - -k auto --max-photons N`
 #                   (K chosen by held-out photons, docs/method.md 7.2) [300000 1000000 4000000
 #                   16000000]; empty: none
 #   TTE_PHOTONS_PER_GAUSSIAN   [256]; 0: no --max-photons, the fit alone decides when the
 #                   stream stops (--eps-photons; it may read tens of millions)
-#   TTE_MAX_N       leave out BRE points above this N and GMM points whose P is above it
+#   TTE_MAX_N       leave out BRE and beam points above this N and GMM points whose P is above it
 #                   (a quick run: TTE_MAX_N=1000000) [no limit]
 #   TTE_FIT_FLAGS   extra gmm-fit options [none]
 #   TTE_THREADS     [2]
@@ -50,6 +55,7 @@ RES=${TTE_RES:-320,240}
 read -r -a BRE_NS <<< "${TTE_BRE_NS:-100000 300000 1000000 4000000 16000000}"
 read -r -a GMM_KS <<< "${TTE_GMM_KS:-256 1024 4096 16384 65536}"
 read -r -a AUTO_NS <<< "${TTE_AUTO_NS-300000 1000000 4000000 16000000}"
+read -r -a BEAM_NS <<< "${TTE_BEAM_NS-3000 10000 30000 100000}"
 PPG=${TTE_PHOTONS_PER_GAUSSIAN:-256}
 MAX_N=${TTE_MAX_N:-0}
 THREADS=${TTE_THREADS:-2}
@@ -136,6 +142,20 @@ for name in "${SCENES[@]}"; do
         [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
         gmm_point AUTO auto "$n"
     done
+    for n in "${BEAM_NS[@]}"; do
+        [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
+        t_s=0 t_s_cpu=0 t_r=0 t_r_cpu=0
+        timed t_s photon-shoot -q $T --seed 1 -n "$n" "$SCENE" -o "$work/bp.photons" --beams "$work/b.beams"
+        timed t_r render "$work/b.beams" -o "$work/beams.exr"
+        beams=$(gmm-info "$work/b.beams" | sed -n 's/^beams: \([0-9]*\).*/\1/p')
+        rm -f "$work/bp.photons" "$work/b.beams"
+        e=$(exr-tool relmse "$work/beams.exr" "$REF")
+        printf 'beams\t%s\t%s\t%s\t%s\t%s\tshoot %s + render %s; %s beams\n' "$n" "$n" \
+            "$(awk -v a="$t_s" -v b="$t_r" 'BEGIN { printf "%.3f", a + b }')" \
+            "$(awk -v a="$t_s_cpu" -v b="$t_r_cpu" 'BEGIN { printf "%.3f", a + b }')" "$e" \
+            "$t_s_cpu" "$t_r_cpu" "$beams" >> "$data"
+        tail -1 "$data"
+    done
     case ${TTE_PLOT_DIR:-} in
         "") plot=$work/time-to-error-$name.png ;;
         examples) plot=$TOP/examples/$name/images/time-to-error.png ;;
@@ -145,5 +165,6 @@ for name in "${SCENES[@]}"; do
 done
 echo
 echo "times: wall and CPU seconds (user + sys, all processes) of shoot + everything after, per image;"
-echo "photons: shot for BRE; read by gmm-init and the streamed gmm-fit for GMM (what photon-shoot"
-echo "shot into the pipes' buffers beyond that is in the CPU time, not in the count)"
+echo "photons: shot for BRE and beams (whose light paths give the beams); read by gmm-init and the"
+echo "streamed gmm-fit for GMM (what photon-shoot shot into the pipes' buffers beyond that is in the"
+echo "CPU time, not in the count)"

@@ -3,10 +3,12 @@
 
 time_to_error.py DATA.tsv NAME REF_RELMSE PLOT.png
 
-DATA: one row per image (method BRE|GMM, size N|K, photons, wall_s, cpu_s, relmse, stages).
-At each error BRE reaches with 300K, 1M, 4M and 16M photons, GMM's time to the same error
-is interpolated log-log between the two GMM points that bracket it on GMM's front (the points
-better than every cheaper point). Plain Python: no numpy or matplotlib needed for the numbers.
+DATA: one row per image (method BRE|GMM|AUTO|beams, size N|K|cap|N, photons, wall_s, cpu_s,
+relmse, stages). At each error BRE reaches with 300K, 1M, 4M and 16M photons, GMM's time to
+the same error is interpolated log-log between the two GMM points that bracket it on GMM's
+front (the points better than every cheaper point). At the error of every point of BRE, GMM
+and beams, each one's time is interpolated the same way: the ratios beams / GMM and beams /
+BRE (> 1: beams are slower). Plain Python: no numpy or matplotlib needed for the numbers.
 """
 import math
 import shutil
@@ -63,15 +65,18 @@ def main():
     bre = [r for r in rows if r["method"] == "BRE"]
     curves = [(m, [r for r in rows if r["method"] == m]) for m in ("GMM", "AUTO")]
     curves = [(m, pts) for m, pts in curves if pts]
+    beams = [r for r in rows if r["method"] == "beams"]
     print(f"\n{name}: curves (relMSE against the reference; minus ref {ref_e:.3g} in brackets)")
     print(f"{'method':<6} {'size':>8} {'photons':>10} {'wall s':>8} {'CPU s':>8} {'relMSE':>10} {'(-ref)':>10}  stages (CPU s)")
-    for r in bre + [r for _, pts in curves for r in pts]:
-        size = fmt_n(r["size"]) if r["method"] == "BRE" else f"K={r['size']}"
+    for r in bre + [r for _, pts in curves for r in pts] + beams:
+        size = fmt_n(r["size"]) if r["method"] in ("BRE", "beams") else f"K={r['size']}"
         print(f"{r['method']:<6} {size:>8} {r['photons']:>10} {r['wall']:>8.2f} {r['cpu']:>8.2f} "
               f"{r['e']:>10.5f} {r['e'] - ref_e:>10.5f}  {r['stages']}")
     for m, pts in curves:
         ratios(name, m, bre, pts)
-    draw(plot, name, bre, curves, ref_e)
+    if beams:
+        beam_ratios(name, beams, bre, dict(curves).get("GMM", []))
+    draw(plot, name, bre, curves + ([("beams", beams)] if beams else []), ref_e)
 
 
 def ratios(name, m, bre, gmm):
@@ -102,8 +107,37 @@ def ratios(name, m, bre, gmm):
               f"{ph / kk:>11.0f}")
 
 
+def beam_ratios(name, beams, bre, gmm):
+    """At the error of every point of the three curves, the time each method needs for it
+    (log-log along its front; "<=" where its cheapest point is already better, so the time
+    is a bound), and the ratios beams / GMM and beams / BRE (> 1: beams are slower)."""
+    print(f"\n{name}: time at equal relMSE, beams / GMM and beams / BRE (each interpolated log-log on its front)")
+    print(f"{'at':>11} {'relMSE':>9} {'beams CPU':>10} {'GMM CPU':>9} {'BRE CPU':>9} {'beams/GMM':>10} {'beams/BRE':>10} "
+          f"{'beams/GMM wall':>14} {'beams/BRE wall':>14}")
+
+    def t(x, how):
+        return "-" if x is None else ("<=" if how == "bound" else "") + format(x, ".2f")
+
+    def ratio(a, how_a, b, how_b):
+        # a bound on a (a <= value) bounds the ratio from above, a bound on b from below.
+        if a is None or b is None:
+            return "not reached"
+        if how_a == "bound" and how_b == "bound":
+            return "?"
+        return ("<=" if how_a == "bound" else ">=" if how_b == "bound" else "") + format(a / b, ".2f")
+
+    points = [("BRE " + fmt_n(r["size"]), r) for r in bre] + [(f"GMM K={r['size']}", r) for r in gmm] + \
+        [("beams " + fmt_n(r["size"]), r) for r in beams]
+    for label, p in sorted(points, key=lambda lp: -lp[1]["e"]):
+        e = p["e"]
+        (bc, bch), (gc, gch), (rc, rch) = (at_error(front(g, "cpu"), "cpu", e) for g in (beams, gmm, bre))
+        (bw, bwh), (gw, gwh), (rw, rwh) = (at_error(front(g, "wall"), "wall", e) for g in (beams, gmm, bre))
+        print(f"{label:>11} {e:>9.5f} {t(bc, bch):>10} {t(gc, gch):>9} {t(rc, rch):>9} {ratio(bc, bch, gc, gch):>10} "
+              f"{ratio(bc, bch, rc, rch):>10} {ratio(bw, bwh, gw, gwh):>14} {ratio(bw, bwh, rw, rwh):>14}")
+
+
 TITLES = {"BRE": "BRE (N photons)", "GMM": "GMM, streamed (K Gaussians)",
-          "AUTO": "GMM, streamed, -k auto (K chosen)"}
+          "AUTO": "GMM, streamed, -k auto (K chosen)", "beams": "photon beams (of N photons' paths)"}
 
 
 def draw(plot, name, bre, curves, ref_e):
@@ -112,15 +146,15 @@ def draw(plot, name, bre, curves, ref_e):
     with open(dat, "w") as f:
         for m, group in groups:
             for r in sorted(group, key=lambda r: r["cpu"]):
-                label = fmt_n(r["size"]) if m == "BRE" else f"{r['size']}"
+                label = fmt_n(r["size"]) if m in ("BRE", "beams") else f"{r['size']}"
                 f.write(f"{r['cpu']} {r['e']} {label}\n")
             f.write("\n\n")
-    marks = {"BRE": 7, "GMM": 5, "AUTO": 9}
-    offsets = {"BRE": "2,-0.9", "GMM": "-1.5,0.9", "AUTO": "1.5,0.9"}
+    marks = {"BRE": 7, "GMM": 5, "AUTO": 9, "beams": 11}
+    offsets = {"BRE": "2,-0.9", "GMM": "-1.5,0.9", "AUTO": "1.5,0.9", "beams": "2,0.9"}
     lines = []
     for i, (m, _) in enumerate(groups):
         src = f"'{dat}'" if i == 0 else "''"
-        lines.append(f"{src} index {i} using 1:2 with linespoints pt {marks[m]} title '{TITLES[m]}'")
+        lines.append(f"{src} index {i} using 1:2 with linespoints pt {marks[m]} title \"{TITLES[m]}\"")
         lines.append(f"'' index {i} using 1:2:3 with labels offset {offsets[m]} notitle")
     plot_cmd = "plot " + ", \\\n     ".join(lines) + "\n"
     if shutil.which("gnuplot"):
@@ -152,7 +186,7 @@ set label "the reference's own relMSE" at graph 0.02, first {ref_e * 1.15} tc rg
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for m, group in groups:
         g = sorted(group, key=lambda r: r["cpu"])
-        ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], {"BRE": "o-", "GMM": "s-", "AUTO": "^-"}[m],
+        ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], {"BRE": "o-", "GMM": "s-", "AUTO": "^-", "beams": "d-"}[m],
                   label=TITLES[m])
     if ref_e > 0:
         ax.axhline(ref_e, ls="--", color="gray", label="the reference's own relMSE")
