@@ -124,12 +124,15 @@ uint32_t PhotonBeams::build(uint32_t begin, uint32_t end) {
     return me;
 }
 
-glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) const {
-    glm::dvec3 l(0.0);
-    if (nodes_.empty()) return l;
-    const glm::vec3 o(s.o), d(s.d);
+// Every beam within its radius of the eye ray o + t d, t in [0, length]: l += its contribution
+// times eye(t), the eye ray's transmittance to t, where eye(t, te) returns true.
+template <class Eye>
+void PhotonBeams::gather(const glm::dvec3 &eo, const glm::dvec3 &ed, double length, double g, Eye &&eye,
+                         EstimatorStats &stats, glm::dvec3 &l) const {
+    if (nodes_.empty()) return;
+    const glm::vec3 o(eo), d(ed);
     const glm::vec3 inv(1.f / d.x, 1.f / d.y, 1.f / d.z);
-    const float tmax = float(std::min(s.length, 3e38));
+    const float tmax = float(std::min(length, 3e38));
     uint32_t stack[128];
     int sp = 0;
     stack[sp++] = 0;
@@ -156,33 +159,34 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
         for (uint32_t k = nd.first; k < nd.first + nd.count; ++k) {
             const Item &it = items_[k];
             const Beam &b = beams_[it.beam];
-            const glm::dvec3 db(b.dir), w0 = s.o - glm::dvec3(b.start);
-            const double c = glm::dot(s.d, db), sin2 = 1 - c * c;
+            const glm::dvec3 db(b.dir), w0 = eo - glm::dvec3(b.start);
+            const double c = glm::dot(ed, db), sin2 = 1 - c * c;
             // Nearly parallel lines have no well-defined closest point; their share of the
             // eye ray's directions is negligible (a documented, tiny bias).
             if (sin2 < 1e-8) continue;
-            const double de = glm::dot(s.d, w0), eb = glm::dot(db, w0);
+            const double de = glm::dot(ed, w0), eb = glm::dot(db, w0);
             const double t = (c * eb - de) / sin2, sb = (eb - c * de) / sin2;
-            if (t < 0 || t > s.length || sb < it.s0 || sb >= it.s1) continue;
-            const glm::dvec3 gap = w0 + t * s.d - sb * db;
+            if (t < 0 || t > length || sb < it.s0 || sb >= it.s1) continue;
+            const glm::dvec3 gap = w0 + t * ed - sb * db;
             const double r = radius_[it.beam], u2 = glm::dot(gap, gap);
             if (!(u2 < r * r)) continue;
+            glm::dvec3 te;
+            if (!eye(t, te)) continue;
             ++stats.integrals;
-            // The beam's light travels along db and leaves toward the eye along -s.d.
+            // The beam's light travels along db and leaves toward the eye along -ed.
             const double k1 = biweight_1d(std::sqrt(u2) / r) / r *
-                              (s.g != 0 ? hg_phase(s.g, -c) : kIsotropicPhase) / std::sqrt(sin2);
+                              (g != 0 ? hg_phase(g, -c) : kIsotropicPhase) / std::sqrt(sin2);
             const glm::dvec3 pw(b.power), st(b.sigma_t);
-            const DensityGrid *g = grid_.empty() ? nullptr : grid_[it.beam];
-            if (g) {
+            const DensityGrid *grid = grid_.empty() ? nullptr : grid_[it.beam];
+            if (grid) {
                 const glm::dvec3 sb0(b.start);
-                const double rho = g->density(sb0 + sb * db);
+                const double rho = grid->density(sb0 + sb * db);
                 if (!(rho > 0)) continue;
                 glm::dvec3 w(1.0);
                 if (!(st.x == st.y && st.y == st.z)) {
-                    const double tau = it.tau0 + g->optical_depth(sb0, db, it.s0, sb);
+                    const double tau = it.tau0 + grid->optical_depth(sb0, db, it.s0, sb);
                     w = glm::exp(-(st - (st.x + st.y + st.z) / 3) * tau);
                 }
-                const glm::dvec3 te = glm::exp(-s.sigma_t * t);
                 l += k1 * rho * glm::dvec3(b.sigma_s) * pw * w * te;
                 continue;
             }
@@ -191,11 +195,51 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
             const double psum = pw.x + pw.y + pw.z;
             const double pass = glm::dot(pw, tb) / psum;
             if (!(pass > 0)) continue;
-            const glm::dvec3 te = glm::exp(-s.sigma_t * t);
             l += k1 * glm::dvec3(b.sigma_s) * pw * tb / pass * te;
         }
     }
+}
+
+glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) const {
+    glm::dvec3 l(0.0);
+    gather(
+        s.o, s.d, s.length, s.g,
+        [&](double t, glm::dvec3 &te) {
+            te = glm::exp(-s.sigma_t * t);
+            return true;
+        },
+        stats, l);
     return l;
+}
+
+// One BVH walk along the whole run instead of one per piece: a grid's pieces are a couple of
+// lattice cells long, far shorter than the beams' boxes, so per-piece walks revisit the same
+// nodes tens of times.
+uint64_t PhotonBeams::add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
+                                 glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const {
+    // The throughput at each piece's start; pieces after it drops to 0 are not queried.
+    std::vector<glm::dvec3> before(pieces.size());
+    size_t n = 0;
+    for (size_t j = 0; j < pieces.size(); ++j) {
+        before[j] = throughput;
+        if (max_channel(throughput) > 0) n = j + 1;
+        throughput *= pieces[j].transmittance;
+    }
+    if (n == 0) return 0;
+    gather(
+        ray.o, ray.d, pieces[n - 1].t1, ray.g,
+        [&](double t, glm::dvec3 &te) {
+            // The piece holding t; between pieces the density is 0: nothing scatters there.
+            const auto it = std::upper_bound(pieces.begin(), pieces.begin() + long(n), t,
+                                             [](double v, const MediumPiece &p) { return v < p.t0; });
+            if (it == pieces.begin()) return false;
+            const MediumPiece &p = *(it - 1);
+            if (t > p.t1) return false;
+            te = before[size_t(it - 1 - pieces.begin())] * glm::exp(-p.sigma_t * (t - p.t0));
+            return true;
+        },
+        stats, out);
+    return n;
 }
 
 }  // namespace vp

@@ -48,6 +48,8 @@ class PhotonBeams : public VolumeEstimator {
 public:
     PhotonBeams(const BeamSet &set, const BeamOptions &opt);
     glm::dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    uint64_t add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
+                        glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const override;
     std::string name() const override { return "beams"; }
     size_t beam_count() const { return beams_.size(); }
     double mean_radius() const;
@@ -65,6 +67,9 @@ private:
                                         // left child next, right child at `first`
     };
     uint32_t build(uint32_t begin, uint32_t end);
+    template <class Eye>
+    void gather(const glm::dvec3 &o, const glm::dvec3 &d, double length, double g, Eye &&eye,
+                EstimatorStats &stats, glm::dvec3 &l) const;
     std::vector<Beam> beams_;  // power already in flux
     std::vector<float> radius_;
     std::vector<const DensityGrid *> grid_;  // per beam, null outside grid media; empty if none

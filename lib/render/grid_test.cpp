@@ -311,6 +311,56 @@ TEST(GridRender, BeamsAgreeWithTheBreInAVaryingChromaticGrid) {
     }
 }
 
+// gmm-render hands a grid medium to the estimator as a run of pieces: photon beams answer it
+// with one BVH walk (PhotonBeams::add_pieces), which must equal the per-piece queries of the
+// default (VolumeEstimator::add_pieces) up to rounding, on rays through a varying grid.
+TEST(GridRender, BeamsAnswerARunOfPiecesAsPieceByPiece) {
+    const std::string file = grid_file("wavy4.vdb", 32, [](const glm::dvec3 &p) {
+        return float(1.6 + std::sin(4 * p.x + 1) * std::cos(3 * p.y) + 0.5 * std::sin(5 * p.z));
+    });
+    const Scene scene =
+        box_scene(grid_medium(file, R"("sigma_s": [1.0, 0.8, 0.5], "sigma_a": [0.1, 0.2, 0.4])"));
+    const Medium &m = scene.media[0];
+    const Shot shot = shoot_with_beams(scene, 3000);
+    BeamOptions opt;
+    opt.media = &scene.media;
+    const PhotonBeams pb(shot.beams, opt);
+    Rng rng(3, 0);
+    double worst = 0, total = 0;
+    uint64_t walks = 0, queries = 0;
+    for (int i = 0; i < 200; ++i) {
+        double u1, u2;
+        rng.uniform2(u1, u2);
+        MediumSegment ray;
+        ray.o = glm::dvec3(-0.8, 1.2 * u1 - 0.7, 1.2 * u2 - 0.6);
+        ray.d = glm::normalize(glm::dvec3(1, 0.2 - 0.4 * u2, 0.3 * u1 - 0.15));
+        ray.g = m.g;
+        std::vector<MediumPiece> pieces;
+        const glm::dvec3 k = m.sigma_t();
+        m.grid->pieces(ray.o, ray.d, 0.0, 1.7, [&](double t0, double t1, double rho) {
+            pieces.push_back({t0, t1, k * rho, glm::exp(-k * (rho * (t1 - t0)))});
+        });
+        ASSERT_GT(pieces.size(), 5u);
+        glm::dvec3 th1(0.7, 0.8, 0.9), th2 = th1, out1(0.0), out2(0.0);
+        EstimatorStats s1, s2;
+        const uint64_t n1 = pb.add_pieces(ray, pieces, th1, out1, s1);
+        const uint64_t n2 = pb.VolumeEstimator::add_pieces(ray, pieces, th2, out2, s2);
+        EXPECT_EQ(n1, n2);
+        EXPECT_EQ(th1, th2);  // the same products, in the same order
+        for (int c = 0; c < 3; ++c) {
+            worst = std::max(worst, std::fabs(out1[c] - out2[c]) / std::max(1e-300, std::fabs(out2[c])));
+            total += out2[c];
+        }
+        walks += s1.nodes;
+        queries += s2.nodes;
+    }
+    std::printf("run of pieces vs piece by piece: worst relative difference %.3g; BVH nodes %llu vs %llu\n",
+                worst, (unsigned long long)walks, (unsigned long long)queries);
+    EXPECT_GT(total, 0);
+    EXPECT_LT(worst, 1e-6);
+    EXPECT_LT(walks * 3, queries);
+}
+
 TEST(GridRender, PiecewiseEyeRayIntegralIsCloseToFineQuadrature) {
     // Measured: -3.6e-3..-5.7e-3 with the default 2 cells a piece (21 pieces), -1.0e-3..-1.5e-3
     // with 1 (41): second order in the piece length, as piecewise-constant extinction with exact

@@ -114,12 +114,22 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
             };
             if (m.grid && !m.empty()) {
                 // One query per piece of constant density (grid_medium.h), each seen through
-                // the transmittance of the pieces before it.
+                // the transmittance of the pieces before it (VolumeEstimator::add_pieces).
                 const glm::dvec3 k = m.sigma_t();
+                std::vector<MediumPiece> pieces;
                 m.grid->pieces(ray.o, ray.d, 0.0, tmax, [&](double t0, double t1, double rho) {
-                    if (max_channel(throughput) > 0) piece(t0, t1 - t0, k * rho);
-                    throughput *= glm::exp(-k * (rho * (t1 - t0)));
+                    pieces.push_back({t0, t1, k * rho, glm::exp(-k * (rho * (t1 - t0)))});
                 });
+                if (estimator_) {
+                    MediumSegment s;
+                    s.o = ray.o;
+                    s.d = ray.d;
+                    s.g = m.g;
+                    s.distance = distance;
+                    segments += estimator_->add_pieces(s, pieces, throughput, out, stats);
+                } else {
+                    for (const MediumPiece &p : pieces) throughput *= p.transmittance;
+                }
             } else if (!m.empty()) {
                 piece(0.0, tmax, m.sigma_t());
                 throughput *= m.transmittance(tmax);

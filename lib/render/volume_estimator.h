@@ -8,6 +8,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "util/linalg.h"
 
@@ -34,12 +35,42 @@ struct EstimatorStats {
     }
 };
 
+// One piece of constant extinction of an eye ray through a grid medium: [t0, t1] along the ray.
+struct MediumPiece {
+    double t0, t1;
+    glm::dvec3 sigma_t;
+    glm::dvec3 transmittance;  // across the piece
+};
+
 class VolumeEstimator {
 public:
     virtual ~VolumeEstimator() = default;
     // Thread-safe.
     virtual glm::dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const = 0;
     virtual std::string name() const = 0;
+    // A grid medium along one ray (ray: origin, direction, g and distance; pieces in order):
+    // adds to out each piece's radiance seen through throughput, which it multiplies by each
+    // piece's transmittance in turn. Returns the pieces queried. This default asks radiance()
+    // piece by piece; an estimator may answer the whole run at once (photon beams: one BVH
+    // walk instead of one per piece), equal up to rounding.
+    virtual uint64_t add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
+                                glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const {
+        uint64_t n = 0;
+        for (const MediumPiece &p : pieces) {
+            if (max_channel(throughput) > 0) {
+                MediumSegment s = ray;
+                s.o = p.t0 == 0 ? ray.o : ray.o + p.t0 * ray.d;
+                s.length = p.t1 - p.t0;
+                s.sigma_t = p.sigma_t;
+                s.distance = ray.distance + p.t0;
+                s.throughput = max_channel(throughput);
+                out += throughput * radiance(s, stats);
+                ++n;
+            }
+            throughput *= p.transmittance;
+        }
+        return n;
+    }
 };
 
 }  // namespace vp
