@@ -65,6 +65,8 @@ PhotonBeams::PhotonBeams(const BeamSet &set, const BeamOptions &opt) {
         for (uint32_t p = 0; p < std::max<uint32_t>(1, pieces); ++p) {
             Item it;
             it.beam = i;
+            it.start = b.start;
+            it.dir = b.dir;
             it.s0 = pieces > 1 ? b.length * float(p) / float(pieces) : 0.f;
             it.s1 = pieces > 1 && p + 1 < pieces ? b.length * float(p + 1) / float(pieces) : b.length;
             // A query then walks the grid from its piece's start only.
@@ -158,8 +160,7 @@ void PhotonBeams::gather(const glm::dvec3 &eo, const glm::dvec3 &ed, double leng
         }
         for (uint32_t k = nd.first; k < nd.first + nd.count; ++k) {
             const Item &it = items_[k];
-            const Beam &b = beams_[it.beam];
-            const glm::dvec3 db(b.dir), w0 = eo - glm::dvec3(b.start);
+            const glm::dvec3 db(it.dir), w0 = eo - glm::dvec3(it.start);
             const double c = glm::dot(ed, db), sin2 = 1 - c * c;
             // Nearly parallel lines have no well-defined closest point; their share of the
             // eye ray's directions is negligible (a documented, tiny bias).
@@ -172,6 +173,7 @@ void PhotonBeams::gather(const glm::dvec3 &eo, const glm::dvec3 &ed, double leng
             if (!(u2 < r * r)) continue;
             glm::dvec3 te;
             if (!eye(t, te)) continue;
+            const Beam &b = beams_[it.beam];
             ++stats.integrals;
             // The beam's light travels along db and leaves toward the eye along -ed.
             const double k1 = biweight_1d(std::sqrt(u2) / r) / r *

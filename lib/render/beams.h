@@ -57,6 +57,9 @@ public:
 private:
     struct Item {
         glm::vec3 lo, hi;  // box of the piece's capsule
+        // The beam's start and direction, copied: most items a walk reaches are rejected by
+        // these alone, without a fetch of the beam from elsewhere in memory.
+        glm::vec3 start, dir;
         uint32_t beam;
         float s0, s1;  // the piece: the closest point on the beam must lie in [s0, s1)
         float tau0;    // chromatic grid beams: the density integrated along the beam to s0
