@@ -28,8 +28,8 @@
 #   TTE_SCENES      example folders [sphere-caustic bumpy-sphere smoke]; a scene without
 #                   examples/NAME/images/reference-RES.exr (make_reference.sh) is skipped
 #   TTE_RES         W,H [320,240]
-#   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]
-#   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]
+#   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]; empty: none
+#   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]; empty: none
 #   TTE_BEAM_NS     photon counts whose light paths give the beams [3000 10000 30000 100000];
 #                   "" for none
 #   TTE_AUTO_NS     photon caps N of the AUTO method, `gmm-fit - -k auto --max-photons N`
@@ -52,8 +52,8 @@ BIN_ABS=${BIN_ABS:-$TOP/bin}
 PATH="$BIN_ABS:$PATH"
 read -r -a SCENES <<< "${TTE_SCENES:-sphere-caustic bumpy-sphere smoke}"
 RES=${TTE_RES:-320,240}
-read -r -a BRE_NS <<< "${TTE_BRE_NS:-100000 300000 1000000 4000000 16000000}"
-read -r -a GMM_KS <<< "${TTE_GMM_KS:-256 1024 4096 16384 65536}"
+read -r -a BRE_NS <<< "${TTE_BRE_NS-100000 300000 1000000 4000000 16000000}"
+read -r -a GMM_KS <<< "${TTE_GMM_KS-256 1024 4096 16384 65536}"
 read -r -a AUTO_NS <<< "${TTE_AUTO_NS-300000 1000000 4000000 16000000}"
 read -r -a BEAM_NS <<< "${TTE_BEAM_NS-3000 10000 30000 100000}"
 PPG=${TTE_PHOTONS_PER_GAUSSIAN:-256}
