@@ -55,7 +55,8 @@ void add_input_options(vp::Cli &cli, Args &a) {
     app.add_option("--holdout-photons", a.holdout,
                    "With -k auto: photons set aside, first in the input, to choose K by")
         ->check(CLI::Range(uint64_t(256), uint64_t(1) << 26));
-    app.add_option("--k-min", a.ko.k_min, "With -k auto: the smallest K tried (then steps of sqrt 2)")
+    app.add_option("--k-min", a.ko.k_min,
+                   "With -k auto: the smallest K tried (then octaves, and half octaves around the best)")
         ->check(CLI::Range(size_t(1), size_t(1) << 26));
     app.add_option("--k-max", a.ko.k_max, "With -k auto: the largest K allowed")
         ->check(CLI::Range(size_t(1), size_t(1) << 26));

@@ -84,20 +84,33 @@ size_t choose_k(const CellTree &tree, const CellTree &heldout, double cov_floor,
     const size_t k_cap = std::min(opt.k_max, size_t(double(tree.root().s.n) / opt.min_photons));
     EmOptions em;
     em.cov_floor = cov_floor;
-    size_t best = 0;
-    for (int rung = 0;; ++rung) {
-        const size_t k = size_t(std::llround(double(opt.k_min) * std::exp2(0.5 * rung)));
-        if (k > k_cap || weight_cut(tree, k).size() < k) break;
+    // Rung e (in half octaves) scored, or false where photons cannot support its K.
+    const auto score = [&](int e) {
+        const size_t k = size_t(std::llround(double(opt.k_min) * std::exp2(0.5 * e)));
+        if (k > k_cap || weight_cut(tree, k).size() < k) return false;
         Mixture mix = Mixture::from_gaussians(initial_guess(tree, k, cov_floor, 0.0));
         mix.prepare(em);
         ladder.push_back({k, cut_bound(heldout, points, mix, em) / W});
-        if (ladder.back().heldout > ladder[best].heldout) best = ladder.size() - 1;
-        if (ladder.size() - 1 - best >= size_t(opt.patience)) break;
+        return true;
+    };
+    // Octaves first, then the half octaves either side of the best: the held-out score is
+    // smooth in log K, and each rung costs an E-step over every held-out photon.
+    int best_e = 0;
+    double best = -std::numeric_limits<double>::infinity();
+    for (int e = 0, since = 0; since < opt.patience && score(e); e += 2) {
+        since = ladder.back().heldout > best ? 0 : since + 1;
+        if (since == 0) best = ladder.back().heldout, best_e = e;
     }
     if (ladder.empty())
         fail("-k auto: %llu photons support no K of at least %zu", (unsigned long long)tree.root().s.n,
              opt.k_min);
-    return ladder[best].k;
+    for (int e : {best_e - 1, best_e + 1})
+        if (e >= 0) score(e);
+    return std::max_element(ladder.begin(), ladder.end(),
+                            [](const KScore &a, const KScore &b) {
+                                return a.heldout < b.heldout || (a.heldout == b.heldout && a.k > b.k);
+                            })
+        ->k;
 }
 
 const char *fit_stop_name(FitStop s) {

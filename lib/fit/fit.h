@@ -34,17 +34,18 @@ struct AutoKOptions {
     size_t k_min = 64;  // the ladder's first rung
     size_t k_max = size_t(1) << 20;
     double min_photons = 8;  // photons per Gaussian at least: K ≤ n / min_photons
-    int patience = 2;        // rungs without a better held-out score before the climb stops
+    int patience = 1;        // octaves without a better held-out score before the climb stops
 };
 struct KScore {
     size_t k = 0;
     double heldout = 0;  // held-out log-likelihood bound, nats per unit EM weight
 };
-// Climbs K = k_min · 2^(i/2): at each rung the K Gaussians moment-matched to a K-cell weight
-// cut of `tree` (initial_guess) score the held-out photons (`heldout`, a tree of one-photon
-// leaves, so its bound is their log-likelihood); the climb stops `patience` rungs after the
-// best score, or where photons no longer support K. Returns the best rung's K; every rung
-// scored goes to `ladder`. Deterministic.
+// Climbs K = k_min · 2^i: at each rung the K Gaussians moment-matched to a K-cell weight cut
+// of `tree` (initial_guess) score the held-out photons (`heldout`, a tree of one-photon
+// leaves, so its bound is their log-likelihood); the climb stops `patience` octaves after the
+// best score, or where photons no longer support K; then the half octaves K·2^(±1/2) around
+// the best are scored too. Returns the best rung's K (the smaller on a tie); every rung scored
+// goes to `ladder`, in the order scored. Deterministic.
 size_t choose_k(const CellTree &tree, const CellTree &heldout, double cov_floor, const AutoKOptions &opt,
                 std::vector<KScore> &ladder);
 

@@ -273,10 +273,11 @@ TEST(Fit, AutoKChoosesTheTrueComponentCountByHeldOutPhotons) {
     ko.k_min = 2;
     std::vector<KScore> ladder;
     EXPECT_EQ(choose_k(tree, heldout, 1e-8, ko, ladder), 8u);
-    ASSERT_GE(ladder.size(), 5u);
-    EXPECT_EQ(ladder[0].k, 2u);
-    EXPECT_EQ(ladder[1].k, 3u);       // steps of sqrt 2
-    EXPECT_EQ(ladder.back().k, 16u);  // two rungs past the best
+    // Octaves to one past the best, then the half octaves around it.
+    ASSERT_EQ(ladder.size(), 6u);
+    const size_t want[] = {2, 4, 8, 16, 6, 11};
+    for (size_t i = 0; i < 6; ++i) EXPECT_EQ(ladder[i].k, want[i]);
+    for (size_t i : {0, 1, 3, 4, 5}) EXPECT_LT(ladder[i].heldout, ladder[2].heldout) << ladder[i].k;
 }
 
 // Photons set aside are held out of the fit's normalisation, not of the photon budget, until

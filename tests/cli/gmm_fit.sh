@@ -83,12 +83,12 @@ expect_grep 'or auto' err.txt
 gmm-fit pb.vph -k auto --holdout-photons 8000 --threads 1 -o kauto.gmm 2> kauto.err
 gmm-fit pb.vph -k auto --holdout-photons 8000 --threads 2 -q -o kauto2.gmm
 cmp <(gmm-info --dump csv kauto.gmm) <(gmm-info --dump csv kauto2.gmm) || fail "-k auto: threads 1 and 2 differ"
-expect_grep '^gmm-fit: -k auto: K = [0-9]+ by 8000 held-out photons \(K:nats per unit weight 64:-?[0-9.]+ 91:' kauto.err
+expect_grep '^gmm-fit: -k auto: K = [0-9]+ by 8000 held-out photons \(K:nats per unit weight 64:-?[0-9.]+ 128:' kauto.err
 gmm-info kauto.gmm > kauto.txt
 chosen=$(sed -n 's/^gmm-fit: -k auto: K = \([0-9]*\) .*/\1/p' kauto.err)
 expect_grep "^components: $chosen\$" kauto.txt
 expect_grep '  k_holdout_photons=8000$' kauto.txt
-expect_grep "  k_auto=64:[-0-9.]+ 91:.* $chosen:" kauto.txt
+expect_grep "  k_auto=64:[-0-9.]+ 128:.* $chosen:" kauto.txt
 expect_grep '  photons_fitted=40000$' kauto.txt  # given back once K is chosen
 expect_grep '  paths_fitted=60000$' kauto.txt
 expect_exit 1 gmm-fit p.vph -k auto --holdout-photons 8000 -o never.gmm
