@@ -235,9 +235,18 @@ std::vector<Gaussian> grid_gaussians() {
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> u(-1, 1), a(0, 3);
     std::vector<Gaussian> gs;
-    for (int i = 0; i < 40; ++i)
-        gs.push_back(make_gaussian(0.6 * glm::dvec3(u(rng), u(rng), u(rng)), rotation(a(rng), a(rng), a(rng)),
-                                   {0.12, 0.06, 0.03}, {1 + u(rng), 1.5, 1 - 0.5 * u(rng)}));
+    // One draw per statement: the order of arguments' evaluation is unspecified, and g++ and
+    // clang++ would draw different Gaussians.
+    const auto three = [&](std::uniform_real_distribution<double> &d) {
+        const double x = d(rng), y = d(rng), z = d(rng);
+        return glm::dvec3(x, y, z);
+    };
+    for (int i = 0; i < 40; ++i) {
+        const glm::dvec3 mean = 0.6 * three(u), angles = three(a);
+        const double c0 = u(rng), c2 = u(rng);
+        gs.push_back(make_gaussian(mean, rotation(angles.x, angles.y, angles.z), {0.12, 0.06, 0.03},
+                                   {1 + c0, 1.5, 1 - 0.5 * c2}));
+    }
     return gs;
 }
 
@@ -291,8 +300,8 @@ TEST(SplatMath, ConstantGridSplatsLikeHomogeneous) {
 // the exact path agrees to 3e-4 of the peak (measured; its pixels' rays enter the box at
 // other depths than the ray through the mean, and that difference is charged at the local
 // sigma), EWA within its first-order error (0.7%). Where the ramp crosses a Gaussian the
-// density's jump within it is what the linear model misses (measured on these: 1.3% of the
-// peak exact, 1.7% EWA).
+// density's jump within it is what the linear model misses (measured on these: 2.5% of the
+// peak exact, 2.6% EWA; L1 0.5% and 1.4%).
 TEST(SplatMath, TwoSlabGridMatchesQuadrature) {
     SplatMedium m;
     m.grid = z_grid(17, [](double z) { return z > 0 ? 0.2 : 2.5; });
@@ -328,7 +337,7 @@ TEST(SplatMath, TwoSlabGridMatchesQuadrature) {
         auto e = image_error(render_splats_cpu(cam, m, make_instances(clear), s), want_clear);
         EXPECT_LT(e.max_rel_peak, within > 0 ? 5e-4 : 0.01) << "clear of the ramp, exact within " << within;
         e = image_error(render_splats_cpu(cam, m, make_instances(all), s), want_all);
-        EXPECT_LT(e.max_rel_peak, 0.025) << "exact within " << within;
+        EXPECT_LT(e.max_rel_peak, 0.035) << "exact within " << within;
         EXPECT_LT(e.rel_l1, 0.02) << "exact within " << within;
     }
     // The grid matters: the medium at either slab's density is far off.
