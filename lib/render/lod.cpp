@@ -13,25 +13,18 @@ PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index) {
     PreparedGaussian p;
     if (!p.rg.prepare(g.mean, g.cov)) fail("component %zu: covariance is not positive definite", index);
     p.power = g.power;
-    p.lobe = prepare_lobe(g.lobe);
-    p.direct_lobe = prepare_lobe(g.direct_lobe);
+    p.lobe = prepare_hg_lobe(g.lobe);
+    p.direct_lobe = prepare_hg_lobe(g.direct_lobe);
     p.direct = g.direct;
     return p;
 }
 
-glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s,
-                                     const PhaseLobeTable *phase) {
+glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s) {
     RayQuadratic q = ray_quadratic(g.rg, s.o, s.d);
     // Isotropic media skip the lobe altogether, so their renders stay what they were.
-    const double f = s.g == 0 ? kIsotropicPhase : lobes_phase(*phase, g.direct, g.direct_lobe, g.lobe, -s.d);
+    const double f = s.g == 0 ? kIsotropicPhase : lobes_phase(s.g, g.direct, g.direct_lobe, g.lobe, -s.d);
     return f * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
 }
-
-namespace {
-const PhaseLobeTable *segment_phase(const MediumSegment &s) {
-    return s.g == 0 ? nullptr : &phase_lobe_table(s.g);
-}
-}  // namespace
 
 BruteForceGmm::BruteForceGmm(const std::vector<Gaussian> &components, std::string name)
     : name_(std::move(name)) {
@@ -41,8 +34,7 @@ BruteForceGmm::BruteForceGmm(const std::vector<Gaussian> &components, std::strin
 
 glm::dvec3 BruteForceGmm::radiance(const MediumSegment &s, EstimatorStats &stats) const {
     glm::dvec3 l(0.0);
-    const PhaseLobeTable *phase = segment_phase(s);
-    for (const auto &g : g_) l += gaussian_segment_radiance(g, s, phase);
+    for (const auto &g : g_) l += gaussian_segment_radiance(g, s);
     stats.integrals += g_.size();
     return l;
 }
@@ -78,7 +70,6 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
 glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
     glm::dvec3 l(0.0);
     if (nodes_.empty()) return l;
-    const PhaseLobeTable *phase = segment_phase(s);
     thread_local std::vector<uint32_t> stack;
     stack.clear();
     stack.push_back(uint32_t(nodes_.size() - 1));
@@ -122,7 +113,7 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
         }
         if (!accept) accept = double(tn) > t_tau;
         if (accept) {
-            l += gaussian_segment_radiance(gauss_[id], s, phase);
+            l += gaussian_segment_radiance(gauss_[id], s);
             ++stats.integrals;
         } else {
             stack.push_back(n.right);

@@ -26,17 +26,15 @@ struct LodOptions {
 struct PreparedGaussian {
     RayGaussian rg;
     glm::dvec3 power{0.0};
-    PreparedLobe lobe, direct_lobe;
+    PreparedHgLobe lobe, direct_lobe;
     double direct = 0;
 };
 // Throws Error naming the component if a covariance is not positive definite.
 PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index);
 
 // f * c_s * I_s over a segment for one Gaussian. f is the isotropic 1/4pi when the medium is
-// (s.g = 0, and `phase` is then unused), else the HG phase function averaged over the
-// Gaussian's lobe toward the eye, from phase = phase_lobe_table(s.g).
-glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s,
-                                     const PhaseLobeTable *phase = nullptr);
+// (s.g = 0), else the HG phase function averaged over the Gaussian's lobes toward the eye.
+glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s);
 
 class BruteForceGmm : public VolumeEstimator {
 public:

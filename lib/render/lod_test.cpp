@@ -7,6 +7,9 @@
 
 #include "scene/camera.h"
 #include "scene/medium.h"
+#include "util/rng.h"
+#include "util/sampling.h"
+#include "util/vmf.h"
 #include "tree/hierarchy.h"
 
 using namespace vp;
@@ -308,7 +311,6 @@ TEST(Lod, LobesWeightEachGaussianByItsPhaseTowardTheEye) {
     gmm.components = {g};
     GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
     const double hg = 0.6;
-    const PhaseLobeTable &t = phase_lobe_table(hg);
     for (double dir : {-1.0, 1.0}) {
         MediumSegment s;
         s.d = {dir, 0, 0};
@@ -320,11 +322,58 @@ TEST(Lod, LobesWeightEachGaussianByItsPhaseTowardTheEye) {
         s.g = hg;
         const glm::dvec3 l = BruteForceGmm({g}).radiance(s, st);
         const glm::dvec3 out(-dir, 0, 0);  // direction of travel toward the eye
-        const double f = 0.3 * t.eval(glm::dot(g.direct_lobe.mu, out), 1e5) +
-                         0.7 * (0.7 * t.eval(glm::dot(g.lobe.mu, out), 5) + 0.3 * kIsotropicPhase);
+        const double f = 0.3 * hg_lobe_phase(hg, prepare_hg_lobe(g.direct_lobe), out) +
+                         0.7 * hg_lobe_phase(hg, prepare_hg_lobe(g.lobe), out);
         EXPECT_NEAR(l.x, iso.x * f / kIsotropicPhase, 1e-9 * l.x) << dir;
         EXPECT_NEAR(LodTree(tree, LodOptions()).radiance(s, st).x, l.x, 1e-9 * l.x) << dir;
         // Forward scattering is brighter than isotropic, backward darker.
         EXPECT_TRUE(dir < 0 ? l.x > 3 * iso.x : l.x < 0.5 * iso.x) << dir;
+    }
+}
+
+TEST(Lod, OnceScatteredPhotonsRenderTheirExactPhase) {
+    // A collimated beam along mu scattered once by hg(g1): the photons' directions are
+    // hg(g1)-distributed about mu, and what they scatter on toward v is exactly
+    // hg(g1 g2, mu . v) (hg convolved with hg). The renderer reads the lobe fitted to their
+    // sums as the HG lobe of its moments, which gets this right; the vMF of the same moments
+    // (the lobe's literal reading) is 16-23 % low in the forward peak and 22 % high behind
+    // (measured: the HG reading within 0.2 % at every c).
+    const double g1 = 0.7, g2 = 0.8;
+    const glm::dvec3 mu = glm::normalize(glm::dvec3(1, 2, -2));
+    Medium beam;
+    beam.g = g1;
+    Rng rng(11, 0);
+    double W = 0;
+    glm::dvec3 D(0.0);
+    Sym3 DD;
+    for (int i = 0; i < 400000; ++i) {
+        const glm::dvec3 d = beam.sample_phase(mu, rng);
+        W += 1;
+        D += d;
+        DD += Sym3::outer(d);
+    }
+    Gaussian g;
+    g.cov = Sym3::identity(0.01);
+    g.power = {1, 1, 1};
+    g.weight = 1;
+    Lobe direct_lobe;
+    lobes_from_sums(W, D, DD, 0, glm::dvec3(0.0), Sym3(), g.lobe, direct_lobe, g.direct);
+    const PhaseLobeTable &t = phase_lobe_table(g2);
+    for (double c : {1.0, 0.98, 0.9, 0.5, 0.0, -1.0}) {
+        // An eye ray through the mean toward which light leaves at cosine c to mu.
+        const glm::dvec3 out = Frame(mu).to_world({std::sqrt(1 - c * c), 0.0, c});
+        MediumSegment s;
+        s.d = -out;
+        s.o = -2.0 * s.d;
+        s.length = 4;
+        s.sigma_t = glm::dvec3(0.1);
+        EstimatorStats st;
+        const glm::dvec3 iso = BruteForceGmm({g}).radiance(s, st);
+        s.g = g2;
+        const double f = BruteForceGmm({g}).radiance(s, st).x / iso.x * kIsotropicPhase;
+        const double exact = hg_phase(g1 * g2, c);
+        EXPECT_NEAR(f, exact, 0.01 * exact) << c;
+        const double vmf = g.lobe.alpha * t.eval(c, g.lobe.kappa) + (1 - g.lobe.alpha) * kIsotropicPhase;
+        if (c == 1 || c == 0.98 || c == -1) EXPECT_GT(std::fabs(vmf / exact - 1), 0.12) << c;
     }
 }

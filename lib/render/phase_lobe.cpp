@@ -115,6 +115,15 @@ double lobe_phase(const PhaseLobeTable &t, const PreparedLobe &l, const glm::dve
     return l.alpha * t.eval_row(glm::dot(l.mu, out), l.row) + (1 - l.alpha) * kIsotropicPhase;
 }
 
+PreparedHgLobe prepare_hg_lobe(const Lobe &l) {
+    const HgLobe h = hg_lobe_from_moments(lobe_m1(l), lobe_m2(l));
+    return {l.mu, h.h, h.alpha};
+}
+
+double hg_lobe_phase(double g, const PreparedHgLobe &l, const glm::dvec3 &out) {
+    return l.alpha * hg_phase(g * l.h, glm::dot(l.mu, out)) + (1 - l.alpha) * kIsotropicPhase;
+}
+
 const PhaseLobeTable &phase_lobe_table(double g) {
     // Most renders use one g: the last table of each thread is found without the lock.
     thread_local const PhaseLobeTable *last = nullptr;

@@ -37,19 +37,36 @@ private:
     std::vector<double> log_f_;  // (kKappaCells + 1) rows of kCosCells + 1
 };
 
-// A lobe as the renderers keep it: the table row of its concentration precomputed.
+// The vMF lobe exactly (the table row of its concentration precomputed): what the lobe's vMF
+// reading would render, kept to measure the HG-shaped reading against.
 struct PreparedLobe {
     glm::dvec3 mu{0.0, 0.0, 1.0};
     double row = 0, alpha = 1;
 };
 PreparedLobe prepare_lobe(const Lobe &l);
 // The phase function averaged over a lobe (vMF and uniform parts) toward direction of travel
-// `out`, and over a Gaussian's two lobes weighted by its direct fraction.
+// `out`.
 double lobe_phase(const PhaseLobeTable &t, const PreparedLobe &l, const glm::dvec3 &out);
-inline double lobes_phase(const PhaseLobeTable &t, double direct, const PreparedLobe &direct_lobe,
-                          const PreparedLobe &lobe, const glm::dvec3 &out) {
-    return direct > 0 ? direct * lobe_phase(t, direct_lobe, out) + (1 - direct) * lobe_phase(t, lobe, out)
-                      : lobe_phase(t, lobe, out);
+
+// A lobe as the renderers read it: the HG-shaped lobe of the stored lobe's two moments
+// (util/vmf.h hg_lobe_from_moments). Photons that scattered in an HG medium, and a light's cone
+// seen across a Gaussian, are peaked and long-tailed like HG lobes, which the vMF of the same
+// moments is not (docs/method.md §2.4: on examples/forward-fog it renders the glow near the ball
+// 10-20% too dim). hg averaged over it is closed form, hg convolved with hg being hg of the
+// product of the gs: alpha hg(g h, c) + (1 - alpha) / (4 pi), no table.
+struct PreparedHgLobe {
+    glm::dvec3 mu{0.0, 0.0, 1.0};
+    double h = 0, alpha = 0;
+};
+PreparedHgLobe prepare_hg_lobe(const Lobe &l);
+double hg_lobe_phase(double g, const PreparedHgLobe &l, const glm::dvec3 &out);
+
+// What a Gaussian in a medium of HG parameter g scatters toward direction of travel `out`:
+// the phase function averaged over its two lobes weighted by its direct fraction.
+inline double lobes_phase(double g, double direct, const PreparedHgLobe &direct_lobe,
+                          const PreparedHgLobe &lobe, const glm::dvec3 &out) {
+    const double scattered = hg_lobe_phase(g, lobe, out);
+    return direct > 0 ? direct * hg_lobe_phase(g, direct_lobe, out) + (1 - direct) * scattered : scattered;
 }
 
 // One table per g, built on first use (milliseconds) and kept; thread-safe.

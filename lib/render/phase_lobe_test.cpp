@@ -150,3 +150,57 @@ TEST(Vmf, KappaInvertsTheMeanResultantLength) {
     EXPECT_EQ(vmf_kappa(1), kMaxLobeKappa);
     EXPECT_NEAR(vmf_mean_resultant(2.0), 1 / std::tanh(2.0) - 0.5, 1e-15);
 }
+
+namespace {
+// ∫ hg(g, w . v) hg(h, mu . w) dw by quadrature, independent of the closed form: the polar
+// cosine t of w about mu by inverting hg(h)'s CDF at midpoints, hg(g) toward v averaged over
+// the azimuth in closed form as in quadrature() above.
+double hg_lobe_quadrature(double g, double h, double c, int n = 200000) {
+    const double sc = std::sqrt(std::max(0.0, 1 - c * c));
+    double sum = 0;
+    for (int i = 0; i < n; ++i) {
+        const double sm = (i + 0.5) / n, u = sm * sm * (3 - 2 * sm), du = 6 * sm * (1 - sm);
+        const double t = sample_hg_cos(h, u), st = std::sqrt(std::max(0.0, 1 - t * t));
+        const double a = 1 + g * g - 2 * g * t * c, b = std::fabs(2 * g * st * sc);
+        const double k = a + b > 0 ? std::sqrt(2 * b / (a + b)) : 0.0;
+        const double mean_phi =
+            2 * std::comp_ellint_2(std::min(k, 1.0)) / ((a - b) * std::sqrt(a + b)) / M_PI;
+        sum += kIsotropicPhase * (1 - g * g) * mean_phi * du;
+    }
+    return sum / n;
+}
+}  // namespace
+
+TEST(HgLobe, PhaseOverAnHgLobeIsHgOfTheProduct) {
+    const glm::dvec3 mu = glm::normalize(glm::dvec3(-1, 2, 2));
+    for (double g : {0.5, 0.9, -0.5})
+        for (double h : {0.3, 0.8, 0.95})
+            for (double c : {-1.0, -0.3, 0.5, 0.9, 1.0}) {
+                const glm::dvec3 v = Frame(mu).to_world({std::sqrt(1 - c * c), 0.0, c});
+                const double q = hg_lobe_quadrature(g, h, c);
+                // Weight 0.6 on the HG part: the uniform rest adds 0.4 / (4 pi).
+                EXPECT_NEAR(hg_lobe_phase(g, {mu, h, 0.6}, v), 0.6 * q + 0.4 * kIsotropicPhase, 1e-4 * q)
+                    << g << " " << h << " " << c;
+            }
+}
+
+TEST(HgLobe, KeepsTheStoredLobesTwoMoments) {
+    // The renderers' reading of a stored lobe of vMF weight alpha < 1 has the same
+    // m1 = E[mu . w] and m2 = E[P2(mu . w)]: alpha h and alpha h^2 for an HG lobe.
+    for (const Lobe &l : {Lobe{{0, 1, 0}, 10, 0.8}, Lobe{{1, 0, 0}, 100, 0.5}, Lobe{{0, 0, 1}, 1e6, 0.3}}) {
+        const PreparedHgLobe p = prepare_hg_lobe(l);
+        EXPECT_EQ(p.mu, l.mu);
+        EXPECT_NEAR(p.alpha * p.h, lobe_m1(l), 1e-12) << l.kappa;
+        EXPECT_NEAR(p.alpha * p.h * p.h, lobe_m2(l), 1e-12) << l.kappa;
+        EXPECT_LT(p.alpha, 1.0);
+    }
+    // A plain vMF has m2 < m1^2, less peaked than any HG lobe of its mean: it reads as the
+    // plain HG lobe of the mean. A uniform lobe reads as uniform.
+    for (double kappa : {1.0, 30.0, 1e4}) {
+        const PreparedHgLobe p = prepare_hg_lobe({{0, 0, 1}, kappa, 1});
+        EXPECT_LT(lobe_m2({{0, 0, 1}, kappa, 1}), std::pow(vmf_mean_resultant(kappa), 2)) << kappa;
+        EXPECT_EQ(p.h, vmf_mean_resultant(kappa)) << kappa;
+        EXPECT_EQ(p.alpha, 1.0) << kappa;
+    }
+    EXPECT_EQ(prepare_hg_lobe(Lobe()).alpha, 0.0);
+}

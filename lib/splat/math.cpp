@@ -79,8 +79,7 @@ SplatInstance make_instance(const Gaussian &g, const SplatMedium &medium, const 
         const glm::dvec3 to = g.mean - eye;
         const double len = glm::length(to);
         const glm::dvec3 out = len > 0 ? -to / len : -g.lobe.mu;  // direction of travel to the eye
-        f = lobes_phase(phase_lobe_table(medium.g), g.direct, prepare_lobe(g.direct_lobe),
-                        prepare_lobe(g.lobe), out);
+        f = lobes_phase(medium.g, g.direct, prepare_hg_lobe(g.direct_lobe), prepare_hg_lobe(g.lobe), out);
     }
     double norm = f / kTwoPi * std::exp(-0.5 * ch.log_det());
     for (int i = 0; i < 3; ++i) {

@@ -107,6 +107,33 @@ inline Sym3 lobe_second_moment(const Lobe &l) {
     return Sym3::identity((1 - p2) / 3) + Sym3::outer(l.mu) * p2;
 }
 
+// The first two moments along mu, m1 = E[mu . w] and m2 = E[P2(mu . w)], of a lobe.
+inline double lobe_m1(const Lobe &l) { return l.alpha * vmf_mean_resultant(l.kappa); }
+inline double lobe_m2(const Lobe &l) { return l.alpha * vmf_p2(l.kappa); }
+
+// The Henyey-Greenstein-shaped lobe of the same two moments, p(w) = alpha hg(h, mu . w) +
+// (1 - alpha) / (4 pi): its Legendre moments are alpha h^l, so h = m2 / m1 and alpha = m1 / h.
+// The directions of photons that scattered in an HG medium are mixtures of HG lobes (hg
+// convolved with hg is hg of the product of the gs), with the sharp peak and long tail a vMF of
+// the same moments lacks (docs/method.md §2.4). Where m2 < m1² (less peaked than any HG lobe of
+// that mean) it is the plain HG lobe of the mean, h = m1.
+struct HgLobe {
+    double h = 0, alpha = 0;
+};
+inline HgLobe hg_lobe_from_moments(double m1, double m2) {
+    HgLobe l;
+    if (!(m1 > 0)) return l;
+    m1 = std::min(m1, 1.0);
+    if (m2 > m1 * m1) {
+        l.h = std::min(m2 / m1, 1.0);
+        l.alpha = std::min(1.0, m1 / l.h);
+    } else {
+        l.h = m1;
+        l.alpha = 1;
+    }
+    return l;
+}
+
 // The direct and scattered lobes of one Gaussian from the sums over all its photons (W, D,
 // DD) and over its direct ones (W0, D0, DD0); direct = W0 / W.
 inline void lobes_from_sums(double W, const glm::dvec3 &D, const Sym3 &DD, double W0, const glm::dvec3 &D0,
