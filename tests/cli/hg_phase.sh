@@ -73,9 +73,8 @@ for est in bre path; do
         || fail "$est: front ${m[front]} is not brighter than back ${m[back]} by the HG factor"
 done
 # Gaussians with direction lobes (docs/method.md §2.3) render the phase function too: a tree fitted
-# to each view's photons agrees with the BRE per view within 15% (measured 0.95 front, 0.90
-# side, 0.88 back at k = 256: the lobes' vMF tails are thinner than the scattered photons' HG
-# tails), while the same Gaussians without their lobes (--no-lobes, isotropic) are off by 5x
+# to each view's photons agrees with the BRE per view within 15% (measured 0.97 front, 0.89
+# side, 0.88 back at k = 256, the lobes read as HG lobes; 0.95, 0.90, 0.88 read as vMFs), while the same Gaussians without their lobes (--no-lobes, isotropic) are off by 5x
 # front and back.
 declare -A gmm iso
 for v in front side back; do
