@@ -374,6 +374,8 @@ TEST(Lod, OnceScatteredPhotonsRenderTheirExactPhase) {
         const double exact = hg_phase(g1 * g2, c);
         EXPECT_NEAR(f, exact, 0.01 * exact) << c;
         const double vmf = g.lobe.alpha * t.eval(c, g.lobe.kappa) + (1 - g.lobe.alpha) * kIsotropicPhase;
-        if (c == 1 || c == 0.98 || c == -1) EXPECT_GT(std::fabs(vmf / exact - 1), 0.12) << c;
+        if (c == 1 || c == 0.98 || c == -1) {
+            EXPECT_GT(std::fabs(vmf / exact - 1), 0.12) << c;
+        }
     }
 }
