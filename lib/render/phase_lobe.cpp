@@ -23,8 +23,12 @@ int series_terms(double g) {
 }
 
 // a_l = I_{l+1/2}(kappa) / I_{1/2}(kappa), l = 0..L, the lobe's Legendre coefficients, from the
-// ratios r_l = a_l / a_{l-1}, which obey r_{l+1} = 1 / r_l - (2l + 1) / kappa. That recurrence
-// is stable upward while l < kappa (r_1 = A(kappa)), and downward otherwise (Miller).
+// ratios r_l = a_l / a_{l-1} = 1 / ((2l + 1) / kappa + r_{l+1}), by that recurrence downward from
+// r = 0 at l = N (Miller). Downward an error in r_{l+1} shrinks by r_l^2 a step, which for
+// l << kappa is about 1 - 2l / kappa: N must reach sqrt(L^2 + 40 kappa) to damp the start below
+// round-off. (Upward, r_{l+1} = 1 / r_l - (2l + 1) / kappa from r_1 = A(kappa), the same errors
+// grow by exp(L^2 / kappa): that recurrence made the g = 0.8 table's rows near kappa = 175 and
+// 225 garbage, F off by up to 1e6 times behind, the rings of a vMF-read render.)
 std::vector<double> lobe_coefficients(double kappa, int L) {
     std::vector<double> a(size_t(L) + 1, 0.0);
     a[0] = 1;
@@ -33,15 +37,7 @@ std::vector<double> lobe_coefficients(double kappa, int L) {
         std::fill(a.begin(), a.end(), 1.0);
         return a;
     }
-    if (kappa >= L) {
-        double r = vmf_mean_resultant(kappa);
-        for (int l = 1; l <= L; ++l) {
-            a[size_t(l)] = a[size_t(l) - 1] * r;
-            r = 1 / r - (2 * l + 1) / kappa;
-        }
-        return a;
-    }
-    const int N = 2 * L + 60;
+    const int N = 2 * L + 60 + int(std::sqrt(40 * kappa));
     std::vector<double> r(size_t(N) + 2, 0.0);
     for (int l = N; l >= 1; --l) r[size_t(l)] = 1 / ((2 * l + 1) / kappa + r[size_t(l) + 1]);
     for (int l = 1; l <= L; ++l) a[size_t(l)] = a[size_t(l) - 1] * r[size_t(l)];

@@ -57,7 +57,10 @@ TEST(PhaseLobe, QuadratureAzimuthMatchesTwoDimensionalSum) {
 
 TEST(PhaseLobe, SeriesMatchesQuadratureOverTheSphere) {
     for (double g : {0.0, 0.5, 0.9, -0.5})
-        for (double kappa : {0.0, 1.0, 10.0, 100.0})
+        // 1000 for g = 0.9 (series to l = 352) is where an upward Bessel-ratio recurrence
+        // went wrong (F 3% off behind; at g = 0.8 kappa = 175, 8e4 times); 1e6 (the largest a fit
+        // makes) needs the downward one started far enough out.
+        for (double kappa : {0.0, 1.0, 10.0, 100.0, 1000.0, 1e6})
             for (double c : {-1.0, -0.6, 0.0, 0.5, 0.9, 0.99, 1.0}) {
                 const double q = quadrature(g, kappa, c);
                 EXPECT_NEAR(phase_lobe_series(g, kappa, c), q, 1e-6 * q) << g << " " << kappa << " " << c;
