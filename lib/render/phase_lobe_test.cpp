@@ -13,18 +13,18 @@
 using namespace vp;
 
 namespace {
-// F(g, kappa, c) by quadrature over the sphere, independent of the series: the incident
-// direction's polar cosine t about mu drawn by inverting the vMF's CDF at midpoints u (so the
-// lobe's weight is uniform in u), the azimuth of hg about mu in closed form (Gradshteyn 2.575:
-// ∫_0^pi (a - b cos phi)^{-3/2} dphi = 2 E(k) / ((a - b) sqrt(a + b)), k^2 = 2b / (a + b)).
-double quadrature(double g, double kappa, double c, int n = 20000) {
+// ∫ hg(g, w . v) p(mu . w) dw by quadrature over the sphere for a lobe p about mu, given by
+// its inverse CDF in the polar cosine t: t(u) at midpoints u (so the lobe's weight is uniform
+// in u), the azimuth of hg about mu in closed form (Gradshteyn 2.575: ∫_0^pi (a - b cos
+// phi)^{-3/2} dphi = 2 E(k) / ((a - b) sqrt(a + b)), k^2 = 2b / (a + b)).
+template <class InverseCdf>
+double lobe_quadrature(double g, double c, int n, InverseCdf &&t_of_u) {
     const double sc = std::sqrt(std::max(0.0, 1 - c * c));
     double sum = 0;
     for (int i = 0; i < n; ++i) {
         // u = s^2 (3 - 2s) flattens the square-root ends of sin(t) so the midpoint rule converges.
         const double sm = (i + 0.5) / n, u = sm * sm * (3 - 2 * sm), du = 6 * sm * (1 - sm);
-        const double t = kappa > 0 ? 1 + std::log1p((1 - u) * std::expm1(-2 * kappa)) / kappa : 2 * u - 1;
-        const double st = std::sqrt(std::max(0.0, 1 - t * t));
+        const double t = t_of_u(u), st = std::sqrt(std::max(0.0, 1 - t * t));
         const double a = 1 + g * g - 2 * g * t * c, b = std::fabs(2 * g * st * sc);
         const double k = a + b > 0 ? std::sqrt(2 * b / (a + b)) : 0.0;
         const double mean_phi =
@@ -32,6 +32,13 @@ double quadrature(double g, double kappa, double c, int n = 20000) {
         sum += kIsotropicPhase * (1 - g * g) * mean_phi * du;
     }
     return sum / n;
+}
+
+// F(g, kappa, c), the vMF lobe's, independent of the series.
+double quadrature(double g, double kappa, double c, int n = 20000) {
+    return lobe_quadrature(g, c, n, [kappa](double u) {
+        return kappa > 0 ? 1 + std::log1p((1 - u) * std::expm1(-2 * kappa)) / kappa : 2 * u - 1;
+    });
 }
 
 // The same by a plain 2D midpoint rule over (t, phi), to check the closed-form azimuth.
@@ -155,22 +162,9 @@ TEST(Vmf, KappaInvertsTheMeanResultantLength) {
 }
 
 namespace {
-// ∫ hg(g, w . v) hg(h, mu . w) dw by quadrature, independent of the closed form: the polar
-// cosine t of w about mu by inverting hg(h)'s CDF at midpoints, hg(g) toward v averaged over
-// the azimuth in closed form as in quadrature() above.
+// ∫ hg(g, w . v) hg(h, mu . w) dw by quadrature, independent of the closed form.
 double hg_lobe_quadrature(double g, double h, double c, int n = 200000) {
-    const double sc = std::sqrt(std::max(0.0, 1 - c * c));
-    double sum = 0;
-    for (int i = 0; i < n; ++i) {
-        const double sm = (i + 0.5) / n, u = sm * sm * (3 - 2 * sm), du = 6 * sm * (1 - sm);
-        const double t = sample_hg_cos(h, u), st = std::sqrt(std::max(0.0, 1 - t * t));
-        const double a = 1 + g * g - 2 * g * t * c, b = std::fabs(2 * g * st * sc);
-        const double k = a + b > 0 ? std::sqrt(2 * b / (a + b)) : 0.0;
-        const double mean_phi =
-            2 * std::comp_ellint_2(std::min(k, 1.0)) / ((a - b) * std::sqrt(a + b)) / M_PI;
-        sum += kIsotropicPhase * (1 - g * g) * mean_phi * du;
-    }
-    return sum / n;
+    return lobe_quadrature(g, c, n, [h](double u) { return sample_hg_cos(h, u); });
 }
 }  // namespace
 
