@@ -158,6 +158,14 @@ vp::Gmm read_init(Args &a) {
     return init;
 }
 
+// The rungs -k auto scored, "K:score ..." (metadata k_auto, and the progress line).
+std::string rungs_text(const std::vector<vp::KScore> &ladder) {
+    std::string out;
+    for (const vp::KScore &r : ladder)
+        out += vp::strprintf("%s%zu:%.6f", out.empty() ? "" : " ", r.k, r.heldout);
+    return out;
+}
+
 // -k auto: K from the photons set aside before the tree was built.
 size_t auto_k(Args &a, const std::vector<vp::WeightedPoint> &held, const vp::CellTree &tree,
               double cov_floor) {
@@ -165,18 +173,9 @@ size_t auto_k(Args &a, const std::vector<vp::WeightedPoint> &held, const vp::Cel
     vp::CellTree heldout;
     heldout.build(std::vector<vp::WeightedPoint>(held), vp::CellTreeOptions{1});
     const size_t k = vp::choose_k(tree, heldout, cov_floor, a.ko, a.ladder);
-    std::string rungs;
-    for (const vp::KScore &r : a.ladder) rungs += vp::strprintf(" %zu:%.5f", r.k, r.heldout);
-    vp::info("-k auto: K = %zu by %llu held-out photons (K:nats per unit weight%s), %.2f s", k,
-             (unsigned long long)heldout.root().s.n, rungs.c_str(), vp::now_seconds() - t0);
+    vp::info("-k auto: K = %zu by %llu held-out photons (K:nats per unit weight %s), %.2f s", k,
+             (unsigned long long)heldout.root().s.n, rungs_text(a.ladder).c_str(), vp::now_seconds() - t0);
     return k;
-}
-
-// -k K: gmm-init's guess from the fit's own tree, and the metadata gmm-init would give it.
-void cut_init(const Args &a, const vp::PhotonFeed &feed, const vp::CellTree &tree, double cov_floor,
-              vp::Gmm &init) {
-    init.components = vp::initial_guess(tree, a.k, cov_floor, feed.inv_paths());
-    init.meta.set("init", "weight-cut");
 }
 
 // One line per iteration on stderr.
@@ -199,10 +198,7 @@ vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed
     out.meta = vp::output_metadata(feed.meta(), a.k ? nullptr : &init.meta);
     if (a.k) out.meta.set("init", "weight-cut");
     if (a.auto_k) {
-        std::string rungs;
-        for (const vp::KScore &r : a.ladder)
-            rungs += vp::strprintf("%s%zu:%.6f", rungs.empty() ? "" : " ", r.k, r.heldout);
-        out.meta.set("k_auto", rungs);
+        out.meta.set("k_auto", rungs_text(a.ladder));
         out.meta.set("k_holdout_photons", std::to_string(a.holdout));
     }
     out.meta.set("photons_fitted", std::to_string(r.photons));
@@ -248,7 +244,8 @@ int fit(Args &a, const vp::CommonOptions &common) {
         feed.give_back(held, tree);
     }
     fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
-    if (a.k) cut_init(a, feed, tree, fo.em.cov_floor, init);
+    // -k: gmm-init's guess, cut from the fit's own tree.
+    if (a.k) init.components = vp::initial_guess(tree, a.k, fo.em.cov_floor, feed.inv_paths());
     vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",
              (unsigned long long)feed.volume_photons(), tree.leaves(), tree.max_depth(),
              init.components.size(), vp::now_seconds() - fo.start);
