@@ -56,23 +56,6 @@ std::string grid_medium(const std::string &file, const std::string &coeffs) {
     return R"({"type": "grid", "file": ")" + file + R"(", )" + coeffs + "}";
 }
 
-PhotonSet shoot(const Scene &scene, uint64_t paths) {
-    Accel accel(scene);
-    TraceOptions to;
-    to.seed = 5;
-    PhotonTracer tracer(scene, accel, to);
-    ShootOptions so;
-    so.stop = ShootStop::Paths;
-    so.count = paths;
-    so.progress = false;
-    PhotonSet set;
-    shoot_photons(tracer, so, [&](const std::vector<Photon> &m, const std::vector<Photon> &, uint64_t n) {
-        set.photons.insert(set.photons.end(), m.begin(), m.end());
-        set.paths += n;
-    });
-    return set;
-}
-
 // The photons and the beams of the same paths.
 struct Shot {
     PhotonSet photons;
@@ -100,6 +83,8 @@ Shot shoot_with_beams(const Scene &scene, uint64_t paths, uint64_t seed = 5) {
         });
     return r;
 }
+
+PhotonSet shoot(const Scene &scene, uint64_t paths) { return shoot_with_beams(scene, paths).photons; }
 
 double relmse(const Image &a, const Image &ref) {
     double se = 0, r = 0;
