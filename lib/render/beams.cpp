@@ -220,7 +220,8 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
 uint64_t PhotonBeams::add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
                                  glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const {
     // The throughput at each piece's start; pieces after it drops to 0 are not queried.
-    std::vector<glm::dvec3> before(pieces.size());
+    thread_local std::vector<glm::dvec3> before;  // reused: no heap allocation per eye ray
+    before.resize(pieces.size());
     size_t n = 0;
     for (size_t j = 0; j < pieces.size(); ++j) {
         before[j] = throughput;

@@ -116,7 +116,10 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
                 // One query per piece of constant density (grid_medium.h), each seen through
                 // the transmittance of the pieces before it (VolumeEstimator::add_pieces).
                 const glm::dvec3 k = m.sigma_t();
-                std::vector<MediumPiece> pieces;
+                // One buffer a thread, filled and used here before trace() recurses: no heap
+                // allocation per eye ray.
+                thread_local std::vector<MediumPiece> pieces;
+                pieces.clear();
                 m.grid->pieces(ray.o, ray.d, 0.0, tmax, [&](double t0, double t1, double rho) {
                     pieces.push_back({t0, t1, k * rho, glm::exp(-k * (rho * (t1 - t0)))});
                 });
