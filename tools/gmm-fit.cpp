@@ -36,6 +36,7 @@ struct Args {
     vp::FitOptions fo;
     uint32_t leaf = 8;
     bool reuse_cut = true, verbose = false;
+    std::string lobes = "auto";
     CLI::Option *initial_opt = nullptr;
 };
 
@@ -130,6 +131,11 @@ void add_em_options(vp::Cli &cli, Args &a) {
         ->check(CLI::Range(1.0, 10.0));
     app.add_option("--relax-max", a.fo.relax_max, "Largest over-relaxation step factor")
         ->check(CLI::Range(1.0, 100.0));
+    app.add_option("--lobes", a.lobes,
+                   "Fit each Gaussian's direction lobes (what HG media render with): 'auto' unless the "
+                   "photons' header says phase=isotropic (their scene has no HG medium), 'on', 'off'")
+        ->check(CLI::IsMember({"auto", "on", "off"}))
+        ->capture_default_str();
 }
 
 // The initial model from --init (empty with -k: it is cut from the kd-tree once built);
@@ -210,6 +216,7 @@ vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed
     out.meta.set("em_weight", "rgb-mean");
     out.meta.set("fit_status", vp::fit_stop_name(r.stop));
     if (a.temporal_prior > 0) out.meta.set("temporal_prior", vp::strprintf("%g", a.temporal_prior));
+    out.meta.set("lobes", a.fo.em.lobes ? "fitted" : "off");
     return out;
 }
 
@@ -244,6 +251,7 @@ int fit(Args &a, const vp::CommonOptions &common) {
         feed.give_back(held, tree);
     }
     fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
+    fo.em.lobes = a.lobes == "auto" ? vp::lobes_needed(feed.meta()) : a.lobes == "on";
     // -k: gmm-init's guess, cut from the fit's own tree.
     if (a.k) init.components = vp::initial_guess(tree, a.k, fo.em.cov_floor, feed.inv_paths());
     vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",

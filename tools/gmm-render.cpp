@@ -188,7 +188,8 @@ vp::LoadedEstimator load_volume(const Args &a, const vp::Scene &scene, const vp:
         !est.lobes && !a.ec.no_lobes)
         vp::warn(
             "the scene has an anisotropic (HG) medium, but the Gaussians carry no direction lobes "
-            "(a version 1.0 file?): it renders as if isotropic (refit, or render the photons)");
+            "(fitted with --lobes off, or a version 1.0 file?): it renders as if isotropic (refit, or "
+            "render the photons)");
     if (est.kind == vp::FileKind::Gmm && a.lod == "off")
         vp::info("a plain GMM always renders by brute force");
     vp::info("%s: %s, %zu %s; estimator %s", input_name(a).c_str(), vp::kind_name(est.kind), est.count,

@@ -98,6 +98,8 @@ vp::Metadata shoot_metadata(const Args &a, const vp::Scene &scene, uint64_t seed
     vp::Rgb power(0.0);
     for (const auto &l : scene.lights) power += l.power;
     meta.set("light_power", vp::strprintf("%.9g %.9g %.9g", power.x, power.y, power.z));
+    // gmm-fit fits direction lobes only where some medium can use them.
+    meta.set("phase", scene.anisotropic() ? "hg" : "isotropic");
     return meta;
 }
 

@@ -13,6 +13,8 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include "util/fast_exp.h"
+
 namespace vp {
 
 namespace {
@@ -21,20 +23,43 @@ constexpr double kLog2Pi = 1.8378770664093453;
 // combined in chunk order, so every sum is the same whatever the number of threads.
 constexpr size_t kChunkCells = 256;
 
+// A component's sums over its cells. The direction sums are apart, so that a fit without lobes
+// touches 104 bytes a pair, not 256 (the dense per-thread arrays stay in cache).
 struct Acc {
     double R = 0;
     glm::dvec3 S1{0.0};
     Sym3 S2;
     glm::dvec3 phi{0.0};
+};
+
+struct DirAcc {
     glm::dvec3 D{0.0};  // Σ responsibility × w d, and × w d dᵀ: the lobe's moments
     Sym3 DD;
     double R0 = 0;  // the same over the direct photons, R0 with the weight
     glm::dvec3 D0{0.0};
     Sym3 DD0;
+    void add(const CellStats &st, double q) {
+        D += st.D * q;
+        DD += st.DD * q;
+        if (st.W0 > 0) {
+            R0 += st.W0 * q;
+            D0 += st.D0 * q;
+            DD0 += st.DD0 * q;
+        }
+    }
+    DirAcc &operator+=(const DirAcc &o) {
+        D += o.D;
+        DD += o.DD;
+        R0 += o.R0;
+        D0 += o.D0;
+        DD0 += o.DD0;
+        return *this;
+    }
 };
 
 struct ChunkOut {
     std::vector<std::pair<uint32_t, Acc>> acc;
+    std::vector<DirAcc> dir;  // beside acc, with lobes
     double F = 0;
     size_t pairs = 0, isolated = 0, evaluated = 0;
 };
@@ -62,6 +87,7 @@ public:
         }
         Level &l = level(0);
         l.node = a;
+        l.end = subtree_end(a);
         l.list.clear();
         const CellNode &n = tree.node(a);
         mix.bvh.query(Box{n.lo, n.hi}, [&](uint32_t s) { l.list.push_back(s); });
@@ -73,26 +99,23 @@ public:
         *isolated = false;
         if (!cull_) return mix_->live_ids;
         const CellTree &t = *tree_;
-        int dc = t.node(c).depth;
-        // Pop to the deepest stacked node on c's path (the chunk ancestor always is).
-        while (top_ > 1) {
-            int32_t n = stack_[top_ - 1].node;
-            int dn = t.node(n).depth;
-            int32_t x = c;
-            for (int d = dc; d > dn; --d) x = t.node(x).parent;
-            if (x == n) break;
-            --top_;
-        }
+        // Pop to the deepest stacked node on c's path (the chunk ancestor always is): in
+        // preorder a subtree is an index range, so no parent chain is walked for the test.
+        while (top_ > 1 && !(stack_[top_ - 1].node <= c && c < stack_[top_ - 1].end)) --top_;
         path_.clear();
         for (int32_t x = c; x != stack_[top_ - 1].node; x = t.node(x).parent) path_.push_back(x);
         if (stack_.size() < top_ + path_.size() + 1) stack_.resize(top_ + path_.size() + 1);
         for (size_t k = path_.size(); k-- > 0;) {
-            const CellNode &n = t.node(path_[k]);
-            const std::vector<uint32_t> &parent = stack_[top_ - 1].list;
+            const int32_t x = path_[k];
+            const CellNode &n = t.node(x);
+            const Level &up = stack_[top_ - 1];
             Level &l = level(top_);
-            l.node = path_[k];
+            l.node = x;
+            // A left child (the node after its parent) ends where its sibling begins; a
+            // right child ends where its parent does.
+            l.end = x == up.node + 1 ? t.node(up.node).right : up.end;
             l.list.clear();
-            filter(parent, Box{n.lo, n.hi}, l.list);
+            filter(up.list, Box{n.lo, n.hi}, l.list);
             ++top_;
         }
         const std::vector<uint32_t> &mine = stack_[top_ - 1].list;
@@ -127,9 +150,17 @@ private:
         out.resize(n);
     }
     struct Level {
-        int32_t node = -1;
+        int32_t node = -1, end = -1;  // the subtree of node is the preorder range [node, end)
         std::vector<uint32_t> list;
     };
+    // One past the last node of a's subtree: where the right sibling of the first ancestor
+    // (or a itself) that is a left child begins.
+    int32_t subtree_end(int32_t a) const {
+        const CellTree &t = *tree_;
+        for (int32_t x = a, p = t.node(a).parent; p >= 0; x = p, p = t.node(p).parent)
+            if (x == p + 1) return t.node(p).right;
+        return int32_t(t.nodes().size());
+    }
     Level &level(size_t i) {
         if (stack_.size() <= i) stack_.resize(i + 1);
         return stack_[i];
@@ -144,15 +175,17 @@ private:
 
 struct Scratch {
     std::vector<Acc> dense;
+    std::vector<DirAcc> dense_dir;  // with lobes
     std::vector<uint8_t> mark;
     std::vector<uint32_t> touched;
     std::vector<double> ell;
     CandidateWalker walker;
-    void reset(size_t k) {
+    void reset(size_t k, bool lobes) {
         if (dense.size() != k) {
             dense.assign(k, Acc());
             mark.assign(k, 0);
         }
+        if (lobes && dense_dir.size() != k) dense_dir.assign(k, DirAcc());
         touched.clear();
     }
 };
@@ -173,7 +206,7 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
     double lo = -window, sum = 0;
     for (size_t j = 0; j < cand.size(); ++j) {
         double x = ell[j] - best;
-        ell[j] = x >= lo ? std::exp(x) : 0.0;
+        ell[j] = x >= lo ? exp_nonpositive(x) : 0.0;
         sum += ell[j];
     }
     if (inv_sum) *inv_sum = 1.0 / sum;
@@ -221,8 +254,8 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
 // The prior's pseudo-cells (TemporalPrior) into the accumulators, about the old means like the
 // cells, and their term into the bound F at the incoming parameters. blended[s]: component s
 // got a pseudo-cell. Returns the pseudo-cells' weight.
-double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc, double &F,
-                 std::vector<uint8_t> &blended) {
+double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc,
+                 std::vector<DirAcc> &dir, double &F, std::vector<uint8_t> &blended) {
     double added = 0;
     blended.assign(acc.size(), 0);
     for (size_t s = 0; s < std::min(acc.size(), p.c.size()); ++s) {
@@ -241,13 +274,15 @@ double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::
         a.R += r0;
         a.S1 += d * r0;
         a.S2 += (q.cov + Sym3::outer(d)) * r0;
-        const double r_dir = r0 * q.direct, r_sca = r0 - r_dir;
-        a.R0 += r_dir;
-        a.D0 += lobe_resultant(q.direct_lobe) * r_dir;
-        a.DD0 += lobe_second_moment(q.direct_lobe) * r_dir;
-        a.D += lobe_resultant(q.direct_lobe) * r_dir + lobe_resultant(q.lobe) * r_sca;
-        a.DD += lobe_second_moment(q.direct_lobe) * r_dir + lobe_second_moment(q.lobe) * r_sca;
         added += r0;
+        if (dir.empty()) continue;
+        DirAcc &b = dir[s];
+        const double r_dir = r0 * q.direct, r_sca = r0 - r_dir;
+        b.R0 += r_dir;
+        b.D0 += lobe_resultant(q.direct_lobe) * r_dir;
+        b.DD0 += lobe_second_moment(q.direct_lobe) * r_dir;
+        b.D += lobe_resultant(q.direct_lobe) * r_dir + lobe_resultant(q.lobe) * r_sca;
+        b.DD += lobe_second_moment(q.direct_lobe) * r_dir + lobe_second_moment(q.lobe) * r_sca;
     }
     return added;
 }
@@ -427,10 +462,12 @@ void for_each_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const
 }
 
 // E-step of one chunk: each cut cell's responsibilities, accumulated per component into
-// the chunk's sparse sums (about the old means, docs/method.md §5.3).
+// the chunk's sparse sums (about the old means, docs/method.md §5.3); the direction sums only
+// with kLobes (a template argument, so the loop without them carries no test).
+template <bool kLobes>
 void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const Mixture &mix, double window,
                   size_t begin, size_t end, Scratch &sc, ChunkOut &o) {
-    sc.reset(mix.c.size());
+    sc.reset(mix.c.size(), kLobes);
     size_t pairs = 0;
     for (size_t i = begin; i < end; ++i) {
         // Cut cells are scattered over the node array: fetch ahead.
@@ -439,6 +476,8 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             __builtin_prefetch(ahead);
             __builtin_prefetch(ahead + 64);
             __builtin_prefetch(ahead + 128);
+            __builtin_prefetch(ahead + 192);
+            __builtin_prefetch(ahead + 256);  // bounds and links, for the candidate walker
         }
         const CellStats &st = tree.node(cut[i]).s;
         if (!(st.W > 0)) continue;
@@ -455,10 +494,8 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         const double *e = sc.ell.data();
         const size_t nc = cand.size();
         const double W = st.W;
-        const glm::dvec3 m = st.m, phi = st.phi, D = st.D;
-        const Sym3 M = st.M2, DD = st.DD, DD0 = st.DD0;
-        const glm::dvec3 D0 = st.D0;
-        const double W0 = st.W0;
+        const glm::dvec3 m = st.m, phi = st.phi;
+        const Sym3 M = st.M2;
         const EvalTerm *ev = mix.eval.data();
         Acc *dense = sc.dense.data();
         uint8_t *mark = sc.mark.data();
@@ -483,45 +520,41 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             a.S2.yz += q * M.yz + u.y * d.z;
             a.S2.zz += q * M.zz + u.z * d.z;
             a.phi += phi * q;
-            a.D += D * q;
-            a.DD += DD * q;
-            if (W0 > 0) {
-                a.R0 += W0 * q;
-                a.D0 += D0 * q;
-                a.DD0 += DD0 * q;
-            }
+            if (kLobes) sc.dense_dir[g].add(st, q);
             ++pairs;
         }
     }
     o.pairs = pairs;
     std::sort(sc.touched.begin(), sc.touched.end());
     o.acc.reserve(sc.touched.size());
+    if (kLobes) o.dir.reserve(sc.touched.size());
     for (uint32_t s : sc.touched) {
         o.acc.push_back({s, sc.dense[s]});
         sc.dense[s] = Acc();
         sc.mark[s] = 0;
+        if (!kLobes) continue;
+        o.dir.push_back(sc.dense_dir[s]);
+        sc.dense_dir[s] = DirAcc();
     }
 }
 
 // Chunk results in chunk order: the iteration's statistics and the dense per-component sums.
-IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> &acc) {
+IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> &acc,
+                             std::vector<DirAcc> &dir) {
     IterationStats st;
     for (const ChunkOut &o : out) {
         st.F += o.F;
         st.pairs += o.pairs;
         st.isolated += o.isolated;
         st.evaluated += o.evaluated;
-        for (const auto &e : o.acc) {
+        for (size_t i = 0; i < o.acc.size(); ++i) {
+            const auto &e = o.acc[i];
             Acc &a = acc[e.first];
             a.R += e.second.R;
             a.S1 += e.second.S1;
             a.S2 += e.second.S2;
             a.phi += e.second.phi;
-            a.D += e.second.D;
-            a.DD += e.second.DD;
-            a.R0 += e.second.R0;
-            a.D0 += e.second.D0;
-            a.DD0 += e.second.DD0;
+            if (!o.dir.empty()) dir[e.first] += o.dir[i];
         }
     }
     return st;
@@ -530,13 +563,14 @@ IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> 
 // M-step: new parameters from the sums (the temporal prior's pseudo-cells added to them first); components without support die (and may be
 // re-seeded).
 void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix, std::vector<Acc> &acc,
-            double inv_paths, const EmOptions &opt, IterationStats &st) {
+            std::vector<DirAcc> &dir, double inv_paths, const EmOptions &opt, IterationStats &st) {
     const size_t K = mix.c.size();
     double W_tot = 0;
     for (int32_t i : cut) W_tot += std::max(tree.node(i).s.W, 0.0);
     const TemporalPrior *prior = opt.prior && opt.prior->strength > 0 ? opt.prior : nullptr;
     std::vector<uint8_t> blended;
-    const double W_norm = W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, st.prior_term, blended) : 0.0);
+    const double W_norm =
+        W_tot + (prior ? add_prior(mix, *prior, W_tot, acc, dir, st.prior_term, blended) : 0.0);
     st.F += st.prior_term;
     // Flux: each component's photons' and pseudo-cell's, averaged over its 1 + λ frames, so the
     // frame's total flux is smoothed too (its noise alone is a visible part of the flicker).
@@ -565,7 +599,11 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
             regularise_covariance(a.S2 * (1.0 / a.R) - Sym3::outer(delta), opt.cov_floor, opt.max_condition);
         g.weight = a.R / W_norm;
         g.power = flux[s];
-        lobes_from_sums(a.R, a.D, a.DD, a.R0, a.D0, a.DD0, g.lobe, g.direct_lobe, g.direct);
+        if (!dir.empty())
+            lobes_from_sums(a.R, dir[s].D, dir[s].DD, dir[s].R0, dir[s].D0, dir[s].DD0, g.lobe, g.direct_lobe,
+                            g.direct);
+        else
+            g.lobe = g.direct_lobe = Lobe(), g.direct = 0;  // isotropic: what the file says
         g.alive = true;
     }
     st.dead = dead.size();
@@ -580,11 +618,15 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
     std::vector<ChunkOut> out(chunk_count(cut.size()));
     const double window = opt.cull ? opt.cull_nats : std::numeric_limits<double>::infinity();
     for_each_chunk(tree, cut, mix, opt, [&](size_t ch, size_t begin, size_t end, Scratch &sc) {
-        e_step_chunk(tree, cut, mix, window, begin, end, sc, out[ch]);
+        if (opt.lobes)
+            e_step_chunk<true>(tree, cut, mix, window, begin, end, sc, out[ch]);
+        else
+            e_step_chunk<false>(tree, cut, mix, window, begin, end, sc, out[ch]);
     });
     std::vector<Acc> acc(mix.c.size());
-    IterationStats st = reduce_chunks(out, acc);
-    m_step(tree, cut, mix, acc, inv_paths, opt, st);
+    std::vector<DirAcc> dir(opt.lobes ? mix.c.size() : 0);
+    IterationStats st = reduce_chunks(out, acc, dir);
+    m_step(tree, cut, mix, acc, dir, inv_paths, opt, st);
     return st;
 }
 

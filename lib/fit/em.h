@@ -17,13 +17,16 @@ namespace vp {
 struct TemporalPrior;
 
 struct EmOptions {
-    bool cull = true;                      // false: every cell sees every Gaussian (exact, O(M k))
-    double cull_sigma = 3;                 // influence box half-extent r_c, in standard deviations
-    double cull_nats = 8;                  // drop a pair whose log term is this far below the cell's best
-    double cov_floor = 0;                  // smallest covariance eigenvalue allowed (absolute, length²)
-    double max_condition = 1e6;            // largest eigenvalue ratio allowed (float32 files stay SPD)
-    double dead_fraction = 1e-9;           // R_s below this fraction of the total weight: dead
-    bool reseed = true;                    // re-seed dead components by splitting a heavy broad one
+    bool cull = true;             // false: every cell sees every Gaussian (exact, O(M k))
+    double cull_sigma = 3;        // influence box half-extent r_c, in standard deviations
+    double cull_nats = 8;         // drop a pair whose log term is this far below the cell's best
+    double cov_floor = 0;         // smallest covariance eigenvalue allowed (absolute, length²)
+    double max_condition = 1e6;   // largest eigenvalue ratio allowed (float32 files stay SPD)
+    double dead_fraction = 1e-9;  // R_s below this fraction of the total weight: dead
+    bool reseed = true;           // re-seed dead components by splitting a heavy broad one
+    // Fit the direction lobes (docs/method.md §2.4). Off for photons from isotropic media, whose
+    // lobes no renderer reads: the E-step then accumulates 13 sums a pair instead of 32.
+    bool lobes = true;
     const TemporalPrior *prior = nullptr;  // MAP EM towards a previous frame's fit (docs/method.md §14.2)
 };
 

@@ -217,6 +217,48 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
     EXPECT_EQ(Mixture::from_gaussians(g).c[1].lobe, mix.c[1].lobe);
 }
 
+// Without lobes (photons from isotropic media) the fit is the same bit for bit, the lobes
+// isotropic: the direction sums never feed the positions.
+TEST(Em, LobesOffFitsTheSameGaussiansWithIsotropicLobes) {
+    Truth t = three_clusters();
+    test::MixtureSampler rng(5);
+    std::vector<WeightedPoint> p(20000);
+    for (auto &x : p) {
+        size_t s;
+        x.pos = glm::vec3(rng.draw(t, s));
+        x.w = float(0.5 + rng.uniform());
+        x.phi = glm::vec3(x.w);
+        const double u1 = rng.uniform(), u2 = rng.uniform();  // in this order
+        x.dir = glm::vec3(sample_sphere(u1, u2));
+        x.direct = s == 0;
+    }
+    CellTree tree;
+    tree.build(std::move(p), CellTreeOptions{4});
+    std::vector<int32_t> cut = weight_cut(tree, 512);
+    EmOptions on, off;
+    off.lobes = false;
+    Mixture a = start_mixture(t, 0.3);
+    for (auto &c : a.c) c.lobe = c.direct_lobe = Lobe{glm::dvec3(0, 1, 0), 5.0, 1.0};  // gmm-init's
+    Mixture b = a;
+    a.prepare(on);
+    b.prepare(off);
+    for (int it = 0; it < 10; ++it) {
+        IterationStats sa = em_iteration(tree, cut, a, 1.0, on), sb = em_iteration(tree, cut, b, 1.0, off);
+        ASSERT_EQ(sa.F, sb.F) << it;
+        ASSERT_EQ(sa.pairs, sb.pairs) << it;
+    }
+    for (size_t s = 0; s < a.c.size(); ++s) {
+        EXPECT_EQ(a.c[s].mean, b.c[s].mean) << s;
+        EXPECT_EQ(a.c[s].weight, b.c[s].weight) << s;
+        EXPECT_EQ(a.c[s].power, b.c[s].power) << s;
+        for (int i = 0; i < 6; ++i) EXPECT_EQ(a.c[s].cov.data()[i], b.c[s].cov.data()[i]) << s;
+        EXPECT_EQ(b.c[s].lobe, Lobe()) << s;
+        EXPECT_EQ(b.c[s].direct_lobe, Lobe()) << s;
+        EXPECT_EQ(b.c[s].direct, 0.0) << s;
+    }
+    EXPECT_GT(a.c[0].direct, 0.9);  // with lobes on, the sums were there to fit
+}
+
 TEST(Em, BoundNeverDecreasesOnAFixedCutAndStaysBelowTheLogLikelihood) {
     Truth t = three_clusters();
     auto p = sample(t, 3000, 3);

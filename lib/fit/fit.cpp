@@ -414,6 +414,11 @@ Metadata output_metadata(const Metadata &photons, const Metadata *init) {
     return m;
 }
 
+bool lobes_needed(const Metadata &photons) {
+    auto phase = photons.get("phase");
+    return !(phase && *phase == "isotropic");
+}
+
 std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi) {
     return strprintf("%.9g %.9g %.9g %.9g %.9g %.9g", lo.x, lo.y, lo.z, hi.x, hi.y, hi.z);
 }

@@ -115,6 +115,10 @@ CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &
 // chain: the init model's "pg" lines if any, the photons' lines not already there, and this
 // tool's own line.
 Metadata output_metadata(const Metadata &photons, const Metadata *init);
+// Whether photons with this header need direction lobes: not when photon-shoot says its
+// scene has no HG medium (phase=isotropic), since no renderer reads them then and their
+// sums are most of the E-step's work (docs/method.md §2.4); unknown: yes.
+bool lobes_needed(const Metadata &photons);
 std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi);
 
 }  // namespace vp

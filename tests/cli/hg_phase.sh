@@ -99,6 +99,26 @@ gmm-render scene.json g0.gmm -q -o g0-gmm.exr
 gmm-render scene.json g0.gmm -q --no-lobes -o g0-nolobes.exr
 cmp -s <("$EXR" pixel g0-gmm.exr 12 12) <("$EXR" pixel g0-nolobes.exr 12 12) || fail "g = 0 reads the lobes"
 [ "$("$EXR" relmse g0-gmm.exr g0-nolobes.exr)" = 0 ] || fail "g = 0 changes the GMM image"
+# Photons say whether their scene has an HG medium; gmm-fit fits lobes only then (--lobes auto),
+# and a fit without them is the same fit, the lobes isotropic.
+expect_grep '^  phase=isotropic$' <(gmm-info iso.vph)
+expect_grep '^  phase=hg$' <(gmm-info front.vph)
+gmm-fit iso.vph -k 16 -q -o iso-auto.gmm
+gmm-fit iso.vph -k 16 -q --lobes on -o iso-on.gmm
+expect_grep '^  lobes=off$' <(gmm-info iso-auto.gmm)
+expect_grep '^  lobes=fitted$' <(gmm-info iso-on.gmm)
+cmp -s <(gmm-info iso-auto.gmm --dump csv | cut -d, -f1-13) <(gmm-info iso-on.gmm --dump csv | cut -d, -f1-13) ||
+    fail "fitting without lobes moved the Gaussians"
+# lobe_direct, direct_kappa, lobe_kappa: all 0, the isotropic lobe.
+[ "$(gmm-info iso-auto.gmm --dump csv | tail -n +2 | cut -d, -f14,15,20 | sort -u)" = 0,0,0 ] ||
+    fail "lobes left in a fit without them: $(gmm-info iso-auto.gmm --dump csv | sed -n 2p)"
+gmm-fit front.vph -k 16 -q -o front-auto.gmm
+expect_grep '^  lobes=fitted$' <(gmm-info front-auto.gmm)
+gmm-fit front.vph -k 16 -q --lobes off -o front-off.gmm
+gmm-render front.json front-off.gmm -q -o front-off.exr 2>err.txt
+expect_grep "fitted with --lobes off" err.txt
+expect_exit 2 gmm-fit front.vph -k 16 --lobes maybe -o never.gmm
+[ ! -e never.gmm ] || fail "partial output"
 # A version 1.0 GMM (no lobes) in an HG medium renders as isotropic and says so.
 sed -n '/^```$/,/^```$/p' "$ROOT/formats/gmm.md" | grep -E '^[0-9a-f]{8}:' | tail -n 8 | xxd -r > v10.gmm
 gmm-info v10.gmm | grep -q "version: 1.0" || fail "no 1.0 GMM"
