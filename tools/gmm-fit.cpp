@@ -177,7 +177,7 @@ size_t auto_k(Args &a, const std::vector<vp::WeightedPoint> &held, const vp::Cel
               double cov_floor) {
     const double t0 = vp::now_seconds();
     vp::CellTree heldout;
-    heldout.build(std::vector<vp::WeightedPoint>(held), vp::CellTreeOptions{1});
+    heldout.build(std::vector<vp::WeightedPoint>(held), vp::CellTreeOptions{1, false});
     const size_t k = vp::choose_k(tree, heldout, cov_floor, a.ko, a.ladder);
     vp::info("-k auto: K = %zu by %llu held-out photons (K:nats per unit weight %s), %.2f s", k,
              (unsigned long long)heldout.root().s.n, rungs_text(a.ladder).c_str(), vp::now_seconds() - t0);
@@ -231,7 +231,11 @@ int fit(Args &a, const vp::CommonOptions &common) {
     vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(a.input), a.max_photons);
     std::vector<vp::WeightedPoint> held;
     if (a.auto_k) feed.set_aside(a.holdout, held);
-    vp::CellTree tree = vp::build_cells(feed, a.initial, vp::CellTreeOptions{a.leaf});
+    const vp::LobeMode lobes = a.lobes == "auto" ? vp::LobeMode::Auto
+                               : a.lobes == "on" ? vp::LobeMode::On
+                                                 : vp::LobeMode::Off;
+    vp::CellTree tree = vp::build_cells(feed, a.initial, vp::CellTreeOptions{a.leaf}, lobes);
+    fo.em.lobes = tree.has_directions();
     // Photons are set aside in whole batches: a small input may have none left.
     if (a.auto_k && feed.photons() == 0 && !held.empty())
         vp::fail(
@@ -251,7 +255,6 @@ int fit(Args &a, const vp::CommonOptions &common) {
         feed.give_back(held, tree);
     }
     fo.em.cov_floor = vp::default_cov_floor(feed.lo(), feed.hi());
-    fo.em.lobes = a.lobes == "auto" ? vp::lobes_needed(feed.meta()) : a.lobes == "on";
     // -k: gmm-init's guess, cut from the fit's own tree.
     if (a.k) init.components = vp::initial_guess(tree, a.k, fo.em.cov_floor, feed.inv_paths());
     vp::info("%llu photons in %zu kd leaves (depth %u), %zu Gaussians, %.2f s",

@@ -49,7 +49,7 @@ int main(int argc, char **argv) {
         uint64_t leaf_want = leaf ? leaf : std::max<uint64_t>(8, points.size() / (4 * k));
         uint32_t leaf_used = uint32_t(std::clamp<uint64_t>(points.size() / (2 * k), 1, leaf_want));
         vp::CellTree tree;
-        tree.build(std::move(points), vp::CellTreeOptions{leaf_used});
+        tree.build(std::move(points), vp::CellTreeOptions{leaf_used, vp::lobes_needed(feed.meta())});
         feed.insert(UINT64_MAX, tree);
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
         vp::check_fit_input(feed, tree);

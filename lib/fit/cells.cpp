@@ -8,8 +8,7 @@
 
 namespace vp {
 
-void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir,
-                    bool direct) {
+void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb) {
     double W1 = W + w;
     glm::dvec3 d = x - m;
     if (W1 > 0) {
@@ -20,10 +19,9 @@ void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const 
     Q += w * w;
     ++n;
     phi += rgb;
-    add_direction(dir, w, direct);
 }
 
-void CellStats::add_direction(const glm::dvec3 &dir, double w, bool direct) {
+void DirectionSums::add(const glm::dvec3 &dir, double w, bool direct) {
     D += dir * w;
     DD += Sym3::outer(dir) * w;
     if (direct) {
@@ -31,6 +29,15 @@ void CellStats::add_direction(const glm::dvec3 &dir, double w, bool direct) {
         D0 += dir * w;
         DD0 += Sym3::outer(dir) * w;
     }
+}
+
+DirectionSums &DirectionSums::operator+=(const DirectionSums &o) {
+    D += o.D;
+    DD += o.DD;
+    W0 += o.W0;
+    D0 += o.D0;
+    DD0 += o.DD0;
+    return *this;
 }
 
 CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
@@ -41,11 +48,6 @@ CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     r.Q = a.Q + b.Q;
     r.n = a.n + b.n;
     r.phi = a.phi + b.phi;
-    r.D = a.D + b.D;
-    r.DD = a.DD + b.DD;
-    r.W0 = a.W0 + b.W0;
-    r.D0 = a.D0 + b.D0;
-    r.DD0 = a.DD0 + b.DD0;
     if (r.W > 0) {
         glm::dvec3 d = a.m - b.m;
         r.m = (a.m * a.W + b.m * b.W) / r.W;
@@ -63,13 +65,18 @@ CellStats direct_stats(const WeightedPoint *p, size_t n) {
         s.Q += w * w;
         sum += glm::dvec3(p[i].pos) * w;
         s.phi += glm::dvec3(p[i].phi);
-        s.add_direction(glm::dvec3(p[i].dir), w, p[i].direct);
     }
     s.n = n;
     if (s.W <= 0) return s;
     s.m = sum / s.W;
     for (size_t i = 0; i < n; ++i) s.M2 += Sym3::outer(glm::dvec3(p[i].pos) - s.m) * double(p[i].w);
     return s;
+}
+
+DirectionSums direction_sums(const WeightedPoint *p, size_t n) {
+    DirectionSums d;
+    for (size_t i = 0; i < n; ++i) d.add(glm::dvec3(p[i].dir), p[i].w, p[i].direct);
+    return d;
 }
 
 namespace {
@@ -177,7 +184,31 @@ void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions 
         leaves_ += c.leaf();
         max_depth_ = std::max<uint32_t>(max_depth_, c.depth);
     }
+    dirs_.clear();
+    if (opt_.directions) build_directions(points);
     std::vector<WeightedPoint>().swap(points);
+}
+
+void CellTree::build_directions(const std::vector<WeightedPoint> &points) {
+    // The build partitions the points in place, so in preorder each leaf's points follow the
+    // previous leaf's.
+    dirs_.assign(nodes_.size(), DirectionSums());
+    size_t at = 0;
+    for (size_t k = 0; k < nodes_.size(); ++k) {
+        if (!nodes_[k].leaf()) continue;
+        dirs_[k] = direction_sums(points.data() + at, nodes_[k].s.n);
+        at += nodes_[k].s.n;
+    }
+    refresh_directions();
+}
+
+void CellTree::refresh_directions() {
+    for (size_t k = dirs_.size(); k-- > 0;) {
+        const CellNode &c = nodes_[k];
+        if (c.leaf()) continue;
+        dirs_[k] = dirs_[k + 1];
+        dirs_[k] += dirs_[size_t(c.right)];
+    }
 }
 
 int32_t CellTree::leaf_of(const glm::vec3 &x) const {
@@ -194,8 +225,10 @@ void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
     for (size_t i = 0; i < n; ++i) {
         const WeightedPoint &p = points[i];
         if (!(p.w > 0)) continue;
-        CellNode &leaf = nodes_[size_t(leaf_of(p.pos))];
-        leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi), glm::dvec3(p.dir), p.direct);
+        const int32_t at = leaf_of(p.pos);
+        CellNode &leaf = nodes_[size_t(at)];
+        leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi));
+        if (!dirs_.empty()) dirs_[size_t(at)].add(glm::dvec3(p.dir), p.w, p.direct);
         leaf.lo = glm::min(leaf.lo, p.pos);
         leaf.hi = glm::max(leaf.hi, p.pos);
     }
@@ -212,6 +245,7 @@ void CellTree::refresh() {
         c.lo = glm::min(l.lo, r.lo);
         c.hi = glm::max(l.hi, r.hi);
     }
+    refresh_directions();
 }
 
 }  // namespace vp

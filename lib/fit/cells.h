@@ -37,20 +37,27 @@ struct CellStats {
     glm::dvec3 m{0.0};    // weighted mean
     Sym3 M2;              // Σ w (x − m)(x − m)ᵀ
     glm::dvec3 phi{0.0};  // Σ RGB power
-    glm::dvec3 D{0.0};    // Σ w d over the unit incident directions: the lobe's statistics
-    Sym3 DD;              // Σ w d dᵀ
-    double W0 = 0;        // the same three sums over the direct photons (depth 0) alone
-    glm::dvec3 D0{0.0};
-    Sym3 DD0;
 
     double n_eff() const { return Q > 0 ? W * W / Q : 0.0; }
     Sym3 cov() const { return W > 0 ? M2 * (1.0 / W) : Sym3(); }  // V = M2 / W
     // Weighted Welford step (docs/method.md §4.2).
-    void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb, const glm::dvec3 &dir, bool direct);
-    // The direction sums alone (D, DD and, for a direct photon, W0, D0, DD0).
-    void add_direction(const glm::dvec3 &dir, double w, bool direct);
+    void add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb);
     // Chan's parallel merge (docs/method.md §4.2): a ∪ b.
     static CellStats merged(const CellStats &a, const CellStats &b);
+};
+
+// The direction statistics of a set of points, for the lobes (docs/method.md §2.4): plain sums,
+// so they merge by adding. Kept beside the tree's nodes, and only where lobes are fitted: they
+// are more than half of a node.
+struct DirectionSums {
+    glm::dvec3 D{0.0};  // Σ w d over the unit incident directions
+    Sym3 DD;            // Σ w d dᵀ
+    double W0 = 0;      // the same three sums over the direct photons (depth 0) alone
+    glm::dvec3 D0{0.0};
+    Sym3 DD0;
+
+    void add(const glm::dvec3 &dir, double w, bool direct);
+    DirectionSums &operator+=(const DirectionSums &o);
 };
 
 struct CellNode {
@@ -67,6 +74,7 @@ struct CellNode {
 
 struct CellTreeOptions {
     uint32_t leaf_photons = 8;  // a node with at most this many photons is a leaf
+    bool directions = true;     // keep each node's DirectionSums (false: no lobes to fit)
 };
 
 class CellTree {
@@ -88,15 +96,22 @@ public:
     const std::vector<CellNode> &nodes() const { return nodes_; }
     const CellNode &node(int32_t i) const { return nodes_[size_t(i)]; }
     const CellNode &root() const { return nodes_.front(); }
+    bool has_directions() const { return !dirs_.empty() || nodes_.empty(); }
+    const DirectionSums &directions(int32_t i) const { return dirs_[size_t(i)]; }
     bool empty() const { return nodes_.empty() || nodes_.front().s.W <= 0; }
     int32_t leaf_of(const glm::vec3 &x) const;
     size_t leaves() const { return leaves_; }
     uint32_t max_depth() const { return max_depth_; }
     // Memory held by the tree (bytes).
-    size_t bytes() const { return nodes_.size() * sizeof(CellNode); }
+    size_t bytes() const { return nodes_.size() * sizeof(CellNode) + dirs_.size() * sizeof(DirectionSums); }
 
 private:
+    // The direction sums of nodes that are leaves, from the points in leaf order; then their
+    // parents'.
+    void build_directions(const std::vector<WeightedPoint> &points);
+    void refresh_directions();
     std::vector<CellNode> nodes_;
+    std::vector<DirectionSums> dirs_;  // beside nodes_, when opt_.directions
     CellTreeOptions opt_;
     size_t leaves_ = 0;
     uint32_t max_depth_ = 0;
@@ -104,5 +119,6 @@ private:
 
 // The statistics of a range of points computed directly, two-pass (for leaves and tests).
 CellStats direct_stats(const WeightedPoint *p, size_t n);
+DirectionSums direction_sums(const WeightedPoint *p, size_t n);
 
 }  // namespace vp

@@ -39,15 +39,18 @@ void expect_stats_equal(const CellStats &a, const CellStats &b, double rel, doub
         expect_close(a.phi[i], b.phi[i], rel, b.W, "phi");
     }
     for (int i = 0; i < 6; ++i) expect_close(a.M2.data()[i], b.M2.data()[i], rel, len2 * b.W, "M2");
-    // The direction sums, over all photons and over the direct ones.
-    expect_close(a.W0, b.W0, rel, b.W, "W0");
+}
+
+// The direction sums, over all photons and over the direct ones.
+void expect_directions_equal(const DirectionSums &a, const DirectionSums &b, double rel, double W) {
+    expect_close(a.W0, b.W0, rel, W, "W0");
     for (int i = 0; i < 3; ++i) {
-        expect_close(a.D[i], b.D[i], rel, b.W, "D");
-        expect_close(a.D0[i], b.D0[i], rel, b.W, "D0");
+        expect_close(a.D[i], b.D[i], rel, W, "D");
+        expect_close(a.D0[i], b.D0[i], rel, W, "D0");
     }
     for (int i = 0; i < 6; ++i) {
-        expect_close(a.DD.data()[i], b.DD.data()[i], rel, b.W, "DD");
-        expect_close(a.DD0.data()[i], b.DD0.data()[i], rel, b.W, "DD0");
+        expect_close(a.DD.data()[i], b.DD.data()[i], rel, W, "DD");
+        expect_close(a.DD0.data()[i], b.DD0.data()[i], rel, W, "DD0");
     }
 }
 
@@ -55,12 +58,19 @@ TEST(CellStats, WelfordAndChanEqualTwoPassSums) {
     auto p = random_points(1000, 1, 1000.0);  // far from the origin: centred sums matter
     CellStats direct = direct_stats(p.data(), p.size());
     CellStats welford;
-    for (const auto &x : p)
-        welford.add(glm::dvec3(x.pos), x.w, glm::dvec3(x.phi), glm::dvec3(x.dir), x.direct);
+    DirectionSums one_by_one;
+    for (const auto &x : p) {
+        welford.add(glm::dvec3(x.pos), x.w, glm::dvec3(x.phi));
+        one_by_one.add(glm::dvec3(x.dir), x.w, x.direct);
+    }
     CellStats a = direct_stats(p.data(), 300), b = direct_stats(p.data() + 300, 700);
     CellStats chan = CellStats::merged(a, b);
     expect_stats_equal(welford, direct, 1e-10, 1.0);
     expect_stats_equal(chan, direct, 1e-10, 1.0);
+    DirectionSums halves = direction_sums(p.data(), 300);
+    halves += direction_sums(p.data() + 300, 700);
+    expect_directions_equal(one_by_one, direction_sums(p.data(), p.size()), 1e-10, direct.W);
+    expect_directions_equal(halves, direction_sums(p.data(), p.size()), 1e-10, direct.W);
     // Independent check of the direct sums themselves (long double, raw formula).
     long double W = 0, sx = 0, Q = 0;
     for (const auto &x : p) {
@@ -89,7 +99,8 @@ TEST(CellStats, WelfordAndChanEqualTwoPassSums) {
 // Direct statistics of the points whose descent passes through each node, computed from the
 // split planes alone.
 std::vector<CellStats> stats_by_descent(const CellTree &t, const std::vector<WeightedPoint> &pts,
-                                        std::vector<glm::vec3> &lo, std::vector<glm::vec3> &hi) {
+                                        std::vector<glm::vec3> &lo, std::vector<glm::vec3> &hi,
+                                        std::vector<DirectionSums> *dirs = nullptr) {
     size_t n = t.nodes().size();
     std::vector<std::vector<WeightedPoint>> members(n);
     for (const auto &p : pts) {
@@ -105,8 +116,10 @@ std::vector<CellStats> stats_by_descent(const CellTree &t, const std::vector<Wei
     std::vector<CellStats> s(n);
     lo.assign(n, glm::vec3(INFINITY));
     hi.assign(n, glm::vec3(-INFINITY));
+    if (dirs) dirs->resize(n);
     for (size_t i = 0; i < n; ++i) {
         s[i] = direct_stats(members[i].data(), members[i].size());
+        if (dirs) (*dirs)[i] = direction_sums(members[i].data(), members[i].size());
         for (const auto &p : members[i]) {
             lo[i] = glm::min(lo[i], p.pos);
             hi[i] = glm::max(hi[i], p.pos);
@@ -128,12 +141,16 @@ TEST(CellTree, StatisticsEqualDirectSumsAfterInserts) {
     all.insert(all.end(), later1.begin(), later1.end());
     all.insert(all.end(), later2.begin(), later2.end());
     std::vector<glm::vec3> lo, hi;
-    auto want = stats_by_descent(t, all, lo, hi);
+    std::vector<DirectionSums> dirs;
+    auto want = stats_by_descent(t, all, lo, hi, &dirs);
     ASSERT_EQ(want.size(), t.nodes().size());
+    ASSERT_TRUE(t.has_directions());
     EXPECT_EQ(t.root().s.n, all.size() - 1);
     for (size_t i = 0; i < want.size(); ++i) {
         SCOPED_TRACE(i);
         expect_stats_equal(t.node(int32_t(i)).s, want[i], 1e-9, 1.0);
+        // The build's leaves take their direction sums from the points in leaf order.
+        expect_directions_equal(t.directions(int32_t(i)), dirs[i], 1e-9, want[i].W);
         EXPECT_EQ(t.node(int32_t(i)).lo, lo[i]);
         EXPECT_EQ(t.node(int32_t(i)).hi, hi[i]);
     }
@@ -210,7 +227,15 @@ TEST(CellTree, ParallelBuildEqualsSerialBuild) {
         ASSERT_EQ(x.split, y.split) << i;
         ASSERT_EQ(x.s.W, y.s.W) << i;
         ASSERT_EQ(x.s.M2.xy, y.s.M2.xy) << i;
+        ASSERT_EQ(a.directions(int32_t(i)).DD0.xz, b.directions(int32_t(i)).DD0.xz) << i;
     }
+    // Without directions the positions' tree is the same, and smaller.
+    CellTree c;
+    c.build(std::vector<WeightedPoint>(p), CellTreeOptions{4, false});
+    EXPECT_FALSE(c.has_directions());
+    ASSERT_EQ(c.nodes().size(), a.nodes().size());
+    for (size_t i = 0; i < a.nodes().size(); ++i) ASSERT_EQ(c.nodes()[i].s.M2.xy, a.nodes()[i].s.M2.xy) << i;
+    EXPECT_LT(c.bytes(), a.bytes() / 2 + a.bytes() / 8);
     // And the structure is right: parents and children agree, leaves hold every point.
     uint64_t n = 0;
     for (int32_t i = 0; i < int32_t(b.nodes().size()); ++i) {

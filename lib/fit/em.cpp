@@ -38,7 +38,7 @@ struct DirAcc {
     double R0 = 0;  // the same over the direct photons, R0 with the weight
     glm::dvec3 D0{0.0};
     Sym3 DD0;
-    void add(const CellStats &st, double q) {
+    void add(const DirectionSums &st, double q) {
         D += st.D * q;
         DD += st.DD * q;
         if (st.W0 > 0) {
@@ -495,6 +495,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         const size_t nc = cand.size();
         const double W = st.W;
         const glm::dvec3 m = st.m, phi = st.phi;
+        const DirectionSums *dirs = kLobes ? &tree.directions(cut[i]) : nullptr;
         const Sym3 M = st.M2;
         const EvalTerm *ev = mix.eval.data();
         Acc *dense = sc.dense.data();
@@ -520,7 +521,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             a.S2.yz += q * M.yz + u.y * d.z;
             a.S2.zz += q * M.zz + u.z * d.z;
             a.phi += phi * q;
-            if (kLobes) sc.dense_dir[g].add(st, q);
+            if (kLobes) sc.dense_dir[g].add(*dirs, q);
             ++pairs;
         }
     }
@@ -617,14 +618,15 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
                             double inv_paths, const EmOptions &opt) {
     std::vector<ChunkOut> out(chunk_count(cut.size()));
     const double window = opt.cull ? opt.cull_nats : std::numeric_limits<double>::infinity();
+    const bool lobes = opt.lobes && tree.has_directions();
     for_each_chunk(tree, cut, mix, opt, [&](size_t ch, size_t begin, size_t end, Scratch &sc) {
-        if (opt.lobes)
+        if (lobes)
             e_step_chunk<true>(tree, cut, mix, window, begin, end, sc, out[ch]);
         else
             e_step_chunk<false>(tree, cut, mix, window, begin, end, sc, out[ch]);
     });
     std::vector<Acc> acc(mix.c.size());
-    std::vector<DirAcc> dir(opt.lobes ? mix.c.size() : 0);
+    std::vector<DirAcc> dir(lobes ? mix.c.size() : 0);
     IterationStats st = reduce_chunks(out, acc, dir);
     m_step(tree, cut, mix, acc, dir, inv_paths, opt, st);
     return st;

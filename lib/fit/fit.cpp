@@ -70,7 +70,9 @@ std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_f
         g[i].cov = regularise_covariance(s.cov(), cov_floor, EmOptions().max_condition);
         g[i].weight = s.W / W;
         g[i].power = s.phi * inv_paths;
-        lobes_from_sums(s.W, s.D, s.DD, s.W0, s.D0, s.DD0, g[i].lobe, g[i].direct_lobe, g[i].direct);
+        if (!tree.has_directions()) continue;  // isotropic lobes
+        const DirectionSums &d = tree.directions(cut[i]);
+        lobes_from_sums(s.W, d.D, d.DD, d.W0, d.D0, d.DD0, g[i].lobe, g[i].direct_lobe, g[i].direct);
     }
     return g;
 }
@@ -396,11 +398,13 @@ void check_fit_input(const PhotonFeed &feed, const CellTree &tree) {
     if (tree.empty()) fail("%s: no photon carries any power", name.c_str());
 }
 
-CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt) {
+CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt, LobeMode lobes) {
     std::vector<WeightedPoint> pts;
     feed.read_points(initial ? initial : std::numeric_limits<uint64_t>::max(), pts);
+    CellTreeOptions o = opt;
+    o.directions = lobes_wanted(lobes, feed.meta());
     CellTree tree;
-    tree.build(std::move(pts), opt);
+    tree.build(std::move(pts), o);
     return tree;
 }
 
@@ -417,6 +421,10 @@ Metadata output_metadata(const Metadata &photons, const Metadata *init) {
 bool lobes_needed(const Metadata &photons) {
     auto phase = photons.get("phase");
     return !(phase && *phase == "isotropic");
+}
+
+bool lobes_wanted(LobeMode mode, const Metadata &photons) {
+    return mode == LobeMode::Auto ? lobes_needed(photons) : mode == LobeMode::On;
 }
 
 std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi) {

@@ -108,8 +108,14 @@ FitResult fit_progressive(CellTree &tree, PhotonFeed *feed, double inv_paths, Mi
 // photons, no power (errors naming the input); surface photons among volume ones: a warning.
 void check_fit_input(const PhotonFeed &feed, const CellTree &tree);
 
-// A kd-tree over the first `initial` photons of the feed (whole batches; 0: all of them).
-CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt);
+// Whether a fit keeps direction lobes: Auto asks the photons (lobes_needed below).
+enum class LobeMode { Auto, On, Off };
+
+// A kd-tree over the first `initial` photons of the feed (whole batches; 0: all of them). Its
+// nodes keep direction sums when `lobes` says so for the feed's photons, whose header is known
+// only once read (opt.directions is overridden).
+CellTree build_cells(PhotonFeed &feed, uint64_t initial, const CellTreeOptions &opt,
+                     LobeMode lobes = LobeMode::On);
 
 // Output metadata: the photons' keys (scene, frame, seed, units...), then the provenance
 // chain: the init model's "pg" lines if any, the photons' lines not already there, and this
@@ -119,6 +125,7 @@ Metadata output_metadata(const Metadata &photons, const Metadata *init);
 // scene has no HG medium (phase=isotropic), since no renderer reads them then and their
 // sums are most of the E-step's work (docs/method.md §2.4); unknown: yes.
 bool lobes_needed(const Metadata &photons);
+bool lobes_wanted(LobeMode mode, const Metadata &photons);
 std::string bounds_string(const glm::vec3 &lo, const glm::vec3 &hi);
 
 }  // namespace vp
