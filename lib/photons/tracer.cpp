@@ -112,6 +112,29 @@ PhotonTracer::PhotonTracer(const Scene &scene, const Accel &accel, const TraceOp
     if (!(opt_.global_fraction > 0 && opt_.global_fraction <= 1))
         fail("the global photon fraction must lie in (0, 1]");
     for (const Light &l : scene.lights) light_medium_.push_back(accel.medium_at(l.position));
+    touched_.resize(scene.media.size());
+    for (size_t i = 0; i < scene.media.size(); ++i) {
+        const DensityGrid *g = scene.media[i].grid.get();
+        if (!g) continue;
+        std::vector<uint8_t> &t = touched_[i];
+        t.assign(g->block_count(), 0);
+        // The pad covers spawn offsets (SurfaceHit::spawn) and Embree's float rays.
+        const auto mark = [&](const glm::dvec3 &lo, const glm::dvec3 &hi) {
+            const double m = std::max({glm::length(lo), glm::length(hi), 1.0});
+            g->mark_blocks(lo, hi, 1e-4 * m, t);
+        };
+        for (const Shape &s : scene.shapes) {
+            if (s.is_sphere()) {
+                mark(s.center - glm::dvec3(s.radius), s.center + glm::dvec3(s.radius));
+                continue;
+            }
+            for (const glm::uvec3 &tri : s.mesh.triangles) {
+                const glm::dvec3 a(s.mesh.positions[tri[0]]), b(s.mesh.positions[tri[1]]),
+                    c(s.mesh.positions[tri[2]]);
+                mark(glm::min(a, glm::min(b, c)), glm::max(a, glm::max(b, c)));
+            }
+        }
+    }
 }
 
 bool PhotonTracer::keep_global(uint64_t path, int depth) const {
@@ -151,10 +174,20 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
         const Rgb beta_in = beta;
         if (grid) {
             // Delta tracking to the surface (scene/medium.h): a real collision before it wins.
-            hit = accel_.intersect({o, d}, h);
-            t_coll = delta_track(*med, o, d, hit ? h.t : kInf, beta, rng);
+            // The ray query only where a surface may come first: most collisions need none.
+            bool asked = false;
+            hit = false;
+            const auto surface = [&] {
+                asked = true;
+                hit = accel_.intersect({o, d}, h);
+                return hit ? h.t : kInf;
+            };
+            t_coll = delta_track_lazy(*med, o, d, &touched_[size_t(medium)], surface, beta, rng);
             if (tally) tally->reweight += beta - beta_in;  // null-collision weights (chromatic media)
-            if (t_coll < kInf) hit = false;
+            if (t_coll < kInf)
+                hit = false;
+            else if (!asked)
+                surface();
         } else {
             if (scattering) t_coll = FreeFlight(*med).sample_distance(beta, rng);
             hit = accel_.intersect({o, d}, h, t_coll);

@@ -100,6 +100,9 @@ private:
     TraceOptions opt_;
     LightSampler lights_;
     std::vector<int> light_medium_;
+    // Per medium: a grid medium's majorant blocks that a surface may reach
+    // (DensityGrid::mark_blocks), for delta_track_lazy; empty for the others.
+    std::vector<std::vector<uint8_t>> touched_;
 };
 
 }  // namespace vp

@@ -123,6 +123,31 @@ TEST(GridRender, ConstantGridTracesTheHomogeneousMediumsPhotons) {
     EXPECT_EQ(depth_diff, 0u);
 }
 
+// The tracer skips the ray query of a flight whose collision it reaches through majorant
+// blocks no surface touches (delta_track_lazy): a surface inside the grid must still stop
+// every flight that meets it. An absorbing ball in dense smoke: no photon inside it.
+TEST(GridRender, NoPhotonCrossesASurfaceInsideTheGrid) {
+    const std::string file = grid_file("const48.vdb", 48, [](const glm::dvec3 &) { return 1.f; });
+    const Scene scene =
+        parse_scene(R"({"media": {"fog": )" + grid_medium(file, R"("sigma_s": 8, "sigma_a": 0.5)") + R"(},
+        "materials": {"black": {"type": "absorber"}},
+        "shapes": [{"type": "box", "min": [-0.9, -0.9, -0.9], "max": [0.9, 0.9, 0.9], "interior": "fog",
+                    "exterior": "vacuum", "material": {"type": "interface"}},
+                   {"type": "sphere", "center": [0.05, -0.1, 0.02], "radius": 0.35, "material": "black"}],
+        "lights": [{"type": "point", "position": [0.1, 0.3, 0.05], "power": 10}]})",
+                    "t.json", "");
+    const PhotonSet p = shoot(scene, 20000);
+    ASSERT_GT(p.photons.size(), 20000u);
+    size_t inside = 0, near = 0;
+    for (const Photon &ph : p.photons) {
+        const double r = glm::length(glm::dvec3(ph.pos) - glm::dvec3(0.05, -0.1, 0.02));
+        inside += r < 0.35 - 1e-4;
+        near += r < 0.45;
+    }
+    EXPECT_GT(near, 2000u);
+    EXPECT_EQ(inside, 0u);
+}
+
 TEST(GridRender, ConstantGridRendersAsTheHomogeneousMediumWithBreAndGmm) {
     const std::string file = grid_file("const2.vdb", 16, [](const glm::dvec3 &) { return 1.f; });
     const Scene hs = box_scene(std::string("{") + kCoeffs + "}"), gs = box_scene(grid_medium(file, kCoeffs));

@@ -43,13 +43,20 @@ bool sphere_hit(const SphereData &s, const glm::dvec3 &o, const glm::dvec3 &d, d
                 double &t) {
     glm::dvec3 oc = o - s.c;
     double a = glm::dot(d, d), b = glm::dot(oc, d);
+    const double occ = glm::dot(oc, oc), c = occ - s.r * s.r;
+    // Embree calls a user geometry that is alone in its BVH for every ray (no box test), so
+    // most calls are misses from outside: rejected here without the divisions below, and
+    // only where those surely reject too. Moving away (b > 0): both roots are negative. A
+    // line that misses by more than the rounding of |l|^2 below (a few ulps of |oc|^2):
+    // the closest-approach test surely finds disc < 0.
+    if (c > 0 && tnear >= 0 && (b > 0 || a * c - b * b > 1e-12 * a * occ)) return false;
     // Discriminant via the closest-approach vector (Ray Tracing Gems ch. 7): avoids the
     // cancellation of b^2 - a (|oc|^2 - r^2) for distant spheres.
     glm::dvec3 l = oc - (b / a) * d;
     double disc = a * (s.r * s.r - glm::dot(l, l));
     if (disc < 0) return false;
     double q = -(b + std::copysign(std::sqrt(disc), b));
-    double t0 = q / a, t1 = glm::dot(oc, oc) - s.r * s.r;
+    double t0 = q / a, t1 = c;
     t1 = q != 0 ? t1 / q : t0;
     if (t0 > t1) std::swap(t0, t1);
     if (t0 >= tnear && t0 <= tfar) {

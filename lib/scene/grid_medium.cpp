@@ -60,6 +60,31 @@ void DensityGrid::bounds(glm::dvec3 &lo, glm::dvec3 &hi) const {
     }
 }
 
+void DensityGrid::mark_blocks(const glm::dvec3 &lo, const glm::dvec3 &hi, double pad,
+                              std::vector<uint8_t> &flag) const {
+    if (empty()) return;
+    glm::dvec3 ulo(HUGE_VAL), uhi(-HUGE_VAL);
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 p(c & 1 ? hi.x + pad : lo.x - pad, c & 2 ? hi.y + pad : lo.y - pad,
+                           c & 4 ? hi.z + pad : lo.z - pad);
+        const glm::dvec3 u = to_local(p);
+        ulo = glm::min(ulo, u);
+        uhi = glm::max(uhi, u);
+    }
+    glm::ivec3 b0, b1;
+    for (int a = 0; a < 3; ++a) {
+        // The lattice cell of padding covers the rounding of the transform and of the walk.
+        const double l = ulo[a] - 1, h = uhi[a] + 1;
+        if (!(h >= 0 && l <= n_[a] - 1)) return;  // outside the grid (or NaN): no block
+        b0[a] = std::clamp(int(std::floor(std::max(l, 0.0) / kBlock)), 0, nb_[a] - 1);
+        b1[a] = std::clamp(int(std::floor(std::min(h, double(n_[a] - 1)) / kBlock)), 0, nb_[a] - 1);
+    }
+    for (int k = b0.z; k <= b1.z; ++k)
+        for (int j = b0.y; j <= b1.y; ++j)
+            for (int i = b0.x; i <= b1.x; ++i)
+                flag[(size_t(k) * size_t(nb_.y) + size_t(j)) * size_t(nb_.x) + size_t(i)] = 1;
+}
+
 double DensityGrid::local_density(const glm::dvec3 &u) const {
     const glm::dvec3 hi = glm::dvec3(n_ - 1);
     if (!(u.x >= 0 && u.y >= 0 && u.z >= 0 && u.x <= hi.x && u.y <= hi.y && u.z <= hi.z)) return 0.0;
@@ -114,45 +139,8 @@ double DensityGrid::mean_density(const glm::dvec3 &o, const glm::dvec3 &d, doubl
 
 double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, double tmax, Rgb &beta,
                    Rng &rng) {
-    const DensityGrid &g = *m.grid;
-    const Rgb k = m.sigma_t();
-    const double kmax = max_channel(k);
-    const bool grey = m.grey();
-    const double kmean = (k.x + k.y + k.z) / 3;
-    double tau = -std::log(rng.uniform_open0());  // optical depth to the next tentative collision
-    double hit = HUGE_VAL;
-    g.blocks(o, d, 0.0, tmax, [&](const DensityGrid::Block &b) {
-        const double sb = double(b.hi) * kmax;
-        if (!(sb > 0)) return true;
-        double t = b.t0;
-        for (;;) {
-            const double room = sb * (b.t1 - t);
-            if (tau >= room) {
-                tau -= room;  // memoryless: the rest carries into the next block
-                return true;
-            }
-            t += tau / sb;
-            const double rho = g.density(o + t * d);
-            if (grey) {
-                // At the block's max a collision is real for sure: no draw.
-                if (rho >= double(b.hi) || rng.uniform() * double(b.hi) < rho) {
-                    hit = t;
-                    return false;
-                }
-            } else {
-                // Real with probability rho kmean / majorant, which keeps the null weights
-                // bounded by kmax / (kmax - kmean) (with kmax instead they diverge where the
-                // density nears the block's max: heavy tails that bias any finite run).
-                if (rng.uniform() * sb < rho * kmean) {
-                    hit = t;
-                    return false;
-                }
-                for (int c = 0; c < 3; ++c) beta[c] *= (sb - rho * k[c]) / (sb - rho * kmean);
-            }
-            tau = -std::log(rng.uniform_open0());
-        }
-    });
-    return hit;
+    const auto surface = [&] { return tmax; };
+    return delta_track_lazy(m, o, d, nullptr, surface, beta, rng);
 }
 
 }  // namespace vp

@@ -10,6 +10,7 @@
 //    integral, mean_density()); equal neighbouring pieces are merged.
 // Outside the grid's box the density is 0.
 #pragma once
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -38,6 +39,7 @@ public:
     struct Block {
         double t0, t1;
         float lo, hi;  // min and max density over the block
+        size_t index;  // the block's, as mark_blocks() numbers its flags
     };
     // Calls f(block) for each block that the ray crosses within [tmin, tmax], in order, until
     // f returns false. d need not be unit: t is the ray's own parameter.
@@ -45,9 +47,14 @@ public:
     void blocks(const glm::dvec3 &o, const glm::dvec3 &d, double tmin, double tmax, F &&f) const {
         walk(o, d, tmin, tmax, kBlock, [&](double t0, double t1, const glm::ivec3 &c) {
             const size_t b = (size_t(c.z) * size_t(nb_.y) + size_t(c.y)) * size_t(nb_.x) + size_t(c.x);
-            return f(Block{t0, t1, bmin_[b], bmax_[b]});
+            return f(Block{t0, t1, bmin_[b], bmax_[b], b});
         });
     }
+    size_t block_count() const { return bmin_.size(); }
+    // Sets flag[b] (block_count() flags) for every block b that may hold a point within
+    // `pad` scene units of the world-space box [lo, hi]: an over-estimate by a lattice cell.
+    void mark_blocks(const glm::dvec3 &lo, const glm::dvec3 &hi, double pad,
+                     std::vector<uint8_t> &flag) const;
     // ∫ density along o + t d over [t0, t1] (d unit for a length in scene units): Simpson's
     // rule per lattice cell crossed, exact for the trilinear density.
     double optical_depth(const glm::dvec3 &o, const glm::dvec3 &d, double t0, double t1) const;
@@ -136,7 +143,7 @@ void DensityGrid::walk(const glm::dvec3 &ow, const glm::dvec3 &dw, double tmin, 
     const glm::ivec3 nc = (n_ - 2) / cell + 1;  // cells per axis (n - 1 lattice cells, grouped)
     // The cell of the crossing's midpoint step: the entry point itself lies on a face.
     const glm::dvec3 pa = o + ta * d;
-    glm::ivec3 c, step;
+    glm::ivec3 c(0), step(0);  // (set below; g++ 12 cannot see it through the branches)
     glm::dvec3 tnext, tdelta;
     for (int a = 0; a < 3; ++a) {
         c[a] = std::clamp(int(std::floor(pa[a] / cell)), 0, nc[a] - 1);

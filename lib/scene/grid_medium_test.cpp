@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "scene/medium.h"
+#include "util/rng.h"
+#include "util/sampling.h"
 #include "util/error.h"
 
 namespace vp {
@@ -256,6 +258,86 @@ TEST(GridMedium, DeltaTrackingCollisionDensityInALinearRamp) {
         const double mean = s[c] / n, se = std::sqrt((s2[c] / n - mean * mean) / n);
         EXPECT_NEAR(mean, std::exp(-m.sigma_t()[c] * R / 2), 5 * se + 1e-12) << "channel " << c;
     }
+}
+
+// mark_blocks flags the blocks within a lattice cell (and the pad) of a box, and no others.
+TEST(GridMedium, MarkBlocksFlagsTheBlocksNearABox) {
+    // 33^3 lattice points at spacing 1 from 0: 4 blocks of 8 cells per axis.
+    const DensityGrid g(make_grid(glm::ivec3(33), 1.0, glm::dvec3(0.0), [](int, int, int) { return 1.f; }),
+                        glm::dmat4(1.0), "g");
+    ASSERT_EQ(g.block_count(), 64u);
+    const auto flags = [&](glm::dvec3 lo, glm::dvec3 hi, double pad) {
+        std::vector<uint8_t> f(g.block_count(), 0);
+        g.mark_blocks(lo, hi, pad, f);
+        std::vector<int> on;
+        for (size_t b = 0; b < f.size(); ++b)
+            if (f[b]) on.push_back(int(b));
+        return on;
+    };
+    const auto index = [](int i, int j, int k) { return (k * 4 + j) * 4 + i; };
+    EXPECT_EQ(flags({10, 10, 10}, {12, 12, 12}, 0), std::vector<int>{index(1, 1, 1)});
+    // Within a cell of the faces x = 8 and x = 16: both neighbours.
+    EXPECT_EQ(flags({15.5, 10, 10}, {15.5, 12, 12}, 0), (std::vector<int>{index(1, 1, 1), index(2, 1, 1)}));
+    EXPECT_EQ(flags({8.5, 10, 10}, {8.5, 12, 12}, 0), (std::vector<int>{index(0, 1, 1), index(1, 1, 1)}));
+    // The pad widens the box on every axis.
+    EXPECT_EQ(flags({10, 12, 12}, {10, 12, 12}, 2), (std::vector<int>{index(0, 1, 1), index(1, 1, 1)}));
+    // Outside the grid: nothing, however near; a huge box: everything.
+    EXPECT_TRUE(flags({-5, 10, 10}, {-2.5, 12, 12}, 0).empty());
+    EXPECT_EQ(flags({-5, 10, 10}, {-0.5, 12, 12}, 0), std::vector<int>{index(0, 1, 1)});
+    EXPECT_EQ(flags(glm::dvec3(-100), glm::dvec3(100), 0).size(), 64u);
+}
+
+// delta_track_lazy is delta_track to the surface's distance, number for number, when the
+// flags hold the surface's block (as the tracer's marks do), and asks for that distance only
+// when a surface could come before the collision: the origin outside the grid, or a touched
+// block reached.
+TEST(GridMedium, LazyDeltaTrackingIsDeltaTrackingAndAsksOnlyWhenNeeded) {
+    Medium m;
+    m.sigma_s = Rgb(0.5, 1.0, 2.0);  // chromatic: the null-collision weights must agree too
+    m.sigma_a = Rgb(0.1);
+    m.grid = std::make_shared<const DensityGrid>(
+        cube(32, [](int i, int j, int k) { return float(0.2 + 0.1 * ((i * 7 + j * 3 + k * 5) % 11)); }),
+        glm::dmat4(1.0), "g");
+    const DensityGrid &g = *m.grid;
+    Rng pick(9, 0);
+    std::vector<uint8_t> some(g.block_count(), 0);
+    for (uint8_t &f : some) f = pick.uniform() < 0.3;
+    int asked = 0, not_asked = 0, collided_unasked = 0;
+    for (int i = 0; i < 4000; ++i) {
+        const bool out = i % 4 == 0;
+        const glm::dvec3 o =
+            out ? glm::dvec3(-1.5, 0.3, 0.2) : glm::dvec3(1.8 * pick.uniform() - 0.9, 0.1, -0.2);
+        const glm::dvec3 d = out ? glm::dvec3(1, 0, 0) : sample_sphere(pick);
+        const double surface = 3 * pick.uniform();
+        const glm::dvec3 at = o + surface * d;
+        for (int w = 0; w < 2; ++w) {
+            std::vector<uint8_t> touched = w ? some : std::vector<uint8_t>(g.block_count(), 0);
+            g.mark_blocks(at, at, 0.0, touched);
+            Rng r1(5, uint64_t(i)), r2(5, uint64_t(i));
+            Rgb b1(1.0), b2(1.0);
+            int asks = 0;
+            const double t1 = delta_track(m, o, d, surface, b1, r1);
+            const double t2 = delta_track_lazy(
+                m, o, d, &touched,
+                [&] {
+                    ++asks;
+                    return surface;
+                },
+                b2, r2);
+            ASSERT_LE(asks, 1);
+            if (out) {
+                EXPECT_EQ(asks, 1) << i;
+            }
+            (asks ? asked : not_asked) += !out;
+            collided_unasked += !asks && t2 < HUGE_VAL;
+            EXPECT_EQ(t1, t2) << i;
+            EXPECT_EQ(b1, b2) << i;
+            EXPECT_EQ(r1.uniform(), r2.uniform()) << i;  // the same numbers drawn
+        }
+    }
+    EXPECT_GT(asked, 500);
+    EXPECT_GT(not_asked, 500);
+    EXPECT_GT(collided_unasked, 500);
 }
 
 }  // namespace

@@ -12,8 +12,10 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -118,5 +120,63 @@ struct Medium {
 // grey grid of constant density draws the numbers a homogeneous medium draws.
 double delta_track(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d, double tmax, Rgb &beta,
                    Rng &rng);
+
+// delta_track with the distance to the surface, tmax, asked of surface() (called at most
+// once) only when the tracking needs it: before the first majorant block that touched
+// flags (DensityGrid::mark_blocks; null: every block) or that begins after o (o outside the
+// grid). So a collision reached through untouched blocks from o costs no ray query. Every
+// number drawn and every value computed is delta_track's with that tmax: the walk is the
+// same, the blocks past tmax are not tracked and the one across it is clipped.
+template <class Surface>
+double delta_track_lazy(const Medium &m, const glm::dvec3 &o, const glm::dvec3 &d,
+                        const std::vector<uint8_t> *touched, Surface &&surface, Rgb &beta, Rng &rng) {
+    const DensityGrid &g = *m.grid;
+    const Rgb k = m.sigma_t();
+    const double kmax = max_channel(k);
+    const bool grey = m.grey();
+    const double kmean = (k.x + k.y + k.z) / 3;
+    double tau = -std::log(rng.uniform_open0());  // optical depth to the next tentative collision
+    double hit = HUGE_VAL, tmax = HUGE_VAL;
+    bool asked = false, first = true;
+    g.blocks(o, d, 0.0, HUGE_VAL, [&](const DensityGrid::Block &b) {
+        if (!asked && ((first && b.t0 > 0) || !touched || (*touched)[b.index])) {
+            tmax = surface();
+            asked = true;
+        }
+        first = false;
+        if (!(b.t0 < tmax)) return false;
+        const double t1 = std::min(b.t1, tmax);
+        const double sb = double(b.hi) * kmax;
+        if (!(sb > 0)) return true;
+        double t = b.t0;
+        for (;;) {
+            const double room = sb * (t1 - t);
+            if (tau >= room) {
+                tau -= room;  // memoryless: the rest carries into the next block
+                return true;
+            }
+            t += tau / sb;
+            const double rho = g.density(o + t * d);
+            if (grey) {
+                // At the block's max a collision is real for sure: no draw.
+                if (rho >= double(b.hi) || rng.uniform() * double(b.hi) < rho) {
+                    hit = t;
+                    return false;
+                }
+            } else {
+                // Real with probability rho kmean / majorant, which keeps the null weights
+                // bounded by kmax / (kmax - kmean) (with kmax instead they diverge where the
+                // density nears the block's max: heavy tails that bias any finite run).
+                if (rng.uniform() * sb < rho * kmean) {
+                    hit = t;
+                    return false;
+                }
+                for (int c = 0; c < 3; ++c) beta[c] *= (sb - rho * k[c]) / (sb - rho * kmean);
+            }
+            tau = -std::log(rng.uniform_open0());
+        }
+    });
+    return hit;
+}
 
 }  // namespace vp

@@ -274,6 +274,32 @@ TEST(Accel, SpheresAreAnalyticInsideAndOut) {
     EXPECT_EQ(h.medium_after(0), kVacuum);
 }
 
+// sphere_hit's early rejections (misses from outside without divisions) must keep every hit:
+// rays passing 2^-20 of the radius inside the rim hit where the quadratic says, 2^-20 outside
+// they miss; the origins and directions are floats, as Embree holds them.
+TEST(Accel, SphereRimHitsSurviveTheEarlyRejections) {
+    Scene s = parse(kScene);
+    Accel accel(s);
+    const double r = 0.5, eps = std::ldexp(1.0, -20);
+    for (int sign : {1, -1}) {
+        const double x_in = sign * r * (1 - eps), x_out = sign * r * (1 + eps);
+        SurfaceHit h;
+        ASSERT_TRUE(accel.intersect({{x_in, 1, 1.75}, {0, 0, -1}}, h)) << sign;
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_NEAR(h.t, 1.75 - std::sqrt(r * r - x_in * x_in), 1e-5);
+        ASSERT_TRUE(accel.intersect({{x_out, 1, 1.75}, {0, 0, -1}}, h));
+        EXPECT_NE(h.shape, 0);  // the region box behind
+        // Sideways from the side: y offsets, the ray along +x.
+        ASSERT_TRUE(accel.intersect({{-1.5, 1 + x_in, 0}, {1, 0, 0}}, h));
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_TRUE(h.front);
+    }
+    // Outside and moving away, just off the surface: no hit on the ball.
+    SurfaceHit h;
+    ASSERT_TRUE(accel.intersect({{0, 1, 0.5 + 1e-5}, {0, 0, 1}}, h));
+    EXPECT_NE(h.shape, 0);
+}
+
 TEST(Scene, AreaLightsAreShapesBeforeTheRegion) {
     // Scene version 2: rectangle and sphere lights become Emitter shapes after the file's
     // shapes; delta lights do not; the default medium's region stays the last shape.
