@@ -131,10 +131,17 @@ glm::dvec3 SurfaceHit::spawn(const glm::dvec3 &dir) const {
     return p + (glm::dot(dir, ng) >= 0 ? eps : -eps) * ng;
 }
 
+// Scenes with at most this many spheres test them after Embree's query instead of inside
+// it: Embree calls a user geometry's function for every ray anyway (a BVH of a few leaves
+// culls nothing), and its dispatch and second BVH cost more than the test (smoke example:
+// rays 20% slower with its one ball). More spheres go to Embree's BVH.
+constexpr size_t kMaxLooseSpheres = 4;
+
 struct Accel::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
     std::vector<SphereData> spheres;  // one per shape (unused for meshes); stable storage
+    std::vector<unsigned> loose;      // the spheres tested after Embree's query, by shape index
     std::string error;
 };
 
@@ -149,9 +156,16 @@ Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()
     rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
     m.spheres.resize(scene.shapes.size());
+    size_t nspheres = 0;
+    for (const Shape &s : scene.shapes) nspheres += s.is_sphere();
     for (size_t i = 0; i < scene.shapes.size(); ++i) {
         const Shape &s = scene.shapes[i];
         RTCGeometry g;
+        if (s.is_sphere() && nspheres <= kMaxLooseSpheres) {
+            m.spheres[i] = {s.center, s.radius};
+            m.loose.push_back(unsigned(i));
+            continue;
+        }
         if (s.is_sphere()) {
             m.spheres[i] = {s.center, s.radius};
             g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_USER);
@@ -199,6 +213,18 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
     rtcInitIntersectContext(&ctx);
     rtcIntersect1(impl_->scene, &ctx, &rh);
 #endif
+    if (!impl_->loose.empty()) {
+        // What sphere_intersect would do inside Embree: the float ray, Embree's t range.
+        RTCRay &r = rh.ray;
+        const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
+        for (unsigned i : impl_->loose) {
+            double t;
+            if (!sphere_hit(impl_->spheres[i], o, d, r.tnear, r.tfar, t)) continue;
+            r.tfar = float(t);
+            rh.hit.geomID = i;
+            rh.hit.primID = 0;
+        }
+    }
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     const Shape &s = scene_.shapes[rh.hit.geomID];
     hit.shape = int(rh.hit.geomID);
@@ -249,7 +275,13 @@ bool Accel::occluded(const Ray &ray, double tmax) const {
     rtcInitIntersectContext(&ctx);
     rtcOccluded1(impl_->scene, &ctx, &r);
 #endif
-    return r.tfar == -INFINITY;
+    if (r.tfar == -INFINITY) return true;
+    const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
+    for (unsigned i : impl_->loose) {
+        double t;
+        if (sphere_hit(impl_->spheres[i], o, d, r.tnear, r.tfar, t)) return true;
+    }
+    return false;
 }
 
 int Accel::medium_at(const glm::dvec3 &p) const {

@@ -300,6 +300,36 @@ TEST(Accel, SphereRimHitsSurviveTheEarlyRejections) {
     EXPECT_NE(h.shape, 0);
 }
 
+// A few spheres are tested after Embree's query, more inside it (accel.cpp): either way the
+// nearest hit wins, whatever the shapes' order, and occlusion sees them.
+TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
+    for (int extra : {0, 3}) {  // 3 spheres (after Embree), 6 (Embree's)
+        std::string shapes;
+        for (int i = 0; i < 3; ++i)
+            shapes +=
+                strprintf(R"({"type": "sphere", "center": [0, 0, %d], "radius": 0.3, "material": "m"},)", -i);
+        for (int i = 0; i < extra; ++i)
+            shapes +=
+                strprintf(R"({"type": "sphere", "center": [%d, 3, 0], "radius": 0.3, "material": "m"},)", i);
+        shapes.pop_back();
+        Scene s = parse(R"({"materials": {"m": {"type": "diffuse"}}, "shapes": [)" + shapes +
+                        R"(], "lights": [{"type": "point", "position": [0, 5, 0], "power": 1}]})");
+        Accel accel(s);
+        SurfaceHit h;
+        ASSERT_TRUE(accel.intersect({{0, 0, 2}, {0, 0, -1}}, h)) << extra;
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_NEAR(h.t, 1.7, 1e-6);
+        ASSERT_TRUE(accel.intersect({{0, 0, -4}, {0, 0, 1}}, h));
+        EXPECT_EQ(h.shape, 2);
+        EXPECT_NEAR(h.t, 1.7, 1e-6);
+        ASSERT_TRUE(accel.intersect({{0, 0, -0.5}, {0, 0, 1}}, h));  // between the first two
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_TRUE(accel.occluded({{0, 0, -0.5}, {0, 0, 1}}, 0.3));
+        EXPECT_FALSE(accel.occluded({{0, 0, -0.5}, {0, 0, 1}}, 0.1));
+        EXPECT_FALSE(accel.intersect({{0.5, 0, 2}, {0, 0, -1}}, h));
+    }
+}
+
 TEST(Scene, AreaLightsAreShapesBeforeTheRegion) {
     // Scene version 2: rectangle and sphere lights become Emitter shapes after the file's
     // shapes; delta lights do not; the default medium's region stays the last shape.
