@@ -44,9 +44,10 @@ bool sphere_hit(const SphereData &s, const glm::dvec3 &o, const glm::dvec3 &d, d
     glm::dvec3 oc = o - s.c;
     double a = glm::dot(d, d), b = glm::dot(oc, d);
     const double occ = glm::dot(oc, oc), c = occ - s.r * s.r;
-    // Embree calls a user geometry that is alone in its BVH for every ray (no box test), so
-    // most calls are misses from outside: rejected here without the divisions below, and
-    // only where those surely reject too. Moving away (b > 0): both roots are negative. A
+    // This runs for every ray in scenes of few spheres (Accel::intersect tests them all, and
+    // Embree would call a lone user geometry for every ray too), so most calls are misses
+    // from outside: rejected here without the divisions below, and only where those surely
+    // reject too. Moving away (b > 0): both roots are negative. A
     // line that misses by more than the rounding of |l|^2 below (a few ulps of |oc|^2):
     // the closest-approach test surely finds disc < 0.
     if (c > 0 && tnear >= 0 && (b > 0 || a * c - b * b > 1e-12 * a * occ)) return false;
@@ -133,8 +134,8 @@ glm::dvec3 SurfaceHit::spawn(const glm::dvec3 &dir) const {
 
 // Scenes with at most this many spheres test them after Embree's query instead of inside
 // it: Embree calls a user geometry's function for every ray anyway (a BVH of a few leaves
-// culls nothing), and its dispatch and second BVH cost more than the test (smoke example:
-// rays 20% slower with its one ball). More spheres go to Embree's BVH.
+// culls nothing), so this saves only its dispatch and second BVH (examples/smoke, one ball:
+// photon-shoot 6% less CPU). More spheres go to Embree's BVH, which culls them.
 constexpr size_t kMaxLooseSpheres = 4;
 
 struct Accel::Impl {
