@@ -43,13 +43,21 @@ bool sphere_hit(const SphereData &s, const glm::dvec3 &o, const glm::dvec3 &d, d
                 double &t) {
     glm::dvec3 oc = o - s.c;
     double a = glm::dot(d, d), b = glm::dot(oc, d);
+    const double occ = glm::dot(oc, oc), c = occ - s.r * s.r;
+    // This runs for every ray in scenes of few spheres (Accel::intersect tests them all, and
+    // Embree would call a lone user geometry for every ray too), so most calls are misses
+    // from outside: rejected here without the divisions below, and only where those surely
+    // reject too. Moving away (b > 0): both roots are negative. A
+    // line that misses by more than the rounding of |l|^2 below (a few ulps of |oc|^2):
+    // the closest-approach test surely finds disc < 0.
+    if (c > 0 && tnear >= 0 && (b > 0 || a * c - b * b > 1e-12 * a * occ)) return false;
     // Discriminant via the closest-approach vector (Ray Tracing Gems ch. 7): avoids the
     // cancellation of b^2 - a (|oc|^2 - r^2) for distant spheres.
     glm::dvec3 l = oc - (b / a) * d;
     double disc = a * (s.r * s.r - glm::dot(l, l));
     if (disc < 0) return false;
     double q = -(b + std::copysign(std::sqrt(disc), b));
-    double t0 = q / a, t1 = glm::dot(oc, oc) - s.r * s.r;
+    double t0 = q / a, t1 = c;
     t1 = q != 0 ? t1 / q : t0;
     if (t0 > t1) std::swap(t0, t1);
     if (t0 >= tnear && t0 <= tfar) {
@@ -124,10 +132,17 @@ glm::dvec3 SurfaceHit::spawn(const glm::dvec3 &dir) const {
     return p + (glm::dot(dir, ng) >= 0 ? eps : -eps) * ng;
 }
 
+// Scenes with at most this many spheres test them after Embree's query instead of inside
+// it: Embree calls a user geometry's function for every ray anyway (a BVH of a few leaves
+// culls nothing), so this saves only its dispatch and second BVH (examples/smoke, one ball:
+// photon-shoot 6% less CPU). More spheres go to Embree's BVH, which culls them.
+constexpr size_t kMaxLooseSpheres = 4;
+
 struct Accel::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
     std::vector<SphereData> spheres;  // one per shape (unused for meshes); stable storage
+    std::vector<unsigned> loose;      // the spheres tested after Embree's query, by shape index
     std::string error;
 };
 
@@ -142,9 +157,16 @@ Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()
     rtcSetSceneFlags(m.scene, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
     m.spheres.resize(scene.shapes.size());
+    size_t nspheres = 0;
+    for (const Shape &s : scene.shapes) nspheres += s.is_sphere();
     for (size_t i = 0; i < scene.shapes.size(); ++i) {
         const Shape &s = scene.shapes[i];
         RTCGeometry g;
+        if (s.is_sphere() && nspheres <= kMaxLooseSpheres) {
+            m.spheres[i] = {s.center, s.radius};
+            m.loose.push_back(unsigned(i));
+            continue;
+        }
         if (s.is_sphere()) {
             m.spheres[i] = {s.center, s.radius};
             g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_USER);
@@ -192,6 +214,18 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
     rtcInitIntersectContext(&ctx);
     rtcIntersect1(impl_->scene, &ctx, &rh);
 #endif
+    if (!impl_->loose.empty()) {
+        // What sphere_intersect would do inside Embree: the float ray, Embree's t range.
+        RTCRay &r = rh.ray;
+        const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
+        for (unsigned i : impl_->loose) {
+            double t;
+            if (!sphere_hit(impl_->spheres[i], o, d, r.tnear, r.tfar, t)) continue;
+            r.tfar = float(t);
+            rh.hit.geomID = i;
+            rh.hit.primID = 0;
+        }
+    }
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
     const Shape &s = scene_.shapes[rh.hit.geomID];
     hit.shape = int(rh.hit.geomID);
@@ -242,7 +276,13 @@ bool Accel::occluded(const Ray &ray, double tmax) const {
     rtcInitIntersectContext(&ctx);
     rtcOccluded1(impl_->scene, &ctx, &r);
 #endif
-    return r.tfar == -INFINITY;
+    if (r.tfar == -INFINITY) return true;
+    const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
+    for (unsigned i : impl_->loose) {
+        double t;
+        if (sphere_hit(impl_->spheres[i], o, d, r.tnear, r.tfar, t)) return true;
+    }
+    return false;
 }
 
 int Accel::medium_at(const glm::dvec3 &p) const {

@@ -274,6 +274,62 @@ TEST(Accel, SpheresAreAnalyticInsideAndOut) {
     EXPECT_EQ(h.medium_after(0), kVacuum);
 }
 
+// sphere_hit's early rejections (misses from outside without divisions) must keep every hit:
+// rays passing 2^-20 of the radius inside the rim hit where the quadratic says, 2^-20 outside
+// they miss; the origins and directions are floats, as Embree holds them.
+TEST(Accel, SphereRimHitsSurviveTheEarlyRejections) {
+    Scene s = parse(kScene);
+    Accel accel(s);
+    const double r = 0.5, eps = std::ldexp(1.0, -20);
+    for (int sign : {1, -1}) {
+        const double x_in = sign * r * (1 - eps), x_out = sign * r * (1 + eps);
+        SurfaceHit h;
+        ASSERT_TRUE(accel.intersect({{x_in, 1, 1.75}, {0, 0, -1}}, h)) << sign;
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_NEAR(h.t, 1.75 - std::sqrt(r * r - x_in * x_in), 1e-5);
+        ASSERT_TRUE(accel.intersect({{x_out, 1, 1.75}, {0, 0, -1}}, h));
+        EXPECT_NE(h.shape, 0);  // the region box behind
+        // Sideways from the side: y offsets, the ray along +x.
+        ASSERT_TRUE(accel.intersect({{-1.5, 1 + x_in, 0}, {1, 0, 0}}, h));
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_TRUE(h.front);
+    }
+    // Outside and moving away, just off the surface: no hit on the ball.
+    SurfaceHit h;
+    ASSERT_TRUE(accel.intersect({{0, 1, 0.5 + 1e-5}, {0, 0, 1}}, h));
+    EXPECT_NE(h.shape, 0);
+}
+
+// A few spheres are tested after Embree's query, more inside it (accel.cpp): either way the
+// nearest hit wins, whatever the shapes' order, and occlusion sees them.
+TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
+    for (int extra : {0, 3}) {  // 3 spheres (after Embree), 6 (Embree's)
+        std::string shapes;
+        for (int i = 0; i < 3; ++i)
+            shapes +=
+                strprintf(R"({"type": "sphere", "center": [0, 0, %d], "radius": 0.3, "material": "m"},)", -i);
+        for (int i = 0; i < extra; ++i)
+            shapes +=
+                strprintf(R"({"type": "sphere", "center": [%d, 3, 0], "radius": 0.3, "material": "m"},)", i);
+        shapes.pop_back();
+        Scene s = parse(R"({"materials": {"m": {"type": "diffuse"}}, "shapes": [)" + shapes +
+                        R"(], "lights": [{"type": "point", "position": [0, 5, 0], "power": 1}]})");
+        Accel accel(s);
+        SurfaceHit h;
+        ASSERT_TRUE(accel.intersect({{0, 0, 2}, {0, 0, -1}}, h)) << extra;
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_NEAR(h.t, 1.7, 1e-6);
+        ASSERT_TRUE(accel.intersect({{0, 0, -4}, {0, 0, 1}}, h));
+        EXPECT_EQ(h.shape, 2);
+        EXPECT_NEAR(h.t, 1.7, 1e-6);
+        ASSERT_TRUE(accel.intersect({{0, 0, -0.5}, {0, 0, 1}}, h));  // between the first two
+        EXPECT_EQ(h.shape, 0);
+        EXPECT_TRUE(accel.occluded({{0, 0, -0.5}, {0, 0, 1}}, 0.3));
+        EXPECT_FALSE(accel.occluded({{0, 0, -0.5}, {0, 0, 1}}, 0.1));
+        EXPECT_FALSE(accel.intersect({{0.5, 0, 2}, {0, 0, -1}}, h));
+    }
+}
+
 TEST(Scene, AreaLightsAreShapesBeforeTheRegion) {
     // Scene version 2: rectangle and sphere lights become Emitter shapes after the file's
     // shapes; delta lights do not; the default medium's region stays the last shape.
