@@ -58,6 +58,8 @@ struct DirectionSums {
 
     void add(const glm::dvec3 &dir, double w, bool direct);
     DirectionSums &operator+=(const DirectionSums &o);
+    // += o · q (the E-step's responsibility-weighted sums of a component).
+    void add_scaled(const DirectionSums &o, double q);
 };
 
 struct CellNode {

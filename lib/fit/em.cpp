@@ -23,8 +23,9 @@ constexpr double kLog2Pi = 1.8378770664093453;
 // combined in chunk order, so every sum is the same whatever the number of threads.
 constexpr size_t kChunkCells = 256;
 
-// A component's sums over its cells. The direction sums are apart, so that a fit without lobes
-// touches 104 bytes a pair, not 256 (the dense per-thread arrays stay in cache).
+// A component's sums over its cells. The direction sums (a DirectionSums of responsibility-weighted
+// cell sums, W0 the direct weight) are apart, so that a fit without lobes touches 104 bytes a
+// pair, not 256 (the dense per-thread arrays stay in cache).
 struct Acc {
     double R = 0;
     glm::dvec3 S1{0.0};
@@ -32,34 +33,9 @@ struct Acc {
     glm::dvec3 phi{0.0};
 };
 
-struct DirAcc {
-    glm::dvec3 D{0.0};  // Σ responsibility × w d, and × w d dᵀ: the lobe's moments
-    Sym3 DD;
-    double R0 = 0;  // the same over the direct photons, R0 with the weight
-    glm::dvec3 D0{0.0};
-    Sym3 DD0;
-    void add(const DirectionSums &st, double q) {
-        D += st.D * q;
-        DD += st.DD * q;
-        if (st.W0 > 0) {
-            R0 += st.W0 * q;
-            D0 += st.D0 * q;
-            DD0 += st.DD0 * q;
-        }
-    }
-    DirAcc &operator+=(const DirAcc &o) {
-        D += o.D;
-        DD += o.DD;
-        R0 += o.R0;
-        D0 += o.D0;
-        DD0 += o.DD0;
-        return *this;
-    }
-};
-
 struct ChunkOut {
     std::vector<std::pair<uint32_t, Acc>> acc;
-    std::vector<DirAcc> dir;  // beside acc, with lobes
+    std::vector<DirectionSums> dir;  // beside acc, with lobes
     double F = 0;
     size_t pairs = 0, isolated = 0, evaluated = 0;
 };
@@ -175,7 +151,7 @@ private:
 
 struct Scratch {
     std::vector<Acc> dense;
-    std::vector<DirAcc> dense_dir;  // with lobes
+    std::vector<DirectionSums> dense_dir;  // with lobes
     std::vector<uint8_t> mark;
     std::vector<uint32_t> touched;
     std::vector<double> ell;
@@ -185,7 +161,7 @@ struct Scratch {
             dense.assign(k, Acc());
             mark.assign(k, 0);
         }
-        if (lobes && dense_dir.size() != k) dense_dir.assign(k, DirAcc());
+        if (lobes && dense_dir.size() != k) dense_dir.assign(k, DirectionSums());
         touched.clear();
     }
 };
@@ -255,7 +231,7 @@ void reseed(Mixture &mix, double W_tot, std::vector<uint32_t> dead, IterationSta
 // cells, and their term into the bound F at the incoming parameters. blended[s]: component s
 // got a pseudo-cell. Returns the pseudo-cells' weight.
 double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::vector<Acc> &acc,
-                 std::vector<DirAcc> &dir, double &F, std::vector<uint8_t> &blended) {
+                 std::vector<DirectionSums> &dir, double &F, std::vector<uint8_t> &blended) {
     double added = 0;
     blended.assign(acc.size(), 0);
     for (size_t s = 0; s < std::min(acc.size(), p.c.size()); ++s) {
@@ -276,9 +252,9 @@ double add_prior(const Mixture &mix, const TemporalPrior &p, double W_tot, std::
         a.S2 += (q.cov + Sym3::outer(d)) * r0;
         added += r0;
         if (dir.empty()) continue;
-        DirAcc &b = dir[s];
+        DirectionSums &b = dir[s];
         const double r_dir = r0 * q.direct, r_sca = r0 - r_dir;
-        b.R0 += r_dir;
+        b.W0 += r_dir;
         b.D0 += lobe_resultant(q.direct_lobe) * r_dir;
         b.DD0 += lobe_second_moment(q.direct_lobe) * r_dir;
         b.D += lobe_resultant(q.direct_lobe) * r_dir + lobe_resultant(q.lobe) * r_sca;
@@ -521,7 +497,7 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             a.S2.yz += q * M.yz + u.y * d.z;
             a.S2.zz += q * M.zz + u.z * d.z;
             a.phi += phi * q;
-            if (kLobes) sc.dense_dir[g].add(*dirs, q);
+            if (kLobes) sc.dense_dir[g].add_scaled(*dirs, q);
             ++pairs;
         }
     }
@@ -535,13 +511,13 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         sc.mark[s] = 0;
         if (!kLobes) continue;
         o.dir.push_back(sc.dense_dir[s]);
-        sc.dense_dir[s] = DirAcc();
+        sc.dense_dir[s] = DirectionSums();
     }
 }
 
 // Chunk results in chunk order: the iteration's statistics and the dense per-component sums.
 IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> &acc,
-                             std::vector<DirAcc> &dir) {
+                             std::vector<DirectionSums> &dir) {
     IterationStats st;
     for (const ChunkOut &o : out) {
         st.F += o.F;
@@ -564,7 +540,7 @@ IterationStats reduce_chunks(const std::vector<ChunkOut> &out, std::vector<Acc> 
 // M-step: new parameters from the sums (the temporal prior's pseudo-cells added to them first); components without support die (and may be
 // re-seeded).
 void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix, std::vector<Acc> &acc,
-            std::vector<DirAcc> &dir, double inv_paths, const EmOptions &opt, IterationStats &st) {
+            std::vector<DirectionSums> &dir, double inv_paths, const EmOptions &opt, IterationStats &st) {
     const size_t K = mix.c.size();
     double W_tot = 0;
     for (int32_t i : cut) W_tot += std::max(tree.node(i).s.W, 0.0);
@@ -601,7 +577,7 @@ void m_step(const CellTree &tree, const std::vector<int32_t> &cut, Mixture &mix,
         g.weight = a.R / W_norm;
         g.power = flux[s];
         if (!dir.empty())
-            lobes_from_sums(a.R, dir[s].D, dir[s].DD, dir[s].R0, dir[s].D0, dir[s].DD0, g.lobe, g.direct_lobe,
+            lobes_from_sums(a.R, dir[s].D, dir[s].DD, dir[s].W0, dir[s].D0, dir[s].DD0, g.lobe, g.direct_lobe,
                             g.direct);
         else
             g.lobe = g.direct_lobe = Lobe(), g.direct = 0;  // isotropic: what the file says
@@ -626,7 +602,7 @@ IterationStats em_iteration(const CellTree &tree, const std::vector<int32_t> &cu
             e_step_chunk<false>(tree, cut, mix, window, begin, end, sc, out[ch]);
     });
     std::vector<Acc> acc(mix.c.size());
-    std::vector<DirAcc> dir(lobes ? mix.c.size() : 0);
+    std::vector<DirectionSums> dir(lobes ? mix.c.size() : 0);
     IterationStats st = reduce_chunks(out, acc, dir);
     m_step(tree, cut, mix, acc, dir, inv_paths, opt, st);
     return st;
