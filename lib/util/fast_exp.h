@@ -45,7 +45,7 @@ inline double exp_nonpositive(double x) {
     const double r = (xc - k * kLn2Hi) - k * kLn2Lo;
     int64_t n;  // k as an integer: the low mantissa bits of t
     std::memcpy(&n, &t, sizeof n);
-    n -= int64_t(0x18000000000000);
+    n -= int64_t(0x4338000000000000);  // the bits of kShift
     const double r2 = r * r;
     const double q = r + r2 * (0.5 + r * (1.0 / 6) + r2 * (1.0 / 24 + r * (1.0 / 120)));  // e^r − 1
     const int64_t e = ((n >> 6) + 1023) << 52;  // n >> 6 rounds towards -inf: m
