@@ -371,6 +371,86 @@ TEST(GridRender, BeamsAnswerARunOfPiecesAsPieceByPiece) {
     EXPECT_LT(walks * 3, queries);
 }
 
+// The LOD tree answers a run of pieces in one traversal (LodTree::add_pieces). With every leaf
+// accepted (no solid-angle or throughput criterion) it is the per-piece default up to rounding;
+// with them, its cut is chosen along the run rather than per piece, so it stays within the LOD
+// error of brute force, and it visits far fewer nodes.
+TEST(GridRender, LodAnswersARunOfPiecesAsPieceByPiece) {
+    const std::string file = grid_file("wavy5.vdb", 32, [](const glm::dvec3 &p) {
+        return float(1.6 + std::sin(4 * p.x + 1) * std::cos(3 * p.y) + 0.5 * std::sin(5 * p.z));
+    });
+    const Scene scene =
+        box_scene(grid_medium(file, R"("sigma_s": [1.0, 0.8, 0.5], "sigma_a": [0.1, 0.2, 0.4])"));
+    const Medium &m = scene.media[0];
+    Rng rng(11, 0);
+    Gmm gmm;
+    for (int i = 0; i < 600; ++i) {
+        Gaussian g;
+        double u1, u2;
+        rng.uniform2(u1, u2);
+        const double u3 = rng.uniform();
+        g.mean = glm::dvec3(1.6 * u1 - 0.8, 1.6 * u2 - 0.8, 1.6 * u3 - 0.8);
+        const double r = 0.01 + 0.03 * rng.uniform();
+        g.cov = Sym3{r * r, 0.3 * r * r, 0.0, r * r, 0.0, 2 * r * r};
+        g.power = {1.0, 0.7, 0.4};
+        g.weight = 1.0 / 600;
+        gmm.components.push_back(g);
+    }
+    const GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
+    LodOptions all_leaves;
+    all_leaves.tau_t = 0;
+    LodOptions lod_opt;  // solid angle of a pixel of a 320-wide view of the box
+    lod_opt.pixel_solid_angle = std::pow(0.9 / 320, 2);
+    const LodTree exact(tree, all_leaves), lod(tree, lod_opt);
+    const BruteForceGmm brute(gmm.components);
+    double worst_exact = 0, worst_lod = 0;
+    glm::dvec3 sum_lod(0.0), sum_brute(0.0);
+    uint64_t walks = 0, queries = 0;
+    for (int i = 0; i < 200; ++i) {
+        double u1, u2;
+        rng.uniform2(u1, u2);
+        MediumSegment ray;
+        ray.o = glm::dvec3(-0.8, 1.2 * u1 - 0.7, 1.2 * u2 - 0.6);
+        ray.d = glm::normalize(glm::dvec3(1, 0.2 - 0.4 * u2, 0.3 * u1 - 0.15));
+        ray.g = m.g;
+        ray.distance = 2.0;
+        std::vector<MediumPiece> pieces;
+        const glm::dvec3 k = m.sigma_t();
+        m.grid->pieces(ray.o, ray.d, 0.0, 1.7, [&](double t0, double t1, double rho) {
+            pieces.push_back({t0, t1, k * rho, glm::exp(-k * (rho * (t1 - t0)))});
+        });
+        ASSERT_GT(pieces.size(), 5u);
+        const glm::dvec3 th0(0.7, 0.8, 0.9);
+        glm::dvec3 th[4] = {th0, th0, th0, th0},
+                   out[4] = {glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0), glm::dvec3(0.0)};
+        EstimatorStats st[4];
+        const uint64_t n0 = exact.add_pieces(ray, pieces, th[0], out[0], st[0]);
+        const uint64_t n1 = exact.VolumeEstimator::add_pieces(ray, pieces, th[1], out[1], st[1]);
+        lod.add_pieces(ray, pieces, th[2], out[2], st[2]);
+        brute.add_pieces(ray, pieces, th[3], out[3], st[3]);
+        EXPECT_EQ(n0, n1);
+        EXPECT_EQ(th[0], th[1]);
+        EXPECT_EQ(th[2], th[1]);
+        for (int c = 0; c < 3; ++c) {
+            worst_exact =
+                std::max(worst_exact, std::fabs(out[0][c] - out[1][c]) / std::max(1e-300, out[1][c]));
+            worst_lod = std::max(worst_lod, std::fabs(out[2][c] - out[3][c]) / std::max(1e-300, out[3][c]));
+        }
+        sum_lod += out[2];
+        sum_brute += out[3];
+        walks += st[0].nodes;
+        queries += st[1].nodes;
+    }
+    std::printf("LOD run of pieces: exact worst %.3g, LOD worst %.3g, sums %.4g / %.4g; nodes %llu vs %llu\n",
+                worst_exact, worst_lod, sum_lod.x, sum_brute.x, (unsigned long long)walks,
+                (unsigned long long)queries);
+    EXPECT_GT(sum_brute.x, 0);
+    EXPECT_LT(worst_exact, 1e-9);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum_lod[c] / sum_brute[c], 1.0, 0.02) << c;
+    EXPECT_LT(worst_lod, 0.05);
+    EXPECT_LT(walks * 3, queries);
+}
+
 TEST(GridRender, PiecewiseEyeRayIntegralIsCloseToFineQuadrature) {
     // Measured: -3.6e-3..-5.7e-3 with the default 2 cells a piece (21 pieces), -1.0e-3..-1.5e-3
     // with 1 (41): second order in the piece length, as piecewise-constant extinction with exact

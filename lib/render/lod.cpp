@@ -19,11 +19,17 @@ PreparedGaussian prepare_gaussian(const Gaussian &g, size_t index) {
     return p;
 }
 
+namespace {
+// The phase toward the eye, averaged over the Gaussian's lobes. Isotropic media skip the lobe
+// altogether, so their renders stay what they were.
+double gaussian_phase(const PreparedGaussian &g, const MediumSegment &s) {
+    return s.g == 0 ? kIsotropicPhase : lobes_phase(s.g, g.direct, g.direct_lobe, g.lobe, -s.d);
+}
+}  // namespace
+
 glm::dvec3 gaussian_segment_radiance(const PreparedGaussian &g, const MediumSegment &s) {
     RayQuadratic q = ray_quadratic(g.rg, s.o, s.d);
-    // Isotropic media skip the lobe altogether, so their renders stay what they were.
-    const double f = s.g == 0 ? kIsotropicPhase : lobes_phase(s.g, g.direct, g.direct_lobe, g.lobe, -s.d);
-    return f * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
+    return gaussian_phase(g, s) * g.power * segment_integral_rgb(g.rg, q, s.sigma_t, 0.0, s.length);
 }
 
 BruteForceGmm::BruteForceGmm(const std::vector<Gaussian> &components, std::string name)
@@ -37,6 +43,33 @@ glm::dvec3 BruteForceGmm::radiance(const MediumSegment &s, EstimatorStats &stats
     for (const auto &g : g_) l += gaussian_segment_radiance(g, s);
     stats.integrals += g_.size();
     return l;
+}
+
+inline bool LodTree::box_span(const Node &n, const float o[3], const float inv[3], float end, float &tn,
+                              float &tf) const {
+    tn = 0.f;
+    tf = end;
+    if (!opt_.use_boxes) return true;
+    // Slab test in float with precomputed reciprocals; an axis-parallel ray gives +-inf
+    // slabs, and 0 * inf (origin on a slab plane) is a NaN that the comparisons ignore.
+    for (int k = 0; k < 3; ++k) {
+        const float a = (n.lo[k] - o[k]) * inv[k], b = (n.hi[k] - o[k]) * inv[k];
+        tn = std::max(tn, std::min(a, b));
+        tf = std::min(tf, std::max(a, b));
+    }
+    // Float rounding of the slabs must not cull a box the ray grazes: a relative tolerance
+    // keeps the test conservative.
+    return !(tn > tf * (1 + 1e-6f) + 1e-6f);
+}
+
+// Criteria 1 and 2 (docs/method.md §11.3): a leaf, or a node that looks smaller than
+// kappa pixels from `distance` (the eye's distance to its box entry). Criterion 3, the
+// throughput there, is the caller's.
+bool LodTree::accept(const Node &n, double distance, double min_solid) const {
+    if (n.left == kNoNode) return true;
+    if (!(min_solid > 0)) return false;
+    const double r2 = double(n.radius2);
+    return M_PI * r2 < min_solid * std::max(distance * distance, r2);
 }
 
 LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
@@ -79,40 +112,17 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
     double t_tau = std::numeric_limits<double>::infinity();
     if (opt_.tau_t > 0 && sigma_min > 0) t_tau = std::log(s.throughput / opt_.tau_t) / sigma_min;
     if (opt_.tau_t > 0 && !(s.throughput >= opt_.tau_t)) t_tau = -1;  // already attenuated
-    // Slab test in float with precomputed reciprocals; an axis-parallel ray gives +-inf
-    // slabs, and 0 * inf (origin on a slab plane) is a NaN that the comparisons ignore.
-    const float ox = float(s.o.x), oy = float(s.o.y), oz = float(s.o.z);
-    const float ix = float(1.0 / s.d.x), iy = float(1.0 / s.d.y), iz = float(1.0 / s.d.z);
+    const float o[3] = {float(s.o.x), float(s.o.y), float(s.o.z)};
+    const float inv[3] = {float(1.0 / s.d.x), float(1.0 / s.d.y), float(1.0 / s.d.z)};
     const float seg_end = float(std::min(s.length, 3e38));
     while (!stack.empty()) {
         const uint32_t id = stack.back();
         stack.pop_back();
         const Node &n = nodes_[id];
         ++stats.nodes;
-        float tn = 0.f;
-        if (opt_.use_boxes) {
-            float tf = seg_end;
-            float a = (n.lo[0] - ox) * ix, b = (n.hi[0] - ox) * ix;
-            tn = std::max(tn, std::min(a, b));
-            tf = std::min(tf, std::max(a, b));
-            a = (n.lo[1] - oy) * iy, b = (n.hi[1] - oy) * iy;
-            tn = std::max(tn, std::min(a, b));
-            tf = std::min(tf, std::max(a, b));
-            a = (n.lo[2] - oz) * iz, b = (n.hi[2] - oz) * iz;
-            tn = std::max(tn, std::min(a, b));
-            tf = std::min(tf, std::max(a, b));
-            // Float rounding of the slabs must not cull a box the ray grazes: a relative
-            // tolerance keeps the test conservative.
-            if (tn > tf * (1 + 1e-6f) + 1e-6f) continue;
-        }
-        bool accept = n.left == kNoNode;
-        if (!accept && min_solid > 0) {
-            double dist = s.distance + double(tn);
-            double r2 = double(n.radius2);
-            accept = M_PI * r2 < min_solid * std::max(dist * dist, r2);
-        }
-        if (!accept) accept = double(tn) > t_tau;
-        if (accept) {
+        float tn, tf;
+        if (!box_span(n, o, inv, seg_end, tn, tf)) continue;
+        if (accept(n, s.distance + double(tn), min_solid) || double(tn) > t_tau) {
             l += gaussian_segment_radiance(gauss_[id], s);
             ++stats.integrals;
         } else {
@@ -121,6 +131,72 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
         }
     }
     return l;
+}
+
+uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
+                             glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const {
+    // The throughput at each piece's start; pieces after it drops to 0 are not queried.
+    // Criterion 3 in log form, per piece: log(throughput at its start / tau_t) and its least
+    // extinction, so that a node's test costs no exp.
+    thread_local std::vector<glm::dvec3> before;  // reused: no heap allocation per eye ray
+    thread_local std::vector<double> log_margin, sigma_min;
+    before.resize(pieces.size());
+    log_margin.resize(pieces.size());
+    sigma_min.resize(pieces.size());
+    size_t n = 0;
+    for (size_t j = 0; j < pieces.size(); ++j) {
+        before[j] = throughput;
+        if (max_channel(throughput) > 0) n = j + 1;
+        const glm::dvec3 &k = pieces[j].sigma_t;
+        log_margin[j] = opt_.tau_t > 0 ? std::log(max_channel(throughput) / opt_.tau_t)
+                                       : std::numeric_limits<double>::infinity();
+        sigma_min[j] = std::min(k.x, std::min(k.y, k.z));
+        throughput *= pieces[j].transmittance;
+    }
+    if (n == 0 || nodes_.empty()) return n;
+    const auto first_after = [&](double t) {  // the first piece ending after t
+        return size_t(std::upper_bound(pieces.begin(), pieces.begin() + long(n), t,
+                                       [](double v, const MediumPiece &p) { return v < p.t1; }) -
+                      pieces.begin());
+    };
+    const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
+    const float o[3] = {float(ray.o.x), float(ray.o.y), float(ray.o.z)};
+    const float inv[3] = {float(1.0 / ray.d.x), float(1.0 / ray.d.y), float(1.0 / ray.d.z)};
+    const float end = float(pieces[n - 1].t1);
+    thread_local std::vector<uint32_t> stack;
+    stack.clear();
+    stack.push_back(uint32_t(nodes_.size() - 1));
+    while (!stack.empty()) {
+        const uint32_t id = stack.back();
+        stack.pop_back();
+        const Node &node = nodes_[id];
+        ++stats.nodes;
+        float tn, tf;
+        if (!box_span(node, o, inv, end, tn, tf)) continue;
+        const size_t j0 = first_after(double(tn));
+        if (j0 == n) continue;  // past the last piece queried
+        // Criterion 3 at the box entry: throughput there below tau_t.
+        if (!accept(node, ray.distance + double(tn), min_solid) &&
+            !(sigma_min[j0] * std::max(0.0, double(tn) - pieces[j0].t0) > log_margin[j0])) {
+            stack.push_back(node.right);
+            stack.push_back(node.left);
+            continue;
+        }
+        // The pieces the box spans (with the slab test's tolerance), each a closed form; the
+        // ray's quadratic is the Gaussian's once, moved to each piece's start (tc shifts).
+        const PreparedGaussian &g = gauss_[id];
+        const RayQuadratic q = ray_quadratic(g.rg, ray.o, ray.d);
+        const glm::dvec3 fc = gaussian_phase(g, ray) * g.power;
+        const double t_exit = double(tf) * (1 + 1e-6) + 1e-6;
+        for (size_t j = j0; j < n && pieces[j].t0 <= t_exit; ++j) {
+            const MediumPiece &p = pieces[j];
+            RayQuadratic qj = q;
+            qj.tc -= p.t0;
+            out += before[j] * fc * segment_integral_rgb(g.rg, qj, p.sigma_t, 0.0, p.t1 - p.t0);
+            ++stats.integrals;
+        }
+    }
+    return n;
 }
 
 }  // namespace vp

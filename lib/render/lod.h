@@ -51,6 +51,12 @@ class LodTree : public VolumeEstimator {
 public:
     LodTree(const GmmTree &tree, const LodOptions &opt);
     glm::dvec3 radiance(const MediumSegment &s, EstimatorStats &stats) const override;
+    // A grid's run of pieces in one traversal: the cut is chosen once along the whole run (box
+    // entry, distance and throughput there, as radiance() does for one segment), and each
+    // accepted node is integrated over the pieces its box spans. Per piece, the default would
+    // walk the tree's top again for every piece, a lattice cell or two long.
+    uint64_t add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
+                        glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const override;
     std::string name() const override { return "gmm-tree-lod"; }
     const LodOptions &options() const { return opt_; }
 
@@ -61,6 +67,10 @@ private:
         float radius2 = 0;   // squared size of the node's detail, for the solid-angle test
         uint32_t left = kNoNode, right = kNoNode;
     };
+    // The ray's entry tn (and exit tf) through node n's box, clipped to [0, end]; false when it
+    // misses. Without boxes (use_boxes off) every node spans [0, end].
+    bool box_span(const Node &n, const float o[3], const float inv[3], float end, float &tn, float &tf) const;
+    bool accept(const Node &n, double distance, double min_solid) const;
     std::vector<Node> nodes_;
     std::vector<PreparedGaussian> gauss_;
     LodOptions opt_;

@@ -42,6 +42,19 @@ struct MediumPiece {
     glm::dvec3 transmittance;  // across the piece
 };
 
+// Piece p of a run along ray, as the segment a per-piece query sees, with the throughput
+// before it.
+inline MediumSegment piece_segment(const MediumSegment &ray, const MediumPiece &p,
+                                   const glm::dvec3 &throughput) {
+    MediumSegment s = ray;
+    s.o = p.t0 == 0 ? ray.o : ray.o + p.t0 * ray.d;
+    s.length = p.t1 - p.t0;
+    s.sigma_t = p.sigma_t;
+    s.distance = ray.distance + p.t0;
+    s.throughput = max_channel(throughput);
+    return s;
+}
+
 class VolumeEstimator {
 public:
     virtual ~VolumeEstimator() = default;
@@ -58,13 +71,7 @@ public:
         uint64_t n = 0;
         for (const MediumPiece &p : pieces) {
             if (max_channel(throughput) > 0) {
-                MediumSegment s = ray;
-                s.o = p.t0 == 0 ? ray.o : ray.o + p.t0 * ray.d;
-                s.length = p.t1 - p.t0;
-                s.sigma_t = p.sigma_t;
-                s.distance = ray.distance + p.t0;
-                s.throughput = max_channel(throughput);
-                out += throughput * radiance(s, stats);
+                out += throughput * radiance(piece_segment(ray, p, throughput), stats);
                 ++n;
             }
             throughput *= p.transmittance;
