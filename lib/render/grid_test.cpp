@@ -321,15 +321,36 @@ TEST(GridRender, BeamsAgreeWithTheBreInAVaryingChromaticGrid) {
     }
 }
 
+// A chromatic grid of varying density in the box.
+Scene wavy_scene(const char *name) {
+    const std::string file = grid_file(name, 32, [](const glm::dvec3 &p) {
+        return float(1.6 + std::sin(4 * p.x + 1) * std::cos(3 * p.y) + 0.5 * std::sin(5 * p.z));
+    });
+    return box_scene(grid_medium(file, R"("sigma_s": [1.0, 0.8, 0.5], "sigma_a": [0.1, 0.2, 0.4])"));
+}
+
+// A random eye ray across the box and its run of pieces in medium m, as gmm-render hands them
+// to an estimator.
+MediumSegment wavy_ray(const Medium &m, Rng &rng, std::vector<MediumPiece> &pieces) {
+    double u1, u2;
+    rng.uniform2(u1, u2);
+    MediumSegment ray;
+    ray.o = glm::dvec3(-0.8, 1.2 * u1 - 0.7, 1.2 * u2 - 0.6);
+    ray.d = glm::normalize(glm::dvec3(1, 0.2 - 0.4 * u2, 0.3 * u1 - 0.15));
+    ray.g = m.g;
+    pieces.clear();
+    const glm::dvec3 k = m.sigma_t();
+    m.grid->pieces(ray.o, ray.d, 0.0, 1.7, [&](double t0, double t1, double rho) {
+        pieces.push_back({t0, t1, k * rho, glm::exp(-k * (rho * (t1 - t0)))});
+    });
+    return ray;
+}
+
 // gmm-render hands a grid medium to the estimator as a run of pieces: photon beams answer it
 // with one BVH walk (PhotonBeams::add_pieces), which must equal the per-piece queries of the
 // default (VolumeEstimator::add_pieces) up to rounding, on rays through a varying grid.
 TEST(GridRender, BeamsAnswerARunOfPiecesAsPieceByPiece) {
-    const std::string file = grid_file("wavy4.vdb", 32, [](const glm::dvec3 &p) {
-        return float(1.6 + std::sin(4 * p.x + 1) * std::cos(3 * p.y) + 0.5 * std::sin(5 * p.z));
-    });
-    const Scene scene =
-        box_scene(grid_medium(file, R"("sigma_s": [1.0, 0.8, 0.5], "sigma_a": [0.1, 0.2, 0.4])"));
+    const Scene scene = wavy_scene("wavy4.vdb");
     const Medium &m = scene.media[0];
     const Shot shot = shoot_with_beams(scene, 3000);
     BeamOptions opt;
@@ -339,17 +360,8 @@ TEST(GridRender, BeamsAnswerARunOfPiecesAsPieceByPiece) {
     double worst = 0, total = 0;
     uint64_t walks = 0, queries = 0;
     for (int i = 0; i < 200; ++i) {
-        double u1, u2;
-        rng.uniform2(u1, u2);
-        MediumSegment ray;
-        ray.o = glm::dvec3(-0.8, 1.2 * u1 - 0.7, 1.2 * u2 - 0.6);
-        ray.d = glm::normalize(glm::dvec3(1, 0.2 - 0.4 * u2, 0.3 * u1 - 0.15));
-        ray.g = m.g;
         std::vector<MediumPiece> pieces;
-        const glm::dvec3 k = m.sigma_t();
-        m.grid->pieces(ray.o, ray.d, 0.0, 1.7, [&](double t0, double t1, double rho) {
-            pieces.push_back({t0, t1, k * rho, glm::exp(-k * (rho * (t1 - t0)))});
-        });
+        const MediumSegment ray = wavy_ray(m, rng, pieces);
         ASSERT_GT(pieces.size(), 5u);
         glm::dvec3 th1(0.7, 0.8, 0.9), th2 = th1, out1(0.0), out2(0.0);
         EstimatorStats s1, s2;
@@ -376,11 +388,7 @@ TEST(GridRender, BeamsAnswerARunOfPiecesAsPieceByPiece) {
 // with them, its cut is chosen along the run rather than per piece, so it stays within the LOD
 // error of brute force, and it visits far fewer nodes.
 TEST(GridRender, LodAnswersARunOfPiecesAsPieceByPiece) {
-    const std::string file = grid_file("wavy5.vdb", 32, [](const glm::dvec3 &p) {
-        return float(1.6 + std::sin(4 * p.x + 1) * std::cos(3 * p.y) + 0.5 * std::sin(5 * p.z));
-    });
-    const Scene scene =
-        box_scene(grid_medium(file, R"("sigma_s": [1.0, 0.8, 0.5], "sigma_a": [0.1, 0.2, 0.4])"));
+    const Scene scene = wavy_scene("wavy5.vdb");
     const Medium &m = scene.media[0];
     Rng rng(11, 0);
     Gmm gmm;
@@ -407,18 +415,9 @@ TEST(GridRender, LodAnswersARunOfPiecesAsPieceByPiece) {
     glm::dvec3 sum_lod(0.0), sum_brute(0.0);
     uint64_t walks = 0, queries = 0;
     for (int i = 0; i < 200; ++i) {
-        double u1, u2;
-        rng.uniform2(u1, u2);
-        MediumSegment ray;
-        ray.o = glm::dvec3(-0.8, 1.2 * u1 - 0.7, 1.2 * u2 - 0.6);
-        ray.d = glm::normalize(glm::dvec3(1, 0.2 - 0.4 * u2, 0.3 * u1 - 0.15));
-        ray.g = m.g;
-        ray.distance = 2.0;
         std::vector<MediumPiece> pieces;
-        const glm::dvec3 k = m.sigma_t();
-        m.grid->pieces(ray.o, ray.d, 0.0, 1.7, [&](double t0, double t1, double rho) {
-            pieces.push_back({t0, t1, k * rho, glm::exp(-k * (rho * (t1 - t0)))});
-        });
+        MediumSegment ray = wavy_ray(m, rng, pieces);
+        ray.distance = 2.0;
         ASSERT_GT(pieces.size(), 5u);
         const glm::dvec3 th0(0.7, 0.8, 0.9);
         glm::dvec3 th[4] = {th0, th0, th0, th0},
