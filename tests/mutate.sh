@@ -54,23 +54,7 @@ for m in tests/mutations/*.mut; do
     desc=$(grep -m1 '^#' "$m" | sed 's/^#[[:space:]]*//')
     file=$(field file "$m"); unit=$(field unit "$m"); cli=$(field cli "$m")
     [ -n "$unit" ] || unit='*'
-    if ! /usr/bin/python3 - "$TREE/$file" "$m" <<'EOF'; then
-import sys
-path, mut = sys.argv[1], sys.argv[2]
-src = open(path).read()
-pairs, cur = [], None
-for line in open(mut).read().splitlines():
-    if line.startswith("- "): cur = line[2:]
-    elif line.startswith("+ ") or line == "+":
-        if cur is None: sys.exit("'+' without '-'")
-        pairs.append((cur.replace("\\n", "\n"), line[2:].replace("\\n", "\n"))); cur = None
-if not pairs: sys.exit("no -/+ pair")
-for old, new in pairs:
-    n = src.count(old)
-    if n != 1: sys.exit(f"'{old}' occurs {n} times in {path}")
-    src = src.replace(old, new)
-open(path, "w").write(src)
-EOF
+    if ! /usr/bin/python3 "$ROOT/tests/mutation_apply.py" "$TREE/$file" "$m"; then
         echo "INVALID  $name: does not apply ($desc)"; invalid=$((invalid+1)); continue
     fi
     log=$WORK/$name.log
