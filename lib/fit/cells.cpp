@@ -238,7 +238,7 @@ void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
         const int32_t at = leaf_of(p.pos);
         CellNode &leaf = nodes_[size_t(at)];
         leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi));
-        if (!dirs_.empty()) dirs_[size_t(at)].add(glm::dvec3(p.dir), p.w, p.direct);
+        if (opt_.directions) dirs_[size_t(at)].add(glm::dvec3(p.dir), p.w, p.direct);
         leaf.lo = glm::min(leaf.lo, p.pos);
         leaf.hi = glm::max(leaf.hi, p.pos);
     }

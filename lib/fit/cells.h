@@ -98,7 +98,7 @@ public:
     const std::vector<CellNode> &nodes() const { return nodes_; }
     const CellNode &node(int32_t i) const { return nodes_[size_t(i)]; }
     const CellNode &root() const { return nodes_.front(); }
-    bool has_directions() const { return !dirs_.empty() || nodes_.empty(); }
+    bool has_directions() const { return opt_.directions; }
     const DirectionSums &directions(int32_t i) const { return dirs_[size_t(i)]; }
     bool empty() const { return nodes_.empty() || nodes_.front().s.W <= 0; }
     int32_t leaf_of(const glm::vec3 &x) const;

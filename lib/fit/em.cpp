@@ -449,11 +449,9 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         // Cut cells are scattered over the node array: fetch ahead.
         if (i + 4 < end) {
             const char *ahead = reinterpret_cast<const char *>(&tree.node(cut[i + 4]));
-            __builtin_prefetch(ahead);
-            __builtin_prefetch(ahead + 64);
-            __builtin_prefetch(ahead + 128);
-            __builtin_prefetch(ahead + 192);
-            __builtin_prefetch(ahead + 256);  // bounds and links, for the candidate walker
+            // Every line of the node: statistics, and bounds and links for the walker.
+            for (size_t b = 0; b < sizeof(CellNode); b += 64) __builtin_prefetch(ahead + b);
+            __builtin_prefetch(ahead + sizeof(CellNode) - 1);
         }
         const CellStats &st = tree.node(cut[i]).s;
         if (!(st.W > 0)) continue;

@@ -219,15 +219,9 @@ glm::dvec3 PhotonBeams::radiance(const MediumSegment &s, EstimatorStats &stats) 
 // nodes tens of times.
 uint64_t PhotonBeams::add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
                                  glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const {
-    // The throughput at each piece's start; pieces after it drops to 0 are not queried.
+    // Pieces after the throughput drops to 0 are not queried.
     thread_local std::vector<glm::dvec3> before;  // reused: no heap allocation per eye ray
-    before.resize(pieces.size());
-    size_t n = 0;
-    for (size_t j = 0; j < pieces.size(); ++j) {
-        before[j] = throughput;
-        if (max_channel(throughput) > 0) n = j + 1;
-        throughput *= pieces[j].transmittance;
-    }
+    const size_t n = throughputs_before(pieces, throughput, before);
     if (n == 0) return 0;
     gather(
         ray.o, ray.d, pieces[n - 1].t1, ray.g,

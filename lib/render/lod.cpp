@@ -135,25 +135,21 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
 
 uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumPiece> &pieces,
                              glm::dvec3 &throughput, glm::dvec3 &out, EstimatorStats &stats) const {
-    // The throughput at each piece's start; pieces after it drops to 0 are not queried.
+    // Pieces after the throughput drops to 0 are not queried.
+    thread_local std::vector<glm::dvec3> before;  // reused: no heap allocation per eye ray
+    const size_t n = throughputs_before(pieces, throughput, before);
+    if (n == 0 || nodes_.empty()) return n;
     // Criterion 3 in log form, per piece: log(throughput at its start / tau_t) and its least
     // extinction, so that a node's test costs no exp.
-    thread_local std::vector<glm::dvec3> before;  // reused: no heap allocation per eye ray
     thread_local std::vector<double> log_margin, sigma_min;
-    before.resize(pieces.size());
-    log_margin.resize(pieces.size());
-    sigma_min.resize(pieces.size());
-    size_t n = 0;
-    for (size_t j = 0; j < pieces.size(); ++j) {
-        before[j] = throughput;
-        if (max_channel(throughput) > 0) n = j + 1;
+    log_margin.resize(n);
+    sigma_min.resize(n);
+    for (size_t j = 0; j < n; ++j) {
         const glm::dvec3 &k = pieces[j].sigma_t;
-        log_margin[j] = opt_.tau_t > 0 ? std::log(max_channel(throughput) / opt_.tau_t)
+        log_margin[j] = opt_.tau_t > 0 ? std::log(max_channel(before[j]) / opt_.tau_t)
                                        : std::numeric_limits<double>::infinity();
         sigma_min[j] = std::min(k.x, std::min(k.y, k.z));
-        throughput *= pieces[j].transmittance;
     }
-    if (n == 0 || nodes_.empty()) return n;
     const auto first_after = [&](double t) {  // the first piece ending after t
         return size_t(std::upper_bound(pieces.begin(), pieces.begin() + long(n), t,
                                        [](double v, const MediumPiece &p) { return v < p.t1; }) -

@@ -42,17 +42,19 @@ struct MediumPiece {
     glm::dvec3 transmittance;  // across the piece
 };
 
-// Piece p of a run along ray, as the segment a per-piece query sees, with the throughput
-// before it.
-inline MediumSegment piece_segment(const MediumSegment &ray, const MediumPiece &p,
-                                   const glm::dvec3 &throughput) {
-    MediumSegment s = ray;
-    s.o = p.t0 == 0 ? ray.o : ray.o + p.t0 * ray.d;
-    s.length = p.t1 - p.t0;
-    s.sigma_t = p.sigma_t;
-    s.distance = ray.distance + p.t0;
-    s.throughput = max_channel(throughput);
-    return s;
+// For an estimator that answers a run of pieces at once: the throughput at each piece's start
+// into `before` (a per-thread buffer of the caller's), throughput carried across the whole
+// run. Returns how many pieces come before it drops to 0, the ones worth a query.
+inline size_t throughputs_before(const std::vector<MediumPiece> &pieces, glm::dvec3 &throughput,
+                                 std::vector<glm::dvec3> &before) {
+    before.resize(pieces.size());
+    size_t n = 0;
+    for (size_t j = 0; j < pieces.size(); ++j) {
+        before[j] = throughput;
+        if (max_channel(throughput) > 0) n = j + 1;
+        throughput *= pieces[j].transmittance;
+    }
+    return n;
 }
 
 class VolumeEstimator {
@@ -71,7 +73,13 @@ public:
         uint64_t n = 0;
         for (const MediumPiece &p : pieces) {
             if (max_channel(throughput) > 0) {
-                out += throughput * radiance(piece_segment(ray, p, throughput), stats);
+                MediumSegment s = ray;
+                s.o = p.t0 == 0 ? ray.o : ray.o + p.t0 * ray.d;
+                s.length = p.t1 - p.t0;
+                s.sigma_t = p.sigma_t;
+                s.distance = ray.distance + p.t0;
+                s.throughput = max_channel(throughput);
+                out += throughput * radiance(s, stats);
                 ++n;
             }
             throughput *= p.transmittance;
