@@ -13,6 +13,7 @@
 #include "io/gmm_tree_file.h"
 #include "io/inspect.h"
 #include "io/photon_file.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 
@@ -45,7 +46,7 @@ std::vector<Photon> random_photons(size_t n, uint64_t seed) {
     for (auto &p : v) {
         p.pos = {u(rng), u(rng), u(rng)};
         p.power = {pw(rng), pw(rng), pw(rng)};
-        glm::vec3 d(u(rng), u(rng), u(rng) + 0.01f);
+        const glm::vec3 d = draw_vec3<float>([&] { return u(rng); }) + glm::vec3(0.f, 0.f, 0.01f);
         p.dir = glm::normalize(d);
         p.depth = uint16_t(rng() % 9);
         p.flags = uint16_t(rng() % 4);
@@ -57,14 +58,14 @@ Gaussian random_gaussian(std::mt19937_64 &rng) {
     std::uniform_real_distribution<double> u(-1, 1), pos(0.01, 1);
     Gaussian g;
     g.mean = {u(rng) * 10, u(rng) * 10, u(rng) * 10};
-    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    dmat3 a = draw_dmat3([&] { return u(rng); });
     g.cov = Sym3::from_mat(a * glm::transpose(a)) + Sym3::identity(0.01);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = pos(rng);
-    g.lobe.mu = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+    g.lobe.mu = glm::normalize(draw_vec3([&] { return u(rng); }));
     g.lobe.kappa = pos(rng) * 100;
     g.lobe.alpha = pos(rng);
-    g.direct_lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng))), pos(rng) * 1e4, pos(rng)};
+    g.direct_lobe = {glm::normalize(draw_vec3([&] { return u(rng); })), pos(rng) * 1e4, pos(rng)};
     g.direct = pos(rng);
     return g;
 }

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "render/lod.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 
@@ -101,7 +102,7 @@ TEST(Bre, AgreesWithTheGaussianItsPhotonsWereDrawnFrom) {
     for (int c = 0; c < 2; ++c) {
         Cholesky ch(mix[size_t(c)].cov);
         for (size_t i = 0; i < n / 2; ++i) {
-            glm::dvec3 z(nd(rng), nd(rng), nd(rng));
+            glm::dvec3 z = draw_vec3([&] { return nd(rng); });
             glm::dvec3 x = mix[size_t(c)].mean + glm::dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y,
                                                             ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
             Photon p;

@@ -11,6 +11,7 @@
 #include "util/sampling.h"
 #include "util/vmf.h"
 #include "tree/hierarchy.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 
@@ -26,10 +27,10 @@ Gmm clustered_gmm(size_t k, uint64_t seed) {
         double s = u(rng);
         int f = int(i % 4);
         g.mean = glm::dvec3(s, 0.3 * std::sin(3 * s + f), 0.25 * f - 0.4) +
-                 0.03 * glm::dvec3(n(rng), n(rng), n(rng));
-        dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+                 0.03 * draw_vec3([&] { return n(rng); });
+        dmat3 a = draw_dmat3([&] { return u(rng); });
         g.cov = Sym3::from_mat(a * glm::transpose(a)) * 2e-4 + Sym3::identity(2e-5);
-        g.power = glm::dvec3(pos(rng), pos(rng), pos(rng)) / double(k);
+        g.power = draw_vec3([&] { return pos(rng); }) / double(k);
         g.weight = 1.0 / double(k);
         m.components.push_back(g);
     }

@@ -11,6 +11,7 @@
 #include "render/lod.h"
 #include "tree/hierarchy.h"
 #include "scene/materials.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 
@@ -211,7 +212,7 @@ TEST(Render, GmmAndBreOfTheSamePhotonsAgreeOnASmoothScene) {
     glm::dvec3 sum(0.0);
     std::vector<glm::dvec3> xs;
     for (size_t i = 0; i < n; ++i) {
-        glm::dvec3 z(nd(rng), nd(rng), nd(rng));
+        glm::dvec3 z = draw_vec3([&] { return nd(rng); });
         glm::dvec3 x = truth.mean + glm::dvec3(ch.l00 * z.x, ch.l10 * z.x + ch.l11 * z.y,
                                                ch.l20 * z.x + ch.l21 * z.y + ch.l22 * z.z);
         Photon p;

@@ -16,6 +16,7 @@
 #include "util/rng.h"
 #include "util/sampling.h"
 #include "util/error.h"
+#include "util/test_draws.h"
 
 namespace vp {
 namespace {
@@ -157,7 +158,7 @@ TEST(GridMedium, OpticalDepthByDdaMatchesFineQuadrature) {
         glm::rotate(glm::dmat4(1.0), 0.7, glm::dvec3(1, 2, 3)) * glm::scale(glm::dmat4(1.0), glm::dvec3(1.5)),
         "test");
     for (int r = 0; r < 40; ++r) {
-        const glm::dvec3 o = 3.0 * (glm::dvec3(rng.uniform(), rng.uniform(), rng.uniform()) - 0.5);
+        const glm::dvec3 o = 3.0 * (draw_vec3([&] { return rng.uniform(); }) - 0.5);
         const glm::dvec3 d = sample_sphere(rng);
         const double t0 = 0.5 * rng.uniform(), t1 = t0 + 3 * rng.uniform();
         const double dda = g.optical_depth(o, d, t0, t1);

@@ -7,6 +7,7 @@
 #include "scene/grid_medium.h"
 #include "splat/math.h"
 #include "splat/test_util.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 using vp::test::image_error;
@@ -114,8 +115,11 @@ TEST(SplatMath, ExactRectangleBoundsTheSilhouette) {
     std::uniform_real_distribution<double> u(-1, 1);
     int straddling = 0, partial = 0;
     for (int trial = 0; trial < 16; ++trial) {
-        Gaussian g = make_gaussian({u(rng), u(rng), u(rng) - 1}, rotation(u(rng), u(rng), u(rng)),
-                                   {0.3 + 0.2 * u(rng), 0.1, 0.05}, {1, 1, 1});
+        // Drawn in the order g++ evaluated these as one call's arguments (util/test_draws.h).
+        const double sx = 0.3 + 0.2 * u(rng);
+        const glm::dvec3 r = draw_vec3([&] { return u(rng); });
+        const glm::dvec3 m{u(rng), u(rng), u(rng) - 1};
+        Gaussian g = make_gaussian(m, rotation(r.x, r.y, r.z), {sx, 0.1, 0.05}, {1, 1, 1});
         Camera cam = trial % 2
                          ? Camera({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50.0, 40, 30)
                          : Camera({0.2 * u(rng), 0.2 * u(rng), -1}, {0, 0, -3}, {0, 1, 0}, 50.0, 40, 30);

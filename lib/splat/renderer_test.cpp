@@ -8,6 +8,7 @@
 #include "splat/context.h"
 #include "splat/renderer.h"
 #include "splat/test_util.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 using vp::test::image_error;
@@ -25,8 +26,8 @@ HeadlessGl &gl() {
 Gaussian random_gaussian(std::mt19937 &rng, double spread, double size) {
     std::uniform_real_distribution<double> u(-1, 1), pos(0.2, 1);
     Gaussian g;
-    g.mean = spread * glm::dvec3(u(rng), u(rng), u(rng));
-    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    g.mean = spread * draw_vec3([&] { return u(rng); });
+    dmat3 a = draw_dmat3([&] { return u(rng); });
     g.cov = Sym3::from_mat(a * glm::transpose(a) * (size * size)) + Sym3::identity(0.05 * size * size);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = 1;

@@ -9,6 +9,7 @@
 
 #include "tree/integrals.h"
 #include "io/stream.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 
@@ -16,8 +17,8 @@ namespace {
 Gaussian random_gaussian(std::mt19937_64 &rng, double spread = 1.0) {
     std::uniform_real_distribution<double> u(-1, 1), pos(0.05, 1);
     Gaussian g;
-    g.mean = glm::dvec3(u(rng), u(rng), u(rng)) * spread;
-    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    g.mean = draw_vec3([&] { return u(rng); }) * spread;
+    dmat3 a = draw_dmat3([&] { return u(rng); });
     g.cov = Sym3::from_mat(a * glm::transpose(a)) * 0.01 + Sym3::identity(1e-4);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = pos(rng);
@@ -115,9 +116,10 @@ TEST(Hierarchy, LobesMergeByTheirMeanResultantVectors) {
     std::mt19937_64 rng(8);
     std::uniform_real_distribution<double> u(-1, 1);
     for (auto &g : gmm.components) {
-        g.lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng) + 1.5)), 40 * (u(rng) + 1),
-                  0.5 * (u(rng) + 1)};
-        g.direct_lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), 3)), 1e4, 1};
+        g.lobe = {glm::normalize(draw_vec3([&] { return u(rng); }) + glm::dvec3(0, 0, 1.5)),
+                  40 * (u(rng) + 1), 0.5 * (u(rng) + 1)};
+        const double dy = u(rng), dx = u(rng);  // g++'s order as arguments (util/test_draws.h)
+        g.direct_lobe = {glm::normalize(glm::dvec3(dx, dy, 3)), 1e4, 1};
         g.direct = 0.5 * (u(rng) + 1);
     }
     GmmTree t = build_hierarchy(gmm, HierarchyOptions());
@@ -169,7 +171,7 @@ TEST(Hierarchy, PairsNearbySimilarGaussiansFirst) {
     for (int c = 0; c < 2; ++c)
         for (int i = 0; i < 8; ++i) {
             Gaussian g;
-            g.mean = glm::dvec3(c * 10 + n(rng), n(rng), n(rng));
+            g.mean = glm::dvec3(c * 10, 0, 0) + draw_vec3([&] { return n(rng); });
             g.cov = Sym3::identity(1e-4);
             g.power = glm::dvec3(1.0);
             g.weight = 1;
@@ -191,8 +193,8 @@ TEST(Hierarchy, BoxesAreConservativeForTheRadianceThreshold) {
     std::uniform_real_distribution<double> u(-1, 1);
     int missed = 0;
     for (int r = 0; r < 4000; ++r) {
-        glm::dvec3 o = glm::dvec3(u(rng), u(rng), u(rng)) * 6.0;
-        glm::dvec3 d = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+        glm::dvec3 o = draw_vec3([&] { return u(rng); }) * 6.0;
+        glm::dvec3 d = glm::normalize(draw_vec3([&] { return u(rng); }));
         for (size_t i = 0; i < t.nodes.size(); i += 7) {
             const TreeNode &n = t.nodes[i];
             // A full line that misses the box (both directions).

@@ -1,4 +1,5 @@
 #include "tree/integrals.h"
+#include "util/test_draws.h"
 
 #include <gtest/gtest.h>
 
@@ -68,7 +69,7 @@ double quadrature(const Direct &f, double t0, double t1) {
 
 Sym3 random_cov(std::mt19937_64 &rng, double lo_eig, double hi_eig) {
     std::uniform_real_distribution<double> u(-1, 1);
-    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    dmat3 a = draw_dmat3([&] { return u(rng); });
     // Random rotation from Gram-Schmidt, random eigenvalues on a log scale.
     glm::dvec3 c0 = glm::normalize(a[0]);
     glm::dvec3 c1 = glm::normalize(a[1] - glm::dot(a[1], c0) * c0);
@@ -90,10 +91,10 @@ Direct random_case(std::mt19937_64 &rng, double lo_eig, double hi_eig, double si
     std::uniform_real_distribution<double> u(-1, 1);
     Direct f;
     f.cov = random_cov(rng, lo_eig, hi_eig);
-    f.mean = glm::dvec3(u(rng), u(rng), u(rng));
-    f.o = glm::dvec3(u(rng), u(rng), u(rng)) * 3.0;
+    f.mean = draw_vec3([&] { return u(rng); });
+    f.o = draw_vec3([&] { return u(rng); }) * 3.0;
     // Aim near the mean so the integral is not negligible.
-    f.d = glm::normalize(f.mean + 0.3 * glm::dvec3(u(rng), u(rng), u(rng)) - f.o);
+    f.d = glm::normalize(f.mean + 0.3 * draw_vec3([&] { return u(rng); }) - f.o);
     f.sigma = sigma;
     return f;
 }

@@ -1,4 +1,5 @@
 #include "util/kdtree.h"
+#include "util/test_draws.h"
 
 #include <gtest/gtest.h>
 
@@ -16,7 +17,7 @@ TEST(KdTree, KnnMatchesBruteForceWithDuplicates) {
     PointKdTree kd(pts, 6);
     std::vector<PointKdTree::Neighbour> got;
     for (int q = 0; q < 200; ++q) {
-        glm::vec3 x = q % 3 ? glm::vec3(u(rng), u(rng), u(rng)) : pts[size_t(q) * 11];
+        glm::vec3 x = q % 3 ? draw_vec3<float>([&] { return u(rng); }) : pts[size_t(q) * 11];
         for (uint32_t k : {1u, 5u, 40u}) {
             kd.knn(x, k, got);
             std::vector<PointKdTree::Neighbour> all;
@@ -65,7 +66,7 @@ TEST(KdTree, WithinMatchesBruteForceAndGivesUpPastTheLimit) {
     PointKdTree kd(pts, 5);
     std::vector<PointKdTree::Hit> got;
     for (int q = 0; q < 100; ++q) {
-        const glm::vec3 x(u(rng), u(rng), u(rng));
+        const glm::vec3 x = draw_vec3<float>([&] { return u(rng); });
         const float r2 = 0.002f * float(q + 1);
         ASSERT_TRUE(kd.within(x, r2, got));
         std::vector<uint32_t> want, have;

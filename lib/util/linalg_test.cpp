@@ -1,4 +1,5 @@
 #include "util/linalg.h"
+#include "util/test_draws.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +10,7 @@ using namespace vp;
 namespace {
 Sym3 random_spd(std::mt19937_64 &rng) {
     std::uniform_real_distribution<double> u(-1, 1);
-    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    dmat3 a = draw_dmat3([&] { return u(rng); });
     return Sym3::from_mat(a * glm::transpose(a)) + Sym3::identity(1e-3);
 }
 }  // namespace

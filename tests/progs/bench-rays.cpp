@@ -14,6 +14,7 @@
 #include "util/rng.h"
 #include "util/sampling.h"
 #include "scene/scene.h"
+#include "util/test_draws.h"
 
 int main(int argc, char **argv) {
     if (argc != 3 && argc != 4) {
@@ -38,7 +39,7 @@ int main(int argc, char **argv) {
             vp::Rng rng(1, c);
             uint64_t &h = hits.local();
             for (uint64_t i = c * chunk; i < std::min(n, (c + 1) * chunk); ++i) {
-                glm::dvec3 o = lo + (hi - lo) * glm::dvec3(rng.uniform(), rng.uniform(), rng.uniform());
+                glm::dvec3 o = lo + (hi - lo) * vp::draw_vec3([&] { return rng.uniform(); });
                 vp::SurfaceHit hit;
                 h += accel.intersect({o, vp::sample_sphere(rng)}, hit);
             }

@@ -8,6 +8,7 @@
 #include "io/gmm_file.h"
 #include "io/gmm_tree_file.h"
 #include "io/photon_file.h"
+#include "util/test_draws.h"
 
 using namespace vp;
 
@@ -16,12 +17,12 @@ Gaussian random_gaussian(std::mt19937_64 &rng) {
     std::uniform_real_distribution<double> u(-1, 1), pos(0.01, 1);
     Gaussian g;
     g.mean = {u(rng), u(rng), u(rng)};
-    dmat3 a(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng));
+    dmat3 a = draw_dmat3([&] { return u(rng); });
     g.cov = Sym3::from_mat(a * glm::transpose(a)) + Sym3::identity(0.05);
     g.power = {pos(rng), pos(rng), pos(rng)};
     g.weight = pos(rng);
-    g.lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng))), 20 * pos(rng), pos(rng)};
-    g.direct_lobe = {glm::normalize(glm::dvec3(u(rng), u(rng), u(rng))), 1000 * pos(rng), 1};
+    g.lobe = {glm::normalize(draw_vec3([&] { return u(rng); })), 20 * pos(rng), pos(rng)};
+    g.direct_lobe = {glm::normalize(draw_vec3([&] { return u(rng); })), 1000 * pos(rng), 1};
     g.direct = pos(rng);
     return g;
 }
@@ -101,7 +102,7 @@ int main(int argc, char **argv) {
                 for (auto &p : ph) {
                     p.pos = {float(u(rng)), float(u(rng)), float(u(rng))};
                     p.power = {float(pos(rng)), float(pos(rng)), float(pos(rng))};
-                    glm::dvec3 d(u(rng), u(rng), u(rng));
+                    glm::dvec3 d = draw_vec3([&] { return u(rng); });
                     p.dir = glm::vec3(glm::normalize(d + glm::dvec3(0, 0, 1e-3)));
                     p.depth = uint16_t(rng() % 5);
                     p.flags = uint16_t(rng() % 4);
