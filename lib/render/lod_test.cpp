@@ -11,6 +11,7 @@
 #include "util/sampling.h"
 #include "util/vmf.h"
 #include "tree/hierarchy.h"
+#include "render/test_phase_lobe_series.h"
 
 using namespace vp;
 
@@ -358,7 +359,6 @@ TEST(Lod, OnceScatteredPhotonsRenderTheirExactPhase) {
     g.weight = 1;
     Lobe direct_lobe;
     lobes_from_sums(W, D, DD, 0, glm::dvec3(0.0), Sym3(), g.lobe, direct_lobe, g.direct);
-    const PhaseLobeTable &t = phase_lobe_table(g2);
     for (double c : {1.0, 0.98, 0.9, 0.5, 0.0, -1.0}) {
         // An eye ray through the mean toward which light leaves at cosine c to mu.
         const glm::dvec3 out = Frame(mu).to_world({std::sqrt(1 - c * c), 0.0, c});
@@ -373,7 +373,7 @@ TEST(Lod, OnceScatteredPhotonsRenderTheirExactPhase) {
         const double f = BruteForceGmm({g}).radiance(s, st).x / iso.x * kIsotropicPhase;
         const double exact = hg_phase(g1 * g2, c);
         EXPECT_NEAR(f, exact, 0.01 * exact) << c;
-        const double vmf = g.lobe.alpha * t.eval(c, g.lobe.kappa) + (1 - g.lobe.alpha) * kIsotropicPhase;
+        const double vmf = test::vmf_lobe_phase(g2, g.lobe, c);
         if (c == 1 || c == 0.98 || c == -1) {
             EXPECT_GT(std::fabs(vmf / exact - 1), 0.12) << c;
         }

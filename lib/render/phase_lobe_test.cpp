@@ -3,12 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <random>
 
 #include "util/sampling.h"
 #include "util/vmf.h"
 #include "scene/medium.h"
+#include "render/test_phase_lobe_series.h"
 
 using namespace vp;
 
@@ -70,48 +70,9 @@ TEST(PhaseLobe, SeriesMatchesQuadratureOverTheSphere) {
         for (double kappa : {0.0, 1.0, 10.0, 100.0, 1000.0, 1e6})
             for (double c : {-1.0, -0.6, 0.0, 0.5, 0.9, 0.99, 1.0}) {
                 const double q = quadrature(g, kappa, c);
-                EXPECT_NEAR(phase_lobe_series(g, kappa, c), q, 1e-6 * q) << g << " " << kappa << " " << c;
+                EXPECT_NEAR(test::phase_lobe_series(g, kappa, c), q, 1e-6 * q)
+                    << g << " " << kappa << " " << c;
             }
-}
-
-// The table's accuracy (docs/method.md §2.4 quotes the numbers printed here): bilinear in its
-// coordinates against the exact value, densely between the nodes.
-TEST(PhaseLobe, TableMatchesQuadratureWithinStatedError) {
-    double worst_all = 0;
-    for (double g : {0.0, 0.5, 0.9}) {
-        const PhaseLobeTable &t = phase_lobe_table(g);
-        for (double kappa : {0.0, 1.0, 10.0, 100.0}) {
-            double worst = 0;
-            for (int i = 0; i <= 400; ++i) {
-                const double x = (i + 0.37) / 401.0, c = 1 - 2 * std::pow(x, 4);
-                const double exact = phase_lobe_series(g, kappa, c);
-                worst = std::max(worst, std::fabs(t.eval(c, kappa) / exact - 1));
-            }
-            // Quadrature at a few of the points, so the table is tied to the sphere integral.
-            for (double c : {-0.5, 0.5, 0.95})
-                EXPECT_NEAR(t.eval(c, kappa), quadrature(g, kappa, c), 2e-3 * quadrature(g, kappa, c));
-            std::printf("g %.1f kappa %5.1f: max relative error %.2e\n", g, kappa, worst);
-            worst_all = std::max(worst_all, worst);
-            EXPECT_LT(worst, 2e-3) << g << " " << kappa;
-        }
-    }
-    std::printf("max relative error of the table: %.2e\n", worst_all);
-}
-
-TEST(PhaseLobe, LimitsAreIsotropicAndTheBarePhaseFunction) {
-    // A uniform lobe scatters isotropically whatever g; a delta lobe is hg itself.
-    const PhaseLobeTable &t = phase_lobe_table(0.8);
-    for (double c : {-1.0, 0.0, 0.7, 1.0}) {
-        EXPECT_NEAR(t.eval(c, 0), kIsotropicPhase, 1e-12);
-        EXPECT_NEAR(t.eval(c, INFINITY), hg_phase(0.8, c), 1e-4 * hg_phase(0.8, c));
-    }
-    // Energy: the averaged phase function still integrates to one over the sphere.
-    for (double kappa : {0.5, 5.0, 50.0}) {
-        double sum = 0;
-        const int n = 20000;
-        for (int i = 0; i < n; ++i) sum += 2 * M_PI * (2.0 / n) * t.eval(-1 + 2 * (i + 0.5) / n, kappa);
-        EXPECT_NEAR(sum, 1.0, 2e-3) << kappa;
-    }
 }
 
 TEST(Vmf, LobeFromSumsRecoversAVmfAndADeltaOnAUniformBase) {
