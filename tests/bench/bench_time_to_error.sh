@@ -5,12 +5,13 @@
 #   BRE   photon-shoot -n N to a file, gmm-render of the photons (k-NN radii + beam radiance
 #         estimate), for N in TTE_BRE_NS;
 #   GMM   the streamed pipeline of one stream: `photon-shoot --stream | gmm-fit - -k K
-#         --max-photons P` (seed 1; the initial guess is cut from the fit's own kd-tree, and the
+#         --max-photons P` (photon seed S; the initial guess is cut from the fit's own kd-tree, and the
 #         fit stops the stream when refinement no longer needs photons, or at P), gmm-tree, LOD
 #         render; for K in TTE_GMM_KS, P = TTE_PHOTONS_PER_GAUSSIAN * K (the examples' rule,
 #         examples/params.mk: about 256 photons a Gaussian). TTE_TWO_STREAMS=1: the older
-#         pipeline, gmm-init from its own stream (seed 1, min(P, 2^20) photons), then the fit
-#         from seed 2.
+#         pipeline, gmm-init from its own stream (seed 2S-1, min(P, 2^20) photons), then the
+#         fit from seed 2S: two distinct streams per S, and no stream shared between two S
+#         (S = 1: seeds 1 and 2, as before TTE_SEEDS). -k auto stays one stream of seed S.
 #   AUTO  the same pipeline with -k auto for each photon cap in TTE_AUTO_NS.
 #   beams photon-shoot -n N --beams to a file (the light paths of the BRE's N photons, the
 #         same seed), gmm-render of the beams (per-beam k-NN radii + beam x beam 1D), for N
@@ -23,6 +24,13 @@
 # equal measured relMSE is equal true relMSE; the curves also show relMSE minus it.
 # Photons consumed by the streamed fit (its metadata photons_fitted, plus gmm-init's if any) are
 # interpolated the same way.
+# Each point is run once per photon seed S in TTE_SEEDS (photon-shoot --seed S; BRE, GMM and
+# beams of one S share their photons). With one seed the rows are that run's; with several,
+# each seed's row is printed, then their mean (times, relMSE, photons, K, every number of the
+# stages), which is what the table, the interpolation and the ratios use, and the table gets
+# a column: half the range of relMSE over the seeds, relative to the mean (between photon
+# seeds the GMM's relMSE on the smoke varies by about +-25%, so one seed's ratio is that
+# uncertain).
 #
 # Environment (defaults in brackets):
 #   TTE_SCENES      example folders [sphere-caustic bumpy-sphere smoke]; a scene without
@@ -41,6 +49,7 @@
 #                   (a quick run: TTE_MAX_N=1000000) [no limit]
 #   TTE_FIT_FLAGS   extra gmm-fit options [none]
 #   TTE_THREADS     [2]
+#   TTE_SEEDS       photon seeds, each point the mean over them ["1"]; e.g. "1 2 3 4"
 #   TTE_PLOT_DIR    where time-to-error-NAME.png go; "examples" puts each into
 #                   examples/NAME/images/time-to-error.png [the work folder]. gnuplot draws
 #                   them (apt-get install gnuplot-nox), else matplotlib, else none.
@@ -59,53 +68,64 @@ read -r -a BEAM_NS <<< "${TTE_BEAM_NS-3000 10000 30000 100000}"
 PPG=${TTE_PHOTONS_PER_GAUSSIAN:-256}
 MAX_N=${TTE_MAX_N:-0}
 THREADS=${TTE_THREADS:-2}
+read -r -a SEEDS <<< "${TTE_SEEDS:-1}"
 read -r -a FIT_FLAGS <<< "${TTE_FIT_FLAGS:-}"
 work=$(mktemp -d /tmp/vpgmm-bench-tte.XXXXXX)
 if [ "${TTE_KEEP:-0}" = 1 ]; then echo "work folder: $work"; else trap 'rm -rf "$work"' EXIT; fi
 T="--threads $THREADS"
 
 source tests/bench/timed.bash  # (cwd: the repository root)
-gmminfo() { gmm-info "$1" | sed -n "s/^  $2=//p"; }
+source tests/bench/pipeline.bash
 render() { gmm-render -q $T --resolution "$RES" "$SCENE" "$@"; }
 TWO_STREAMS=${TTE_TWO_STREAMS:-0}
-init_photons() { [ "$TWO_STREAMS" = 1 ] || { echo 0; return; }; echo $(($1 > 0 && $1 < 1048576 ? $1 : 1048576)); }
-init_stage() {  # K P OUT
-    [ "$TWO_STREAMS" = 1 ] && [ "$1" != auto ] || return 0
-    photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
-        gmm-init - -q $T -k "$1" --max-photons "$(init_photons "$2")" -o "$3"
+
+# One point: `$@ SEED` for each seed, each appending its row to $work/seeds.tsv (with the seed
+# first), then the mean over the seeds as a row of $data. One seed prints its row as before;
+# several print each seed's row, then the mean with the seed count and relMSE's range.
+point() {
+    : > "$work/seeds.tsv"
+    local s
+    for s in "${SEEDS[@]}"; do
+        "$@" "$s"
+        [ "${#SEEDS[@]}" = 1 ] || printf 'seed %s: %s\n' "$s" "$(tail -1 "$work/seeds.tsv" | cut -f2-)"
+    done
+    python3 "$TOP/tests/bench/time_to_error.py" mean "$work/seeds.tsv" >> "$data"
+    if [ "${#SEEDS[@]}" = 1 ]; then tail -1 "$data" | cut -f1-7; else echo "mean of ${#SEEDS[@]}: $(tail -1 "$data")"; fi
 }
-fit_stage() {  # K INIT P OUT
-    if [ "$TWO_STREAMS" = 1 ] && [ "$1" != auto ]; then
-        photon-shoot -q $T --stream --seed 2 "$SCENE" -o - |
-            gmm-fit - -q $T --init "$2" --max-photons "$3" "${FIT_FLAGS[@]}" -o "$4"
-    else
-        photon-shoot -q $T --stream --seed 1 "$SCENE" -o - |
-            gmm-fit - -q $T -k "$1" --max-photons "$3" "${FIT_FLAGS[@]}" -o "$4"
-    fi
+# One streamed GMM image (K a number or auto, P the photon cap) of photon seed S.
+gmm_seed() {  # METHOD K P S
+    local method=$1 k=$2 p=$3 s=$4
+    if [ "$TWO_STREAMS" = 1 ] && [ "$k" != auto ]; then stream_point "$k" "$p" $((2 * s)) $((2 * s - 1)); else stream_point "$k" "$p" "$s"; fi
+    printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\tinit %s + fit %s + tree %s + render %s; fit read %s of %s (%s a Gaussian), %s iterations, %s cells\n' \
+        "$s" "$method" "$SP_K" "$((SP_FITTED + SP_INIT_PHOTONS))" "$SP_WALL" "$SP_CPU" "$SP_RELMSE" \
+        "$SP_INIT_CPU" "$SP_FIT_CPU" "$SP_TREE_CPU" "$SP_RENDER_CPU" "$SP_FITTED" "$p" "$((SP_FITTED / SP_K))" \
+        "$SP_ITERATIONS" "$SP_CELLS" >> "$work/seeds.tsv"
+}
+bre_seed() {  # N S
+    local n=$1 s=$2 t_s=0 t_s_cpu=0 t_r=0 t_r_cpu=0 e
+    timed t_s photon-shoot -q $T --seed "$s" -n "$n" "$SCENE" -o "$work/p.photons"
+    timed t_r render "$work/p.photons" -o "$work/bre.exr"
+    rm -f "$work/p.photons"
+    e=$(exr-tool relmse "$work/bre.exr" "$REF")
+    printf '%s\tBRE\t%s\t%s\t%s\t%s\t%s\tshoot %s + render %s\n' "$s" "$n" "$n" \
+        "$(awk -v a="$t_s" -v b="$t_r" 'BEGIN { printf "%.3f", a + b }')" \
+        "$(awk -v a="$t_s_cpu" -v b="$t_r_cpu" 'BEGIN { printf "%.3f", a + b }')" "$e" \
+        "$t_s_cpu" "$t_r_cpu" >> "$work/seeds.tsv"
+}
+beams_seed() {  # N S
+    local n=$1 s=$2 t_s=0 t_s_cpu=0 t_r=0 t_r_cpu=0 e beams
+    timed t_s photon-shoot -q $T --seed "$s" -n "$n" "$SCENE" -o "$work/bp.photons" --beams "$work/b.beams"
+    timed t_r render "$work/b.beams" -o "$work/beams.exr"
+    beams=$(gmm-info "$work/b.beams" | sed -n 's/^beams: \([0-9]*\).*/\1/p')
+    rm -f "$work/bp.photons" "$work/b.beams"
+    e=$(exr-tool relmse "$work/beams.exr" "$REF")
+    printf '%s\tbeams\t%s\t%s\t%s\t%s\t%s\tshoot %s + render %s; %s beams\n' "$s" "$n" "$n" \
+        "$(awk -v a="$t_s" -v b="$t_r" 'BEGIN { printf "%.3f", a + b }')" \
+        "$(awk -v a="$t_s_cpu" -v b="$t_r_cpu" 'BEGIN { printf "%.3f", a + b }')" "$e" \
+        "$t_s_cpu" "$t_r_cpu" "$beams" >> "$work/seeds.tsv"
 }
 
-# One streamed GMM image (K a number or auto, P the photon cap) as a row of $data.
-gmm_point() {  # METHOD K P
-    local method=$1 k=$2 p=$3 t_i=0 t_i_cpu=0 t_f=0 t_f_cpu=0 t_t=0 t_t_cpu=0 t_r=0 t_r_cpu=0
-    timed t_i init_stage "$k" "$p" "$work/init.gmm"
-    timed t_f fit_stage "$k" "$work/init.gmm" "$p" "$work/fit.gmm"
-    timed t_t gmm-tree -q $T "$work/fit.gmm" -o "$work/fit.gtree"
-    timed t_r render "$work/fit.gtree" -o "$work/gmm.exr"
-    local e fitted used kk
-    e=$(exr-tool relmse "$work/gmm.exr" "$REF")
-    fitted=$(gmminfo "$work/fit.gmm" photons_fitted)
-    used=$((fitted + $(init_photons "$p")))
-    kk=$(gmm-info "$work/fit.gmm" | sed -n 's/^components: //p')
-    printf '%s\t%s\t%s\t%s\t%s\t%s\tinit %s + fit %s + tree %s + render %s; fit read %s of %s (%s a Gaussian), %s iterations, %s cells\n' \
-        "$method" "$kk" "$used" \
-        "$(awk -v a="$t_i" -v b="$t_f" -v c="$t_t" -v d="$t_r" 'BEGIN { printf "%.3f", a + b + c + d }')" \
-        "$(awk -v a="$t_i_cpu" -v b="$t_f_cpu" -v c="$t_t_cpu" -v d="$t_r_cpu" 'BEGIN { printf "%.3f", a + b + c + d }')" \
-        "$e" "$t_i_cpu" "$t_f_cpu" "$t_t_cpu" "$t_r_cpu" "$fitted" "$p" "$((fitted / kk))" \
-        "$(gmminfo "$work/fit.gmm" iterations)" "$(gmminfo "$work/fit.gmm" cut_cells)" >> "$data"
-    tail -1 "$data"
-}
-
-echo "bench_time_to_error: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $THREADS threads, $RES"
+echo "bench_time_to_error: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $THREADS threads, $RES, photon seeds ${SEEDS[*]}"
 for name in "${SCENES[@]}"; do
     SCENE=$TOP/examples/$name/scene.json
     REF=$TOP/examples/$name/images/reference-${RES/,/x}.exr
@@ -117,44 +137,25 @@ for name in "${SCENES[@]}"; do
     ref_relmse=$(sed -n 's/^ref_relmse=//p' "${REF%.exr}.txt" 2>/dev/null || true)
     ref_relmse=${ref_relmse:-0}
     data=$work/$name.tsv
-    printf 'method\tsize\tphotons\twall_s\tcpu_s\trelmse\tstages\n' > "$data"
+    printf 'method\tsize\tphotons\twall_s\tcpu_s\trelmse\tstages\tseeds\trelmse_min\trelmse_max\n' > "$data"
     echo
     echo "== $name: reference $(sed -n 's/^command: //p' "${REF%.exr}.txt" 2>/dev/null), its relMSE $ref_relmse"
     for n in "${BRE_NS[@]}"; do
         [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
-        t_s=0 t_s_cpu=0 t_r=0 t_r_cpu=0
-        timed t_s photon-shoot -q $T --seed 1 -n "$n" "$SCENE" -o "$work/p.photons"
-        timed t_r render "$work/p.photons" -o "$work/bre.exr"
-        rm -f "$work/p.photons"
-        e=$(exr-tool relmse "$work/bre.exr" "$REF")
-        printf 'BRE\t%s\t%s\t%s\t%s\t%s\tshoot %s + render %s\n' "$n" "$n" \
-            "$(awk -v a="$t_s" -v b="$t_r" 'BEGIN { printf "%.3f", a + b }')" \
-            "$(awk -v a="$t_s_cpu" -v b="$t_r_cpu" 'BEGIN { printf "%.3f", a + b }')" "$e" \
-            "$t_s_cpu" "$t_r_cpu" >> "$data"
-        tail -1 "$data"
+        point bre_seed "$n"
     done
     for k in "${GMM_KS[@]}"; do
         p=$((PPG * k))
         [ "$MAX_N" = 0 ] || [ "$p" -le "$MAX_N" ] || [ "$p" = 0 ] || continue
-        gmm_point GMM "$k" "$p"
+        point gmm_seed GMM "$k" "$p"
     done
     for n in "${AUTO_NS[@]}"; do
         [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
-        gmm_point AUTO auto "$n"
+        point gmm_seed AUTO auto "$n"
     done
     for n in "${BEAM_NS[@]}"; do
         [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
-        t_s=0 t_s_cpu=0 t_r=0 t_r_cpu=0
-        timed t_s photon-shoot -q $T --seed 1 -n "$n" "$SCENE" -o "$work/bp.photons" --beams "$work/b.beams"
-        timed t_r render "$work/b.beams" -o "$work/beams.exr"
-        beams=$(gmm-info "$work/b.beams" | sed -n 's/^beams: \([0-9]*\).*/\1/p')
-        rm -f "$work/bp.photons" "$work/b.beams"
-        e=$(exr-tool relmse "$work/beams.exr" "$REF")
-        printf 'beams\t%s\t%s\t%s\t%s\t%s\tshoot %s + render %s; %s beams\n' "$n" "$n" \
-            "$(awk -v a="$t_s" -v b="$t_r" 'BEGIN { printf "%.3f", a + b }')" \
-            "$(awk -v a="$t_s_cpu" -v b="$t_r_cpu" 'BEGIN { printf "%.3f", a + b }')" "$e" \
-            "$t_s_cpu" "$t_r_cpu" "$beams" >> "$data"
-        tail -1 "$data"
+        point beams_seed "$n"
     done
     case ${TTE_PLOT_DIR:-} in
         "") plot=$work/time-to-error-$name.png ;;

@@ -2,15 +2,19 @@
 """The curves and the headline of tests/bench/bench_time_to_error.sh (issue 14).
 
 time_to_error.py DATA.tsv NAME REF_RELMSE PLOT.png
+time_to_error.py mean SEEDS.tsv     (prints the DATA row of one point, the mean over its seeds)
 
-DATA: one row per image (method BRE|GMM|AUTO|beams, size N|K|cap|N, photons, wall_s, cpu_s,
-relmse, stages). At each error BRE reaches with 300K, 1M, 4M and 16M photons, GMM's time to
+DATA: one row per point (method BRE|GMM|AUTO|beams, size N|K|cap|N, photons, wall_s, cpu_s,
+relmse, stages, seeds, relmse_min, relmse_max): the means over the photon seeds of the point
+(TTE_SEEDS), each number in stages averaged too, and the range of relMSE over the seeds.
+SEEDS: one row per seed of one point, the seed then the first seven columns of DATA, no header. At each error BRE reaches with 300K, 1M, 4M and 16M photons, GMM's time to
 the same error is interpolated log-log between the two GMM points that bracket it on GMM's
 front (the points better than every cheaper point). At the error of every point of BRE, GMM
 and beams, each one's time is interpolated the same way: the ratios beams / GMM and beams /
 BRE (> 1: beams are slower). Plain Python: no numpy or matplotlib needed for the numbers.
 """
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -23,10 +27,49 @@ def read(path):
     with open(path) as f:
         next(f)
         for line in f:
-            m, size, ph, wall, cpu, e, stages = line.rstrip("\n").split("\t")
+            m, size, ph, wall, cpu, e, stages, seeds, e_min, e_max = line.rstrip("\n").split("\t")
             rows.append(dict(method=m, size=int(size), photons=int(ph), wall=float(wall),
-                             cpu=float(cpu), e=float(e), stages=stages))
+                             cpu=float(cpu), e=float(e), stages=stages, seeds=int(seeds),
+                             e_min=float(e_min), e_max=float(e_max)))
     return rows
+
+
+NUMBER = re.compile(r"\d+(?:\.\d+)?")
+
+
+def mean_text(texts):
+    """The numbers of texts that differ only in their numbers, each replaced by its mean with
+    as many decimals as its most precise value (an integer mean stays an integer). Texts that
+    differ otherwise (a stage that ran for one seed only) give the first seed's, marked."""
+    skeletons = {NUMBER.sub("#", t) for t in texts}
+    if len(skeletons) != 1:
+        return texts[0] + " (seed 1 of several; their stages differ)"
+    columns = list(zip(*(NUMBER.findall(t) for t in texts)))
+    out = []
+    for column in columns:
+        decimals = max(len(v.split(".")[1]) if "." in v else 0 for v in column)
+        m = sum(float(v) for v in column) / len(column)
+        if decimals == 0 and m != round(m):
+            decimals = 1
+        out.append(f"{m:.{decimals}f}")
+    it = iter(out)
+    return NUMBER.sub(lambda _: next(it), texts[0])
+
+
+def mean_row(path):
+    """One point's DATA row from its per-seed rows: means of size (K may differ per seed with
+    -k auto), photons, times, relMSE and stages; the seed count and relMSE's range."""
+    seeds = [line.rstrip("\n").split("\t") for line in open(path) if line.strip()]
+    if not seeds or len({s[1] for s in seeds}) != 1:
+        sys.exit(f"time_to_error.py mean: {path}: no rows, or rows of different methods")
+    n = len(seeds)
+
+    def mean(i):
+        return sum(float(s[i]) for s in seeds) / n
+    e = [float(s[6]) for s in seeds]
+    return "\t".join([seeds[0][1], str(round(mean(2))), str(round(mean(3))), f"{mean(4):.3f}",
+                      f"{mean(5):.3f}", format(mean(6), ".6g"), mean_text([s[7] for s in seeds]),
+                      str(n), format(min(e), ".6g"), format(max(e), ".6g")])
 
 
 def front(points, key):
@@ -59,7 +102,15 @@ def fmt_n(n):
     return f"{n / 1e6:g}M" if n >= 1000000 else f"{n / 1e3:g}K"
 
 
+def spread(r):
+    """Half the range of relMSE over the seeds, relative to the mean."""
+    return f"±{(r['e_max'] - r['e_min']) / 2 / r['e'] * 100:.0f}%" if r["e"] > 0 else "-"
+
+
 def main():
+    if sys.argv[1] == "mean":
+        print(mean_row(sys.argv[2]))
+        return
     path, name, ref_e, plot = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
     rows = read(path)
     bre = [r for r in rows if r["method"] == "BRE"]
@@ -67,11 +118,15 @@ def main():
     curves = [(m, pts) for m, pts in curves if pts]
     beams = [r for r in rows if r["method"] == "beams"]
     print(f"\n{name}: curves (relMSE against the reference; minus ref {ref_e:.3g} in brackets)")
-    print(f"{'method':<6} {'size':>8} {'photons':>10} {'wall s':>8} {'CPU s':>8} {'relMSE':>10} {'(-ref)':>10}  stages (CPU s)")
+    # With more than one seed every number is a mean over them and a column gives the spread.
+    seeded = any(r["seeds"] > 1 for r in rows)
+    print(f"{'method':<6} {'size':>8} {'photons':>10} {'wall s':>8} {'CPU s':>8} {'relMSE':>10} {'(-ref)':>10}"
+          + (f" {'±seeds':>7}" if seeded else "") + "  stages (CPU s)")
     for r in bre + [r for _, pts in curves for r in pts] + beams:
         size = fmt_n(r["size"]) if r["method"] in ("BRE", "beams") else f"K={r['size']}"
         print(f"{r['method']:<6} {size:>8} {r['photons']:>10} {r['wall']:>8.2f} {r['cpu']:>8.2f} "
-              f"{r['e']:>10.5f} {r['e'] - ref_e:>10.5f}  {r['stages']}")
+              f"{r['e']:>10.5f} {r['e'] - ref_e:>10.5f}" + (f" {spread(r):>7}" if seeded else "")
+              + f"  {r['stages']}")
     for m, pts in curves:
         ratios(name, m, bre, pts)
     if beams:
