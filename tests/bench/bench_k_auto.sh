@@ -41,7 +41,7 @@ point() {
     done
     awk '{ k += $1; w += $2; c += $3; e += $4; lo = NR == 1 || $4 < lo ? $4 : lo; hi = NR == 1 || $4 > hi ? $4 : hi }
         END { e /= NR; printf "%.0f %.3f %.3f %.6g", k / NR, w / NR, c / NR, e
-              if (NR > 1) printf " +-%.0f%%", e > 0 ? (hi - lo) / 2 / e * 100 : 0; printf "\n" }' "$work/seeds"
+              if (NR > 1) printf " +-%.0f%%", (e > 0 ? (hi - lo) / 2 / e * 100 : 0); printf "\n" }' "$work/seeds"
 }
 exec 3>&1
 
