@@ -58,6 +58,9 @@ for name in "${SCENES[@]}"; do
             point "  N=$n fixed K $k" "$k" "$n" | tee -a "$work/fixed" | sed "s/^/  N=$n fixed K /"
         done
         read -r ka wa ca ea sa < <(point "  N=$n auto" auto "$n")
+        # (a failure inside the process substitution does not stop the script: its FAILED line
+        # would be read as the numbers)
+        [[ $ka =~ ^[0-9]+$ ]] || { echo "  N=$n auto: $ka $wa $ca $ea ${sa:-}"; exit 1; }
         echo "  N=$n auto  K $ka $wa $ca $ea${sa:+ $sa}"
         sort -g -k4 "$work/fixed" | head -1 | {
             read -r kb wb cb eb _
