@@ -102,7 +102,11 @@ TEST(Vmf, LobeFromSumsRecoversAVmfAndADeltaOnAUniformBase) {
     glm::dvec3 D(0.0);
     Sym3 DD;
     for (int i = 0; i < 200000; ++i) {
-        const glm::dvec3 d = u(rng) < 0.4 ? mu : sample_sphere(u(rng), u(rng));
+        glm::dvec3 d = mu;
+        if (!(u(rng) < 0.4)) {
+            const double v = u(rng), w = u(rng);  // g++'s order as arguments (util/test_draws.h)
+            d = sample_sphere(w, v);
+        }
         W += 1;
         D += d;
         DD += Sym3::outer(d);
