@@ -109,8 +109,9 @@ void add_em_options(vp::Cli &cli, Args &a) {
         ->check(CLI::Range(0.0, 1.0));
     app.add_option("--eps", a.fo.eps_em,
                    "EM on a cut has converged when the bound per unit weight rises less "
-                   "than this [nats]")
-        ->check(vp::non_negative());
+                   "than this [nats] (default 0.003 with joint directions)")
+        ->check(vp::non_negative())
+        ->each([&a](const std::string &v) { a.fo.eps_em_joint = std::stod(v); });
     app.add_option("--eps-refine", a.fo.eps_refine,
                    "Refine, or read photons, only for a total gain above "
                    "this [nats per unit weight]")
@@ -136,6 +137,10 @@ void add_em_options(vp::Cli &cli, Args &a) {
                    "photons' header says phase=isotropic (their scene has no HG medium), 'on', 'off'")
         ->check(CLI::IsMember({"auto", "on", "off"}))
         ->capture_default_str();
+    app.add_flag("!--no-joint-directions", a.fo.em.joint_directions,
+                 "With lobes: EM over position only (the default weighs each cell's mean direction of "
+                 "travel under each Gaussian's direction lobe too, so Gaussians at one place specialise "
+                 "by direction)");
 }
 
 // The initial model from --init (empty with -k: it is cut from the kd-tree once built);
@@ -217,6 +222,7 @@ vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed
     out.meta.set("fit_status", vp::fit_stop_name(r.stop));
     if (a.temporal_prior > 0) out.meta.set("temporal_prior", vp::strprintf("%g", a.temporal_prior));
     out.meta.set("lobes", a.fo.em.lobes ? "fitted" : "off");
+    if (a.fo.em.lobes) out.meta.set("joint_directions", a.fo.em.joint_directions ? "on" : "off");
     return out;
 }
 

@@ -14,6 +14,7 @@
 #include <tbb/parallel_for.h>
 
 #include "util/fast_exp.h"
+#include "util/vmf.h"
 
 namespace vp {
 
@@ -170,12 +171,15 @@ struct Scratch {
 // below the culling window), *inv_sum the factor that turns them into responsibilities, and
 // the result is LSE_s ℓ_As.
 double cell_responsibilities(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand,
-                             double window, std::vector<double> &ell, double *inv_sum = nullptr) {
+                             double window, std::vector<double> &ell, double *inv_sum = nullptr,
+                             const glm::dvec3 *dbar = nullptr) {
     CellTerm t = cell_term(st, mix.origin);
     ell.resize(cand.size());
     double best = -std::numeric_limits<double>::infinity();
     for (size_t j = 0; j < cand.size(); ++j) {
-        ell[j] = cell_log_term(mix.eval[cand[j]], t);
+        const EvalTerm &e = mix.eval[cand[j]];
+        ell[j] = cell_log_term(e, t);
+        if (dbar) ell[j] += e.dc + glm::dot(e.db, *dbar);
         best = std::max(best, ell[j]);
     }
     if (!std::isfinite(best)) return best;
@@ -190,6 +194,13 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
 }
 
 constexpr double kNoWindow = std::numeric_limits<double>::infinity();
+
+const glm::dvec3 *mean_dir(const CellTree &tree, const Mixture &mix, int32_t node, const CellStats &st,
+                           glm::dvec3 &out) {
+    if (!mix.joint || !tree.has_directions() || !(st.W > 0)) return nullptr;
+    out = tree.directions(node).D / st.W;
+    return &out;
+}
 
 size_t chunk_count(size_t cells) { return (cells + kChunkCells - 1) / kChunkCells; }
 
@@ -295,7 +306,28 @@ std::vector<Gaussian> Mixture::to_gaussians() const {
     return out;
 }
 
+namespace {
+// The vMF of a component's mean direction of travel (both lobes), for the joint E-step. Its
+// concentration is capped: a Gaussian of photons straight from a small light has κ ~ 1e4–1e6,
+// under which a cell whose mean direction is 1° off would lose ~150 nats and responsibilities
+// would turn hard on direction alone. On examples/forward-fog (1M photons, K = 4096) caps of
+// 30 / 100 / 1000 gave relMSE 0.0064 / 0.0060 / 0.0068: a flat optimum.
+constexpr double kJointKappaCap = 100;
+
+void joint_direction_term(const EmComponent &g, EvalTerm &e) {
+    auto m1 = [](const Lobe &l) { return l.alpha * vmf_mean_resultant(l.kappa) * l.mu; };
+    const glm::dvec3 Ew = g.direct * m1(g.direct_lobe) + (1 - g.direct) * m1(g.lobe);
+    const double r = glm::length(Ew);
+    const double k = std::min(vmf_kappa(r), kJointKappaCap);
+    e.db = r > 0 ? k / r * Ew : glm::dvec3(0.0);
+    // The log of the vMF density over the uniform one, log(κ / sinh κ), without overflow: 0 for
+    // an isotropic component, so photons of unknown direction (0) leave the fit unchanged.
+    e.dc = k < 1e-6 ? 0.0 : std::log(2 * k) - k - std::log1p(-std::exp(-2 * k));
+}
+}  // namespace
+
 void Mixture::prepare(const EmOptions &opt) {
+    joint = opt.lobes && opt.joint_directions;
     std::vector<Box> boxes(c.size());
     for (size_t s = 0; s < c.size(); ++s) {
         EmComponent &g = c[s];
@@ -339,6 +371,7 @@ void Mixture::prepare(const EmOptions &opt) {
         double h[6] = {-0.5 * P.xx, -P.xy, -P.xz, -0.5 * P.yy, -P.yz, -0.5 * P.zz};
         std::copy(h, h + 6, e.h);
         e.mean = g.mean;
+        if (joint) joint_direction_term(g, e);
     }
 }
 
@@ -461,7 +494,9 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         if (cand.empty()) continue;
         o.evaluated += cand.size();
         double inv = 0;
-        double lse = cell_responsibilities(st, mix, cand, window, sc.ell, &inv);
+        glm::dvec3 db;
+        const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], st, db);
+        double lse = cell_responsibilities(st, mix, cand, window, sc.ell, &inv, dp);
         o.F += st.W * lse;
         // Locals: the stores into the accumulators must not make the compiler reload these.
         const uint32_t *cs = cand.data();
@@ -617,7 +652,9 @@ double cut_bound(const CellTree &tree, const std::vector<int32_t> &cut, const Mi
             bool isolated;
             const std::vector<uint32_t> &cand = sc.walker.get(cut[i], &isolated);
             if (cand.empty()) continue;
-            F[ch] += cell.s.W * cell_responsibilities(cell.s, mix, cand, window, sc.ell);
+            glm::dvec3 db;
+            const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], cell.s, db);
+            F[ch] += cell.s.W * cell_responsibilities(cell.s, mix, cand, window, sc.ell, nullptr, dp);
         }
     });
     double total = 0;
@@ -639,12 +676,14 @@ std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int
             // The children's bounds lie inside the parent's: its list covers theirs.
             const CellStats &l = tree.node(cell.left(a)).s, &rr = tree.node(cell.right).s;
             // No culling window: the optimal bound of each side over every candidate.
-            auto lse = [&](const CellStats &c) {
-                return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell);
+            auto lse = [&](const CellStats &c, int32_t node) {
+                glm::dvec3 db;
+                const glm::dvec3 *dp = mean_dir(tree, mix, node, c, db);
+                return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell, nullptr, dp);
             };
-            double fa = cell.s.W * lse(cell.s);
-            double fl = l.W > 0 ? l.W * lse(l) : 0.0;
-            double fr = rr.W > 0 ? rr.W * lse(rr) : 0.0;
+            double fa = cell.s.W * lse(cell.s, a);
+            double fl = l.W > 0 ? l.W * lse(l, cell.left(a)) : 0.0;
+            double fr = rr.W > 0 ? rr.W * lse(rr, cell.right) : 0.0;
             gain[i] = std::isfinite(fa + fl + fr) ? std::max(0.0, fl + fr - fa) : 0.0;
         }
     });

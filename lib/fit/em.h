@@ -27,6 +27,10 @@ struct EmOptions {
     // Fit the direction lobes (docs/method.md §2.4). Off for photons from isotropic media, whose
     // lobes no renderer reads: the E-step then accumulates 13 sums a pair instead of 32.
     bool lobes = true;
+    // With lobes: EM over position and direction of travel (docs/method.md §2.4). A Gaussian's
+    // log term for a cell adds ⟨log vMF(ω; μ_s, κ_s)⟩ over the cell's photons, which is linear
+    // in their mean direction, so Gaussians at one place can specialise by direction.
+    bool joint_directions = true;
     const TemporalPrior *prior = nullptr;  // MAP EM towards a previous frame's fit (docs/method.md §14.2)
 };
 
@@ -54,6 +58,9 @@ struct EvalTerm {
     glm::dvec3 b{0.0};
     double h[6] = {0, 0, 0, 0, 0, 0};
     glm::dvec3 mean{0.0};  // world coordinates, for the M-step
+    // Joint directions: ⟨log vMF⟩ over a cell of mean direction d̄ is dc + db·d̄.
+    glm::dvec3 db{0.0};  // κ μ
+    double dc = 0;       // log(κ / sinh κ): vMF over uniform
 };
 
 // A cell as the E-step sees it (relative to the mixture's origin).
@@ -75,6 +82,7 @@ public:
     BoxBvh bvh;                      // over the influence boxes of the live components
     std::vector<uint32_t> live_ids;  // the live components, ascending (what isolated cells see)
     std::vector<PaddedBox> padded;
+    bool joint = false;  // EmOptions::joint_directions in effect (set by prepare)
 
     static Mixture from_gaussians(const std::vector<Gaussian> &g);
     std::vector<Gaussian> to_gaussians() const;

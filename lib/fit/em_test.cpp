@@ -217,6 +217,95 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
     EXPECT_EQ(Mixture::from_gaussians(g).c[1].lobe, mix.c[1].lobe);
 }
 
+// Two beams crossing in one place: the same spatial Gaussian, half the photons travelling along
+// x and half along y. By position alone two components cannot tell them apart, and each ends
+// with a blend of both directions; with the joint directions each takes one beam. One photon a
+// cell: the direction term sees a cell's mean direction, so it separates directions that are
+// coherent at the scale of the cells (a focused cone), not beams that share every cell.
+TEST(Em, JointDirectionsSeparateBeamsThatOnlyTheirDirectionsTellApart) {
+    Truth t;
+    t.mean = {{0, 0, 0}};
+    t.cov = {Sym3{0.2, 0.02, 0.0, 0.1, 0.0, 0.15}};
+    t.weight = {1.0};
+    const Lobe beam[2] = {{glm::dvec3(1, 0, 0), 50.0}, {glm::dvec3(0, 1, 0), 50.0}};
+    test::MixtureSampler rng(23);
+    std::vector<WeightedPoint> p(40000);
+    for (size_t i = 0; i < p.size(); ++i) {
+        size_t s;
+        p[i].pos = glm::vec3(rng.draw(t, s));
+        p[i].w = 1.f;
+        p[i].phi = glm::vec3(1.f);
+        p[i].dir = glm::vec3(sample_vmf(beam[i % 2], rng));
+    }
+    CellTree tree;
+    tree.build(std::move(p), CellTreeOptions{1});
+    Mixture start;
+    for (int s = 0; s < 2; ++s) {
+        EmComponent g;
+        g.mean = glm::dvec3(0.05 * (s ? 1 : -1), 0, 0);
+        g.cov = Sym3::identity(0.3);
+        g.weight = 0.5;
+        g.lobe = {glm::normalize(s ? glm::dvec3(0.5, 1, 0) : glm::dvec3(1, 0.5, 0)), 1.0};
+        start.c.push_back(g);
+    }
+    for (bool joint : {true, false}) {
+        EmOptions opt = exact_options();
+        opt.joint_directions = joint;
+        Mixture mix = start;
+        mix.prepare(opt);
+        for (int it = 0; it < 30; ++it) em_iteration(tree, all_leaves(tree), mix, 1.0, opt);
+        for (int s = 0; s < 2; ++s) {
+            const Lobe &l = mix.c[size_t(s)].lobe;
+            const double along = glm::dot(l.mu, beam[s].mu), across = glm::dot(l.mu, beam[1 - s].mu);
+            if (joint) {
+                EXPECT_GT(along, std::cos(3 * M_PI / 180)) << s;
+                EXPECT_GT(l.kappa, 0.7 * beam[s].kappa) << s;
+                EXPECT_NEAR(mix.c[size_t(s)].weight, 0.5, 0.05) << s;
+            } else {
+                EXPECT_GT(along, 0.5) << s;  // a blend of the two beams
+                EXPECT_GT(across, 0.5) << s;
+            }
+        }
+    }
+}
+
+// The joint term is the log of the vMF over the uniform density: photons straight along x go to
+// the Gaussian whose lobe is x (its density there is 2κ times the uniform one), photons of
+// random direction to the isotropic one but for the few inside the narrow lobe (those within
+// cos θ > 1 − ln(2κ)/κ, 4.6% at κ = 50). Without the normaliser the lobe would win every photon
+// in its half of the sphere (weight 0.75); with the sign turned, none of its own (about 0).
+TEST(Em, JointDirectionsWeighACellByTheLobeOverTheUniformDensity) {
+    Truth t;
+    t.mean = {{0, 0, 0}};
+    t.cov = {Sym3::identity(0.1)};
+    t.weight = {1.0};
+    test::MixtureSampler rng(29);
+    std::vector<WeightedPoint> p(40000);
+    for (size_t i = 0; i < p.size(); ++i) {
+        size_t s;
+        p[i].pos = glm::vec3(rng.draw(t, s));
+        p[i].w = 1.f;
+        p[i].phi = glm::vec3(1.f);
+        const double u1 = rng.uniform(), u2 = rng.uniform();  // in this order
+        p[i].dir = i % 2 ? glm::vec3(1, 0, 0) : glm::vec3(sample_sphere(u1, u2));
+    }
+    CellTree tree;
+    tree.build(std::move(p), CellTreeOptions{1});
+    Mixture mix;
+    for (int s = 0; s < 2; ++s) {
+        EmComponent g;
+        g.cov = Sym3::identity(0.1);
+        g.weight = 0.5;
+        if (s == 0) g.lobe = {glm::dvec3(1, 0, 0), 50.0};
+        mix.c.push_back(g);
+    }
+    EmOptions opt = exact_options();
+    mix.prepare(opt);
+    em_iteration(tree, all_leaves(tree), mix, 1.0, opt);
+    EXPECT_NEAR(mix.c[0].weight, 0.523, 0.02) << "lobe weight";
+    EXPECT_GT(mix.c[0].lobe.mu.x, 0.99);
+}
+
 // Without lobes (photons from isotropic media) the fit is the same bit for bit, the lobes
 // isotropic: the direction sums never feed the positions.
 TEST(Em, LobesOffFitsTheSameGaussiansWithIsotropicLobes) {
@@ -236,6 +325,7 @@ TEST(Em, LobesOffFitsTheSameGaussiansWithIsotropicLobes) {
     tree.build(std::move(p), CellTreeOptions{4});
     std::vector<int32_t> cut = weight_cut(tree, 512);
     EmOptions on, off;
+    on.joint_directions = false;  // the directions then feed the lobes only
     off.lobes = false;
     Mixture a = start_mixture(t, 0.3);
     for (auto &c : a.c) c.lobe = c.direct_lobe = Lobe{glm::dvec3(0, 1, 0), 5.0, 1.0};  // gmm-init's

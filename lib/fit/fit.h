@@ -58,9 +58,14 @@ struct FitOptions {
     double refine_gain_share = 1.0;      // the best cells carrying this share of the total gain
     double max_cells_per_component = 0;  // cut at most this many cells per Gaussian (0: no limit)
     double eps_em = 1e-3;                // EM on a cut stops when F/W rises less than this (nats)
-    double eps_refine = 1e-4;            // refine (or read photons) only for a total gain above this
-    double eps_photons = 1e-3;           // read more photons while the last read moved F/W this much
-    int max_iterations_per_cut = 5;      // before trying to refine (the final cut is not capped)
+    // The same with joint directions (EmOptions::joint_directions with lobes), whose bound
+    // creeps on by about 1e-3 nats an iteration after the image has settled: on forward-fog
+    // (1M photons, K = 4096) 1e-3 took 23 iterations for relMSE 0.0060, 3e-3 13 for 0.0061
+    // and 1e-2 12 for 0.0061 (docs/method.md §2.4).
+    double eps_em_joint = 3e-3;
+    double eps_refine = 1e-4;        // refine (or read photons) only for a total gain above this
+    double eps_photons = 1e-3;       // read more photons while the last read moved F/W this much
+    int max_iterations_per_cut = 5;  // before trying to refine (the final cut is not capped)
     int max_iterations = 2000;
     double relax_growth = 2;  // over-relaxed EM: step factor growth per accepted step (1: off)
     double relax_max = 8;     // largest step factor

@@ -100,11 +100,16 @@ gmm-render scene.json g0.gmm -q --no-lobes -o g0-nolobes.exr
 cmp -s <("$EXR" pixel g0-gmm.exr 12 12) <("$EXR" pixel g0-nolobes.exr 12 12) || fail "g = 0 reads the lobes"
 [ "$("$EXR" relmse g0-gmm.exr g0-nolobes.exr)" = 0 ] || fail "g = 0 changes the GMM image"
 # Photons say whether their scene has an HG medium; gmm-fit fits lobes only then (--lobes auto),
-# and a fit without them is the same fit, the lobes isotropic.
+# and a fit without them is the same fit as one with lobes over position only, the lobes
+# isotropic (by default the fit with lobes also weighs directions: --no-joint-directions).
 expect_grep '^  phase=isotropic$' <(gmm-info iso.vph)
 expect_grep '^  phase=hg$' <(gmm-info front.vph)
 gmm-fit iso.vph -k 16 -q -o iso-auto.gmm
-gmm-fit iso.vph -k 16 -q --lobes on -o iso-on.gmm
+gmm-fit iso.vph -k 16 -q --lobes on --no-joint-directions -o iso-on.gmm
+gmm-fit iso.vph -k 16 -q --lobes on -o iso-joint.gmm
+expect_grep '^  joint_directions=off$' <(gmm-info iso-on.gmm)
+expect_grep '^  joint_directions=on$' <(gmm-info iso-joint.gmm)
+gmm-info iso-auto.gmm | grep -q joint_directions && fail "a fit without lobes records joint_directions"
 expect_grep '^  lobes=off$' <(gmm-info iso-auto.gmm)
 expect_grep '^  lobes=fitted$' <(gmm-info iso-on.gmm)
 cmp -s <(gmm-info iso-auto.gmm --dump csv | cut -d, -f1-13) <(gmm-info iso-on.gmm --dump csv | cut -d, -f1-13) ||
