@@ -35,6 +35,7 @@ struct Args {
     double time_limit = 0, temporal_prior = 0;
     vp::FitOptions fo;
     uint32_t leaf = 8;
+    uint32_t direction_split = 512;
     bool reuse_cut = true, verbose = false;
     std::string lobes = "auto";
     CLI::Option *initial_opt = nullptr;
@@ -72,6 +73,10 @@ void add_input_options(vp::Cli &cli, Args &a) {
                        "(0: all of the input; default: 64 leaves per Gaussian, at least 2^20)")
             ->default_str("max(1048576, 64*K*LEAF)");
     app.add_option("--leaf-photons", a.leaf, "Photons per kd-tree leaf")->check(CLI::Range(1u, 1u << 20));
+    app.add_option("--direction-split-photons", a.direction_split,
+                   "With joint directions: kd nodes of at most this many photons whose directions of travel "
+                   "spread split on a direction axis, so that cells separate directions (0: position only)")
+        ->capture_default_str();
     app.add_option("--temporal-prior", a.temporal_prior,
                    "Pull the fit towards the --init model (the previous frame's fit) as if it were this "
                    "many times the photons (MAP EM): flicker falls, and motion lags by about this many "
@@ -222,7 +227,11 @@ vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed
     out.meta.set("fit_status", vp::fit_stop_name(r.stop));
     if (a.temporal_prior > 0) out.meta.set("temporal_prior", vp::strprintf("%g", a.temporal_prior));
     out.meta.set("lobes", a.fo.em.lobes ? "fitted" : "off");
-    if (a.fo.em.lobes) out.meta.set("joint_directions", a.fo.em.joint_directions ? "on" : "off");
+    if (a.fo.em.lobes) {
+        out.meta.set("joint_directions", a.fo.em.joint_directions ? "on" : "off");
+        if (a.fo.em.joint_directions)
+            out.meta.set("direction_split_photons", std::to_string(a.direction_split));
+    }
     return out;
 }
 
@@ -240,7 +249,9 @@ int fit(Args &a, const vp::CommonOptions &common) {
     const vp::LobeMode lobes = a.lobes == "auto" ? vp::LobeMode::Auto
                                : a.lobes == "on" ? vp::LobeMode::On
                                                  : vp::LobeMode::Off;
-    vp::CellTree tree = vp::build_cells(feed, a.initial, vp::CellTreeOptions{a.leaf}, lobes);
+    vp::CellTreeOptions cells{a.leaf};
+    cells.direction_split_photons = a.fo.em.joint_directions ? a.direction_split : 0;
+    vp::CellTree tree = vp::build_cells(feed, a.initial, cells, lobes);
     fo.em.lobes = tree.has_directions();
     // Photons are set aside in whole batches: a small input may have none left.
     if (a.auto_k && feed.photons() == 0 && !held.empty())

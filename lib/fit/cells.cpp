@@ -103,22 +103,51 @@ void bounds_of(const WeightedPoint *p, size_t n, glm::vec3 &lo, glm::vec3 &hi) {
 namespace {
 // Splits p[0, n) at the median of the widest axis of its bounds: returns the size of the left
 // part (x[axis] < split), or 0 if the node must be a leaf.
+// Axes 0-2 split on the position, 3-5 on the direction of travel.
+inline float coord(const WeightedPoint &a, int ax) { return ax < 3 ? a.pos[ax] : a.dir[ax - 3]; }
+
+// A node of at most opt.direction_split_photons photons whose directions spread more than
+// kDirectionSpread (1 − their mean resultant length) splits on the widest direction axis
+// instead: below that size cells separate directions, which the joint E-step can then give
+// to different Gaussians at one place (docs/method.md §2.4).
+constexpr double kDirectionSpread = 0.02;
+int direction_axis(const WeightedPoint *p, size_t n) {
+    glm::dvec3 D(0.0);
+    double W = 0;
+    glm::vec3 lo(2.f), hi(-2.f);
+    for (size_t i = 0; i < n; ++i) {
+        D += glm::dvec3(p[i].dir) * double(p[i].w);
+        W += p[i].w;
+        lo = glm::min(lo, p[i].dir);
+        hi = glm::max(hi, p[i].dir);
+    }
+    if (!(W > 0) || !(1 - glm::length(D) / W > kDirectionSpread)) return -1;
+    const glm::vec3 e = hi - lo;
+    return 3 + (e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2));
+}
+
 size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi,
-                    uint32_t leaf_photons, int &axis, float &split) {
+                    const CellTreeOptions &opt, int &axis, float &split) {
     glm::vec3 ext = hi - lo;
     axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
-    if (n <= leaf_photons || !(ext[axis] > 0)) return 0;
+    if (n <= opt.leaf_photons || !(ext[axis] > 0)) return 0;
+    if (opt.directions && n <= opt.direction_split_photons) {
+        const int d = direction_axis(p, n);
+        if (d >= 0) axis = d;
+    }
     size_t mid = n / 2;
     const int ax = axis;
-    std::nth_element(p, p + mid, p + n,
-                     [ax](const WeightedPoint &a, const WeightedPoint &b) { return a.pos[ax] < b.pos[ax]; });
-    split = p[mid].pos[ax];
+    std::nth_element(p, p + mid, p + n, [ax](const WeightedPoint &a, const WeightedPoint &b) {
+        return coord(a, ax) < coord(b, ax);
+    });
+    split = coord(p[mid], ax);
     float s = split;
     size_t nl =
-        size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
+        size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return coord(a, ax) < s; }) - p);
     if (nl == 0) {  // the median is the minimum: put its ties on the left instead
         split = s = std::nextafter(split, std::numeric_limits<float>::infinity());
-        nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return a.pos[ax] < s; }) - p);
+        nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return coord(a, ax) < s; }) -
+                    p);
     }
     return nl == n ? 0 : nl;
 }
@@ -130,7 +159,7 @@ size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::
 constexpr size_t kParallelPhotons = size_t(1) << 16;
 constexpr uint16_t kParallelDepth = 2;
 
-int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth, uint32_t leaf_photons,
+int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth, const CellTreeOptions &opt,
                       std::vector<CellNode> &out) {
     int32_t self = int32_t(out.size());
     out.emplace_back();
@@ -140,7 +169,7 @@ int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth
     bounds_of(p, n, c.lo, c.hi);
     int axis;
     float split = 0;
-    size_t nl = split_points(p, n, c.lo, c.hi, leaf_photons, axis, split);
+    size_t nl = split_points(p, n, c.lo, c.hi, opt, axis, split);
     if (nl == 0) {
         c.s = direct_stats(p, n);
         out[size_t(self)] = c;
@@ -153,10 +182,10 @@ int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth
         // The left subtree goes straight after this node; the right one is built beside it
         // and appended, so only half the nodes are copied.
         std::vector<CellNode> R;
-        tbb::parallel_invoke([&] { build_subtree(p, nl, self, uint16_t(depth + 1), leaf_photons, out); },
+        tbb::parallel_invoke([&] { build_subtree(p, nl, self, uint16_t(depth + 1), opt, out); },
                              [&] {
-                                 R.reserve(4 * (n - nl) / leaf_photons + 1);
-                                 build_subtree(p + nl, n - nl, -1, uint16_t(depth + 1), leaf_photons, R);
+                                 R.reserve(4 * (n - nl) / opt.leaf_photons + 1);
+                                 build_subtree(p + nl, n - nl, -1, uint16_t(depth + 1), opt, R);
                              });
         int32_t base = int32_t(out.size());
         out.reserve(out.size() + R.size());
@@ -167,8 +196,8 @@ int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth
         }
         r = base;
     } else {
-        build_subtree(p, nl, self, uint16_t(depth + 1), leaf_photons, out);
-        r = build_subtree(p + nl, n - nl, self, uint16_t(depth + 1), leaf_photons, out);
+        build_subtree(p, nl, self, uint16_t(depth + 1), opt, out);
+        r = build_subtree(p + nl, n - nl, self, uint16_t(depth + 1), opt, out);
     }
     c.right = r;
     c.s = CellStats::merged(out[size_t(self + 1)].s, out[size_t(r)].s);
@@ -188,7 +217,7 @@ void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions 
     points.erase(end, points.end());
     if (!points.empty()) {
         nodes_.reserve(4 * (points.size() / opt_.leaf_photons + 1));
-        build_subtree(points.data(), points.size(), -1, 0, opt_.leaf_photons, nodes_);
+        build_subtree(points.data(), points.size(), -1, 0, opt_, nodes_);
     }
     for (const CellNode &c : nodes_) {
         leaves_ += c.leaf();
@@ -221,11 +250,11 @@ void CellTree::refresh_directions() {
     }
 }
 
-int32_t CellTree::leaf_of(const glm::vec3 &x) const {
+int32_t CellTree::leaf_of(const WeightedPoint &p) const {
     int32_t i = 0;
     while (!nodes_[size_t(i)].leaf()) {
         const CellNode &c = nodes_[size_t(i)];
-        i = x[c.axis] < c.split ? i + 1 : c.right;
+        i = coord(p, c.axis) < c.split ? i + 1 : c.right;
     }
     return i;
 }
@@ -235,7 +264,7 @@ void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
     for (size_t i = 0; i < n; ++i) {
         const WeightedPoint &p = points[i];
         if (!(p.w > 0)) continue;
-        const int32_t at = leaf_of(p.pos);
+        const int32_t at = leaf_of(p);
         CellNode &leaf = nodes_[size_t(at)];
         leaf.s.add(glm::dvec3(p.pos), p.w, glm::dvec3(p.phi));
         if (opt_.directions) dirs_[size_t(at)].add(glm::dvec3(p.dir), p.w, p.direct);

@@ -67,8 +67,8 @@ struct CellNode {
     glm::vec3 lo{0.f}, hi{0.f};  // bounds of the photons binned here so far (empty: lo > hi)
     int32_t right = -1;          // inner nodes: the left child is the next node (preorder)
     int32_t parent = -1;
-    uint8_t axis = 0;
-    float split = 0;  // x[axis] < split goes left
+    uint8_t axis = 0;  // 0-2: position x, y, z; 3-5: direction of travel x, y, z
+    float split = 0;   // the point's coordinate on that axis < split goes left
     uint16_t depth = 0;
     bool leaf() const { return right < 0; }
     int32_t left(int32_t self) const { return self + 1; }
@@ -77,6 +77,9 @@ struct CellNode {
 struct CellTreeOptions {
     uint32_t leaf_photons = 8;  // a node with at most this many photons is a leaf
     bool directions = true;     // keep each node's DirectionSums (false: no lobes to fit)
+    // With directions: nodes of at most this many photons whose directions spread split on a
+    // direction axis (CellNode::axis 3-5; cells.cpp direction_axis). 0: position only.
+    uint32_t direction_split_photons = 0;
 };
 
 class CellTree {
@@ -101,7 +104,7 @@ public:
     bool has_directions() const { return opt_.directions; }
     const DirectionSums &directions(int32_t i) const { return dirs_[size_t(i)]; }
     bool empty() const { return nodes_.empty() || nodes_.front().s.W <= 0; }
-    int32_t leaf_of(const glm::vec3 &x) const;
+    int32_t leaf_of(const WeightedPoint &p) const;
     size_t leaves() const { return leaves_; }
     uint32_t max_depth() const { return max_depth_; }
     // Memory held by the tree (bytes).

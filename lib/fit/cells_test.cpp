@@ -251,6 +251,50 @@ TEST(CellTree, ParallelBuildEqualsSerialBuild) {
     EXPECT_EQ(n, 300000u);
 }
 
+// Two beams through one blob: by position alone a leaf holds both; with direction splits below
+// 64 photons every leaf holds one beam, a photon binned later finds its beam's leaf, and
+// without lobes (no directions kept) the option changes nothing.
+TEST(CellTree, DirectionSplitsSeparateDirectionsBelowTheirSize) {
+    std::mt19937 rng(4);
+    std::normal_distribution<float> n(0.f, 0.3f);
+    std::vector<WeightedPoint> pts(4096);
+    for (size_t i = 0; i < pts.size(); ++i) {
+        const float x = n(rng), y = n(rng), z = n(rng);
+        pts[i].pos = {x, y, z};
+        pts[i].w = 1.f;
+        pts[i].dir = i % 2 ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+    }
+    auto mixed_leaves = [&](const CellTree &t) {
+        size_t mixed = 0;
+        for (size_t k = 0; k < t.nodes().size(); ++k) {
+            const CellNode &c = t.node(int32_t(k));
+            if (!c.leaf()) continue;
+            const glm::dvec3 D = t.directions(int32_t(k)).D;
+            mixed += std::fabs(D.x) > 0 && std::fabs(D.y) > 0;
+        }
+        return mixed;
+    };
+    CellTreeOptions plain{4}, split{4};
+    split.direction_split_photons = 64;
+    CellTree a, b;
+    a.build(std::vector<WeightedPoint>(pts), plain);
+    b.build(std::vector<WeightedPoint>(pts), split);
+    EXPECT_GT(mixed_leaves(a), a.leaves() / 2);
+    EXPECT_EQ(mixed_leaves(b), 0u);
+    WeightedPoint q = pts[1];  // travelling along x
+    const int32_t leaf = b.leaf_of(q);
+    EXPECT_GT(b.directions(leaf).D.x, 0);
+    EXPECT_EQ(b.directions(leaf).D.y, 0);
+    CellTreeOptions off = split;
+    off.directions = false;
+    CellTree c, d;
+    plain.directions = false;
+    c.build(std::vector<WeightedPoint>(pts), plain);
+    d.build(std::vector<WeightedPoint>(pts), off);
+    ASSERT_EQ(c.nodes().size(), d.nodes().size());
+    for (size_t k = 0; k < c.nodes().size(); ++k) EXPECT_LT(d.node(int32_t(k)).axis, 3) << k;
+}
+
 TEST(CellTree, DegenerateInputs) {
     // Identical photons: one leaf, zero scatter.
     std::vector<WeightedPoint> same(100, WeightedPoint{glm::vec3(1, 2, 3), 1.f, glm::vec3(1.f)});

@@ -219,9 +219,10 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
 
 // Two beams crossing in one place: the same spatial Gaussian, half the photons travelling along
 // x and half along y. By position alone two components cannot tell them apart, and each ends
-// with a blend of both directions; with the joint directions each takes one beam. One photon a
-// cell: the direction term sees a cell's mean direction, so it separates directions that are
-// coherent at the scale of the cells (a focused cone), not beams that share every cell.
+// with a blend of both directions; with the joint directions each takes one beam. The direction
+// term sees a cell's mean direction, so it separates beams that share every spatial cell only
+// if the cells are one photon each or split on direction (CellTreeOptions::
+// direction_split_photons); by position alone cells of four photons mix them.
 TEST(Em, JointDirectionsSeparateBeamsThatOnlyTheirDirectionsTellApart) {
     Truth t;
     t.mean = {{0, 0, 0}};
@@ -237,8 +238,12 @@ TEST(Em, JointDirectionsSeparateBeamsThatOnlyTheirDirectionsTellApart) {
         p[i].phi = glm::vec3(1.f);
         p[i].dir = glm::vec3(sample_vmf(beam[i % 2], rng));
     }
-    CellTree tree;
-    tree.build(std::move(p), CellTreeOptions{1});
+    CellTreeOptions split{4};
+    split.direction_split_photons = 64;
+    CellTree tree, mixed, by_direction;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{1});
+    mixed.build(std::vector<WeightedPoint>(p), CellTreeOptions{4});
+    by_direction.build(std::move(p), split);
     Mixture start;
     for (int s = 0; s < 2; ++s) {
         EmComponent g;
@@ -248,16 +253,21 @@ TEST(Em, JointDirectionsSeparateBeamsThatOnlyTheirDirectionsTellApart) {
         g.lobe = {glm::normalize(s ? glm::dvec3(0.5, 1, 0) : glm::dvec3(1, 0.5, 0)), 1.0};
         start.c.push_back(g);
     }
-    for (bool joint : {true, false}) {
+    struct Case {
+        const CellTree *tree;
+        bool joint, separates;
+    };
+    for (const Case &k : {Case{&tree, true, true}, Case{&tree, false, false}, Case{&mixed, true, false},
+                          Case{&by_direction, true, true}}) {
         EmOptions opt = exact_options();
-        opt.joint_directions = joint;
+        opt.joint_directions = k.joint;
         Mixture mix = start;
         mix.prepare(opt);
-        for (int it = 0; it < 30; ++it) em_iteration(tree, all_leaves(tree), mix, 1.0, opt);
+        for (int it = 0; it < 30; ++it) em_iteration(*k.tree, all_leaves(*k.tree), mix, 1.0, opt);
         for (int s = 0; s < 2; ++s) {
             const Lobe &l = mix.c[size_t(s)].lobe;
             const double along = glm::dot(l.mu, beam[s].mu), across = glm::dot(l.mu, beam[1 - s].mu);
-            if (joint) {
+            if (k.separates) {
                 EXPECT_GT(along, std::cos(3 * M_PI / 180)) << s;
                 EXPECT_GT(l.kappa, 0.7 * beam[s].kappa) << s;
                 EXPECT_NEAR(mix.c[size_t(s)].weight, 0.5, 0.05) << s;

@@ -109,6 +109,8 @@ gmm-fit iso.vph -k 16 -q --lobes on --no-joint-directions -o iso-on.gmm
 gmm-fit iso.vph -k 16 -q --lobes on -o iso-joint.gmm
 expect_grep '^  joint_directions=off$' <(gmm-info iso-on.gmm)
 expect_grep '^  joint_directions=on$' <(gmm-info iso-joint.gmm)
+expect_grep '^  direction_split_photons=512$' <(gmm-info iso-joint.gmm)
+gmm-info iso-on.gmm | grep -q direction_split_photons && fail "a position-only fit records direction splits"
 gmm-info iso-auto.gmm | grep -q joint_directions && fail "a fit without lobes records joint_directions"
 expect_grep '^  lobes=off$' <(gmm-info iso-auto.gmm)
 expect_grep '^  lobes=fitted$' <(gmm-info iso-on.gmm)
