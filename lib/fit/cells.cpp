@@ -101,8 +101,6 @@ void bounds_of(const WeightedPoint *p, size_t n, glm::vec3 &lo, glm::vec3 &hi) {
 }  // namespace
 
 namespace {
-// Splits p[0, n) at the median of the widest axis of its bounds: returns the size of the left
-// part (x[axis] < split), or 0 if the node must be a leaf.
 // Axes 0-2 split on the position, 3-5 on the direction of travel.
 inline float coord(const WeightedPoint &a, int ax) { return ax < 3 ? a.pos[ax] : a.dir[ax - 3]; }
 
@@ -123,9 +121,12 @@ int direction_axis(const WeightedPoint *p, size_t n) {
     }
     if (!(W > 0) || !(1 - glm::length(D) / W > kDirectionSpread)) return -1;
     const glm::vec3 e = hi - lo;
-    return 3 + (e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2));
+    const int a = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
+    return e[a] > 0 ? 3 + a : -1;  // unknown directions (0) spread fully but cannot be split
 }
 
+// Splits p[0, n) at the median of the widest axis of its bounds (or of its directions, above):
+// returns the size of the left part (coordinate < split), or 0 if the node must be a leaf.
 size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi,
                     const CellTreeOptions &opt, int &axis, float &split) {
     glm::vec3 ext = hi - lo;

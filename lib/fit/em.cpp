@@ -195,6 +195,7 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
 
 constexpr double kNoWindow = std::numeric_limits<double>::infinity();
 
+// A cell's mean direction of travel for the joint term, in `out`; null when not joint.
 const glm::dvec3 *mean_dir(const CellTree &tree, const Mixture &mix, int32_t node, const CellStats &st,
                            glm::dvec3 &out) {
     if (!mix.joint || !tree.has_directions() || !(st.W > 0)) return nullptr;
@@ -494,8 +495,8 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         if (cand.empty()) continue;
         o.evaluated += cand.size();
         double inv = 0;
-        glm::dvec3 db;
-        const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], st, db);
+        glm::dvec3 dbar;
+        const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], st, dbar);
         double lse = cell_responsibilities(st, mix, cand, window, sc.ell, &inv, dp);
         o.F += st.W * lse;
         // Locals: the stores into the accumulators must not make the compiler reload these.
@@ -652,8 +653,8 @@ double cut_bound(const CellTree &tree, const std::vector<int32_t> &cut, const Mi
             bool isolated;
             const std::vector<uint32_t> &cand = sc.walker.get(cut[i], &isolated);
             if (cand.empty()) continue;
-            glm::dvec3 db;
-            const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], cell.s, db);
+            glm::dvec3 dbar;
+            const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], cell.s, dbar);
             F[ch] += cell.s.W * cell_responsibilities(cell.s, mix, cand, window, sc.ell, nullptr, dp);
         }
     });
@@ -677,8 +678,8 @@ std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int
             const CellStats &l = tree.node(cell.left(a)).s, &rr = tree.node(cell.right).s;
             // No culling window: the optimal bound of each side over every candidate.
             auto lse = [&](const CellStats &c, int32_t node) {
-                glm::dvec3 db;
-                const glm::dvec3 *dp = mean_dir(tree, mix, node, c, db);
+                glm::dvec3 dbar;
+                const glm::dvec3 *dp = mean_dir(tree, mix, node, c, dbar);
                 return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell, nullptr, dp);
             };
             double fa = cell.s.W * lse(cell.s, a);

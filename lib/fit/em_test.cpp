@@ -217,6 +217,25 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
     EXPECT_EQ(Mixture::from_gaussians(g).c[1].lobe, mix.c[1].lobe);
 }
 
+// 40000 unit-weight photons of one Gaussian at the origin, photon i travelling along dir(i, rng).
+template <class Dir>
+std::vector<WeightedPoint> one_blob(const Sym3 &cov, uint64_t seed, Dir &&dir) {
+    Truth t;
+    t.mean = {{0, 0, 0}};
+    t.cov = {cov};
+    t.weight = {1.0};
+    test::MixtureSampler rng(seed);
+    std::vector<WeightedPoint> p(40000);
+    for (size_t i = 0; i < p.size(); ++i) {
+        size_t s;
+        p[i].pos = glm::vec3(rng.draw(t, s));
+        p[i].w = 1.f;
+        p[i].phi = glm::vec3(1.f);
+        p[i].dir = glm::vec3(dir(i, rng));
+    }
+    return p;
+}
+
 // Two beams crossing in one place: the same spatial Gaussian, half the photons travelling along
 // x and half along y. By position alone two components cannot tell them apart, and each ends
 // with a blend of both directions; with the joint directions each takes one beam. The direction
@@ -224,20 +243,10 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
 // if the cells are one photon each or split on direction (CellTreeOptions::
 // direction_split_photons); by position alone cells of four photons mix them.
 TEST(Em, JointDirectionsSeparateBeamsThatOnlyTheirDirectionsTellApart) {
-    Truth t;
-    t.mean = {{0, 0, 0}};
-    t.cov = {Sym3{0.2, 0.02, 0.0, 0.1, 0.0, 0.15}};
-    t.weight = {1.0};
     const Lobe beam[2] = {{glm::dvec3(1, 0, 0), 50.0}, {glm::dvec3(0, 1, 0), 50.0}};
-    test::MixtureSampler rng(23);
-    std::vector<WeightedPoint> p(40000);
-    for (size_t i = 0; i < p.size(); ++i) {
-        size_t s;
-        p[i].pos = glm::vec3(rng.draw(t, s));
-        p[i].w = 1.f;
-        p[i].phi = glm::vec3(1.f);
-        p[i].dir = glm::vec3(sample_vmf(beam[i % 2], rng));
-    }
+    std::vector<WeightedPoint> p =
+        one_blob(Sym3{0.2, 0.02, 0.0, 0.1, 0.0, 0.15}, 23,
+                 [&](size_t i, test::MixtureSampler &rng) { return sample_vmf(beam[i % 2], rng); });
     CellTreeOptions split{4};
     split.direction_split_photons = 64;
     CellTree tree, mixed, by_direction;
@@ -285,20 +294,10 @@ TEST(Em, JointDirectionsSeparateBeamsThatOnlyTheirDirectionsTellApart) {
 // cos θ > 1 − ln(2κ)/κ, 4.6% at κ = 50). Without the normaliser the lobe would win every photon
 // in its half of the sphere (weight 0.75); with the sign turned, none of its own (about 0).
 TEST(Em, JointDirectionsWeighACellByTheLobeOverTheUniformDensity) {
-    Truth t;
-    t.mean = {{0, 0, 0}};
-    t.cov = {Sym3::identity(0.1)};
-    t.weight = {1.0};
-    test::MixtureSampler rng(29);
-    std::vector<WeightedPoint> p(40000);
-    for (size_t i = 0; i < p.size(); ++i) {
-        size_t s;
-        p[i].pos = glm::vec3(rng.draw(t, s));
-        p[i].w = 1.f;
-        p[i].phi = glm::vec3(1.f);
+    std::vector<WeightedPoint> p = one_blob(Sym3::identity(0.1), 29, [](size_t i, test::MixtureSampler &rng) {
         const double u1 = rng.uniform(), u2 = rng.uniform();  // in this order
-        p[i].dir = i % 2 ? glm::vec3(1, 0, 0) : glm::vec3(sample_sphere(u1, u2));
-    }
+        return i % 2 ? glm::dvec3(1, 0, 0) : sample_sphere(u1, u2);
+    });
     CellTree tree;
     tree.build(std::move(p), CellTreeOptions{1});
     Mixture mix;
