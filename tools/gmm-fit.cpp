@@ -228,9 +228,8 @@ vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed
     if (a.temporal_prior > 0) out.meta.set("temporal_prior", vp::strprintf("%g", a.temporal_prior));
     out.meta.set("lobes", a.fo.em.lobes ? "fitted" : "off");
     if (a.fo.em.lobes) {
-        out.meta.set("joint_directions", a.fo.em.joint_directions ? "on" : "off");
-        if (a.fo.em.joint_directions)
-            out.meta.set("direction_split_photons", std::to_string(a.direction_split));
+        out.meta.set("joint_directions", a.fo.em.joint() ? "on" : "off");
+        if (a.fo.em.joint()) out.meta.set("direction_split_photons", std::to_string(a.direction_split));
     }
     return out;
 }

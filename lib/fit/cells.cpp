@@ -102,6 +102,7 @@ void bounds_of(const WeightedPoint *p, size_t n, glm::vec3 &lo, glm::vec3 &hi) {
 
 namespace {
 // Axes 0-2 split on the position, 3-5 on the direction of travel.
+inline int widest_axis(const glm::vec3 &e) { return e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2); }
 inline float coord(const WeightedPoint &a, int ax) { return ax < 3 ? a.pos[ax] : a.dir[ax - 3]; }
 
 // A node of at most opt.direction_split_photons photons whose directions spread more than
@@ -121,7 +122,7 @@ int direction_axis(const WeightedPoint *p, size_t n) {
     }
     if (!(W > 0) || !(1 - glm::length(D) / W > kDirectionSpread)) return -1;
     const glm::vec3 e = hi - lo;
-    const int a = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
+    const int a = widest_axis(e);
     return e[a] > 0 ? 3 + a : -1;  // unknown directions (0) spread fully but cannot be split
 }
 
@@ -130,7 +131,7 @@ int direction_axis(const WeightedPoint *p, size_t n) {
 size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi,
                     const CellTreeOptions &opt, int &axis, float &split) {
     glm::vec3 ext = hi - lo;
-    axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+    axis = widest_axis(ext);
     if (n <= opt.leaf_photons || !(ext[axis] > 0)) return 0;
     if (opt.directions && n <= opt.direction_split_photons) {
         const int d = direction_axis(p, n);

@@ -316,8 +316,7 @@ namespace {
 constexpr double kJointKappaCap = 100;
 
 void joint_direction_term(const EmComponent &g, EvalTerm &e) {
-    auto m1 = [](const Lobe &l) { return l.alpha * vmf_mean_resultant(l.kappa) * l.mu; };
-    const glm::dvec3 Ew = g.direct * m1(g.direct_lobe) + (1 - g.direct) * m1(g.lobe);
+    const glm::dvec3 Ew = g.direct * lobe_resultant(g.direct_lobe) + (1 - g.direct) * lobe_resultant(g.lobe);
     const double r = glm::length(Ew);
     const double k = std::min(vmf_kappa(r), kJointKappaCap);
     e.db = r > 0 ? k / r * Ew : glm::dvec3(0.0);
@@ -328,7 +327,7 @@ void joint_direction_term(const EmComponent &g, EvalTerm &e) {
 }  // namespace
 
 void Mixture::prepare(const EmOptions &opt) {
-    joint = opt.lobes && opt.joint_directions;
+    joint = opt.joint();
     std::vector<Box> boxes(c.size());
     for (size_t s = 0; s < c.size(); ++s) {
         EmComponent &g = c[s];

@@ -31,6 +31,7 @@ struct EmOptions {
     // log term for a cell adds ⟨log vMF(ω; μ_s, κ_s)⟩ over the cell's photons, which is linear
     // in their mean direction, so Gaussians at one place can specialise by direction.
     bool joint_directions = true;
+    bool joint() const { return lobes && joint_directions; }  // the joint term in effect
     const TemporalPrior *prior = nullptr;  // MAP EM towards a previous frame's fit (docs/method.md §14.2)
 };
 

@@ -279,7 +279,7 @@ private:
         // iterations on a cut: where the cells are too coarse for K Gaussians, some die and are
         // re-seeded every iteration, and that churn must not keep EM running for ever.
         bool churn_ok = st.reseeded == 0 || it_cut_ > opt_.max_iterations_per_cut;
-        const double eps = opt_.em.lobes && opt_.em.joint_directions ? opt_.eps_em_joint : opt_.eps_em;
+        const double eps = opt_.em.joint() ? opt_.eps_em_joint : opt_.eps_em;
         converged_ = it_cut_ >= 2 && churn_ok && fw - F_old_ < eps;
         bool capped = !final_cut_ && it_cut_ >= opt_.max_iterations_per_cut;
         F_old_ = fw;
