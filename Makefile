@@ -113,7 +113,8 @@ DEB_PKGS := g++ make pkg-config libembree-dev libtbb-dev libopenexr-dev libopeni
   libepoxy-dev libglfw3-dev libxcursor1 libxi6 libxinerama1 libxrandr2 xvfb xauth \
   nlohmann-json3-dev libcli11-dev libtinyobjloader-dev libgtest-dev libbenchmark-dev libstb-dev \
   libcerf-dev clang libclang-rt-14-dev python3 python3-numpy python3-sklearn parallel time slurm-wlm munge \
-  zlib1g-dev libopenvdb-dev help2man python3-setuptools python3-venv python3-pip bash-completion man-db
+  zlib1g-dev libopenvdb-dev help2man python3-setuptools python3-venv python3-pip bash-completion man-db \
+  gnuplot-nox
 deps:
 	@missing=""; for p in $(DEB_PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \

@@ -52,7 +52,7 @@
 #   TTE_SEEDS       photon seeds, each point the mean over them ["1"]; e.g. "1 2 3 4"
 #   TTE_PLOT_DIR    where time-to-error-NAME.png go; "examples" puts each into
 #                   examples/NAME/images/time-to-error.png [the work folder]. gnuplot draws
-#                   them (apt-get install gnuplot-nox), else matplotlib, else none.
+#                   them (gnuplot-nox, in make deps), else matplotlib, else none.
 #   TTE_KEEP        keep the work folder (its path is printed) [0]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
