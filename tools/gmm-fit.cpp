@@ -35,7 +35,7 @@ struct Args {
     double time_limit = 0, temporal_prior = 0;
     vp::FitOptions fo;
     uint32_t leaf = 8;
-    uint32_t direction_split = 512;
+    uint32_t direction_split = vp::kDefaultDirectionSplitPhotons;
     bool reuse_cut = true, verbose = false;
     std::string lobes = "auto";
     CLI::Option *initial_opt = nullptr;

@@ -18,7 +18,7 @@ int main(int argc, char **argv) {
         std::string input, output = "-";
         size_t k = 0;
         uint64_t max_photons = 1u << 20, initial = 1u << 20;
-        uint32_t leaf = 0;
+        uint32_t leaf = 0, direction_split = vp::kDefaultDirectionSplitPhotons;
         auto &app = cli.app();
         app.add_option("photons", input, "Photon file ('-': stdin)")->required();
         app.add_option("-k,--components", k, "Number of Gaussians")
@@ -34,6 +34,14 @@ int main(int argc, char **argv) {
                        "Photons per kd-tree leaf (fewer when the input has under 2*K*LEAF photons; "
                        "0: N/(4K), at least 8)")
             ->check(CLI::Range(0u, 1u << 20));
+        // The same splits as gmm-fit's tree, so that the guess is the one `gmm-fit -k` cuts: without
+        // them the guess mixes directions that the joint fit must first pull apart (17 EM
+        // iterations against 13 on forward-fog's 1M photons).
+        app.add_option("--direction-split-photons", direction_split,
+                       "Photons from an anisotropic medium: kd nodes of at most this many photons whose "
+                       "directions of travel spread split on a direction axis, as gmm-fit's (0: position "
+                       "only, for gmm-fit --no-joint-directions)")
+            ->capture_default_str();
         cli.add_threads();
         cli.add_force();
         cli.parse(argc, argv);
@@ -49,7 +57,8 @@ int main(int argc, char **argv) {
         uint64_t leaf_want = leaf ? leaf : std::max<uint64_t>(8, points.size() / (4 * k));
         uint32_t leaf_used = uint32_t(std::clamp<uint64_t>(points.size() / (2 * k), 1, leaf_want));
         vp::CellTree tree;
-        tree.build(std::move(points), vp::CellTreeOptions{leaf_used, vp::lobes_needed(feed.meta())});
+        const bool lobes = vp::lobes_needed(feed.meta());
+        tree.build(std::move(points), vp::CellTreeOptions{leaf_used, lobes, lobes ? direction_split : 0});
         feed.insert(UINT64_MAX, tree);
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
         vp::check_fit_input(feed, tree);
@@ -63,6 +72,7 @@ int main(int argc, char **argv) {
         gmm.meta.set("bounds", vp::bounds_string(feed.lo(), feed.hi()));
         gmm.meta.set("em_weight", "rgb-mean");
         gmm.meta.set("init", "weight-cut");
+        if (lobes) gmm.meta.set("direction_split_photons", std::to_string(direction_split));
         vp::write_gmm(output, gmm, cli.common.force);
         vp::info("%zu Gaussians from %llu photons (%zu kd leaves) in %.2f s", k,
                  (unsigned long long)feed.volume_photons(), tree.leaves(), vp::now_seconds() - t0);

@@ -74,6 +74,9 @@ struct CellNode {
     int32_t left(int32_t self) const { return self + 1; }
 };
 
+// gmm-fit's and gmm-init's --direction-split-photons: the broad optimum of docs/method.md §2.4.
+constexpr uint32_t kDefaultDirectionSplitPhotons = 512;
+
 struct CellTreeOptions {
     uint32_t leaf_photons = 8;  // a node with at most this many photons is a leaf
     bool directions = true;     // keep each node's DirectionSums (false: no lobes to fit)

@@ -111,6 +111,17 @@ expect_grep '^  joint_directions=off$' <(gmm-info iso-on.gmm)
 expect_grep '^  joint_directions=on$' <(gmm-info iso-joint.gmm)
 expect_grep '^  direction_split_photons=512$' <(gmm-info iso-joint.gmm)
 gmm-info iso-on.gmm | grep -q direction_split_photons && fail "a position-only fit records direction splits"
+# gmm-init's guess is the one gmm-fit -k cuts from its own tree, direction splits included (at
+# 200 photons a Gaussian the cut's cells are below the 512 of a split), so both routes reach one
+# bound (measured 2.31326875 both; 2.31422098 from a guess without the splits).
+photon-shoot front.json -n 100000 --seed 3 -q -o f100.vph
+gmm-init f100.vph -k 512 -q -o f100-init.gmm
+expect_grep '^  direction_split_photons=512$' <(gmm-info f100-init.gmm)
+gmm-fit f100.vph --init f100-init.gmm -q -o f100-route.gmm
+gmm-fit f100.vph -k 512 -q -o f100-k.gmm
+bound() { gmm-info "$1" | sed -n 's/^  bound_per_weight=//p'; }
+awk -v a="$(bound f100-route.gmm)" -v b="$(bound f100-k.gmm)" 'BEGIN { d = a - b; exit !(d < 2e-5 && d > -2e-5) }' ||
+    fail "gmm-init + --init bound $(bound f100-route.gmm) is not -k's $(bound f100-k.gmm)"
 gmm-info iso-auto.gmm | grep -q joint_directions && fail "a fit without lobes records joint_directions"
 expect_grep '^  lobes=off$' <(gmm-info iso-auto.gmm)
 expect_grep '^  lobes=fitted$' <(gmm-info iso-on.gmm)
