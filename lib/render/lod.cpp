@@ -66,7 +66,7 @@ inline bool LodTree::box_span(const Node &n, const float o[3], const float inv[3
 // kappa pixels from `distance` (the eye's distance to its box entry). Criterion 3, the
 // throughput there, is the caller's.
 bool LodTree::accept(const Node &n, double distance, double min_solid) const {
-    if (n.left == kNoNode) return true;
+    if (n.leaf()) return true;
     if (!(min_solid > 0)) return false;
     const double r2 = double(n.radius2);
     return M_PI * r2 < min_solid * std::max(distance * distance, r2);
@@ -74,29 +74,49 @@ bool LodTree::accept(const Node &n, double distance, double min_solid) const {
 
 LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
     check_tree_structure(tree, "tree");
-    nodes_.resize(tree.nodes.size());
-    gauss_.resize(tree.nodes.size());
-    for (size_t i = 0; i < tree.nodes.size(); ++i) {  // children before parents
+    if (tree.nodes.empty()) return;
+    // In the file's order (children before parents), so that an error names the file's index.
+    std::vector<PreparedGaussian> prepared(tree.nodes.size());
+    for (size_t i = 0; i < tree.nodes.size(); ++i) prepared[i] = prepare_gaussian(tree.nodes[i].g, i);
+    // Traversal culls with the union of the leaves' boxes: a ray missing it gets less than the
+    // threshold from every leaf, which is what the node stands for. (The file's inner boxes
+    // also hold the node's own, wider Gaussian.)
+    std::vector<Node> file_order(tree.nodes.size());
+    for (size_t i = 0; i < tree.nodes.size(); ++i) {
         const TreeNode &t = tree.nodes[i];
-        Node &n = nodes_[i];
-        gauss_[i] = prepare_gaussian(t.g, i);
-        // Traversal culls with the union of the leaves' boxes: a ray missing it gets less
-        // than the threshold from every leaf, which is what the node stands for. (The file's
-        // inner boxes also hold the node's own, wider Gaussian.)
+        Node &n = file_order[i];
         for (int a = 0; a < 3; ++a) {
             n.lo[a] = t.box_min[a];
             n.hi[a] = t.box_max[a];
         }
         if (!t.is_leaf())
             for (int a = 0; a < 3; ++a) {
-                n.lo[a] = std::min(nodes_[t.left].lo[a], nodes_[t.right].lo[a]);
-                n.hi[a] = std::max(nodes_[t.left].hi[a], nodes_[t.right].hi[a]);
+                n.lo[a] = std::min(file_order[t.left].lo[a], file_order[t.right].lo[a]);
+                n.hi[a] = std::max(file_order[t.left].hi[a], file_order[t.right].hi[a]);
             }
         // RMS distance of the node's distribution from its mean: the size of the detail
         // that the node's single Gaussian stands in for.
         n.radius2 = float(t.g.cov.trace());
-        n.left = t.left;
-        n.right = t.right;
+    }
+    // Depth first from the root (the last node), left before right: the order the traversal
+    // visits them in. A node's subtree takes the indices after its own, the left one first.
+    const size_t n = tree.nodes.size();
+    std::vector<uint32_t> size(n, 1), at(n);
+    for (size_t i = 0; i < n; ++i)
+        if (!tree.nodes[i].is_leaf()) size[i] += size[tree.nodes[i].left] + size[tree.nodes[i].right];
+    at[n - 1] = 0;
+    for (size_t i = n; i-- > 0;)  // parents before children
+        if (!tree.nodes[i].is_leaf()) {
+            at[tree.nodes[i].left] = at[i] + 1;
+            at[tree.nodes[i].right] = at[i] + 1 + size[tree.nodes[i].left];
+        }
+    nodes_.resize(n);
+    gauss_.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        Node &d = nodes_[at[i]];
+        d = file_order[i];
+        d.right = tree.nodes[i].is_leaf() ? kNoNode : at[tree.nodes[i].right];
+        gauss_[at[i]] = std::move(prepared[i]);
     }
 }
 
@@ -105,7 +125,6 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
     if (nodes_.empty()) return l;
     thread_local std::vector<uint32_t> stack;
     stack.clear();
-    stack.push_back(uint32_t(nodes_.size() - 1));
     const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
     // Criterion 3 as a distance: throughput * exp(-sigma_min t) < tau  <=>  t > t_tau.
     const double sigma_min = std::min(s.sigma_t.x, std::min(s.sigma_t.y, s.sigma_t.z));
@@ -115,20 +134,25 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
     const float o[3] = {float(s.o.x), float(s.o.y), float(s.o.z)};
     const float inv[3] = {float(1.0 / s.d.x), float(1.0 / s.d.y), float(1.0 / s.d.z)};
     const float seg_end = float(std::min(s.length, 3e38));
-    while (!stack.empty()) {
-        const uint32_t id = stack.back();
-        stack.pop_back();
+    // The left child is visited next and is the next node: only right children wait on the
+    // stack.
+    uint32_t id = 0;
+    for (;;) {
         const Node &n = nodes_[id];
         ++stats.nodes;
         float tn, tf;
-        if (!box_span(n, o, inv, seg_end, tn, tf)) continue;
-        if (accept(n, s.distance + double(tn), min_solid) || double(tn) > t_tau) {
+        if (box_span(n, o, inv, seg_end, tn, tf)) {
+            if (!accept(n, s.distance + double(tn), min_solid) && !(double(tn) > t_tau)) {
+                stack.push_back(n.right);
+                ++id;
+                continue;
+            }
             l += gaussian_segment_radiance(gauss_[id], s);
             ++stats.integrals;
-        } else {
-            stack.push_back(n.right);
-            stack.push_back(n.left);
         }
+        if (stack.empty()) break;
+        id = stack.back();
+        stack.pop_back();
     }
     return l;
 }
@@ -161,7 +185,7 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
     const float end = float(pieces[n - 1].t1);
     thread_local std::vector<uint32_t> stack;
     stack.clear();
-    stack.push_back(uint32_t(nodes_.size() - 1));
+    stack.push_back(0);  // the root
     while (!stack.empty()) {
         const uint32_t id = stack.back();
         stack.pop_back();
@@ -175,7 +199,7 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
         if (!accept(node, ray.distance + double(tn), min_solid) &&
             !(sigma_min[j0] * std::max(0.0, double(tn) - pieces[j0].t0) > log_margin[j0])) {
             stack.push_back(node.right);
-            stack.push_back(node.left);
+            stack.push_back(id + 1);  // the left child
             continue;
         }
         // The pieces the box spans (with the slab test's tolerance), each a closed form; the

@@ -61,11 +61,15 @@ public:
     const LodOptions &options() const { return opt_; }
 
 private:
-    // What the traversal touches, kept compact for the cache; the Gaussians live apart.
-    struct Node {
-        float lo[3], hi[3];  // conservative box
-        float radius2 = 0;   // squared size of the node's detail, for the solid-angle test
-        uint32_t left = kNoNode, right = kNoNode;
+    // What the traversal touches, kept compact for the cache; the Gaussians live apart. Nodes
+    // are stored in the traversal's own order (depth first, left before right), so a node's
+    // left child is the next node and a descent reads on along the array; 32 bytes each and
+    // aligned, so that no node straddles two cache lines.
+    struct alignas(32) Node {
+        float lo[3], hi[3];        // conservative box
+        float radius2 = 0;         // squared size of the node's detail, for the solid-angle test
+        uint32_t right = kNoNode;  // kNoNode: a leaf; else the left child is this node + 1
+        bool leaf() const { return right == kNoNode; }
     };
     // The ray's entry tn (and exit tf) through node n's box, clipped to [0, end]; false when it
     // misses. Without boxes (use_boxes off) every node spans [0, end].
