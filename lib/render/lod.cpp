@@ -142,13 +142,14 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
         ++stats.nodes;
         float tn, tf;
         if (box_span(n, o, inv, seg_end, tn, tf)) {
-            if (!accept(n, s.distance + double(tn), min_solid) && !(double(tn) > t_tau)) {
+            if (accept(n, s.distance + double(tn), min_solid) || double(tn) > t_tau) {
+                l += gaussian_segment_radiance(gauss_[id], s);
+                ++stats.integrals;
+            } else {
                 stack.push_back(n.right);
                 ++id;
                 continue;
             }
-            l += gaussian_segment_radiance(gauss_[id], s);
-            ++stats.integrals;
         }
         if (stack.empty()) break;
         id = stack.back();

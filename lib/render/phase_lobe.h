@@ -2,6 +2,7 @@
 // as the renderers read the lobe (docs/method.md §2.4): what one Gaussian of photons with that
 // lobe scatters toward the direction of travel v (for an eye ray of direction d, v = -d).
 #pragma once
+#include "scene/medium.h"
 #include "util/vmf.h"
 
 namespace vp {
@@ -17,7 +18,10 @@ struct PreparedHgLobe {
     double h = 0, alpha = 0;
 };
 PreparedHgLobe prepare_hg_lobe(const Lobe &l);
-double hg_lobe_phase(double g, const PreparedHgLobe &l, const glm::dvec3 &out);
+// Inline: the LOD render evaluates it once or twice for every Gaussian it integrates.
+inline double hg_lobe_phase(double g, const PreparedHgLobe &l, const glm::dvec3 &out) {
+    return l.alpha * hg_phase(g * l.h, glm::dot(l.mu, out)) + (1 - l.alpha) * kIsotropicPhase;
+}
 
 // What a Gaussian in a medium of HG parameter g scatters toward direction of travel `out`:
 // the phase function averaged over its two lobes weighted by its direct fraction.
