@@ -101,9 +101,13 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
     // Depth first from the root (the last node), left before right: the order the traversal
     // visits them in. A node's subtree takes the indices after its own, the left one first.
     const size_t n = tree.nodes.size();
-    std::vector<uint32_t> size(n, 1), at(n);
+    std::vector<uint32_t> size(n, 1), at(n), height(n, 1);
     for (size_t i = 0; i < n; ++i)
-        if (!tree.nodes[i].is_leaf()) size[i] += size[tree.nodes[i].left] + size[tree.nodes[i].right];
+        if (const TreeNode &t = tree.nodes[i]; !t.is_leaf()) {
+            size[i] += size[t.left] + size[t.right];
+            height[i] += std::max(height[t.left], height[t.right]);
+        }
+    height_ = height[n - 1];
     at[n - 1] = 0;
     for (size_t i = n; i-- > 0;)  // parents before children
         if (!tree.nodes[i].is_leaf()) {
@@ -123,8 +127,13 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
 glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
     glm::dvec3 l(0.0);
     if (nodes_.empty()) return l;
-    thread_local std::vector<uint32_t> stack;
-    stack.clear();
+    // At most height_ right children wait at once; a raw array and local counts stay in
+    // registers across the integrals' calls, where a vector's ends and stats would not.
+    thread_local std::vector<uint32_t> stack_store;
+    if (stack_store.size() < height_) stack_store.resize(height_);
+    uint32_t *const stack = stack_store.data();
+    size_t pending = 0;
+    uint64_t visited = 0, integrals = 0;
     const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
     // Criterion 3 as a distance: throughput * exp(-sigma_min t) < tau  <=>  t > t_tau.
     const double sigma_min = std::min(s.sigma_t.x, std::min(s.sigma_t.y, s.sigma_t.z));
@@ -139,22 +148,23 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
     uint32_t id = 0;
     for (;;) {
         const Node &n = nodes_[id];
-        ++stats.nodes;
+        ++visited;
         float tn, tf;
         if (box_span(n, o, inv, seg_end, tn, tf)) {
             if (accept(n, s.distance + double(tn), min_solid) || double(tn) > t_tau) {
                 l += gaussian_segment_radiance(gauss_[id], s);
-                ++stats.integrals;
+                ++integrals;
             } else {
-                stack.push_back(n.right);
+                stack[pending++] = n.right;
                 ++id;
                 continue;
             }
         }
-        if (stack.empty()) break;
-        id = stack.back();
-        stack.pop_back();
+        if (pending == 0) break;
+        id = stack[--pending];
     }
+    stats.nodes += visited;
+    stats.integrals += integrals;
     return l;
 }
 

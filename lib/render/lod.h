@@ -77,6 +77,7 @@ private:
     bool accept(const Node &n, double distance, double min_solid) const;
     std::vector<Node> nodes_;
     std::vector<PreparedGaussian> gauss_;
+    size_t height_ = 0;  // nodes on the longest root-to-leaf path: bounds radiance()'s stack
     LodOptions opt_;
 };
 
