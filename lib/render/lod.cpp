@@ -50,10 +50,9 @@ inline bool LodTree::box_span(const Node &n, const float o[3], const float inv[3
     tn = 0.f;
     tf = end;
     if (!opt_.use_boxes) return true;
-        // Slab test in float with precomputed reciprocals; an axis-parallel ray gives +-inf
-        // slabs, and 0 * inf (origin on a slab plane) is a NaN that the comparisons ignore.
-        // Unrolled: -O2 keeps the three steps a loop, in the traversal's inner step.
-#pragma GCC unroll 3
+#pragma GCC unroll 3  // -O2 keeps the three steps a loop, in the traversal's inner step
+    // Slab test in float with precomputed reciprocals; an axis-parallel ray gives +-inf
+    // slabs, and 0 * inf (origin on a slab plane) is a NaN that the comparisons ignore.
     for (int k = 0; k < 3; ++k) {
         const float a = (n.lo[k] - o[k]) * inv[k], b = (n.hi[k] - o[k]) * inv[k];
         tn = std::max(tn, std::min(a, b));
