@@ -71,6 +71,7 @@ private:
         uint32_t right = kNoNode;  // kNoNode: a leaf; else the left child is this node + 1
         bool leaf() const { return right == kNoNode; }
     };
+    static_assert(sizeof(Node) == 32, "a node is half a cache line");
     // The ray's entry tn (and exit tf) through node n's box, clipped to [0, end]; false when it
     // misses. Without boxes (use_boxes off) every node spans [0, end].
     bool box_span(const Node &n, const float o[3], const float inv[3], float end, float &tn, float &tf) const;
