@@ -33,23 +33,30 @@
 namespace vp {
 
 namespace {
-// OpenEXR writes through an Imf::OStream, so the output can go through OutputFile (atomic,
-// stdout). EXR needs seeks only for tiled/multipart files; we write scanlines in order.
+// OpenEXR writes through an Imf::OStream into memory, and the bytes go to the OutputFile
+// (atomic, stdout) once the file is whole: a scan-line file's offset table sits before the
+// pixels and is written last, by a seek back, which a pipe could not take (readers then find
+// a table of zeros, call the file incomplete and rebuild it by scanning).
 class ExrOut : public Imf::OStream {
 public:
-    explicit ExrOut(OutputFile &out) : Imf::OStream(out.name().c_str()), out_(out) {}
+    explicit ExrOut(const std::string &name) : Imf::OStream(name.c_str()) {}
     void write(const char c[], int n) override {
-        out_.write(c, size_t(n));
-        pos_ += uint64_t(n);
+        const size_t end = pos_ + size_t(n);
+        if (end > bytes_.size()) bytes_.resize(end);
+        std::memcpy(&bytes_[pos_], c, size_t(n));
+        pos_ = end;
     }
     uint64_t tellp() override { return pos_; }
     void seekp(uint64_t pos) override {
-        if (pos != pos_) throw Error(out_.name() + ": EXR writer asked to seek");
+        if (pos > bytes_.size())
+            throw Error(std::string(fileName()) + ": EXR writer asked to seek past the end");
+        pos_ = size_t(pos);
     }
+    const std::string &bytes() const { return bytes_; }
 
 private:
-    OutputFile &out_;
-    uint64_t pos_ = 0;
+    std::string bytes_;
+    size_t pos_ = 0;
 };
 
 // The whole file in memory, so that a pipe reads like a file (EXR readers seek).
@@ -387,16 +394,19 @@ void write_exr(const std::string &path, const Image &img, const Metadata &meta) 
             std::string tool = run_tool_name().empty() ? "vpgmm" : run_tool_name();
             h.insert("software", Imf::StringAttribute(tool + " (vpgmm " + kVersion + ")"));
         }
-        ExrOut os(out);
-        Imf::OutputFile f(os, h);
-        Imf::FrameBuffer fb;
-        size_t xs = 3 * sizeof(float), ys = xs * size_t(img.width);
-        char *base = (char *)img.rgb.data() - (img.x0 * long(xs)) - (img.y0 * long(ys));
-        fb.insert("R", Imf::Slice(Imf::FLOAT, base, xs, ys));
-        fb.insert("G", Imf::Slice(Imf::FLOAT, base + 4, xs, ys));
-        fb.insert("B", Imf::Slice(Imf::FLOAT, base + 8, xs, ys));
-        f.setFrameBuffer(fb);
-        f.writePixels(img.height);
+        ExrOut os(out.name());
+        {
+            Imf::OutputFile f(os, h);  // its destructor writes the offset table
+            Imf::FrameBuffer fb;
+            size_t xs = 3 * sizeof(float), ys = xs * size_t(img.width);
+            char *base = (char *)img.rgb.data() - (img.x0 * long(xs)) - (img.y0 * long(ys));
+            fb.insert("R", Imf::Slice(Imf::FLOAT, base, xs, ys));
+            fb.insert("G", Imf::Slice(Imf::FLOAT, base + 4, xs, ys));
+            fb.insert("B", Imf::Slice(Imf::FLOAT, base + 8, xs, ys));
+            f.setFrameBuffer(fb);
+            f.writePixels(img.height);
+        }
+        out.write(os.bytes().data(), os.bytes().size());
     } catch (const Error &) {
         throw;
     } catch (const std::exception &e) {
