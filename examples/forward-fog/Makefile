@@ -3,12 +3,19 @@
 # make the GMM render the forward-scattered glow; without them it renders isotropic fog.
 #   make                 1M photons, 4096 Gaussians: out/side-by-side.png (GMM | BRE)
 #   make compare         out/compare.png: BRE | GMM with lobes | GMM without lobes
-#   make measure         relMSE and times against a BRE reference (REF_N photons) for each N of
-#                        MEASURE_N (out/measure.txt); RES, REF_N, MEASURE_N override
+#   make measure         relMSE and times against a reference for each N of MEASURE_N
+#                        (out/measure.txt); RES, REF, REF_N, MEASURE_N override
 include ../common.mk
 
-REF_N     ?= 8000000
 MEASURE_N ?= 300000 1000000 4000000
+# The reference: images/reference-WxH.exr where one is committed for RES (320,240: the mean of
+# 6 BRE renders of 16M photons, 60 a kernel, images/reference-320x240.txt says how it was made
+# and its own error), else a BRE of REF_N photons (seed 99) made here. The BRE's kernel blurs
+# the spot seen through the ball, so a reference of the BRE's own defaults at 8M photons
+# flatters the BRE there (docs/method.md §2.4).
+REF_N     ?= 8000000
+comma     := ,
+REF       ?= $(or $(wildcard images/reference-$(subst $(comma),x,$(RES)).exr),$(OUT)/ref/bre.exr)
 
 $(OUT)/nolobes.exr: $(SCENE) $(OUT)/fit.gtree $(BIN)/gmm-render
 	$(call TIMED,$(RENDER) $(OUT)/fit.gtree --no-lobes -o $@)
@@ -21,7 +28,7 @@ compare: $(OUT)/compare.png
 
 # One sub-make per photon count (its own OUT), then relMSE of BRE, GMM and GMM without lobes
 # against the reference, with each one's time (photon-shoot included in every column).
-measure: $(OUT)/ref/bre.exr
+measure: $(REF)
 	@for n in $(MEASURE_N); do \
 	  $(MAKE) --no-print-directory OUT=$(OUT)/n$$n N=$$n $(OUT)/n$$n/bre.exr $(OUT)/n$$n/gmm.exr $(OUT)/n$$n/nolobes.exr || exit 1; \
 	done
@@ -30,8 +37,8 @@ measure: $(OUT)/ref/bre.exr
 	    t() { awk -F': ' -v f="$$1" '$$1 == f { s += $$2 } END { print s }' $$d/times.txt; }; \
 	    shoot=$$(t photons.photons); \
 	    printf '%-9s %-10s %-12s %-12s %-12s %-10s %-10s\n' $$n $$($(BIN)/gmm-info $$d/fit.gmm | sed -n 's/^components: //p') \
-	      $$($(BIN)/exr-tool relmse $$d/bre.exr $(OUT)/ref/bre.exr) $$($(BIN)/exr-tool relmse $$d/gmm.exr $(OUT)/ref/bre.exr) \
-	      $$($(BIN)/exr-tool relmse $$d/nolobes.exr $(OUT)/ref/bre.exr) \
+	      $$($(BIN)/exr-tool relmse $$d/bre.exr $(REF)) $$($(BIN)/exr-tool relmse $$d/gmm.exr $(REF)) \
+	      $$($(BIN)/exr-tool relmse $$d/nolobes.exr $(REF)) \
 	      $$(awk -v a=$$shoot -v b=$$(t bre.exr) 'BEGIN { print a + b }') \
 	      $$(awk -v a=$$shoot -v b=$$(t init.gmm) -v c=$$(t fit.gmm) -v d=$$(t fit.gtree) -v e=$$(t gmm.exr) 'BEGIN { print a + b + c + d + e }'); \
 	  done; } | tee $(OUT)/measure.txt

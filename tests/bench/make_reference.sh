@@ -11,6 +11,9 @@
 #   REF_PHOTONS  photons per render [20000000]
 #   REF_SEEDS    renders averaged [4]
 #   REF_THREADS  threads [2]
+#   REF_LOOKUP   photons in each BRE kernel (gmm-render --bre-lookup) [the renderer's default]:
+#                fewer blur a narrow peak less (a kernel's radius grows as (LOOKUP/PHOTONS)^(1/3))
+#                and each render is noisier (more seeds)
 #   REF_CACHE    folder keeping each seed's render, so that a later run with more seeds
 #                renders only the new ones [/tmp/vpgmm-ref-<scene folder>-<res>-<photons>]
 #
@@ -31,17 +34,18 @@ RES=${REF_RES:-320,240}
 NPH=${REF_PHOTONS:-20000000}
 SEEDS=${REF_SEEDS:-4}
 THREADS=${REF_THREADS:-2}
+LOOKUP=${REF_LOOKUP:+--bre-lookup $REF_LOOKUP}
 [ "$SEEDS" -ge 2 ] || { echo "make_reference: REF_SEEDS must be at least 2 (the spread is the error estimate)"; exit 2; }
-CACHE=${REF_CACHE:-/tmp/vpgmm-ref-$(basename "$(dirname "$SCENE")")-${RES/,/x}-$NPH}
+CACHE=${REF_CACHE:-/tmp/vpgmm-ref-$(basename "$(dirname "$SCENE")")-${RES/,/x}-$NPH${REF_LOOKUP:+-k$REF_LOOKUP}}
 mkdir -p "$CACHE"
-echo "reference for $SCENE at $RES: $SEEDS x $NPH photons (BRE), renders in $CACHE"
+echo "reference for $SCENE at $RES: $SEEDS x $NPH photons (BRE${REF_LOOKUP:+, $REF_LOOKUP photons a kernel}), renders in $CACHE"
 refs=()
 for s in $(seq 1 "$SEEDS"); do
     r=$CACHE/seed$s.exr
     if [ ! -s "$r" ]; then
         start=$(date +%s.%N)
         photon-shoot -q --threads "$THREADS" --seed $((2000 + s)) -n "$NPH" "$SCENE" -o "$CACHE/p.photons"
-        gmm-render -q --threads "$THREADS" --seed $((2000 + s)) --resolution "$RES" "$SCENE" "$CACHE/p.photons" \
+        gmm-render -q --threads "$THREADS" --seed $((2000 + s)) --resolution "$RES" $LOOKUP "$SCENE" "$CACHE/p.photons" \
             -o "$CACHE/.seed$s.exr"
         rm -f "$CACHE/p.photons"
         mv "$CACHE/.seed$s.exr" "$r"
@@ -64,7 +68,7 @@ v=$(awk -v s="$sum" -v n="$SEEDS" 'BEGIN { printf "%.4g", s / n * (n - 1) / n }'
 ref=$(awk -v v="$v" -v n="$SEEDS" 'BEGIN { printf "%.4g", v / n }')
 echo "one render's relMSE (variance): $v; the reference (mean of $SEEDS): ref_relmse $ref"
 {
-    echo "command: REF_RES=$RES REF_PHOTONS=$NPH REF_SEEDS=$SEEDS tests/bench/make_reference.sh $1 $2"
+    echo "command: REF_RES=$RES REF_PHOTONS=$NPH REF_SEEDS=$SEEDS${REF_LOOKUP:+ REF_LOOKUP=$REF_LOOKUP} tests/bench/make_reference.sh $1 $2"
     echo "render_relmse=$v"
     echo "ref_relmse=$ref"
 } > "${OUT%.exr}.txt"
