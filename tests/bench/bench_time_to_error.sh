@@ -37,7 +37,9 @@
 #                   examples/NAME/images/reference-RES.exr (make_reference.sh) is skipped
 #   TTE_RES         W,H [320,240]
 #   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]; empty: none
-#   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]; empty: none
+#   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]; empty: none. K:G gives that point its own
+#                   photons a Gaussian G instead of TTE_PHOTONS_PER_GAUSSIAN (e.g. 32768:512);
+#                   the curve is the front of all GMM points
 #   TTE_BEAM_NS     photon counts whose light paths give the beams [3000 10000 30000 100000];
 #                   "" for none
 #   TTE_AUTO_NS     photon caps N of the AUTO method, `gmm-fit - -k auto --max-photons N`
@@ -144,8 +146,11 @@ for name in "${SCENES[@]}"; do
         [ "$MAX_N" = 0 ] || [ "$n" -le "$MAX_N" ] || continue
         point bre_seed "$n"
     done
-    for k in "${GMM_KS[@]}"; do
-        p=$((PPG * k))
+    for spec in "${GMM_KS[@]}"; do
+        k=${spec%%:*}
+        ppg=$PPG
+        [ "$k" = "$spec" ] || ppg=${spec#*:}
+        p=$((ppg * k))
         [ "$MAX_N" = 0 ] || [ "$p" -le "$MAX_N" ] || [ "$p" = 0 ] || continue
         point gmm_seed GMM "$k" "$p"
     done

@@ -47,8 +47,11 @@ expect_grep '^method .* \(-ref\)  ±seeds  stages' tte2.txt
 # The table prints the mean relMSE, and the seeds' range as a half range relative to it.
 mean_e=$(sed -n 's/^mean of 2: GMM\t\([^\t]*\t\)\{4\}\([^\t]*\)\t.*/\2/p' tte2.txt)
 expect_grep "^GMM +K=16 .* $(printf '%.5f' "$mean_e") +[0-9.-]+ +±[0-9]+%  init " tte2.txt
-env $tiny bash "$TOP/tests/bench/bench_time_to_error.sh" > tte1.txt 2>&1 || { cat tte1.txt; fail "bench_time_to_error.sh, one seed"; }
+# One seed; K:G gives a point its own photons a Gaussian (16 x 512 photons at most, beside 16 x 256).
+env $tiny TTE_GMM_KS="16 16:512" bash "$TOP/tests/bench/bench_time_to_error.sh" > tte1.txt 2>&1 || { cat tte1.txt; fail "bench_time_to_error.sh, one seed"; }
 expect_grep 'photon seeds 1$' tte1.txt
+expect_grep '^GMM	16	.*fit read [0-9]+ of 4096 \(' tte1.txt
+expect_grep '^GMM	16	.*fit read [0-9]+ of 8192 \(' tte1.txt
 expect_grep '^GMM	16	[0-9]+	[0-9.]+	[0-9.]+	[0-9.e-]+	init [^	]*$' tte1.txt
 grep -q '±seeds\|^seed \|^mean of' tte1.txt && { cat tte1.txt; fail "one seed prints seeds or a spread"; }
 
