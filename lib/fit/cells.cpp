@@ -90,53 +90,64 @@ DirectionSums direction_sums(const WeightedPoint *p, size_t n) {
 }
 
 namespace {
-void bounds_of(const WeightedPoint *p, size_t n, glm::vec3 &lo, glm::vec3 &hi) {
-    lo = glm::vec3(std::numeric_limits<float>::infinity());
-    hi = -lo;
-    for (size_t i = 0; i < n; ++i) {
-        lo = glm::min(lo, p[i].pos);
-        hi = glm::max(hi, p[i].pos);
-    }
-}
-}  // namespace
-
-namespace {
 // Axes 0-2 split on the position, 3-5 on the direction of travel.
 inline int widest_axis(const glm::vec3 &e) { return e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2); }
 inline float coord(const WeightedPoint &a, int ax) { return ax < 3 ? a.pos[ax] : a.dir[ax - 3]; }
+
+// A node's photons in one pass: their position bounds and, where the node may split on
+// direction (`dirs`), their weighted direction sum and direction bounds.
+struct NodeScan {
+    glm::vec3 lo{std::numeric_limits<float>::infinity()}, hi{-std::numeric_limits<float>::infinity()};
+    bool dirs = false;
+    glm::dvec3 D{0.0};
+    double W = 0;
+    glm::vec3 dlo{2.f}, dhi{-2.f};
+};
+NodeScan scan_node(const WeightedPoint *p, size_t n, bool dirs) {
+    NodeScan s;
+    s.dirs = dirs;
+    if (!dirs) {
+        for (size_t i = 0; i < n; ++i) {
+            s.lo = glm::min(s.lo, p[i].pos);
+            s.hi = glm::max(s.hi, p[i].pos);
+        }
+        return s;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        s.lo = glm::min(s.lo, p[i].pos);
+        s.hi = glm::max(s.hi, p[i].pos);
+        s.D += glm::dvec3(p[i].dir) * double(p[i].w);
+        s.W += p[i].w;
+        s.dlo = glm::min(s.dlo, p[i].dir);
+        s.dhi = glm::max(s.dhi, p[i].dir);
+    }
+    return s;
+}
 
 // A node of at most opt.direction_split_photons photons whose directions spread more than
 // kDirectionSpread (1 − their mean resultant length) splits on the widest direction axis
 // instead: below that size cells separate directions, which the joint E-step can then give
 // to different Gaussians at one place (docs/method.md §2.4).
 constexpr double kDirectionSpread = 0.02;
-int direction_axis(const WeightedPoint *p, size_t n) {
-    glm::dvec3 D(0.0);
-    double W = 0;
-    glm::vec3 lo(2.f), hi(-2.f);
-    for (size_t i = 0; i < n; ++i) {
-        D += glm::dvec3(p[i].dir) * double(p[i].w);
-        W += p[i].w;
-        lo = glm::min(lo, p[i].dir);
-        hi = glm::max(hi, p[i].dir);
-    }
-    if (!(W > 0) || !(1 - glm::length(D) / W > kDirectionSpread)) return -1;
-    const glm::vec3 e = hi - lo;
+bool may_split_on_direction(const CellTreeOptions &opt, size_t n) {
+    return opt.directions && n <= opt.direction_split_photons && n > opt.leaf_photons;
+}
+int direction_axis(const NodeScan &s) {
+    if (!s.dirs || !(s.W > 0) || !(1 - glm::length(s.D) / s.W > kDirectionSpread)) return -1;
+    const glm::vec3 e = s.dhi - s.dlo;
     const int a = widest_axis(e);
     return e[a] > 0 ? 3 + a : -1;  // unknown directions (0) spread fully but cannot be split
 }
 
 // Splits p[0, n) at the median of the widest axis of its bounds (or of its directions, above):
 // returns the size of the left part (coordinate < split), or 0 if the node must be a leaf.
-size_t split_points(WeightedPoint *p, size_t n, const glm::vec3 &lo, const glm::vec3 &hi,
-                    const CellTreeOptions &opt, int &axis, float &split) {
-    glm::vec3 ext = hi - lo;
+size_t split_points(WeightedPoint *p, size_t n, const NodeScan &scan, const CellTreeOptions &opt, int &axis,
+                    float &split) {
+    glm::vec3 ext = scan.hi - scan.lo;
     axis = widest_axis(ext);
     if (n <= opt.leaf_photons || !(ext[axis] > 0)) return 0;
-    if (opt.directions && n <= opt.direction_split_photons) {
-        const int d = direction_axis(p, n);
-        if (d >= 0) axis = d;
-    }
+    const int d = direction_axis(scan);
+    if (d >= 0) axis = d;
     size_t mid = n / 2;
     const int ax = axis;
     std::nth_element(p, p + mid, p + n, [ax](const WeightedPoint &a, const WeightedPoint &b) {
@@ -168,10 +179,12 @@ int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth
     CellNode c;
     c.parent = parent;
     c.depth = depth;
-    bounds_of(p, n, c.lo, c.hi);
+    const NodeScan scan = scan_node(p, n, may_split_on_direction(opt, n));
+    c.lo = scan.lo;
+    c.hi = scan.hi;
     int axis;
     float split = 0;
-    size_t nl = split_points(p, n, c.lo, c.hi, opt, axis, split);
+    size_t nl = split_points(p, n, scan, opt, axis, split);
     if (nl == 0) {
         c.s = direct_stats(p, n);
         out[size_t(self)] = c;
