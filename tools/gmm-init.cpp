@@ -58,7 +58,7 @@ int main(int argc, char **argv) {
         uint32_t leaf_used = uint32_t(std::clamp<uint64_t>(points.size() / (2 * k), 1, leaf_want));
         vp::CellTree tree;
         const bool lobes = vp::lobes_needed(feed.meta());
-        tree.build(std::move(points), vp::CellTreeOptions{leaf_used, lobes, lobes ? direction_split : 0});
+        tree.build(std::move(points), vp::CellTreeOptions{leaf_used, lobes, direction_split});
         feed.insert(UINT64_MAX, tree);
         if (vp::interrupted()) return 128 + vp::interrupt_signal();
         vp::check_fit_input(feed, tree);
