@@ -76,29 +76,6 @@ bool LodTree::accept(const Node &n, double distance, double min_solid) const {
 LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
     check_tree_structure(tree, "tree");
     if (tree.nodes.empty()) return;
-    // In the file's order (children before parents), so that an error names the file's index.
-    std::vector<PreparedGaussian> prepared(tree.nodes.size());
-    for (size_t i = 0; i < tree.nodes.size(); ++i) prepared[i] = prepare_gaussian(tree.nodes[i].g, i);
-    // Traversal culls with the union of the leaves' boxes: a ray missing it gets less than the
-    // threshold from every leaf, which is what the node stands for. (The file's inner boxes
-    // also hold the node's own, wider Gaussian.)
-    std::vector<Node> file_order(tree.nodes.size());
-    for (size_t i = 0; i < tree.nodes.size(); ++i) {
-        const TreeNode &t = tree.nodes[i];
-        Node &n = file_order[i];
-        for (int a = 0; a < 3; ++a) {
-            n.lo[a] = t.box_min[a];
-            n.hi[a] = t.box_max[a];
-        }
-        if (!t.is_leaf())
-            for (int a = 0; a < 3; ++a) {
-                n.lo[a] = std::min(file_order[t.left].lo[a], file_order[t.right].lo[a]);
-                n.hi[a] = std::max(file_order[t.left].hi[a], file_order[t.right].hi[a]);
-            }
-        // RMS distance of the node's distribution from its mean: the size of the detail
-        // that the node's single Gaussian stands in for.
-        n.radius2 = float(t.g.cov.trace());
-    }
     // Depth first from the root (the last node), left before right: the order the traversal
     // visits them in. A node's subtree takes the indices after its own, the left one first.
     const size_t n = tree.nodes.size();
@@ -117,11 +94,25 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
         }
     nodes_.resize(n);
     gauss_.resize(n);
+    // In the file's order, children before parents: an error names the file's index, and a
+    // node's children are in place when it is reached.
     for (size_t i = 0; i < n; ++i) {
+        const TreeNode &t = tree.nodes[i];
+        gauss_[at[i]] = prepare_gaussian(t.g, i);
         Node &d = nodes_[at[i]];
-        d = file_order[i];
-        d.right = tree.nodes[i].is_leaf() ? kNoNode : at[tree.nodes[i].right];
-        gauss_[at[i]] = std::move(prepared[i]);
+        // Traversal culls with the union of the leaves' boxes: a ray missing it gets less than
+        // the threshold from every leaf, which is what the node stands for. (The file's inner
+        // boxes also hold the node's own, wider Gaussian.)
+        for (int a = 0; a < 3; ++a) {
+            d.lo[a] =
+                t.is_leaf() ? t.box_min[a] : std::min(nodes_[at[t.left]].lo[a], nodes_[at[t.right]].lo[a]);
+            d.hi[a] =
+                t.is_leaf() ? t.box_max[a] : std::max(nodes_[at[t.left]].hi[a], nodes_[at[t.right]].hi[a]);
+        }
+        // RMS distance of the node's distribution from its mean: the size of the detail
+        // that the node's single Gaussian stands in for.
+        d.radius2 = float(t.g.cov.trace());
+        d.right = t.is_leaf() ? kNoNode : at[t.right];
     }
 }
 
