@@ -19,13 +19,10 @@ sp_init() {  # K P SEED OUT
         gmm-init - -q $T -k "$1" --max-photons "$(sp_init_photons "$2")" -o "$4"
 }
 sp_fit() {  # K P SEED INIT|"" OUT
-    if [ -n "$4" ]; then
-        photon-shoot -q $T --stream --seed "$3" "$SCENE" -o - |
-            gmm-fit - -q $T --init "$4" --max-photons "$2" "${FIT_FLAGS[@]}" -o "$5"
-    else
-        photon-shoot -q $T --stream --seed "$3" "$SCENE" -o - |
-            gmm-fit - -q $T -k "$1" --max-photons "$2" "${FIT_FLAGS[@]}" -o "$5"
-    fi
+    local start=(-k "$1")
+    [ -z "$4" ] || start=(--init "$4")
+    photon-shoot -q $T --stream --seed "$3" "$SCENE" -o - |
+        gmm-fit - -q $T "${start[@]}" --max-photons "$2" "${FIT_FLAGS[@]}" -o "$5"
 }
 stream_point() {
     local k=$1 p=$2 seed=$3 init_seed=${4:-} init=""
