@@ -28,7 +28,7 @@ struct Args {
     std::string k_spec;  // without --init: K, or "auto"
     size_t k = 0;        // Gaussians cut from the fit's own kd-tree (chosen when auto_k)
     bool auto_k = false;
-    uint64_t holdout = 65536;
+    uint64_t holdout = 65536, held = 0;  // --holdout-photons, and the photons -k auto held out
     vp::AutoKOptions ko;
     std::vector<vp::KScore> ladder;
     uint64_t max_photons = 0, initial = 0;
@@ -38,7 +38,7 @@ struct Args {
     uint32_t direction_split = vp::kDefaultDirectionSplitPhotons;
     bool reuse_cut = true, verbose = false;
     std::string lobes = "auto";
-    CLI::Option *initial_opt = nullptr;
+    CLI::Option *initial_opt = nullptr, *holdout_opt = nullptr;
 };
 
 // The photons, the start, the output, and what the photons are binned into.
@@ -54,9 +54,10 @@ void add_input_options(vp::Cli &cli, Args &a) {
                    "fit's own kd-tree (what gmm-init -k K gives); 'auto': the K whose cut best predicts "
                    "--holdout-photons the fit never sees")
         ->excludes(init);
-    app.add_option("--holdout-photons", a.holdout,
-                   "With -k auto: photons set aside, first in the input, to choose K by")
-        ->check(CLI::Range(uint64_t(256), uint64_t(1) << 26));
+    a.holdout_opt = app.add_option("--holdout-photons", a.holdout,
+                                   "With -k auto: photons set aside, first in the input, to choose K by "
+                                   "(default: 65536, or a quarter of a smaller input or --max-photons, at least 256)")
+                        ->check(CLI::Range(uint64_t(256), uint64_t(1) << 26));
     app.add_option("--k-min", a.ko.k_min,
                    "With -k auto: the smallest K tried (then octaves, and half octaves around the best)")
         ->check(CLI::Range(size_t(1), size_t(1) << 26));
@@ -182,6 +183,13 @@ std::string rungs_text(const std::vector<vp::KScore> &ladder) {
     return out;
 }
 
+// --holdout-photons, or by default 65536 but at most a quarter of an input known to be smaller.
+uint64_t holdout_photons(Args &a, const vp::PhotonFeed &feed) {
+    if (!a.holdout_opt->count())
+        if (auto n = feed.photons_at_most()) a.holdout = std::clamp<uint64_t>(*n / 4, 256, a.holdout);
+    return a.holdout;
+}
+
 // -k auto: K from the photons set aside before the tree was built.
 size_t auto_k(Args &a, const std::vector<vp::WeightedPoint> &held, const vp::CellTree &tree,
               double cov_floor) {
@@ -189,6 +197,7 @@ size_t auto_k(Args &a, const std::vector<vp::WeightedPoint> &held, const vp::Cel
     vp::CellTree heldout;
     heldout.build(std::vector<vp::WeightedPoint>(held), vp::CellTreeOptions{1, false});
     const size_t k = vp::choose_k(tree, heldout, cov_floor, a.ko, a.ladder);
+    a.held = held.size();
     vp::info("-k auto: K = %zu by %llu held-out photons (K:nats per unit weight %s), %.2f s", k,
              (unsigned long long)heldout.root().s.n, rungs_text(a.ladder).c_str(), vp::now_seconds() - t0);
     return k;
@@ -215,7 +224,7 @@ vp::Gmm fitted_model(const Args &a, const vp::FitResult &r, const vp::PhotonFeed
     if (a.k) out.meta.set("init", "weight-cut");
     if (a.auto_k) {
         out.meta.set("k_auto", rungs_text(a.ladder));
-        out.meta.set("k_holdout_photons", std::to_string(a.holdout));
+        out.meta.set("k_holdout_photons", std::to_string(a.held));
     }
     out.meta.set("photons_fitted", std::to_string(r.photons));
     out.meta.set("paths_fitted", std::to_string(r.paths));
@@ -244,7 +253,7 @@ int fit(Args &a, const vp::CommonOptions &common) {
     vp::Gmm init = read_init(a);
     vp::PhotonFeed feed(std::make_unique<vp::PhotonFileSource>(a.input), a.max_photons);
     std::vector<vp::WeightedPoint> held;
-    if (a.auto_k) feed.set_aside(a.holdout, held);
+    if (a.auto_k) feed.set_aside(holdout_photons(a, feed), held);
     const vp::LobeMode lobes = a.lobes == "auto" ? vp::LobeMode::Auto
                                : a.lobes == "on" ? vp::LobeMode::On
                                                  : vp::LobeMode::Off;
@@ -252,12 +261,9 @@ int fit(Args &a, const vp::CommonOptions &common) {
     cells.direction_split_photons = a.fo.em.joint_directions ? a.direction_split : 0;
     vp::CellTree tree = vp::build_cells(feed, a.initial, cells, lobes);
     fo.em.lobes = tree.has_directions();
-    // Photons are set aside in whole batches: a small input may have none left.
     if (a.auto_k && feed.photons() == 0 && !held.empty())
-        vp::fail(
-            "%s: -k auto set aside all of its %zu photons (--holdout-photons %llu, whole batches): none are "
-            "left to fit",
-            feed.name().c_str(), held.size(), (unsigned long long)a.holdout);
+        vp::fail("%s: -k auto set aside all of its %zu photons (--holdout-photons %llu): none are left to fit",
+                 feed.name().c_str(), held.size(), (unsigned long long)a.holdout);
     if (vp::interrupted()) {
         std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
         return 128 + vp::interrupt_signal();

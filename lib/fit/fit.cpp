@@ -54,17 +54,13 @@ std::vector<int32_t> weight_cut(const CellTree &tree, size_t target, double min_
     return cut;
 }
 
-std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_floor, double inv_paths) {
-    if (tree.empty()) fail("no photon carries any power: nothing to fit");
-    std::vector<int32_t> cut = weight_cut(tree, k);
-    if (cut.size() < k)
-        fail(
-            "%llu photons in %zu distinct cells cannot seed %zu Gaussians (use -k %zu or fewer, "
-            "or more photons)",
-            (unsigned long long)tree.root().s.n, cut.size(), k, cut.size());
-    double W = tree.root().s.W;
-    std::vector<Gaussian> g(k);
-    for (size_t i = 0; i < k; ++i) {
+namespace {
+// The Gaussians moment-matched to the cells of `cut` (initial_guess, once the cut is known).
+std::vector<Gaussian> guess_from_cut(const CellTree &tree, const std::vector<int32_t> &cut, double cov_floor,
+                                     double inv_paths) {
+    const double W = tree.root().s.W;
+    std::vector<Gaussian> g(cut.size());
+    for (size_t i = 0; i < cut.size(); ++i) {
         const CellStats &s = tree.node(cut[i]).s;
         g[i].mean = s.m;
         g[i].cov = regularise_covariance(s.cov(), cov_floor, EmOptions().max_condition);
@@ -77,11 +73,32 @@ std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_f
     return g;
 }
 
+// Every leaf, in node order: the held-out tree's one-photon cells.
+std::vector<int32_t> all_leaves(const CellTree &tree) {
+    std::vector<int32_t> leaves;
+    leaves.reserve(tree.leaves());
+    for (size_t i = 0; i < tree.nodes().size(); ++i)
+        if (tree.nodes()[i].leaf()) leaves.push_back(int32_t(i));
+    return leaves;
+}
+}  // namespace
+
+std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_floor, double inv_paths) {
+    if (tree.empty()) fail("no photon carries any power: nothing to fit");
+    const std::vector<int32_t> cut = weight_cut(tree, k);
+    if (cut.size() < k)
+        fail(
+            "%llu photons in %zu distinct cells cannot seed %zu Gaussians (use -k %zu or fewer, "
+            "or more photons)",
+            (unsigned long long)tree.root().s.n, cut.size(), k, cut.size());
+    return guess_from_cut(tree, cut, cov_floor, inv_paths);
+}
+
 size_t choose_k(const CellTree &tree, const CellTree &heldout, double cov_floor, const AutoKOptions &opt,
                 std::vector<KScore> &ladder) {
     ladder.clear();
     if (tree.empty() || heldout.empty()) fail("-k auto: no photons to choose K by");
-    const std::vector<int32_t> points = weight_cut(heldout, std::numeric_limits<size_t>::max());
+    const std::vector<int32_t> points = all_leaves(heldout);
     const double W = heldout.root().s.W;
     const size_t k_cap = std::min(opt.k_max, size_t(double(tree.root().s.n) / opt.min_photons));
     EmOptions em;
@@ -89,8 +106,10 @@ size_t choose_k(const CellTree &tree, const CellTree &heldout, double cov_floor,
     // Rung e (in half octaves) scored, or false where photons cannot support its K.
     const auto score = [&](int e) {
         const size_t k = size_t(std::llround(double(opt.k_min) * std::exp2(0.5 * e)));
-        if (k > k_cap || weight_cut(tree, k).size() < k) return false;
-        Mixture mix = Mixture::from_gaussians(initial_guess(tree, k, cov_floor, 0.0));
+        if (k > k_cap) return false;
+        const std::vector<int32_t> cut = weight_cut(tree, k);
+        if (cut.size() < k) return false;
+        Mixture mix = Mixture::from_gaussians(guess_from_cut(tree, cut, cov_floor, 0.0));
         mix.prepare(em);
         ladder.push_back({k, cut_bound(heldout, points, mix, em) / W});
         return true;

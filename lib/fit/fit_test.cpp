@@ -310,5 +310,31 @@ TEST(Fit, SetAsidePhotonsCountTowardsTheLimitButNotTheFlux) {
     EXPECT_TRUE(feed.exhausted());
 }
 
+// A set-aside that ends inside a batch holds out exactly the first n photons; the rest of that
+// batch is the fit's (its paths join the fit's with the held-out photons, when given back).
+TEST(Fit, SetAsideEndingInsideABatchHoldsOutExactlyTheFirstPhotons) {
+    Truth t;
+    auto p = sample_photons(t, 10000, 4);
+    PhotonFeed feed(std::make_unique<PhotonMemorySource>(batches(p, 4000)));
+    std::vector<WeightedPoint> held;
+    EXPECT_EQ(feed.set_aside(2500, held), 2500u);
+    ASSERT_EQ(held.size(), 2500u);
+    for (size_t i : {size_t(0), size_t(2499)}) EXPECT_EQ(held[i].pos, p[i].pos);
+    EXPECT_EQ(feed.photons(), 1500u);  // the rest of the first batch, read for the fit
+    EXPECT_EQ(feed.volume_photons(), 1500u);
+    EXPECT_EQ(feed.paths(), 0u);       // the batch's paths wait with the held-out photons
+    CellTree tree = build_cells(feed, 0, CellTreeOptions{8});
+    EXPECT_EQ(tree.root().s.n, 7500u);
+    EXPECT_EQ(feed.photons(), 7500u);
+    EXPECT_EQ(feed.paths(), 12000u);
+    glm::dvec3 power(0.0);
+    for (size_t i = 2500; i < 10000; ++i) power += glm::dvec3(p[i].power);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(feed.power()[c], power[c], 1e-6 * power[c]);
+    feed.give_back(held, tree);
+    EXPECT_EQ(tree.root().s.n, 10000u);
+    EXPECT_EQ(feed.photons(), 10000u);
+    EXPECT_EQ(feed.inv_paths(), 1.0 / 20000.0);
+}
+
 }  // namespace
 }  // namespace vp

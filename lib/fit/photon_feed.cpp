@@ -22,8 +22,13 @@ void PhotonFeed::Counts::add(const Counts &o) {
 }
 
 template <class Sink>
-uint64_t PhotonFeed::pull(uint64_t n, Counts &into, Sink &&sink) {
+uint64_t PhotonFeed::pull(uint64_t n, Counts &into, Sink &&sink, bool exact) {
     uint64_t got = 0;
+    if (&into == &read_ && !pending_.empty()) {  // counted when read
+        got = pending_.size();
+        sink(pending_);
+        pending_.clear();
+    }
     while (got < n && !exhausted() && !interrupted()) {
         if (!src_->next(batch_)) {
             done_ = true;
@@ -31,26 +36,36 @@ uint64_t PhotonFeed::pull(uint64_t n, Counts &into, Sink &&sink) {
         }
         if (batches_++ == 0) meta_ = batch_.meta;
         into.paths += batch_.paths;
-        points_.resize(batch_.photons.size());
-        for (size_t i = 0; i < batch_.photons.size(); ++i) {
+        // With `exact`, the photons past n go to the next reader: read now (their batch's
+        // paths stay with `into`), handed out first by the next pull into read_.
+        const size_t all = batch_.photons.size();
+        const size_t keep = exact ? size_t(std::min<uint64_t>(all, n - got)) : all;
+        points_.resize(all);
+        for (size_t i = 0; i < all; ++i) {
             const Photon &p = batch_.photons[i];
+            Counts &c = i < keep ? into : read_;
             points_[i] = weighted_point(p);
             if (p.flags & kPhotonSurface) {  // not a scattering event in a medium
                 points_[i].w = 0;
                 points_[i].phi = glm::vec3(0.f);
-                ++into.surface;
+                ++c.surface;
                 continue;
             }
-            into.add_volume(p);
+            c.add_volume(p);
         }
-        into.photons += batch_.photons.size();
-        got += batch_.photons.size();
+        into.photons += keep;
+        read_.photons += all - keep;
+        got += keep;
+        if (keep < all) {
+            pending_.assign(points_.begin() + ptrdiff_t(keep), points_.end());
+            points_.resize(keep);
+        }
         sink(points_);
     }
     return got;
 }
 
-uint64_t PhotonFeed::read_into(uint64_t n, Counts &into, std::vector<WeightedPoint> &out) {
+uint64_t PhotonFeed::read_into(uint64_t n, Counts &into, std::vector<WeightedPoint> &out, bool exact) {
     // Growing by doubling would touch every page twice: reserve what the request or, for a
     // regular file, the bytes left can hold (40 bytes a photon record).
     uint64_t want = n;
@@ -58,16 +73,24 @@ uint64_t PhotonFeed::read_into(uint64_t n, Counts &into, std::vector<WeightedPoi
     const uint64_t so_far = read_.photons + aside_.photons;
     if (max_) want = std::min<uint64_t>(want, max_ - std::min(max_, so_far));
     if (want < (uint64_t(1) << 32)) out.reserve(out.size() + size_t(want) + kDefaultBatchPhotons);
-    return pull(n, into,
-                [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); });
+    return pull(
+        n, into, [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); }, exact);
 }
 
 uint64_t PhotonFeed::read_points(uint64_t n, std::vector<WeightedPoint> &out) {
     return read_into(n, read_, out);
 }
 
+std::optional<uint64_t> PhotonFeed::photons_at_most() const {
+    std::optional<uint64_t> n;
+    if (auto left = src_->bytes_left()) n = *left / kPhotonRecordBytes + pending_.size();
+    const uint64_t so_far = read_.photons + aside_.photons;
+    if (max_) n = std::min<uint64_t>(n.value_or(max_), max_ - std::min(max_, so_far) + pending_.size());
+    return n;
+}
+
 uint64_t PhotonFeed::set_aside(uint64_t n, std::vector<WeightedPoint> &out) {
-    return read_into(n, aside_, out);
+    return read_into(n, aside_, out, true);
 }
 
 void PhotonFeed::give_back(const std::vector<WeightedPoint> &held, CellTree &tree) {

@@ -65,13 +65,17 @@ public:
     uint64_t read_points(uint64_t n, std::vector<WeightedPoint> &out);
     // Same, binning each batch into `tree` as it arrives.
     uint64_t insert(uint64_t n, CellTree &tree);
-    // Same as read_points, for the caller alone (held-out photons): they count towards
-    // max_photons, but not in the paths, photons, bounds or power below, so what the fit
-    // sees is normalised as if they had never been read ...
+    // The first n photons of the input, exactly (or all there are), for the caller alone
+    // (held-out photons): they count towards max_photons, but not in the photons, bounds or
+    // power below, nor their batches in the paths, so what the fit sees is normalised as if
+    // they had never been read (the rest of the batch that crosses n is read for the fit) ...
     uint64_t set_aside(uint64_t n, std::vector<WeightedPoint> &out);
     // ... until they are given back: binned into `tree` and counted as if read now.
     void give_back(const std::vector<WeightedPoint> &held, CellTree &tree);
 
+    // At most how many photons the input can still give: --max-photons' rest, and a regular
+    // file's bytes left over the record size; none when neither is known (a pipe, no limit).
+    std::optional<uint64_t> photons_at_most() const;
     bool exhausted() const { return done_ || (max_ && read_.photons + aside_.photons >= max_); }
     uint64_t photons() const { return read_.photons; }
     uint64_t paths() const { return read_.paths; }
@@ -97,8 +101,8 @@ private:
         void add(const Counts &o);
     };
     template <class Sink>
-    uint64_t pull(uint64_t n, Counts &into, Sink &&sink);
-    uint64_t read_into(uint64_t n, Counts &into, std::vector<WeightedPoint> &out);
+    uint64_t pull(uint64_t n, Counts &into, Sink &&sink, bool exact = false);
+    uint64_t read_into(uint64_t n, Counts &into, std::vector<WeightedPoint> &out, bool exact = false);
     std::unique_ptr<PhotonSource> src_;
     uint64_t max_ = 0;
     Counts read_, aside_;
@@ -107,6 +111,7 @@ private:
     Metadata meta_;
     PhotonBatch batch_;
     std::vector<WeightedPoint> points_;
+    std::vector<WeightedPoint> pending_;  // read past a set-aside, in read_, not yet handed out
 };
 
 }  // namespace vp

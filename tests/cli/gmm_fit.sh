@@ -91,7 +91,17 @@ expect_grep '  k_holdout_photons=8000$' kauto.txt
 expect_grep "  k_auto=64:[-0-9.]+ 128:.* $chosen:" kauto.txt
 expect_grep '  photons_fitted=40000$' kauto.txt  # given back once K is chosen
 expect_grep '  paths_fitted=60000$' kauto.txt
-expect_exit 1 gmm-fit p.vph -k auto --holdout-photons 8000 -o never.gmm
+# Held out exactly, also from inside a batch (p.vph is one batch of 40000): the rest of it is
+# the fit's; by default a quarter of a small file, so that -k auto works on a test-sized input.
+gmm-fit p.vph -k auto --holdout-photons 8000 -q -o kone.gmm
+gmm-info kone.gmm > kone.txt
+expect_grep '  k_holdout_photons=8000$' kone.txt
+expect_grep '  photons_fitted=40000$' kone.txt
+expect_grep "  paths_fitted=$(gmm-info p.vph | sed -n 's/^emitted paths: //p')\$" kone.txt
+gmm-fit p.vph -k auto -q -o kdef.gmm
+held=$(gmm-info kdef.gmm | sed -n 's/^  k_holdout_photons=//p')
+[ "$held" -ge 10000 ] && [ "$held" -le 10010 ] || fail "-k auto default holdout of 40000 photons: $held, not a quarter"
+expect_exit 1 gmm-fit p.vph -k auto --holdout-photons 40000 -o never.gmm
 expect_grep 'set aside all of its 40000 photons' err.txt
 [ ! -e never.gmm ] || fail "partial output"
 
