@@ -27,7 +27,7 @@ int main(int argc, char **argv) {
             ->check(CLI::Range(size_t(1), size_t(1) << 26));
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
         app.add_option("--max-photons", max_photons,
-                       "Read at most this many photons, in whole batches (0: all)");
+                       "Stop reading once this many photons are read: whole batches, so up to one batch more (0: all)");
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from; later ones are binned into it (0: all)");
         app.add_option("--leaf-photons", leaf,

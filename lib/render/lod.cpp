@@ -116,16 +116,36 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
     }
 }
 
-glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
-    glm::dvec3 l(0.0);
-    if (nodes_.empty()) return l;
-    // At most height_ right children wait at once; a raw array and local counts stay in
-    // registers across the integrals' calls, where a vector's ends and stats would not.
+template <class Visit>
+uint64_t LodTree::walk(const float o[3], const float inv[3], float end, Visit &&visit) const {
+    // At most height_ right children wait at once; a raw array and a local count stay in
+    // registers across the integrals' calls, where a vector's ends would not.
     thread_local std::vector<uint32_t> stack_store;
     if (stack_store.size() < height_) stack_store.resize(height_);
     uint32_t *const stack = stack_store.data();
     size_t pending = 0;
-    uint64_t visited = 0, integrals = 0;
+    uint64_t visited = 0;
+    // The left child is visited next and is the next node: only right children wait.
+    uint32_t id = 0;
+    for (;;) {
+        const Node &n = nodes_[id];
+        ++visited;
+        float tn, tf;
+        if (box_span(n, o, inv, end, tn, tf) && visit(id, n, tn, tf)) {
+            stack[pending++] = n.right;
+            ++id;
+            continue;
+        }
+        if (pending == 0) break;
+        id = stack[--pending];
+    }
+    return visited;
+}
+
+glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
+    glm::dvec3 l(0.0);
+    if (nodes_.empty()) return l;
+    uint64_t integrals = 0;
     const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
     // Criterion 3 as a distance: throughput * exp(-sigma_min t) < tau  <=>  t > t_tau.
     const double sigma_min = std::min(s.sigma_t.x, std::min(s.sigma_t.y, s.sigma_t.z));
@@ -134,28 +154,12 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
     if (opt_.tau_t > 0 && !(s.throughput >= opt_.tau_t)) t_tau = -1;  // already attenuated
     const float o[3] = {float(s.o.x), float(s.o.y), float(s.o.z)};
     const float inv[3] = {float(1.0 / s.d.x), float(1.0 / s.d.y), float(1.0 / s.d.z)};
-    const float seg_end = float(std::min(s.length, 3e38));
-    // The left child is visited next and is the next node: only right children wait on the
-    // stack.
-    uint32_t id = 0;
-    for (;;) {
-        const Node &n = nodes_[id];
-        ++visited;
-        float tn, tf;
-        if (box_span(n, o, inv, seg_end, tn, tf)) {
-            if (accept(n, s.distance + double(tn), min_solid) || double(tn) > t_tau) {
-                l += gaussian_segment_radiance(gauss_[id], s);
-                ++integrals;
-            } else {
-                stack[pending++] = n.right;
-                ++id;
-                continue;
-            }
-        }
-        if (pending == 0) break;
-        id = stack[--pending];
-    }
-    stats.nodes += visited;
+    stats.nodes += walk(o, inv, float(std::min(s.length, 3e38)), [&](uint32_t id, const Node &n, float tn, float) {
+        if (!accept(n, s.distance + double(tn), min_solid) && !(double(tn) > t_tau)) return true;
+        l += gaussian_segment_radiance(gauss_[id], s);
+        ++integrals;
+        return false;
+    });
     stats.integrals += integrals;
     return l;
 }
@@ -185,26 +189,13 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
     const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
     const float o[3] = {float(ray.o.x), float(ray.o.y), float(ray.o.z)};
     const float inv[3] = {float(1.0 / ray.d.x), float(1.0 / ray.d.y), float(1.0 / ray.d.z)};
-    const float end = float(pieces[n - 1].t1);
-    thread_local std::vector<uint32_t> stack;
-    stack.clear();
-    stack.push_back(0);  // the root
-    while (!stack.empty()) {
-        const uint32_t id = stack.back();
-        stack.pop_back();
-        const Node &node = nodes_[id];
-        ++stats.nodes;
-        float tn, tf;
-        if (!box_span(node, o, inv, end, tn, tf)) continue;
+    stats.nodes += walk(o, inv, float(pieces[n - 1].t1), [&](uint32_t id, const Node &node, float tn, float tf) {
         const size_t j0 = first_after(double(tn));
-        if (j0 == n) continue;  // past the last piece queried
+        if (j0 == n) return false;  // past the last piece queried
         // Criterion 3 at the box entry: throughput there below tau_t.
         if (!accept(node, ray.distance + double(tn), min_solid) &&
-            !(sigma_min[j0] * std::max(0.0, double(tn) - pieces[j0].t0) > log_margin[j0])) {
-            stack.push_back(node.right);
-            stack.push_back(id + 1);  // the left child
-            continue;
-        }
+            !(sigma_min[j0] * std::max(0.0, double(tn) - pieces[j0].t0) > log_margin[j0]))
+            return true;
         // The pieces the box spans (with the slab test's tolerance), each a closed form; the
         // ray's quadratic is the Gaussian's once, moved to each piece's start (tc shifts).
         const PreparedGaussian &g = gauss_[id];
@@ -218,7 +209,8 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
             out += before[j] * fc * segment_integral_rgb(g.rg, qj, p.sigma_t, 0.0, p.t1 - p.t0);
             ++stats.integrals;
         }
-    }
+        return false;
+    });
     return n;
 }
 
