@@ -54,18 +54,20 @@ void add_input_options(vp::Cli &cli, Args &a) {
                    "fit's own kd-tree (what gmm-init -k K gives); 'auto': the K whose cut best predicts "
                    "--holdout-photons the fit never sees")
         ->excludes(init);
-    a.holdout_opt = app.add_option("--holdout-photons", a.holdout,
-                                   "With -k auto: photons set aside, first in the input, to choose K by "
-                                   "(default: 65536, or a quarter of a smaller input or --max-photons, at least 256)")
-                        ->check(CLI::Range(uint64_t(256), uint64_t(1) << 26));
+    a.holdout_opt =
+        app.add_option("--holdout-photons", a.holdout,
+                       "With -k auto: photons set aside, first in the input, to choose K by "
+                       "(default: 65536, or a quarter of a smaller input or --max-photons, at least 256)")
+            ->check(CLI::Range(uint64_t(256), uint64_t(1) << 26));
     app.add_option("--k-min", a.ko.k_min,
                    "With -k auto: the smallest K tried (then octaves, and half octaves around the best)")
         ->check(CLI::Range(size_t(1), size_t(1) << 26));
     app.add_option("--k-max", a.ko.k_max, "With -k auto: the largest K allowed")
         ->check(CLI::Range(size_t(1), size_t(1) << 26));
     app.add_option("-o,--output", a.output, "Output GMM file ('-': stdout)");
-    app.add_option("--max-photons", a.max_photons,
-                   "Stop reading once this many photons are read: whole batches, so up to one batch more (0: no limit)");
+    app.add_option(
+        "--max-photons", a.max_photons,
+        "Stop reading once this many photons are read: whole batches, so up to one batch more (0: no limit)");
     // Default: 64 leaves per Gaussian, so that the tree can hold cuts finer than the
     // Gaussians' own scale (why, and what was measured: docs/method.md §8.6).
     a.initial_opt =
@@ -262,8 +264,9 @@ int fit(Args &a, const vp::CommonOptions &common) {
     vp::CellTree tree = vp::build_cells(feed, a.initial, cells, lobes);
     fo.em.lobes = tree.has_directions();
     if (a.auto_k && feed.photons() == 0 && !held.empty())
-        vp::fail("%s: -k auto set aside all of its %zu photons (--holdout-photons %llu): none are left to fit",
-                 feed.name().c_str(), held.size(), (unsigned long long)a.holdout);
+        vp::fail(
+            "%s: -k auto set aside all of its %zu photons (--holdout-photons %llu): none are left to fit",
+            feed.name().c_str(), held.size(), (unsigned long long)a.holdout);
     if (vp::interrupted()) {
         std::fprintf(stderr, "gmm-fit: interrupted before the first iteration; nothing written\n");
         return 128 + vp::interrupt_signal();

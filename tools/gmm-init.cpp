@@ -26,8 +26,9 @@ int main(int argc, char **argv) {
             ->default_str("")
             ->check(CLI::Range(size_t(1), size_t(1) << 26));
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
-        app.add_option("--max-photons", max_photons,
-                       "Stop reading once this many photons are read: whole batches, so up to one batch more (0: all)");
+        app.add_option(
+            "--max-photons", max_photons,
+            "Stop reading once this many photons are read: whole batches, so up to one batch more (0: all)");
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from; later ones are binned into it (0: all)");
         app.add_option("--leaf-photons", leaf,

@@ -322,7 +322,7 @@ TEST(Fit, SetAsideEndingInsideABatchHoldsOutExactlyTheFirstPhotons) {
     for (size_t i : {size_t(0), size_t(2499)}) EXPECT_EQ(held[i].pos, p[i].pos);
     EXPECT_EQ(feed.photons(), 1500u);  // the rest of the first batch, read for the fit
     EXPECT_EQ(feed.volume_photons(), 1500u);
-    EXPECT_EQ(feed.paths(), 0u);       // the batch's paths wait with the held-out photons
+    EXPECT_EQ(feed.paths(), 0u);  // the batch's paths wait with the held-out photons
     CellTree tree = build_cells(feed, 0, CellTreeOptions{8});
     EXPECT_EQ(tree.root().s.n, 7500u);
     EXPECT_EQ(feed.photons(), 7500u);

@@ -74,7 +74,8 @@ uint64_t PhotonFeed::read_into(uint64_t n, Counts &into, std::vector<WeightedPoi
     if (max_) want = std::min<uint64_t>(want, max_ - std::min(max_, so_far));
     if (want < (uint64_t(1) << 32)) out.reserve(out.size() + size_t(want) + kDefaultBatchPhotons);
     return pull(
-        n, into, [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); }, exact);
+        n, into, [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); },
+        exact);
 }
 
 uint64_t PhotonFeed::read_points(uint64_t n, std::vector<WeightedPoint> &out) {

@@ -154,12 +154,13 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
     if (opt_.tau_t > 0 && !(s.throughput >= opt_.tau_t)) t_tau = -1;  // already attenuated
     const float o[3] = {float(s.o.x), float(s.o.y), float(s.o.z)};
     const float inv[3] = {float(1.0 / s.d.x), float(1.0 / s.d.y), float(1.0 / s.d.z)};
-    stats.nodes += walk(o, inv, float(std::min(s.length, 3e38)), [&](uint32_t id, const Node &n, float tn, float) {
-        if (!accept(n, s.distance + double(tn), min_solid) && !(double(tn) > t_tau)) return true;
-        l += gaussian_segment_radiance(gauss_[id], s);
-        ++integrals;
-        return false;
-    });
+    stats.nodes +=
+        walk(o, inv, float(std::min(s.length, 3e38)), [&](uint32_t id, const Node &n, float tn, float) {
+            if (!accept(n, s.distance + double(tn), min_solid) && !(double(tn) > t_tau)) return true;
+            l += gaussian_segment_radiance(gauss_[id], s);
+            ++integrals;
+            return false;
+        });
     stats.integrals += integrals;
     return l;
 }
@@ -189,28 +190,29 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
     const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
     const float o[3] = {float(ray.o.x), float(ray.o.y), float(ray.o.z)};
     const float inv[3] = {float(1.0 / ray.d.x), float(1.0 / ray.d.y), float(1.0 / ray.d.z)};
-    stats.nodes += walk(o, inv, float(pieces[n - 1].t1), [&](uint32_t id, const Node &node, float tn, float tf) {
-        const size_t j0 = first_after(double(tn));
-        if (j0 == n) return false;  // past the last piece queried
-        // Criterion 3 at the box entry: throughput there below tau_t.
-        if (!accept(node, ray.distance + double(tn), min_solid) &&
-            !(sigma_min[j0] * std::max(0.0, double(tn) - pieces[j0].t0) > log_margin[j0]))
-            return true;
-        // The pieces the box spans (with the slab test's tolerance), each a closed form; the
-        // ray's quadratic is the Gaussian's once, moved to each piece's start (tc shifts).
-        const PreparedGaussian &g = gauss_[id];
-        const RayQuadratic q = ray_quadratic(g.rg, ray.o, ray.d);
-        const glm::dvec3 fc = gaussian_phase(g, ray) * g.power;
-        const double t_exit = double(tf) * (1 + 1e-6) + 1e-6;
-        for (size_t j = j0; j < n && pieces[j].t0 <= t_exit; ++j) {
-            const MediumPiece &p = pieces[j];
-            RayQuadratic qj = q;
-            qj.tc -= p.t0;
-            out += before[j] * fc * segment_integral_rgb(g.rg, qj, p.sigma_t, 0.0, p.t1 - p.t0);
-            ++stats.integrals;
-        }
-        return false;
-    });
+    stats.nodes +=
+        walk(o, inv, float(pieces[n - 1].t1), [&](uint32_t id, const Node &node, float tn, float tf) {
+            const size_t j0 = first_after(double(tn));
+            if (j0 == n) return false;  // past the last piece queried
+            // Criterion 3 at the box entry: throughput there below tau_t.
+            if (!accept(node, ray.distance + double(tn), min_solid) &&
+                !(sigma_min[j0] * std::max(0.0, double(tn) - pieces[j0].t0) > log_margin[j0]))
+                return true;
+            // The pieces the box spans (with the slab test's tolerance), each a closed form; the
+            // ray's quadratic is the Gaussian's once, moved to each piece's start (tc shifts).
+            const PreparedGaussian &g = gauss_[id];
+            const RayQuadratic q = ray_quadratic(g.rg, ray.o, ray.d);
+            const glm::dvec3 fc = gaussian_phase(g, ray) * g.power;
+            const double t_exit = double(tf) * (1 + 1e-6) + 1e-6;
+            for (size_t j = j0; j < n && pieces[j].t0 <= t_exit; ++j) {
+                const MediumPiece &p = pieces[j];
+                RayQuadratic qj = q;
+                qj.tc -= p.t0;
+                out += before[j] * fc * segment_integral_rgb(g.rg, qj, p.sigma_t, 0.0, p.t1 - p.t0);
+                ++stats.integrals;
+            }
+            return false;
+        });
     return n;
 }
 
