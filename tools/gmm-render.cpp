@@ -76,7 +76,7 @@ void add_estimator_options(vp::Cli &cli, Args &a) {
         ->check(CLI::IsMember({"on", "off"}));
     app.add_option("--kappa", a.ec.lod.kappa,
                    "LOD: use a node's Gaussian when its solid angle is below "
-                   "kappa times a pixel's (0: never)")
+                   "kappa times a pixel's (0: never; e.g. 0.25 for distant Gaussians far below a pixel)")
         ->check(CLI::NonNegativeNumber);
     app.add_option("--tau", a.ec.lod.tau_t,
                    "LOD: use a node's Gaussian when the throughput to its box "

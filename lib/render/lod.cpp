@@ -68,7 +68,7 @@ inline bool LodTree::box_span(const Node &n, const float o[3], const float inv[3
 // throughput there, is the caller's.
 bool LodTree::accept(const Node &n, double distance, double min_solid) const {
     if (n.leaf()) return true;
-    if (!(min_solid > 0)) return false;
+    if (!(min_solid > 0) || !(distance >= 0)) return false;  // off, or the footprint unknown
     const double r2 = double(n.radius2);
     return M_PI * r2 < min_solid * std::max(distance * distance, r2);
 }

@@ -17,7 +17,11 @@ namespace vp {
 struct LodOptions {
     bool enabled = true;           // false: load_estimator renders the tree's leaves by brute force
     bool use_boxes = true;         // criterion 1
-    double kappa = 0.25;           // criterion 2: node solid angle < kappa * pixel solid angle
+    // Criterion 2: node solid angle < kappa * pixel solid angle. Off by default: at one sample
+    // a pixel a node a quarter pixel across still moves light between pixels where a caustic
+    // is focused in the medium (the smoke's at 16M photons: relMSE 0.0055 with 0.25, 0.00065
+    // without), and in the examples at 320 x 240 it saves no integral (docs/method.md §11.3).
+    double kappa = 0;
     double tau_t = 0.02;           // criterion 3: throughput to the box entry < tau_t
     double pixel_solid_angle = 0;  // from the camera (0 disables criterion 2)
 };

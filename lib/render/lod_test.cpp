@@ -105,7 +105,7 @@ TEST(Lod, BoxCullingErrorIsBoundedByTheRadianceThreshold) {
     EXPECT_LT(double(evaluated) / double(n), 0.5 * double(gmm.components.size()));
 }
 
-TEST(Lod, DefaultCriteriaStayCloseToBruteForceAndVisitFewNodes) {
+TEST(Lod, SolidAngleCriterionStaysCloseToBruteForceAndVisitsFewNodes) {
     // Low resolution, so the solid-angle criterion replaces many subtrees; 8x8 samples a
     // pixel, because below a pixel only the pixel's average is meaningful (at 1 sample a
     // pixel both images alias, differently).
@@ -115,6 +115,7 @@ TEST(Lod, DefaultCriteriaStayCloseToBruteForceAndVisitFewNodes) {
     BruteForceGmm brute(gmm.components);
     LodOptions opt, no_solid;
     opt.pixel_solid_angle = cam.pixel_solid_angle();
+    opt.kappa = 0.25;  // criterion 2 on (it is off by default)
     no_solid.kappa = 0;
     LodTree lod(tree, opt), boxes_only(tree, no_solid);
     const int sub = 8;
@@ -226,9 +227,10 @@ TEST(Lod, EmptyModelsGiveNoRadiance) {
 TEST(Lod, SolidAngleCriterionMeasuresTheEyePathFromTheCamera) {
     Gmm gmm = clustered_gmm(2000, 5);
     GmmTree tree = build_hierarchy(gmm, HierarchyOptions());
-    LodOptions opt, off;
-    opt.tau_t = off.tau_t = 0;
-    opt.pixel_solid_angle = off.pixel_solid_angle = 1e-5;
+    LodOptions opt, off, by_default;
+    opt.tau_t = off.tau_t = by_default.tau_t = 0;
+    opt.pixel_solid_angle = off.pixel_solid_angle = by_default.pixel_solid_angle = 1e-5;
+    opt.kappa = 0.25;  // criterion 2 on (it is off by default)
     off.kappa = 0;
     LodTree lod(tree, opt), no_solid(tree, off);
     BruteForceGmm brute(gmm.components);
@@ -261,6 +263,11 @@ TEST(Lod, SolidAngleCriterionMeasuresTheEyePathFromTheCamera) {
     EXPECT_EQ(a.nodes, 1u);
     EXPECT_GT(luminance(l), 0.0);
     EXPECT_GT(luminance(lb), 0.0);
+    // By default no node is taken for its size, however far: the same integrals as without.
+    EstimatorStats d, o;
+    EXPECT_EQ(LodTree(tree, by_default).radiance(s, d), no_solid.radiance(s, o));
+    EXPECT_EQ(d.integrals, o.integrals);
+    EXPECT_GT(d.integrals, 40u);
 }
 
 // Criterion 3 replaces a subtree only behind the threshold: a node whose box the ray enters

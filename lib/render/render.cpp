@@ -179,8 +179,8 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
         case MaterialType::Mirror: {
             if (depth >= opt_.max_depth) return;
             glm::dvec3 d = reflect(ray.d, hit.ns_facing());
-            trace({hit.spawn(d), d}, medium, throughput * mat.tint, distance, depth + 1, rng, stats, segments,
-                  out, gather);
+            trace({hit.spawn(d), d}, medium, throughput * mat.tint, kUnknownFootprint, depth + 1, rng, stats,
+                  segments, out, gather);
             return;
         }
         case MaterialType::Dielectric: {
@@ -195,11 +195,11 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
             glm::dvec3 tr = throughput * mat.tint;
             if (f * max_channel(tr) >= opt_.min_throughput) {
                 glm::dvec3 d = reflect(ray.d, n);
-                trace({hit.spawn(d), d}, medium, tr * f, distance, depth + 1, rng, stats, segments, out,
-                      gather);
+                trace({hit.spawn(d), d}, medium, tr * f, kUnknownFootprint, depth + 1, rng, stats, segments,
+                      out, gather);
             }
             if (can_refract && (1 - f) * max_channel(tr) >= opt_.min_throughput)
-                trace({hit.spawn(t), t}, hit.medium_after(medium), tr * (1 - f), distance, depth + 1, rng,
+                trace({hit.spawn(t), t}, hit.medium_after(medium), tr * (1 - f), kUnknownFootprint, depth + 1, rng,
                       stats, segments, out, gather);
             return;
         }

@@ -104,6 +104,50 @@ TEST(Render, MirrorShowsTheReflectedGaussian) {
         }
 }
 
+// Behind a mirror the pixel footprint is not the path length times the pixel's angle (a
+// curved mirror or a glass ball focuses it), so the level of detail takes no node for its
+// size there: with a solid-angle threshold that takes the root of any tree seen directly, a
+// cluster seen only in the mirror renders exactly as with the criterion off; seen directly,
+// it does not.
+TEST(Render, LevelOfDetailTakesNoNodeForItsSizeAfterASpecularBounce) {
+    const auto render = [](double cluster_z, double kappa) {
+        Scene scene = parse(
+            R"({"camera": {"position": [0, 0, 30], "look_at": [0, 0, 0], "fov": 4, "resolution": [16, 12]},
+            "media": {"air": {"sigma_s": 1e-9, "sigma_a": 0}}, "default_medium": "air",
+            "materials": {"m": {"type": "mirror", "tint": [1, 1, 1]}},
+            "shapes": [{"type": "rectangle", "center": [0, 0, 0], "edge_u": [20, 0, 0], "edge_v": [0, 20, 0], "material": "m"}],
+            "lights": [{"type": "point", "position": [0, 50, 0], "power": 1}]})");
+        Accel accel(scene);
+        Gmm gmm;
+        for (int i = 0; i < 8; ++i) {
+            Gaussian g = test_gaussian();
+            g.mean = glm::dvec3(i & 1 ? 0.3 : -0.3, i & 2 ? 0.3 : -0.3, cluster_z + (i & 4 ? 0.3 : -0.3));
+            g.cov = Sym3::identity(0.01);
+            gmm.components.push_back(g);
+        }
+        LodOptions lo;
+        lo.kappa = kappa;
+        lo.tau_t = 0;
+        lo.pixel_solid_angle = scene.camera->pixel_solid_angle();
+        LodTree lod(build_hierarchy(gmm, HierarchyOptions()), lo);
+        Renderer r(scene, accel, &lod, nullptr, RenderOptions());
+        return r.render().image;
+    };
+    const auto differ = [](const Image &a, const Image &b) {
+        size_t n = 0;
+        for (int y = 0; y < a.height; ++y)
+            for (int x = 0; x < a.width; ++x) n += a.at(x, y)[0] != b.at(x, y)[0];
+        return n;
+    };
+    const Image mirrored = render(40, 1e12), mirrored_exact = render(40, 0);  // behind the camera
+    double sum = 0;
+    for (int y = 0; y < 12; ++y)
+        for (int x = 0; x < 16; ++x) sum += mirrored_exact.at(x, y)[0];
+    EXPECT_GT(sum, 0.0);  // the cluster is in view, in the mirror
+    EXPECT_EQ(differ(mirrored, mirrored_exact), 0u);
+    EXPECT_GT(differ(render(10, 1e12), render(10, 0)), 20u);  // seen directly, the criterion acts
+}
+
 TEST(Render, DirectLightThroughFogOnADiffuseFloor) {
     // A point light above a diffuse floor inside homogeneous fog, no volume estimator: the
     // pixel is albedo/pi I cos / d^2 exp(-sigma_t d).

@@ -7,6 +7,7 @@
 // paths, surfaces, image) is shared, so two renders differ only here.
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -20,10 +21,18 @@ struct MediumSegment {
     glm::dvec3 sigma_t{0.0};        // extinction per RGB channel [1/m]
     double g = 0;                   // the medium's HG asymmetry (0: isotropic phase function)
     // For level of detail: eye-path length from the camera to o (the pixel footprint grows
-    // with it) and the max-channel throughput from the camera to o.
+    // with it; kUnknownFootprint once the path has bounced off a mirror or through glass) and
+    // the max-channel throughput from the camera to o.
     double distance = 0;
     double throughput = 1;
 };
+
+// A pixel's footprint behind a specular bounce is not its path length times the pixel's
+// angle: a curved mirror or a glass ball focuses or spreads it (examples/smoke sees the ball's
+// caustic through the ball, where Gaussians that looked a quarter pixel wide by path length
+// cover many pixels). Eye paths carry this instead, and level of detail then takes no node
+// for its size (docs/method.md §11.3).
+constexpr double kUnknownFootprint = -std::numeric_limits<double>::infinity();
 
 struct EstimatorStats {
     uint64_t nodes = 0;      // tree or BVH nodes visited

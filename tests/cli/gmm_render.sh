@@ -72,6 +72,6 @@ expect_grep "crop: expected 4 comma-separated numbers" err.txt
 expect_exit 2 gmm-render scene.json model.gmm --lod maybe
 expect_exit 2 gmm-render scene.json
 expect_exit 0 gmm-render --help
-expect_grep 'kappa.*0.25' out.txt
+expect_grep 'kappa FLOAT:NONNEGATIVE=0 ' out.txt
 expect_grep 'bre-lookup.*120' out.txt
 echo ok
