@@ -15,8 +15,8 @@
 namespace vp {
 
 struct LodOptions {
-    bool enabled = true;           // false: load_estimator renders the tree's leaves by brute force
-    bool use_boxes = true;         // criterion 1
+    bool enabled = true;    // false: load_estimator renders the tree's leaves by brute force
+    bool use_boxes = true;  // criterion 1
     // Criterion 2: node solid angle < kappa * pixel solid angle. Off by default: at one sample
     // a pixel a node a quarter pixel across still moves light between pixels where a caustic
     // is focused in the medium (the smoke's at 16M photons: relMSE 0.0055 with 0.25, 0.00065

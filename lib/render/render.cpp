@@ -199,8 +199,8 @@ void Renderer::trace(const Ray &ray_in, int medium, glm::dvec3 throughput, doubl
                       out, gather);
             }
             if (can_refract && (1 - f) * max_channel(tr) >= opt_.min_throughput)
-                trace({hit.spawn(t), t}, hit.medium_after(medium), tr * (1 - f), kUnknownFootprint, depth + 1, rng,
-                      stats, segments, out, gather);
+                trace({hit.spawn(t), t}, hit.medium_after(medium), tr * (1 - f), kUnknownFootprint, depth + 1,
+                      rng, stats, segments, out, gather);
             return;
         }
         }
