@@ -28,10 +28,9 @@ struct MediumSegment {
 };
 
 // A pixel's footprint behind a specular bounce is not its path length times the pixel's
-// angle: a curved mirror or a glass ball focuses or spreads it (examples/smoke sees the ball's
-// caustic through the ball, where Gaussians that looked a quarter pixel wide by path length
-// cover many pixels). Eye paths carry this instead, and level of detail then takes no node
-// for its size (docs/method.md §11.3).
+// angle: a curved mirror or a glass ball focuses or spreads it (seen through a ball lens, a
+// Gaussian a quarter pixel wide by path length can cover many pixels). Eye paths carry this
+// instead, and level of detail then takes no node for its size (docs/method.md §11.3).
 constexpr double kUnknownFootprint = -std::numeric_limits<double>::infinity();
 
 struct EstimatorStats {
