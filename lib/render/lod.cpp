@@ -117,7 +117,9 @@ LodTree::LodTree(const GmmTree &tree, const LodOptions &opt) : opt_(opt) {
 }
 
 template <class Visit>
-uint64_t LodTree::walk(const float o[3], const float inv[3], float end, Visit &&visit) const {
+uint64_t LodTree::walk(const glm::dvec3 &origin, const glm::dvec3 &dir, float end, Visit &&visit) const {
+    const float o[3] = {float(origin.x), float(origin.y), float(origin.z)};
+    const float inv[3] = {float(1.0 / dir.x), float(1.0 / dir.y), float(1.0 / dir.z)};
     // At most height_ right children wait at once; a raw array and a local count stay in
     // registers across the integrals' calls, where a vector's ends would not.
     thread_local std::vector<uint32_t> stack_store;
@@ -152,10 +154,8 @@ glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) cons
     double t_tau = std::numeric_limits<double>::infinity();
     if (opt_.tau_t > 0 && sigma_min > 0) t_tau = std::log(s.throughput / opt_.tau_t) / sigma_min;
     if (opt_.tau_t > 0 && !(s.throughput >= opt_.tau_t)) t_tau = -1;  // already attenuated
-    const float o[3] = {float(s.o.x), float(s.o.y), float(s.o.z)};
-    const float inv[3] = {float(1.0 / s.d.x), float(1.0 / s.d.y), float(1.0 / s.d.z)};
     stats.nodes +=
-        walk(o, inv, float(std::min(s.length, 3e38)), [&](uint32_t id, const Node &n, float tn, float) {
+        walk(s.o, s.d, float(std::min(s.length, 3e38)), [&](uint32_t id, const Node &n, float tn, float) {
             if (!accept(n, s.distance + double(tn), min_solid) && !(double(tn) > t_tau)) return true;
             l += gaussian_segment_radiance(gauss_[id], s);
             ++integrals;
@@ -188,10 +188,8 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
                       pieces.begin());
     };
     const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
-    const float o[3] = {float(ray.o.x), float(ray.o.y), float(ray.o.z)};
-    const float inv[3] = {float(1.0 / ray.d.x), float(1.0 / ray.d.y), float(1.0 / ray.d.z)};
     stats.nodes +=
-        walk(o, inv, float(pieces[n - 1].t1), [&](uint32_t id, const Node &node, float tn, float tf) {
+        walk(ray.o, ray.d, float(pieces[n - 1].t1), [&](uint32_t id, const Node &node, float tn, float tf) {
             const size_t j0 = first_after(double(tn));
             if (j0 == n) return false;  // past the last piece queried
             // Criterion 3 at the box entry: throughput there below tau_t.

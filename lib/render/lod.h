@@ -81,11 +81,10 @@ private:
     bool box_span(const Node &n, const float o[3], const float inv[3], float end, float &tn, float &tf) const;
     bool accept(const Node &n, double distance, double min_solid) const;
     // The traversal both queries share: from the root, in preorder, nodes whose box the ray
-    // (o, inv: its origin and reciprocal direction; end: its far end) misses are skipped, and
-    // visit(id, node, tn, tf) either uses the node (false) or asks for its children (true).
-    // Returns the nodes visited.
+    // (origin, unit dir, far end at t = end) misses are skipped, and visit(id, node, tn, tf)
+    // either uses the node (false) or asks for its children (true). Returns the nodes visited.
     template <class Visit>
-    uint64_t walk(const float o[3], const float inv[3], float end, Visit &&visit) const;
+    uint64_t walk(const glm::dvec3 &origin, const glm::dvec3 &dir, float end, Visit &&visit) const;
     std::vector<Node> nodes_;
     std::vector<PreparedGaussian> gauss_;
     size_t height_ = 0;  // nodes on the longest root-to-leaf path: bounds walk()'s stack
