@@ -116,6 +116,22 @@ TEST(Vmf, LobeFromSumsRecoversAVmfAndADeltaOnAUniformBase) {
     EXPECT_GT(l.kappa, 300);
 }
 
+// The exact moments of vMF lobes on a uniform base give back their kappa and alpha, each
+// inversion in a few Newton steps (a wrong slope falls back to bisection: 40 and more steps).
+TEST(Vmf, LobeFromMomentsInvertsExactMomentsInAFewSteps) {
+    for (double kappa : {0.5, 2.0, 10.0, 100.0, 1e3, 1e5})
+        for (double alpha : {0.2, 0.6, 0.95}) {
+            const double m1 = alpha * vmf_mean_resultant(kappa), m2 = alpha * vmf_p2(kappa);
+            const Lobe l = lobe_from_moments({0, 0, 1}, m1, m2);
+            EXPECT_NEAR(l.kappa, kappa, 1e-9 * kappa) << kappa << " " << alpha;
+            EXPECT_NEAR(l.alpha, alpha, 1e-9) << kappa << " " << alpha;
+            int steps = 0;
+            const double k = vmf_kappa_of_p2_ratio(m2 / m1, std::log(vmf_kappa(m1)), std::log(kMaxLobeKappa), &steps);
+            EXPECT_EQ(k, l.kappa);
+            EXPECT_LE(steps, 7) << kappa << " " << alpha << " " << steps;
+        }
+}
+
 TEST(Vmf, KappaInvertsTheMeanResultantLength) {
     for (double k : {1e-4, 0.01, 0.5, 1.0, 3.0, 10.0, 100.0, 1e4}) {
         const double r = vmf_mean_resultant(k);

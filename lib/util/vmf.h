@@ -62,10 +62,46 @@ inline double vmf_kappa(double r) {
     return std::min(k, kMaxLobeKappa);
 }
 
-// The lobe with first moment m1 = E[mu . w] and second m2 = E[P2(mu . w)] along mu. The ratio
-// m2 / m1 = P2(kappa) / A(kappa) rises from 0 to 1 with kappa, which bisection inverts; alpha
-// is then m1 / A(kappa). Where that would exceed 1 (directions more spread than any vMF of that
-// mean) the lobe is the plain vMF of the first moment.
+// A'(kappa), the slope of the mean resultant length, without the cancellation of
+// 1 - A^2 - 2A/kappa at either end.
+inline double vmf_mean_resultant_slope(double kappa) {
+    if (kappa < 1e-3) return 1.0 / 3 - kappa * kappa / 15;
+    if (kappa > 40) return 1 / (kappa * kappa);
+    const double a = vmf_mean_resultant(kappa);
+    return 1 - a * a - 2 * a / kappa;
+}
+
+// The concentration in [e^lo, e^hi] whose P2(kappa) / A(kappa) is rho (that ratio rises from
+// 0 to 1 with kappa): Newton steps in log kappa inside a bracket that each step narrows (a
+// bisection where a step would leave it), to about 1e-12 in four or five steps; 60
+// bisections, which it replaced, took 3 us a lobe in the fit's serial M-step. *steps (if
+// given): the steps taken.
+inline double vmf_kappa_of_p2_ratio(double rho, double lo, double hi, int *steps = nullptr) {
+    // Start from the ends' asymptotes, P2 / A = kappa / 5 near 0 and 1 - 2 / kappa at large kappa.
+    double x = std::clamp(std::log(rho * (5 - 3 * rho) / (1 - rho)), lo, hi);
+    int n = 0;
+    while (n < 100 && hi - lo > 1e-14 * std::max(1.0, std::fabs(x))) {
+        ++n;
+        const double k = std::exp(x), a = vmf_mean_resultant(k), p = vmf_p2(k), f = p / a - rho;
+        if (f == 0) break;
+        (f < 0 ? lo : hi) = x;
+        // d(P2 / A) / d log kappa, with P2' = 3 (A - kappa A') / kappa^2.
+        const double da = vmf_mean_resultant_slope(k);
+        const double slope = k * (3 * (a - k * da) / (k * k) * a - p * da) / (a * a);
+        double next = x - f / slope;
+        if (!(next >= lo && next <= hi)) next = 0.5 * (lo + hi);
+        const double step = next - x;
+        x = next;
+        if (std::fabs(step) < 1e-12 * std::max(1.0, std::fabs(x))) break;
+    }
+    if (steps) *steps = n;
+    return std::exp(x);
+}
+
+// The lobe with first moment m1 = E[mu . w] and second m2 = E[P2(mu . w)] along mu: kappa from
+// m2 / m1 = P2(kappa) / A(kappa), then alpha = m1 / A(kappa). Where that would exceed 1
+// (directions more spread than any vMF of that mean) the lobe is the plain vMF of the first
+// moment.
 inline Lobe lobe_from_moments(const glm::dvec3 &mu, double m1, double m2) {
     Lobe l;
     if (!(m1 > 0)) return l;
@@ -76,16 +112,9 @@ inline Lobe lobe_from_moments(const glm::dvec3 &mu, double m1, double m2) {
         l.kappa = k1;
         return l;
     }
-    double lo = std::log(k1), hi = std::log(kMaxLobeKappa);
-    if (rho >= vmf_p2(kMaxLobeKappa) / vmf_mean_resultant(kMaxLobeKappa)) {
-        lo = hi;
-    } else {
-        for (int i = 0; i < 60; ++i) {
-            const double mid = 0.5 * (lo + hi), k = std::exp(mid);
-            (vmf_p2(k) / vmf_mean_resultant(k) < rho ? lo : hi) = mid;
-        }
-    }
-    l.kappa = std::exp(0.5 * (lo + hi));
+    l.kappa = rho >= vmf_p2(kMaxLobeKappa) / vmf_mean_resultant(kMaxLobeKappa)
+                  ? kMaxLobeKappa
+                  : vmf_kappa_of_p2_ratio(rho, std::log(k1), std::log(kMaxLobeKappa));
     l.alpha = std::min(1.0, m1 / vmf_mean_resultant(l.kappa));
     return l;
 }
