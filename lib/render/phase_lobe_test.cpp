@@ -126,7 +126,8 @@ TEST(Vmf, LobeFromMomentsInvertsExactMomentsInAFewSteps) {
             EXPECT_NEAR(l.kappa, kappa, 1e-9 * kappa) << kappa << " " << alpha;
             EXPECT_NEAR(l.alpha, alpha, 1e-9) << kappa << " " << alpha;
             int steps = 0;
-            const double k = vmf_kappa_of_p2_ratio(m2 / m1, std::log(vmf_kappa(m1)), std::log(kMaxLobeKappa), &steps);
+            const double k =
+                vmf_kappa_of_p2_ratio(m2 / m1, std::log(vmf_kappa(m1)), std::log(kMaxLobeKappa), &steps);
             EXPECT_EQ(k, l.kappa);
             EXPECT_LE(steps, 7) << kappa << " " << alpha << " " << steps;
         }
