@@ -144,19 +144,21 @@ uint64_t LodTree::walk(const glm::dvec3 &origin, const glm::dvec3 &dir, float en
     return visited;
 }
 
+double LodTree::log_margin(double throughput) const {
+    return opt_.tau_t > 0 ? std::log(throughput / opt_.tau_t) : std::numeric_limits<double>::infinity();
+}
+
 glm::dvec3 LodTree::radiance(const MediumSegment &s, EstimatorStats &stats) const {
     glm::dvec3 l(0.0);
     if (nodes_.empty()) return l;
     uint64_t integrals = 0;
     const double min_solid = opt_.kappa * opt_.pixel_solid_angle;
-    // Criterion 3 as a distance: throughput * exp(-sigma_min t) < tau  <=>  t > t_tau.
     const double sigma_min = std::min(s.sigma_t.x, std::min(s.sigma_t.y, s.sigma_t.z));
-    double t_tau = std::numeric_limits<double>::infinity();
-    if (opt_.tau_t > 0 && sigma_min > 0) t_tau = std::log(s.throughput / opt_.tau_t) / sigma_min;
-    if (opt_.tau_t > 0 && !(s.throughput >= opt_.tau_t)) t_tau = -1;  // already attenuated
+    const double margin = log_margin(s.throughput);
     stats.nodes +=
         walk(s.o, s.d, float(std::min(s.length, 3e38)), [&](uint32_t id, const Node &n, float tn, float) {
-            if (!accept(n, s.distance + double(tn), min_solid) && !(double(tn) > t_tau)) return true;
+            if (!accept(n, s.distance + double(tn), min_solid) && !attenuated(sigma_min, double(tn), margin))
+                return true;
             l += gaussian_segment_radiance(gauss_[id], s);
             ++integrals;
             return false;
@@ -171,15 +173,13 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
     thread_local std::vector<glm::dvec3> before;  // reused: no heap allocation per eye ray
     const size_t n = throughputs_before(pieces, throughput, before);
     if (n == 0 || nodes_.empty()) return n;
-    // Criterion 3 in log form, per piece: log(throughput at its start / tau_t) and its least
-    // extinction, so that a node's test costs no exp.
-    thread_local std::vector<double> log_margin, sigma_min;
-    log_margin.resize(n);
+    // Criterion 3 per piece: the margin at its start and its least extinction.
+    thread_local std::vector<double> margin, sigma_min;
+    margin.resize(n);
     sigma_min.resize(n);
     for (size_t j = 0; j < n; ++j) {
         const glm::dvec3 &k = pieces[j].sigma_t;
-        log_margin[j] = opt_.tau_t > 0 ? std::log(max_channel(before[j]) / opt_.tau_t)
-                                       : std::numeric_limits<double>::infinity();
+        margin[j] = log_margin(max_channel(before[j]));
         sigma_min[j] = std::min(k.x, std::min(k.y, k.z));
     }
     const auto first_after = [&](double t) {  // the first piece ending after t
@@ -194,7 +194,7 @@ uint64_t LodTree::add_pieces(const MediumSegment &ray, const std::vector<MediumP
             if (j0 == n) return false;  // past the last piece queried
             // Criterion 3 at the box entry: throughput there below tau_t.
             if (!accept(node, ray.distance + double(tn), min_solid) &&
-                !(sigma_min[j0] * std::max(0.0, double(tn) - pieces[j0].t0) > log_margin[j0]))
+                !attenuated(sigma_min[j0], double(tn) - pieces[j0].t0, margin[j0]))
                 return true;
             // The pieces the box spans (with the slab test's tolerance), each a closed form; the
             // ray's quadratic is the Gaussian's once, moved to each piece's start (tc shifts).

@@ -3,6 +3,7 @@
 // misses (the node is skipped), or that looks smaller than a pixel, or that lies behind
 // strong attenuation (the node's own Gaussian replaces its subtree).
 #pragma once
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -80,6 +81,13 @@ private:
     // misses. Without boxes (use_boxes off) every node spans [0, end].
     bool box_span(const Node &n, const float o[3], const float inv[3], float end, float &tn, float &tf) const;
     bool accept(const Node &n, double distance, double min_solid) const;
+    // Criterion 3 in log form, so that a node's test costs no exp: log(throughput / tau_t) at a
+    // point (+inf without the criterion), and whether the throughput dt past that point, through
+    // extinction at least sigma_min, has fallen below tau_t.
+    double log_margin(double throughput) const;
+    static bool attenuated(double sigma_min, double dt, double log_margin) {
+        return sigma_min * std::max(0.0, dt) > log_margin;
+    }
     // The traversal both queries share: from the root, in preorder, nodes whose box the ray
     // (origin, unit dir, far end at t = end) misses are skipped, and visit(id, node, tn, tf)
     // either uses the node (false) or asks for its children (true). Returns the nodes visited.
