@@ -274,6 +274,14 @@ int32_t CellTree::leaf_of(const WeightedPoint &p) const {
     return i;
 }
 
+std::vector<int32_t> CellTree::leaf_ids() const {
+    std::vector<int32_t> ids;
+    ids.reserve(leaves_);
+    for (size_t i = 0; i < nodes_.size(); ++i)
+        if (nodes_[i].leaf()) ids.push_back(int32_t(i));
+    return ids;
+}
+
 void CellTree::insert(const WeightedPoint *points, size_t n, bool refresh_now) {
     if (nodes_.empty()) return;
     for (size_t i = 0; i < n; ++i) {

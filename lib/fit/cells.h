@@ -109,6 +109,7 @@ public:
     bool empty() const { return nodes_.empty() || nodes_.front().s.W <= 0; }
     int32_t leaf_of(const WeightedPoint &p) const;
     size_t leaves() const { return leaves_; }
+    std::vector<int32_t> leaf_ids() const;  // every leaf, in node order (the finest cut)
     uint32_t max_depth() const { return max_depth_; }
     // Memory held by the tree (bytes).
     size_t bytes() const { return nodes_.size() * sizeof(CellNode) + dirs_.size() * sizeof(DirectionSums); }

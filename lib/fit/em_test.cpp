@@ -62,13 +62,6 @@ double exact_loglik(const std::vector<WeightedPoint> &p, const std::vector<EmCom
     return L;
 }
 
-std::vector<int32_t> all_leaves(const CellTree &t) {
-    std::vector<int32_t> cut;
-    for (int32_t i = 0; i < int32_t(t.nodes().size()); ++i)
-        if (t.node(i).leaf()) cut.push_back(i);
-    return cut;
-}
-
 Mixture start_mixture(const Truth &t, double jitter) {
     Mixture m;
     for (size_t s = 0; s < t.mean.size(); ++s) {
@@ -144,7 +137,7 @@ TEST(Em, OnePhotonPerCellEqualsPlainEm) {
     auto p = sample(t, 400, 2);
     CellTree tree;
     tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{1});
-    auto cut = all_leaves(tree);
+    auto cut = tree.leaf_ids();
     ASSERT_EQ(cut.size(), p.size());  // continuous positions: one photon per leaf
     Mixture mix = start_mixture(t, 0.3);
     std::vector<EmComponent> ref = mix.c;
@@ -198,7 +191,7 @@ TEST(Em, LobesRecoverTheVmfOfEachComponentsPhotons) {
     Mixture mix = start_mixture(t, 0.3);
     EmOptions opt = exact_options();
     mix.prepare(opt);
-    for (int it = 0; it < 20; ++it) em_iteration(tree, all_leaves(tree), mix, 1.0, opt);
+    for (int it = 0; it < 20; ++it) em_iteration(tree, tree.leaf_ids(), mix, 1.0, opt);
     for (size_t s = 0; s < 3; ++s) {
         // About 20000 photons a lobe: kappa within a few percent, mu within a degree.
         EXPECT_NEAR(mix.c[s].lobe.kappa, truth[s].kappa, 0.05 * truth[s].kappa) << s;
@@ -272,7 +265,7 @@ TEST(Em, JointDirectionsSeparateBeamsThatOnlyTheirDirectionsTellApart) {
         opt.joint_directions = k.joint;
         Mixture mix = start;
         mix.prepare(opt);
-        for (int it = 0; it < 30; ++it) em_iteration(*k.tree, all_leaves(*k.tree), mix, 1.0, opt);
+        for (int it = 0; it < 30; ++it) em_iteration(*k.tree, k.tree->leaf_ids(), mix, 1.0, opt);
         for (int s = 0; s < 2; ++s) {
             const Lobe &l = mix.c[size_t(s)].lobe;
             const double along = glm::dot(l.mu, beam[s].mu), across = glm::dot(l.mu, beam[1 - s].mu);
@@ -310,7 +303,7 @@ TEST(Em, JointDirectionsWeighACellByTheLobeOverTheUniformDensity) {
     }
     EmOptions opt = exact_options();
     mix.prepare(opt);
-    em_iteration(tree, all_leaves(tree), mix, 1.0, opt);
+    em_iteration(tree, tree.leaf_ids(), mix, 1.0, opt);
     EXPECT_NEAR(mix.c[0].weight, 0.523, 0.02) << "lobe weight";
     EXPECT_GT(mix.c[0].lobe.mu.x, 0.99);
 }
@@ -492,7 +485,7 @@ TEST(Em, TemporalPriorBlendsAOneComponentFitWithThePreviousFrame) {
     auto p = sample(t, 2000, 11);
     CellTree tree;
     tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
-    auto cut = all_leaves(tree);
+    auto cut = tree.leaf_ids();
     CellStats d = direct_stats(p.data(), p.size());
     const double inv_paths = 1.0 / 3000.0;
     TemporalPrior prior;
@@ -584,7 +577,7 @@ TEST(Em, PhotonsFarFromEveryComponentMoveItInsteadOfKillingIt) {
     CellStats d = direct_stats(p.data(), p.size());
     CellTree tree;
     tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{8});
-    auto cut = all_leaves(tree);
+    auto cut = tree.leaf_ids();
     for (bool cull : {false, true}) {
         SCOPED_TRACE(cull ? "culled" : "exact");
         EmOptions opt = exact_options();

@@ -72,15 +72,6 @@ std::vector<Gaussian> guess_from_cut(const CellTree &tree, const std::vector<int
     }
     return g;
 }
-
-// Every leaf, in node order: the held-out tree's one-photon cells.
-std::vector<int32_t> all_leaves(const CellTree &tree) {
-    std::vector<int32_t> leaves;
-    leaves.reserve(tree.leaves());
-    for (size_t i = 0; i < tree.nodes().size(); ++i)
-        if (tree.nodes()[i].leaf()) leaves.push_back(int32_t(i));
-    return leaves;
-}
 }  // namespace
 
 std::vector<Gaussian> initial_guess(const CellTree &tree, size_t k, double cov_floor, double inv_paths) {
@@ -98,7 +89,7 @@ size_t choose_k(const CellTree &tree, const CellTree &heldout, double cov_floor,
                 std::vector<KScore> &ladder) {
     ladder.clear();
     if (tree.empty() || heldout.empty()) fail("-k auto: no photons to choose K by");
-    const std::vector<int32_t> points = all_leaves(heldout);
+    const std::vector<int32_t> points = heldout.leaf_ids();  // its one-photon cells
     const double W = heldout.root().s.W;
     const size_t k_cap = std::min(opt.k_max, size_t(double(tree.root().s.n) / opt.min_photons));
     EmOptions em;
