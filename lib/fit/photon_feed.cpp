@@ -22,9 +22,12 @@ void PhotonFeed::Counts::add(const Counts &o) {
 }
 
 template <class Sink>
-uint64_t PhotonFeed::pull(uint64_t n, Counts &into, Sink &&sink, bool exact) {
+uint64_t PhotonFeed::pull(uint64_t n, Reader who, Sink &&sink) {
+    // The fit's reads take whole batches; the held-out photons are exactly the first n.
+    const bool exact = who == Reader::Aside;
+    Counts &into = exact ? aside_ : read_;
     uint64_t got = 0;
-    if (&into == &read_ && !pending_.empty()) {  // counted when read
+    if (!exact && !pending_.empty()) {  // counted when read
         got = pending_.size();
         sink(pending_);
         pending_.clear();
@@ -65,7 +68,7 @@ uint64_t PhotonFeed::pull(uint64_t n, Counts &into, Sink &&sink, bool exact) {
     return got;
 }
 
-uint64_t PhotonFeed::read_into(uint64_t n, Counts &into, std::vector<WeightedPoint> &out, bool exact) {
+uint64_t PhotonFeed::read_into(uint64_t n, Reader who, std::vector<WeightedPoint> &out) {
     // Growing by doubling would touch every page twice: reserve what the request or, for a
     // regular file, the bytes left can hold (40 bytes a photon record).
     uint64_t want = n;
@@ -73,13 +76,12 @@ uint64_t PhotonFeed::read_into(uint64_t n, Counts &into, std::vector<WeightedPoi
     const uint64_t so_far = read_.photons + aside_.photons;
     if (max_) want = std::min<uint64_t>(want, max_ - std::min(max_, so_far));
     if (want < (uint64_t(1) << 32)) out.reserve(out.size() + size_t(want) + kDefaultBatchPhotons);
-    return pull(
-        n, into, [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); },
-        exact);
+    return pull(n, who,
+                [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); });
 }
 
 uint64_t PhotonFeed::read_points(uint64_t n, std::vector<WeightedPoint> &out) {
-    return read_into(n, read_, out);
+    return read_into(n, Reader::Fit, out);
 }
 
 std::optional<uint64_t> PhotonFeed::photons_at_most() const {
@@ -91,7 +93,7 @@ std::optional<uint64_t> PhotonFeed::photons_at_most() const {
 }
 
 uint64_t PhotonFeed::set_aside(uint64_t n, std::vector<WeightedPoint> &out) {
-    return read_into(n, aside_, out, true);
+    return read_into(n, Reader::Aside, out);
 }
 
 void PhotonFeed::give_back(const std::vector<WeightedPoint> &held, CellTree &tree) {
@@ -101,7 +103,7 @@ void PhotonFeed::give_back(const std::vector<WeightedPoint> &held, CellTree &tre
 }
 
 uint64_t PhotonFeed::insert(uint64_t n, CellTree &tree) {
-    uint64_t got = pull(n, read_, [&](const std::vector<WeightedPoint> &p) { tree.insert(p, false); });
+    uint64_t got = pull(n, Reader::Fit, [&](const std::vector<WeightedPoint> &p) { tree.insert(p, false); });
     tree.refresh();
     return got;
 }

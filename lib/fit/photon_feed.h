@@ -100,9 +100,12 @@ private:
         void add_volume(const Photon &p);
         void add(const Counts &o);
     };
+    // Who reads: the fit (counted in read_, whole batches, the set-aside's leftover first) or
+    // set_aside (counted in aside_, exactly the photons asked for).
+    enum class Reader { Fit, Aside };
     template <class Sink>
-    uint64_t pull(uint64_t n, Counts &into, Sink &&sink, bool exact = false);
-    uint64_t read_into(uint64_t n, Counts &into, std::vector<WeightedPoint> &out, bool exact = false);
+    uint64_t pull(uint64_t n, Reader who, Sink &&sink);
+    uint64_t read_into(uint64_t n, Reader who, std::vector<WeightedPoint> &out);
     std::unique_ptr<PhotonSource> src_;
     uint64_t max_ = 0;
     Counts read_, aside_;
