@@ -67,7 +67,8 @@ void add_input_options(vp::Cli &cli, Args &a) {
     app.add_option("-o,--output", a.output, "Output GMM file ('-': stdout)");
     app.add_option(
         "--max-photons", a.max_photons,
-        "Stop reading once this many photons are read: whole batches, so up to one batch more (0: no limit)");
+        "Stop reading once this many photons are read: whole batches, so up to one batch more; a pipe "
+        "is closed then, so that photon-shoot --stream stops (0: no limit)");
     // Default: 64 leaves per Gaussian, so that the tree can hold cuts finer than the
     // Gaussians' own scale (why, and what was measured: docs/method.md §8.6).
     a.initial_opt =

@@ -28,7 +28,8 @@ int main(int argc, char **argv) {
         app.add_option("-o,--output", output, "Output GMM file ('-': stdout)");
         app.add_option(
             "--max-photons", max_photons,
-            "Stop reading once this many photons are read: whole batches, so up to one batch more (0: all)");
+            "Stop reading once this many photons are read: whole batches, so up to one batch more; a "
+            "pipe is closed then, so that photon-shoot --stream stops (0: all)");
         app.add_option("--initial-photons", initial,
                        "Photons the kd-tree is built from; later ones are binned into it (0: all)");
         app.add_option("--leaf-photons", leaf,

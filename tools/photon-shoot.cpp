@@ -159,8 +159,12 @@ int shoot(const Args &a, const vp::CommonOptions &common) {
     topt.global_fraction = a.global_fraction;
     vp::PhotonTracer tracer(scene, accel, topt);
 
-    const vp::ShootOptions sopt = shoot_options(a);
+    vp::ShootOptions sopt = shoot_options(a);
     Outputs outputs(a, shoot_metadata(a, scene, common.seed, sopt), common.force);
+    if (a.stream)
+        sopt.before_chunk = [&] {
+            if (outputs.file->reader_closed()) throw vp::PipeClosed();
+        };
     vp::ShootStats st = vp::shoot_photons(
         tracer, sopt,
         [&](const std::vector<vp::Photon> &m, const std::vector<vp::Photon> &s, uint64_t np) {

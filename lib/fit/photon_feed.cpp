@@ -65,6 +65,9 @@ uint64_t PhotonFeed::pull(uint64_t n, Reader who, Sink &&sink) {
         }
         sink(points_);
     }
+    // At --max-photons a streaming writer (photon-shoot --stream) is told at once, so that it
+    // stops shooting photons no one will read while the fit runs.
+    if (max_ && exhausted()) src_->release();
     return got;
 }
 

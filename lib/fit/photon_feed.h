@@ -22,6 +22,8 @@ public:
     virtual std::string name() const = 0;
     // Bytes left in the input, when known (regular files).
     virtual std::optional<uint64_t> bytes_left() const { return std::nullopt; }
+    // Nothing more will be read: a pipe is closed, so that its writer stops now.
+    virtual void release() {}
 };
 
 // A photon file or pipe ("-" is stdin).
@@ -31,6 +33,7 @@ public:
     bool next(PhotonBatch &batch) override { return reader_.next(batch); }
     std::string name() const override { return in_.name(); }
     std::optional<uint64_t> bytes_left() const override { return in_.remaining(); }
+    void release() override { in_.release(); }
 
 private:
     InputStream in_;

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -29,6 +30,18 @@ InputStream::InputStream(const std::string &path) {
         off_t pos = ftello(f_);
         size_ = uint64_t(st.st_size) - uint64_t(pos > 0 ? pos : 0);
     }
+    pipe_ = fstat(fileno(f_), &st) == 0 && (S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode));
+}
+
+void InputStream::release() {
+    released_ = true;
+    pushback_.clear();
+    if (!pipe_) return;
+    // /dev/null in the descriptor's place closes the pipe's end and leaves a valid one behind.
+    const int null = open("/dev/null", O_RDONLY | O_CLOEXEC);
+    if (null < 0) return;  // the pipe stays open: the writer stops when this process exits
+    dup2(null, fileno(f_));
+    close(null);
 }
 
 InputStream::InputStream(const void *data, size_t n, const std::string &name, bool known_size) : name_(name) {
@@ -46,6 +59,7 @@ InputStream::~InputStream() {
 }
 
 size_t InputStream::fill(size_t want) {
+    if (released_) return 0;
     while (pushback_.size() < want) {
         unsigned char tmp[4096];
         size_t need = std::min(sizeof tmp, want - pushback_.size());
@@ -66,6 +80,7 @@ size_t InputStream::peek(void *buf, size_t n) {
 }
 
 size_t InputStream::read(void *buf, size_t n) {
+    if (released_) return 0;
     unsigned char *out = static_cast<unsigned char *>(buf);
     size_t done = 0;
     if (!pushback_.empty()) {
@@ -149,14 +164,13 @@ OutputFile::OutputFile(const std::string &path, bool force) {
         return;
     }
     name_ = path;
-    target_ = resolve_symlinks(path);
-    std::string dir = dir_of(target_), base = base_of(target_);
-    if (base.empty()) fail("%s: output path names a directory", path.c_str());
     struct stat st;
-    if (stat(target_.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    // Through the path itself, links followed: /dev/stdout and /dev/fd/N name a pipe by a
+    // link ("pipe:[...]") that only open() can follow.
+    if (stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
         if (S_ISDIR(st.st_mode)) fail("%s: is a directory", path.c_str());
         // A FIFO's open blocks until a reader comes, as the shell's '>' does.
-        int fd = open(target_.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
+        int fd = open(path.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
         if (fd < 0) fail("%s: %s", path.c_str(), std::strerror(errno));
         if (!force && isatty(fd)) {
             close(fd);
@@ -170,6 +184,9 @@ OutputFile::OutputFile(const std::string &path, bool force) {
         direct_ = true;
         return;
     }
+    target_ = resolve_symlinks(path);
+    std::string dir = dir_of(target_), base = base_of(target_);
+    if (base.empty()) fail("%s: output path names a directory", path.c_str());
     std::string tmpl = dir + "/." + base + ".tmp.XXXXXX";
     std::vector<char> buf(tmpl.begin(), tmpl.end());
     buf.push_back('\0');
@@ -200,6 +217,13 @@ OutputFile::~OutputFile() {
     if (direct_) return;
     unlink(tmp_.c_str());
     unregister_temp_file(tmp_.c_str());
+}
+
+bool OutputFile::reader_closed() const {
+    if (!f_ || !(direct_ || is_stdout_)) return false;
+    // Linux reports POLLERR on a pipe's write end once no reader is left.
+    pollfd p{fileno(f_), POLLOUT, 0};
+    return poll(&p, 1, 0) > 0 && (p.revents & POLLERR);
 }
 
 void OutputFile::write(const void *data, size_t n) {

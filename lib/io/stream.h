@@ -45,6 +45,10 @@ public:
     // Bytes left before the end, when known (regular files).
     std::optional<uint64_t> remaining() const;
     uint64_t offset() const { return offset_; }
+    // The reader wants nothing more: a pipe's (or socket's) read end is closed now, so that its
+    // writer (photon-shoot --stream) sees that at once (OutputFile::reader_closed) instead of
+    // working on until this process exits. Reads after it find the end of input.
+    void release();
 
 private:
     size_t fill(size_t want);
@@ -52,6 +56,8 @@ private:
     FILE *f_ = nullptr;
     bool owned_ = false;
     std::optional<uint64_t> size_;
+    bool pipe_ = false;      // a FIFO or socket
+    bool released_ = false;  // release(): every read finds the end
     uint64_t offset_ = 0;
     std::vector<unsigned char> pushback_;  // bytes peeked but not consumed
 };
@@ -66,6 +72,9 @@ public:
 
     const std::string &name() const { return name_; }
     bool is_stdout() const { return is_stdout_; }
+    // Whether this writes into a pipe (or socket) that no process reads any more: the next
+    // write would fail with EPIPE. A producer asks between pieces of work to stop early.
+    bool reader_closed() const;
     void write(const void *data, size_t n);
     void flush();
     // Close and rename into place (or hand the temporary file to the active CommitGroup).

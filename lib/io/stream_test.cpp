@@ -2,6 +2,7 @@
 // aliasing check every tool runs on its inputs and outputs.
 #include <gtest/gtest.h>
 
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -83,6 +84,35 @@ TEST(Stream, FifoIsWrittenThroughNotReplaced) {
     ASSERT_EQ(lstat(fifo.c_str(), &st), 0);
     EXPECT_TRUE(S_ISFIFO(st.st_mode));
     EXPECT_EQ(temp_files_in(d), 0u);
+}
+
+// A reader that has all it wants releases a pipe, and its writer sees that before it writes
+// again (photon-shoot --stream stops shooting when gmm-fit reaches --max-photons).
+TEST(Stream, ReleasedPipeTellsTheWriterItsReaderHasGone) {
+    int fds[2];
+    ASSERT_EQ(pipe(fds), 0);
+    const auto old = signal(SIGPIPE, SIG_IGN);  // the tools' setting (util/signals.h): EPIPE, not death
+    {
+        InputStream in("/dev/fd/" + std::to_string(fds[0]));
+        OutputFile out("/dev/fd/" + std::to_string(fds[1]));
+        close(fds[0]);  // the stream's own descriptor is now the only read end
+        close(fds[1]);
+        out.write("abcd", 4);
+        out.flush();
+        char buf[4];
+        EXPECT_EQ(in.read(buf, 2), 2u);
+        EXPECT_FALSE(out.reader_closed());
+        in.release();
+        EXPECT_TRUE(out.reader_closed());
+        EXPECT_EQ(in.read(buf, 2), 0u);  // released: the end of input, though "cd" was sent
+        EXPECT_THROW(
+            {
+                out.write("efgh", 4);
+                out.flush();
+            },
+            PipeClosed);
+    }
+    signal(SIGPIPE, old);
 }
 
 // Device nodes of our own (null and full, as in /dev), so that a regression replaces a node

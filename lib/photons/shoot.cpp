@@ -163,6 +163,7 @@ ShootStats shoot_photons(const PhotonTracer &tracer, const ShootOptions &opt, co
                                                     fc.stop();
                                                     return nullptr;
                                                 }
+                                                if (opt.before_chunk) opt.before_chunk();
                                                 uint64_t n = opt.chunk_paths;
                                                 if (opt.stop == ShootStop::Paths) {
                                                     if (next_path >= opt.count) {

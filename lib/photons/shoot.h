@@ -24,6 +24,10 @@ struct ShootOptions {
     size_t batch_photons = kDefaultBatchPhotons;  // a batch closes at the first chunk end after this
     uint64_t batch_max_paths = 1u << 22;          // ...or after this many paths (sparse media)
     bool progress = true;
+    // Called before each chunk is traced; it may throw to end the run. A stream's writer
+    // throws PipeClosed from it once its reader has gone, so that no photons are shot for
+    // nobody (the sink's write would only fail a batch later).
+    std::function<void()> before_chunk;
 };
 
 struct ShootStats {

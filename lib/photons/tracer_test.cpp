@@ -482,4 +482,30 @@ TEST(PhotonTracer, GlobalFractionThinsGlobalSurfacePhotonsOnly) {
 }
 
 }  // namespace
+// A stream ends where its before_chunk hook throws (photon-shoot's, once the reader has gone):
+// no chunk starts after that, and the exception reaches the caller.
+TEST(Shoot, StreamStopsAtTheChunkWhoseHookThrows) {
+    Scene scene = scene_from(slab_scene("0.9", "0.3"));
+    Accel accel(scene);
+    TraceOptions to;
+    PhotonTracer tracer(scene, accel, to);
+    ShootOptions so;
+    so.stop = ShootStop::Stream;
+    so.progress = false;
+    so.batch_photons = 2000;
+    int calls = 0;
+    so.before_chunk = [&] {
+        if (++calls == 40) throw std::runtime_error("reader gone");
+    };
+    size_t batches = 0;
+    // (Should the hook never be asked, the stream would run forever: the sink ends it.)
+    EXPECT_THROW(shoot_photons(tracer, so,
+                               [&](const std::vector<Photon> &, const std::vector<Photon> &, uint64_t) {
+                                   if (++batches > 1000) throw std::logic_error("the hook was never asked");
+                               }),
+                 std::runtime_error);
+    EXPECT_EQ(calls, 40);
+    EXPECT_GT(batches, 0u);  // chunks before it were traced and written
+}
+
 }  // namespace vp

@@ -21,4 +21,18 @@ photon-shoot "$SCENE" -n 1000 -q -o counted.vph
 gmm-info --dump csv -n 1000 counted.vph | cut -d, -f1-12 > a.csv
 { gmm-info --dump csv -n 1000 head.bin 2>/dev/null || true; } | cut -d, -f1-12 > b.csv
 cmp a.csv b.csv || fail "the stream's first photons differ from a counted run's"
+
+# A fit that has its --max-photons lets go of the pipe at once, and the shooter stops then,
+# not when the fit exits: it is done (shot.stamp) before the fit's long EM has written its
+# model. Without that, the shooter goes on tracing the next batch beside the fit and ends
+# only on the EPIPE of the fit's exit, after the model.
+set +e
+{ timeout 60 photon-shoot "$SCENE" --stream -q -o -; echo "$?" > shot.rc; touch shot.stamp; } 2>err.txt |
+    gmm-fit - -q -k 64 --max-photons 1000 --eps 0 --eps-refine 0 --max-iterations 400 -t 1 -o long.gmm
+rc=$?
+set -e
+[ "$rc" = 0 ] || fail "gmm-fit on the stream exited $rc"
+[ "$(cat shot.rc)" = 0 ] || { cat err.txt; fail "photon-shoot --stream exited $(cat shot.rc) when the fit let go"; }
+[ shot.stamp -ot long.gmm ] || fail "photon-shoot ran on until the fit had written its model"
+[ "$(gmm-info long.gmm | sed -n 's/^  iterations=//p')" -ge 100 ] || fail "the fit was too short to tell"
 echo OK
