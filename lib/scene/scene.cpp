@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "util/error.h"
+#include "util/log.h"
 #include "scene/mesh_io.h"
 #include "io/vdb_grid.h"
 #include "io/crc32.h"
@@ -929,6 +930,41 @@ json parse_json_strict(const std::string &text, const std::string &name) {
     return j;
 }
 
+// A shape lying on a face of the default medium's region is a coincident surface: which of
+// the two a ray meets first is up to rounding, and where the region's face wins, a ray
+// crosses into vacuum just in front of the shape (examples/smoke's floor, on its region's
+// bottom until 2026-12-18, rendered speckled: docs/method.md §20). Said once per shape.
+void warn_region_contacts(const Scene &scene) {
+    const glm::dvec3 &lo = scene.region_lo, &hi = scene.region_hi;
+    for (const Shape &s : scene.shapes) {
+        if (s.is_sphere()) continue;
+        const auto on_face = [&](const glm::uvec3 &t, int a, double plane) {
+            const double tol = 1e-6 * (1 + std::fabs(plane));
+            glm::dvec3 tlo(HUGE_VAL), thi(-HUGE_VAL);
+            for (int k = 0; k < 3; ++k) {
+                const glm::dvec3 v(s.mesh.positions[t[k]]);
+                if (!(std::fabs(v[a] - plane) <= tol)) return false;
+                tlo = glm::min(tlo, v);
+                thi = glm::max(thi, v);
+            }
+            for (int b = 0; b < 3; ++b)  // the triangle overlaps the face, not just its edge
+                if (b != a && !(std::min(thi[b], hi[b]) > std::max(tlo[b], lo[b]))) return false;
+            return true;
+        };
+        for (const glm::uvec3 &t : s.mesh.triangles)
+            for (int a = 0; a < 3; ++a)
+                for (double plane : {lo[a], hi[a]})
+                    if (on_face(t, a, plane)) {
+                        warn(
+                            "%s: shape '%s' lies on the default medium's region, in its face %c = %g: "
+                            "rays meet the two in an order rounding decides; move the region off it",
+                            scene.path.c_str(), s.name.c_str(), "xyz"[a], plane);
+                        goto next_shape;
+                    }
+    next_shape:;
+    }
+}
+
 // Area lights are geometry (scene version 2): each gets a shape of material Emitter, so that
 // eye rays see it and photons and shadow rays stop at it. They come after the file's shapes
 // and before the default region, which stays the last shape.
@@ -986,6 +1022,7 @@ Scene parse_scene(const std::string &text, const std::string &name, const std::s
     if (scene.lights.empty()) root.node().error("the scene has no lights");
     add_light_shapes(scene);
     if (scene.default_region) {
+        warn_region_contacts(scene);
         Material m;
         m.name = "default_medium.region";
         m.type = MaterialType::Interface;

@@ -330,6 +330,29 @@ TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
     }
 }
 
+// A floor lying on the region's bottom face is a coincident surface (the smoke's floor was):
+// the scene loads, with a warning that names the shape and the face; a floor below the
+// face, or a shape that only touches the face's edge, gets none.
+TEST(Scene, ShapeOnTheRegionFaceIsWarnedAbout) {
+    const auto stderr_of = [](double floor_y, double floor_x) {
+        testing::internal::CaptureStderr();
+        parse(strprintf(R"({"media": {"fog": {"sigma_s": 1, "sigma_a": 0}},
+            "default_medium": {"medium": "fog", "region": {"min": [-1, 0, -1], "max": [1, 2, 1]}},
+            "materials": {"m": {"type": "diffuse"}},
+            "shapes": [{"name": "floor", "type": "rectangle", "center": [%g, %g, 0], "edge_u": [2, 0, 0],
+                        "edge_v": [0, 0, -2], "material": "m"}],
+            "lights": [{"type": "point", "position": [0, 1, 0], "power": 1}]})",
+                        floor_x, floor_y));
+        return testing::internal::GetCapturedStderr();
+    };
+    const std::string on = stderr_of(0, 0);
+    EXPECT_NE(on.find("shape 'floor' lies on the default medium's region, in its face y = 0"),
+              std::string::npos)
+        << on;
+    EXPECT_EQ(stderr_of(-0.05, 0), "");
+    EXPECT_EQ(stderr_of(0, 2), "");  // beside the face, sharing only its edge x = 1
+}
+
 TEST(Scene, AreaLightsAreShapesBeforeTheRegion) {
     // Scene version 2: rectangle and sphere lights become Emitter shapes after the file's
     // shapes; delta lights do not; the default medium's region stays the last shape.
