@@ -34,6 +34,7 @@ InputStream::InputStream(const std::string &path) {
 }
 
 void InputStream::release() {
+    if (released_) return;
     released_ = true;
     pushback_.clear();
     if (!pipe_) return;

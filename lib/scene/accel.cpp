@@ -99,6 +99,75 @@ void sphere_occluded(const RTCOccludedFunctionNArguments *args) {
     if (sphere_hit(s, o, d, r->tnear, r->tfar, t)) r->tfar = -INFINITY;
 }
 
+// A parallelogram p0 + a u + b v, (a, b) in [0, 1]^2: one quad of make_rectangle's layout
+// (triangles {0, 1, 2} and {0, 2, 3}), as rectangles and boxes are built. du and dv are the
+// dual vectors that read (a, b) off a point of its plane; n is the triangles' unit normal.
+struct QuadData {
+    glm::dvec3 p0, u, v, n, du, dv;
+    double slack = 0;  // (a, b) may leave [0, 1] by this much: see mesh_quads
+    unsigned shape = 0, first_prim = 0;
+    bool transition = false;
+};
+
+// The quads of a mesh made of make_rectangle quads without vertex normals, or none.
+std::vector<QuadData> mesh_quads(const Shape &s, unsigned shape) {
+    const TriangleMesh &m = s.mesh;
+    if (!m.normals.empty() || m.triangles.empty() || m.triangles.size() % 2 ||
+        m.positions.size() != 2 * m.triangles.size())
+        return {};
+    std::vector<QuadData> out;
+    for (unsigned k = 0; 2 * k < m.triangles.size(); ++k) {
+        const unsigned b = 4 * k;
+        if (m.triangles[2 * k] != glm::uvec3(b, b + 1, b + 2) ||
+            m.triangles[2 * k + 1] != glm::uvec3(b, b + 2, b + 3))
+            return {};
+        QuadData q;
+        q.p0 = glm::dvec3(m.positions[b]);
+        q.u = glm::dvec3(m.positions[b + 1]) - q.p0;
+        q.v = glm::dvec3(m.positions[b + 3]) - q.p0;
+        // A parallelogram only: its fourth corner where the other three put it.
+        const glm::dvec3 off = glm::dvec3(m.positions[b + 2]) - (q.p0 + q.u + q.v);
+        const double lu = glm::length(q.u), lv = glm::length(q.v);
+        if (!(glm::length(off) <= 1e-6 * (lu + lv))) return {};
+        const glm::dvec3 c = glm::cross(q.u, q.v);
+        if (!(glm::length(c) > 0)) return {};
+        q.n = c / glm::length(c);
+        q.du = glm::cross(q.v, q.n) / glm::dot(q.u, glm::cross(q.v, q.n));
+        q.dv = glm::cross(q.n, q.u) / glm::dot(q.v, glm::cross(q.n, q.u));
+        // The corners are floats, each rounded on its own (the fourth one, which the
+        // parallelogram does not use, by up to `off`): the edges two faces of a box share meet
+        // only to that rounding. The slack, a few float ulps of the coordinates in units of the
+        // shorter edge, closes every such seam, so that no ray slips between two faces (what
+        // Embree's robust mode gives the triangles): they overlap by that much instead, and the
+        // nearer hit wins.
+        const double scale = std::max({std::fabs(q.p0.x), std::fabs(q.p0.y), std::fabs(q.p0.z)}) + lu + lv;
+        q.slack = (16 * 0x1p-24 * scale + glm::length(off)) / std::min(lu, lv);
+        q.shape = shape;
+        q.first_prim = 2 * k;
+        q.transition = s.transition;
+        out.push_back(q);
+    }
+    return out;
+}
+
+// The quad's hit on o + t d with t in [0, tfar] (in double precision, as the spheres'), and
+// which of its two triangles holds it.
+inline bool quad_hit(const QuadData &q, const glm::dvec3 &o, const glm::dvec3 &d, double tfar, double &t,
+                     int &tri) {
+    const double den = glm::dot(d, q.n), num = glm::dot(q.p0 - o, q.n);
+    // Behind the origin (or parallel) without the division: most quads of a box are.
+    if (!(num * den >= 0) || den == 0) return false;
+    const double th = num / den;
+    if (!(th <= tfar)) return false;
+    const glm::dvec3 x = o + th * d - q.p0;
+    const double a = glm::dot(x, q.du), b = glm::dot(x, q.dv);
+    const double lo = -q.slack, hi = 1 + q.slack;
+    if (!(a >= lo && a <= hi && b >= lo && b <= hi)) return false;
+    t = th;
+    tri = b > a;  // {0, 1, 2} holds a >= b
+    return true;
+}
+
 void embree_error(void *user, RTCError code, const char *msg) {
     std::string *out = static_cast<std::string *>(user);
     if (out->empty()) *out = strprintf("Embree error %d: %s", int(code), msg ? msg : "");
@@ -137,12 +206,18 @@ glm::dvec3 SurfaceHit::spawn(const glm::dvec3 &dir) const {
 // culls nothing), so this saves only its dispatch and second BVH (examples/smoke, one ball:
 // photon-shoot 6% less CPU). More spheres go to Embree's BVH, which culls them.
 constexpr size_t kMaxLooseSpheres = 4;
+// The same for quads (a rectangle is one, a box six): below this many, testing them all in
+// double precision costs less than Embree's query (examples/smoke, a ball, a floor and the
+// region's box: photon-shoot 15% less CPU, 9.3 queries a photon; docs/method.md §20).
+constexpr size_t kMaxLooseQuads = 8;
 
 struct Accel::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
     std::vector<SphereData> spheres;  // one per shape (unused for meshes); stable storage
     std::vector<unsigned> loose;      // the spheres tested after Embree's query, by shape index
+    std::vector<QuadData> quads;      // the rectangles' and boxes' quads tested after it
+    bool embree_empty = true;         // no geometry in Embree: its query is skipped
     std::string error;
 };
 
@@ -159,6 +234,15 @@ Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()
     m.spheres.resize(scene.shapes.size());
     size_t nspheres = 0;
     for (const Shape &s : scene.shapes) nspheres += s.is_sphere();
+    // Rectangles and boxes (the default medium's region among them) go loose too while their
+    // quads are few, so that a scene of a ball, a floor and a region asks Embree nothing.
+    std::vector<std::vector<QuadData>> quads(scene.shapes.size());
+    size_t nquads = 0;
+    for (size_t i = 0; i < scene.shapes.size(); ++i)
+        if (!scene.shapes[i].is_sphere()) {
+            quads[i] = mesh_quads(scene.shapes[i], unsigned(i));
+            nquads += quads[i].size();
+        }
     for (size_t i = 0; i < scene.shapes.size(); ++i) {
         const Shape &s = scene.shapes[i];
         RTCGeometry g;
@@ -167,6 +251,11 @@ Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()
             m.loose.push_back(unsigned(i));
             continue;
         }
+        if (!quads[i].empty() && nquads <= kMaxLooseQuads) {
+            m.quads.insert(m.quads.end(), quads[i].begin(), quads[i].end());
+            continue;
+        }
+        m.embree_empty = false;
         if (s.is_sphere()) {
             m.spheres[i] = {s.center, s.radius};
             g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_USER);
@@ -202,37 +291,62 @@ Accel::~Accel() {
 }
 
 bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
+    const Impl &m = *impl_;
     RTCRayHit rh;
     init_ray(rh.ray, ray, tmax);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    if (!m.embree_empty) {
 #if RTC_VERSION_MAJOR >= 4
-    rtcIntersect1(impl_->scene, &rh, nullptr);
+        rtcIntersect1(m.scene, &rh, nullptr);
 #else
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    rtcIntersect1(impl_->scene, &ctx, &rh);
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        rtcIntersect1(m.scene, &ctx, &rh);
 #endif
-    if (!impl_->loose.empty()) {
+    }
+    if (!m.loose.empty()) {
         // What sphere_intersect would do inside Embree: the float ray, Embree's t range.
         RTCRay &r = rh.ray;
         const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
-        for (unsigned i : impl_->loose) {
+        for (unsigned i : m.loose) {
             double t;
-            if (!sphere_hit(impl_->spheres[i], o, d, r.tnear, r.tfar, t)) continue;
+            if (!sphere_hit(m.spheres[i], o, d, r.tnear, r.tfar, t)) continue;
             r.tfar = float(t);
             rh.hit.geomID = i;
             rh.hit.primID = 0;
         }
     }
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    bool found = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    double t_hit = found ? double(rh.ray.tfar) : tmax;
+    const QuadData *quad = nullptr;
+    for (const QuadData &q : m.quads) {
+        double t;
+        int tri;
+        if (!quad_hit(q, ray.o, ray.d, t_hit, t, tri)) continue;
+        // A surface lying on a medium's boundary (a floor on the region's face, a light under
+        // a ceiling) wins the tie: the ray meets it, in the medium it travels through, and
+        // does not cross into the next just in front of it.
+        const bool tie = found && t == t_hit;
+        if (tie && !(q.transition == false && scene_.shapes[rh.hit.geomID].transition)) continue;
+        if (!found && t == tmax) continue;  // (0, tmax): open at the far end
+        t_hit = t;
+        found = true;
+        quad = &q;
+        rh.hit.geomID = q.shape;
+        rh.hit.primID = q.first_prim + unsigned(tri);
+    }
+    if (!found) return false;
     const Shape &s = scene_.shapes[rh.hit.geomID];
     hit.shape = int(rh.hit.geomID);
     hit.prim = int(rh.hit.primID);
-    hit.t = rh.ray.tfar;
+    hit.t = t_hit;
     hit.p = ray.o + hit.t * ray.d;
-    if (s.is_sphere()) {
+    if (quad) {
+        hit.ng = hit.ns = quad->n;                               // its triangles' normal
+        hit.p -= glm::dot(hit.p - quad->p0, quad->n) * quad->n;  // onto its plane
+    } else if (s.is_sphere()) {
         glm::dvec3 n = glm::normalize(hit.p - s.center);
         hit.ng = hit.ns = n;
         hit.p = s.center + s.radius * n;
@@ -267,20 +381,28 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
 }
 
 bool Accel::occluded(const Ray &ray, double tmax) const {
+    const Impl &m = *impl_;
     RTCRay r;
     init_ray(r, ray, tmax);
+    if (!m.embree_empty) {
 #if RTC_VERSION_MAJOR >= 4
-    rtcOccluded1(impl_->scene, &r, nullptr);
+        rtcOccluded1(m.scene, &r, nullptr);
 #else
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    rtcOccluded1(impl_->scene, &ctx, &r);
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        rtcOccluded1(m.scene, &ctx, &r);
 #endif
-    if (r.tfar == -INFINITY) return true;
+        if (r.tfar == -INFINITY) return true;
+    }
     const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
-    for (unsigned i : impl_->loose) {
+    for (unsigned i : m.loose) {
         double t;
-        if (sphere_hit(impl_->spheres[i], o, d, r.tnear, r.tfar, t)) return true;
+        if (sphere_hit(m.spheres[i], o, d, r.tnear, r.tfar, t)) return true;
+    }
+    for (const QuadData &q : m.quads) {
+        double t;
+        int tri;
+        if (quad_hit(q, ray.o, ray.d, tmax, t, tri) && t < tmax) return true;
     }
     return false;
 }
@@ -293,9 +415,30 @@ int Accel::medium_at(const glm::dvec3 &p) const {
         SurfaceHit h;
         if (!intersect(ray, h)) break;
         if (h.transition) return h.front ? h.exterior : h.interior;
+        // A surface lying on a face of the default medium's region (a rectangle light on its
+        // top) wins the tie with the face (intersect), and the walk would step past both: the
+        // face is crossed there all the same, outward where the ray leaves the box.
+        if (const int side = region_face_side(h.p, dir)) return side > 0 ? scene_.default_medium : kVacuum;
         ray.o = h.spawn(dir);
     }
     return scene_.default_region ? kVacuum : scene_.default_medium;
+}
+
+// +1 where p lies on a face of the default medium's region and dir leaves the box through it,
+// -1 where dir enters it there, 0 off its faces (or without a region).
+int Accel::region_face_side(const glm::dvec3 &p, const glm::dvec3 &dir) const {
+    if (!scene_.default_region) return 0;
+    const glm::dvec3 &lo = scene_.region_lo, &hi = scene_.region_hi;
+    for (int a = 0; a < 3; ++a) {
+        const double tol = 1e-9 * (1 + std::max(std::fabs(lo[a]), std::fabs(hi[a])));
+        bool within = true;
+        for (int b = 0; b < 3; ++b)
+            if (b != a) within = within && p[b] >= lo[b] - tol && p[b] <= hi[b] + tol;
+        if (!within) continue;
+        if (std::fabs(p[a] - hi[a]) <= tol) return dir[a] > 0 ? 1 : -1;
+        if (std::fabs(p[a] - lo[a]) <= tol) return dir[a] < 0 ? 1 : -1;
+    }
+    return 0;
 }
 
 }  // namespace vp

@@ -1,6 +1,9 @@
 // Ray queries against a Scene: the one thin wrapper around Embree (3 on Debian 12; the
 // calls that differ in Embree 4 sit behind RTC_VERSION_MAJOR). Spheres are analytic
-// (user geometry intersected in double precision), everything else is triangles.
+// (user geometry intersected in double precision); so are rectangles and boxes, as
+// parallelograms tested after Embree's query, while their quads are few (a scene of a ball, a
+// floor and a region then asks Embree nothing); everything else is triangles. At the same
+// distance a surface wins over a medium boundary (a floor lying on the region's face).
 //
 // Thread-safe after construction: any number of threads may query one Accel. The Accel
 // keeps a reference to the Scene, which must outlive it.
@@ -64,6 +67,7 @@ public:
     const Scene &scene() const { return scene_; }
 
 private:
+    int region_face_side(const glm::dvec3 &p, const glm::dvec3 &dir) const;
     struct Impl;
     const Scene &scene_;
     std::unique_ptr<Impl> impl_;

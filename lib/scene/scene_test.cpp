@@ -330,6 +330,111 @@ TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
     }
 }
 
+// Rectangles and boxes are tested as parallelograms, in double precision, while their quads
+// are few (accel.cpp): they give the hits Embree gives on their triangles, for rays from
+// every side, through the edges two faces of a box share, and for occlusion. The same shapes
+// with enough far-away rectangles beside them go to Embree, the reference.
+TEST(Accel, LooseQuadsHitWhatTheirTrianglesHit) {
+    const std::string shapes =
+        R"({"type": "rectangle", "center": [0.2, -1, 0.1], "edge_u": [3, 0, 0.4], "edge_v": [0, 0.3, -2], "material": "m"},
+           {"type": "box", "min": [-0.5, -0.4, -0.6], "max": [0.7, 0.5, 0.4], "material": "m",
+            "transform": {"rotate": {"axis": [1, 2, 3], "angle": 25}, "translate": [0.1, 0.2, 0]}})";
+    std::string far;
+    for (int i = 0; i < 4; ++i)
+        far += strprintf(
+            R"(, {"type": "rectangle", "center": [%d, 50, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1], "material": "m"})",
+            i);
+    const auto scene = [](const std::string &sh) {
+        return parse(R"({"materials": {"m": {"type": "diffuse"}}, "shapes": [)" + sh +
+                     R"(], "lights": [{"type": "point", "position": [0, 5, 0], "power": 1}]})");
+    };
+    Scene loose_scene = scene(shapes), embree_scene = scene(shapes + far);
+    Accel loose(loose_scene), embree(embree_scene);
+    Rng rng(3, 0);
+    int hits = 0, ambiguous = 0;
+    for (int i = 0; i < 20000; ++i) {
+        const glm::dvec3 o(4 * rng.uniform() - 2, 4 * rng.uniform() - 2, 4 * rng.uniform() - 2);
+        // Half the rays aim at a corner, an edge's or a face's midpoint of the box: its seams.
+        glm::dvec3 target(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+        if (i % 2) {
+            const auto &p = loose_scene.shapes[1].mesh.positions;
+            target =
+                0.5 * (glm::dvec3(p[rng.next_u32() % p.size()]) + glm::dvec3(p[rng.next_u32() % p.size()]));
+        }
+        if (glm::length(target - o) < 1e-3) continue;
+        const Ray ray{o, glm::normalize(target - o)};
+        SurfaceHit a, b;
+        const bool ha = loose.intersect(ray, a), hb = embree.intersect(ray, b);
+        EXPECT_EQ(loose.occluded(ray, 10.0), ha) << i;
+        // A ray that only grazes the edge or corner aimed at may touch it or not; Embree's
+        // float hit moves along a ray at a glancing angle by its rounding over the cosine.
+        const bool grazing =
+            (ha && glm::length(a.p - target) < 1e-5) || (hb && glm::length(b.p - target) < 1e-5);
+        const double slack = ha ? 1e-5 + 1e-6 / std::fabs(glm::dot(ray.d, a.ng)) : 0;
+        if (ha != hb || (ha && glm::length(a.p - b.p) > slack)) {
+            ++ambiguous;
+            EXPECT_TRUE(grazing) << "ray " << i << ": loose " << ha << " at " << a.t << ", Embree " << hb
+                                 << " at " << b.t;
+            // Grazing only: a ray that goes on into the box past the seam must not slip through.
+            SurfaceHit c;
+            const bool enters =
+                embree.intersect({target + 1e-3 * ray.d, ray.d}, c) && c.shape == 1 && !c.front;
+            EXPECT_FALSE(enters) << "ray " << i << " slips into the box through a seam: loose " << ha;
+            continue;
+        }
+        if (!ha) continue;
+        ++hits;
+        EXPECT_EQ(a.shape, b.shape) << i;
+        EXPECT_NEAR(a.t, b.t, slack * (1 + b.t)) << i;
+        // At the edge or corner aimed at, either face that meets there may be the one hit.
+        if (glm::dot(a.ng, b.ng) < 1 - 1e-9 && glm::length(a.p - target) < 1e-5) continue;
+        EXPECT_NEAR(glm::dot(a.ng, b.ng), 1.0, 1e-9) << i;
+        EXPECT_EQ(a.front, b.front) << i;
+        EXPECT_FALSE(loose.occluded(ray, a.t * (1 - 1e-6)));
+    }
+    EXPECT_GT(hits, 5000);
+    EXPECT_LT(ambiguous, hits / 20);
+}
+
+// A surface lying on a face of the default medium's region (as formats/scene.md advises
+// against, and tests/cli/render_pipeline.sh's light does) wins the tie with the face: a ray in
+// the fog meets the floor under it and the light over it, not the face in front of them, and
+// the light's point is in the fog.
+TEST(Accel, ASurfaceOnTheRegionFaceWinsTheTie) {
+    testing::internal::CaptureStderr();  // (the loader's warning about the floor)
+    Scene s = parse(R"({"media": {"fog": {"sigma_s": 1, "sigma_a": 0}},
+        "default_medium": {"medium": "fog", "region": {"min": [-1, 0, -1], "max": [1, 2, 1]}},
+        "materials": {"m": {"type": "diffuse"}},
+        "shapes": [{"name": "floor", "type": "rectangle", "center": [0, 0, 0], "edge_u": [2, 0, 0],
+                    "edge_v": [0, 0, -2], "material": "m"}],
+        "lights": [{"type": "rectangle", "center": [0, 2, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1], "power": 1}]})");
+    testing::internal::GetCapturedStderr();
+    Accel accel(s);
+    ASSERT_EQ(s.shapes.size(), 3u);  // floor, the light's emitter, the region
+    SurfaceHit h;
+    ASSERT_TRUE(accel.intersect({{0.3, 1, 0.2}, {0, -1, 0}}, h));
+    EXPECT_EQ(h.shape, 0);
+    ASSERT_TRUE(accel.intersect({{0.1, 1, 0.2}, {0, 1, 0}}, h));
+    EXPECT_EQ(h.shape, 1);
+    ASSERT_TRUE(accel.intersect({{0.8, 1, 0.2}, {0, 1, 0}}, h));  // beside the light: the face
+    EXPECT_EQ(h.shape, 2);
+    EXPECT_EQ(accel.medium_at({0, 2, 0}), 0);
+    EXPECT_EQ(accel.medium_at({0, 1, 0}), 0);
+    EXPECT_EQ(accel.medium_at({0, 3, 0}), kVacuum);
+    EXPECT_EQ(accel.medium_at({0, -1, 0}), kVacuum);
+    // The same with a fog box of its own listed before the floor: the tie goes by kind, not
+    // by the order of the shapes.
+    Scene t = parse(R"({"media": {"fog": {"sigma_s": 1, "sigma_a": 0}},
+        "materials": {"m": {"type": "diffuse"}},
+        "shapes": [{"type": "box", "min": [-1, 0, -1], "max": [1, 2, 1], "interior": "fog", "material": {"type": "interface"}},
+                   {"name": "floor", "type": "rectangle", "center": [0, 0, 0], "edge_u": [2, 0, 0],
+                    "edge_v": [0, 0, -2], "material": "m"}],
+        "lights": [{"type": "point", "position": [0, 1, 0], "power": 1}]})");
+    Accel box_first(t);
+    ASSERT_TRUE(box_first.intersect({{0.3, 1, 0.2}, {0, -1, 0}}, h));
+    EXPECT_EQ(h.shape, 1);
+}
+
 // A floor lying on the region's bottom face is a coincident surface (the smoke's floor was):
 // the scene loads, with a warning that names the shape and the face; a floor below the
 // face, or a shape that only touches the face's edge, gets none.
