@@ -153,7 +153,7 @@ FUZZ_LIBSRC  := lib/io/crc32.cpp lib/io/metadata.cpp lib/util/error.cpp lib/io/s
                 lib/io/gmm_tree_file.cpp lib/util/linalg.cpp
 # Sources only one target needs, as FUZZ_EXTRA_<target> (mesh and grid files are stubbed out there).
 FUZZ_EXTRA_fuzz_scene := lib/scene/scene.cpp lib/scene/shapes.cpp lib/scene/lights.cpp lib/scene/camera.cpp \
-                lib/scene/materials.cpp lib/scene/grid_medium.cpp
+                lib/scene/materials.cpp lib/scene/grid_medium.cpp lib/util/log.cpp
 FUZZ_SRC     := $(wildcard tests/fuzz/fuzz_*.cpp)
 FUZZ_BINS    := $(FUZZ_SRC:tests/fuzz/%.cpp=$(FUZZ_BUILD)/%)
 FUZZ_FLAGS   := -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION \
