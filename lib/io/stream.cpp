@@ -26,11 +26,12 @@ InputStream::InputStream(const std::string &path) {
         owned_ = true;
     }
     struct stat st;
-    if (fstat(fileno(f_), &st) == 0 && S_ISREG(st.st_mode)) {
+    if (fstat(fileno(f_), &st) != 0) return;
+    if (S_ISREG(st.st_mode)) {
         off_t pos = ftello(f_);
         size_ = uint64_t(st.st_size) - uint64_t(pos > 0 ? pos : 0);
     }
-    pipe_ = fstat(fileno(f_), &st) == 0 && (S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode));
+    pipe_ = S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode);
 }
 
 void InputStream::release() {
