@@ -106,12 +106,10 @@ struct QuadData {
     glm::dvec3 p0, u, v, n, du, dv;
     double slack = 0;  // (a, b) may leave [0, 1] by this much: see mesh_quads
     unsigned shape = 0, first_prim = 0;
-    bool transition = false;
 };
 
 // The quads of a mesh made of make_rectangle quads without vertex normals, or none.
-std::vector<QuadData> mesh_quads(const Shape &s, unsigned shape) {
-    const TriangleMesh &m = s.mesh;
+std::vector<QuadData> mesh_quads(const TriangleMesh &m, unsigned shape) {
     if (!m.normals.empty() || m.triangles.empty() || m.triangles.size() % 2 ||
         m.positions.size() != 2 * m.triangles.size())
         return {};
@@ -144,7 +142,6 @@ std::vector<QuadData> mesh_quads(const Shape &s, unsigned shape) {
         q.slack = (16 * 0x1p-24 * scale + glm::length(off)) / std::min(lu, lv);
         q.shape = shape;
         q.first_prim = 2 * k;
-        q.transition = s.transition;
         out.push_back(q);
     }
     return out;
@@ -240,7 +237,7 @@ Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()
     size_t nquads = 0;
     for (size_t i = 0; i < scene.shapes.size(); ++i)
         if (!scene.shapes[i].is_sphere()) {
-            quads[i] = mesh_quads(scene.shapes[i], unsigned(i));
+            quads[i] = mesh_quads(scene.shapes[i].mesh, unsigned(i));
             nquads += quads[i].size();
         }
     for (size_t i = 0; i < scene.shapes.size(); ++i) {
@@ -328,8 +325,9 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
         // A surface lying on a medium's boundary (a floor on the region's face, a light under
         // a ceiling) wins the tie: the ray meets it, in the medium it travels through, and
         // does not cross into the next just in front of it.
-        const bool tie = found && t == t_hit;
-        if (tie && !(q.transition == false && scene_.shapes[rh.hit.geomID].transition)) continue;
+        if (found && t == t_hit &&
+            (scene_.shapes[q.shape].transition || !scene_.shapes[rh.hit.geomID].transition))
+            continue;
         if (!found && t == tmax) continue;  // (0, tmax): open at the far end
         t_hit = t;
         found = true;
