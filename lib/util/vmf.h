@@ -45,23 +45,6 @@ inline double vmf_p2(double kappa) {
 // is a delta to every phase function the renderer tabulates, and it keeps float32 exact.
 constexpr double kMaxLobeKappa = 1e6;
 
-// The concentration whose mean resultant length is r in [0, 1): Banerjee et al.'s estimate
-// r (3 - r^2) / (1 - r^2) refined by Newton steps on A(kappa) = r.
-inline double vmf_kappa(double r) {
-    if (!(r > 0)) return 0;
-    if (!(r < 1 - 1 / kMaxLobeKappa)) return kMaxLobeKappa;
-    double k = r * (3 - r * r) / (1 - r * r);
-    for (int i = 0; i < 3; ++i) {
-        const double a = vmf_mean_resultant(k);
-        const double da = 1 - a * a - 2 * a / k;  // A'(kappa)
-        if (!(da > 0)) break;
-        const double next = k - (a - r) / da;
-        if (!(next > 0)) break;
-        k = next;
-    }
-    return std::min(k, kMaxLobeKappa);
-}
-
 // A'(kappa), the slope of the mean resultant length, without the cancellation of
 // 1 - A^2 - 2A/kappa at either end.
 inline double vmf_mean_resultant_slope(double kappa) {
@@ -69,6 +52,22 @@ inline double vmf_mean_resultant_slope(double kappa) {
     if (kappa > 40) return 1 / (kappa * kappa);
     const double a = vmf_mean_resultant(kappa);
     return 1 - a * a - 2 * a / kappa;
+}
+
+// The concentration whose mean resultant length is r in [0, 1): Banerjee et al.'s estimate
+// r (3 - r^2) / (1 - r^2) refined by Newton steps on A(kappa) = r.
+inline double vmf_kappa(double r) {
+    if (!(r > 0)) return 0;
+    if (!(r < 1 - 1 / kMaxLobeKappa)) return kMaxLobeKappa;
+    double k = r * (3 - r * r) / (1 - r * r);
+    for (int i = 0; i < 3; ++i) {
+        const double a = vmf_mean_resultant(k), da = vmf_mean_resultant_slope(k);
+        if (!(da > 0)) break;
+        const double next = k - (a - r) / da;
+        if (!(next > 0)) break;
+        k = next;
+    }
+    return std::min(k, kMaxLobeKappa);
 }
 
 // The concentration in [e^lo, e^hi] whose P2(kappa) / A(kappa) is rho (that ratio rises from
