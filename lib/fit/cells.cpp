@@ -40,16 +40,6 @@ DirectionSums &DirectionSums::operator+=(const DirectionSums &o) {
     return *this;
 }
 
-void DirectionSums::add_scaled(const DirectionSums &o, double q) {
-    D += o.D * q;
-    DD += o.DD * q;
-    if (o.W0 > 0) {
-        W0 += o.W0 * q;
-        D0 += o.D0 * q;
-        DD0 += o.DD0 * q;
-    }
-}
-
 CellStats CellStats::merged(const CellStats &a, const CellStats &b) {
     if (a.W <= 0 && a.n == 0) return b;
     if (b.W <= 0 && b.n == 0) return a;

@@ -58,8 +58,17 @@ struct DirectionSums {
 
     void add(const glm::dvec3 &dir, double w, bool direct);
     DirectionSums &operator+=(const DirectionSums &o);
-    // += o · q (the E-step's responsibility-weighted sums of a component).
-    void add_scaled(const DirectionSums &o, double q);
+    // += o · q (the E-step's responsibility-weighted sums of a component; inline, as it runs
+    // once a kept pair).
+    void add_scaled(const DirectionSums &o, double q) {
+        D += o.D * q;
+        DD += o.DD * q;
+        if (o.W0 > 0) {
+            W0 += o.W0 * q;
+            D0 += o.D0 * q;
+            DD0 += o.DD0 * q;
+        }
+    }
 };
 
 struct CellNode {

@@ -176,18 +176,22 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
     CellTerm t = cell_term(st, mix.origin);
     ell.resize(cand.size());
     double best = -std::numeric_limits<double>::infinity();
+    double *l = ell.data();
+    const EvalTerm *ev = mix.eval.data();
     for (size_t j = 0; j < cand.size(); ++j) {
-        const EvalTerm &e = mix.eval[cand[j]];
-        ell[j] = cell_log_term(e, t);
-        if (dbar) ell[j] += e.dc + glm::dot(e.db, *dbar);
-        best = std::max(best, ell[j]);
+        const EvalTerm &e = ev[cand[j]];
+        double v = cell_log_term(e, t);
+        if (dbar) v += e.dc + glm::dot(e.db, *dbar);
+        l[j] = v;
+        best = std::max(best, v);
     }
     if (!std::isfinite(best)) return best;
+    // Branch-free: with lobes most pairs fall below the window, a coin flip for a branch.
     double lo = -window, sum = 0;
     for (size_t j = 0; j < cand.size(); ++j) {
-        double x = ell[j] - best;
-        ell[j] = x >= lo ? exp_nonpositive(x) : 0.0;
-        sum += ell[j];
+        const double x = l[j] - best, v = exp_nonpositive(x);
+        l[j] = x >= lo ? v : 0.0;
+        sum += l[j];
     }
     if (inv_sum) *inv_sum = 1.0 / sum;
     return best + std::log(sum);
@@ -485,6 +489,11 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
             // Every line of the node: statistics, and bounds and links for the walker.
             for (size_t b = 0; b < sizeof(CellNode); b += 64) __builtin_prefetch(ahead + b);
             __builtin_prefetch(ahead + sizeof(CellNode) - 1);
+            if (kLobes) {  // and its direction sums, read for the joint term and the lobes
+                const char *dir = reinterpret_cast<const char *>(&tree.directions(cut[i + 4]));
+                for (size_t b = 0; b < sizeof(DirectionSums); b += 64) __builtin_prefetch(dir + b);
+                __builtin_prefetch(dir + sizeof(DirectionSums) - 1);
+            }
         }
         const CellStats &st = tree.node(cut[i]).s;
         if (!(st.W > 0)) continue;

@@ -54,14 +54,15 @@ struct EmComponent {
 // 9 multiplies a pair, with c = log π − ½(3 log 2π + log|Σ| + μ'ᵀPμ'), b = P μ', h = −½P
 // (off-diagonals doubled). The scene centre keeps |m'|²/σ² under about 1e8 (σ is floored at
 // 1e-4 of the scene diagonal), so the expansion loses no more than ~1e-8 nats.
+// What the E-step reads of every candidate first, mean last (the M-step's).
 struct EvalTerm {
     double c = 0;
     glm::dvec3 b{0.0};
     double h[6] = {0, 0, 0, 0, 0, 0};
-    glm::dvec3 mean{0.0};  // world coordinates, for the M-step
     // Joint directions: ⟨log vMF⟩ over a cell of mean direction d̄ is dc + db·d̄.
-    glm::dvec3 db{0.0};  // κ μ
     double dc = 0;       // log(κ / sinh κ): vMF over uniform
+    glm::dvec3 db{0.0};  // κ μ
+    glm::dvec3 mean{0.0};  // world coordinates, for the M-step
 };
 
 // A cell as the E-step sees it (relative to the mixture's origin).
