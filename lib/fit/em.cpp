@@ -82,15 +82,24 @@ public:
         path_.clear();
         for (int32_t x = c; x != stack_[top_ - 1].node; x = t.node(x).parent) path_.push_back(x);
         if (stack_.size() < top_ + path_.size() + 1) stack_.resize(top_ + path_.size() + 1);
+        // Every other node on the way down keeps a list (c's parent not, its grandparent
+        // does...): a node's list is what its nearest listed ancestor's list overlaps (bounds
+        // nest), whichever ancestors are listed, and near the cut the lists shrink little per
+        // level, so filtering the grandparent's list twice costs less than the parent's once
+        // and then its own list twice. The lists are the same; only the work is less.
+        int32_t end = stack_[top_ - 1].end;
         for (size_t k = path_.size(); k-- > 0;) {
             const int32_t x = path_[k];
             const CellNode &n = t.node(x);
+            const int32_t p = n.parent;
+            // A left child (the node after its parent) ends where its sibling begins; a
+            // right child ends where its parent does.
+            end = x == p + 1 ? t.node(p).right : end;
+            if (k % 2) continue;
             const Level &up = stack_[top_ - 1];
             Level &l = level(top_);
             l.node = x;
-            // A left child (the node after its parent) ends where its sibling begins; a
-            // right child ends where its parent does.
-            l.end = x == up.node + 1 ? t.node(up.node).right : up.end;
+            l.end = end;
             l.list.clear();
             filter(up.list, Box{n.lo, n.hi}, l.list);
             ++top_;
