@@ -60,8 +60,8 @@ struct EvalTerm {
     glm::dvec3 b{0.0};
     double h[6] = {0, 0, 0, 0, 0, 0};
     // Joint directions: ⟨log vMF⟩ over a cell of mean direction d̄ is dc + db·d̄.
-    double dc = 0;       // log(κ / sinh κ): vMF over uniform
-    glm::dvec3 db{0.0};  // κ μ
+    double dc = 0;         // log(κ / sinh κ): vMF over uniform
+    glm::dvec3 db{0.0};    // κ μ
     glm::dvec3 mean{0.0};  // world coordinates, for the M-step
 };
 

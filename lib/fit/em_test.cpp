@@ -417,6 +417,51 @@ TEST(Em, CullingKeepsAValidBoundCloseToTheExactOne) {
     for (size_t s = 0; s < 3; ++s) EXPECT_LT(glm::length(a.c[s].mean - b.c[s].mean), 1e-2);
 }
 
+// The E-step's candidates of a cut cell are exactly the Gaussians whose influence boxes
+// overlap the cell's bounds (every live one where none does), however the walker shares
+// lists between the cells of a chunk: their count, summed, is what an iteration evaluates.
+TEST(Em, CandidatesOfEachCellAreTheBoxesOverlappingIt) {
+    Truth t = three_clusters();
+    auto p = sample(t, 20000, 9);
+    CellTree tree;
+    tree.build(std::vector<WeightedPoint>(p), CellTreeOptions{4});
+    for (size_t target : {37, 700, 3000}) {
+        auto cut = weight_cut(tree, target);
+        Mixture mix;
+        Rng rng(5, target);
+        for (int s = 0; s < 80; ++s) {  // none near the cluster at (-1, 2, 1): isolated cells
+            EmComponent g;
+            g.mean = glm::dvec3(rng.uniform() * 4 - 0.5, rng.uniform() * 4 - 2, rng.uniform() * 2 - 1);
+            g.cov = Sym3::identity(0.02 + 0.1 * rng.uniform());
+            g.weight = 1.0 / 80;
+            mix.c.push_back(g);
+        }
+        EmOptions opt = exact_options();
+        opt.cull = true;
+        opt.cull_nats = 1e9;  // every candidate kept: only the boxes cull
+        mix.prepare(opt);
+        size_t expected = 0, isolated = 0;
+        for (int32_t c : cut) {
+            const CellNode &n = tree.node(c);
+            if (!(n.s.W > 0)) continue;
+            size_t overlap = 0;
+            for (uint32_t s : mix.live_ids) {
+                const PaddedBox &b = mix.padded[s];
+                bool ok = true;
+                for (int a = 0; a < 3; ++a) ok = ok && b.lo[a] <= n.hi[a] && n.lo[a] <= b.hi[a];
+                overlap += ok;
+            }
+            isolated += overlap == 0;
+            expected += overlap ? overlap : mix.live_ids.size();
+        }
+        IterationStats st = em_iteration(tree, cut, mix, 1.0, opt);
+        EXPECT_EQ(st.evaluated, expected) << "cut of " << cut.size();
+        EXPECT_EQ(st.isolated, isolated) << "cut of " << cut.size();
+        EXPECT_GT(isolated, 0u);
+        EXPECT_LT(st.evaluated, cut.size() * mix.live_ids.size() / 2);  // the boxes do cull
+    }
+}
+
 TEST(Em, PowerIsConservedPerChannelThroughReseeding) {
     Truth t = three_clusters();
     auto p = sample(t, 5000, 5);
