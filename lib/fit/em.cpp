@@ -82,11 +82,11 @@ public:
         path_.clear();
         for (int32_t x = c; x != stack_[top_ - 1].node; x = t.node(x).parent) path_.push_back(x);
         if (stack_.size() < top_ + path_.size() + 1) stack_.resize(top_ + path_.size() + 1);
-        // Every other node on the way down keeps a list (c's parent not, its grandparent
-        // does...): a node's list is what its nearest listed ancestor's list overlaps (bounds
-        // nest), whichever ancestors are listed, and near the cut the lists shrink little per
-        // level, so filtering the grandparent's list twice costs less than the parent's once
-        // and then its own list twice. The lists are the same; only the work is less.
+        // Every other node on the way down keeps a list (c, its grandparent, ...): a node's
+        // list is what its nearest listed ancestor's list overlaps (bounds nest), whichever
+        // ancestors are listed. Near the cut the lists shrink little per level, so filtering
+        // the grandparent's list for each of two children costs less than filtering it for
+        // their parent and then the parent's for each child. Same lists, less work.
         int32_t end = stack_[top_ - 1].end;
         for (size_t k = path_.size(); k-- > 0;) {
             const int32_t x = path_[k];
