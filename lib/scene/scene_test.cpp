@@ -230,10 +230,12 @@ TEST(Scene, LoadsMeshFilesRelativeToTheScene) {
     EXPECT_EQ(accel.medium_at({0.1, 0.1, 0.1}), 0);  // inside the tetrahedron
     EXPECT_EQ(accel.medium_at({2, 2, 2}), kVacuum);  // outside
     SurfaceHit h;
-    ASSERT_TRUE(accel.intersect({{0.25, 0.25, -1}, {0, 0, 1}}, h));
-    EXPECT_EQ(h.shape, 0);  // the tetrahedron's z = 0 face, before the quad's
-    EXPECT_NEAR(h.t, 1.0, 1e-6);
-    EXPECT_NEAR(h.ng.z, -1.0, 1e-12);  // outward
+    // From above, onto the slanted face x + y + z = 1 (the quad lies under the z = 0 face, a
+    // tie that float rounding decides differently on different CPUs).
+    ASSERT_TRUE(accel.intersect({{0.25, 0.25, 2}, {0, 0, -1}}, h));
+    EXPECT_EQ(h.shape, 0);
+    EXPECT_NEAR(h.t, 1.5, 1e-6);
+    EXPECT_NEAR(h.ng.z, 1 / std::sqrt(3.0), 1e-6);  // outward
     EXPECT_TRUE(h.front);
     EXPECT_EQ(h.medium_after(kVacuum), 0);
     for (const char *f : {"/tet.obj", "/quad.ply", "/s.json"}) std::remove((d + f).c_str());
