@@ -6,6 +6,8 @@
 
 #include <tbb/parallel_invoke.h>
 
+#include "util/huge_pages.h"
+
 namespace vp {
 
 void CellStats::add(const glm::dvec3 &x, double w, const glm::dvec3 &rgb) {
@@ -145,8 +147,11 @@ size_t split_points(WeightedPoint *p, size_t n, const NodeScan &scan, const Cell
     });
     split = coord(p[mid], ax);
     float s = split;
+    // nth_element left [mid, n) at or above the split: std::partition over [0, mid) alone makes
+    // the very swaps it makes over [0, n) (its scan from the right passes that part without
+    // one), so the points end in the same order at half the reads.
     size_t nl =
-        size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return coord(a, ax) < s; }) - p);
+        size_t(std::partition(p, p + mid, [ax, s](const WeightedPoint &a) { return coord(a, ax) < s; }) - p);
     if (nl == 0) {  // the median is the minimum: put its ties on the left instead
         split = s = std::nextafter(split, std::numeric_limits<float>::infinity());
         nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return coord(a, ax) < s; }) -
@@ -189,7 +194,7 @@ int32_t build_subtree(WeightedPoint *p, size_t n, int32_t parent, uint16_t depth
         std::vector<CellNode> R;
         tbb::parallel_invoke([&] { build_subtree(p, nl, self, uint16_t(depth + 1), opt, out); },
                              [&] {
-                                 R.reserve(4 * (n - nl) / opt.leaf_photons + 1);
+                                 reserve_huge(R, 4 * (n - nl) / opt.leaf_photons + 1);
                                  build_subtree(p + nl, n - nl, -1, uint16_t(depth + 1), opt, R);
                              });
         int32_t base = int32_t(out.size());
@@ -221,7 +226,7 @@ void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions 
         std::remove_if(points.begin(), points.end(), [](const WeightedPoint &p) { return !(p.w > 0); });
     points.erase(end, points.end());
     if (!points.empty()) {
-        nodes_.reserve(4 * (points.size() / opt_.leaf_photons + 1));
+        reserve_huge(nodes_, 4 * (points.size() / opt_.leaf_photons + 1));
         build_subtree(points.data(), points.size(), -1, 0, opt_, nodes_);
     }
     for (const CellNode &c : nodes_) {
@@ -236,7 +241,7 @@ void CellTree::build(std::vector<WeightedPoint> &&points, const CellTreeOptions 
 void CellTree::build_directions(const std::vector<WeightedPoint> &points) {
     // The build partitions the points in place, so in preorder each leaf's points follow the
     // previous leaf's.
-    dirs_.assign(nodes_.size(), DirectionSums());
+    assign_huge(dirs_, nodes_.size());
     size_t at = 0;
     for (size_t k = 0; k < nodes_.size(); ++k) {
         if (!nodes_[k].leaf()) continue;

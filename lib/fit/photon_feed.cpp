@@ -1,5 +1,6 @@
 #include "fit/photon_feed.h"
 
+#include "util/huge_pages.h"
 #include "util/signals.h"
 
 namespace vp {
@@ -78,7 +79,7 @@ uint64_t PhotonFeed::read_into(uint64_t n, Reader who, std::vector<WeightedPoint
     if (auto left = src_->bytes_left()) want = std::min<uint64_t>(want, *left / kPhotonRecordBytes);
     const uint64_t so_far = read_.photons + aside_.photons;
     if (max_) want = std::min<uint64_t>(want, max_ - std::min(max_, so_far));
-    if (want < (uint64_t(1) << 32)) out.reserve(out.size() + size_t(want) + kDefaultBatchPhotons);
+    if (want < (uint64_t(1) << 32)) reserve_huge(out, out.size() + size_t(want) + kDefaultBatchPhotons);
     return pull(n, who,
                 [&](const std::vector<WeightedPoint> &p) { out.insert(out.end(), p.begin(), p.end()); });
 }

@@ -5,11 +5,13 @@
 // stores records but counts 0 paths, or counts that overflow 64 bits summed, are format errors,
 // so no consumer can divide by a zero or wrapped count.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "io/format_common.h"
+#include "util/huge_pages.h"
 
 namespace vp {
 
@@ -81,6 +83,9 @@ Set read_all_batches(InputStream &in, Records Set::*set_records, Records Batch::
         set.paths += b.paths;
         Records &all = set.*set_records;
         const Records &these = b.*batch_records;
+        // Doubling, as insert would, into storage advised for huge pages (util/huge_pages.h).
+        if (all.size() + these.size() > all.capacity())
+            reserve_huge(all, std::max(2 * all.capacity(), all.size() + these.size()));
         all.insert(all.end(), these.begin(), these.end());
         ++set.batches;
     }

@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include "util/error.h"
+#include "util/huge_pages.h"
 #include "scene/medium.h"
 #include "util/progress.h"
 
@@ -16,6 +17,8 @@ BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOption
                                            const std::function<void(uint64_t, uint64_t)> &progress) {
     std::vector<glm::vec3> pts;
     std::vector<uint32_t> src;
+    reserve_huge(pts, set.photons.size());
+    reserve_huge(src, set.photons.size());
     for (size_t i = 0; i < set.photons.size(); ++i)
         if (!(set.photons[i].flags & kPhotonSurface)) {
             pts.push_back(set.photons[i].pos);
@@ -24,10 +27,10 @@ BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOption
     if (pts.size() > 0xFFFFFFF0u) fail("too many photons for the BRE (%zu)", pts.size());
     kd_ = PointKdTree(pts, 4);
     const size_t n = pts.size();
-    pos_.resize(n);
-    power_.resize(n);
-    radius_.assign(n, 0.f);
-    if (opt.directions) dir_.resize(n);
+    assign_huge(pos_, n);
+    assign_huge(power_, n);
+    assign_huge(radius_, n);
+    if (opt.directions) assign_huge(dir_, n);
     const float scale = float(set.flux_scale());
     for (size_t i = 0; i < n; ++i) {
         const Photon &p = set.photons[src[kd_.order()[i]]];
@@ -53,7 +56,7 @@ BeamRadianceEstimate::BeamRadianceEstimate(const PhotonSet &set, const BreOption
     });
     // Boxes of the photon spheres, bottom-up (children follow their parent in node order).
     const auto &nodes = kd_.nodes();
-    boxes_.resize(nodes.size());
+    assign_huge(boxes_, nodes.size());
     for (size_t j = nodes.size(); j-- > 0;) {
         const auto &nd = nodes[j];
         Box b{glm::vec3(std::numeric_limits<float>::infinity()),

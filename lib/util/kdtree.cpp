@@ -5,6 +5,8 @@
 
 #include <tbb/task_group.h>
 
+#include "util/huge_pages.h"
+
 namespace vp {
 
 namespace {
@@ -25,9 +27,10 @@ PointKdTree::PointKdTree(const std::vector<glm::vec3> &points, uint32_t leaf_siz
         glm::vec3 p;
         uint32_t i;
     };
-    std::vector<Item> items(n);
+    std::vector<Item> items;
+    assign_huge(items, n);
     for (uint32_t i = 0; i < n; ++i) items[i] = {points[i], i};
-    nodes_.resize(subtree_nodes(n, leaf_size_));
+    assign_huge(nodes_, subtree_nodes(n, leaf_size_));
     struct Builder {
         PointKdTree &t;
         std::vector<Item> &items;
@@ -67,8 +70,8 @@ PointKdTree::PointKdTree(const std::vector<glm::vec3> &points, uint32_t leaf_siz
         }
     };
     Builder{*this, items}.run(0, 0, n);
-    order_.resize(n);
-    sorted_.resize(n);
+    assign_huge(order_, n);
+    assign_huge(sorted_, n);
     for (uint32_t i = 0; i < n; ++i) {
         order_[i] = items[i].i;
         sorted_[i] = items[i].p;
