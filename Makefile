@@ -212,7 +212,7 @@ $(COMPDIR_B)/%: $(BIN)/% dist/completion.sh
 # they include; installed under include/vpgmm/WING/ so that their own includes
 # ("io/gmm_file.h") work with the pkg-config Cflags. The rest of lib/ is internal: its headers
 # may change with any commit (tests/cli/install.sh checks that the public set is closed).
-PUBLIC_HEADERS := $(addprefix lib/,util/error.h util/linalg.h util/box_bvh.h util/vmf.h \
+PUBLIC_HEADERS := $(addprefix lib/,util/error.h util/linalg.h util/box_bvh.h util/vmf.h util/huge_pages.h \
   io/crc32.h io/metadata.h io/stream.h io/format_common.h io/path_batches.h io/photon_file.h io/beam_file.h io/gmm_file.h \
   io/gmm_tree_file.h io/any_file.h io/ply.h io/inspect.h \
   fit/cells.h fit/em.h fit/photon_feed.h fit/fit.h tree/hierarchy.h tree/integrals.h)
