@@ -2,8 +2,8 @@
 // cells (every E-step visits the cut's nodes scattered over it), the photons it is built from,
 // the BRE's photons and kd-tree. With 4 KiB pages each of those reads is a TLB miss and each
 // first touch a page fault; Linux backs a region with 2 MiB pages where asked (Debian's default
-// THP mode is "madvise"). The gmm-fit of 4M photons, K = 16384: CPU −19%, the same bytes
-// (docs/method.md §5.7). Elsewhere, or where the kernel refuses, this does nothing.
+// THP mode is "madvise"). The gmm-fit of 4M photons, K = 16384: 5.72 → 5.02 CPU s, the same
+// bytes (docs/method.md §5.7). Elsewhere, or where the kernel refuses, this does nothing.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -15,7 +15,7 @@
 
 namespace vp {
 
-// Below this a region gains nothing: it holds no aligned 2 MiB page.
+// Below this a region may hold no aligned 2 MiB page, and gains little if it does.
 constexpr size_t kHugePageMinBytes = size_t(4) << 20;
 
 // Asks for huge pages over the whole pages inside [p, p + bytes), before they are touched.
