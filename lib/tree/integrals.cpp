@@ -4,9 +4,12 @@
 
 #include <cerf.h>
 
+#include "util/erfcx.h"
+#include "util/fast_exp.h"
+
 namespace vp {
 
-double erfcx(double x) { return ::erfcx(x); }
+double erfcx(double x) { return x >= 0 ? erfcx_nonnegative(x) : ::erfcx(x); }
 
 bool RayGaussian::prepare(const glm::dvec3 &m, const Sym3 &cov) {
     Cholesky c(cov);
@@ -42,18 +45,22 @@ double segment_integral(const RayGaussian &g, const RayQuadratic &q, double sigm
         double dt = t - q.tc;
         return -0.5 * a * dt * dt - 0.5 * q.m2 - sigma * t;
     };
+    // Every exponent below is <= 0 (t0 >= 0; the products pair factors of opposite signs) and
+    // every erfc or erfcx argument >= 0: the inline forms of util/ apply (a fifth of a render
+    // went to libm's exp and erfc and libcerf's erfcx).
     if (u0 >= 0) {  // peak before the segment: integrand decreasing
-        double tail = std::isinf(u1) ? 0.0 : erfcx(u1) * std::exp((u0 - u1) * (u0 + u1));
-        return k * std::exp(log_integrand(t0)) * (erfcx(u0) - tail);
+        double tail = std::isinf(u1) ? 0.0 : erfcx_nonnegative(u1) * exp_nonpositive((u0 - u1) * (u0 + u1));
+        return k * exp_nonpositive(log_integrand(t0)) * (erfcx_nonnegative(u0) - tail);
     }
     if (u1 <= 0) {  // peak after the segment: integrand increasing
-        return k * std::exp(log_integrand(t1)) * (erfcx(-u1) - erfcx(-u0) * std::exp((u1 - u0) * (u1 + u0)));
+        return k * exp_nonpositive(log_integrand(t1)) *
+               (erfcx_nonnegative(-u1) - erfcx_nonnegative(-u0) * exp_nonpositive((u1 - u0) * (u1 + u0)));
     }
     // Peak inside: erf(u1) - erf(u0) = 2 - erfc(u1) - erfc(-u0), both terms in [0, 1].
     // erfc(6) = 2e-17 is below half an ulp of 2: far tails cost no special function.
     double log_peak = -0.5 * q.m2 - sigma * ts - sigma * sigma / (2 * a);
-    double tail1 = u1 > 6 ? 0.0 : std::erfc(u1), tail0 = u0 < -6 ? 0.0 : std::erfc(-u0);
-    return k * std::exp(log_peak) * (2.0 - tail1 - tail0);
+    double tail1 = u1 > 6 ? 0.0 : erfc_nonnegative(u1), tail0 = u0 < -6 ? 0.0 : erfc_nonnegative(-u0);
+    return k * exp_nonpositive(log_peak) * (2.0 - tail1 - tail0);
 }
 
 glm::dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, const glm::dvec3 &sigma_t,

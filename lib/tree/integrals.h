@@ -42,7 +42,7 @@ glm::dvec3 segment_integral_rgb(const RayGaussian &g, const RayQuadratic &q, con
 // two smallest eigenvalues of Sigma. Returns the factor 1/(2 pi sqrt(lambda2 lambda3)).
 double line_integral_peak_bound(const Sym3 &cov);
 
-// erfcx(x) = exp(x^2) erfc(x) (libcerf).
+// erfcx(x) = exp(x^2) erfc(x): util/erfcx.h for x >= 0, libcerf below.
 double erfcx(double x);
 
 }  // namespace vp
