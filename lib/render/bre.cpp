@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include "util/error.h"
+#include "util/fast_exp.h"
 #include "util/huge_pages.h"
 #include "scene/medium.h"
 #include "util/progress.h"
@@ -118,10 +119,12 @@ glm::dvec3 BeamRadianceEstimate::radiance(const MediumSegment &s, EstimatorStats
             ++stats.integrals;
             double w = biweight_2d(double(d2) / double(r2)) / double(r2);
             glm::dvec3 tr;
+            // exp_nonpositive as the GMM's integrals have it (tp >= 0): the baseline gets the
+            // same arithmetic.
             if (grey) {
-                tr = glm::dvec3(std::exp(-s.sigma_t.x * double(tp)));
+                tr = glm::dvec3(exp_nonpositive(-s.sigma_t.x * double(tp)));
             } else {
-                tr = glm::exp(-s.sigma_t * double(tp));
+                for (int c = 0; c < 3; ++c) tr[c] = exp_nonpositive(-s.sigma_t[c] * double(tp));
             }
             // A photon arrived travelling along dir_[i]; the eye sees what leaves along -d.
             const double f = hg ? hg_phase(s.g, -double(glm::dot(dir_[i], d))) : kIsotropicPhase;
