@@ -50,9 +50,9 @@ PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lembree3 -lcerf
 
 CXXFLAGS  += -std=c++17 $(OPT) -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib $(PKG_CFLAGS)
 LDFLAGS   += -pthread $(SANFLAGS) -Wl,--as-needed
-# -lz: CRC-32 of every file (io/crc32) comes from zlib. OpenVDB (grid media, io/vdb_grid.cpp
-# only): --as-needed keeps it out of programs that never read a scene.
-LDLIBS    += $(PKG_LIBS) -lz -ldl -lopenvdb
+# -lz: CRC-32 of every file (io/crc32) comes from zlib. OpenVDB is linked only into its plugin
+# (below).
+LDLIBS    += $(PKG_LIBS) -lz -ldl
 
 LIB_SRC   := $(filter-out %_test.cpp,$(wildcard lib/*/*.cpp))
 TEST_SRC  := $(wildcard lib/*/*_test.cpp)
@@ -72,19 +72,29 @@ TESTPROGS := $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/progs/%)
 # OpenImageIO is linked only into this plugin, which io/image.cpp dlopens for the formats it
 # does not handle itself: linking it into a tool costs ~0.3 s at every start (§5.2).
 OIIO_PLUGIN := $(BIN)/vpgmm-oiio.so
-all: $(TOOLS) $(LIBA) $(OIIO_PLUGIN)
+# OpenVDB likewise, in the plugin io/vdb_grid.cpp dlopens for grid media: libopenvdb resolves
+# ~69 000 symbols at every start of a program linking it, ~60 ms (io/vdb_plugin.h).
+VDB_PLUGIN  := $(BIN)/vpgmm-vdb.so
+PLUGINS     := $(OIIO_PLUGIN) $(VDB_PLUGIN)
+all: $(TOOLS) $(LIBA) $(PLUGINS)
 
+PLUGIN_CXX = $(CXX) -std=c++17 $(OPT) -Wall -Wextra -fPIC -shared -fvisibility=hidden $(SANFLAGS) -Ilib
 $(OIIO_PLUGIN): lib/io/oiio/vpgmm-oiio.cpp lib/io/oiio_plugin.h
 	@mkdir -p $(BIN)
-	$(CXX) -std=c++17 $(OPT) -Wall -Wextra -fPIC -shared -fvisibility=hidden $(SANFLAGS) -Ilib $< \
-	  -Wl,-soname,vpgmm-oiio.so -o $@ -lOpenImageIO -lOpenImageIO_Util
+	$(PLUGIN_CXX) $< -Wl,-soname,vpgmm-oiio.so -o $@ -lOpenImageIO -lOpenImageIO_Util
+$(VDB_PLUGIN): lib/io/vdb/vpgmm-vdb.cpp lib/io/vdb_plugin.h lib/io/vdb_grid.h lib/util/error.cpp lib/util/error.h
+	@mkdir -p $(BIN)
+	$(PLUGIN_CXX) $< lib/util/error.cpp -Wl,-soname,vpgmm-vdb.so -o $@ -lopenvdb
+# The unit tests and the test programs read and write grids: they link the OpenVDB plugin at
+# start, where io/plugin.cpp's dlopen by name finds it.
+LINK_VDB_PLUGIN := -Wl,--no-as-needed $(VDB_PLUGIN) -Wl,--as-needed -Wl,-rpath,$(abspath $(BIN))
 
 # Under SANITIZE=1 the tools load the plugin at start instead of by dlopen: GCC 12's LeakSanitizer
 # crashes at exit ("Tracer caught signal 11") scanning the dynamic TLS of a dlopened OpenImageIO;
 # loaded at start, its TLS is static. io/image.cpp's dlopen then finds it already loaded.
 ifeq ($(SANITIZE),1)
-  TOOL_PLUGIN_DEP  := $(OIIO_PLUGIN)
-  TOOL_PLUGIN_LINK := -Wl,--no-as-needed $(OIIO_PLUGIN) -Wl,--as-needed \
+  TOOL_PLUGIN_DEP  := $(PLUGINS)
+  TOOL_PLUGIN_LINK := -Wl,--no-as-needed $(PLUGINS) -Wl,--as-needed \
     -Wl,-rpath,'$$ORIGIN' -Wl,-rpath,'$$ORIGIN/../lib/vpgmm'
 endif
 
@@ -100,12 +110,12 @@ $(BIN)/%: $(BUILD)/tools/%.o $(LIBA) $(TOOL_PLUGIN_DEP)
 	@mkdir -p $(BIN)
 	$(CXX) $(LDFLAGS) $< $(LIBA) $(LDLIBS) $(TOOL_PLUGIN_LINK) -o $@
 
-$(UNIT): $(TEST_OBJ) $(LIBA)
-	$(CXX) $(LDFLAGS) $(TEST_OBJ) $(LIBA) $(LDLIBS) -lgtest -lgtest_main -o $@
+$(UNIT): $(TEST_OBJ) $(LIBA) $(VDB_PLUGIN)
+	$(CXX) $(LDFLAGS) $(TEST_OBJ) $(LIBA) $(LDLIBS) $(LINK_VDB_PLUGIN) -lgtest -lgtest_main -o $@
 
-$(BUILD)/progs/%: $(BUILD)/tests/progs/%.o $(LIBA)
+$(BUILD)/progs/%: $(BUILD)/tests/progs/%.o $(LIBA) $(VDB_PLUGIN)
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) $< $(LIBA) $(LDLIBS) -lbenchmark -o $@
+	$(CXX) $(LDFLAGS) $< $(LIBA) $(LDLIBS) $(LINK_VDB_PLUGIN) -lbenchmark -o $@
 
 # ---- dependencies ---------------------------------------------------------------------
 DEB_PKGS := g++ make pkg-config libembree-dev libtbb-dev libopenexr-dev libopenimageio-dev \
@@ -221,22 +231,22 @@ DESTDIR   ?=
 D         := $(DESTDIR)$(PREFIX)
 INSTALLED := $(TOOL_NAMES:%=$(D)/bin/%) $(TOOL_NAMES:%=$(D)/share/man/man1/%.1) \
   $(TOOL_NAMES:%=$(D)/share/bash-completion/completions/%) \
-  $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%) $(D)/lib/libvpgmm.a $(D)/lib/pkgconfig/vpgmm.pc $(D)/lib/vpgmm/vpgmm-oiio.so \
+  $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%) $(D)/lib/libvpgmm.a $(D)/lib/pkgconfig/vpgmm.pc $(D)/lib/vpgmm/vpgmm-oiio.so $(D)/lib/vpgmm/vpgmm-vdb.so \
   $(patsubst %,$(D)/share/doc/vpgmm/formats/%,$(notdir $(wildcard formats/*.md)))
 
-install: $(TOOLS) $(LIBA) $(OIIO_PLUGIN) $(MAN_PAGES) $(COMPLETIONS)
+install: $(TOOLS) $(LIBA) $(PLUGINS) $(MAN_PAGES) $(COMPLETIONS)
 	@[ -n "$(HAVE_HELP2MAN)" ] || { echo "install: help2man is missing (make deps)"; exit 1; }
 	install -d $(D)/bin $(D)/lib/pkgconfig $(D)/share/man/man1 $(D)/share/bash-completion/completions \
 	  $(D)/share/doc/vpgmm/formats $(sort $(dir $(PUBLIC_HEADERS:lib/%=$(D)/include/vpgmm/%)))
 	install -m 755 $(TOOLS) $(D)/bin/
-	install -d $(D)/lib/vpgmm && install -m 755 $(OIIO_PLUGIN) $(D)/lib/vpgmm/
+	install -d $(D)/lib/vpgmm && install -m 755 $(PLUGINS) $(D)/lib/vpgmm/
 	install -m 644 $(MAN_PAGES) $(D)/share/man/man1/
 	install -m 644 $(COMPLETIONS) $(D)/share/bash-completion/completions/
 	for h in $(PUBLIC_HEADERS:lib/%=%); do install -m 644 lib/$$h $(D)/include/vpgmm/$$h || exit 1; done
 	install -m 644 $(LIBA) $(D)/lib/libvpgmm.a
 	install -m 644 formats/*.md $(D)/share/doc/vpgmm/formats/
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' -e 's|@REQUIRES_PRIVATE@|$(PKGS)|' \
-	  -e 's|@LIBS_PRIVATE@|-lembree3 -lcerf -lopenvdb -ldl|' \
+	  -e 's|@LIBS_PRIVATE@|-lembree3 -lcerf -ldl|' \
 	  dist/vpgmm.pc.in > $(D)/lib/pkgconfig/vpgmm.pc
 
 # Removes exactly what install wrote, then those of its folders left empty (deepest first; never

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <dlfcn.h>
 #include <unistd.h>
 
 #include <ImfChannelList.h>
@@ -28,6 +27,7 @@
 
 #include "util/error.h"
 #include "io/oiio_plugin.h"
+#include "io/plugin.h"
 #include "io/stream.h"
 
 namespace vp {
@@ -146,30 +146,15 @@ struct Plugin {
     VpOiioFree free = nullptr;
 };
 
-// Beside the tool (the build tree's bin/), or in PREFIX/lib/vpgmm/ for installed tools.
 const Plugin &plugin(const std::string &why) {
     static Plugin p;
-    static std::string tried;
     if (p.write) return p;
-    char exe[4096];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    std::string dir = n > 0 ? std::string(exe, size_t(n)) : std::string();
-    dir = dir.substr(0, dir.find_last_of('/') + 1);
-    std::string errors;
-    for (const std::string &cand : {dir + "vpgmm-oiio.so", dir + "../lib/vpgmm/vpgmm-oiio.so"}) {
-        void *h = dlopen(cand.c_str(), RTLD_NOW | RTLD_LOCAL);
-        if (!h) {
-            errors += std::string("\n  ") + dlerror();
-            continue;
-        }
-        p.write = reinterpret_cast<VpOiioWrite>(dlsym(h, "vp_oiio_write"));
-        p.read = reinterpret_cast<VpOiioRead>(dlsym(h, "vp_oiio_read"));
-        p.free = reinterpret_cast<VpOiioFree>(dlsym(h, "vp_oiio_free"));
-        if (p.write && p.read && p.free) return p;
-        p = Plugin{};
-        errors += "\n  " + cand + ": not a vpgmm-oiio plugin";
-    }
-    fail("%s: needs OpenImageIO, but its plugin vpgmm-oiio.so was not found:%s", why.c_str(), errors.c_str());
+    const std::vector<void *> f =
+        load_plugin("vpgmm-oiio.so", {"vp_oiio_write", "vp_oiio_read", "vp_oiio_free"}, why, "OpenImageIO");
+    p.write = reinterpret_cast<VpOiioWrite>(f[0]);
+    p.read = reinterpret_cast<VpOiioRead>(f[1]);
+    p.free = reinterpret_cast<VpOiioFree>(f[2]);
+    return p;
 }
 
 // A temporary file with the given extension (OpenImageIO chooses formats by it).

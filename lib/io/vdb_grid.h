@@ -1,6 +1,7 @@
 // A float voxel grid read from an OpenVDB file (docs/method.md §20), as the project's own
 // dense type: OpenVDB's headers cost ~15 s of compile time per file and its API would
-// otherwise spread, so io/vdb_grid.cpp is the only file that includes them.
+// otherwise spread, so io/vdb/vpgmm-vdb.cpp, the plugin that io/vdb_grid.cpp loads
+// (io/vdb_plugin.h), is the only file that includes them.
 #pragma once
 #include <cstdint>
 #include <string>

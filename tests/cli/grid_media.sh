@@ -65,6 +65,19 @@ gmm-render scene.json pb.vbm -q -o beams.exr
 [ "$("$EXR" meta beams.exr estimator)" = beams ] || fail "the beams did not render with beams"
 r=$("$EXR" relmse beams.exr bre.exr)
 awk -v r="$r" 'BEGIN { exit !(r > 0 && r < 0.1) }' || fail "beams vs BRE relMSE $r"
+# OpenVDB lives in the plugin vpgmm-vdb.so (io/vdb_plugin.h): the tools do not link it (a
+# scene without a grid never pays its ~60 ms of symbol binding), and without the plugin a grid
+# scene fails naming it. (SANITIZE=1 links the plugins at start, Makefile: not checked there.)
+if [ "${SANITIZE:-0}" != 1 ]; then
+    for t in photon-shoot gmm-render gmm-splat; do
+        ! ldd "$(command -v $t)" | grep -q libopenvdb || fail "$t links libopenvdb"
+    done
+    "$SMOKE" lone.vdb --res 8
+    scene lone.vdb > lone.json
+    mkdir -p lone && cp "$(command -v photon-shoot)" lone/
+    expect_exit 1 lone/photon-shoot lone.json -n 10 -q -o out.vph
+    expect_grep '^photon-shoot: lone.json: /media/smoke/file: lone.vdb: needs OpenVDB, but its plugin vpgmm-vdb.so was not found:' err.txt
+fi
 # A grid of zero density is vacuum: nothing scatters.
 "$SMOKE" zero.vdb --kind zero --res 8
 scene zero.vdb > zero.json

@@ -1,0 +1,24 @@
+// The C interface of the OpenVDB plugin (lib/io/vdb/vpgmm-vdb.cpp, built as vpgmm-vdb.so beside
+// the tools): libopenvdb resolves ~69 000 symbols at every start of a program that links it
+// (~60 ms of CPU, a fifth of a small render), so no tool links it and io/vdb_grid.cpp loads the
+// plugin only when a scene has a grid medium or a .vdb is written.
+#pragma once
+#include <cstddef>
+
+extern "C" {
+
+// A dense grid as io/vdb_grid.h's VoxelGrid holds it: index_to_world column-major (glm's
+// layout), values x fastest, malloc'd by the plugin for reads (free with VpVdbFree).
+struct VpVdbGrid {
+    int lo[3], dims[3];
+    double index_to_world[16];
+    float *values;
+};
+
+// read_vdb_grid's work (io/vdb_grid.h): 0, or 1 with the message in err.
+typedef int (*VpVdbRead)(const char *path, const char *grid, VpVdbGrid *out, char *err, size_t errn);
+// vdb_grid_bytes' work: *bytes malloc'd (free with VpVdbFree), *n its length; 0, or 1.
+typedef int (*VpVdbWrite)(const char *grid, const VpVdbGrid *in, int as_double, int spread, char **bytes,
+                          size_t *n, char *err, size_t errn);
+typedef void (*VpVdbFree)(void *p);
+}
