@@ -98,13 +98,22 @@ void unit_icosphere(int subdivisions, std::vector<glm::dvec3> &v, std::vector<gl
          {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
          {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
     for (int s = 0; s < subdivisions; ++s) {
-        std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+        // Each edge's midpoint, made at its first face (so the vertices keep their order): an
+        // open-addressing table of the edges, 3/2 a face, where a std::map was a tenth of a
+        // bumpy sphere's scene load (82 000 faces at 6 subdivisions, every photon-shoot and
+        // gmm-render start).
+        size_t cap = 1;
+        while (cap < 4 * f.size()) cap *= 2;
+        std::vector<uint64_t> keys(cap, ~uint64_t(0));
+        std::vector<uint32_t> vals(cap);
         auto midpoint = [&](uint32_t a, uint32_t b) {
-            auto key = std::make_pair(std::min(a, b), std::max(a, b));
-            auto it = mid.find(key);
-            if (it != mid.end()) return it->second;
+            const uint64_t key = uint64_t(std::min(a, b)) << 32 | std::max(a, b);
+            size_t h = size_t((key * 0x9e3779b97f4a7c15ull) >> 32) & (cap - 1);
+            for (; keys[h] != ~uint64_t(0); h = (h + 1) & (cap - 1))
+                if (keys[h] == key) return vals[h];
             v.push_back(glm::normalize(v[a] + v[b]));
-            return mid[key] = uint32_t(v.size() - 1);
+            keys[h] = key;
+            return vals[h] = uint32_t(v.size() - 1);
         };
         std::vector<glm::uvec3> g;
         g.reserve(f.size() * 4);

@@ -32,6 +32,8 @@ TEST(Shapes, ClosedShapesAreClosedAndFaceOut) {
     EXPECT_NEAR(signed_volume(make_box({0, 0, 0}, {1, 1, 1}, true)), -1, 1e-6);
     TriangleMesh ico = make_icosphere({0, 0, 0}, 2, 4);
     EXPECT_EQ(ico.triangles.size(), 20u * 256u);
+    // Each edge's midpoint made once and shared by its two faces: V - E + F = 2 with E = 3F/2.
+    EXPECT_EQ(ico.positions.size(), 10u * 256u + 2u);
     EXPECT_EQ(ico.open_edges(), 0u);
     // Inscribed polyhedron: slightly less than the ball (0.2 % at 4 subdivisions).
     EXPECT_NEAR(signed_volume(ico), 4.0 / 3.0 * 3.14159265 * 8 * 0.998, 0.03);
