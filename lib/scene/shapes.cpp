@@ -97,6 +97,11 @@ void unit_icosphere(int subdivisions, std::vector<glm::dvec3> &v, std::vector<gl
     f = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
          {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
          {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+    // Every vertex's and face's room up front: growth by doubling would copy them and touch
+    // fresh pages at each level (page faults are dear in a VM, docs/method.md §5.7).
+    size_t nv = 12, nf = 20;
+    for (int s = 0; s < subdivisions; ++s) nv += 3 * nf / 2, nf *= 4;
+    v.reserve(nv);
     for (int s = 0; s < subdivisions; ++s) {
         // Each edge's midpoint, made at its first face (so the vertices keep their order): an
         // open-addressing table of the edges, 3/2 a face, where a std::map was a tenth of a
@@ -213,16 +218,17 @@ TriangleMesh make_bumpy_sphere(const BumpySphereParams &p) {
     std::vector<glm::uvec3> f;
     unit_icosphere(p.subdivisions, v, f);
     GradientNoise noise(p.seed);
-    std::vector<glm::dvec3> pos(v.size());
-    for (size_t i = 0; i < v.size(); ++i) {
-        double r = p.radius * (1.0 + p.amplitude * fbm(noise, v[i] * p.frequency + glm::dvec3(17.3, 5.1, 9.7),
-                                                       p.octaves));
-        pos[i] = p.center + r * v[i];
+    // The displaced points in place of the unit ones.
+    for (glm::dvec3 &u : v) {
+        const double r =
+            p.radius *
+            (1.0 + p.amplitude * fbm(noise, u * p.frequency + glm::dvec3(17.3, 5.1, 9.7), p.octaves));
+        u = p.center + r * u;
     }
     TriangleMesh m;
-    m.triangles = f;
-    for (const auto &q : pos) m.positions.push_back(glm::vec3(q));
-    m.normals = vertex_normals(pos, f);
+    m.positions.assign(v.begin(), v.end());
+    m.normals = vertex_normals(v, f);
+    m.triangles = std::move(f);
     return m;
 }
 
