@@ -9,6 +9,7 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "util/fast_exp.h"
 
@@ -148,9 +149,10 @@ inline constexpr double kErfcxChebyshev[64][8] = {
 };
 }  // namespace detail
 
-// x >= 0 (or +inf: 0); a NaN gives a NaN.
+// x >= 0 (+inf: 0); a NaN or a negative x gives a NaN (never an index outside the table).
 inline double erfcx_nonnegative(double x) {
     constexpr double kInvSqrtPi = 0.56418958354775628695;
+    if (!(x >= 0)) return std::numeric_limits<double>::quiet_NaN();
     if (x > 50) {
         if (x > 5e7) return kInvSqrtPi / x;  // x^4 would overflow before the fraction matters
         const double x2 = x * x;             // ispi / (x + 0.5 / (x + 1 / (x + 1.5 / (x + 2 / x)))), expanded

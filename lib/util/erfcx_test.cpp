@@ -53,6 +53,10 @@ TEST(Erfcx, FollowsTheAsymptoticSeriesFarOut) {
         EXPECT_LE(std::fabs(erfcx_nonnegative(x) / want - 1), 2 * DBL_EPSILON) << x;
     }
     EXPECT_EQ(erfcx_nonnegative(std::numeric_limits<double>::infinity()), 0.0);
+    // Outside the domain: a NaN, not a read outside the table.
+    EXPECT_TRUE(std::isnan(erfcx_nonnegative(std::numeric_limits<double>::quiet_NaN())));
+    EXPECT_TRUE(std::isnan(erfcx_nonnegative(-1.0)));
+    EXPECT_TRUE(std::isnan(erfcx_nonnegative(-10.0)));
 }
 
 TEST(Erfcx, ErfcMatchesTheDefinition) {
