@@ -29,19 +29,30 @@ const VdbPlugin &vdb(const std::string &why) {
     return p;
 }
 
+// The plugin writes a read's voxels straight into the VoxelGrid's vector.
+float *voxel_room(void *ctx, size_t n) {
+    auto *v = static_cast<std::vector<float> *>(ctx);
+    try {
+        v->resize(n);
+    } catch (const std::bad_alloc &) {
+        return nullptr;
+    }
+    return v->data();
+}
+
 }  // namespace
 
 VoxelGrid read_vdb_grid(const std::string &path, const std::string &grid) {
     const VdbPlugin &p = vdb(path);
     VpVdbGrid g{};
-    char err[4096] = "";
-    if (p.read(path.c_str(), grid.c_str(), &g, err, sizeof err)) fail("%s", err);
-    const std::unique_ptr<float, VpVdbFree> hold(g.values, p.free);
     VoxelGrid out;
+    char err[4096] = "";
+    if (p.read(path.c_str(), grid.c_str(), &g, voxel_room, &out.values, err, sizeof err)) fail("%s", err);
     for (int a = 0; a < 3; ++a) out.lo[a] = g.lo[a], out.dims[a] = g.dims[a];
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) out.index_to_world[c][r] = g.index_to_world[4 * c + r];
-    out.values.assign(g.values, g.values + out.size());
+    if (out.values.size() != out.size())
+        fail("%s: grid \"%s\": the plugin's voxels do not match its box", path.c_str(), grid.c_str());
     return out;
 }
 

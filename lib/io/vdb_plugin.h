@@ -8,15 +8,20 @@
 extern "C" {
 
 // A dense grid as io/vdb_grid.h's VoxelGrid holds it: index_to_world column-major (glm's
-// layout), values x fastest, malloc'd by the plugin for reads (free with VpVdbFree).
+// layout), values x fastest (written: the caller's; read: unused, see VpVdbValues).
 struct VpVdbGrid {
     int lo[3], dims[3];
     double index_to_world[16];
     float *values;
 };
 
-// read_vdb_grid's work (io/vdb_grid.h): 0, or 1 with the message in err.
-typedef int (*VpVdbRead)(const char *path, const char *grid, VpVdbGrid *out, char *err, size_t errn);
+// Room for a read's n voxel values, handed out by the caller (null: out of memory), so that
+// the plugin writes them where they stay.
+typedef float *(*VpVdbValues)(void *ctx, size_t n);
+// read_vdb_grid's work (io/vdb_grid.h): the box and transform in *out, the values through
+// values(ctx, n) (not called for a grid without active voxels); 0, or 1 with the message in err.
+typedef int (*VpVdbRead)(const char *path, const char *grid, VpVdbGrid *out, VpVdbValues values, void *ctx,
+                         char *err, size_t errn);
 // vdb_grid_bytes' work: *bytes malloc'd (free with VpVdbFree), *n its length; 0, or 1.
 typedef int (*VpVdbWrite)(const char *grid, const VpVdbGrid *in, int as_double, int spread, char **bytes,
                           size_t *n, char *err, size_t errn);

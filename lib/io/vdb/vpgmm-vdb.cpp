@@ -33,7 +33,9 @@ bool bad_value(float v) { return !std::isfinite(v) || v < 0; }
 
 }  // namespace
 
-VoxelGrid read_grid(const std::string &path, const std::string &name) {
+// The grid's box and transform in the returned VoxelGrid, its values in the memory that
+// values(ctx, n) hands out (the loader's own vector: the grid is never copied in between).
+VoxelGrid read_grid(const std::string &path, const std::string &name, VpVdbValues values, void *ctx) {
     init_vdb();
     {
         std::ifstream probe(path, std::ios::binary);
@@ -98,7 +100,9 @@ VoxelGrid read_grid(const std::string &path, const std::string &name) {
             (unsigned long long)kMaxGridVoxels);
     out.lo = glm::ivec3(lo.x(), lo.y(), lo.z());
     out.dims = glm::ivec3(int(nx), int(ny), int(nz));
-    out.values.resize(nx * ny * nz);
+    float *dst = values(ctx, size_t(nx * ny * nz));
+    if (!dst)
+        fail("%s: grid \"%s\": out of memory for %llu voxels", fp, gn, (unsigned long long)(nx * ny * nz));
     auto acc = g->getConstAccessor();
     size_t i = 0;
     for (int z = lo.z(); z <= hi.z(); ++z)
@@ -107,7 +111,7 @@ VoxelGrid read_grid(const std::string &path, const std::string &name) {
                 // Inactive voxels inside the box may hold any value: take them as background.
                 const openvdb::Coord c(x, y, z);
                 float v = 0;
-                out.values[i++] = acc.probeValue(c, v) ? v : g->background();
+                dst[i++] = acc.probeValue(c, v) ? v : g->background();
             }
     return out;
 }
@@ -160,15 +164,14 @@ int report(const std::exception &e, char *err, size_t errn) {
 }  // namespace
 
 extern "C" __attribute__((visibility("default"))) int vp_vdb_read(const char *path, const char *grid,
-                                                                  VpVdbGrid *out, char *err, size_t errn) {
+                                                                  VpVdbGrid *out, VpVdbValues values,
+                                                                  void *ctx, char *err, size_t errn) {
     try {
-        vp::VoxelGrid g = vp::read_grid(path, grid);
+        const vp::VoxelGrid g = vp::read_grid(path, grid, values, ctx);
         for (int a = 0; a < 3; ++a) out->lo[a] = g.lo[a], out->dims[a] = g.dims[a];
         for (int c = 0; c < 4; ++c)
             for (int r = 0; r < 4; ++r) out->index_to_world[4 * c + r] = g.index_to_world[c][r];
-        out->values = static_cast<float *>(std::malloc(std::max<size_t>(1, g.values.size()) * sizeof(float)));
-        if (!out->values) vp::fail("%s: out of memory for grid \"%s\"", path, grid);
-        if (!g.values.empty()) std::memcpy(out->values, g.values.data(), g.values.size() * sizeof(float));
+        out->values = nullptr;
         return 0;
     } catch (const std::exception &e) {
         return report(e, err, errn);
