@@ -146,14 +146,14 @@ struct Plugin {
     VpOiioFree free = nullptr;
 };
 
+// Loaded at the first call (a failed load throws, and the next call tries again).
 const Plugin &plugin(const std::string &why) {
-    static Plugin p;
-    if (p.write) return p;
-    const std::vector<void *> f =
-        load_plugin("vpgmm-oiio.so", {"vp_oiio_write", "vp_oiio_read", "vp_oiio_free"}, why, "OpenImageIO");
-    p.write = reinterpret_cast<VpOiioWrite>(f[0]);
-    p.read = reinterpret_cast<VpOiioRead>(f[1]);
-    p.free = reinterpret_cast<VpOiioFree>(f[2]);
+    static const Plugin p = [&] {
+        const std::vector<void *> f = load_plugin(
+            "vpgmm-oiio.so", {"vp_oiio_write", "vp_oiio_read", "vp_oiio_free"}, why, "OpenImageIO");
+        return Plugin{reinterpret_cast<VpOiioWrite>(f[0]), reinterpret_cast<VpOiioRead>(f[1]),
+                      reinterpret_cast<VpOiioFree>(f[2])};
+    }();
     return p;
 }
 

@@ -1,7 +1,5 @@
 #include "io/vdb_grid.h"
 
-#include <cstdlib>
-#include <cstring>
 #include <memory>
 
 #include "io/plugin.h"
@@ -18,14 +16,14 @@ struct VdbPlugin {
     VpVdbFree free = nullptr;
 };
 
+// Loaded at the first call (a failed load throws, and the next call tries again).
 const VdbPlugin &vdb(const std::string &why) {
-    static VdbPlugin p;
-    if (p.read) return p;
-    const std::vector<void *> f =
-        load_plugin("vpgmm-vdb.so", {"vp_vdb_read", "vp_vdb_write", "vp_vdb_free"}, why, "OpenVDB");
-    p.read = reinterpret_cast<VpVdbRead>(f[0]);
-    p.write = reinterpret_cast<VpVdbWrite>(f[1]);
-    p.free = reinterpret_cast<VpVdbFree>(f[2]);
+    static const VdbPlugin p = [&] {
+        const std::vector<void *> f =
+            load_plugin("vpgmm-vdb.so", {"vp_vdb_read", "vp_vdb_write", "vp_vdb_free"}, why, "OpenVDB");
+        return VdbPlugin{reinterpret_cast<VpVdbRead>(f[0]), reinterpret_cast<VpVdbWrite>(f[1]),
+                         reinterpret_cast<VpVdbFree>(f[2])};
+    }();
     return p;
 }
 
@@ -48,9 +46,7 @@ VoxelGrid read_vdb_grid(const std::string &path, const std::string &grid) {
     VoxelGrid out;
     char err[4096] = "";
     if (p.read(path.c_str(), grid.c_str(), &g, voxel_room, &out.values, err, sizeof err)) fail("%s", err);
-    for (int a = 0; a < 3; ++a) out.lo[a] = g.lo[a], out.dims[a] = g.dims[a];
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) out.index_to_world[c][r] = g.index_to_world[4 * c + r];
+    copy_box(g, out);
     if (out.values.size() != out.size())
         fail("%s: grid \"%s\": the plugin's voxels do not match its box", path.c_str(), grid.c_str());
     return out;
@@ -60,9 +56,7 @@ std::string vdb_grid_bytes(const std::string &grid, const VoxelGrid &in, bool as
     const VdbPlugin &p = vdb("writing grid \"" + grid + "\"");
     if (in.values.size() != in.size()) fail("grid \"%s\": its values do not match its size", grid.c_str());
     VpVdbGrid g{};
-    for (int a = 0; a < 3; ++a) g.lo[a] = in.lo[a], g.dims[a] = in.dims[a];
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) g.index_to_world[4 * c + r] = in.index_to_world[c][r];
+    copy_box(in, g);
     g.values = const_cast<float *>(in.values.data());
     char *bytes = nullptr;
     size_t n = 0;

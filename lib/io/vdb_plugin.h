@@ -5,6 +5,8 @@
 #pragma once
 #include <cstddef>
 
+#include "io/vdb_grid.h"
+
 extern "C" {
 
 // A dense grid as io/vdb_grid.h's VoxelGrid holds it: index_to_world column-major (glm's
@@ -27,3 +29,17 @@ typedef int (*VpVdbWrite)(const char *grid, const VpVdbGrid *in, int as_double, 
                           size_t *n, char *err, size_t errn);
 typedef void (*VpVdbFree)(void *p);
 }
+
+namespace vp {
+// A grid's box and transform across the interface, both ways (the values go their own way).
+inline void copy_box(const VoxelGrid &from, VpVdbGrid &to) {
+    for (int a = 0; a < 3; ++a) to.lo[a] = from.lo[a], to.dims[a] = from.dims[a];
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) to.index_to_world[4 * c + r] = from.index_to_world[c][r];
+}
+inline void copy_box(const VpVdbGrid &from, VoxelGrid &to) {
+    for (int a = 0; a < 3; ++a) to.lo[a] = from.lo[a], to.dims[a] = from.dims[a];
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) to.index_to_world[c][r] = from.index_to_world[4 * c + r];
+}
+}  // namespace vp

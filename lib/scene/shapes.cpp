@@ -97,8 +97,9 @@ void unit_icosphere(int subdivisions, std::vector<glm::dvec3> &v, std::vector<gl
     f = {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
          {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
          {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
-    // Every vertex's and face's room up front: growth by doubling would copy them and touch
-    // fresh pages at each level (page faults are dear in a VM, docs/method.md §5.7).
+    // Every vertex's room up front (each level's faces get theirs below): growth by doubling
+    // would copy them and touch fresh pages at each level (page faults are dear in a VM,
+    // docs/method.md §5.7).
     size_t nv = 12, nf = 20;
     for (int s = 0; s < subdivisions; ++s) nv += 3 * nf / 2, nf *= 4;
     v.reserve(nv);

@@ -8,7 +8,6 @@
 // (Erfcx.MatchesTheDefinition); plain arithmetic, so the same bytes on every run.
 #pragma once
 #include <algorithm>
-#include <cmath>
 #include <limits>
 
 #include "util/fast_exp.h"

@@ -167,10 +167,7 @@ extern "C" __attribute__((visibility("default"))) int vp_vdb_read(const char *pa
                                                                   VpVdbGrid *out, VpVdbValues values,
                                                                   void *ctx, char *err, size_t errn) {
     try {
-        const vp::VoxelGrid g = vp::read_grid(path, grid, values, ctx);
-        for (int a = 0; a < 3; ++a) out->lo[a] = g.lo[a], out->dims[a] = g.dims[a];
-        for (int c = 0; c < 4; ++c)
-            for (int r = 0; r < 4; ++r) out->index_to_world[4 * c + r] = g.index_to_world[c][r];
+        vp::copy_box(vp::read_grid(path, grid, values, ctx), *out);
         out->values = nullptr;
         return 0;
     } catch (const std::exception &e) {
@@ -183,9 +180,7 @@ extern "C" __attribute__((visibility("default"))) int vp_vdb_write(const char *g
                                                                    size_t *n, char *err, size_t errn) {
     try {
         vp::VoxelGrid g;
-        for (int a = 0; a < 3; ++a) g.lo[a] = in->lo[a], g.dims[a] = in->dims[a];
-        for (int c = 0; c < 4; ++c)
-            for (int r = 0; r < 4; ++r) g.index_to_world[c][r] = in->index_to_world[4 * c + r];
+        vp::copy_box(*in, g);
         g.values.assign(in->values, in->values + g.size());
         const std::string s = vp::grid_bytes(grid, g, as_double != 0, spread);
         *bytes = static_cast<char *>(std::malloc(std::max<size_t>(1, s.size())));
