@@ -165,6 +165,7 @@ struct Scratch {
     std::vector<uint8_t> mark;
     std::vector<uint32_t> touched;
     std::vector<double> ell;
+    std::vector<uint32_t> kept;  // cell_responsibilities' kept pairs
     CandidateWalker walker;
     void reset(size_t k, bool lobes) {
         if (dense.size() != k) {
@@ -176,11 +177,14 @@ struct Scratch {
     }
 };
 
-// ℓ_As for the candidates, then log-sum-exp. On return ell holds exp(ℓ_As − max) (0 for pairs
-// below the culling window), *inv_sum the factor that turns them into responsibilities, and
-// the result is LSE_s ℓ_As.
+// ℓ_As for the candidates, then log-sum-exp. On return kept[0, n) (n the count returned in
+// *n_kept) are the positions j of the candidates within the culling window, ascending, ell[j]
+// exp(ℓ_As − max) for those (other entries of ell are left stale), *inv_sum the factor that
+// turns them into responsibilities, and the result is LSE_s ℓ_As. Only the kept pairs get an
+// exp: with lobes three quarters of the candidates fall below the window.
 double cell_responsibilities(const CellStats &st, const Mixture &mix, const std::vector<uint32_t> &cand,
-                             double window, std::vector<double> &ell, double *inv_sum = nullptr,
+                             double window, std::vector<double> &ell, std::vector<uint32_t> &kept,
+                             size_t *n_kept = nullptr, double *inv_sum = nullptr,
                              const glm::dvec3 *dbar = nullptr) {
     CellTerm t = cell_term(st, mix.origin);
     ell.resize(cand.size());
@@ -195,13 +199,22 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
         best = std::max(best, v);
     }
     if (!std::isfinite(best)) return best;
-    // Branch-free: with lobes most pairs fall below the window, a coin flip for a branch.
-    double lo = -window, sum = 0;
+    // The window's test branch-free (with lobes a coin flip for a branch), then the exps of the
+    // kept pairs alone, summed in candidate order: the culled pairs' zeros added nothing.
+    kept.resize(cand.size());
+    uint32_t *k = kept.data();
+    size_t n = 0;
     for (size_t j = 0; j < cand.size(); ++j) {
-        const double x = l[j] - best, v = exp_nonpositive(x);
-        l[j] = x >= lo ? v : 0.0;
-        sum += l[j];
+        k[n] = uint32_t(j);
+        n += l[j] - best >= -window;
     }
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const double v = exp_nonpositive(l[k[i]] - best);
+        l[k[i]] = v;
+        sum += v;
+    }
+    if (n_kept) *n_kept = n;
     if (inv_sum) *inv_sum = 1.0 / sum;
     return best + std::log(sum);
 }
@@ -514,12 +527,12 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         double inv = 0;
         glm::dvec3 dbar;
         const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], st, dbar);
-        double lse = cell_responsibilities(st, mix, cand, window, sc.ell, &inv, dp);
+        size_t nk = 0;
+        double lse = cell_responsibilities(st, mix, cand, window, sc.ell, sc.kept, &nk, &inv, dp);
         o.F += st.W * lse;
         // Locals: the stores into the accumulators must not make the compiler reload these.
-        const uint32_t *cs = cand.data();
+        const uint32_t *cs = cand.data(), *kp = sc.kept.data();
         const double *e = sc.ell.data();
-        const size_t nc = cand.size();
         const double W = st.W;
         const glm::dvec3 m = st.m, phi = st.phi;
         const DirectionSums *dirs = kLobes ? &tree.directions(cut[i]) : nullptr;
@@ -527,8 +540,9 @@ void e_step_chunk(const CellTree &tree, const std::vector<int32_t> &cut, const M
         const EvalTerm *ev = mix.eval.data();
         Acc *dense = sc.dense.data();
         uint8_t *mark = sc.mark.data();
-        for (size_t j = 0; j < nc; ++j) {
-            if (!(e[j] > 0)) continue;
+        for (size_t i = 0; i < nk; ++i) {
+            const size_t j = kp[i];
+            if (!(e[j] > 0)) continue;  // below exp's range: only without a window
             double q = e[j] * inv;
             uint32_t g = cs[j];
             if (!mark[g]) {
@@ -672,7 +686,8 @@ double cut_bound(const CellTree &tree, const std::vector<int32_t> &cut, const Mi
             if (cand.empty()) continue;
             glm::dvec3 dbar;
             const glm::dvec3 *dp = mean_dir(tree, mix, cut[i], cell.s, dbar);
-            F[ch] += cell.s.W * cell_responsibilities(cell.s, mix, cand, window, sc.ell, nullptr, dp);
+            F[ch] += cell.s.W *
+                     cell_responsibilities(cell.s, mix, cand, window, sc.ell, sc.kept, nullptr, nullptr, dp);
         }
     });
     double total = 0;
@@ -697,7 +712,7 @@ std::vector<double> refinement_gains(const CellTree &tree, const std::vector<int
             auto lse = [&](const CellStats &c, int32_t node) {
                 glm::dvec3 dbar;
                 const glm::dvec3 *dp = mean_dir(tree, mix, node, c, dbar);
-                return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell, nullptr, dp);
+                return cell_responsibilities(c, mix, cand, kNoWindow, sc.ell, sc.kept, nullptr, nullptr, dp);
             };
             double fa = cell.s.W * lse(cell.s, a);
             double fl = l.W > 0 ? l.W * lse(l, cell.left(a)) : 0.0;
