@@ -20,13 +20,13 @@ double smoothstep(double x) {
 // Integral of the spot profile over cos(theta) in [cos_max, 1]: the flat core contributes
 // its width, the smoothstep rim half of its width.
 double spot_profile_integral(const Light &l) {
-    double c_max = cos_deg(l.cone_angle), c_start = cos_deg(l.falloff_start);
-    return (1.0 - c_start) + 0.5 * (c_start - c_max);
+    const SpotCone k(l);
+    return (1.0 - k.c_start) + 0.5 * (k.c_start - k.c_max);
 }
 
 // cos(theta) with density proportional to the spot profile.
-double sample_spot_cos(const Light &l, Rng &rng) {
-    double c_max = cos_deg(l.cone_angle), c_start = cos_deg(l.falloff_start);
+double sample_spot_cos(const SpotCone &k, Rng &rng) {
+    const double c_max = k.c_max, c_start = k.c_start;
     double core = 1.0 - c_start, rim = 0.5 * (c_start - c_max);
     if (rng.uniform() * (core + rim) < core) return c_start + rng.uniform() * core;
     // Rim: density proportional to smoothstep((c - c_max) / (c_start - c_max)), by
@@ -39,8 +39,11 @@ double sample_spot_cos(const Light &l, Rng &rng) {
 }
 }  // namespace
 
+SpotCone::SpotCone(const Light &l) : c_max(cos_deg(l.cone_angle)), c_start(cos_deg(l.falloff_start)) {}
+
 double Light::spot_falloff(double cos_theta) const {
-    double c_max = cos_deg(cone_angle), c_start = cos_deg(falloff_start);
+    const SpotCone k(*this);
+    const double c_max = k.c_max, c_start = k.c_start;
     if (cos_theta >= c_start) return 1.0;
     if (cos_theta <= c_max) return 0.0;
     return smoothstep((cos_theta - c_max) / (c_start - c_max));
@@ -73,7 +76,7 @@ glm::dvec3 off_surface(const glm::dvec3 &p, const glm::dvec3 &n) {
 }
 }  // namespace
 
-Emission sample_light(const Light &l, Rng &rng) {
+Emission sample_light(const Light &l, const SpotCone &cone, Rng &rng) {
     Emission e;
     e.power = l.power;
     switch (l.type) {
@@ -82,7 +85,7 @@ Emission sample_light(const Light &l, Rng &rng) {
         e.dir = sample_sphere(rng);
         break;
     case LightType::Spot: {
-        double c = sample_spot_cos(l, rng), s = std::sqrt(std::max(0.0, 1.0 - c * c));
+        double c = sample_spot_cos(cone, rng), s = std::sqrt(std::max(0.0, 1.0 - c * c));
         double phi = 2.0 * kPi * rng.uniform();
         e.origin = l.position;
         e.dir = Frame(l.direction).to_world({s * std::cos(phi), s * std::sin(phi), c});
@@ -168,6 +171,7 @@ LightSampler::LightSampler(const std::vector<Light> &lights) : lights_(&lights) 
     if (lights.empty() || !(sum > 0)) return;  // empty(): nothing to emit
     double acc = 0;
     for (const Light &l : lights) {
+        cones_.emplace_back(l);
         double p = std::max(0.0, mean(l.power)) / sum;
         prob_.push_back(p);
         acc += p;
@@ -181,7 +185,7 @@ Emission LightSampler::sample(Rng &rng) const {
     size_t i = size_t(std::upper_bound(cdf_.begin(), cdf_.end(), u) - cdf_.begin());
     i = std::min(i, cdf_.size() - 1);
     while (prob_[i] == 0 && i > 0) --i;  // u landed on a zero-width step
-    Emission e = sample_light((*lights_)[i], rng);
+    Emission e = sample_light((*lights_)[i], cones_[i], rng);
     e.power /= prob_[i];
     e.light = int(i);
     return e;

@@ -58,6 +58,14 @@ struct Emission {
 // Chooses lights in proportion to their power (mean of the RGB channels), then samples an
 // emitted ray from the chosen light with density proportional to its emission, so every
 // emitted photon of a light carries the same power: light power / selection probability.
+// A spot light's cone as the cosines of its two angles: computed once per sampler, not twice
+// per photon (the smoke's light paths spent 2.6% of their time in cos).
+struct SpotCone {
+    double c_max = 1, c_start = 1;  // cos(cone_angle), cos(falloff_start)
+    SpotCone() = default;
+    explicit SpotCone(const Light &l);
+};
+
 class LightSampler {
 public:
     LightSampler() = default;
@@ -70,11 +78,16 @@ public:
 private:
     const std::vector<Light> *lights_ = nullptr;
     std::vector<double> cdf_, prob_;
+    std::vector<SpotCone> cones_;  // one per light
     Rgb total_{0.0};
 };
 
-// Emission sample of one light (power = the light's power, not divided by a selection pdf).
-Emission sample_light(const Light &light, Rng &rng);
+// Emission sample of one light (power = the light's power, not divided by a selection pdf);
+// `cone` is SpotCone(light), which a caller sampling many photons keeps.
+Emission sample_light(const Light &light, const SpotCone &cone, Rng &rng);
+inline Emission sample_light(const Light &light, Rng &rng) {
+    return sample_light(light, SpotCone(light), rng);
+}
 
 // Light arriving at a point, for next-event estimation in renderers: a direction wi towards
 // a sampled point of the light at distance dist, and `irradiance`, the irradiance [W/m^2]
