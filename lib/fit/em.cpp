@@ -1,6 +1,8 @@
 #include "fit/em.h"
 
 #include <algorithm>
+#include <cstddef>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <queue>
@@ -191,10 +193,26 @@ double cell_responsibilities(const CellStats &st, const Mixture &mix, const std:
     double best = -std::numeric_limits<double>::infinity();
     double *l = ell.data();
     const EvalTerm *ev = mix.eval.data();
+    // The pair's term, spatial and direction parts at once, as the dot product of its 14
+    // numbers (EvalTerm's c, b, h, dc, db) with the cell's (1, m', S', 1, d̄), two lanes at a
+    // time, in place of the spatial sum and then the direction term one after the other (with
+    // lobes the whole fit takes about 5% less CPU; without them the same).
+    static_assert(offsetof(EvalTerm, c) == 0 && offsetof(EvalTerm, b) == 8 && offsetof(EvalTerm, h) == 32 &&
+                      offsetof(EvalTerm, dc) == 80 && offsetof(EvalTerm, db) == 88,
+                  "EvalTerm's first 14 doubles are the pair loop's");
+    typedef double v2d __attribute__((vector_size(16)));
+    // clang-format off
+    const double T[14] = {1, t.m.x, t.m.y, t.m.z, t.s[0], t.s[1], t.s[2], t.s[3], t.s[4], t.s[5],
+                          dbar ? 1.0 : 0.0, dbar ? dbar->x : 0.0, dbar ? dbar->y : 0.0, dbar ? dbar->z : 0.0};
+    // clang-format on
+    v2d tv[7];
+    std::memcpy(tv, T, sizeof tv);
     for (size_t j = 0; j < cand.size(); ++j) {
-        const EvalTerm &e = ev[cand[j]];
-        double v = cell_log_term(e, t);
-        if (dbar) v += e.dc + glm::dot(e.db, *dbar);
+        v2d e[7];
+        std::memcpy(e, &ev[cand[j]], sizeof e);
+        const v2d sum = ((e[0] * tv[0] + e[1] * tv[1]) + (e[2] * tv[2] + e[3] * tv[3])) +
+                        ((e[4] * tv[4] + e[5] * tv[5]) + e[6] * tv[6]);
+        const double v = sum[0] + sum[1];
         l[j] = v;
         best = std::max(best, v);
     }
