@@ -55,17 +55,16 @@ struct Emission {
     int light = -1;
 };
 
-// Chooses lights in proportion to their power (mean of the RGB channels), then samples an
-// emitted ray from the chosen light with density proportional to its emission, so every
-// emitted photon of a light carries the same power: light power / selection probability.
 // A spot light's cone as the cosines of its two angles: computed once per sampler, not twice
 // per photon (the smoke's light paths spent 2.6% of their time in cos).
 struct SpotCone {
-    double c_max = 1, c_start = 1;  // cos(cone_angle), cos(falloff_start)
-    SpotCone() = default;
+    double c_max, c_start;  // cos(cone_angle), cos(falloff_start)
     explicit SpotCone(const Light &l);
 };
 
+// Chooses lights in proportion to their power (mean of the RGB channels), then samples an
+// emitted ray from the chosen light with density proportional to its emission, so every
+// emitted photon of a light carries the same power: light power / selection probability.
 class LightSampler {
 public:
     LightSampler() = default;
