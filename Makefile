@@ -48,7 +48,10 @@ PKGS      := OpenEXR tbb epoxy egl glfw3
 PKG_CFLAGS = $(patsubst -I%,-isystem %,$(shell pkg-config --cflags $(PKGS) 2>/dev/null))
 PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lembree3 -lcerf
 
-CXXFLAGS  += -std=c++17 $(OPT) -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib $(PKG_CFLAGS)
+# -ffp-contract=off: no fused multiply-adds the source does not write, so a build with FMA
+# (OPT="-O2 -march=native", or any aarch64 build, where GCC fuses by default) computes the same
+# bytes as the default one and the tests that pin bits hold everywhere (docs/building.md §3.2).
+CXXFLAGS  += -std=c++17 $(OPT) -ffp-contract=off -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib $(PKG_CFLAGS)
 LDFLAGS   += -pthread $(SANFLAGS) -Wl,--as-needed
 # -lz: CRC-32 of every file (io/crc32) comes from zlib. OpenVDB is linked only into its plugin
 # (below).
@@ -67,8 +70,6 @@ TESTPROG_SRC := $(wildcard tests/progs/*.cpp)
 TESTPROGS := $(TESTPROG_SRC:tests/progs/%.cpp=$(BUILD)/progs/%)
 
 .PHONY: all test test-slurm bench fuzz demo deps clean help mutate
-# Keep the object files of the test programs (they are intermediate to make).
-.SECONDARY:
 # OpenImageIO is linked only into this plugin, which io/image.cpp dlopens for the formats it
 # does not handle itself: linking it into a tool costs ~0.3 s at every start (§5.2).
 OIIO_PLUGIN := $(BIN)/vpgmm-oiio.so
@@ -106,14 +107,18 @@ $(LIBA): $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BIN)/%: $(BUILD)/tools/%.o $(LIBA) $(TOOL_PLUGIN_DEP)
+# Static pattern rules: their objects are explicit prerequisites, not intermediate files that
+# make would delete after the link. (A bare .SECONDARY kept them before, but it made every
+# target secondary, and with build/ deleted and bin/ kept make rebuilt the library and left
+# the tools as they were: a missing secondary prerequisite counts as up to date.)
+$(TOOLS): $(BIN)/%: $(BUILD)/tools/%.o $(LIBA) $(TOOL_PLUGIN_DEP)
 	@mkdir -p $(BIN)
 	$(CXX) $(LDFLAGS) $< $(LIBA) $(LDLIBS) $(TOOL_PLUGIN_LINK) -o $@
 
 $(UNIT): $(TEST_OBJ) $(LIBA) $(VDB_PLUGIN)
 	$(CXX) $(LDFLAGS) $(TEST_OBJ) $(LIBA) $(LDLIBS) $(LINK_VDB_PLUGIN) -lgtest -lgtest_main -o $@
 
-$(BUILD)/progs/%: $(BUILD)/tests/progs/%.o $(LIBA) $(VDB_PLUGIN)
+$(TESTPROGS): $(BUILD)/progs/%: $(BUILD)/tests/progs/%.o $(LIBA) $(VDB_PLUGIN)
 	@mkdir -p $(dir $@)
 	$(CXX) $(LDFLAGS) $< $(LIBA) $(LDLIBS) $(LINK_VDB_PLUGIN) -lbenchmark -o $@
 
