@@ -48,9 +48,9 @@ PKGS      := OpenEXR tbb epoxy egl glfw3
 PKG_CFLAGS = $(patsubst -I%,-isystem %,$(shell pkg-config --cflags $(PKGS) 2>/dev/null))
 PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lembree3 -lcerf
 
-# -ffp-contract=off: no fused multiply-adds the source does not write, so a build with FMA
-# (OPT="-O2 -march=native", or any aarch64 build, where GCC fuses by default) computes the same
-# bytes as the default one and the tests that pin bits hold everywhere (docs/building.md §3.2).
+# -ffp-contract=off: no fused multiply-adds the source does not write, so that our own code
+# rounds alike with FMA (OPT="-O2 -march=native"; aarch64, where GCC fuses by default) and
+# without: the tests that pin bits hold there too (docs/building.md §3.2).
 CXXFLAGS  += -std=c++17 $(OPT) -ffp-contract=off -Wall -Wextra -MMD -MP -pthread $(SANFLAGS) -Ilib $(PKG_CFLAGS)
 LDFLAGS   += -pthread $(SANFLAGS) -Wl,--as-needed
 # -lz: CRC-32 of every file (io/crc32) comes from zlib. OpenVDB is linked only into its plugin
