@@ -79,7 +79,7 @@ VDB_PLUGIN  := $(BIN)/vpgmm-vdb.so
 PLUGINS     := $(OIIO_PLUGIN) $(VDB_PLUGIN)
 all: $(TOOLS) $(LIBA) $(PLUGINS)
 
-PLUGIN_CXX = $(CXX) -std=c++17 $(OPT) -Wall -Wextra -fPIC -shared -fvisibility=hidden $(SANFLAGS) -Ilib
+PLUGIN_CXX = $(CXX) -std=c++17 $(OPT) -ffp-contract=off -Wall -Wextra -fPIC -shared -fvisibility=hidden $(SANFLAGS) -Ilib
 $(OIIO_PLUGIN): lib/io/oiio/vpgmm-oiio.cpp lib/io/oiio_plugin.h
 	@mkdir -p $(BIN)
 	$(PLUGIN_CXX) $< -Wl,-soname,vpgmm-oiio.so -o $@ -lOpenImageIO -lOpenImageIO_Util
