@@ -19,9 +19,13 @@ double smoothstep(double x) {
 
 // Integral of the spot profile over cos(theta) in [cos_max, 1]: the flat core contributes
 // its width, the smoothstep rim half of its width.
-double spot_profile_integral(const Light &l) {
-    const SpotCone k(l);
-    return (1.0 - k.c_start) + 0.5 * (k.c_start - k.c_max);
+double spot_profile_integral(const SpotCone &k) { return (1.0 - k.c_start) + 0.5 * (k.c_start - k.c_max); }
+
+// The spot profile in [0, 1] as a function of cos(angle to the axis).
+double spot_profile(const SpotCone &k, double cos_theta) {
+    if (cos_theta >= k.c_start) return 1.0;
+    if (cos_theta <= k.c_max) return 0.0;
+    return smoothstep((cos_theta - k.c_max) / (k.c_start - k.c_max));
 }
 
 // cos(theta) with density proportional to the spot profile.
@@ -41,18 +45,14 @@ double sample_spot_cos(const SpotCone &k, Rng &rng) {
 
 SpotCone::SpotCone(const Light &l) : c_max(cos_deg(l.cone_angle)), c_start(cos_deg(l.falloff_start)) {}
 
-double Light::spot_falloff(double cos_theta) const {
-    const SpotCone k(*this);
-    const double c_max = k.c_max, c_start = k.c_start;
-    if (cos_theta >= c_start) return 1.0;
-    if (cos_theta <= c_max) return 0.0;
-    return smoothstep((cos_theta - c_max) / (c_start - c_max));
-}
+double Light::spot_falloff(double cos_theta) const { return spot_profile(SpotCone(*this), cos_theta); }
 
 Rgb Light::intensity(const glm::dvec3 &w) const {
     if (type == LightType::Point) return power / (4.0 * kPi);
-    if (type == LightType::Spot)
-        return power / (2.0 * kPi * spot_profile_integral(*this)) * spot_falloff(glm::dot(w, direction));
+    if (type == LightType::Spot) {
+        const SpotCone k(*this);  // once for both
+        return power / (2.0 * kPi * spot_profile_integral(k)) * spot_profile(k, glm::dot(w, direction));
+    }
     return Rgb(0.0);
 }
 
