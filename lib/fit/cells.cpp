@@ -131,6 +131,41 @@ int direction_axis(const NodeScan &s) {
     return e[a] > 0 ? 3 + a : -1;  // unknown directions (0) spread fully but cannot be split
 }
 
+// Splits p[0, n) at the median of axis Ax: the size of the left part (coordinate < split).
+// The axis is a template argument so that the comparisons of nth_element and partition read
+// one float each: with it at run time, each read was a branch on the axis (the build was a
+// fifth of gmm-fit's samples on examples/smoke), and the points end in the same order.
+template <int Ax>
+inline float coord_on(const WeightedPoint &a) {
+    if constexpr (Ax < 3)
+        return a.pos[Ax];
+    else
+        return a.dir[Ax - 3];
+}
+template <int Ax>
+size_t split_at_median(WeightedPoint *p, size_t n, float &split) {
+    const auto less = [](const WeightedPoint &a, const WeightedPoint &b) {
+        return coord_on<Ax>(a) < coord_on<Ax>(b);
+    };
+    size_t mid = n / 2;
+    std::nth_element(p, p + mid, p + n, less);
+    split = coord_on<Ax>(p[mid]);
+    float s = split;
+    const auto below = [&s](const WeightedPoint &a) { return coord_on<Ax>(a) < s; };
+    // nth_element left [mid, n) at or above the split: std::partition over [0, mid) alone makes
+    // the very swaps it makes over [0, n) (its scan from the right passes that part without
+    // one), so the points end in the same order at half the reads.
+    size_t nl = size_t(std::partition(p, p + mid, below) - p);
+    if (nl == 0) {  // the median is the minimum: put its ties on the left instead
+        split = s = std::nextafter(split, std::numeric_limits<float>::infinity());
+        nl = size_t(std::partition(p, p + n, below) - p);
+    }
+    return nl == n ? 0 : nl;
+}
+using SplitAtMedian = size_t (*)(WeightedPoint *, size_t, float &);
+constexpr SplitAtMedian kSplitAtMedian[6] = {split_at_median<0>, split_at_median<1>, split_at_median<2>,
+                                             split_at_median<3>, split_at_median<4>, split_at_median<5>};
+
 // Splits p[0, n) at the median of the widest axis of its bounds (or of its directions, above):
 // returns the size of the left part (coordinate < split), or 0 if the node must be a leaf.
 size_t split_points(WeightedPoint *p, size_t n, const NodeScan &scan, const CellTreeOptions &opt, int &axis,
@@ -140,24 +175,7 @@ size_t split_points(WeightedPoint *p, size_t n, const NodeScan &scan, const Cell
     if (n <= opt.leaf_photons || !(ext[axis] > 0)) return 0;
     const int d = direction_axis(scan);
     if (d >= 0) axis = d;
-    size_t mid = n / 2;
-    const int ax = axis;
-    std::nth_element(p, p + mid, p + n, [ax](const WeightedPoint &a, const WeightedPoint &b) {
-        return coord(a, ax) < coord(b, ax);
-    });
-    split = coord(p[mid], ax);
-    float s = split;
-    // nth_element left [mid, n) at or above the split: std::partition over [0, mid) alone makes
-    // the very swaps it makes over [0, n) (its scan from the right passes that part without
-    // one), so the points end in the same order at half the reads.
-    size_t nl =
-        size_t(std::partition(p, p + mid, [ax, s](const WeightedPoint &a) { return coord(a, ax) < s; }) - p);
-    if (nl == 0) {  // the median is the minimum: put its ties on the left instead
-        split = s = std::nextafter(split, std::numeric_limits<float>::infinity());
-        nl = size_t(std::partition(p, p + n, [ax, s](const WeightedPoint &a) { return coord(a, ax) < s; }) -
-                    p);
-    }
-    return nl == n ? 0 : nl;
+    return kSplitAtMedian[axis](p, n, split);
 }
 
 // Appends the subtree over p[0, n) to `out` in preorder (indices local to `out`).
