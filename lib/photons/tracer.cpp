@@ -54,21 +54,14 @@ struct FreeFlight {
         double u = rng.uniform_open0();
         return st > 0 ? -std::log(u) / st : kInf;
     }
-    // Throughput factor of a scattering collision at distance t (sigma_s T / pdf).
-    Rgb collision_weight(const Rgb &beta, double t) const {
-        if (grey) return m.sigma_s / sigma_t;
+    // The throughput factor of a collision at distance t for the coefficient sigma (sigma T /
+    // pdf): sigma_s for the scattered share, sigma_a for the absorbed one (the tally's).
+    Rgb collision_share(const Rgb &sigma, const Rgb &beta, double t) const {
+        if (grey) return sigma / sigma_t;
         Rgb tr = m.transmittance(t);
         double sum = beta.x + beta.y + beta.z, pdf = 0;
         for (int c = 0; c < 3; ++c) pdf += beta[c] / sum * sigma_t[c] * tr[c];
-        return m.sigma_s * tr / pdf;
-    }
-    // The absorbed share of a collision at distance t (sigma_a T / pdf), for the tally.
-    Rgb absorption_weight(const Rgb &beta, double t) const {
-        if (grey) return m.sigma_a / sigma_t;
-        Rgb tr = m.transmittance(t);
-        double sum = beta.x + beta.y + beta.z, pdf = 0;
-        for (int c = 0; c < 3; ++c) pdf += beta[c] / sum * sigma_t[c] * tr[c];
-        return m.sigma_a * tr / pdf;
+        return sigma * tr / pdf;
     }
     // Throughput factor for passing distance s without a collision (T / P(no collision)).
     Rgb pass_weight(const Rgb &beta, double s) const {
@@ -210,10 +203,11 @@ void PhotonTracer::trace_path(uint64_t path, std::vector<Photon> &out, std::vect
             // A collision in the medium.
             FreeFlight ff(*med);
             glm::dvec3 x = o + t_coll * d;
-            Rgb beta_new = beta * (grid ? med->grid_collision_weight() : ff.collision_weight(beta, t_coll));
+            Rgb beta_new =
+                beta * (grid ? med->grid_collision_weight() : ff.collision_share(med->sigma_s, beta, t_coll));
             if (tally) {
-                const Rgb absorbed =
-                    beta * (grid ? med->grid_absorption_weight() : ff.absorption_weight(beta, t_coll));
+                const Rgb absorbed = beta * (grid ? med->grid_absorption_weight()
+                                                  : ff.collision_share(med->sigma_a, beta, t_coll));
                 tally->absorbed_medium += absorbed;
                 tally->reweight += beta_new + absorbed - beta;
             }
