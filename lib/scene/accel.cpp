@@ -90,15 +90,6 @@ void sphere_intersect(const RTCIntersectFunctionNArguments *args) {
     rh->hit.instID[0] = args->context->instID[0];
 }
 
-void sphere_occluded(const RTCOccludedFunctionNArguments *args) {
-    if (!args->valid[0]) return;
-    const SphereData &s = *static_cast<const SphereData *>(args->geometryUserPtr);
-    RTCRay *r = reinterpret_cast<RTCRay *>(args->ray);
-    glm::dvec3 o(r->org_x, r->org_y, r->org_z), d(r->dir_x, r->dir_y, r->dir_z);
-    double t;
-    if (sphere_hit(s, o, d, r->tnear, r->tfar, t)) r->tfar = -INFINITY;
-}
-
 // A parallelogram p0 + a u + b v, (a, b) in [0, 1]^2: one quad of make_rectangle's layout
 // (triangles {0, 1, 2} and {0, 2, 3}), as rectangles and boxes are built. du and dv are the
 // dual vectors that read (a, b) off a point of its plane; n is the triangles' unit normal.
@@ -260,7 +251,6 @@ Accel::Accel(const Scene &scene) : scene_(scene), impl_(std::make_unique<Impl>()
             rtcSetGeometryUserData(g, &m.spheres[i]);
             rtcSetGeometryBoundsFunction(g, sphere_bounds, nullptr);
             rtcSetGeometryIntersectFunction(g, sphere_intersect);
-            rtcSetGeometryOccludedFunction(g, sphere_occluded);
         } else {
             g = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
             float *v = static_cast<float *>(rtcSetNewGeometryBuffer(
@@ -376,33 +366,6 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
     hit.interior = s.interior;
     hit.exterior = s.exterior;
     return true;
-}
-
-bool Accel::occluded(const Ray &ray, double tmax) const {
-    const Impl &m = *impl_;
-    RTCRay r;
-    init_ray(r, ray, tmax);
-    if (!m.embree_empty) {
-#if RTC_VERSION_MAJOR >= 4
-        rtcOccluded1(m.scene, &r, nullptr);
-#else
-        RTCIntersectContext ctx;
-        rtcInitIntersectContext(&ctx);
-        rtcOccluded1(m.scene, &ctx, &r);
-#endif
-        if (r.tfar == -INFINITY) return true;
-    }
-    const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
-    for (unsigned i : m.loose) {
-        double t;
-        if (sphere_hit(m.spheres[i], o, d, r.tnear, r.tfar, t)) return true;
-    }
-    for (const QuadData &q : m.quads) {
-        double t;
-        int tri;
-        if (quad_hit(q, ray.o, ray.d, tmax, t, tri) && t < tmax) return true;
-    }
-    return false;
 }
 
 int Accel::medium_at(const glm::dvec3 &p) const {

@@ -58,8 +58,6 @@ public:
     // Closest hit with t in (0, tmax); false if none.
     bool intersect(const Ray &ray, SurfaceHit &hit,
                    double tmax = std::numeric_limits<double>::infinity()) const;
-    // Any hit with t in (0, tmax).
-    bool occluded(const Ray &ray, double tmax = std::numeric_limits<double>::infinity()) const;
     // The medium containing point p (kVacuum, a shape interior or the default medium), found
     // by casting a ray: the first medium-transition shape hit tells which side p is on.
     int medium_at(const glm::dvec3 &p) const;

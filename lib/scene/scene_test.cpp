@@ -259,9 +259,9 @@ TEST(Accel, SpheresAreAnalyticInsideAndOut) {
     EXPECT_FALSE(h.front);
     EXPECT_EQ(h.medium_after(kVacuum), 0);
     EXPECT_FALSE(accel.intersect({{0, 1, 1.8}, {0, 0, -1}}, h, 1.0));
-    EXPECT_TRUE(accel.occluded({{0, 1, 1.8}, {0, 0, -1}}, 3.0));
-    EXPECT_FALSE(accel.occluded({{0, 1, 1.8}, {0, 0, 1}}, 0.1));
-    EXPECT_TRUE(accel.occluded({{0, 1, 1.8}, {0, 0, 1}}, 0.3));  // the region box
+    EXPECT_TRUE(accel.intersect({{0, 1, 1.8}, {0, 0, -1}}, h, 3.0));
+    EXPECT_FALSE(accel.intersect({{0, 1, 1.8}, {0, 0, 1}}, h, 0.1));
+    EXPECT_TRUE(accel.intersect({{0, 1, 1.8}, {0, 0, 1}}, h, 0.3));  // the region box
     // Media: fog inside the region, vacuum in the ball and outside the region.
     EXPECT_EQ(accel.medium_at({1, 1, 1}), 0);
     EXPECT_EQ(accel.medium_at({0, 1.1, 0}), kVacuum);
@@ -326,8 +326,8 @@ TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
         EXPECT_NEAR(h.t, 1.7, 1e-6);
         ASSERT_TRUE(accel.intersect({{0, 0, -0.5}, {0, 0, 1}}, h));  // between the first two
         EXPECT_EQ(h.shape, 0);
-        EXPECT_TRUE(accel.occluded({{0, 0, -0.5}, {0, 0, 1}}, 0.3));
-        EXPECT_FALSE(accel.occluded({{0, 0, -0.5}, {0, 0, 1}}, 0.1));
+        EXPECT_TRUE(accel.intersect({{0, 0, -0.5}, {0, 0, 1}}, h, 0.3));
+        EXPECT_FALSE(accel.intersect({{0, 0, -0.5}, {0, 0, 1}}, h, 0.1));
         EXPECT_FALSE(accel.intersect({{0.5, 0, 2}, {0, 0, -1}}, h));
     }
 }
@@ -367,7 +367,6 @@ TEST(Accel, LooseQuadsHitWhatTheirTrianglesHit) {
         const Ray ray{o, glm::normalize(target - o)};
         SurfaceHit a, b;
         const bool ha = loose.intersect(ray, a), hb = embree.intersect(ray, b);
-        EXPECT_EQ(loose.occluded(ray, 10.0), ha) << i;
         // A ray that only grazes the edge or corner aimed at may touch it or not; Embree's
         // float hit moves along a ray at a glancing angle by its rounding over the cosine.
         const bool grazing =
@@ -392,7 +391,6 @@ TEST(Accel, LooseQuadsHitWhatTheirTrianglesHit) {
         if (glm::dot(a.ng, b.ng) < 1 - 1e-9 && glm::length(a.p - target) < 1e-5) continue;
         EXPECT_NEAR(glm::dot(a.ng, b.ng), 1.0, 1e-9) << i;
         EXPECT_EQ(a.front, b.front) << i;
-        EXPECT_FALSE(loose.occluded(ray, a.t * (1 - 1e-6)));
     }
     EXPECT_GT(hits, 5000);
     EXPECT_LT(ambiguous, hits / 20);
