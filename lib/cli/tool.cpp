@@ -9,6 +9,7 @@
 #include <tbb/info.h>
 
 #include "util/error.h"
+#include "util/freed_memory.h"
 #include "io/format_common.h"
 #include "io/gmm_file.h"
 #include "io/metadata.h"
@@ -151,6 +152,7 @@ int run_tool(const char *tool, int argc, char **argv, const std::function<int()>
     set_tool_name(tool);
     set_run_command(tool, argc, argv);
     install_signal_handlers();
+    keep_freed_memory();  // big buffers freed and allocated again in loops (util/freed_memory.h)
     // Line-buffer stdout so text output survives an abnormal exit (LSan exits via _exit).
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
     int rc;

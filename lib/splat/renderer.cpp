@@ -7,12 +7,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
-#include <malloc.h>
 #include <string>
 
 #include <tbb/parallel_for.h>
 
 #include "util/error.h"
+#include "util/freed_memory.h"
 
 namespace vp {
 
@@ -143,18 +143,6 @@ bool on_screen(const SplatFootprint &f, int w, int h, glm::dvec4 &box) {
 
 const glm::dvec4 kEmptyBox(1e300, 1e300, -1e300, -1e300);
 
-// llvmpipe allocates its binned scene (tens of MB at 64K splats) afresh every frame, and
-// glibc returns the freed top of the heap to the kernel: the next frame then page-faults it
-// all back in (8700 faults a frame at 64K splats, half the frame's CPU time). Keep it.
-void keep_freed_memory() {
-    static bool done = false;
-    if (done) return;
-    done = true;
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    mallopt(M_TOP_PAD, 64 << 20);
-    mallopt(M_MMAP_THRESHOLD, 32 << 20);
-}
-
 }  // namespace
 
 SplatProjection parse_splat_projection(const std::string &name) {
@@ -173,7 +161,7 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
                         renderer.find("SWR") != std::string::npos;
         projection_ = software ? SplatProjection::Cpu : SplatProjection::Gpu;
     }
-    keep_freed_memory();
+    keep_freed_memory();  // llvmpipe's binned scene, every frame (util/freed_memory.h)
     const std::string pre = kPrelude, grey = "#define GREY\n";
     auto with = [](const std::string &prelude, const std::string &define, const char *body) {
         // #define lines must follow #version, which opens the prelude.
