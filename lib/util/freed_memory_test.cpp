@@ -10,7 +10,7 @@
 namespace vp {
 namespace {
 
-long minor_faults() {
+[[maybe_unused]] long minor_faults() {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
     return u.ru_minflt;
