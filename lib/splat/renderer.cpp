@@ -12,7 +12,6 @@
 #include <tbb/parallel_for.h>
 
 #include "util/error.h"
-#include "util/freed_memory.h"
 
 namespace vp {
 
@@ -161,7 +160,6 @@ SplatRenderer::SplatRenderer(SplatProjection projection) : projection_(projectio
                         renderer.find("SWR") != std::string::npos;
         projection_ = software ? SplatProjection::Cpu : SplatProjection::Gpu;
     }
-    keep_freed_memory();  // llvmpipe's binned scene, every frame (util/freed_memory.h)
     const std::string pre = kPrelude, grey = "#define GREY\n";
     auto with = [](const std::string &prelude, const std::string &define, const char *body) {
         // #define lines must follow #version, which opens the prelude.

@@ -8,9 +8,9 @@
 //    quarter less CPU (docs/method.md §5.7, "Freed memory kept");
 //  * gmm-splat on llvmpipe: its binned scene, tens of MB at 64K splats, every frame (8700
 //    faults a frame, half the frame's CPU time).
-// keep_freed_memory() raises both thresholds once, for the whole process: freed memory stays
-// in the heap for the next allocation, at the cost of a resident size that does not shrink
-// after a peak (it is reused, not grown).
+// run_tool calls keep_freed_memory() at every tool's start; it raises both thresholds once,
+// for the whole process: freed memory stays in the heap for the next allocation, at the cost
+// of a resident size that does not shrink after a peak (it is reused, not grown).
 #pragma once
 
 #include <cstdlib>  // first: it defines __GLIBC__ on glibc, which the test below needs
