@@ -84,9 +84,6 @@ private:
 // Emission sample of one light (power = the light's power, not divided by a selection pdf);
 // `cone` is SpotCone(light), which a caller sampling many photons keeps.
 Emission sample_light(const Light &light, const SpotCone &cone, Rng &rng);
-inline Emission sample_light(const Light &light, Rng &rng) {
-    return sample_light(light, SpotCone(light), rng);
-}
 
 // Light arriving at a point, for next-event estimation in renderers: a direction wi towards
 // a sampled point of the light at distance dist, and `irradiance`, the irradiance [W/m^2]

@@ -35,7 +35,7 @@ TEST(Lights, SpotProfileIsSampledInProportionToIntensity) {
     const int n = 200000;
     int within10 = 0, within25 = 0;
     for (int i = 0; i < n; ++i) {
-        Emission e = sample_light(l, rng);
+        Emission e = sample_light(l, SpotCone(l), rng);
         ASSERT_EQ(e.origin, l.position);
         ASSERT_EQ(e.power, l.power);
         double c = glm::dot(e.dir, l.direction);
@@ -68,7 +68,7 @@ TEST(Lights, AreaAndBeamEmission) {
     double cos_sum = 0;
     const int n = 100000;
     for (int i = 0; i < n; ++i) {
-        Emission e = sample_light(rect, rng);
+        Emission e = sample_light(rect, SpotCone(rect), rng);
         // Just off the surface on its emitting side: the light is geometry (scene v2).
         ASSERT_LT(e.origin.y, 3);
         ASSERT_GT(e.origin.y, 3 - 1e-4);
@@ -85,7 +85,7 @@ TEST(Lights, AreaAndBeamEmission) {
     beam.radius = 0.5;
     double r2 = 0;
     for (int i = 0; i < n; ++i) {
-        Emission e = sample_light(beam, rng);
+        Emission e = sample_light(beam, SpotCone(beam), rng);
         ASSERT_EQ(e.dir, beam.direction);
         ASSERT_NEAR(e.origin.z, 1, 1e-12);
         r2 += glm::dot(e.origin - beam.position, e.origin - beam.position);
