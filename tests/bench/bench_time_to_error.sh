@@ -37,9 +37,13 @@
 #                   examples/NAME/images/reference-RES.exr (make_reference.sh) is skipped
 #   TTE_RES         W,H [320,240]
 #   TTE_BRE_NS      BRE photon counts [100000 300000 1000000 4000000 16000000]; empty: none
-#   TTE_GMM_KS      Gaussians [256 1024 4096 16384 65536]; empty: none. K:G gives that point its own
-#                   photons a Gaussian G instead of TTE_PHOTONS_PER_GAUSSIAN (e.g. 32768:512);
-#                   the curve is the front of all GMM points
+#   TTE_GMM_KS      Gaussians [256 512 1024 ... 65536, each twice the last, and 16384:512
+#                   32768:512]; empty: none. K:G gives that point its own photons a Gaussian G
+#                   instead of TTE_PHOTONS_PER_GAUSSIAN; the curve is the front of all GMM
+#                   points. Twice, not four times: the front is convex in log-log (a fixed
+#                   start-up cost), so a chord over a wide bracket overstates the GMM's time at
+#                   the BRE's errors (bumpy sphere, BRE's 300K error, three seeds, one run:
+#                   8.2x read off the chord from K = 256 to 1024, 8.5x from 512 to 1024)
 #   TTE_BEAM_NS     photon counts whose light paths give the beams [3000 10000 30000 100000];
 #                   "" for none
 #   TTE_AUTO_NS     photon caps N of the AUTO method, `gmm-fit - -k auto --max-photons N`
@@ -64,7 +68,7 @@ PATH="$BIN_ABS:$PATH"
 read -r -a SCENES <<< "${TTE_SCENES:-sphere-caustic bumpy-sphere smoke}"
 RES=${TTE_RES:-320,240}
 read -r -a BRE_NS <<< "${TTE_BRE_NS-100000 300000 1000000 4000000 16000000}"
-read -r -a GMM_KS <<< "${TTE_GMM_KS-256 1024 4096 16384 65536}"
+read -r -a GMM_KS <<< "${TTE_GMM_KS-256 512 1024 2048 4096 8192 16384 16384:512 32768 32768:512 65536}"
 read -r -a AUTO_NS <<< "${TTE_AUTO_NS-300000 1000000 4000000 16000000}"
 read -r -a BEAM_NS <<< "${TTE_BEAM_NS-3000 10000 30000 100000}"
 PPG=${TTE_PHOTONS_PER_GAUSSIAN:-256}
