@@ -195,22 +195,40 @@ TITLES = {"BRE": "BRE (N photons)", "GMM": "GMM, streamed (K Gaussians)",
           "AUTO": "GMM, streamed, -k auto (K chosen)", "beams": "photon beams (of N photons' paths)"}
 
 
+def point_labels(m, group):
+    """BRE and beams by N; GMM by K, and K:G where a point has G photons a Gaussian, well away
+    from the most common (the bench's K:G points); AUTO by the K it chose."""
+    if m in ("BRE", "beams"):
+        return [fmt_n(r["size"]) for r in group]
+    ppg = [r["photons"] / r["size"] for r in group]
+    usual = sorted(ppg)[(len(ppg) - 1) // 2]
+    return [f"{r['size']}:{round(g / 128) * 128}" if m == "GMM" and g > 1.4 * usual else f"{r['size']}"
+            for r, g in zip(group, ppg)]
+
+
 def draw(plot, name, bre, curves, ref_e):
+    """Each method's front (what the ratios read) as a line, and all its points, labelled."""
     dat = plot[:-4] + ".dat"
     groups = [("BRE", bre)] + curves
     with open(dat, "w") as f:
         for m, group in groups:
-            for r in sorted(group, key=lambda r: r["cpu"]):
-                label = fmt_n(r["size"]) if m in ("BRE", "beams") else f"{r['size']}"
+            g = sorted(group, key=lambda r: r["cpu"])
+            on_front = {id(r) for r in front(g, "cpu")}
+            for r, label in zip(g, point_labels(m, g)):
                 f.write(f"{r['cpu']} {r['e']} {label}\n")
+            f.write("\n\n")
+            for r in g:
+                if id(r) in on_front:
+                    f.write(f"{r['cpu']} {r['e']}\n")
             f.write("\n\n")
     marks = {"BRE": 7, "GMM": 5, "AUTO": 9, "beams": 11}
     offsets = {"BRE": "2,-0.9", "GMM": "-1.5,0.9", "AUTO": "1.5,0.9", "beams": "2,0.9"}
     lines = []
     for i, (m, _) in enumerate(groups):
         src = f"'{dat}'" if i == 0 else "''"
-        lines.append(f"{src} index {i} using 1:2 with linespoints pt {marks[m]} title \"{TITLES[m]}\"")
-        lines.append(f"'' index {i} using 1:2:3 with labels offset {offsets[m]} notitle")
+        lines.append(f"{src} index {2 * i + 1} using 1:2 with linespoints pt {marks[m]} lc {i + 1} title \"{TITLES[m]}\"")
+        lines.append(f"'' index {2 * i} using 1:2 with points pt {marks[m]} lc {i + 1} notitle")
+        lines.append(f"'' index {2 * i} using 1:2:3 with labels offset {offsets[m]} notitle")
     plot_cmd = "plot " + ", \\\n     ".join(lines) + "\n"
     if shutil.which("gnuplot"):
         script = f"""set terminal pngcairo size 640,440 font ',10'
@@ -241,8 +259,12 @@ set label "the reference's own relMSE" at graph 0.02, first {ref_e * 1.15} tc rg
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for m, group in groups:
         g = sorted(group, key=lambda r: r["cpu"])
-        ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], {"BRE": "o-", "GMM": "s-", "AUTO": "^-", "beams": "d-"}[m],
-                  label=TITLES[m])
+        f = front(g, "cpu")
+        marker = {"BRE": "o", "GMM": "s", "AUTO": "^", "beams": "d"}[m]
+        line, = ax.loglog([r["cpu"] for r in f], [r["e"] for r in f], marker + "-", label=TITLES[m])
+        ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], marker, color=line.get_color())
+        for r, label in zip(g, point_labels(m, g)):
+            ax.annotate(label, (r["cpu"], r["e"]), fontsize=7, textcoords="offset points", xytext=(3, 3))
     if ref_e > 0:
         ax.axhline(ref_e, ls="--", color="gray", label="the reference's own relMSE")
     ax.set_xlabel("total CPU seconds, 2 threads")

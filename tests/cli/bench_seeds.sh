@@ -48,7 +48,31 @@ expect_grep '^method .* \(-ref\)  ±seeds  stages' tte2.txt
 mean_e=$(sed -n 's/^mean of 2: GMM\t\([^\t]*\t\)\{4\}\([^\t]*\)\t.*/\2/p' tte2.txt)
 expect_grep "^GMM +K=16 .* $(printf '%.5f' "$mean_e") +[0-9.-]+ +±[0-9]+%  init " tte2.txt
 # One seed; K:G gives a point its own photons a Gaussian (16 x 512 photons at most, beside 16 x 256).
-env $tiny TTE_GMM_KS="16 16:512" bash "$TOP/tests/bench/bench_time_to_error.sh" > tte1.txt 2>&1 || { cat tte1.txt; fail "bench_time_to_error.sh, one seed"; }
+mkdir -p plots
+env $tiny TTE_GMM_KS="16 16:512" TTE_PLOT_DIR="$PWD/plots" bash "$TOP/tests/bench/bench_time_to_error.sh" > tte1.txt 2>&1 || { cat tte1.txt; fail "bench_time_to_error.sh, one seed"; }
+# The plot's data: all points labelled, then the front the line draws (here the two points are
+# one fit: K = 16 stops its stream before either cap).
+dat=plots/time-to-error-sphere-caustic.dat
+expect_grep '^[0-9.]+ [0-9.e-]+ 16$' "$dat"
+python3 - "$dat" "$TOP/tests/bench" <<'PY' || { cat "$dat"; fail "the plot's points, labels or front"; }
+import sys
+sys.path.insert(0, sys.argv[2])
+from time_to_error import front, point_labels
+blocks = [b for b in open(sys.argv[1]).read().split("\n\n\n") if b.strip()]
+pts, line = ([tuple(map(float, l.split()[:2])) for l in b.strip().split("\n")] for b in blocks)
+best = []
+for p in sorted(pts):
+    if not best or p[1] < best[-1][1]:
+        best.append(p)
+assert line == best and len(pts) == 2, (pts, line)
+# A point with twice the usual photons a Gaussian is labelled K:G; AUTO and BRE are not.
+rows = [dict(size=k, photons=k * g, cpu=c, e=e) for k, g, c, e in
+        [(256, 256, 1, 0.01), (1024, 257, 2, 0.005), (1024, 512, 3, 0.004), (4096, 256, 4, 0.003)]]
+assert point_labels("GMM", rows) == ["256", "1024", "1024:512", "4096"], point_labels("GMM", rows)
+assert point_labels("AUTO", rows) == ["256", "1024", "1024", "4096"]
+assert point_labels("BRE", [dict(size=300000)]) == ["300K"]
+assert [r["cpu"] for r in front(rows + [dict(size=1, photons=1, cpu=2.5, e=0.02)], "cpu")] == [1, 2, 3, 4]
+PY
 expect_grep 'photon seeds 1$' tte1.txt
 expect_grep '^GMM	16	.*fit read [0-9]+ of 4096 \(' tte1.txt
 expect_grep '^GMM	16	.*fit read [0-9]+ of 8192 \(' tte1.txt
