@@ -77,7 +77,7 @@ void check_args(const Args &a) {
 vp::ShootOptions shoot_options(const Args &a) {
     vp::ShootOptions sopt;
     if (a.stream)
-        sopt.stop = vp::ShootStop::Stream;
+        sopt.stop = vp::ShootStop::Stream, sopt.batch_photons = vp::kStreamBatchPhotons;
     else if (a.p_opt->count() > 0)
         sopt.stop = vp::ShootStop::Paths, sopt.count = a.paths;
     else

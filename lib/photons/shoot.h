@@ -17,6 +17,10 @@ enum class ShootStop {
     Stream,   // never: until the sink throws (PipeClosed when the reader goes away)
 };
 
+// A stream's batches are smaller than a file's: a reader stops at a batch boundary, so its
+// --max-photons is met to within a batch (at 64K photons a 1M-photon fit read 5% more).
+constexpr size_t kStreamBatchPhotons = size_t(1) << 13;
+
 struct ShootOptions {
     ShootStop stop = ShootStop::Photons;
     uint64_t count = 1000000;

@@ -11,7 +11,7 @@ set -e
 [ ! -s err.txt ] || { cat err.txt; fail "messages on stderr after the reader left"; }
 [ "$(stat -c %s head.bin)" = 3000000 ] || fail "short stream"
 # The complete batches at the start of the stream are valid photon batches: the first
-# batch (about 2.6 MB at 65536 photons) decodes.
+# batch (about 330 KB at 8192 photons, --stream's batch) decodes.
 gmm-info --dump csv -n 5 head.bin > five.csv 2>/dev/null || true
 [ "$(wc -l < five.csv)" -ge 6 ] || fail "the stream does not start with a readable batch"
 
@@ -35,4 +35,10 @@ set -e
 [ "$(cat shot.rc)" = 0 ] || { cat err.txt; fail "photon-shoot --stream exited $(cat shot.rc) when the fit let go"; }
 [ shot.stamp -ot long.gmm ] || fail "photon-shoot ran on until the fit had written its model"
 [ "$(gmm-info long.gmm | sed -n 's/^  iterations=//p')" -ge 100 ] || fail "the fit was too short to tell"
+
+# --max-photons is met to within a stream batch (8192 photons, closed at a chunk's end): a
+# file's 65536-photon batches made a 100000-photon fit read 131072 or more.
+photon-shoot "$SCENE" --stream -q -o - | gmm-fit - -q -k 64 --max-photons 100000 -o capped.gmm
+read_n=$(gmm-info capped.gmm | sed -n 's/^  photons_fitted=//p')
+[ "$read_n" -ge 100000 ] && [ "$read_n" -lt 112000 ] || fail "--max-photons 100000 read $read_n photons"
 echo OK
