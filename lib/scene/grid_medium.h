@@ -162,7 +162,11 @@ void DensityGrid::walk(const glm::dvec3 &ow, const glm::dvec3 &dw, double tmin, 
     }
     double t = ta;
     for (;;) {
-        const int a = tnext.x < tnext.y ? (tnext.x < tnext.z ? 0 : 2) : (tnext.y < tnext.z ? 1 : 2);
+        // The axis whose face comes first, ties to the later axis, without branches: which
+        // axis it is changes from step to step, and mispredicted it cost a tenth of delta
+        // tracking. The same choice as x < y ? (x < z ? 0 : 2) : (y < z ? 1 : 2).
+        const int xy = int(!(tnext.x < tnext.y));
+        const int a = std::min(tnext.x, tnext.y) < tnext.z ? xy : 2;
         const double te = std::min(tnext[a], tb);
         if (te > t && !f(t, te, c)) return;
         if (te >= tb) return;
