@@ -125,7 +125,7 @@ TEST(Stream, PipesAreWidenedToAMebibyteByEitherEnd) {
     for (int end = 0; end < 2; ++end) {
         int fds[2];
         ASSERT_EQ(pipe(fds), 0);
-        ASSERT_EQ(fcntl(fds[0], F_GETPIPE_SZ), 1 << 16);  // what the kernel gives
+        ASSERT_LT(fcntl(fds[0], F_GETPIPE_SZ), 1 << 20);  // the kernel gives 64 KiB (less if short)
         {
             const std::string path = "/dev/fd/" + std::to_string(fds[end]);
             if (end == 0) {
