@@ -13,16 +13,6 @@
 
 namespace vp {
 
-namespace {
-// A pipe holds 64 KiB by default: a streamed fit (photon-shoot --stream | gmm-fit -) then
-// wakes each side about 16 times a megabyte. Either end may widen it, up to
-// /proc/sys/fs/pipe-max-size (1 MiB by default); where that fails the pipe stays as it was.
-void widen_pipe(int fd) {
-    struct stat st;
-    if (fstat(fd, &st) == 0 && S_ISFIFO(st.st_mode)) (void)fcntl(fd, F_SETPIPE_SZ, 1 << 20);
-}
-}  // namespace
-
 InputStream::InputStream(const std::string &path) {
     if (path == "-") {
         name_ = "(stdin)";
@@ -42,7 +32,6 @@ InputStream::InputStream(const std::string &path) {
         size_ = uint64_t(st.st_size) - uint64_t(pos > 0 ? pos : 0);
     }
     pipe_ = S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode);
-    if (pipe_) widen_pipe(fileno(f_));
 }
 
 void InputStream::release() {
@@ -174,7 +163,6 @@ OutputFile::OutputFile(const std::string &path, bool force) {
         if (!force && isatty(fileno(stdout)))
             fail("refusing to write binary data to a terminal; use -o FILE, a pipe, or --force");
         f_ = stdout;
-        widen_pipe(fileno(f_));
         return;
     }
     name_ = path;
@@ -195,7 +183,6 @@ OutputFile::OutputFile(const std::string &path, bool force) {
             close(fd);
             fail("%s: %s", path.c_str(), std::strerror(errno));
         }
-        widen_pipe(fd);
         direct_ = true;
         return;
     }

@@ -4,7 +4,6 @@
 
 #include <csignal>
 #include <cstdio>
-#include <fcntl.h>
 #include <fstream>
 #include <sstream>
 #include <sys/stat.h>
@@ -114,31 +113,6 @@ TEST(Stream, ReleasedPipeTellsTheWriterItsReaderHasGone) {
             PipeClosed);
     }
     signal(SIGPIPE, old);
-}
-
-// A pipe read or written through a stream holds 1 MiB, not the kernel's 64 KiB: a streamed
-// fit's two processes then wake each other a sixteenth as often (docs/building.md §5.14).
-TEST(Stream, PipesAreWidenedToAMebibyteByEitherEnd) {
-    std::ifstream max_size("/proc/sys/fs/pipe-max-size");
-    long limit = 0;
-    if (!(max_size >> limit) || limit < (1 << 20)) GTEST_SKIP() << "pipe-max-size below 1 MiB here";
-    for (int end = 0; end < 2; ++end) {
-        int fds[2];
-        ASSERT_EQ(pipe(fds), 0);
-        ASSERT_LT(fcntl(fds[0], F_GETPIPE_SZ), 1 << 20);  // the kernel gives 64 KiB (less if short)
-        {
-            const std::string path = "/dev/fd/" + std::to_string(fds[end]);
-            if (end == 0) {
-                InputStream in(path);
-                EXPECT_EQ(fcntl(fds[1], F_GETPIPE_SZ), 1 << 20) << "read end";
-            } else {
-                OutputFile out(path);
-                EXPECT_EQ(fcntl(fds[0], F_GETPIPE_SZ), 1 << 20) << "write end";
-            }
-        }
-        close(fds[0]);
-        close(fds[1]);
-    }
 }
 
 // Device nodes of our own (null and full, as in /dev), so that a regression replaces a node

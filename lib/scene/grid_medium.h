@@ -162,12 +162,7 @@ void DensityGrid::walk(const glm::dvec3 &ow, const glm::dvec3 &dw, double tmin, 
     }
     double t = ta;
     for (;;) {
-        // The axis whose face comes first, ties to the later axis, without branches: which
-        // axis it is changes from step to step, and the nested branches that chose it were
-        // the walk's hottest line (docs/method.md §20). The same choice as
-        // x < y ? (x < z ? 0 : 2) : (y < z ? 1 : 2).
-        const int xy = int(!(tnext.x < tnext.y));
-        const int a = std::min(tnext.x, tnext.y) < tnext.z ? xy : 2;
+        const int a = tnext.x < tnext.y ? (tnext.x < tnext.z ? 0 : 2) : (tnext.y < tnext.z ? 1 : 2);
         const double te = std::min(tnext[a], tb);
         if (te > t && !f(t, te, c)) return;
         if (te >= tb) return;
