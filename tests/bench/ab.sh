@@ -18,8 +18,8 @@ fi
     echo "usage: $0 [-n ROUNDS] 'COMMAND A' 'COMMAND B'" >&2
     exit 2
 }
-declare -A cmd=([A]=$1 [B]=$2) wall=([A]=0 [B]=0) user=([A]=0 [B]=0) sys=([A]=0 [B]=0)
-add() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f", a + b }'; }
+declare -A cmd=([A]=$1 [B]=$2)
+runs=""  # "SIDE WALL USER SYS" a line: the means below are read from these
 for ((r = 1; r <= rounds; r++)); do
     for side in A B B A; do
         if ! t=$( { TIMEFORMAT='%R %U %S'; time bash -c "${cmd[$side]}" >/dev/null 2>&1; } 2>&1 ); then
@@ -28,16 +28,18 @@ for ((r = 1; r <= rounds; r++)); do
         fi
         read -r w u s <<< "$t"
         echo "round $r $side: wall $w user $u sys $s"
-        wall[$side]=$(add "${wall[$side]}" "$w")
-        user[$side]=$(add "${user[$side]}" "$u")
-        sys[$side]=$(add "${sys[$side]}" "$s")
+        runs+="$side $w $u $s"$'\n'
     done
 done
-n=$((2 * rounds))
-for side in A B; do
-    awk -v s="$side" -v w="${wall[$side]}" -v u="${user[$side]}" -v y="${sys[$side]}" -v n="$n" -v c="${cmd[$side]}" \
-        'BEGIN { printf "%s mean of %d: wall %.3f user %.3f sys %.3f CPU %.3f  (%s)\n", s, n, w / n, u / n, y / n, (u + y) / n, c }'
-done
-awk -v wa="${wall[A]}" -v wb="${wall[B]}" -v ca="$(add "${user[A]}" "${sys[A]}")" -v cb="$(add "${user[B]}" "${sys[B]}")" \
-    'BEGIN { c = (ca > 0) ? sprintf("%.3f", cb / ca) : "-"; w = (wa > 0) ? sprintf("%.3f", wb / wa) : "-"
-             printf "B / A: CPU %s, wall %s\n", c, w }'
+printf '%s' "$runs" | awk -v ca="${cmd[A]}" -v cb="${cmd[B]}" '
+    { n[$1]++; w[$1] += $2; u[$1] += $3; y[$1] += $4 }
+    END {
+        for (i = 0; i < 2; i++) {
+            s = i ? "B" : "A"
+            printf "%s mean of %d: wall %.3f user %.3f sys %.3f CPU %.3f  (%s)\n", s, n[s], w[s] / n[s],
+                   u[s] / n[s], y[s] / n[s], (u[s] + y[s]) / n[s], i ? cb : ca
+        }
+        c = (u["A"] + y["A"] > 0) ? sprintf("%.3f", (u["B"] + y["B"]) / (u["A"] + y["A"])) : "-"
+        r = (w["A"] > 0) ? sprintf("%.3f", w["B"] / w["A"]) : "-"
+        printf "B / A: CPU %s, wall %s\n", c, r
+    }'
