@@ -294,7 +294,10 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
 #endif
     }
     if (!m.loose.empty()) {
-        // What sphere_intersect would do inside Embree: the float ray, Embree's t range.
+        // What sphere_intersect would do inside Embree: the float ray, Embree's t range. It is
+        // read back from rh.ray on purpose: rounding `ray` again here (double(float(x)) per
+        // coordinate) was compiled by g++ 12.2 -O2 into unrounded x and y (the vectorised
+        // pair's conversions dropped; seen in the assembly), which moved caustic photons.
         RTCRay &r = rh.ray;
         const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
         for (unsigned i : m.loose) {

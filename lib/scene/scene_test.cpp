@@ -332,6 +332,40 @@ TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
     }
 }
 
+// Loose spheres (tested after Embree's query) see the float ray Embree hands its user geometry,
+// so a scene's hits do not depend on how many spheres it has: every hit, bit for bit, from
+// origins and directions that floats cannot hold (accel.cpp reads the float ray back from
+// Embree's; rounding the double ray again was miscompiled into an unrounded one).
+TEST(Accel, LooseSpheresHitBitForBitWhatEmbreeSpheresHit) {
+    const auto scene = [](int far) {
+        std::string shapes = R"({"type": "sphere", "center": [0.55, 2.45, 0.2], "radius": 0.3, "material": "m"})";
+        for (int i = 0; i < far; ++i)
+            shapes += strprintf(
+                R"(, {"type": "sphere", "center": [%d, 90, 0], "radius": 0.3, "material": "m"})", i);
+        return parse(R"({"materials": {"m": {"type": "dielectric"}}, "shapes": [)" + shapes +
+                     R"(], "lights": [{"type": "point", "position": [0, 5, 0], "power": 1}]})");
+    };
+    Scene few = scene(0), many = scene(5);
+    Accel loose(few), embree(many);
+    Rng rng(5, 0);
+    int hits = 0;
+    for (int i = 0; i < 4000; ++i) {
+        // Outside (a spot light's rays) and inside (a refracted ray) the ball.
+        const glm::dvec3 o = i % 2 ? glm::dvec3(1.1, 3.6, 0.4) + 0.01 * rng.uniform()
+                                   : glm::dvec3(0.55, 2.45, 0.2) + 0.2 * (rng.uniform() - 0.5);
+        const glm::dvec3 target(0.55 + 0.5 * (rng.uniform() - 0.5), 2.45 + 0.5 * (rng.uniform() - 0.5), 0.2);
+        const Ray ray{o, glm::normalize(target - o)};
+        SurfaceHit a, b;
+        const bool ha = loose.intersect(ray, a), hb = embree.intersect(ray, b);
+        ASSERT_EQ(ha, hb) << i;
+        if (!ha) continue;
+        ++hits;
+        ASSERT_EQ(a.t, b.t) << i;
+        ASSERT_EQ(a.p, b.p) << i;
+    }
+    EXPECT_GT(hits, 2000);
+}
+
 // Rectangles and boxes are tested as parallelograms, in double precision, while their quads
 // are few (accel.cpp): they give the hits Embree gives on their triangles, for rays from
 // every side, through the edges two faces of a box share, and for occlusion. The same shapes
