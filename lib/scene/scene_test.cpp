@@ -338,7 +338,8 @@ TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
 // Embree's; rounding the double ray again was miscompiled into an unrounded one).
 TEST(Accel, LooseSpheresHitBitForBitWhatEmbreeSpheresHit) {
     const auto scene = [](int far) {
-        std::string shapes = R"({"type": "sphere", "center": [0.55, 2.45, 0.2], "radius": 0.3, "material": "m"})";
+        std::string shapes =
+            R"({"type": "sphere", "center": [0.55, 2.45, 0.2], "radius": 0.3, "material": "m"})";
         for (int i = 0; i < far; ++i)
             shapes += strprintf(
                 R"(, {"type": "sphere", "center": [%d, 90, 0], "radius": 0.3, "material": "m"})", i);
