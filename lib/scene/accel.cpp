@@ -97,7 +97,17 @@ struct QuadData {
     glm::dvec3 p0, u, v, n, du, dv;
     double slack = 0;  // (a, b) may leave [0, 1] by this much: see mesh_quads
     unsigned shape = 0, first_prim = 0;
+    // An axis-aligned quad (n, du and dv each with one non-zero coordinate: a floor, a
+    // region's box) reads those coordinates only: the dot products' other terms are exact
+    // zeros, so the hit is the same to the bit for a fraction of the work.
+    int axis = -1, ua = 0, va = 0;
 };
+
+// The one non-zero coordinate of v, or -1.
+int lone_axis(const glm::dvec3 &v) {
+    const int nz = (v.x != 0) + (v.y != 0) + (v.z != 0);
+    return nz != 1 ? -1 : v.x != 0 ? 0 : v.y != 0 ? 1 : 2;
+}
 
 // The quads of a mesh made of make_rectangle quads without vertex normals, or none.
 std::vector<QuadData> mesh_quads(const TriangleMesh &m, unsigned shape) {
@@ -131,6 +141,10 @@ std::vector<QuadData> mesh_quads(const TriangleMesh &m, unsigned shape) {
         // nearer hit wins.
         const double scale = std::max({std::fabs(q.p0.x), std::fabs(q.p0.y), std::fabs(q.p0.z)}) + lu + lv;
         q.slack = (16 * 0x1p-24 * scale + glm::length(off)) / std::min(lu, lv);
+        q.axis = lone_axis(q.n);
+        q.ua = lone_axis(q.du);
+        q.va = lone_axis(q.dv);
+        if (q.ua < 0 || q.va < 0 || glm::abs(q.n[std::max(q.axis, 0)]) != 1) q.axis = -1;
         q.shape = shape;
         q.first_prim = 2 * k;
         out.push_back(q);
@@ -142,13 +156,22 @@ std::vector<QuadData> mesh_quads(const TriangleMesh &m, unsigned shape) {
 // which of its two triangles holds it.
 inline bool quad_hit(const QuadData &q, const glm::dvec3 &o, const glm::dvec3 &d, double tfar, double &t,
                      int &tri) {
-    const double den = glm::dot(d, q.n), num = glm::dot(q.p0 - o, q.n);
+    const int w = q.axis;
+    const double den = w >= 0 ? d[w] * q.n[w] : glm::dot(d, q.n);
+    const double num = w >= 0 ? (q.p0[w] - o[w]) * q.n[w] : glm::dot(q.p0 - o, q.n);
     // Behind the origin (or parallel) without the division: most quads of a box are.
     if (!(num * den >= 0) || den == 0) return false;
     const double th = num / den;
     if (!(th <= tfar)) return false;
-    const glm::dvec3 x = o + th * d - q.p0;
-    const double a = glm::dot(x, q.du), b = glm::dot(x, q.dv);
+    double a, b;
+    if (w >= 0) {
+        a = ((o[q.ua] + th * d[q.ua]) - q.p0[q.ua]) * q.du[q.ua];
+        b = ((o[q.va] + th * d[q.va]) - q.p0[q.va]) * q.dv[q.va];
+    } else {
+        const glm::dvec3 x = o + th * d - q.p0;
+        a = glm::dot(x, q.du);
+        b = glm::dot(x, q.dv);
+    }
     const double lo = -q.slack, hi = 1 + q.slack;
     if (!(a >= lo && a <= hi && b >= lo && b <= hi)) return false;
     t = th;
@@ -159,6 +182,23 @@ inline bool quad_hit(const QuadData &q, const glm::dvec3 &o, const glm::dvec3 &d
 void embree_error(void *user, RTCError code, const char *msg) {
     std::string *out = static_cast<std::string *>(user);
     if (out->empty()) *out = strprintf("Embree error %d: %s", int(code), msg ? msg : "");
+}
+
+// Each coordinate rounded to float, as a double. The empty asm keeps the optimiser from
+// folding the round trip: g++ 12.2 -O2 compiled double(float(x)) of a vectorised pair into x
+// (seen in the assembly of Accel::intersect; test Accel.LooseSpheresHitBitForBitWhatEmbree...).
+double float_rounded(double x) {
+    float f = float(x);
+#if defined(__SSE2__)
+    __asm__("" : "+x"(f));
+#else
+    volatile float v = f;
+    f = v;
+#endif
+    return double(f);
+}
+glm::dvec3 float_rounded(const glm::dvec3 &v) {
+    return {float_rounded(v.x), float_rounded(v.y), float_rounded(v.z)};
 }
 
 void init_ray(RTCRay &r, const Ray &ray, double tmax) {
@@ -294,12 +334,12 @@ bool Accel::intersect(const Ray &ray, SurfaceHit &hit, double tmax) const {
 #endif
     }
     if (!m.loose.empty()) {
-        // What sphere_intersect would do inside Embree: the float ray, Embree's t range. It is
-        // read back from rh.ray on purpose: rounding `ray` again here (double(float(x)) per
-        // coordinate) was compiled by g++ 12.2 -O2 into unrounded x and y (the vectorised
-        // pair's conversions dropped; seen in the assembly), which moved caustic photons.
+        // What sphere_intersect would do inside Embree: the float ray, Embree's t range. The
+        // float ray is rounded again in registers: reading it back from rh.ray loads two
+        // floats just stored one by one as an 8-byte word, which stalls the store forwarding
+        // (16% of this function in the smoke's shooting).
         RTCRay &r = rh.ray;
-        const glm::dvec3 o(r.org_x, r.org_y, r.org_z), d(r.dir_x, r.dir_y, r.dir_z);
+        const glm::dvec3 o = float_rounded(ray.o), d = float_rounded(ray.d);
         for (unsigned i : m.loose) {
             double t;
             if (!sphere_hit(m.spheres[i], o, d, r.tnear, r.tfar, t)) continue;

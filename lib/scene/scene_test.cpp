@@ -371,11 +371,8 @@ TEST(Accel, LooseSpheresHitBitForBitWhatEmbreeSpheresHit) {
 // are few (accel.cpp): they give the hits Embree gives on their triangles, for rays from
 // every side, through the edges two faces of a box share, and for occlusion. The same shapes
 // with enough far-away rectangles beside them go to Embree, the reference.
-TEST(Accel, LooseQuadsHitWhatTheirTrianglesHit) {
-    const std::string shapes =
-        R"({"type": "rectangle", "center": [0.2, -1, 0.1], "edge_u": [3, 0, 0.4], "edge_v": [0, 0.3, -2], "material": "m"},
-           {"type": "box", "min": [-0.5, -0.4, -0.6], "max": [0.7, 0.5, 0.4], "material": "m",
-            "transform": {"rotate": {"axis": [1, 2, 3], "angle": 25}, "translate": [0.1, 0.2, 0]}})";
+// Axis-aligned quads (a floor, a region's box) take a shorter path in accel.cpp: tested alike.
+void loose_quads_hit_what_their_triangles_hit(const std::string &shapes) {
     std::string far;
     for (int i = 0; i < 4; ++i)
         far += strprintf(
@@ -429,6 +426,21 @@ TEST(Accel, LooseQuadsHitWhatTheirTrianglesHit) {
     }
     EXPECT_GT(hits, 5000);
     EXPECT_LT(ambiguous, hits / 20);
+}
+
+TEST(Accel, LooseQuadsHitWhatTheirTrianglesHit) {
+    SCOPED_TRACE("tilted");
+    loose_quads_hit_what_their_triangles_hit(
+        R"({"type": "rectangle", "center": [0.2, -1, 0.1], "edge_u": [3, 0, 0.4], "edge_v": [0, 0.3, -2], "material": "m"},
+           {"type": "box", "min": [-0.5, -0.4, -0.6], "max": [0.7, 0.5, 0.4], "material": "m",
+            "transform": {"rotate": {"axis": [1, 2, 3], "angle": 25}, "translate": [0.1, 0.2, 0]}})");
+}
+
+TEST(Accel, LooseAxisAlignedQuadsHitWhatTheirTrianglesHit) {
+    loose_quads_hit_what_their_triangles_hit(
+        R"({"type": "rectangle", "center": [0.2, -1, 0.1], "edge_u": [3, 0, 0], "edge_v": [0, 0, -2], "material": "m"},
+           {"type": "box", "min": [-0.5, -0.4, -0.6], "max": [0.7, 0.5, 0.4], "material": "m",
+            "transform": {"translate": [0.1, 0.2, 0]}})");
 }
 
 // A surface lying on a face of the default medium's region (as formats/scene.md advises
