@@ -186,7 +186,7 @@ void embree_error(void *user, RTCError code, const char *msg) {
 
 // Each coordinate rounded to float, as a double. The empty asm keeps the optimiser from
 // folding the round trip: g++ 12.2 -O2 compiled double(float(x)) of a vectorised pair into x
-// (seen in the assembly of Accel::intersect; test Accel.LooseSpheresHitBitForBitWhatEmbree...).
+// (docs/building.md §5.13; test Accel.LooseSpheresHitBitForBitWhatEmbreeSpheresHit).
 double float_rounded(double x) {
     float f = float(x);
 #if defined(__SSE2__)
