@@ -334,8 +334,8 @@ TEST(Accel, NearestOfSeveralSpheresWithFewOrMany) {
 
 // Loose spheres (tested after Embree's query) see the float ray Embree hands its user geometry,
 // so a scene's hits do not depend on how many spheres it has: every hit, bit for bit, from
-// origins and directions that floats cannot hold (accel.cpp reads the float ray back from
-// Embree's; rounding the double ray again was miscompiled into an unrounded one).
+// origins and directions that floats cannot hold (accel.cpp rounds the double ray again, through
+// an empty asm: without it g++ 12.2 dropped the rounding of two coordinates).
 TEST(Accel, LooseSpheresHitBitForBitWhatEmbreeSpheresHit) {
     const auto scene = [](int far) {
         std::string shapes =
@@ -429,7 +429,6 @@ void loose_quads_hit_what_their_triangles_hit(const std::string &shapes) {
 }
 
 TEST(Accel, LooseQuadsHitWhatTheirTrianglesHit) {
-    SCOPED_TRACE("tilted");
     loose_quads_hit_what_their_triangles_hit(
         R"({"type": "rectangle", "center": [0.2, -1, 0.1], "edge_u": [3, 0, 0.4], "edge_v": [0, 0.3, -2], "material": "m"},
            {"type": "box", "min": [-0.5, -0.4, -0.6], "max": [0.7, 0.5, 0.4], "material": "m",
