@@ -206,29 +206,61 @@ def point_labels(m, group):
             for r, g in zip(group, ppg)]
 
 
+# Where gnuplot puts a method's labels, in characters from the point (x, y).
+LABEL_OFFSETS = {"BRE": (2, -0.9), "GMM": (-1.5, 0.9), "AUTO": (1.5, 0.9), "beams": (2, 0.9)}
+
+
+def shown_labels(groups, ref_e=0.0, size=(520, 320), char=(6.5, 12.0)):
+    """The points whose labels the plot prints (ids): BRE's first, then each method's front, then
+    its other points; a label is left out where its box would overlap one already printed. The
+    boxes are estimated as gnuplot draws them at 640 x 440: a plot area of `size` pixels over the
+    whole decades the data span, `char` pixels a character, centred at the method's offset."""
+    pts = [r for _, g in groups for r in g]
+    xs = [math.log10(r["cpu"]) for r in pts]
+    ys = [math.log10(r["e"]) for r in pts] + ([math.log10(ref_e)] if ref_e > 0 else [])
+    px = size[0] / max(1, math.ceil(max(xs)) - math.floor(min(xs)))  # pixels a decade
+    py = size[1] / max(1, math.ceil(max(ys)) - math.floor(min(ys)))
+    placed, shown = [], set()
+    for m, group in groups:
+        g = sorted(group, key=lambda r: r["cpu"])
+        on_front = {id(r) for r in front(g, "cpu")}
+        ox, oy = LABEL_OFFSETS[m]
+        for r, label in sorted(zip(g, point_labels(m, g)), key=lambda rl: id(rl[0]) not in on_front):
+            box = (math.log10(r["cpu"]) * px + ox * char[0], math.log10(r["e"]) * py + oy * char[1],
+                   len(label) * char[0], char[1])
+            if all(abs(box[0] - b[0]) >= (box[2] + b[2]) / 2 or abs(box[1] - b[1]) >= (box[3] + b[3]) / 2
+                   for b in placed):
+                placed.append(box)
+                shown.add(id(r))
+    return shown
+
+
 def draw(plot, name, bre, curves, ref_e):
-    """Each method's front (what the ratios read) as a line, and all its points, labelled."""
+    """Each method's front (what the ratios read) as a line, and all its points; the labels that
+    would not print over another (shown_labels; the data file has every label, and 1 where it
+    is printed)."""
     dat = plot[:-4] + ".dat"
     groups = [("BRE", bre)] + curves
+    shown = shown_labels(groups, ref_e)
     with open(dat, "w") as f:
         for m, group in groups:
             g = sorted(group, key=lambda r: r["cpu"])
             on_front = {id(r) for r in front(g, "cpu")}
             for r, label in zip(g, point_labels(m, g)):
-                f.write(f"{r['cpu']} {r['e']} {label}\n")
+                f.write(f"{r['cpu']} {r['e']} {label} {int(id(r) in shown)}\n")
             f.write("\n\n")
             for r in g:
                 if id(r) in on_front:
                     f.write(f"{r['cpu']} {r['e']}\n")
             f.write("\n\n")
     marks = {"BRE": 7, "GMM": 5, "AUTO": 9, "beams": 11}
-    offsets = {"BRE": "2,-0.9", "GMM": "-1.5,0.9", "AUTO": "1.5,0.9", "beams": "2,0.9"}
+    offsets = {m: f"{ox},{oy}" for m, (ox, oy) in LABEL_OFFSETS.items()}
     lines = []
     for i, (m, _) in enumerate(groups):
         src = f"'{dat}'" if i == 0 else "''"
         lines.append(f"{src} index {2 * i + 1} using 1:2 with linespoints pt {marks[m]} lc {i + 1} title \"{TITLES[m]}\"")
         lines.append(f"'' index {2 * i} using 1:2 with points pt {marks[m]} lc {i + 1} notitle")
-        lines.append(f"'' index {2 * i} using 1:2:3 with labels offset {offsets[m]} notitle")
+        lines.append(f"'' index {2 * i} using 1:2:($4 > 0 ? stringcolumn(3) : '') with labels offset {offsets[m]} notitle")
     plot_cmd = "plot " + ", \\\n     ".join(lines) + "\n"
     if shutil.which("gnuplot"):
         script = f"""set terminal pngcairo size 640,440 font ',10'
@@ -264,7 +296,8 @@ set label "the reference's own relMSE" at graph 0.02, first {ref_e * 1.15} tc rg
         line, = ax.loglog([r["cpu"] for r in f], [r["e"] for r in f], marker + "-", label=TITLES[m])
         ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], marker, color=line.get_color())
         for r, label in zip(g, point_labels(m, g)):
-            ax.annotate(label, (r["cpu"], r["e"]), fontsize=7, textcoords="offset points", xytext=(3, 3))
+            if id(r) in shown:
+                ax.annotate(label, (r["cpu"], r["e"]), fontsize=7, textcoords="offset points", xytext=(3, 3))
     if ref_e > 0:
         ax.axhline(ref_e, ls="--", color="gray", label="the reference's own relMSE")
     ax.set_xlabel("total CPU seconds, 2 threads")

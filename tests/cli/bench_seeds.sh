@@ -50,14 +50,16 @@ expect_grep "^GMM +K=16 .* $(printf '%.5f' "$mean_e") +[0-9.-]+ +±[0-9]+%  init
 # One seed; K:G gives a point its own photons a Gaussian (16 x 512 photons at most, beside 16 x 256).
 mkdir -p plots
 env $tiny TTE_GMM_KS="16 16:512" TTE_PLOT_DIR="$PWD/plots" bash "$TOP/tests/bench/bench_time_to_error.sh" > tte1.txt 2>&1 || { cat tte1.txt; fail "bench_time_to_error.sh, one seed"; }
-# The plot's data: all points labelled, then the front the line draws (here the two points are
-# one fit: K = 16 stops its stream before either cap).
+# The plot's data: all points labelled, 1 where the label is printed, then the front the line
+# draws (here the two points are one fit: K = 16 stops its stream before either cap, so one
+# label would print over the other).
 dat=plots/time-to-error-sphere-caustic.dat
-expect_grep '^[0-9.]+ [0-9.e-]+ 16$' "$dat"
+expect_grep '^[0-9.]+ [0-9.e-]+ 16 1$' "$dat"
+expect_grep '^[0-9.]+ [0-9.e-]+ 16 0$' "$dat"
 python3 - "$dat" "$TOP/tests/bench" <<'PY' || { cat "$dat"; fail "the plot's points, labels or front"; }
 import sys
 sys.path.insert(0, sys.argv[2])
-from time_to_error import front, point_labels
+from time_to_error import front, point_labels, shown_labels
 blocks = [b for b in open(sys.argv[1]).read().split("\n\n\n") if b.strip()]
 pts, line = ([tuple(map(float, l.split()[:2])) for l in b.strip().split("\n")] for b in blocks)
 best = []
@@ -72,6 +74,13 @@ assert point_labels("GMM", rows) == ["256", "1024", "1024:512", "4096"], point_l
 assert point_labels("AUTO", rows) == ["256", "1024", "1024", "4096"]
 assert point_labels("BRE", [dict(size=300000)]) == ["300K"]
 assert [r["cpu"] for r in front(rows + [dict(size=1, photons=1, cpu=2.5, e=0.02)], "cpu")] == [1, 2, 3, 4]
+# Labels that would print over one already printed are left out: BRE's first, then each front.
+bre = [dict(size=300000, photons=300000, cpu=10, e=0.01)]
+near = dict(size=512, photons=512 * 256, cpu=12.2, e=0.00733)  # its label on BRE's: hidden
+off = dict(size=256, photons=256 * 256, cpu=1, e=0.0001)  # far from both: printed
+shown = shown_labels([("BRE", bre), ("GMM", [near, off])], 0.0001)
+assert shown == {id(bre[0]), id(off)}, shown
+assert len(shown_labels([("GMM", [dict(near), dict(near)])])) == 1
 PY
 expect_grep 'photon seeds 1$' tte1.txt
 expect_grep '^GMM	16	.*fit read [0-9]+ of 4096 \(' tte1.txt
