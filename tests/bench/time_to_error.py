@@ -206,26 +206,34 @@ def point_labels(m, group):
             for r, g in zip(group, ppg)]
 
 
+def laid_out(groups):
+    """Per method (m, points in CPU order, their labels, the ids of the points on its front):
+    what the data file, the labels and both plotters read."""
+    out = []
+    for m, group in groups:
+        g = sorted(group, key=lambda r: r["cpu"])
+        out.append((m, g, point_labels(m, g), {id(r) for r in front(g, "cpu")}))
+    return out
+
+
 # Where gnuplot puts a method's labels, in characters from the point (x, y).
 LABEL_OFFSETS = {"BRE": (2, -0.9), "GMM": (-1.5, 0.9), "AUTO": (1.5, 0.9), "beams": (2, 0.9)}
 
 
-def shown_labels(groups, ref_e=0.0, size=(520, 320), char=(6.5, 12.0)):
-    """The points whose labels the plot prints (ids): BRE's first, then each method's front, then
+def shown_labels(layout, ref_e=0.0, size=(520, 320), char=(6.5, 12.0)):
+    """The points of a laid_out() whose labels the plot prints (ids): BRE's first, then each method's front, then
     its other points; a label is left out where its box would overlap one already printed. The
     boxes are estimated as gnuplot draws them at 640 x 440: a plot area of `size` pixels over the
     whole decades the data span, `char` pixels a character, centred at the method's offset."""
-    pts = [r for _, g in groups for r in g]
+    pts = [r for _, g, _, _ in layout for r in g]
     xs = [math.log10(r["cpu"]) for r in pts]
     ys = [math.log10(r["e"]) for r in pts] + ([math.log10(ref_e)] if ref_e > 0 else [])
     px = size[0] / max(1, math.ceil(max(xs)) - math.floor(min(xs)))  # pixels a decade
     py = size[1] / max(1, math.ceil(max(ys)) - math.floor(min(ys)))
     placed, shown = [], set()
-    for m, group in groups:
-        g = sorted(group, key=lambda r: r["cpu"])
-        on_front = {id(r) for r in front(g, "cpu")}
+    for m, g, labels, on_front in layout:
         ox, oy = LABEL_OFFSETS[m]
-        for r, label in sorted(zip(g, point_labels(m, g)), key=lambda rl: id(rl[0]) not in on_front):
+        for r, label in sorted(zip(g, labels), key=lambda rl: id(rl[0]) not in on_front):
             box = (math.log10(r["cpu"]) * px + ox * char[0], math.log10(r["e"]) * py + oy * char[1],
                    len(label) * char[0], char[1])
             if all(abs(box[0] - b[0]) >= (box[2] + b[2]) / 2 or abs(box[1] - b[1]) >= (box[3] + b[3]) / 2
@@ -240,13 +248,11 @@ def draw(plot, name, bre, curves, ref_e):
     would not print over another (shown_labels; the data file has every label, and 1 where it
     is printed)."""
     dat = plot[:-4] + ".dat"
-    groups = [("BRE", bre)] + curves
-    shown = shown_labels(groups, ref_e)
+    layout = laid_out([("BRE", bre)] + curves)
+    shown = shown_labels(layout, ref_e)
     with open(dat, "w") as f:
-        for m, group in groups:
-            g = sorted(group, key=lambda r: r["cpu"])
-            on_front = {id(r) for r in front(g, "cpu")}
-            for r, label in zip(g, point_labels(m, g)):
+        for m, g, labels, on_front in layout:
+            for r, label in zip(g, labels):
                 f.write(f"{r['cpu']} {r['e']} {label} {int(id(r) in shown)}\n")
             f.write("\n\n")
             for r in g:
@@ -256,7 +262,7 @@ def draw(plot, name, bre, curves, ref_e):
     marks = {"BRE": 7, "GMM": 5, "AUTO": 9, "beams": 11}
     offsets = {m: f"{ox},{oy}" for m, (ox, oy) in LABEL_OFFSETS.items()}
     lines = []
-    for i, (m, _) in enumerate(groups):
+    for i, (m, _, _, _) in enumerate(layout):
         src = f"'{dat}'" if i == 0 else "''"
         lines.append(f"{src} index {2 * i + 1} using 1:2 with linespoints pt {marks[m]} lc {i + 1} title \"{TITLES[m]}\"")
         lines.append(f"'' index {2 * i} using 1:2 with points pt {marks[m]} lc {i + 1} notitle")
@@ -289,13 +295,12 @@ set label "the reference's own relMSE" at graph 0.02, first {ref_e * 1.15} tc rg
         print("plot: skipped (neither gnuplot nor matplotlib)")
         return
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    for m, group in groups:
-        g = sorted(group, key=lambda r: r["cpu"])
-        f = front(g, "cpu")
+    for m, g, labels, on_front in layout:
+        f = [r for r in g if id(r) in on_front]
         marker = {"BRE": "o", "GMM": "s", "AUTO": "^", "beams": "d"}[m]
         line, = ax.loglog([r["cpu"] for r in f], [r["e"] for r in f], marker + "-", label=TITLES[m])
         ax.loglog([r["cpu"] for r in g], [r["e"] for r in g], marker, color=line.get_color())
-        for r, label in zip(g, point_labels(m, g)):
+        for r, label in zip(g, labels):
             if id(r) in shown:
                 ax.annotate(label, (r["cpu"], r["e"]), fontsize=7, textcoords="offset points", xytext=(3, 3))
     if ref_e > 0:

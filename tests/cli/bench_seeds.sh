@@ -59,7 +59,7 @@ expect_grep '^[0-9.]+ [0-9.e-]+ 16 0$' "$dat"
 python3 - "$dat" "$TOP/tests/bench" <<'PY' || { cat "$dat"; fail "the plot's points, labels or front"; }
 import sys
 sys.path.insert(0, sys.argv[2])
-from time_to_error import front, point_labels, shown_labels
+from time_to_error import front, laid_out, point_labels, shown_labels
 blocks = [b for b in open(sys.argv[1]).read().split("\n\n\n") if b.strip()]
 pts, line = ([tuple(map(float, l.split()[:2])) for l in b.strip().split("\n")] for b in blocks)
 best = []
@@ -78,9 +78,9 @@ assert [r["cpu"] for r in front(rows + [dict(size=1, photons=1, cpu=2.5, e=0.02)
 bre = [dict(size=300000, photons=300000, cpu=10, e=0.01)]
 near = dict(size=512, photons=512 * 256, cpu=12.2, e=0.00733)  # its label on BRE's: hidden
 off = dict(size=256, photons=256 * 256, cpu=1, e=0.0001)  # far from both: printed
-shown = shown_labels([("BRE", bre), ("GMM", [near, off])], 0.0001)
+shown = shown_labels(laid_out([("BRE", bre), ("GMM", [near, off])]), 0.0001)
 assert shown == {id(bre[0]), id(off)}, shown
-assert len(shown_labels([("GMM", [dict(near), dict(near)])])) == 1
+assert len(shown_labels(laid_out([("GMM", [dict(near), dict(near)])]))) == 1
 PY
 expect_grep 'photon seeds 1$' tte1.txt
 expect_grep '^GMM	16	.*fit read [0-9]+ of 4096 \(' tte1.txt
